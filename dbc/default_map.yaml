@@ -11,6 +11,8 @@
 #             on_invalid says what the hardware does while the message is invalid (timeout,
 #             counter, CRC, DLC): 'safe' applies each signal's safe value (clutch pressure decays to
 #             zero, intervention released); 'hold' keeps the last valid value (forks hold).
+#             A safe value may name a sensor quantity: the forks' targets become their present
+#             positions, so they hold where they are.
 #             'observe' signals are not actuated; they are recorded for checks (gear, DTCs).
 #   e2e:      the protection profile; counter and CRC signals are found by the name patterns and
 #             the data ID is read from the DBC's DataID message attribute.
@@ -98,9 +100,9 @@ buses:
           Clutch1PressureCmd: {input: clutch1_pressure_cmd_bar, safe: 0.0}
           Clutch2PressureCmd: {input: clutch2_pressure_cmd_bar, safe: 0.0}
       TCU_RAIL_CMD:
-        on_invalid: hold
+        on_invalid: safe
         signals:
-          Rail1Target: {input: rail1_target_mm}
-          Rail2Target: {input: rail2_target_mm}
-          Rail3Target: {input: rail3_target_mm}
-          Rail4Target: {input: rail4_target_mm}
+          Rail1Target: {input: rail1_target_mm, safe: rail1_position_mm}
+          Rail2Target: {input: rail2_target_mm, safe: rail2_position_mm}
+          Rail3Target: {input: rail3_target_mm, safe: rail3_position_mm}
+          Rail4Target: {input: rail4_target_mm, safe: rail4_position_mm}
