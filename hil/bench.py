@@ -1,0 +1,572 @@
+"""The bench: binds the plant to CAN through the signal map, with faults, supervision, recorder.
+
+One plant step (DESIGN.md "data flow"): receive frames → faults on RX → supervision (timeout,
+counter, CRC) → decode → actuator inputs → ``plant.step`` → sensors → sensor faults → for each
+TX message due: encode (+counter, CRC) → faults on TX → send → recorder → nodes that share the
+clock (the in-process reference TCU) → samplers (trace, metrics).
+
+The same code path serves virtual and real time: only the injected clock differs.  The bench never
+knows who is on the other side of its buses.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import operator
+import random
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Protocol
+
+import can
+
+from hil.can.channels import BusSpec, default_bus_specs, open_bus
+from hil.can.codec import MessageCodec
+from hil.can.supervision import BusReceiver, SupervisionEvent
+from hil.clock import Clock, TimingStats
+from hil.errors import ConfigError, MapError
+from hil.faults import ActuatorFault, CanFault, Fault, FaultTimeline, SensorFault
+from hil.recorder import CanRecorder
+from hil.signal_map import ReceiveMessage, SendMessage, SignalMap, load_signal_map
+from plant import Plant, PlantConfigError, load_vehicle
+from plant.interface import ActuatorFaults, PlantInputs, Sensors
+
+__all__ = ["Bench", "BenchConfig", "Node", "StepObserver"]
+
+_NS = 1_000_000_000
+
+
+class Node(Protocol):
+    """Anything that runs on the bench's clock in the same process (the reference TCU)."""
+
+    def poll(self, now_ns: int) -> None: ...
+
+
+StepObserver = Callable[["Bench", int], None]
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """Station data for one bench: what car, which map, which buses, how fine a step."""
+
+    vehicle: str | Path = "paper_dsg"
+    signal_map: Path | None = None
+    step_ns: int = 1_000_000
+    buses: Mapping[str, BusSpec] | None = None
+    """Bus specs by bus name; None: a private virtual channel per bus."""
+    seed: int = 0
+    run_tag: str = "bench"
+    """Makes default virtual channel names unique to this run."""
+
+
+@dataclass
+class _TxState:
+    """Per transmitted message: its counter, schedule and last payload (for faults)."""
+
+    send: SendMessage
+    bus: str
+    codec: MessageCodec
+    getter: Callable[[Sensors], tuple[float, ...]]
+    names: tuple[str, ...]
+    cycle_ns: int
+    next_ns: int
+    counter: int = 0
+    last_payload: bytes = b""
+    faults: list[CanFault] = field(default_factory=list)
+
+
+@dataclass
+class ChannelCounts:
+    sent: int = 0
+    received: int = 0
+    logged: int = 0
+    rejected: int = 0
+    dropped_by_fault: int = 0
+
+    def as_dict(self) -> dict[str, int]:
+        return dict(self.__dict__)
+
+
+class Bench:
+    """Plant + buses + supervision + faults + recorder, stepped on an injected clock."""
+
+    def __init__(
+        self,
+        config: BenchConfig,
+        clock: Clock,
+        *,
+        faults: Sequence[Fault] = (),
+        recorder: CanRecorder | None = None,
+        signal_map: SignalMap | None = None,
+    ) -> None:
+        self.config = config
+        self.clock = clock
+        try:
+            self.plant = Plant(load_vehicle(config.vehicle), dt_s=config.step_ns / _NS)
+        except PlantConfigError as exc:
+            raise ConfigError(str(exc)) from None
+        self.map = signal_map if signal_map is not None else load_signal_map(config.signal_map)
+        self.inputs = PlantInputs()
+        self.observed: dict[str, float] = {n: math.nan for n in self.map.observed_names()}
+        self.events: list[SupervisionEvent] = []
+        self.recorder = recorder
+        self.timing = TimingStats(step_ns=config.step_ns)
+        self.counts: dict[str, ChannelCounts] = {name: ChannelCounts() for name in self.map.buses}
+        self._rng = random.Random(config.seed)
+        self._nodes: list[Node] = []
+        self._observers: list[tuple[int, int, StepObserver]] = []  # (every_ns, next_ns, fn)
+        self._delayed: list[tuple[int, int, str, bytes, int, bool]] = []
+        self._delay_seq = 0
+        self.now_ns = 0
+        self.steps = 0
+
+        specs = dict(config.buses) if config.buses is not None else {}
+        defaults = default_bus_specs(config.run_tag)
+        unknown = set(specs) - set(self.map.buses)
+        if unknown:
+            raise MapError(
+                f"{self.map.path}: no bus named {sorted(unknown)[0]!r} in the signal map "
+                f"(it has {sorted(self.map.buses)})"
+            )
+        self.bus_specs: dict[str, BusSpec] = {}
+        self.buses: dict[str, can.BusABC] = {}
+        self.receivers: dict[str, BusReceiver] = {}
+        self._rx_maps: dict[tuple[str, int], ReceiveMessage] = {}
+        self._tx: list[_TxState] = []
+        try:
+            for name, bus_map in self.map.buses.items():
+                spec = specs.get(name) or defaults.get(name) or BusSpec(
+                    name=name, interface="virtual", channel=f"{config.run_tag}-{name}"
+                )
+                self.bus_specs[name] = spec
+                self.buses[name] = open_bus(spec, bitrate=bus_map.db.bitrate)
+                rx_ids = [m.codec.frame_id for m in bus_map.receive]
+                self.receivers[name] = BusReceiver(name, bus_map.db, rx_ids)
+                for rm in bus_map.receive:
+                    self._rx_maps[(name, rm.codec.frame_id)] = rm
+                for sm in bus_map.send:
+                    self._tx.append(self._make_tx(name, sm))
+        except BaseException:
+            self.close()
+            raise
+        self._tx.sort(key=lambda s: (s.next_ns, s.codec.frame_id))
+
+        self._timeline = FaultTimeline(tuple(faults))
+        self._validate_faults()
+        self._next_fault_instant = 0
+        self._sensor_faults: list[SensorFault] = []
+        self._rx_faults: dict[tuple[str, int], list[CanFault]] = {}
+        self._bus_faults: dict[str, list[CanFault]] = {}
+        self._flood_next: dict[int, int] = {}
+        self._stuck_values: dict[str, float] = {}
+        self._apply_fault_instant(0)
+
+    # ---------------------------------------------------------------- construction helpers
+    def _make_tx(self, bus: str, sm: SendMessage) -> _TxState:
+        codec = sm.codec
+        cycle_ms = codec.cycle_time_ms
+        if not cycle_ms:
+            raise MapError(
+                f"{self.map.path}: buses.{bus}.send.{codec.name}: the DBC gives no cycle time "
+                "(GenMsgCycleTime) for a message the bench must send periodically"
+            )
+        quantities = tuple(q for _, q in sm.signals)
+        getter = operator.attrgetter(*quantities)
+        if len(quantities) == 1:
+            single = getter
+
+            def getter_tuple(s: Sensors, _g=single) -> tuple[float, ...]:
+                return (_g(s),)
+
+            getter = getter_tuple
+        cycle_ns = int(round(cycle_ms * 1_000_000))
+        return _TxState(
+            send=sm,
+            bus=bus,
+            codec=codec,
+            getter=getter,
+            names=tuple(s for s, _ in sm.signals),
+            cycle_ns=cycle_ns,
+            next_ns=self.config.step_ns,  # first frames with the first step, then every cycle
+        )
+
+    def _validate_faults(self) -> None:
+        tx_names = {(s.bus, s.codec.name) for s in self._tx}
+        rx_names = {(b, rm.codec.name) for (b, _), rm in self._rx_maps.items()}
+        sensor_names = set(Sensors.__dataclass_fields__)
+        for f in self._timeline.faults:
+            if isinstance(f, CanFault):
+                if f.bus not in self.buses:
+                    raise ConfigError(f"fault {f.label or f.kind}: no bus named {f.bus!r}")
+                if f.message is not None and (f.bus, f.message) not in tx_names | rx_names:
+                    raise ConfigError(
+                        f"fault {f.label or f.kind}: bus {f.bus!r} has no message {f.message!r} "
+                        "that the bench sends or receives"
+                    )
+            elif isinstance(f, SensorFault) and f.quantity not in sensor_names:
+                raise ConfigError(
+                    f"fault {f.label or f.kind}: {f.quantity!r} is not a sensor quantity"
+                )
+
+    # ---------------------------------------------------------------- public API
+    def add_node(self, node: Node) -> None:
+        """Run ``node.poll(now_ns)`` after every bench step (an in-process TCU)."""
+        self._nodes.append(node)
+
+    def add_observer(self, every_ns: int, fn: StepObserver) -> None:
+        """Call ``fn(bench, now_ns)`` every ``every_ns`` of bench time, after the step."""
+        self._observers.append((every_ns, 0, fn))
+
+    @property
+    def sensors(self) -> Sensors:
+        return self.plant.sensors()
+
+    @property
+    def actuator_faults(self) -> ActuatorFaults:
+        return self.plant.faults
+
+    def run(self, duration_ns: int, *, should_stop: Callable[[], bool] | None = None) -> None:
+        """Step until ``duration_ns`` of bench time has passed (or ``should_stop()``)."""
+        step = self.config.step_ns
+        end = self.now_ns + duration_ns
+        clock = self.clock
+        virtual = clock.is_virtual
+        record = self.timing.record
+        while self.now_ns < end:
+            deadline = self.now_ns + step
+            lateness = clock.wait_until(deadline)
+            if not virtual:
+                record(lateness)
+            self.step_to(deadline)
+            if should_stop is not None and should_stop():
+                break
+
+    def step_to(self, t_ns: int) -> None:
+        """One plant step ending at bench time ``t_ns`` (the clock has reached it)."""
+        self.now_ns = t_ns
+        self.steps += 1
+        if t_ns >= self._next_fault_instant:
+            self._apply_fault_instant(t_ns)
+        self._receive(t_ns)
+        self.plant.step(self.inputs)
+        self._transmit(t_ns)
+        if self._delayed:
+            self._send_delayed(t_ns)
+        for node in self._nodes:
+            node.poll(t_ns)
+        if self.recorder is not None:
+            self.recorder.flush_due(t_ns)
+        if self._observers:
+            for i, (every, nxt, fn) in enumerate(self._observers):
+                if t_ns >= nxt:
+                    fn(self, t_ns)
+                    self._observers[i] = (every, nxt + every, fn)
+
+    def close(self) -> None:
+        """Shut every bus down (idempotent)."""
+        for bus in self.buses.values():
+            try:
+                bus.shutdown()
+            except Exception:  # noqa: BLE001 - a failing shutdown must not hide the real error
+                pass
+        self.buses = {}
+
+    def __enter__(self) -> Bench:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def frame_counts(self) -> dict[str, dict[str, int]]:
+        return {name: c.as_dict() for name, c in self.counts.items()}
+
+    def rx_counts(self) -> dict[str, dict[str, object]]:
+        return {name: r.counts for name, r in self.receivers.items()}
+
+    # ---------------------------------------------------------------- receive side
+    def _receive(self, t_ns: int) -> None:
+        for name, bus in self.buses.items():
+            receiver = self.receivers[name]
+            counts = self.counts[name]
+            silenced = bool(self._bus_faults.get(name)) and any(
+                f.kind == "silence" for f in self._bus_faults[name]
+            )
+            while True:
+                msg = bus.recv(0)
+                if msg is None:
+                    break
+                if silenced:
+                    counts.dropped_by_fault += 1
+                    continue
+                if self._rx_faults:
+                    msg = self._rx_fault(name, msg, t_ns)
+                    if msg is None:
+                        counts.dropped_by_fault += 1
+                        continue
+                self._accept(name, receiver, counts, msg, t_ns)
+            for event in receiver.poll(t_ns):
+                self.events.append(event)
+                if not event.valid:
+                    self._apply_safe(name, event)
+
+    def _accept(
+        self, bus: str, receiver: BusReceiver, counts: ChannelCounts, msg: can.Message, t_ns: int
+    ) -> None:
+        counts.received += 1
+        if self.recorder is not None:
+            self.recorder.log(msg, bus, True, t_ns)
+            counts.logged += 1
+        result = receiver.accept(msg, t_ns)
+        if result is None:
+            counts.rejected += 1  # an invalidating reject reaches _receive as an event
+            return
+        codec, values = result
+        rm = self._rx_maps.get((bus, codec.frame_id))
+        if rm is None or not receiver.is_valid(codec.frame_id):
+            return
+        inputs = self.inputs
+        for s in rm.signals:
+            value = values.get(s.signal, math.nan)
+            if s.observe is not None:
+                self.observed[s.observe] = value
+            elif value != value:  # NaN: the sender says Init/Error -> treat as invalid
+                self._apply_safe_signal(rm, s)
+            else:
+                setattr(inputs, s.input, value)  # type: ignore[arg-type]
+
+    def _apply_safe(self, bus: str, event: SupervisionEvent) -> None:
+        for (b, _), rm in self._rx_maps.items():
+            if b == bus and rm.codec.name == event.message:
+                self._apply_safe_message(rm)
+
+    def _apply_safe_message(self, rm: ReceiveMessage) -> None:
+        if rm.on_invalid != "safe":
+            return
+        for s in rm.signals:
+            self._apply_safe_signal(rm, s)
+
+    def _apply_safe_signal(self, rm: ReceiveMessage, s) -> None:  # type: ignore[no-untyped-def]
+        if s.input is None:
+            return
+        if s.safe_quantity is not None:
+            setattr(self.inputs, s.input, getattr(self.plant.sensors(), s.safe_quantity))
+        elif s.safe_value is not None:
+            setattr(self.inputs, s.input, s.safe_value)
+
+    def _rx_fault(self, bus: str, msg: can.Message, t_ns: int) -> can.Message | None:
+        faults = self._rx_faults.get((bus, msg.arbitration_id))
+        if not faults:
+            return msg
+        data = bytearray(msg.data)
+        rm = self._rx_maps[(bus, msg.arbitration_id)]
+        for f in faults:
+            kind = f.kind
+            if kind == "stop" or (kind == "drop" and self._rng.random() < f.probability):
+                return None
+            crc_byte = rm.codec.crc_byte_index()
+            if kind == "bad_crc" and crc_byte is not None and crc_byte < len(data):
+                data[crc_byte] ^= 0xA5
+            elif kind == "delay":
+                self._delay(t_ns + int(f.delay_ms * 1_000_000), bus, bytes(data), msg, rx=True)
+                return None
+        return can.Message(
+            arbitration_id=msg.arbitration_id,
+            data=bytes(data),
+            is_extended_id=msg.is_extended_id,
+            is_fd=msg.is_fd,
+            timestamp=msg.timestamp,
+        )
+
+    # ---------------------------------------------------------------- transmit side
+    def _transmit(self, t_ns: int) -> None:
+        tx = self._tx
+        if tx[0].next_ns > t_ns:
+            return
+        sensors = self.plant.sensors()
+        if self._sensor_faults:
+            sensors = self._faulted_sensors(sensors, t_ns)
+        due = [s for s in tx if s.next_ns <= t_ns]
+        for state in due:
+            self._send_one(state, sensors, t_ns)
+        tx.sort(key=lambda s: (s.next_ns, s.codec.frame_id))
+        if self._bus_faults:
+            self._flood(t_ns)
+
+    def _send_one(self, state: _TxState, sensors: Sensors, t_ns: int) -> None:
+        codec = state.codec
+        cycle = state.cycle_ns
+        values = dict(zip(state.names, state.getter(sensors), strict=True))
+        counter = state.counter
+        corrupt = False
+        payload: bytes | None = None
+        drop = False
+        delay_ns = 0
+        step = 1
+        for f in state.faults:
+            kind = f.kind
+            if kind == "stop":
+                drop = True
+            elif kind == "drop":
+                drop = drop or self._rng.random() < f.probability
+            elif kind == "cycle_time":
+                cycle = int(f.cycle_ms * 1_000_000)
+            elif kind == "override_signal" and f.signal is not None:
+                values[f.signal] = f.value
+            elif kind == "bad_crc":
+                corrupt = True
+            elif kind == "freeze_counter":
+                step = 0
+            elif kind == "skip_counter":
+                step = f.step
+            elif kind == "freeze_payload" and state.last_payload:
+                payload = state.last_payload
+            elif kind == "delay":
+                delay_ns = int(f.delay_ms * 1_000_000)
+        state.next_ns += cycle
+        if state.next_ns <= t_ns:  # a cycle change or a stall: never send bursts to catch up
+            state.next_ns = t_ns + cycle
+        if payload is None:
+            payload = codec.encode(values, counter, corrupt_crc=corrupt)
+            modulo = codec.e2e.counter_modulo if codec.e2e is not None else 16
+            state.counter = (counter + step) % modulo
+            state.last_payload = payload
+        if drop:
+            self.counts[state.bus].dropped_by_fault += 1
+            return
+        if delay_ns:
+            self._delay(t_ns + delay_ns, state.bus, payload, codec, rx=False)
+            return
+        self._send_payload(state.bus, codec.frame_id, codec.is_extended, payload, t_ns)
+
+    def _send_payload(
+        self, bus: str, frame_id: int, extended: bool, payload: bytes, t_ns: int
+    ) -> None:
+        if self._bus_faults.get(bus) and any(f.kind == "silence" for f in self._bus_faults[bus]):
+            self.counts[bus].dropped_by_fault += 1
+            return
+        msg = can.Message(
+            arbitration_id=frame_id,
+            data=payload,
+            is_extended_id=extended,
+            is_fd=len(payload) > 8,
+            timestamp=t_ns / _NS,
+        )
+        try:
+            self.buses[bus].send(msg)
+        except can.CanError as exc:
+            # A real channel can refuse a frame (bus-off, full queue): count it, keep the bench up.
+            self.counts[bus].dropped_by_fault += 1
+            self.events.append(
+                SupervisionEvent(time_ns=t_ns, bus=bus, message=f"0x{frame_id:X}", valid=False,
+                                 reason=f"send failed: {exc}")
+            )
+            return
+        counts = self.counts[bus]
+        counts.sent += 1
+        if self.recorder is not None:
+            self.recorder.log(msg, bus, False, t_ns)
+            counts.logged += 1
+
+    def _delay(self, due_ns: int, bus: str, payload: bytes, source: object, *, rx: bool) -> None:
+        if isinstance(source, can.Message):
+            frame_id, extended = source.arbitration_id, source.is_extended_id
+        else:
+            assert isinstance(source, MessageCodec)
+            frame_id, extended = source.frame_id, source.is_extended
+        self._delay_seq += 1
+        heapq.heappush(
+            self._delayed, (due_ns, self._delay_seq, bus, payload, frame_id | (extended << 31), rx)
+        )
+
+    def _send_delayed(self, t_ns: int) -> None:
+        while self._delayed and self._delayed[0][0] <= t_ns:
+            _, _, bus, payload, key, rx = heapq.heappop(self._delayed)
+            frame_id, extended = key & 0x1FFFFFFF, bool(key >> 31)
+            if rx:
+                msg = can.Message(arbitration_id=frame_id, data=payload, is_extended_id=extended)
+                self._accept(bus, self.receivers[bus], self.counts[bus], msg, t_ns)
+            else:
+                self._send_payload(bus, frame_id, extended, payload, t_ns)
+
+    def _flood(self, t_ns: int) -> None:
+        for bus, faults in self._bus_faults.items():
+            for f in faults:
+                if f.kind != "flood" or f.rate_hz <= 0:
+                    continue
+                key = id(f)
+                period = int(_NS / f.rate_hz)
+                nxt = self._flood_next.setdefault(key, t_ns)
+                while nxt <= t_ns:
+                    self._send_payload(bus, f.frame_id, f.frame_id > 0x7FF, bytes(8), t_ns)
+                    nxt += period
+                self._flood_next[key] = nxt
+
+    # ---------------------------------------------------------------- faults
+    def _apply_fault_instant(self, t_ns: int) -> None:
+        """Re-evaluate which faults are active; called only at fault start/end instants."""
+        active = self._timeline.active(t_ns)
+        for state in self._tx:
+            state.faults = [
+                f for f in active
+                if isinstance(f, CanFault) and f.bus == state.bus and f.message == state.codec.name
+            ]
+        self._rx_faults = {}
+        for (bus, frame_id), rm in self._rx_maps.items():
+            fl = [
+                f for f in active
+                if isinstance(f, CanFault) and f.bus == bus and f.message == rm.codec.name
+            ]
+            if fl:
+                self._rx_faults[(bus, frame_id)] = fl
+        self._bus_faults = {}
+        for f in active:
+            if isinstance(f, CanFault) and f.message is None:
+                self._bus_faults.setdefault(f.bus, []).append(f)
+        previous = {f.quantity for f in self._sensor_faults if f.kind == "stuck"}
+        self._sensor_faults = [f for f in active if isinstance(f, SensorFault)]
+        now_stuck = {f.quantity for f in self._sensor_faults if f.kind == "stuck"}
+        for q in now_stuck - previous:
+            self._stuck_values[q] = getattr(self.plant.sensors(), q)
+        for q in previous - now_stuck:
+            self._stuck_values.pop(q, None)
+        self._apply_actuator_faults(active)
+        later = [i for i in self._timeline.instants if i > t_ns]
+        self._next_fault_instant = later[0] if later else 1 << 62
+
+    def _apply_actuator_faults(self, active: Iterable[Fault]) -> None:
+        pf = self.plant.faults
+        pf.clutch1_stuck = pf.clutch2_stuck = False
+        pf.clutch1_capacity_factor = pf.clutch2_capacity_factor = 1.0
+        pf.line_pressure_factor = 1.0
+        pf.clutch1_heat_w = pf.clutch2_heat_w = 0.0
+        rails: set[int] = set()
+        for f in active:
+            if not isinstance(f, ActuatorFault):
+                continue
+            if f.kind == "clutch_stuck":
+                setattr(pf, f"clutch{f.clutch}_stuck", True)
+            elif f.kind == "clutch_weak":
+                setattr(pf, f"clutch{f.clutch}_capacity_factor", f.factor)
+            elif f.kind == "line_pressure_loss":
+                pf.line_pressure_factor = f.factor
+            elif f.kind == "clutch_overheat":
+                setattr(pf, f"clutch{f.clutch}_heat_w", f.heat_w)
+            elif f.kind == "sync_fail":
+                rails.add(f.rail)
+        pf.sync_fail_rails = frozenset(rails)
+
+    def _faulted_sensors(self, sensors: Sensors, t_ns: int) -> Sensors:
+        faulted = Sensors(**{k: getattr(sensors, k) for k in Sensors.__dataclass_fields__})
+        for f in self._sensor_faults:
+            q = f.quantity
+            if f.kind == "stuck":
+                setattr(faulted, q, self._stuck_values.get(q, getattr(sensors, q)))
+            elif f.kind == "offset":
+                setattr(faulted, q, getattr(faulted, q) + f.offset)
+            elif f.kind == "noise":
+                setattr(faulted, q, getattr(faulted, q) + self._rng.gauss(0.0, f.sigma))
+            elif f.kind == "dropout":
+                setattr(faulted, q, math.nan)
+        return faulted
