@@ -69,14 +69,16 @@ def test_counters_and_crcs_of_sent_frames_check_out(bench: Bench) -> None:
 
 
 def test_rx_commands_actuate_the_plant(bench: Bench) -> None:
-    tcu = FakeTcu(bench, commands(clutch1=6.0, rails=(-8.0, 0.0, 0.0, 0.0)))
+    # clutch 2 closed (its shaft turns with the engine), 1st selected on the free odd shaft
+    tcu = FakeTcu(bench, commands(clutch2=6.0, rails=(-8.0, 0.0, 0.0, 0.0)))
     bench.add_node(tcu)
     bench.run(400 * MS)
     tcu.close()
-    assert bench.inputs.clutch1_pressure_cmd_bar == pytest.approx(6.0, abs=0.01)
+    assert bench.inputs.clutch2_pressure_cmd_bar == pytest.approx(6.0, abs=0.01)
     assert bench.inputs.rail1_target_mm == pytest.approx(-8.0, abs=0.01)
     sensors = bench.sensors
-    assert sensors.clutch1_pressure_bar == pytest.approx(6.0, abs=0.1)
+    assert sensors.clutch2_pressure_bar == pytest.approx(6.0, abs=0.1)
+    assert sensors.shaft2_speed_rpm == pytest.approx(sensors.engine_speed_rpm, abs=1.0)
     assert sensors.rail1_position_mm == pytest.approx(-8.0, abs=0.2)
     assert bench.plant.truth.shaft1_gear == 1
     assert bench.observed["tcu_state"] == 1
@@ -84,14 +86,14 @@ def test_rx_commands_actuate_the_plant(bench: Bench) -> None:
 
 
 def test_a_stopped_command_message_brings_the_safe_state_and_returns(bench: Bench) -> None:
-    tcu = FakeTcu(bench, commands(clutch1=6.0, clutch2=4.0, rails=(-8.0, 0, 0, 0)))
+    tcu = FakeTcu(bench, commands(clutch1=6.0, clutch2=4.0, rails=(0, 0, -8.0, 0)))
     bench.add_node(tcu)
     bench.run(300 * MS)
     assert bench.sensors.clutch1_pressure_bar > 5.5
     stop_at = bench.now_ns
     tcu.messages["TCU_CLUTCH_CMD"].stopped = True
     tcu.messages["TCU_RAIL_CMD"].stopped = True
-    rail_before = bench.sensors.rail1_position_mm
+    rail_before = bench.sensors.rail3_position_mm
     bench.run(300 * MS)
     invalid = [e for e in bench.events if not e.valid]
     names = {e.message for e in invalid}
@@ -102,7 +104,7 @@ def test_a_stopped_command_message_brings_the_safe_state_and_returns(bench: Benc
     assert bench.inputs.clutch1_pressure_cmd_bar == 0.0
     assert bench.inputs.clutch2_pressure_cmd_bar == 0.0
     assert bench.sensors.clutch1_pressure_bar < 0.2  # decayed: the clutch is open
-    assert bench.sensors.rail1_position_mm == pytest.approx(rail_before, abs=0.05)  # held
+    assert bench.sensors.rail3_position_mm == pytest.approx(rail_before, abs=0.05)  # held
     resume_at = bench.now_ns
     tcu.messages["TCU_CLUTCH_CMD"].stopped = False
     tcu.messages["TCU_RAIL_CMD"].stopped = False
@@ -146,12 +148,12 @@ def test_log_reread_with_python_can_equals_what_went_over_the_bus(tmp_path: Path
         (t, b, i, d) for (t, b, i, d) in tcu.received
     )  # what the bench sent, as the TCU saw it
     log_tx = sorted(
-        (round((m.timestamp - 1_700_000_000.0) * 1e9 / MS) * MS, channel_names[m.channel - 1],
+        (round((m.timestamp - 1_700_000_000.0) * 1e9 / MS) * MS, channel_names[m.channel],
          m.arbitration_id, bytes(m.data))
         for m in logged if not m.is_rx
     )
     assert log_tx == bench_tx
-    log_rx = sorted((channel_names[m.channel - 1], m.arbitration_id, bytes(m.data))
+    log_rx = sorted((channel_names[m.channel], m.arbitration_id, bytes(m.data))
                     for m in logged if m.is_rx)
     tcu_tx = sorted((b, i, d) for (_, b, i, d) in tcu.sent)
     # the last frames the TCU sent after the bench's final receive are not yet received
