@@ -1,0 +1,145 @@
+"""Bus specs (``NAME=INTERFACE:CHANNEL[,key=value]...``) and opening python-can buses.
+
+The CLI's ``--bus`` option and the station configuration name buses this way, for example
+``vehicle=virtual:veh``, ``plant=socketcan:vcan1``, ``vehicle=pcan:PCAN_USBBUS1,bitrate=500000``
+or ``vehicle=udp_multicast:239.74.163.2,port=43114``.  Buses are opened with python-can's
+configuration files and environment variables ignored, so a run depends only on what it was
+given (a ``~/.canrc`` never changes a bench's bitrate behind its back).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import can
+import can.interfaces
+
+from hil.errors import BusSpecError
+
+__all__ = ["BusSpec", "default_bus_specs", "format_bus_spec", "open_bus", "parse_bus_spec"]
+
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_\-]*\Z")
+_KEY = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+OptionValue = int | float | bool | str
+
+
+@dataclass(frozen=True)
+class BusSpec:
+    """One named bus: a python-can interface, its channel and extra bus arguments."""
+
+    name: str
+    interface: str
+    channel: str
+    options: tuple[tuple[str, object], ...] = ()
+
+    def __str__(self) -> str:
+        return format_bus_spec(self)
+
+    def kwargs(self) -> dict[str, object]:
+        """The options as python-can keyword arguments."""
+        return dict(self.options)
+
+
+def format_bus_spec(spec: BusSpec) -> str:
+    """The text form ``NAME=INTERFACE:CHANNEL[,key=value]`` that :func:`parse_bus_spec` reads."""
+    text = f"{spec.name}={spec.interface}:{spec.channel}"
+    for key, value in spec.options:
+        text += f",{key}={str(value).lower() if isinstance(value, bool) else value}"
+    return text
+
+
+def _parse_value(text: str) -> OptionValue:
+    lowered = text.lower()
+    if lowered in ("true", "false"):
+        return lowered == "true"
+    parsers: tuple[Callable[[str], int | float], ...] = (lambda t: int(t, 0), int, float)
+    for parse in parsers:
+        try:
+            return parse(text)
+        except ValueError:
+            pass
+    return text
+
+
+def parse_bus_spec(text: str) -> BusSpec:
+    """Parse ``NAME=INTERFACE:CHANNEL[,key=value]...``; values become int, float, bool or str.
+
+    :class:`BusSpecError` (one line naming the spec and the problem) when it is malformed or
+    names an interface python-can does not know.
+    """
+
+    def fail(problem: str) -> BusSpecError:
+        return BusSpecError(f"bus spec {text!r}: {problem}")
+
+    example = "e.g. vehicle=virtual:veh or plant=socketcan:vcan0,bitrate=1000000"
+    name, sep, rest = text.strip().partition("=")
+    if not sep or ":" in name or "," in name:
+        raise fail(f"must start with a bus name, NAME=INTERFACE:CHANNEL ({example})")
+    name = name.strip()
+    if not _NAME.match(name):
+        raise fail(f"bus name {name!r} must be a word (letters, digits, '_', '-')")
+    head, *option_texts = rest.split(",")
+    interface, sep, channel = head.partition(":")
+    interface, channel = interface.strip(), channel.strip()
+    if not sep or not interface:
+        raise fail(f"expected INTERFACE:CHANNEL after '{name}=' ({example})")
+    if not channel:
+        raise fail(f"no channel after '{interface}:'")
+    if interface not in can.interfaces.VALID_INTERFACES:
+        raise fail(f"unknown interface {interface!r} ({_known_interfaces()})")
+    options: list[tuple[str, object]] = []
+    for item in option_texts:
+        key, sep, value = item.partition("=")
+        key, value = key.strip(), value.strip()
+        if not sep or not key or not value:
+            raise fail(f"option {item.strip()!r} must be key=value")
+        if not _KEY.match(key):
+            raise fail(f"option name {key!r} is not a python-can argument name")
+        if key in ("interface", "channel", "bustype"):
+            raise fail(f"option {key!r} is given by INTERFACE:CHANNEL, not as an option")
+        if any(k == key for k, _ in options):
+            raise fail(f"option {key!r} given twice")
+        options.append((key, _parse_value(value)))
+    return BusSpec(name=name, interface=interface, channel=channel, options=tuple(options))
+
+
+def _known_interfaces() -> str:
+    return "known: " + ", ".join(sorted(can.interfaces.VALID_INTERFACES))
+
+
+def open_bus(spec: BusSpec, *, bitrate: int | None = None) -> can.BusABC:
+    """Open ``spec`` as a python-can bus; ``bitrate`` (the DBC's) unless the spec sets one.
+
+    A virtual bus never receives its own frames.  Any failure (unknown interface, missing
+    driver, channel that does not exist, bad argument) raises :class:`BusSpecError`
+    ``"bus 'NAME' (INTERFACE:CHANNEL): <reason>"``.
+    """
+    where = f"bus {spec.name!r} ({spec.interface}:{spec.channel})"
+    if spec.interface not in can.interfaces.VALID_INTERFACES:
+        raise BusSpecError(f"{where}: unknown interface ({_known_interfaces()})")
+    kwargs: dict[str, Any] = spec.kwargs()
+    if bitrate is not None:
+        kwargs.setdefault("bitrate", bitrate)
+    if spec.interface == "virtual":
+        kwargs["receive_own_messages"] = False
+    try:
+        return can.Bus(channel=spec.channel, interface=spec.interface, ignore_config=True, **kwargs)
+    except Exception as exc:  # drivers raise anything from OSError to ImportError or TypeError
+        raise BusSpecError(f"{where}: {_one_line(exc)}") from None
+
+
+def _one_line(exc: BaseException) -> str:
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    return " ".join(lines) if lines else type(exc).__name__
+
+
+def default_bus_specs(run_tag: str) -> dict[str, BusSpec]:
+    """The default ``vehicle`` and ``plant`` buses: virtual channels unique to ``run_tag``, so
+    benches running side by side in one process never hear each other."""
+    return {
+        name: BusSpec(name=name, interface="virtual", channel=f"dct-hil-{run_tag}-{name}")
+        for name in ("vehicle", "plant")
+    }

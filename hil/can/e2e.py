@@ -1,0 +1,187 @@
+"""End-to-end protection of CAN payloads: CRC and alive counter, by named profile.
+
+A protected message carries an 8-bit CRC signal and an alive-counter signal (found by the name
+patterns of :class:`E2EConfig`) and a data ID (a DBC message attribute).  The default profile,
+``crc8_sae_j1850``, is the AUTOSAR profile 1/2 style used by the default DBCs:
+
+* CRC-8 SAE J1850 (poly 0x1D, init 0xFF, final XOR 0xFF: AUTOSAR ``Crc_CalculateCRC8``) over
+  ``[data_id & 0xFF, data_id >> 8]`` followed by every payload byte except the CRC byte;
+* a 4-bit alive counter counting 0..14 and wrapping (15 is reserved).
+
+Profiles live in a small registry (:func:`register_profile`, :func:`get_profile`) so another
+scheme (for example a VW-style CRC-8 poly 0x2F with per-counter magic bytes) can be added later
+without touching the codec or the supervision: both only call ``compute`` and ``check``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+__all__ = [
+    "DEFAULT_PROFILE",
+    "Crc8SaeJ1850Profile",
+    "CrcFunction",
+    "E2EConfig",
+    "E2EMessageSpec",
+    "E2EProfile",
+    "crc8_sae_j1850",
+    "get_profile",
+    "known_profiles",
+    "make_crc8_table",
+    "register_profile",
+]
+
+Bytes = bytes | bytearray | memoryview
+#: A CRC bound to one message: (payload, counter) -> CRC byte.
+CrcFunction = Callable[[Bytes, int], int]
+
+
+def make_crc8_table(poly: int) -> tuple[int, ...]:
+    """The 256-entry lookup table of a non-reflected CRC-8 with generator ``poly``."""
+    table = []
+    for byte in range(256):
+        crc = byte
+        for _ in range(8):
+            crc = ((crc << 1) ^ poly) & 0xFF if crc & 0x80 else (crc << 1) & 0xFF
+        table.append(crc)
+    return tuple(table)
+
+
+_J1850_TABLE = make_crc8_table(0x1D)
+
+
+def crc8_sae_j1850(data: Bytes, init: int = 0xFF) -> int:
+    """CRC-8 SAE J1850 of ``data`` (AUTOSAR ``Crc_CalculateCRC8``): check value 0x4B."""
+    table = _J1850_TABLE
+    crc = init & 0xFF
+    for byte in data:
+        crc = table[crc ^ byte]
+    return crc ^ 0xFF
+
+
+@dataclass(frozen=True)
+class E2EConfig:
+    """How to find protected messages in a DBC: the signal map's ``e2e:`` section.
+
+    ``crc_signal`` and ``counter_signal`` are :meth:`str.format` patterns with a ``{message}``
+    field; a message is protected when it has both signals.  Its data ID is the value of the
+    DBC message attribute named ``data_id_attribute``.
+    """
+
+    profile: str = "crc8_sae_j1850"
+    crc_signal: str = "{message}_CRC"
+    counter_signal: str = "{message}_Counter"
+    data_id_attribute: str = "DataID"
+
+
+@dataclass(frozen=True)
+class E2EMessageSpec:
+    """The protection of one message, resolved from the DBC by :class:`~hil.can.codec.BusDatabase`.
+
+    ``counter_modulo`` is the number of counter values in use (15: the counter runs 0..14).
+    ``crc_byte`` is the payload byte holding the CRC; ``profile`` names the registry entry.
+    """
+
+    crc_signal: str
+    counter_signal: str
+    data_id: int
+    counter_modulo: int
+    crc_byte: int = 0
+    profile: str = "crc8_sae_j1850"
+
+
+class E2EProfile(Protocol):
+    """What a protection scheme provides; registered under :attr:`name`."""
+
+    name: str
+    #: Number of alive-counter values in use (the counter wraps from modulo-1 to 0).
+    counter_modulo: int
+    #: Minimum width of the counter signal in bits.
+    counter_bits: int
+
+    def compute(self, spec: E2EMessageSpec, data: Bytes, counter: int) -> int:
+        """The CRC byte for payload ``data`` (whose CRC byte is ignored) sent with ``counter``."""
+        ...
+
+    def check(self, spec: E2EMessageSpec, data: Bytes, counter: int) -> bool:
+        """Whether the CRC byte of ``data`` is right for its payload and ``counter``."""
+        ...
+
+    def bind(self, spec: E2EMessageSpec) -> CrcFunction:
+        """``compute`` for one message, with whatever can be precomputed done once (the codec
+        calls it per frame)."""
+        ...
+
+
+class Crc8SaeJ1850Profile:
+    """AUTOSAR-style profile: CRC-8 SAE J1850 over the 16-bit data ID (low byte first) and the
+    payload without its CRC byte; 4-bit alive counter 0..14."""
+
+    name = "crc8_sae_j1850"
+    counter_modulo = 15
+    counter_bits = 4
+
+    def compute(self, spec: E2EMessageSpec, data: Bytes, counter: int) -> int:
+        return self.bind(spec)(data, counter)
+
+    def check(self, spec: E2EMessageSpec, data: Bytes, counter: int) -> bool:
+        return (
+            len(data) > spec.crc_byte and self.compute(spec, data, counter) == data[spec.crc_byte]
+        )
+
+    def bind(self, spec: E2EMessageSpec) -> CrcFunction:
+        # The counter is inside the payload bytes already, so it needs no separate treatment.
+        table = _J1850_TABLE
+        data_id = spec.data_id
+        start = table[table[0xFF ^ (data_id & 0xFF)] ^ ((data_id >> 8) & 0xFF)]
+        skip = spec.crc_byte
+
+        if skip == 0:
+
+            def crc_first_byte(data: Bytes, counter: int) -> int:
+                crc = start
+                for byte in data[1:]:
+                    crc = table[crc ^ byte]
+                return crc ^ 0xFF
+
+            return crc_first_byte
+
+        def crc_any_byte(data: Bytes, counter: int) -> int:
+            crc = start
+            for byte in data[:skip]:
+                crc = table[crc ^ byte]
+            for byte in data[skip + 1 :]:
+                crc = table[crc ^ byte]
+            return crc ^ 0xFF
+
+        return crc_any_byte
+
+
+_PROFILES: dict[str, E2EProfile] = {}
+
+DEFAULT_PROFILE: E2EProfile = Crc8SaeJ1850Profile()
+
+
+def register_profile(profile: E2EProfile) -> None:
+    """Make ``profile`` available under ``profile.name`` (replacing one of the same name)."""
+    _PROFILES[profile.name] = profile
+
+
+def known_profiles() -> tuple[str, ...]:
+    """Names of the registered profiles, sorted."""
+    return tuple(sorted(_PROFILES))
+
+
+def get_profile(name: str) -> E2EProfile:
+    """The registered profile ``name``; ``KeyError`` with the known names if there is none."""
+    try:
+        return _PROFILES[name]
+    except KeyError:
+        raise KeyError(
+            f"E2E profile {name!r} is not known (known: {', '.join(known_profiles())})"
+        ) from None
+
+
+register_profile(DEFAULT_PROFILE)

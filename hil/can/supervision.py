@@ -1,0 +1,323 @@
+"""Receive-side supervision: which frames to believe, and when a message is valid.
+
+A real ECU acts only on messages it trusts.  :class:`MessageSupervisor` applies, per received
+message, the checks a production CAN stack does (DLC, CRC, alive counter, timeout) and keeps a
+validity flag the bench uses to apply the hardware's safe reaction; :class:`BusReceiver` puts the
+supervisors of one bus together, rejects what is not a wanted data frame at all, decodes what it
+accepts and counts every frame by outcome.  Pure logic: the caller passes frames and the time.
+
+Rules (``RxReason`` values in brackets):
+
+* a message is invalid until its first good frame;
+* a frame whose payload length differs from the DBC's [``bad_dlc``], whose CRC is wrong
+  [``bad_crc``], whose counter is the reserved value [``counter_invalid``], repeats the last
+  counter [``counter_repeat``] or jumps by more than 2 [``counter_jump``] is rejected and makes
+  the message invalid at once; counter delta 1 is normal and delta 2 is accepted (one lost frame,
+  counted in ``lost_frames``).  After a jump the receiver resynchronises on the new counter;
+* no good frame for more than ``timeout_factor`` x cycle time makes the message invalid
+  [``timeout``]; the next frame may then carry any counter;
+* after an invalid period a message is valid again only after ``recovery_frames`` (default 2)
+  consecutive good frames;
+* a message without E2E is checked for DLC and timeout only; a message without a cycle time
+  never times out.
+
+Each change of validity is recorded as a :class:`SupervisionEvent` with its time.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from enum import Enum
+
+import can
+
+from hil.can.codec import BusDatabase, MessageCodec
+from hil.errors import DbcError
+
+__all__ = ["BusReceiver", "MessageSupervisor", "RxReason", "SupervisionEvent"]
+
+
+class RxReason(str, Enum):
+    """Why a frame was accepted or rejected (and, for events, why validity changed)."""
+
+    OK = "ok"
+    UNKNOWN_ID = "unknown_id"
+    """Not one of the bus's receive messages."""
+    BAD_DLC = "bad_dlc"
+    BAD_CRC = "bad_crc"
+    COUNTER_REPEAT = "counter_repeat"
+    COUNTER_JUMP = "counter_jump"
+    COUNTER_INVALID = "counter_invalid"
+    """The counter holds a reserved value (15 for a 0..14 counter)."""
+    REMOTE_FRAME = "remote_frame"
+    ERROR_FRAME = "error_frame"
+    WRONG_ID_TYPE = "wrong_id_type"
+    """An 11-bit id where the DBC has a 29-bit one, or the other way round."""
+    FD_MISMATCH = "fd_mismatch"
+    """A CAN FD frame for a classic message, or the other way round."""
+    UNDECODABLE = "undecodable"
+    """Passed the checks but cannot be decoded (a multiplexer value the DBC does not define)."""
+    TIMEOUT = "timeout"
+    """Event reason only: no good frame within timeout_factor x cycle time."""
+
+
+@dataclass(frozen=True)
+class SupervisionEvent:
+    """A change of a message's validity, at bench time ``time_ns``."""
+
+    time_ns: int
+    bus: str
+    message: str
+    valid: bool
+    reason: str
+
+
+EventSink = Callable[[SupervisionEvent], None]
+
+
+class MessageSupervisor:
+    """Validity of one received message (rules in the module docstring).
+
+    ``valid`` is False until the first good frame.  Events go to ``events`` (this message's
+    history) and to ``sink`` when given.
+    """
+
+    def __init__(
+        self,
+        codec: MessageCodec,
+        bus_name: str = "",
+        *,
+        recovery_frames: int = 2,
+        sink: EventSink | None = None,
+    ) -> None:
+        if recovery_frames < 1:
+            raise ValueError("recovery_frames must be at least 1")
+        self.codec = codec
+        self.bus_name = bus_name
+        self.recovery_frames = recovery_frames
+        self.valid = False
+        cycle = codec.cycle_time_ms
+        self.timeout_ns: int | None = (
+            codec.timeout_factor * int(cycle) * 1_000_000 if cycle else None
+        )
+        self.last_good_ns: int | None = None
+        self.accepted = 0
+        self.lost_frames = 0
+        self.rejected: dict[str, int] = {}
+        self.events: list[SupervisionEvent] = []
+        self._sink = sink
+        self._e2e = codec.e2e
+        self._modulo = codec.e2e.counter_modulo if codec.e2e is not None else 0
+        self._length = codec.length
+        self._last_counter: int | None = None
+        self._good_run = 0
+        self._ever_valid = False
+        self._timed_out = False
+
+    def __repr__(self) -> str:
+        return f"MessageSupervisor({self.codec.name!r}, valid={self.valid})"
+
+    # ------------------------------------------------------------------ frames
+    def on_frame(self, now_ns: int, data: bytes | bytearray) -> RxReason:
+        """Check one data frame of this message received at ``now_ns``; the verdict."""
+        if self.timeout_ns is not None and self.last_good_ns is not None and not self._timed_out:
+            self._check_timeout(now_ns)
+        if len(data) != self._length:
+            return self.reject(now_ns, RxReason.BAD_DLC)
+        e2e = self._e2e
+        if e2e is not None:
+            crc_ok, counter = self.codec.check_e2e(data)
+            if not crc_ok or counter is None:
+                return self.reject(now_ns, RxReason.BAD_CRC)
+            modulo = self._modulo
+            if counter >= modulo:
+                return self.reject(now_ns, RxReason.COUNTER_INVALID)
+            last = self._last_counter
+            if last is not None:
+                delta = (counter - last) % modulo
+                if delta == 0:
+                    return self.reject(now_ns, RxReason.COUNTER_REPEAT)
+                if delta > 2:
+                    self._last_counter = counter  # resynchronise on the sender's counter
+                    return self.reject(now_ns, RxReason.COUNTER_JUMP)
+                if delta == 2:
+                    self.lost_frames += 1
+            self._last_counter = counter
+        self.accepted += 1
+        self.last_good_ns = now_ns
+        self._timed_out = False
+        if not self.valid:
+            self._good_run += 1
+            if self._good_run >= (self.recovery_frames if self._ever_valid else 1):
+                self.valid = True
+                self._ever_valid = True
+                self._emit(now_ns, True, RxReason.OK)
+        return RxReason.OK
+
+    def reject(self, now_ns: int, reason: RxReason) -> RxReason:
+        """Count a bad frame of this message and make the message invalid; returns ``reason``."""
+        self.rejected[reason.value] = self.rejected.get(reason.value, 0) + 1
+        self._good_run = 0
+        if self.valid:
+            self.valid = False
+            self._emit(now_ns, False, reason)
+        return reason
+
+    def count_only(self, reason: RxReason) -> RxReason:
+        """Count a frame with this message's id that is not one of its data frames (a remote
+        frame, the wrong id type) without touching validity."""
+        self.rejected[reason.value] = self.rejected.get(reason.value, 0) + 1
+        return reason
+
+    # ------------------------------------------------------------------ time
+    def poll(self, now_ns: int) -> SupervisionEvent | None:
+        """Apply the timeout at ``now_ns``; the event if validity changed."""
+        if self.timeout_ns is None or self.last_good_ns is None or self._timed_out:
+            return None
+        return self._check_timeout(now_ns)
+
+    def _check_timeout(self, now_ns: int) -> SupervisionEvent | None:
+        assert self.timeout_ns is not None and self.last_good_ns is not None
+        if now_ns - self.last_good_ns <= self.timeout_ns:
+            return None
+        self._timed_out = True
+        self._last_counter = None
+        self._good_run = 0
+        if not self.valid:
+            return None
+        self.valid = False
+        return self._emit(now_ns, False, RxReason.TIMEOUT)
+
+    def _emit(self, now_ns: int, valid: bool, reason: RxReason) -> SupervisionEvent:
+        event = SupervisionEvent(now_ns, self.bus_name, self.codec.name, valid, reason.value)
+        self.events.append(event)
+        if self._sink is not None:
+            self._sink(event)
+        return event
+
+    def counts(self) -> dict[str, object]:
+        return {
+            "accepted": self.accepted,
+            "rejected": dict(sorted(self.rejected.items())),
+            "lost_frames": self.lost_frames,
+        }
+
+
+class BusReceiver:
+    """Everything one bus receives: filter, supervise, decode, count.
+
+    Every frame given to :meth:`accept` is counted once, as accepted or as rejected with a
+    :class:`RxReason`, in total and per message (``counts``).  Accepted means the frame passed
+    its checks; whether its message is *valid* (see the recovery rule) is :meth:`is_valid`.
+    Validity events are kept in ``events`` and handed out once by :meth:`poll` /
+    :meth:`pending_events`.
+    """
+
+    def __init__(
+        self,
+        bus_name: str,
+        db: BusDatabase,
+        rx_ids: Iterable[int],
+        *,
+        recovery_frames: int = 2,
+    ) -> None:
+        self.bus_name = bus_name
+        self.db = db
+        self.events: list[SupervisionEvent] = []
+        self._pending: list[SupervisionEvent] = []
+        self._supervisors: dict[int, MessageSupervisor] = {}
+        for frame_id in rx_ids:
+            codec = db.codecs.get(frame_id)
+            if codec is None:
+                raise DbcError(f"{db.path}: no message with frame id 0x{frame_id:X} to receive")
+            self._supervisors[frame_id] = MessageSupervisor(
+                codec, bus_name, recovery_frames=recovery_frames, sink=self._emit
+            )
+        self.received = 0
+        self.accepted = 0
+        self.rejected: dict[str, int] = {}
+
+    def __repr__(self) -> str:
+        return f"BusReceiver({self.bus_name!r}, {len(self._supervisors)} messages)"
+
+    def _emit(self, event: SupervisionEvent) -> None:
+        self.events.append(event)
+        self._pending.append(event)
+
+    def _reject(self, reason: RxReason) -> None:
+        self.rejected[reason.value] = self.rejected.get(reason.value, 0) + 1
+
+    def accept(self, msg: can.Message, now_ns: int) -> tuple[MessageCodec, dict[str, float]] | None:
+        """Check ``msg`` received at ``now_ns``: its codec and decoded values, None if rejected."""
+        self.received += 1
+        if msg.is_error_frame:
+            self._reject(RxReason.ERROR_FRAME)
+            return None
+        sup = self._supervisors.get(msg.arbitration_id)
+        if sup is None:
+            self._reject(RxReason.UNKNOWN_ID)
+            return None
+        codec = sup.codec
+        if msg.is_extended_id != codec.is_extended:
+            self._reject(sup.count_only(RxReason.WRONG_ID_TYPE))
+            return None
+        if msg.is_remote_frame:
+            self._reject(sup.count_only(RxReason.REMOTE_FRAME))
+            return None
+        if msg.is_fd != codec.is_fd:
+            self._reject(sup.reject(now_ns, RxReason.FD_MISMATCH))
+            return None
+        data = msg.data
+        values = None
+        if codec.uses_cantools and len(data) == codec.length:
+            # Only the cantools path (multiplexed messages) can fail on a full-length payload.
+            try:
+                values = codec.decode(data)
+            except ValueError:
+                self._reject(sup.reject(now_ns, RxReason.UNDECODABLE))
+                return None
+        reason = sup.on_frame(now_ns, data)
+        if reason is not RxReason.OK:
+            self._reject(reason)
+            return None
+        self.accepted += 1
+        return codec, values if values is not None else codec.decode(data)
+
+    def poll(self, now_ns: int) -> list[SupervisionEvent]:
+        """Apply timeouts at ``now_ns``; every event not yet handed out, oldest first."""
+        for sup in self._supervisors.values():
+            if sup.last_good_ns is not None:
+                sup.poll(now_ns)
+        return self.pending_events()
+
+    def pending_events(self) -> list[SupervisionEvent]:
+        """Events since the last :meth:`poll` / :meth:`pending_events` (each given out once)."""
+        if not self._pending:
+            return []
+        out, self._pending = self._pending, []
+        return out
+
+    def is_valid(self, frame_id: int) -> bool:
+        sup = self._supervisors.get(frame_id)
+        return sup is not None and sup.valid
+
+    def supervisor(self, frame_id: int) -> MessageSupervisor:
+        return self._supervisors[frame_id]
+
+    @property
+    def supervisors(self) -> dict[int, MessageSupervisor]:
+        return dict(self._supervisors)
+
+    @property
+    def counts(self) -> dict[str, object]:
+        """``{"received", "accepted", "rejected": {reason: n}, "lost_frames",
+        "messages": {name: {"accepted", "rejected", "lost_frames"}}}``;
+        received == accepted + sum(rejected)."""
+        return {
+            "received": self.received,
+            "accepted": self.accepted,
+            "rejected": dict(sorted(self.rejected.items())),
+            "lost_frames": sum(s.lost_frames for s in self._supervisors.values()),
+            "messages": {s.codec.name: s.counts() for s in self._supervisors.values()},
+        }

@@ -1,0 +1,190 @@
+"""Bench time: one injected clock object, virtual or real, and timing statistics.
+
+Logic never reads the wall clock; it asks its :class:`Clock`.  Time is an integer number of
+nanoseconds since the start of the run, so virtual runs are exact and deterministic and floats
+appear only at the edges (logs, reports).  As in simpy, the real-time clock differs from the
+virtual one only in how it waits: :class:`VirtualClock` jumps to a deadline, while
+:class:`RealTimeClock` sleeps until shortly before it and spins the rest of the way, because
+``time.sleep`` on a desktop OS overshoots by 0.1-1 ms (and now and then by far more).
+"""
+
+from __future__ import annotations
+
+import time
+from array import array
+from collections.abc import Callable, Iterable
+from typing import Protocol
+
+__all__ = ["Clock", "RealTimeClock", "TimingStats", "VirtualClock"]
+
+
+class Clock(Protocol):
+    """What the bench and the TCU need from time."""
+
+    is_virtual: bool
+
+    def now_ns(self) -> int:
+        """Nanoseconds since the start of the run."""
+        ...
+
+    def wait_until(self, deadline_ns: int) -> int:
+        """Return once ``now_ns() >= deadline_ns``; how late that was, in ns (>= 0)."""
+        ...
+
+
+class VirtualClock:
+    """Integer virtual time that moves only when told: deterministic and as fast as the CPU."""
+
+    is_virtual = True
+
+    def __init__(self, start_ns: int = 0) -> None:
+        self._now = int(start_ns)
+
+    def __repr__(self) -> str:
+        return f"VirtualClock(now_ns={self._now})"
+
+    def now_ns(self) -> int:
+        return self._now
+
+    def wait_until(self, deadline_ns: int) -> int:
+        """Jump forward to ``deadline_ns`` (never backwards); always on time (0)."""
+        if deadline_ns > self._now:
+            self._now = deadline_ns
+        return 0
+
+    def advance(self, delta_ns: int) -> int:
+        """Move time forward by ``delta_ns``; the new time."""
+        if delta_ns < 0:
+            raise ValueError("a virtual clock never runs backwards")
+        self._now += delta_ns
+        return self._now
+
+
+class RealTimeClock:
+    """Monotonic time (``time.perf_counter_ns``) with t = 0 at construction.
+
+    :meth:`wait_until` sleeps until ``spin_margin_ns`` before the deadline and busy-waits the
+    rest, so it never sleeps past a deadline as long as the OS wakes it up within the margin.
+    The spin costs CPU: with a 1 ms step and the default 1.5 ms margin the waiting thread spins
+    all the time (it yields the GIL while spinning).  ``clock_ns`` and ``sleep`` are injectable
+    for tests.
+    """
+
+    is_virtual = False
+
+    def __init__(
+        self,
+        *,
+        spin_margin_ns: int = 1_500_000,
+        clock_ns: Callable[[], int] = time.perf_counter_ns,
+        sleep: Callable[[float], object] = time.sleep,
+    ) -> None:
+        if spin_margin_ns < 0:
+            raise ValueError("spin_margin_ns must be >= 0")
+        self.spin_margin_ns = spin_margin_ns
+        self._clock_ns = clock_ns
+        self._sleep = sleep
+        self._t0 = clock_ns()
+
+    def __repr__(self) -> str:
+        return f"RealTimeClock(spin_margin_ns={self.spin_margin_ns})"
+
+    def now_ns(self) -> int:
+        return self._clock_ns() - self._t0
+
+    def wait_until(self, deadline_ns: int) -> int:
+        clock_ns, t0 = self._clock_ns, self._t0
+        now = clock_ns() - t0
+        remaining = deadline_ns - now
+        if remaining > self.spin_margin_ns:
+            self._sleep((remaining - self.spin_margin_ns) / 1e9)
+            now = clock_ns() - t0
+        sleep = self._sleep
+        while now < deadline_ns:
+            sleep(0)  # yields the GIL; returns at once
+            now = clock_ns() - t0
+        return now - deadline_ns
+
+
+class TimingStats:
+    """Lateness of periodic steps in bounded memory: a 1 µs histogram up to 100 ms.
+
+    Percentiles are nearest-rank over the histogram, reported as the lower edge of their bin
+    (so exact to 1 µs); a sample beyond the histogram counts in an overflow bin (a percentile
+    falling there reports the maximum).  The maximum is exact.  ``overruns`` counts samples
+    later than a whole step.
+    """
+
+    def __init__(
+        self,
+        step_ns: int,
+        *,
+        resolution_ns: int = 1_000,
+        range_ns: int = 100_000_000,
+        within_ns: int = 100_000,
+    ) -> None:
+        if step_ns <= 0 or resolution_ns <= 0 or range_ns < resolution_ns:
+            raise ValueError("step_ns, resolution_ns and range_ns must be positive")
+        self.step_ns = step_ns
+        self.resolution_ns = resolution_ns
+        self.within_ns = within_ns
+        self._bins = array("Q", bytes(8 * (range_ns // resolution_ns)))
+        self._nbins = len(self._bins)
+        self.samples = 0
+        self.overruns = 0
+        self.within = 0
+        self.overflow = 0
+        self.max_ns = 0
+
+    def __repr__(self) -> str:
+        return f"TimingStats(samples={self.samples}, max_ns={self.max_ns})"
+
+    def record(self, lateness_ns: int) -> None:
+        """Add one step's lateness (negative values count as 0)."""
+        if lateness_ns < 0:
+            lateness_ns = 0
+        self.samples += 1
+        if lateness_ns > self.max_ns:
+            self.max_ns = lateness_ns
+        if lateness_ns > self.step_ns:
+            self.overruns += 1
+        if lateness_ns <= self.within_ns:
+            self.within += 1
+        index = lateness_ns // self.resolution_ns
+        if index < self._nbins:
+            self._bins[index] += 1
+        else:
+            self.overflow += 1
+
+    def extend(self, lateness_ns: Iterable[int]) -> None:
+        for value in lateness_ns:
+            self.record(value)
+
+    def percentile_ns(self, q: float) -> int | None:
+        """Nearest-rank ``q`` quantile (0 < q <= 1) in ns, at histogram resolution."""
+        if not 0 < q <= 1:
+            raise ValueError("q must be in (0, 1]")
+        if self.samples == 0:
+            return None
+        # nearest rank = ceil(q * n), computed in integers so 0.99 * 100 is 99, not 100
+        rank = max(1, -(-round(q * self.samples * 1_000_000) // 1_000_000))
+        seen = 0
+        for index, count in enumerate(self._bins):
+            if count:
+                seen += count
+                if seen >= rank:
+                    return index * self.resolution_ns
+        return self.max_ns
+
+    def as_dict(self) -> dict[str, float | int | None]:
+        """``lateness_p50_us``, ``lateness_p99_us``, ``lateness_max_us``, ``overruns``,
+        ``within_100us_share``, ``samples`` (percentiles None before the first sample)."""
+        p50, p99 = self.percentile_ns(0.5), self.percentile_ns(0.99)
+        return {
+            "lateness_p50_us": None if p50 is None else p50 / 1000,
+            "lateness_p99_us": None if p99 is None else p99 / 1000,
+            "lateness_max_us": None if self.samples == 0 else self.max_ns / 1000,
+            "overruns": self.overruns,
+            "within_100us_share": None if self.samples == 0 else self.within / self.samples,
+            "samples": self.samples,
+        }

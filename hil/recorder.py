@@ -1,0 +1,266 @@
+"""Run recordings: every CAN frame in one BLF file, and a CSV trace of named signals.
+
+:class:`CanRecorder` writes through python-can's ``BLFWriter`` (read by CANoe/CANalyzer,
+python-can and asammdf).  Timestamps are ``start_epoch_s`` + bench time, so with a fixed epoch
+two virtual runs give byte-identical files.
+
+Crash safety, as measured against python-can 4.6: ``BLFWriter`` keeps objects in memory until
+128 KiB of them make a log container, and it writes the file header (whose start time readers
+add to every timestamp) only when stopped.  A killed process would therefore lose up to 128 KiB
+of frames, and what it left would carry timestamps relative to zero.  The recorder writes the
+header with the real start time up front, and :meth:`CanRecorder.flush_due` forces out a
+container (one ``write`` of a process-side buffer, then an OS flush) whenever the oldest
+unwritten frame is ``flush_interval_ns`` (100 ms) of bench time old, rewriting the header's
+counters after it.  After ``SIGKILL`` python-can reads every frame up to the last flush; the
+tests check it.  (Losing power is another matter: no ``fsync`` is done.)
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from types import TracebackType
+
+import can
+from can.io.blf import (
+    CAN_MESSAGE,
+    CAN_MSG_EXT,
+    CAN_MSG_STRUCT,
+    DIR,
+    FILE_HEADER_SIZE,
+    REMOTE_FLAG,
+    BLFWriter,
+)
+
+__all__ = ["VIRTUAL_EPOCH_S", "CanRecorder", "SignalTrace"]
+
+#: A fixed epoch (2024-01-01T00:00:00Z) for virtual runs: logs are identical run to run.
+VIRTUAL_EPOCH_S = 1_704_067_200.0
+
+_DEFAULT_FLUSH_NS = 100_000_000
+_pack_can_msg = CAN_MSG_STRUCT.pack
+_MIN_UNIX_TIME_S = 631_152_000  # BLF headers hold a calendar time only from 1990 on
+
+
+class CanRecorder:
+    """Every frame of every channel, both directions, in one BLF file.
+
+    ``channels`` become BLF channels 1..n in that order.  :meth:`log` takes the frame, its
+    channel name, its direction and the bench time; the frame itself is not modified.
+    """
+
+    def __init__(
+        self,
+        path: Path,
+        channels: Sequence[str],
+        *,
+        start_epoch_s: float,
+        flush_interval_ns: int = _DEFAULT_FLUSH_NS,
+        compression_level: int = 1,
+    ) -> None:
+        if len(set(channels)) != len(channels) or not channels:
+            raise ValueError("channels must be a non-empty sequence of distinct names")
+        if start_epoch_s != 0 and start_epoch_s < _MIN_UNIX_TIME_S:
+            raise ValueError("start_epoch_s must be 0 or a Unix time after 1990")
+        self.path = Path(path)
+        self.channels = tuple(channels)
+        self.flush_interval_ns = flush_interval_ns
+        # BLF stores the start time in milliseconds; the writer truncates the same way.
+        self.start_epoch_s = int(start_epoch_s * 1000) / 1000
+        self._index = {name: i for i, name in enumerate(self.channels)}
+        self._tx = dict.fromkeys(self.channels, 0)
+        self._rx = dict.fromkeys(self.channels, 0)
+        self._oldest_unflushed_ns: int | None = None
+        # One process-side buffer larger than any container: a flush is a single write().
+        self._file = open(self.path, "wb", buffering=1 << 20)  # noqa: SIM115 - closed in close()
+        try:
+            self._writer = BLFWriter(self._file, compression_level=compression_level)
+            self._writer.start_timestamp = self.start_epoch_s
+            self._writer.stop_timestamp = self.start_epoch_s
+            self._rewrite_header()
+        except BaseException:
+            self._file.close()
+            raise
+        self._closed = False
+
+    def __repr__(self) -> str:
+        return f"CanRecorder({str(self.path)!r}, channels={self.channels})"
+
+    def __enter__(self) -> CanRecorder:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    def log(self, msg: can.Message, channel: str, is_rx: bool, time_ns: int) -> None:
+        """Record ``msg`` seen on ``channel`` at bench time ``time_ns`` (``is_rx``: received)."""
+        index = self._index[channel]
+        timestamp = self.start_epoch_s + time_ns / 1e9
+        if msg.is_fd or msg.is_error_frame:
+            self._log_via_message(msg, index, is_rx, timestamp)
+        else:
+            # Classic frames, the hot path: the CAN_MESSAGE object exactly as
+            # BLFWriter.on_message_received packs it, without building a Message copy.
+            arbitration_id = msg.arbitration_id
+            if msg.is_extended_id:
+                arbitration_id |= CAN_MSG_EXT
+            flags = REMOTE_FLAG if msg.is_remote_frame else 0
+            if not is_rx:
+                flags |= DIR
+            self._writer._add_object(
+                CAN_MESSAGE,
+                _pack_can_msg(index + 1, flags, msg.dlc, arbitration_id, bytes(msg.data)),
+                timestamp,
+            )
+        if is_rx:
+            self._rx[channel] += 1
+        else:
+            self._tx[channel] += 1
+        if self._oldest_unflushed_ns is None:
+            self._oldest_unflushed_ns = time_ns
+
+    def _log_via_message(self, msg: can.Message, index: int, is_rx: bool, timestamp: float) -> None:
+        self._writer.on_message_received(
+            can.Message(
+                timestamp=timestamp,
+                arbitration_id=msg.arbitration_id,
+                is_extended_id=msg.is_extended_id,
+                is_remote_frame=msg.is_remote_frame,
+                is_error_frame=msg.is_error_frame,
+                is_fd=msg.is_fd,
+                bitrate_switch=msg.bitrate_switch,
+                error_state_indicator=msg.error_state_indicator,
+                dlc=msg.dlc,
+                data=msg.data,
+                channel=index,
+                is_rx=is_rx,
+                check=False,
+            )
+        )
+
+    def flush_due(self, time_ns: int) -> None:
+        """Write buffered frames out if the oldest is ``flush_interval_ns`` old at ``time_ns``:
+        call it every step and at most that much bench time is ever only in memory."""
+        oldest = self._oldest_unflushed_ns
+        if oldest is not None and time_ns - oldest >= self.flush_interval_ns:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write every buffered frame to the file now (one BLF log container)."""
+        if self._closed:
+            return
+        # BLFWriter has no public flush; _flush() writes its buffer as one container.
+        self._writer._flush()
+        self._rewrite_header()
+        self._file.flush()
+        self._oldest_unflushed_ns = None
+
+    def _rewrite_header(self) -> None:
+        """Header with the start time and the counts so far: a killed run leaves a sound file."""
+        end = self._file.tell()
+        self._file.seek(0)
+        self._writer._write_header(max(end, FILE_HEADER_SIZE))
+        self._file.seek(max(end, FILE_HEADER_SIZE))
+
+    def close(self) -> None:
+        """Flush and finish the file (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
+        self._writer.stop()  # writes the last container and the final header, closes the file
+
+    @property
+    def counts(self) -> dict[str, dict[str, int]]:
+        """Frames logged per channel: ``{channel: {"tx": n, "rx": n, "total": n}}``."""
+        return {
+            name: {
+                "tx": self._tx[name],
+                "rx": self._rx[name],
+                "total": self._tx[name] + self._rx[name],
+            }
+            for name in self.channels
+        }
+
+
+def _format_ns(time_ns: int) -> str:
+    sign = "-" if time_ns < 0 else ""
+    seconds, ns = divmod(abs(time_ns), 1_000_000_000)
+    return f"{sign}{seconds}.{ns:09d}"
+
+
+def _format_value(value: float) -> str:
+    if isinstance(value, bool):
+        return str(int(value))
+    if isinstance(value, int):
+        return str(value)
+    if math.isnan(value):
+        return "nan"
+    return repr(float(value))
+
+
+class SignalTrace:
+    """A CSV of named columns: ``time_s`` then ``columns``, one row every ``decimation``-th
+    :meth:`record` call, flushed to disk every ``flush_interval_ns`` of bench time.
+
+    Values are written exactly (``repr`` of the float, ``nan`` for NaN) and the time as
+    seconds with 9 decimals from the integer bench time, so traces are reproducible.
+    """
+
+    def __init__(
+        self,
+        path: Path,
+        columns: Sequence[str],
+        *,
+        decimation: int = 1,
+        flush_interval_ns: int = _DEFAULT_FLUSH_NS,
+    ) -> None:
+        if decimation < 1:
+            raise ValueError("decimation must be >= 1")
+        if len(set(columns)) != len(columns) or "time_s" in columns:
+            raise ValueError("columns must be distinct names other than 'time_s'")
+        self.path = Path(path)
+        self.columns = tuple(columns)
+        self.decimation = decimation
+        self.flush_interval_ns = flush_interval_ns
+        self.rows = 0
+        self._calls = 0
+        self._last_flush_ns: int | None = None
+        self._file: io.TextIOWrapper = open(self.path, "w", newline="", encoding="utf-8")  # noqa: SIM115
+        self._csv = csv.writer(self._file, lineterminator="\n")
+        self._csv.writerow(("time_s", *self.columns))
+        self._closed = False
+
+    def __enter__(self) -> SignalTrace:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def record(self, time_ns: int, values: Sequence[float]) -> None:
+        """Offer one sample (``values`` in column order); every ``decimation``-th is written."""
+        calls = self._calls
+        self._calls = calls + 1
+        if calls % self.decimation:
+            return
+        if len(values) != len(self.columns):
+            raise ValueError(f"expected {len(self.columns)} values, got {len(values)}")
+        self._csv.writerow((_format_ns(time_ns), *map(_format_value, values)))
+        self.rows += 1
+        if self._last_flush_ns is None:
+            self._last_flush_ns = time_ns
+        elif time_ns - self._last_flush_ns >= self.flush_interval_ns:
+            self._file.flush()
+            self._last_flush_ns = time_ns
+
+    def close(self) -> None:
+        if not self._closed:
+            self._closed = True
+            self._file.close()

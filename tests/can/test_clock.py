@@ -1,0 +1,142 @@
+"""Virtual clock determinism, the real-time clock's sleep-then-spin waiting (on a fake clock),
+and TimingStats percentiles against numpy on the same data."""
+
+from __future__ import annotations
+
+import random
+
+import numpy as np
+import pytest
+
+from hil.clock import Clock, RealTimeClock, TimingStats, VirtualClock
+
+MS = 1_000_000
+
+
+def run_virtual(clock: Clock, steps: int, step_ns: int) -> list[int]:
+    seen = []
+    deadline = clock.now_ns()
+    for _ in range(steps):
+        deadline += step_ns
+        assert clock.wait_until(deadline) == 0
+        seen.append(clock.now_ns())
+    return seen
+
+
+def test_virtual_clock_is_exact_and_deterministic() -> None:
+    a = run_virtual(VirtualClock(), 1000, 333_333)
+    b = run_virtual(VirtualClock(), 1000, 333_333)
+    assert a == b
+    assert a[-1] == 1000 * 333_333 and all(isinstance(t, int) for t in a)
+    assert VirtualClock().is_virtual and not RealTimeClock().is_virtual
+
+
+def test_virtual_clock_never_runs_backwards() -> None:
+    clock = VirtualClock(start_ns=5 * MS)
+    assert clock.wait_until(1 * MS) == 0 and clock.now_ns() == 5 * MS
+    assert clock.advance(2 * MS) == 7 * MS
+    with pytest.raises(ValueError):
+        clock.advance(-1)
+
+
+class FakeTime:
+    """A monotonic clock that advances by ``tick_ns`` per reading and by the amount slept
+    (plus ``oversleep_ns``): records every sleep request."""
+
+    def __init__(self, tick_ns: int = 1_000, oversleep_ns: int = 0) -> None:
+        self.t = 10**9
+        self.tick_ns = tick_ns
+        self.oversleep_ns = oversleep_ns
+        self.sleeps: list[float] = []
+
+    def clock_ns(self) -> int:
+        self.t += self.tick_ns
+        return self.t
+
+    def sleep(self, seconds: float) -> None:
+        self.sleeps.append(seconds)
+        if seconds > 0:
+            self.t += int(seconds * 1e9) + self.oversleep_ns
+
+
+def test_real_time_clock_sleeps_to_margin_then_spins() -> None:
+    fake = FakeTime(oversleep_ns=300_000)  # the OS wakes us 0.3 ms late
+    clock = RealTimeClock(spin_margin_ns=1_500_000, clock_ns=fake.clock_ns, sleep=fake.sleep)
+    start = clock.now_ns()
+    deadline = start + 10 * MS
+    lateness = clock.wait_until(deadline)
+    long_sleeps = [s for s in fake.sleeps if s > 0]
+    assert len(long_sleeps) == 1
+    # asked to wake one margin (plus the time already read) before the deadline
+    assert long_sleeps[0] * 1e9 <= 10 * MS - 1_500_000
+    assert long_sleeps[0] * 1e9 >= 10 * MS - 1_500_000 - 5 * fake.tick_ns
+    assert fake.sleeps.count(0) > 0  # then it spun (yielding)
+    assert 0 <= lateness <= fake.tick_ns
+    assert clock.now_ns() >= deadline
+
+
+def test_real_time_clock_short_wait_only_spins() -> None:
+    fake = FakeTime()
+    clock = RealTimeClock(spin_margin_ns=1_500_000, clock_ns=fake.clock_ns, sleep=fake.sleep)
+    clock.wait_until(clock.now_ns() + 1 * MS)
+    assert all(s == 0 for s in fake.sleeps)
+
+
+def test_real_time_clock_reports_lateness_when_called_late() -> None:
+    fake = FakeTime()
+    clock = RealTimeClock(clock_ns=fake.clock_ns, sleep=fake.sleep)
+    fake.t += 7 * MS
+    lateness = clock.wait_until(2 * MS)
+    assert lateness >= 5 * MS and fake.sleeps == []
+
+
+def test_real_time_clock_on_the_real_clock() -> None:
+    clock = RealTimeClock(spin_margin_ns=500_000)
+    deadline = clock.now_ns() + 2 * MS
+    lateness = clock.wait_until(deadline)
+    assert lateness >= 0 and clock.now_ns() >= deadline
+
+
+def nearest_rank_us(samples_ns: list[int], q: float) -> float:
+    floored_us = np.floor_divide(np.array(samples_ns), 1000)
+    return float(np.percentile(floored_us, q * 100, method="inverted_cdf"))
+
+
+def test_timing_stats_percentiles_match_numpy() -> None:
+    rng = random.Random(3)
+    samples = [int(rng.expovariate(1 / 40_000)) for _ in range(20_000)]
+    samples += [rng.randrange(1_000_000, 5_000_000) for _ in range(150)]  # overruns
+    stats = TimingStats(step_ns=MS)
+    stats.extend(samples)
+    d = stats.as_dict()
+    assert d["samples"] == len(samples)
+    assert d["lateness_p50_us"] == nearest_rank_us(samples, 0.5)
+    assert d["lateness_p99_us"] == nearest_rank_us(samples, 0.99)
+    assert d["lateness_max_us"] == max(samples) / 1000
+    assert d["overruns"] == sum(s > MS for s in samples)
+    assert d["within_100us_share"] == sum(s <= 100_000 for s in samples) / len(samples)
+
+
+def test_timing_stats_small_known_set() -> None:
+    stats = TimingStats(step_ns=MS)
+    stats.extend([k * 1000 + 400 for k in range(1, 101)])  # 1.4 .. 100.4 us
+    assert stats.percentile_ns(0.5) == 50_000
+    assert stats.percentile_ns(0.99) == 99_000
+    assert stats.percentile_ns(1.0) == 100_000
+    assert stats.as_dict()["within_100us_share"] == 0.99  # 100.4 us is over
+
+
+def test_timing_stats_beyond_histogram_and_bounded_memory() -> None:
+    stats = TimingStats(step_ns=MS)
+    size = len(stats._bins)
+    stats.extend([10] * 10)
+    stats.extend([250 * MS] * 90)  # beyond the 100 ms histogram
+    assert stats.percentile_ns(0.5) == 250 * MS  # falls in the overflow: reports the max
+    assert stats.percentile_ns(0.05) == 0
+    assert len(stats._bins) == size
+    assert stats.overruns == 90
+
+
+def test_timing_stats_empty() -> None:
+    d = TimingStats(step_ns=MS).as_dict()
+    assert d["samples"] == 0 and d["lateness_p50_us"] is None and d["overruns"] == 0
