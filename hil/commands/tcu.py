@@ -1,0 +1,151 @@
+"""``hil tcu``: run the reference TCU alone, in real time, on two CAN buses until stopped.
+
+The TCU sees only its buses (``vehicle`` and ``plant``), so a bench in another process (or a
+real mechatronic unit) can drive it.  SIGINT and SIGTERM stop it cleanly: the loop ends, the
+buses are shut down, and the exit code is 0.  ``--duration`` ends it after that many seconds
+(for tests and scripted runs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import threading
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+import can
+
+from hil.can.channels import BusSpec, open_bus, parse_bus_spec
+from hil.can.codec import BusDatabase
+from hil.clock import RealTimeClock
+from hil.errors import BusSpecError, ConfigError
+from hil.resources import dbc_dir
+from hil.tcu.calibration import load_calibration
+from hil.tcu.node import TcuNode
+from hil.tcu.signals import BUS_NAMES, read_tcu_map
+
+__all__ = ["add_subparser", "run"]
+
+
+def add_subparser(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "tcu",
+        help="run the reference TCU alone in real time",
+        description=(
+            "Run the built-in reference TCU in real time on two CAN buses named vehicle and "
+            "plant, until SIGINT/SIGTERM (exit 0).  It reads the engine, ESP, selector and "
+            "mechatronic frames, and sends torque intervention, status, clutch and rail commands "
+            "with E2E counters and CRCs."
+        ),
+    )
+    parser.add_argument(
+        "--bus",
+        action="append",
+        default=[],
+        metavar="NAME=SPEC",
+        help=(
+            "a bus as NAME=INTERFACE:CHANNEL[,key=value]... (repeat for vehicle and plant), "
+            "e.g. vehicle=socketcan:vcan0 plant=udp_multicast:239.74.163.2,port=43114"
+        ),
+    )
+    parser.add_argument(
+        "--calibration",
+        default="paper_dsg",
+        metavar="FILE",
+        help="calibration: a shipped name (default paper_dsg) or a YAML path",
+    )
+    parser.add_argument(
+        "--tcu-map",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="TCU signal map (YAML) tying controller inputs/outputs to DBC signals",
+    )
+    parser.add_argument("--vehicle-dbc", type=Path, default=None, help="vehicle bus DBC")
+    parser.add_argument("--plant-dbc", type=Path, default=None, help="plant I/O bus DBC")
+    parser.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="stop after this many seconds (default: run until stopped)",
+    )
+    parser.set_defaults(func=run)
+
+
+def _bus_specs(texts: list[str]) -> dict[str, BusSpec]:
+    specs: dict[str, BusSpec] = {}
+    for text in texts:
+        spec = parse_bus_spec(text)
+        if spec.name not in BUS_NAMES:
+            raise BusSpecError(
+                f"bus spec {text!r}: unknown bus {spec.name!r} "
+                f"(the TCU uses {', '.join(BUS_NAMES)})"
+            )
+        if spec.name in specs:
+            raise BusSpecError(f"bus spec {text!r}: bus {spec.name!r} given twice")
+        specs[spec.name] = spec
+    for name in BUS_NAMES:
+        if name not in specs:
+            raise BusSpecError(
+                f"--bus {name}=INTERFACE:CHANNEL is required (e.g. {name}=socketcan:vcan0)"
+            )
+    return specs
+
+
+def run(args: argparse.Namespace) -> int:
+    """Open the buses, run the TCU until stopped, shut the buses down; exit code 0."""
+    if args.duration is not None and not args.duration > 0:
+        raise ConfigError(f"--duration {args.duration}: must be a positive number of seconds")
+    calibration = load_calibration(args.calibration)
+    specs = _bus_specs(list(args.bus))
+    dbcs = {
+        "vehicle": args.vehicle_dbc or dbc_dir() / "vehicle.dbc",
+        "plant": args.plant_dbc or dbc_dir() / "plant_io.dbc",
+    }
+    e2e = read_tcu_map(args.tcu_map).e2e
+    bitrates = {name: BusDatabase.load(Path(dbcs[name]), e2e=e2e).bitrate for name in BUS_NAMES}
+    buses: dict[str, can.BusABC] = {}
+    stop = threading.Event()
+
+    def _stop(signum: int, frame: FrameType | None) -> None:
+        stop.set()
+
+    previous = {sig: signal.signal(sig, _stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        for name in BUS_NAMES:
+            buses[name] = open_bus(specs[name], bitrate=bitrates[name])
+        node = TcuNode(
+            buses,
+            vehicle_dbc=Path(dbcs["vehicle"]),
+            plant_dbc=Path(dbcs["plant"]),
+            calibration=calibration,
+            tcu_map=args.tcu_map,
+        )
+        clock = RealTimeClock(spin_margin_ns=300_000)
+        until = int(args.duration * 1e9) if args.duration is not None else None
+        print(
+            f"hil tcu: running ({calibration.name}) on "
+            + ", ".join(f"{n}={specs[n].interface}:{specs[n].channel}" for n in BUS_NAMES),
+            file=sys.stderr,
+            flush=True,
+        )
+        node.run(clock, stop, until_ns=until)
+        counts = node.frame_counts
+        print(
+            "hil tcu: stopped; "
+            + ", ".join(
+                f"{n} sent {counts[n]['sent']} received {counts[n]['received']}" for n in BUS_NAMES
+            ),
+            file=sys.stderr,
+            flush=True,
+        )
+    finally:
+        for bus in buses.values():
+            bus.shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    return 0

@@ -1,0 +1,217 @@
+"""The reference TCU as a CAN node: frames in, frames out, the controller in between.
+
+:class:`TcuNode` owns no bus and no clock: it is given python-can buses and is polled with the
+time.  Each :meth:`~TcuNode.poll` drains its buses without blocking (``recv(0)``), checks and
+decodes every frame through :class:`hil.can.supervision.BusReceiver` (DLC, CRC, alive counter,
+timeout), runs the controller when its 10 ms cycle is due, and sends each of its messages when
+due at the DBC's cycle time with alive counter and CRC.  In virtual time the bench calls
+``poll(now_ns)`` every plant step; in real time :meth:`~TcuNode.run` loops on a clock until a
+stop event.  Before the first valid inputs the controller is in Init and the node sends the safe
+values (clutches 0 bar, forks held, no intervention).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections.abc import Mapping
+from pathlib import Path
+
+import can
+
+from hil.can.codec import BusDatabase, MessageCodec
+from hil.can.supervision import BusReceiver
+from hil.clock import Clock
+from hil.errors import TcuError
+from hil.tcu.calibration import TcuCalibration
+from hil.tcu.controller import CYCLE_NS, TcuController
+from hil.tcu.signals import BUS_NAMES, bind_tcu_map, read_tcu_map
+from hil.tcu.values import INPUT_GROUPS, TcuInputs, TcuOutputs
+
+__all__ = ["TcuNode"]
+
+_POLL_PERIOD_NS = 1_000_000
+
+
+class _TxMessage:
+    """One message the TCU sends: its codec, fields, schedule and alive counter."""
+
+    __slots__ = ("bus", "codec", "counter", "cycle_ns", "due_ns", "pairs", "values")
+
+    def __init__(self, bus: str, codec: MessageCodec, pairs: tuple[tuple[str, str], ...]) -> None:
+        self.bus = bus
+        self.codec = codec
+        self.pairs = pairs
+        self.values: dict[str, float] = {}
+        self.cycle_ns = (codec.cycle_time_ms or 10) * 1_000_000
+        self.due_ns: int | None = None
+        self.counter = 0
+
+
+class TcuNode:
+    """The reference TCU on two buses named ``vehicle`` and ``plant``."""
+
+    def __init__(
+        self,
+        buses: Mapping[str, can.BusABC],
+        *,
+        vehicle_dbc: Path,
+        plant_dbc: Path,
+        calibration: TcuCalibration,
+        tcu_map: Path | None = None,
+    ) -> None:
+        missing = [name for name in BUS_NAMES if name not in buses]
+        if missing:
+            raise TcuError(f"the TCU needs buses {', '.join(BUS_NAMES)}; missing {missing[0]!r}")
+        spec = read_tcu_map(tcu_map)
+        self._dbs = {
+            "vehicle": BusDatabase.load(Path(vehicle_dbc), e2e=spec.e2e),
+            "plant": BusDatabase.load(Path(plant_dbc), e2e=spec.e2e),
+        }
+        self.signal_map = bind_tcu_map(spec, self._dbs)
+        self._buses = {name: buses[name] for name in BUS_NAMES}
+        self.controller = TcuController(calibration)
+        self.inputs = TcuInputs()
+        rx_ids: dict[str, list[int]] = {name: [] for name in BUS_NAMES}
+        self._rx_pairs: dict[str, dict[int, tuple[tuple[str, str], ...]]] = {
+            name: {} for name in BUS_NAMES
+        }
+        for message in self.signal_map.receive:
+            rx_ids[message.bus].append(message.frame_id)
+            self._rx_pairs[message.bus][message.frame_id] = message.signals
+        self.receivers = {
+            name: BusReceiver(name, self._dbs[name], rx_ids[name]) for name in BUS_NAMES
+        }
+        self._nan: dict[tuple[str, int], bool] = {
+            (m.bus, m.frame_id): False for m in self.signal_map.receive
+        }
+        self._groups = tuple(
+            (group + "_valid", self.signal_map.group_sources[group]) for group in INPUT_GROUPS
+        )
+        self._tx = tuple(
+            _TxMessage(m.bus, self._dbs[m.bus].codecs[m.frame_id], m.signals)
+            for m in self.signal_map.send
+        )
+        self._next_cycle_ns: int | None = None
+        self.sent: dict[str, int] = {name: 0 for name in BUS_NAMES}
+        self.send_errors: dict[str, int] = {name: 0 for name in BUS_NAMES}
+        self.cycles = 0
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def outputs(self) -> TcuOutputs:
+        """The controller's last outputs (what the node sends)."""
+        return self.controller.out
+
+    @property
+    def frame_counts(self) -> dict[str, dict[str, object]]:
+        """Per bus: frames sent, send errors and the receiver's counts."""
+        return {
+            name: {
+                "sent": self.sent[name],
+                "send_errors": self.send_errors[name],
+                **self.receivers[name].counts,
+            }
+            for name in BUS_NAMES
+        }
+
+    # ------------------------------------------------------------------ work
+    def poll(self, now_ns: int) -> None:
+        """On each 10 ms cycle: receive, supervise, run the controller; then send what is due.
+
+        Frames wait in the bus's queue until the next cycle (the controller acts on the newest
+        values only, as an ECU's task reads its receive buffers); supervision timestamps them at
+        the cycle, so the timeout resolution is one cycle.  Never blocks.
+        """
+        if self._next_cycle_ns is None:
+            self._next_cycle_ns = now_ns
+        if now_ns >= self._next_cycle_ns:
+            self._receive(now_ns)
+            self._update_validity()
+            self.controller.step(self.inputs, now_ns)
+            self.cycles += 1
+            self._next_cycle_ns += CYCLE_NS
+            if self._next_cycle_ns <= now_ns:  # fell behind (real time): do not burst
+                self._next_cycle_ns = now_ns + CYCLE_NS
+        self._send_due(now_ns)
+
+    def _receive(self, now_ns: int) -> None:
+        inputs = self.inputs
+        nan_flags = self._nan
+        for name in BUS_NAMES:
+            bus = self._buses[name]
+            receiver = self.receivers[name]
+            pairs_by_id = self._rx_pairs[name]
+            while True:
+                msg = bus.recv(0)
+                if msg is None:
+                    break
+                accepted = receiver.accept(msg, now_ns)
+                if accepted is None:
+                    continue
+                codec, values = accepted
+                has_nan = False
+                for signal, field in pairs_by_id[codec.frame_id]:
+                    value = values[signal]
+                    if value != value:
+                        has_nan = True
+                    else:
+                        setattr(inputs, field, value)
+                nan_flags[(name, codec.frame_id)] = has_nan
+            receiver.poll(now_ns)
+
+    def _update_validity(self) -> None:
+        inputs = self.inputs
+        receivers = self.receivers
+        nan_flags = self._nan
+        for flag, sources in self._groups:
+            valid = bool(sources)
+            for bus, frame_id in sources:
+                if not receivers[bus].is_valid(frame_id) or nan_flags[(bus, frame_id)]:
+                    valid = False
+                    break
+            setattr(inputs, flag, valid)
+
+    def _send_due(self, now_ns: int) -> None:
+        outputs = self.controller.out
+        for tx in self._tx:
+            if tx.due_ns is None:
+                tx.due_ns = now_ns
+            if now_ns < tx.due_ns:
+                continue
+            values = tx.values
+            for signal, field in tx.pairs:
+                value = float(getattr(outputs, field))
+                values[signal] = value if not math.isinf(value) else math.nan
+            codec = tx.codec
+            data = codec.encode(values, tx.counter)
+            tx.counter = codec.next_counter(tx.counter)
+            tx.due_ns += tx.cycle_ns
+            if tx.due_ns <= now_ns:
+                tx.due_ns = now_ns + tx.cycle_ns
+            message = can.Message(
+                arbitration_id=codec.frame_id,
+                is_extended_id=codec.is_extended,
+                is_fd=codec.is_fd,
+                data=data,
+                timestamp=now_ns / 1e9,
+            )
+            try:
+                self._buses[tx.bus].send(message)
+            except can.CanError:
+                self.send_errors[tx.bus] += 1
+                continue
+            self.sent[tx.bus] += 1
+
+    def run(self, clock: Clock, stop_event: threading.Event, until_ns: int | None = None) -> None:
+        """Poll every millisecond on ``clock`` until ``stop_event`` is set (or ``until_ns``)."""
+        deadline = clock.now_ns()
+        while not stop_event.is_set():
+            now = clock.now_ns()
+            if until_ns is not None and now >= until_ns:
+                break
+            self.poll(now)
+            deadline += _POLL_PERIOD_NS
+            if deadline <= now:
+                deadline = now + _POLL_PERIOD_NS
+            clock.wait_until(deadline)

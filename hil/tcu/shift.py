@@ -1,0 +1,280 @@
+"""Clutch-to-clutch shift sequencer: the four shift types as phase sequences.
+
+Power-on upshift: *fill* (the on-coming clutch to its kiss point, the off-going one down to just
+above its slip point), *torque phase* (the engine torque handed linearly from the off-going to the
+on-coming clutch; the off-going clutch stays locked, so there is neither tie-up nor flare),
+*inertia phase* (the engine pulled down to the new gear's speed along a smoothstep slip profile,
+the torque that decelerates the engine taken away by a limit intervention so the on-coming
+clutch keeps carrying the driver's torque), *lock* (the on-coming clutch to its locked capacity,
+the intervention ramped out).
+
+Power-off upshift: *release* the off-going clutch, the engine falls by its drag (helped by the
+on-coming clutch when it falls too slowly), *lock*.
+
+Power-on downshift: *inertia phase* first (the off-going clutch slips so the engine flares up to
+just above the new gear's speed), then the *torque phase* hands the torque over, then *lock*.
+
+Power-off downshift: *release* the off-going clutch and blip the engine with a raise intervention
+to the new gear's speed (without intervention the on-coming clutch drags the engine up), *lock*.
+
+Clutch torques come from the engine's dynamics I dw/dt = T_engine - T_clutch: feed-forward from
+the measured engine torque and the reference trajectory, plus a proportional speed correction.
+"""
+
+from __future__ import annotations
+
+from hil.tcu.calibration import TcuCalibration
+from hil.tcu.clutch import ClutchModel
+from hil.tcu.launch import RPM_TO_RAD, smoothstep, smoothstep_slope
+
+__all__ = ["Phase", "ShiftKind", "ShiftSequencer"]
+
+
+class ShiftKind:
+    UP_POWER_ON = "upshift_power_on"
+    UP_POWER_OFF = "upshift_power_off"
+    DOWN_POWER_ON = "downshift_power_on"
+    DOWN_POWER_OFF = "downshift_power_off"
+
+
+class Phase:
+    IDLE = "idle"
+    FILL = "fill"
+    TORQUE = "torque"
+    INERTIA = "inertia"
+    RELEASE = "release"
+    LOCK = "lock"
+    DONE = "done"
+
+
+def _lerp(a: float, b: float, y: float) -> float:
+    if y >= 1.0:
+        return b
+    return a + (b - a) * y
+
+
+class ShiftSequencer:
+    """Runs one shift at a time; the controller reads the torques and the intervention."""
+
+    def __init__(self, cal: TcuCalibration, clutch: ClutchModel) -> None:
+        s = cal.shift
+        self._s = s
+        self._clutch = clutch
+        self._inertia = cal.engine.inertia_kgm2
+        self._kp = s.speed_gain_nm_per_rpm
+        self._max_t = clutch.max_torque_nm
+        self.kind = ""
+        self.phase = Phase.IDLE
+        self.from_gear = 0
+        self.to_gear = 0
+        self.t_off = 0.0
+        self.t_on = 0.0
+        self.intervention = 0
+        self.request_nm = 0.0
+        self.elapsed_s = 0.0
+        self.timed_out = False
+        self._phase_t = 0.0
+        self._t_ip = 0.1
+        self._e0 = 0.0
+        self._e_end = 0.0
+        self._t_off0 = 0.0
+        self._t_on0 = 0.0
+        self._req0 = 0.0
+        self._inertia_started = False
+
+    @property
+    def active(self) -> bool:
+        return self.phase not in (Phase.IDLE, Phase.DONE)
+
+    def start(self, from_gear: int, to_gear: int, engine_nm: float, demand_nm: float) -> None:
+        up = to_gear > from_gear
+        power_on = max(engine_nm, demand_nm) > self._s.power_on_threshold_nm
+        if up:
+            self.kind = ShiftKind.UP_POWER_ON if power_on else ShiftKind.UP_POWER_OFF
+        else:
+            self.kind = ShiftKind.DOWN_POWER_ON if power_on else ShiftKind.DOWN_POWER_OFF
+        self.from_gear = from_gear
+        self.to_gear = to_gear
+        self.t_off = self._clutch.lock_torque(engine_nm, demand_nm)
+        self.t_on = 0.0
+        self.intervention = 0
+        self.request_nm = 0.0
+        self.elapsed_s = 0.0
+        self.timed_out = False
+        first = {
+            ShiftKind.UP_POWER_ON: Phase.FILL,
+            ShiftKind.UP_POWER_OFF: Phase.RELEASE,
+            ShiftKind.DOWN_POWER_ON: Phase.INERTIA,
+            ShiftKind.DOWN_POWER_OFF: Phase.INERTIA,
+        }[self.kind]
+        self._enter(first, 0.0, 0.0)
+
+    def _enter(self, phase: str, engine_rpm: float, on_rpm: float) -> None:
+        self.phase = phase
+        self._phase_t = 0.0
+        self._t_off0 = self.t_off
+        self._t_on0 = self.t_on
+        self._req0 = self.request_nm
+        if phase == Phase.INERTIA:
+            self._inertia_started = False
+
+    def _setup_inertia(
+        self, engine_rpm: float, on_rpm: float, engine_nm: float, demand_nm: float
+    ) -> None:
+        s = self._s
+        self._e0 = engine_rpm - on_rpm
+        up = self.to_gear > self.from_gear
+        self._e_end = 0.0 if up else s.downshift_overshoot_rpm
+        span = abs(self._e0 - self._e_end)
+        t_ip = span / 1000.0 * s.inertia_ms_per_1000rpm
+        if up and max(engine_nm, demand_nm) <= s.power_on_threshold_nm:
+            # the pedal is (or went) off: let the engine's drag do most of the work
+            self.kind = ShiftKind.UP_POWER_OFF
+            self.intervention = 0
+            self.request_nm = 0.0
+            drag = -engine_nm if engine_nm < -5.0 else 5.0
+            natural_ms = 1000.0 * self._inertia * span * RPM_TO_RAD / drag
+            t_ip = max(t_ip, 0.8 * natural_ms)
+        t_ip = min(max(t_ip, s.min_inertia_ms), s.max_inertia_ms)
+        self._t_ip = t_ip / 1000.0
+        self._inertia_started = True
+
+    def step(
+        self,
+        engine_nm: float,
+        demand_nm: float,
+        engine_rpm: float,
+        on_rpm: float,
+        on_accel_rpm_s: float,
+        dt_s: float,
+        intervention_allowed: bool,
+    ) -> None:
+        """Advance one cycle; sets t_off, t_on, intervention, request_nm and phase."""
+        s = self._s
+        self.elapsed_s += dt_s
+        self._phase_t += dt_s
+        t = self._phase_t
+        phase = self.phase
+        if self.elapsed_s * 1000.0 > s.timeout_ms and phase not in (Phase.LOCK, Phase.DONE):
+            self.timed_out = True
+            self._enter(Phase.LOCK, engine_rpm, on_rpm)
+            phase = Phase.LOCK
+            t = 0.0
+        t_ref = engine_nm if engine_nm > 0.0 else 0.0
+        if phase == Phase.FILL:
+            y = t * 1000.0 / s.fill_ms
+            self.t_on = 2.0
+            self.t_off = _lerp(self._t_off0, t_ref * 1.15 + 25.0, y)
+            if y >= 1.0:
+                self._enter(Phase.TORQUE, engine_rpm, on_rpm)
+        elif phase == Phase.RELEASE:
+            y = t * 1000.0 / s.release_ms
+            self.t_off = _lerp(self._t_off0, 0.0, y)
+            self.t_on = 0.0
+            if y >= 1.0:
+                self._enter(Phase.INERTIA, engine_rpm, on_rpm)
+        elif phase == Phase.TORQUE:
+            self._torque_phase(t, t_ref, engine_rpm, on_rpm)
+        elif phase == Phase.INERTIA:
+            self._inertia_phase(
+                t, engine_nm, demand_nm, engine_rpm, on_rpm, on_accel_rpm_s, intervention_allowed
+            )
+        elif phase == Phase.LOCK:
+            y = t * 1000.0 / s.lock_ms
+            self.t_off = 0.0
+            self.t_on = _lerp(self._t_on0, self._clutch.lock_torque(engine_nm, demand_nm), y)
+            if self.intervention:
+                self.request_nm = _lerp(self._req0, demand_nm if self.intervention == 1 else 0.0, y)
+            if y >= 1.0 and (
+                abs(engine_rpm - on_rpm) < 2.0 * s.sync_slip_rpm or self.timed_out or t > 0.3
+            ):
+                self.intervention = 0
+                self.request_nm = 0.0
+                self.phase = Phase.DONE
+        if self.t_on > self._max_t:
+            self.t_on = self._max_t
+        if self.t_on < 0.0:
+            self.t_on = 0.0
+        if self.t_off < 0.0:
+            self.t_off = 0.0
+
+    def _torque_phase(self, t: float, t_ref: float, engine_rpm: float, on_rpm: float) -> None:
+        s = self._s
+        if self.to_gear > self.from_gear:
+            y = t * 1000.0 / s.torque_phase_ms
+            f = y if y < 1.0 else 1.0
+            self.t_on = f * t_ref
+            self.t_off = (1.0 - f) * (t_ref * 1.15 + 25.0)
+            if y >= 1.0:
+                self._enter(Phase.INERTIA, engine_rpm, on_rpm)
+        else:
+            y = t * 1000.0 / (0.8 * s.torque_phase_ms)
+            f = y if y < 1.0 else 1.0
+            n_ref = on_rpm + s.downshift_overshoot_rpm * (1.0 - f)
+            correction = self._kp * (engine_rpm - n_ref)
+            self.t_on = f * t_ref + correction
+            self.t_off = (1.0 - f) * t_ref
+            if y >= 1.0:
+                self._enter(Phase.LOCK, engine_rpm, on_rpm)
+
+    def _inertia_phase(
+        self,
+        t: float,
+        engine_nm: float,
+        demand_nm: float,
+        engine_rpm: float,
+        on_rpm: float,
+        on_accel_rpm_s: float,
+        intervention_allowed: bool,
+    ) -> None:
+        s = self._s
+        if not self._inertia_started:
+            self._setup_inertia(engine_rpm, on_rpm, engine_nm, demand_nm)
+        x = t / self._t_ip
+        span = self._e_end - self._e0
+        e_ref = self._e0 + span * smoothstep(x)
+        e_rate = span * smoothstep_slope(x) / self._t_ip
+        n_ref = on_rpm + e_ref
+        ref_accel = (on_accel_rpm_s + e_rate) * RPM_TO_RAD
+        inertia_nm = self._inertia * ref_accel
+        error_nm = self._kp * (engine_rpm - n_ref)
+        e = engine_rpm - on_rpm
+        kind = self.kind
+        if kind == ShiftKind.UP_POWER_ON or kind == ShiftKind.UP_POWER_OFF:
+            # on-coming clutch slips with the engine faster: it decelerates the engine
+            self.t_off = 0.0
+            self.t_on = engine_nm - inertia_nm + error_nm
+            if kind == ShiftKind.UP_POWER_ON and intervention_allowed:
+                reduction = -self._inertia * e_rate * RPM_TO_RAD
+                floor = demand_nm * (1.0 - s.intervention_max_fraction)
+                request = demand_nm - reduction
+                self.intervention = 1
+                self.request_nm = request if request > floor else floor
+            done = e < s.sync_slip_rpm and x > 0.3
+        elif kind == ShiftKind.DOWN_POWER_ON:
+            # off-going clutch slips with the engine faster than its shaft: it holds the engine
+            self.t_on = 0.0
+            self.t_off = engine_nm - inertia_nm + error_nm
+            lock = self._clutch.lock_torque(engine_nm, demand_nm)
+            if self.t_off > lock:
+                self.t_off = lock
+            done = e >= 0.5 * s.downshift_overshoot_rpm
+        else:
+            y = t * 1000.0 / s.release_ms
+            self.t_off = _lerp(self._t_off0, 0.0, y)
+            if intervention_allowed:
+                self.t_on = 0.0
+                request = inertia_nm + self.t_off - error_nm
+                if request < 0.0:
+                    request = 0.0
+                elif request > s.max_blip_nm:
+                    request = s.max_blip_nm
+                self.intervention = 2
+                self.request_nm = request
+            else:
+                # no blip available: the on-coming clutch (shaft faster) drags the engine up
+                self.t_on = inertia_nm - engine_nm + self.t_off - error_nm
+            done = e >= 0.5 * s.downshift_overshoot_rpm and y >= 1.0
+        if done or x >= 1.5:
+            nxt = Phase.TORQUE if kind == ShiftKind.DOWN_POWER_ON else Phase.LOCK
+            self._enter(nxt, engine_rpm, on_rpm)
