@@ -84,6 +84,9 @@ class ChannelCounts:
     logged: int = 0
     rejected: int = 0
     dropped_by_fault: int = 0
+    own_echoes: int = 0
+    """Frames the bench sent that its own channel handed back (udp_multicast loops every frame
+    back to its sender); neither logged again nor supervised."""
 
     def as_dict(self) -> dict[str, int]:
         return dict(self.__dict__)
@@ -162,6 +165,12 @@ class Bench:
         self._flood_next: dict[int, int] = {}
         self._stuck_values: dict[str, float] = {}
         self._apply_fault_instant(0)
+        self._own_ids: dict[str, frozenset[int]] = {
+            name: frozenset(s.codec.frame_id for s in self._tx if s.bus == name)
+            | {f.frame_id for f in self._timeline.faults
+               if isinstance(f, CanFault) and f.kind == "flood" and f.bus == name}
+            for name in self.buses
+        }
 
     # ---------------------------------------------------------------- construction helpers
     def _make_tx(self, bus: str, sm: SendMessage) -> _TxState:
@@ -290,6 +299,7 @@ class Bench:
         for name, bus in self.buses.items():
             receiver = self.receivers[name]
             counts = self.counts[name]
+            own_ids = self._own_ids[name]
             silenced = bool(self._bus_faults.get(name)) and any(
                 f.kind == "silence" for f in self._bus_faults[name]
             )
@@ -297,6 +307,9 @@ class Bench:
                 msg = bus.recv(0)
                 if msg is None:
                     break
+                if msg.arbitration_id in own_ids and not msg.is_error_frame:
+                    counts.own_echoes += 1
+                    continue
                 if silenced:
                     counts.dropped_by_fault += 1
                     continue

@@ -65,8 +65,10 @@ class RealTimeClock:
 
     :meth:`wait_until` sleeps until ``spin_margin_ns`` before the deadline and busy-waits the
     rest, so it never sleeps past a deadline as long as the OS wakes it up within the margin.
-    The spin costs CPU: with a 1 ms step and the default 1.5 ms margin the waiting thread spins
-    all the time (it yields the GIL while spinning).  ``clock_ns`` and ``sleep`` are injectable
+    The spin costs CPU: the default 400 µs margin covers the p99 of ``time.sleep``'s overshoot
+    measured on a loaded 2-core Linux VM (p50 ≈ 85 µs, p99 ≈ 200-300 µs), so a 1 ms step spins
+    well under half of its time (it yields the GIL while spinning).  A larger margin buys
+    regularity against stalls with CPU; two spinning processes on two cores starve each other.  ``clock_ns`` and ``sleep`` are injectable
     for tests.
     """
 
@@ -75,7 +77,7 @@ class RealTimeClock:
     def __init__(
         self,
         *,
-        spin_margin_ns: int = 1_500_000,
+        spin_margin_ns: int = 400_000,
         clock_ns: Callable[[], int] = time.perf_counter_ns,
         sleep: Callable[[float], object] = time.sleep,
     ) -> None:

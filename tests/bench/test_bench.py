@@ -188,8 +188,10 @@ def test_garbage_on_the_bus_is_counted_and_never_crashes_the_bench(bench: Bench)
     total_received = sum(c["received"] for c in rx.values())  # type: ignore[misc]
     accepted = sum(c["accepted"] for c in rx.values())  # type: ignore[misc]
     rejected = sum(sum(c["rejected"].values()) for c in rx.values())  # type: ignore[union-attr]
+    echoes = sum(c["own_echoes"] for c in bench.frame_counts().values())
     assert fed == 100_000
-    assert total_received == fed + len([s for s in tcu.sent])
+    assert echoes > 0  # random ids hit the bench's own: set aside, not supervised
+    assert total_received + echoes == fed + len(tcu.sent)
     assert accepted + rejected == total_received
     # the real commands still get through often enough to keep the clutch pressure up sometimes
     assert bench.steps == 500
