@@ -1,0 +1,89 @@
+"""Bench and TCU in separate processes, in real time, over udp_multicast in a network namespace.
+
+The TCU is either the reference TCU started with ``hil tcu`` or ``examples/minimal_tcu.py``,
+written with python-can and cantools only, which proves that nothing private couples the two
+sides.  Real-time runs on a shared 2-core VM see stalls of tens of ms, so these tests assert on
+what must hold regardless (the car launches and reaches 3rd through 1→2→3, no frame is lost or
+corrupted between the processes, the log holds every frame) and not on timing figures.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import can
+import pytest
+
+from tests.netns import NetNamespace
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENARIO = ROOT / "scenarios" / "launch_and_shift.yaml"
+
+pytestmark = pytest.mark.netns
+
+
+def _bus_args(specs: dict[str, str]) -> list[str]:
+    return [a for name, spec in specs.items() for a in ("--bus", f"{name}={spec}")]
+
+
+def _run_against(
+    netns: NetNamespace, tcu_argv: list[str], out: Path, index: int
+) -> tuple[dict, str]:
+    specs = netns.bus_specs(index)
+    tcu = subprocess.Popen(
+        netns.command([*tcu_argv, *_bus_args(specs)]),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+    )
+    try:
+        bench = subprocess.run(
+            netns.command([sys.executable, "-m", "hil", "run", str(SCENARIO), "--tcu", "external",
+                           "--realtime", "--out", str(out), *_bus_args(specs)]),
+            capture_output=True, text=True, timeout=120, cwd=ROOT,
+        )
+    finally:
+        tcu_out, tcu_err = tcu.communicate(timeout=60)
+    assert bench.returncode in (0, 1), bench.stderr
+    assert tcu.returncode == 0, tcu_err
+    return json.loads((out / "summary.json").read_text()), tcu_err
+
+
+def _check_run(summary: dict, out: Path) -> None:
+    shifts = [(s["from"], s["to"]) for s in summary["metrics"]["shifts"]]
+    assert shifts[:2] == [(1, 2), (2, 3)], shifts
+    assert summary["metrics"]["vmax_kmh"] > 30.0
+    assert summary["timing"]["mode"] == "realtime"
+    frames = summary["frames"]
+    logged = list(can.BLFReader(out / "can.blf"))
+    assert len(logged) == sum(c["logged"] for c in frames.values())
+    for channel, counts in frames.items():
+        assert counts["rejected"] == 0, (channel, counts)  # nothing corrupted in transit
+        assert counts["received"] > 0 and counts["sent"] > 0
+        assert counts["logged"] == counts["sent"] + counts["received"]
+
+
+def test_reference_tcu_in_its_own_process(netns: NetNamespace, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    summary, tcu_err = _run_against(
+        netns, [sys.executable, "-m", "hil", "tcu", "--duration", "16"], out, index=0
+    )
+    _check_run(summary, out)
+    # the TCU heard every frame the bench sent (plus its own, looped back by udp_multicast)
+    for bus, sent, received in re.findall(r"(\w+) sent (\d+) received (\d+)", tcu_err):
+        assert int(received) == int(sent) + summary["frames"][bus]["sent"], tcu_err
+
+
+def test_minimal_independent_tcu(netns: NetNamespace, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    summary, tcu_err = _run_against(
+        netns,
+        [sys.executable, str(ROOT / "examples" / "minimal_tcu.py"), "--duration", "16",
+         "--dbc-dir", str(ROOT / "dbc")],
+        out, index=1,
+    )
+    _check_run(summary, out)
+    sent, received = map(int, re.search(r"sent (\d+) received (\d+)", tcu_err).groups())  # type: ignore[union-attr]
+    assert received == sent + sum(c["sent"] for c in summary["frames"].values()), tcu_err
