@@ -132,10 +132,9 @@ class MinimalTcu:
                 rail_off, _ = RAIL_OF_GEAR[self.gear - 1]
                 self.rails[rail_off - 1] = 0.0
                 self.phase = "preselect" if self.gear == 2 else "drive"
-        elif self.phase == "preselect":
-            if abs(self.inputs.get("Rail1Position", 0.0)) < 1.0:
-                self._select(3)
-                self.phase = "drive"
+        elif self.phase == "preselect" and abs(self.inputs.get("Rail1Position", 0.0)) < 1.0:
+            self._select(3)
+            self.phase = "drive"
 
     def _values(self, name: str) -> dict[str, float]:
         if name == "TCU_CLUTCH_CMD":
@@ -145,9 +144,16 @@ class MinimalTcu:
         if name == "TCU_ENG_REQ":
             return {"InterventionType": 0, "TorqueRequest": 0.0}
         if name == "TCU_STATUS":
-            return {"GearActual": self.gear, "GearTarget": self.gear, "SelectorActual": 3,
-                    "ShiftActive": int(self.phase == "crossfade"), "LimpHome": 0,
-                    "TcuState": 0 if self.phase == "init" else 1, "ActiveDtc": 0, "DtcCount": 0}
+            return {
+                "GearActual": self.gear,
+                "GearTarget": self.gear,
+                "SelectorActual": 3,
+                "ShiftActive": int(self.phase == "crossfade"),
+                "LimpHome": 0,
+                "TcuState": 0 if self.phase == "init" else 1,
+                "ActiveDtc": 0,
+                "DtcCount": 0,
+            }
         return {"DisplayGear": self.gear, "DisplayMode": 3}
 
     def _send_due(self, now_ns: int) -> None:
@@ -164,8 +170,11 @@ class MinimalTcu:
                     counter = self.counters.get(message.name, 0)
                     protect(message, payload, counter)
                     self.counters[message.name] = (counter + 1) % 15
-                self.buses[bus_name].send(can.Message(arbitration_id=message.frame_id,
-                                                      data=bytes(payload), is_extended_id=False))
+                self.buses[bus_name].send(
+                    can.Message(
+                        arbitration_id=message.frame_id, data=bytes(payload), is_extended_id=False
+                    )
+                )
                 self.frames_sent += 1
 
 

@@ -11,6 +11,7 @@ knows who is on the other side of its buses.
 
 from __future__ import annotations
 
+import contextlib
 import heapq
 import math
 import operator
@@ -24,6 +25,7 @@ import can
 
 from hil.can.channels import BusSpec, default_bus_specs, open_bus
 from hil.can.codec import MessageCodec
+from hil.can.frame import Frame
 from hil.can.supervision import BusReceiver, SupervisionEvent
 from hil.clock import Clock, TimingStats
 from hil.errors import ConfigError, MapError
@@ -140,8 +142,10 @@ class Bench:
         self._tx: list[_TxState] = []
         try:
             for name, bus_map in self.map.buses.items():
-                spec = specs.get(name) or defaults.get(name) or BusSpec(
-                    name=name, interface="virtual", channel=f"{config.run_tag}-{name}"
+                spec = (
+                    specs.get(name)
+                    or defaults.get(name)
+                    or BusSpec(name=name, interface="virtual", channel=f"{config.run_tag}-{name}")
                 )
                 self.bus_specs[name] = spec
                 self.buses[name] = open_bus(spec, bitrate=bus_map.db.bitrate)
@@ -167,8 +171,11 @@ class Bench:
         self._apply_fault_instant(0)
         self._own_ids: dict[str, frozenset[int]] = {
             name: frozenset(s.codec.frame_id for s in self._tx if s.bus == name)
-            | {f.frame_id for f in self._timeline.faults
-               if isinstance(f, CanFault) and f.kind == "flood" and f.bus == name}
+            | {
+                f.frame_id
+                for f in self._timeline.faults
+                if isinstance(f, CanFault) and f.kind == "flood" and f.bus == name
+            }
             for name in self.buses
         }
 
@@ -190,7 +197,7 @@ class Bench:
                 return (_g(s),)
 
             getter = getter_tuple
-        cycle_ns = int(round(cycle_ms * 1_000_000))
+        cycle_ns = round(cycle_ms * 1_000_000)
         return _TxState(
             send=sm,
             bus=bus,
@@ -276,10 +283,8 @@ class Bench:
     def close(self) -> None:
         """Shut every bus down (idempotent)."""
         for bus in self.buses.values():
-            try:
+            with contextlib.suppress(Exception):
                 bus.shutdown()
-            except Exception:  # noqa: BLE001 - a failing shutdown must not hide the real error
-                pass
         self.buses = {}
 
     def __enter__(self) -> Bench:
@@ -459,12 +464,13 @@ class Bench:
         if self._bus_faults.get(bus) and any(f.kind == "silence" for f in self._bus_faults[bus]):
             self.counts[bus].dropped_by_fault += 1
             return
-        msg = can.Message(
+        msg = Frame(
             arbitration_id=frame_id,
             data=payload,
             is_extended_id=extended,
             is_fd=len(payload) > 8,
             timestamp=t_ns / _NS,
+            check=False,
         )
         try:
             self.buses[bus].send(msg)
@@ -472,8 +478,13 @@ class Bench:
             # A real channel can refuse a frame (bus-off, full queue): count it, keep the bench up.
             self.counts[bus].dropped_by_fault += 1
             self.events.append(
-                SupervisionEvent(time_ns=t_ns, bus=bus, message=f"0x{frame_id:X}", valid=False,
-                                 reason=f"send failed: {exc}")
+                SupervisionEvent(
+                    time_ns=t_ns,
+                    bus=bus,
+                    message=f"0x{frame_id:X}",
+                    valid=False,
+                    reason=f"send failed: {exc}",
+                )
             )
             return
         counts = self.counts[bus]
@@ -522,13 +533,15 @@ class Bench:
         active = self._timeline.active(t_ns)
         for state in self._tx:
             state.faults = [
-                f for f in active
+                f
+                for f in active
                 if isinstance(f, CanFault) and f.bus == state.bus and f.message == state.codec.name
             ]
         self._rx_faults = {}
         for (bus, frame_id), rm in self._rx_maps.items():
             fl = [
-                f for f in active
+                f
+                for f in active
                 if isinstance(f, CanFault) and f.bus == bus and f.message == rm.codec.name
             ]
             if fl:

@@ -174,9 +174,7 @@ def _parse_bus(ctx: _Context, name: str, raw: Any, e2e: E2EConfig) -> BusMap:
     recv_raw = raw.get("receive") or {}
     if not isinstance(send_raw, dict) or not isinstance(recv_raw, dict):
         ctx.fail(entry, "'send' and 'receive' must be mappings of message name to signals")
-    send = tuple(
-        _parse_send(ctx, f"{entry}.send.{m}", db, str(m), s) for m, s in send_raw.items()
-    )
+    send = tuple(_parse_send(ctx, f"{entry}.send.{m}", db, str(m), s) for m, s in send_raw.items())
     receive = tuple(
         _parse_receive(ctx, f"{entry}.receive.{m}", db, str(m), r) for m, r in recv_raw.items()
     )
@@ -197,8 +195,14 @@ def _dbc_signal(ctx: _Context, entry: str, db: BusDatabase, codec: MessageCodec,
 
 
 def _check_holds(
-    ctx: _Context, entry: str, db: BusDatabase, codec: MessageCodec, signal: str,
-    name: str, *, sensor: bool,
+    ctx: _Context,
+    entry: str,
+    db: BusDatabase,
+    codec: MessageCodec,
+    signal: str,
+    name: str,
+    *,
+    sensor: bool,
 ) -> None:
     q = quantity(name, sensor=sensor)
     kind = "sensor" if sensor else "plant input"
@@ -223,9 +227,7 @@ def _check_holds(
         )
 
 
-def _parse_send(
-    ctx: _Context, entry: str, db: BusDatabase, message: str, raw: Any
-) -> SendMessage:
+def _parse_send(ctx: _Context, entry: str, db: BusDatabase, message: str, raw: Any) -> SendMessage:
     codec = _codec(ctx, entry, db, message)
     if not isinstance(raw, dict) or not raw:
         ctx.fail(entry, "must map each DBC signal to a sensor quantity")

@@ -20,6 +20,7 @@ from pathlib import Path
 import can
 
 from hil.can.codec import BusDatabase, MessageCodec
+from hil.can.frame import Frame
 from hil.can.supervision import BusReceiver
 from hil.clock import Clock
 from hil.errors import TcuError
@@ -189,12 +190,13 @@ class TcuNode:
             tx.due_ns += tx.cycle_ns
             if tx.due_ns <= now_ns:
                 tx.due_ns = now_ns + tx.cycle_ns
-            message = can.Message(
+            message = Frame(
                 arbitration_id=codec.frame_id,
                 is_extended_id=codec.is_extended,
                 is_fd=codec.is_fd,
                 data=data,
                 timestamp=now_ns / 1e9,
+                check=False,
             )
             try:
                 self._buses[tx.bus].send(message)

@@ -64,8 +64,9 @@ class FakeTcu:
             data = m.codec.encode(m.values, m.counter, corrupt_crc=m.corrupt_crc)
             if m.codec.e2e is not None:
                 m.counter = (m.counter + 1) % m.codec.e2e.counter_modulo
-            self.buses[m.bus].send(can.Message(arbitration_id=m.codec.frame_id, data=data,
-                                               is_extended_id=False))
+            self.buses[m.bus].send(
+                can.Message(arbitration_id=m.codec.frame_id, data=data, is_extended_id=False)
+            )
             self.sent.append((now_ns, m.bus, m.codec.frame_id, data))
 
     def close(self) -> None:
@@ -74,12 +75,22 @@ class FakeTcu:
 
 
 def commands(
-    clutch1: float = 0.0, clutch2: float = 0.0, rails: tuple[float, float, float, float] = (0, 0, 0, 0)
+    clutch1: float = 0.0,
+    clutch2: float = 0.0,
+    rails: tuple[float, float, float, float] = (0, 0, 0, 0),
 ) -> dict[str, dict[str, float]]:
     return {
         "TCU_CLUTCH_CMD": {"Clutch1PressureCmd": clutch1, "Clutch2PressureCmd": clutch2},
         "TCU_RAIL_CMD": {f"Rail{i + 1}Target": r for i, r in enumerate(rails)},
         "TCU_ENG_REQ": {"InterventionType": 0, "TorqueRequest": 0.0},
-        "TCU_STATUS": {"GearActual": 0, "GearTarget": 0, "SelectorActual": 2, "ShiftActive": 0,
-                       "LimpHome": 0, "TcuState": 1, "ActiveDtc": 0, "DtcCount": 0},
+        "TCU_STATUS": {
+            "GearActual": 0,
+            "GearTarget": 0,
+            "SelectorActual": 2,
+            "ShiftActive": 0,
+            "LimpHome": 0,
+            "TcuState": 1,
+            "ActiveDtc": 0,
+            "DtcCount": 0,
+        },
     }

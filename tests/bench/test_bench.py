@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import random
 from collections import defaultdict
 from collections.abc import Iterator
@@ -43,7 +44,7 @@ def test_tx_frames_appear_exactly_at_dbc_cycle_times(bench: Bench) -> None:
     for frame_id, cycle_ms in expected.items():
         stamps = times[frame_id]
         assert stamps[0] == 1 * MS  # with the first step
-        assert {b - a for a, b in zip(stamps, stamps[1:])} == {cycle_ms * MS}
+        assert {b - a for a, b in itertools.pairwise(stamps)} == {cycle_ms * MS}
         assert len(stamps) == (500 - 1) // cycle_ms + 1
 
 
@@ -52,9 +53,7 @@ def test_counters_and_crcs_of_sent_frames_check_out(bench: Bench) -> None:
     bench.add_node(tcu)
     bench.run(200 * MS)
     tcu.close()
-    by_id = {
-        c.frame_id: c for bus in bench.map.buses.values() for c in (s.codec for s in bus.send)
-    }
+    by_id = {c.frame_id: c for bus in bench.map.buses.values() for c in (s.codec for s in bus.send)}
     last: dict[int, int] = {}
     for _, _, frame_id, data in tcu.received:
         codec = by_id[frame_id]
@@ -148,13 +147,19 @@ def test_log_reread_with_python_can_equals_what_went_over_the_bus(tmp_path: Path
         (t, b, i, d) for (t, b, i, d) in tcu.received
     )  # what the bench sent, as the TCU saw it
     log_tx = sorted(
-        (round((m.timestamp - 1_700_000_000.0) * 1e9 / MS) * MS, channel_names[m.channel],
-         m.arbitration_id, bytes(m.data))
-        for m in logged if not m.is_rx
+        (
+            round((m.timestamp - 1_700_000_000.0) * 1e9 / MS) * MS,
+            channel_names[m.channel],
+            m.arbitration_id,
+            bytes(m.data),
+        )
+        for m in logged
+        if not m.is_rx
     )
     assert log_tx == bench_tx
-    log_rx = sorted((channel_names[m.channel], m.arbitration_id, bytes(m.data))
-                    for m in logged if m.is_rx)
+    log_rx = sorted(
+        (channel_names[m.channel], m.arbitration_id, bytes(m.data)) for m in logged if m.is_rx
+    )
     tcu_tx = sorted((b, i, d) for (_, b, i, d) in tcu.sent)
     # the last frames the TCU sent after the bench's final receive are not yet received
     assert len(tcu_tx) - len(log_rx) <= len(tcu.messages)
@@ -177,8 +182,15 @@ def test_garbage_on_the_bus_is_counted_and_never_crashes_the_bench(bench: Bench)
                 fd = rng.random() < 0.05
                 size = 64 if fd else rng.randrange(9)
                 data = bytes(rng.randrange(256) for _ in range(size))
-                bus.send(can.Message(arbitration_id=frame_id, data=data, is_fd=fd,
-                                     is_extended_id=False, is_remote_frame=False))
+                bus.send(
+                    can.Message(
+                        arbitration_id=frame_id,
+                        data=data,
+                        is_fd=fd,
+                        is_extended_id=False,
+                        is_remote_frame=False,
+                    )
+                )
                 fed += 1
         bench.run(1 * MS)
     for bus in junk.values():

@@ -33,39 +33,59 @@ def test_default_map_binds_every_bus_both_ways() -> None:
     assert clutch.on_invalid == "safe"
     assert all(s.safe_value == 0.0 for s in clutch.signals)
     rails = next(r for r in smap.buses["plant"].receive if r.codec.name == "TCU_RAIL_CMD")
-    assert [s.safe_quantity for s in rails.signals] == [
-        f"rail{i}_position_mm" for i in range(1, 5)
-    ]
+    assert [s.safe_quantity for s in rails.signals] == [f"rail{i}_position_mm" for i in range(1, 5)]
 
 
 @pytest.mark.parametrize(
     ("old", "new", "expected"),
     [
         ("      ENG_2:\n", "      ENG_9:\n", "message 'ENG_9' is not in the DBC (DBC vehicle.dbc)"),
-        ("EngineSpeed: engine_speed_rpm", "EngineSpeedX: engine_speed_rpm",
-         "signal 'EngineSpeedX' is not in message 'ENG_1'"),
-        ("EngineSpeed: engine_speed_rpm", "EngineSpeed: engine_speed_rpmx",
-         "'engine_speed_rpmx' is not a sensor quantity"),
-        ("EngineSpeed: engine_speed_rpm", "EngineSpeed: vehicle_speed_kmh",
-         "has unit 'rpm' but vehicle_speed_kmh is in 'km/h'"),
-        ("AcceleratorPedal: pedal_pct", "DtcCount: pedal_pct",
-         "signal 'DtcCount' is not in message 'ENG_1'"),
-        ("{input: clutch1_pressure_cmd_bar, safe: 0.0}", "{input: clutch1_pressure_cmd_bar}",
-         "on_invalid is 'safe' but the signal has no 'safe' value"),
-        ("{input: clutch2_pressure_cmd_bar, safe: 0.0}",
-         "{input: clutch1_pressure_cmd_bar, safe: 0.0}",
-         "'clutch1_pressure_cmd_bar' is already driven by"),
-        ("        on_invalid: safe", "        on_invalid: maybe", "must be 'safe' or 'hold', not 'maybe'"),
+        (
+            "EngineSpeed: engine_speed_rpm",
+            "EngineSpeedX: engine_speed_rpm",
+            "signal 'EngineSpeedX' is not in message 'ENG_1'",
+        ),
+        (
+            "EngineSpeed: engine_speed_rpm",
+            "EngineSpeed: engine_speed_rpmx",
+            "'engine_speed_rpmx' is not a sensor quantity",
+        ),
+        (
+            "EngineSpeed: engine_speed_rpm",
+            "EngineSpeed: vehicle_speed_kmh",
+            "has unit 'rpm' but vehicle_speed_kmh is in 'km/h'",
+        ),
+        (
+            "AcceleratorPedal: pedal_pct",
+            "DtcCount: pedal_pct",
+            "signal 'DtcCount' is not in message 'ENG_1'",
+        ),
+        (
+            "{input: clutch1_pressure_cmd_bar, safe: 0.0}",
+            "{input: clutch1_pressure_cmd_bar}",
+            "on_invalid is 'safe' but the signal has no 'safe' value",
+        ),
+        (
+            "{input: clutch2_pressure_cmd_bar, safe: 0.0}",
+            "{input: clutch1_pressure_cmd_bar, safe: 0.0}",
+            "'clutch1_pressure_cmd_bar' is already driven by",
+        ),
+        (
+            "        on_invalid: safe",
+            "        on_invalid: maybe",
+            "must be 'safe' or 'hold', not 'maybe'",
+        ),
         ("dbc: plant_io.dbc", "dbc: nothere.dbc", "nothere.dbc"),
         ("{observe: tcu_state}", "{observe: tcu state}", "must be an identifier"),
         ("version: 1", "version: 7", "unsupported map version 7"),
-        ("{input: rail1_target_mm, safe: rail1_position_mm}",
-         "{input: rail1_target_mm, safe: rail1_nowhere}", "'rail1_nowhere' is not a sensor"),
+        (
+            "{input: rail1_target_mm, safe: rail1_position_mm}",
+            "{input: rail1_target_mm, safe: rail1_nowhere}",
+            "'rail1_nowhere' is not a sensor",
+        ),
     ],
 )
-def test_bad_map_entry_is_one_clear_line(
-    tmp_path: Path, old: str, new: str, expected: str
-) -> None:
+def test_bad_map_entry_is_one_clear_line(tmp_path: Path, old: str, new: str, expected: str) -> None:
     assert old in DEFAULT_MAP
     path = _write_map(tmp_path, DEFAULT_MAP.replace(old, new, 1))
     with pytest.raises(MapError) as info:
@@ -81,7 +101,8 @@ def test_range_that_cannot_hold_the_quantity_is_refused(tmp_path: Path) -> None:
     dbc = tmp_path / "vehicle.dbc"
     dbc.write_text(
         dbc.read_text().replace(
-            "SG_ EngineSpeed : 16|16@1+ (0.25,0) [0|16383]", "SG_ EngineSpeed : 16|16@1+ (0.25,0) [0|4000]"
+            "SG_ EngineSpeed : 16|16@1+ (0.25,0) [0|16383]",
+            "SG_ EngineSpeed : 16|16@1+ (0.25,0) [0|4000]",
         )
     )
     with pytest.raises(MapError, match=r"range \[0, 4000\] cannot hold engine_speed_rpm"):

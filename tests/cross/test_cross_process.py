@@ -36,16 +36,35 @@ def _run_against(
     specs = netns.bus_specs(index)
     tcu = subprocess.Popen(
         netns.command([*tcu_argv, *_bus_args(specs)]),
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
     )
     try:
         bench = subprocess.run(
-            netns.command([sys.executable, "-m", "hil", "run", str(SCENARIO), "--tcu", "external",
-                           "--realtime", "--out", str(out), *_bus_args(specs)]),
-            capture_output=True, text=True, timeout=120, cwd=ROOT,
+            netns.command(
+                [
+                    sys.executable,
+                    "-m",
+                    "hil",
+                    "run",
+                    str(SCENARIO),
+                    "--tcu",
+                    "external",
+                    "--realtime",
+                    "--out",
+                    str(out),
+                    *_bus_args(specs),
+                ]
+            ),
+            capture_output=True,
+            text=True,
+            timeout=120,
+            cwd=ROOT,
         )
     finally:
-        tcu_out, tcu_err = tcu.communicate(timeout=60)
+        _tcu_out, tcu_err = tcu.communicate(timeout=60)
     assert bench.returncode in (0, 1), bench.stderr
     assert tcu.returncode == 0, tcu_err
     return json.loads((out / "summary.json").read_text()), tcu_err
@@ -80,9 +99,16 @@ def test_minimal_independent_tcu(netns: NetNamespace, tmp_path: Path) -> None:
     out = tmp_path / "run"
     summary, tcu_err = _run_against(
         netns,
-        [sys.executable, str(ROOT / "examples" / "minimal_tcu.py"), "--duration", "16",
-         "--dbc-dir", str(ROOT / "dbc")],
-        out, index=1,
+        [
+            sys.executable,
+            str(ROOT / "examples" / "minimal_tcu.py"),
+            "--duration",
+            "16",
+            "--dbc-dir",
+            str(ROOT / "dbc"),
+        ],
+        out,
+        index=1,
     )
     _check_run(summary, out)
     sent, received = map(int, re.search(r"sent (\d+) received (\d+)", tcu_err).groups())  # type: ignore[union-attr]

@@ -17,7 +17,9 @@ MS = 1_000_000
 
 
 def _minimal_tcu_module():  # type: ignore[no-untyped-def]
-    spec = importlib.util.spec_from_file_location("minimal_tcu", ROOT / "examples" / "minimal_tcu.py")
+    spec = importlib.util.spec_from_file_location(
+        "minimal_tcu", ROOT / "examples" / "minimal_tcu.py"
+    )
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     sys.modules["minimal_tcu"] = module
@@ -28,18 +30,19 @@ def _minimal_tcu_module():  # type: ignore[no-untyped-def]
 def test_minimal_tcu_imports_nothing_of_dct_hil() -> None:
     source = (ROOT / "examples" / "minimal_tcu.py").read_text()
     assert "import hil" not in source and "from hil" not in source
-    assert "plant" not in [line.split()[1] for line in source.splitlines()
-                           if line.startswith(("import ", "from "))]
+    assert "plant" not in [
+        line.split()[1] for line in source.splitlines() if line.startswith(("import ", "from "))
+    ]
 
 
 def test_minimal_tcu_launches_and_shifts_1_2_3() -> None:
     module = _minimal_tcu_module()
-    dbs = {name: cantools.database.load_file(ROOT / "dbc" / f)
-           for name, f in (("vehicle", "vehicle.dbc"), ("plant", "plant_io.dbc"))}
+    dbs = {
+        name: cantools.database.load_file(ROOT / "dbc" / f)
+        for name, f in (("vehicle", "vehicle.dbc"), ("plant", "plant_io.dbc"))
+    }
     with Bench(BenchConfig(run_tag="minimal-virtual"), VirtualClock()) as bench:
-        tcu = module.MinimalTcu(
-            buses={n: open_bus(s) for n, s in bench.bus_specs.items()}, dbs=dbs
-        )
+        tcu = module.MinimalTcu(buses={n: open_bus(s) for n, s in bench.bus_specs.items()}, dbs=dbs)
         bench.add_node(tcu)
         bench.inputs.selector = 3
         bench.inputs.brake_pressure_bar = 30.0
