@@ -185,3 +185,6 @@ def get_profile(name: str) -> E2EProfile:
 
 
 register_profile(DEFAULT_PROFILE)
+
+# Further profiles register themselves when imported (kept last: they import this module).
+import hil.can.profiles_vw  # noqa: E402,F401
