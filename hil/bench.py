@@ -77,6 +77,10 @@ class _TxState:
     counter: int = 0
     last_payload: bytes = b""
     faults: list[CanFault] = field(default_factory=list)
+    mux_selector: str | None = None
+    """For a multiplexed message: the multiplexer signal, and the pages sent in turn."""
+    mux_pages: tuple[int, ...] = ()
+    mux_index: int = 0
 
 
 @dataclass
@@ -198,6 +202,7 @@ class Bench:
 
             getter = getter_tuple
         cycle_ns = round(cycle_ms * 1_000_000)
+        selector, pages = _mux_pages(codec, {s for s, _ in sm.signals})
         return _TxState(
             send=sm,
             bus=bus,
@@ -206,6 +211,8 @@ class Bench:
             names=tuple(s for s, _ in sm.signals),
             cycle_ns=cycle_ns,
             next_ns=self.config.step_ns,  # first frames with the first step, then every cycle
+            mux_selector=selector,
+            mux_pages=pages,
         )
 
     def _validate_faults(self) -> None:
@@ -416,6 +423,9 @@ class Bench:
         codec = state.codec
         cycle = state.cycle_ns
         values = dict(zip(state.names, state.getter(sensors), strict=True))
+        if state.mux_selector is not None:  # one page per cycle, in turn
+            values[state.mux_selector] = state.mux_pages[state.mux_index]
+            state.mux_index = (state.mux_index + 1) % len(state.mux_pages)
         counter = state.counter
         corrupt = False
         payload: bytes | None = None
@@ -596,3 +606,18 @@ class Bench:
             elif f.kind == "dropout":
                 setattr(faulted, q, math.nan)
         return faulted
+
+
+def _mux_pages(codec: MessageCodec, mapped: set[str]) -> tuple[str | None, tuple[int, ...]]:
+    """The multiplexer signal of a multiplexed message and the pages that carry mapped signals
+    (``(None, ())`` for a plain message)."""
+    message = codec.cantools_message
+    if not message.is_multiplexed():
+        return None, ()
+    selector = next(s.name for s in message.signals if s.is_multiplexer)
+    pages = sorted(
+        {page for s in message.signals if s.name in mapped for page in (s.multiplexer_ids or ())}
+    )
+    if not pages:
+        pages = sorted({p for s in message.signals for p in (s.multiplexer_ids or ())})
+    return selector, tuple(pages)

@@ -153,7 +153,9 @@ class TcuNode:
                 codec, values = accepted
                 has_nan = False
                 for signal, field in pairs_by_id[codec.frame_id]:
-                    value = values[signal]
+                    value = values.get(signal)
+                    if value is None:  # a multiplexed signal not on the page received
+                        continue
                     if value != value:
                         has_nan = True
                     else:

@@ -51,11 +51,6 @@ def test_an_undefined_page_is_a_value_error(mechatronik_db: BusDatabase) -> None
         codec.encode({"MX_MW_Seite": 7}, 0)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the bench encodes a multiplexed TX message with its multiplexer's start value, so "
-    "only page 0 is ever sent (bench change described in the foreign-DBC report)",
-)
 def test_the_bench_sends_every_page_in_turn() -> None:
     with Bench(BenchConfig(signal_map=FOREIGN_MAP, run_tag="mux-pages"), VirtualClock()) as b:
         tcu = FakeTcu(b, foreign_commands())
