@@ -11,7 +11,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, NoReturn
 
 import yaml
 
@@ -117,7 +117,7 @@ class _Context:
     def __init__(self, path: Path) -> None:
         self.path = path
 
-    def fail(self, entry: str, problem: str, dbc: Path | None = None) -> Any:
+    def fail(self, entry: str, problem: str, dbc: Path | None = None) -> NoReturn:
         where = f" (DBC {dbc.name})" if dbc is not None else ""
         raise MapError(f"{self.path}: {entry}: {problem}{where}")
 
@@ -185,7 +185,7 @@ def _codec(ctx: _Context, entry: str, db: BusDatabase, message: str) -> MessageC
     try:
         return db.by_name(message)
     except DbcError:
-        return ctx.fail(entry, f"message {message!r} is not in the DBC", db.path)
+        ctx.fail(entry, f"message {message!r} is not in the DBC", db.path)
 
 
 def _dbc_signal(ctx: _Context, entry: str, db: BusDatabase, codec: MessageCodec, signal: str):

@@ -19,7 +19,7 @@ __all__ = ["Frame"]
 class Frame(can.Message):
     __slots__ = ()
 
-    def __deepcopy__(self, memo: dict[int, Any]) -> can.Message:
+    def __deepcopy__(self, memo: dict[int, Any] | None = None) -> can.Message:
         return can.Message(
             timestamp=self.timestamp,
             arbitration_id=self.arbitration_id,
