@@ -1,0 +1,132 @@
+"""``hil run SCENARIO.yaml``: run one scenario and write its run folder.
+
+Exit codes: 0 every check passed, 1 a check failed, 2 bad input (the scenario, a bus spec, the
+signal map, a calibration, an external TCU that never answers): one ``error: ...`` line on
+stderr, no run folder.  ``--debug`` shows the traceback instead (handled by :mod:`hil.cli`).
+
+The run folder (default ``runs/<scenario>-<UTC timestamp>``) holds ``summary.json``,
+``can.blf``, ``trace.csv``, ``junit.xml``, ``events.csv``, a copy of the scenario and the plots.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TextIO
+
+__all__ = ["add_subparser", "run"]
+
+
+def add_subparser(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "run",
+        help="run one scenario and write its run folder",
+        description=(
+            "Run a scenario (YAML: driver timeline, road, faults, checks) against the reference "
+            "TCU in virtual time, or against external firmware in real time, and write the run "
+            "folder: summary.json, can.blf (all frames), trace.csv, junit.xml, events.csv and "
+            "PNG plots.  Exit 0 when every check passed, 1 when a check failed, 2 on bad input."
+        ),
+        epilog=(
+            "Example: hil run scenarios/paper_table3.yaml --out runs/table3.  "
+            "External firmware: hil run S.yaml --tcu external --bus vehicle=socketcan:vcan0 "
+            "--bus plant=socketcan:vcan1"
+        ),
+    )
+    parser.add_argument("scenario", type=Path, metavar="SCENARIO.yaml", help="the scenario file")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        metavar="DIR",
+        help="run folder to create (must not exist; default runs/<scenario>-<UTC timestamp>)",
+    )
+    parser.add_argument(
+        "--tcu",
+        choices=("reference", "external"),
+        help="override the scenario's TCU: the built-in reference TCU, or external firmware "
+        "on the buses (then the run is in real time)",
+    )
+    parser.add_argument(
+        "--bus",
+        action="append",
+        default=[],
+        metavar="NAME=SPEC",
+        help="a bus as NAME=INTERFACE:CHANNEL[,key=value]... (repeatable), e.g. "
+        "vehicle=socketcan:vcan0 or plant=udp_multicast:239.74.163.2,port=43114",
+    )
+    parser.add_argument(
+        "--realtime",
+        action="store_true",
+        help="pace the plant to the wall clock (default: virtual time, as fast as possible)",
+    )
+    parser.add_argument("--seed", type=int, metavar="N", help="override the scenario's seed")
+    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """The ``run`` subcommand: 0 passed, 1 a check failed; bad input raises a HilError."""
+    from hil.can.channels import parse_bus_spec
+    from hil.errors import ConfigError
+    from hil.scenario import (
+        RunOptions,
+        default_out_dir,
+        format_result,
+        load_scenario,
+        run_scenario,
+    )
+
+    if args.seed is not None and not 0 <= args.seed < 2**32:
+        raise ConfigError(f"--seed {args.seed}: must be between 0 and 2**32 - 1")
+    buses = [parse_bus_spec(text) for text in args.bus]
+    scenario = load_scenario(args.scenario, tcu=args.tcu, buses=buses, seed=args.seed)
+    out = args.out if args.out is not None else default_out_dir(scenario)
+    progress = ProgressLine(sys.stderr)
+    try:
+        result = run_scenario(
+            scenario,
+            out,
+            RunOptions(realtime=args.realtime, plots=not args.no_plots, progress=progress),
+        )
+    finally:
+        progress.clear()
+    print(format_result(result))
+    return 0 if result.passed else 1
+
+
+class ProgressLine:
+    """A progress line on stderr: redrawn in place on a terminal, else one line every 5 s."""
+
+    def __init__(
+        self, stream: TextIO, *, every_s: float = 5.0, clock: Callable[[], float] = time.monotonic
+    ) -> None:
+        self.stream = stream
+        self.tty = bool(getattr(stream, "isatty", lambda: False)())
+        self.every_s = every_s
+        self.clock = clock
+        self.start = clock()
+        self.next_line = self.start + every_s
+        self.drawn = False
+
+    def __call__(self, sim_s: float, duration_s: float) -> None:
+        now = self.clock()
+        wall = now - self.start
+        factor = f", x{sim_s / wall:.1f} real time" if wall > 0 else ""
+        text = f"{sim_s:6.1f} / {duration_s:.1f} s simulated{factor}"
+        if self.tty:
+            self.stream.write("\r" + text + " " * 8)
+            self.stream.flush()
+            self.drawn = True
+        elif now >= self.next_line:
+            self.next_line = now + self.every_s
+            self.stream.write(text + "\n")
+            self.stream.flush()
+
+    def clear(self) -> None:
+        if self.drawn:
+            self.stream.write("\r" + " " * 60 + "\r")
+            self.stream.flush()
+            self.drawn = False

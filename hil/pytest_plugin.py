@@ -1,0 +1,176 @@
+"""pytest plugin ``dct_hil``: scenario files are test items, verdicts are pass/fail.
+
+Collection rule: a ``.yaml``/``.yml`` file with a top-level ``scenario:`` line (see
+:func:`hil.scenario.is_scenario_file`) is one test item named after the file, so
+``pytest scenarios/`` runs the library and ``pytest scenarios/ -n 2`` (pytest-xdist) runs it in
+parallel.  A scenario's ``tags`` become markers (``tags: [slow]`` -> ``-m "not slow"``); its
+``xfail: REASON`` (a known failure, e.g. a TCU bug) makes the item a strict xfail.  To keep
+YAML fixtures out of a test tree, list their folders in a conftest's ``collect_ignore``; run
+folders (directories holding a ``summary.json``) are never collected.
+
+Each item runs the scenario into a run folder under pytest's temporary directory, or under
+``--hil-out DIR`` (``DIR/<scenario>``, replacing a previous run folder there); the folder is
+recorded as the item's ``run_folder`` user property (JUnit XML).  A failed item names each
+failed check with its value and limit; a bad scenario fails with its one-line error.
+``--hil-tcu`` and ``--hil-bus NAME=SPEC`` select the TCU and buses, so the same library runs
+against external firmware.  Nothing heavy is imported until a scenario is collected.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+__all__ = ["ScenarioFailed", "ScenarioFile", "ScenarioItem"]
+
+_TAG = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    group = parser.getgroup("dct-hil", "dct-hil scenario runs")
+    group.addoption(
+        "--hil-tcu",
+        choices=("reference", "external"),
+        default=None,
+        help="run scenarios against the reference TCU or external firmware (real time)",
+    )
+    group.addoption(
+        "--hil-bus",
+        action="append",
+        default=[],
+        metavar="NAME=SPEC",
+        help="bus for scenario runs, NAME=INTERFACE:CHANNEL[,key=value] (repeatable)",
+    )
+    group.addoption(
+        "--hil-out",
+        default=None,
+        metavar="DIR",
+        help="keep scenario run folders in DIR/<scenario> (default: pytest's tmp path)",
+    )
+    group.addoption(
+        "--hil-realtime", action="store_true", help="run scenarios paced to the wall clock"
+    )
+    group.addoption("--hil-plots", action="store_true", help="draw the PNG plots of each run")
+
+
+def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool | None:
+    """Run folders (a directory holding summary.json) keep a copy of their scenario: skip them."""
+    if collection_path.is_dir() and (collection_path / "summary.json").is_file():
+        return True
+    return None
+
+
+def pytest_collect_file(file_path: Path, parent: pytest.Collector) -> pytest.Collector | None:
+    if file_path.suffix not in (".yaml", ".yml"):
+        return None
+    from hil.scenario.loader import is_scenario_file
+
+    if not is_scenario_file(file_path):
+        return None
+    return ScenarioFile.from_parent(parent, path=file_path)
+
+
+class ScenarioFile(pytest.File):
+    """A scenario file: one item."""
+
+    def collect(self) -> list[pytest.Item]:
+        item = ScenarioItem.from_parent(self, name=self.path.stem)
+        tags, xfail = _read_markers(self.path)
+        for tag in tags:
+            item.add_marker(tag)
+        if xfail:
+            # strict: once the cause is fixed the XPASS fails, so the note gets removed
+            item.add_marker(pytest.mark.xfail(reason=xfail, strict=True, raises=ScenarioFailed))
+        return [item]
+
+
+def _read_markers(path: Path) -> tuple[list[str], str]:
+    """The scenario's ``tags`` and ``xfail`` reason (best effort: a broken file fails when it
+    runs, not here)."""
+    import yaml
+
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return [], ""
+    if not isinstance(data, dict):
+        return [], ""
+    tags = data.get("tags")
+    xfail = data.get("xfail")
+    marks = (
+        [t for t in tags if isinstance(t, str) and _TAG.match(t)] if isinstance(tags, list) else []
+    )
+    return marks, xfail if isinstance(xfail, str) else ""
+
+
+class ScenarioFailed(Exception):
+    """A scenario ran and at least one check failed."""
+
+    def __init__(self, result: Any) -> None:
+        super().__init__(f"{len(result.failed_checks)} check(s) failed")
+        self.result = result
+
+
+class ScenarioItem(pytest.Item):
+    """Runs one scenario; passes when every check passes."""
+
+    def runtest(self) -> None:
+        from hil.can.channels import parse_bus_spec
+        from hil.scenario import RunOptions, load_scenario, run_scenario
+
+        config = self.config
+        buses = [parse_bus_spec(text) for text in config.getoption("hil_bus")]
+        scenario = load_scenario(self.path, tcu=config.getoption("hil_tcu"), buses=buses)
+        out = self._out_dir()
+        options = RunOptions(
+            realtime=bool(config.getoption("hil_realtime")),
+            plots=bool(config.getoption("hil_plots")),
+        )
+        result = run_scenario(scenario, out, options)
+        self.user_properties.append(("run_folder", str(out)))
+        if not result.passed:
+            raise ScenarioFailed(result)
+
+    def _out_dir(self) -> Path:
+        root = self.config.getoption("hil_out")
+        if root is not None:
+            out = Path(root) / self.path.stem
+            if out.exists():
+                if not (out / "summary.json").is_file():
+                    from hil.errors import ConfigError
+
+                    raise ConfigError(f"{out}: exists and is not a run folder; not replacing it")
+                shutil.rmtree(out)
+            return out
+        factory = getattr(self.config, "_tmp_path_factory", None)
+        base = (
+            factory.mktemp(self.path.stem)
+            if factory is not None
+            else Path(tempfile.mkdtemp(prefix=f"hil-{self.path.stem}-"))
+        )
+        return base / "run"
+
+    def repr_failure(self, excinfo: pytest.ExceptionInfo[BaseException], style: Any = None) -> Any:
+        from hil.errors import HilError
+
+        exc = excinfo.value
+        if isinstance(exc, ScenarioFailed):
+            from hil.scenario.reports import format_result, value_text
+
+            failed = "\n".join(
+                f"  check {m.name!r} failed: value {value_text(m)}, limit {m.limit}"
+                + (f" ({m.detail})" if m.detail else "")
+                for m in exc.result.failed_checks
+            )
+            return f"{failed}\n\n{format_result(exc.result)}"
+        if isinstance(exc, HilError):
+            return f"error: {' '.join(str(exc).split())}"
+        return super().repr_failure(excinfo)
+
+    def reportinfo(self) -> tuple[Path, int | None, str]:
+        return self.path, None, f"scenario {self.path.stem}"

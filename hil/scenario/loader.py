@@ -1,0 +1,771 @@
+"""Read a scenario file into a validated :class:`~hil.scenario.model.Scenario`.
+
+Everything that can be checked without running is checked here, against the signal map the
+scenario uses (messages, signals and observed names exist; a fault's message is one the bench
+sends or receives on that bus), so a bad file fails in milliseconds with one line
+``<file>: line N: <where>: <problem>`` and nothing has been opened or written.  The format is
+documented in ``scenarios/README.md``.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any, Literal, cast
+
+from hil.can.channels import BusSpec, parse_bus_spec
+from hil.errors import BusSpecError, ScenarioError
+from hil.faults import (
+    ACTUATOR_FAULT_KINDS,
+    CAN_FAULT_KINDS,
+    SENSOR_FAULT_KINDS,
+    ActuatorFault,
+    CanFault,
+    Fault,
+    SensorFault,
+    Window,
+)
+from hil.signal_map import SignalMap, load_signal_map
+from plant.interface import RAIL_GEARS, Sensors, field_names
+
+from .expressions import Expression, ExpressionError, parse_expression
+from .measurements import (
+    AtLeast,
+    AtMost,
+    Equals,
+    InRange,
+    Validator,
+    WithinPercent,
+    WithinTolerance,
+)
+from .metrics import metric_info, valid_shift_filter
+from .model import (
+    SELECTOR_CODES,
+    Check,
+    ConditionCheck,
+    InputChange,
+    MeasureCheck,
+    MetricCheck,
+    Scenario,
+    TcuSpec,
+    Trigger,
+)
+from .signals import SignalNames
+from .source import Node, load_yaml_file, load_yaml_text
+
+__all__ = ["is_scenario_file", "load_scenario", "load_scenario_text"]
+
+_NS = 1_000_000_000
+_MAX_DURATION_S = 24 * 3600.0
+_SCENARIO_MARK = re.compile(r"^scenario\s*:", re.MULTILINE)
+
+TOP_KEYS = (
+    "scenario",
+    "description",
+    "duration_s",
+    "seed",
+    "step_ms",
+    "trace_ms",
+    "vehicle",
+    "signal_map",
+    "tcu",
+    "buses",
+    "road",
+    "timeline",
+    "faults",
+    "checks",
+    "tags",
+    "xfail",
+)
+# Timeline inputs: key -> (plant input field, minimum, maximum).  Selector and paddle are discrete.
+_CONTINUOUS: dict[str, tuple[str, float, float]] = {
+    "pedal_pct": ("pedal_pct", 0.0, 100.0),
+    "brake_pressure_bar": ("brake_pressure_bar", 0.0, 150.0),
+    "grade_pct": ("grade_pct", -40.0, 40.0),
+    "adhesion": ("adhesion", 0.05, 1.5),
+}
+_TIMELINE_KEYS = (*_CONTINUOUS, "at_s", "ramp_s", "selector", "paddle", "paddle_hold_s", "note")
+_DEFAULT_PADDLE_HOLD_S = 0.2
+
+# Fault parameters per kind (besides the common start_s, duration_s, label).
+_CAN_PARAMS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    # kind: (required, optional)
+    "drop": (("message",), ("bus", "probability")),
+    "stop": (("message",), ("bus",)),
+    "delay": (("message", "delay_ms"), ("bus",)),
+    "freeze_payload": (("message",), ("bus",)),
+    "freeze_counter": (("message",), ("bus",)),
+    "skip_counter": (("message",), ("bus", "step")),
+    "bad_crc": (("message",), ("bus",)),
+    "cycle_time": (("message", "cycle_ms"), ("bus",)),
+    "override_signal": (("message", "signal", "value"), ("bus",)),
+    "flood": (("bus", "rate_hz"), ("frame_id",)),
+    "silence": (("bus",), ()),
+}
+_SENSOR_PARAMS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "stuck": (("quantity",), ()),
+    "offset": (("quantity", "offset"), ()),
+    "noise": (("quantity", "sigma"), ()),
+    "dropout": (("quantity",), ()),
+}
+_ACTUATOR_PARAMS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "clutch_stuck": (("clutch",), ()),
+    "clutch_weak": (("clutch", "factor"), ()),
+    "sync_fail": ((), ("rail", "gear")),
+    "line_pressure_loss": (("factor",), ()),
+    "clutch_overheat": (("clutch", "heat_w"), ()),
+}
+_FAULT_COMMON = ("start_s", "duration_s", "label")
+#: What the bench can do to a frame it receives from the TCU (hil/bench.py ``_rx_fault``).
+_RX_KINDS = ("stop", "drop", "delay", "bad_crc")
+
+_CHECK_KINDS = ("metric", "always", "never", "eventually", "measure", "dtc")
+_VALIDATOR_KEYS = ("in_range", "at_most", "at_least", "equals", "within", "within_percent")
+_WINDOW_KEYS = ("from_s", "to_s", "after_fault", "during_fault", "after", "skip_ms", "within_ms")
+_STATS = ("min", "max", "mean", "first", "last", "range")
+
+
+def is_scenario_file(path: Path) -> bool:
+    """The collection rule: a ``.yaml``/``.yml`` file with a top-level ``scenario:`` line.
+
+    Textual on purpose, so a scenario whose YAML is broken is still collected (and reported)
+    rather than silently skipped; signal maps and calibrations have no such key.
+    """
+    if path.suffix not in (".yaml", ".yml"):
+        return False
+    try:
+        head = path.read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return False
+    return bool(_SCENARIO_MARK.search(head))
+
+
+def load_scenario(
+    path: Path | str,
+    *,
+    tcu: str | None = None,
+    buses: Sequence[BusSpec] = (),
+    seed: int | None = None,
+) -> Scenario:
+    """Load and validate ``path``; ``tcu``, ``buses``, ``seed`` override the file (CLI options).
+
+    Raises :class:`~hil.errors.ScenarioError` (or another :class:`~hil.errors.ConfigError` for a
+    broken signal map, calibration or bus spec) with one line naming the file and the problem.
+    """
+    path = Path(path)
+    return _Parser(path, load_yaml_file(path)).parse(tcu=tcu, buses=buses, seed=seed)
+
+
+def load_scenario_text(text: str, path: Path | str = "<scenario>") -> Scenario:
+    """Like :func:`load_scenario` from text (tests; relative paths resolve against cwd)."""
+    path = Path(path)
+    return _Parser(path, load_yaml_text(text, str(path))).parse()
+
+
+@dataclass(frozen=True)
+class _FaultRef:
+    label: str
+    start_ns: int
+    end_ns: int | None
+
+
+class _Parser:
+    def __init__(self, path: Path, root: Node) -> None:
+        self.path = path
+        self.root = root
+        self.duration_ns = 0
+        self.names = SignalNames(())
+        self.map: SignalMap | None = None
+        self.fault_refs: dict[str, _FaultRef] = {}
+
+    # ------------------------------------------------------------------ top level
+    def parse(
+        self,
+        *,
+        tcu: str | None = None,
+        buses: Sequence[BusSpec] = (),
+        seed: int | None = None,
+    ) -> Scenario:
+        top = self.root.mapping(TOP_KEYS)
+        if "scenario" not in top:
+            self.root.fail("missing 'scenario: NAME' (the top-level key that makes a scenario)")
+        name = top["scenario"].string()
+        if not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*", name):
+            top["scenario"].fail(
+                f"scenario name {name!r} must be a word (letters, digits, '_', '-', '.')"
+            )
+        duration_node = self._require(top, "duration_s", self.root)
+        duration_s = duration_node.number(positive=True, maximum=_MAX_DURATION_S)
+        step_ms = top["step_ms"].number(minimum=0.1, maximum=10.0) if "step_ms" in top else 1.0
+        step_ns = round(step_ms * 1_000_000)
+        if step_ns % 100_000:
+            top["step_ms"].fail("must be a multiple of 0.1 ms")
+        self.duration_ns = _to_ns(duration_s)
+        if self.duration_ns % step_ns:
+            duration_node.fail(f"must be a whole number of steps ({step_ms:g} ms)")
+        trace_ms = (
+            top["trace_ms"].number(minimum=step_ms, maximum=1000.0)
+            if "trace_ms" in top
+            else max(10.0, step_ms)
+        )
+        description = top["description"].string() if "description" in top else ""
+        file_seed = top["seed"].integer(minimum=0, maximum=2**32 - 1) if "seed" in top else 0
+        vehicle = self._vehicle(top["vehicle"]) if "vehicle" in top else "paper_dsg"
+        signal_map = self._relative(top["signal_map"]) if "signal_map" in top else None
+        self.map = load_signal_map(signal_map)
+        self.names = SignalNames(self.map.observed_names())
+        tcu_spec = self._tcu(top.get("tcu"))
+        if tcu is not None:
+            if tcu not in ("reference", "external"):
+                raise ScenarioError(f"--tcu must be 'reference' or 'external', not {tcu!r}")
+            tcu_spec = replace(tcu_spec, kind=cast(Literal["reference", "external"], tcu))
+        bus_specs = self._buses(top.get("buses"), buses)
+        tags = tuple(t.string() for t in top["tags"].sequence()) if "tags" in top else ()
+        xfail = top["xfail"].string() if "xfail" in top else ""
+        initial = self._road(top.get("road"))
+        changes = self._timeline(top.get("timeline"))
+        faults = self._faults(top.get("faults"))
+        checks = self._checks(top.get("checks"))
+        return Scenario(
+            name=name,
+            path=self.path,
+            duration_ns=self.duration_ns,
+            description=description.strip(),
+            seed=file_seed if seed is None else seed,
+            step_ns=step_ns,
+            trace_ns=round(trace_ms * 1_000_000),
+            vehicle=vehicle,
+            signal_map=signal_map,
+            tcu=tcu_spec,
+            buses=bus_specs,
+            initial=initial,
+            changes=changes,
+            faults=faults,
+            checks=checks,
+            tags=tags,
+            xfail=xfail,
+        )
+
+    def _require(self, mapping: dict[str, Node], key: str, owner: Node) -> Node:
+        if key not in mapping:
+            owner.fail(f"missing required key {key!r}")
+        return mapping[key]
+
+    def _relative(self, node: Node) -> Path:
+        p = Path(node.string())
+        resolved = p if p.is_absolute() else (self.path.parent / p)
+        if not resolved.is_file():
+            node.fail(f"file {str(resolved)!r} not found")
+        return resolved
+
+    def _vehicle(self, node: Node) -> str:
+        """A shipped vehicle name, or a vehicle file relative to the scenario."""
+        vehicle = node.string()
+        if vehicle.endswith((".yaml", ".yml")) or "/" in vehicle:
+            return str(self._relative(node))
+        return vehicle
+
+    def _time(self, node: Node, *, end_ok: bool = True) -> int:
+        """A time in seconds inside the run; as integer ns."""
+        t = node.number(minimum=0.0)
+        ns = _to_ns(t)
+        if ns > self.duration_ns or (not end_ok and ns == self.duration_ns):
+            node.fail(f"{t:g} s is beyond the run's duration ({self.duration_ns / _NS:g} s)")
+        return ns
+
+    # ------------------------------------------------------------------ tcu and buses
+    def _tcu(self, node: Node | None) -> TcuSpec:
+        if node is None:
+            return TcuSpec()
+        if node.is_scalar:
+            kind = node.choice(("reference", "external"))
+            return TcuSpec(kind=cast(Literal["reference", "external"], kind))
+        m = node.mapping(("type", "calibration", "startup_timeout_s"))
+        kind = m["type"].choice(("reference", "external")) if "type" in m else "reference"
+        calibration = "paper_dsg"
+        if "calibration" in m:
+            calibration = m["calibration"].string()
+            if calibration.endswith((".yaml", ".yml")) or "/" in calibration:
+                calibration = str(self._relative(m["calibration"]))
+            else:
+                self._check_calibration(m["calibration"], calibration)
+        timeout = 2.0
+        if "startup_timeout_s" in m:
+            timeout = m["startup_timeout_s"].number(positive=True, maximum=60.0)
+        return TcuSpec(
+            kind=cast(Literal["reference", "external"], kind),
+            calibration=calibration,
+            startup_timeout_s=timeout,
+        )
+
+    def _check_calibration(self, node: Node, name: str) -> None:
+        from hil.tcu.calibration import CALIBRATIONS_DIR
+
+        if not (CALIBRATIONS_DIR / f"{name}.yaml").is_file():
+            shipped = ", ".join(sorted(p.stem for p in CALIBRATIONS_DIR.glob("*.yaml")))
+            node.fail(f"no calibration named {name!r} (shipped: {shipped})")
+
+    def _buses(self, node: Node | None, overrides: Sequence[BusSpec]) -> tuple[BusSpec, ...]:
+        assert self.map is not None
+        specs: dict[str, BusSpec] = {}
+        if node is not None:
+            for bus, spec_node in node.mapping(tuple(self.map.buses)).items():
+                try:
+                    specs[bus] = parse_bus_spec(f"{bus}={spec_node.string()}")
+                except BusSpecError as exc:
+                    spec_node.fail(str(exc))
+        for spec in overrides:
+            if spec.name not in self.map.buses:
+                raise BusSpecError(
+                    f"--bus {spec.name}: no bus named {spec.name!r} in the signal map "
+                    f"{self.map.path} (it has {', '.join(sorted(self.map.buses))})"
+                )
+            specs[spec.name] = spec
+        return tuple(specs[name] for name in sorted(specs))
+
+    # ------------------------------------------------------------------ road and timeline
+    def _road(self, node: Node | None) -> tuple[tuple[str, float], ...]:
+        initial: dict[str, float] = {"selector": float(SELECTOR_CODES["P"])}
+        if node is not None:
+            for key, value in node.mapping(("grade_pct", "adhesion")).items():
+                field, lo, hi = _CONTINUOUS[key]
+                initial[field] = value.number(minimum=lo, maximum=hi)
+        return tuple(sorted(initial.items()))
+
+    def _timeline(self, node: Node | None) -> tuple[InputChange, ...]:
+        if node is None:
+            return ()
+        changes: list[InputChange] = []
+        last_at = -1
+        for entry in node.sequence():
+            m = entry.mapping(_TIMELINE_KEYS)
+            at_ns = self._time(self._require(m, "at_s", entry), end_ok=False)
+            if at_ns < last_at:
+                m["at_s"].fail(
+                    f"the timeline must be in time order ({at_ns / _NS:g} s comes after "
+                    f"{last_at / _NS:g} s)"
+                )
+            last_at = at_ns
+            ramp_ns = 0
+            if "ramp_s" in m:
+                ramp_ns = _to_ns(m["ramp_s"].number(positive=True))
+                if not any(k in m for k in _CONTINUOUS):
+                    m["ramp_s"].fail(
+                        "ramp_s needs a continuous input in the same entry "
+                        f"({', '.join(_CONTINUOUS)})"
+                    )
+                if at_ns + ramp_ns > self.duration_ns:
+                    m["ramp_s"].fail("the ramp ends after the run")
+            inputs = [k for k in m if k not in ("at_s", "ramp_s", "note", "paddle_hold_s")]
+            if not inputs:
+                entry.fail(
+                    "a timeline entry must set at least one input "
+                    f"({', '.join((*_CONTINUOUS, 'selector', 'paddle'))})"
+                )
+            for key in inputs:
+                value = m[key]
+                if key in _CONTINUOUS:
+                    field, lo, hi = _CONTINUOUS[key]
+                    changes.append(
+                        InputChange(field, at_ns, value.number(minimum=lo, maximum=hi), ramp_ns)
+                    )
+                elif key == "selector":
+                    changes.append(InputChange("selector", at_ns, self._selector(value)))
+                elif key == "paddle":
+                    side = value.choice(("up", "down"))
+                    hold = _DEFAULT_PADDLE_HOLD_S
+                    if "paddle_hold_s" in m:
+                        hold = m["paddle_hold_s"].number(minimum=0.02, maximum=5.0)
+                    field = f"paddle_{side}"
+                    changes.append(InputChange(field, at_ns, 1.0))
+                    changes.append(
+                        InputChange(field, min(at_ns + _to_ns(hold), self.duration_ns), 0.0)
+                    )
+            if "paddle_hold_s" in m and "paddle" not in m:
+                m["paddle_hold_s"].fail("paddle_hold_s needs 'paddle: up|down' in the same entry")
+        changes.sort(key=lambda c: c.at_ns)  # stable: the order written is kept at equal times
+        return tuple(changes)
+
+    def _selector(self, node: Node) -> float:
+        if isinstance(node.value, int) and not isinstance(node.value, bool):
+            return float(node.integer(minimum=0, maximum=4))
+        return float(SELECTOR_CODES[node.choice(tuple(SELECTOR_CODES))])
+
+    # ------------------------------------------------------------------ faults
+    def _faults(self, node: Node | None) -> tuple[Fault, ...]:
+        if node is None:
+            return ()
+        faults: list[Fault] = []
+        for entry in node.sequence():
+            faults.append(self._fault(entry))
+        return tuple(faults)
+
+    def _fault(self, entry: Node) -> Fault:
+        m = entry.mapping()
+        families = [k for k in ("can", "sensor", "actuator") if k in m]
+        if len(families) != 1:
+            entry.fail(
+                "a fault needs exactly one of 'can: KIND', 'sensor: KIND' or 'actuator: KIND'"
+                + (f" (got {', '.join(families)})" if families else "")
+            )
+        family = families[0]
+        kinds, params = {
+            "can": (CAN_FAULT_KINDS, _CAN_PARAMS),
+            "sensor": (SENSOR_FAULT_KINDS, _SENSOR_PARAMS),
+            "actuator": (ACTUATOR_FAULT_KINDS, _ACTUATOR_PARAMS),
+        }[family]
+        kind = m[family].choice(tuple(k for k in kinds if k in params))
+        required, optional = params[kind]
+        entry.mapping((family, *_FAULT_COMMON, *required, *optional))
+        for key in required:
+            self._require(m, key, entry)
+        start_ns = self._time(self._require(m, "start_s", entry), end_ok=False)
+        end_ns: int | None = None
+        if "duration_s" in m:
+            end_ns = start_ns + _to_ns(m["duration_s"].number(positive=True))
+        window = Window(start_ns, end_ns)
+        label = m["label"].string() if "label" in m else ""
+        if label:
+            if label in self.fault_refs:
+                m["label"].fail(f"fault label {label!r} is used twice")
+            self.fault_refs[label] = _FaultRef(label, start_ns, end_ns)
+        if family == "can":
+            return self._can_fault(kind, m, entry, window, label)
+        if family == "sensor":
+            return self._sensor_fault(kind, m, window, label)
+        return self._actuator_fault(kind, m, entry, window, label)
+
+    def _can_fault(
+        self, kind: str, m: dict[str, Node], entry: Node, window: Window, label: str
+    ) -> CanFault:
+        assert self.map is not None
+        bus = m["bus"].choice(tuple(self.map.buses)) if "bus" in m else None
+        message = None
+        kw: dict[str, Any] = {}
+        if "message" in m:
+            message, bus = self._message(m["message"], bus)
+            received = {r.codec.name for r in self.map.buses[bus].receive}
+            if message in received and kind not in _RX_KINDS:
+                m[_family_key(m)].fail(
+                    f"{message} is sent by the TCU; on what the bench receives it can only "
+                    f"{', '.join(_RX_KINDS)} (not {kind})"
+                )
+        assert bus is not None  # required for bus-wide kinds; found from the message otherwise
+        if "probability" in m:
+            kw["probability"] = m["probability"].number(minimum=0.0, maximum=1.0)
+        if "delay_ms" in m:
+            kw["delay_ms"] = m["delay_ms"].number(positive=True, maximum=10_000.0)
+        if "step" in m:
+            kw["step"] = m["step"].integer(minimum=2, maximum=14)
+        if "cycle_ms" in m:
+            kw["cycle_ms"] = m["cycle_ms"].number(minimum=1.0, maximum=10_000.0)
+        if "rate_hz" in m:
+            kw["rate_hz"] = m["rate_hz"].number(positive=True, maximum=20_000.0)
+        if "frame_id" in m:
+            kw["frame_id"] = m["frame_id"].integer(minimum=0, maximum=0x1FFFFFFF)
+        if kind == "override_signal":
+            assert message is not None
+            kw["signal"], kw["value"] = self._override(m["signal"], m["value"], bus, message)
+        return CanFault(kind=kind, bus=bus, window=window, message=message, label=label, **kw)
+
+    def _message(self, node: Node, bus: str | None) -> tuple[str, str]:
+        """Find the message on the bench's buses; return (message, bus)."""
+        assert self.map is not None
+        name = node.string()
+        where: list[str] = []
+        for bus_name, bus_map in self.map.buses.items():
+            names = {m.codec.name for m in bus_map.send} | {m.codec.name for m in bus_map.receive}
+            if name in names:
+                where.append(bus_name)
+        if bus is not None:
+            if bus not in where:
+                node.fail(f"bus {bus!r} has no message {name!r} that the bench sends or receives")
+            return name, bus
+        if not where:
+            known = sorted(
+                {s.codec.name for b in self.map.buses.values() for s in b.send}
+                | {r.codec.name for b in self.map.buses.values() for r in b.receive}
+            )
+            node.fail(f"no bus carries a message {name!r} (known: {', '.join(known)})")
+        if len(where) > 1:
+            node.fail(f"message {name!r} is on buses {', '.join(where)}; say which with 'bus:'")
+        return name, where[0]
+
+    def _override(self, sig: Node, val: Node, bus: str, message: str) -> tuple[str, float]:
+        assert self.map is not None
+        db = self.map.buses[bus].db
+        codec = db.by_name(message)
+        signal = sig.string()
+        if signal not in codec.signal_names:
+            sig.fail(
+                f"message {message!r} has no signal {signal!r} "
+                f"(it has {', '.join(codec.signal_names)})"
+            )
+        value = val.number()
+        dbc_signal = db.cantools_signal(message, signal)
+        lo, hi = dbc_signal.minimum, dbc_signal.maximum
+        if (lo is not None and value < lo) or (hi is not None and value > hi):
+            val.fail(
+                f"{value:g} is outside {message}.{signal}'s range "
+                f"[{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}]"
+            )
+        return signal, value
+
+    def _sensor_fault(self, kind: str, m: dict[str, Node], window: Window, label: str) -> Fault:
+        quantity = m["quantity"].choice(
+            field_names(Sensors), "sensor quantity of the plant (plant.interface.Sensors)"
+        )
+        offset = m["offset"].number() if "offset" in m else 0.0
+        sigma = m["sigma"].number(positive=True) if "sigma" in m else 0.0
+        return SensorFault(kind, quantity, window, offset=offset, sigma=sigma, label=label)
+
+    def _actuator_fault(
+        self, kind: str, m: dict[str, Node], entry: Node, window: Window, label: str
+    ) -> Fault:
+        clutch = m["clutch"].integer(minimum=1, maximum=2) if "clutch" in m else 0
+        factor = 1.0
+        if "factor" in m:
+            factor = m["factor"].number(minimum=0.0, maximum=1.0)
+            if factor == 1.0:
+                m["factor"].fail("a factor of 1 is no fault; use a value below 1")
+        heat_w = m["heat_w"].number(positive=True, maximum=1e6) if "heat_w" in m else 0.0
+        rail = 0
+        if kind == "sync_fail":
+            if ("rail" in m) == ("gear" in m):
+                entry.fail("sync_fail needs exactly one of 'rail: 1-4' or 'gear: 1-6|R'")
+            if "rail" in m:
+                rail = m["rail"].integer(minimum=1, maximum=4)
+            else:
+                rail = self._rail_of_gear(m["gear"])
+        return ActuatorFault(
+            kind, window, clutch=clutch, rail=rail, factor=factor, heat_w=heat_w, label=label
+        )
+
+    def _rail_of_gear(self, node: Node) -> int:
+        gear = -1 if node.value == "R" else node.integer(minimum=1, maximum=6)
+        for i, pair in enumerate(RAIL_GEARS):
+            if gear in pair:
+                return i + 1
+        node.fail(f"no rail carries gear {node.value}")
+
+    # ------------------------------------------------------------------ checks
+    def _checks(self, node: Node | None) -> tuple[Check, ...]:
+        if node is None:
+            return ()
+        checks: list[Check] = []
+        seen: dict[str, int] = {}
+        for entry in node.sequence():
+            check = self._check(entry)
+            if check.name in seen:
+                where = entry.mapping().get("name", entry)
+                where.fail(
+                    f"check name {check.name!r} is used twice (first on line "
+                    f"{seen[check.name]}); give one a 'name:'"
+                )
+            seen[check.name] = entry.line
+            checks.append(check)
+        return tuple(checks)
+
+    def _check(self, entry: Node) -> Check:
+        m = entry.mapping()
+        kinds = [k for k in _CHECK_KINDS if k in m]
+        if len(kinds) != 1:
+            entry.fail(
+                f"a check needs exactly one of {', '.join(_CHECK_KINDS)}"
+                + (f" (got {', '.join(kinds)})" if kinds else "")
+            )
+        kind = kinds[0]
+        name = m["name"].string() if "name" in m else None
+        if kind == "metric":
+            entry.mapping(("metric", "name", "shifts", *_VALIDATOR_KEYS))
+            return self._metric_check(m, entry, name)
+        if kind == "measure":
+            entry.mapping(("measure", "name", "stat", "unit", *_VALIDATOR_KEYS, *_WINDOW_KEYS))
+            return self._measure_check(m, entry, name)
+        entry.mapping((kind, "name", *_WINDOW_KEYS))
+        if kind == "dtc":
+            return self._dtc_check(m, entry, name)
+        expression = self._expression(m[kind])
+        mode = cast(Literal["always", "never", "eventually"], kind)
+        start, end, latency, trigger = self._window(m, entry, mode)
+        default = f"{kind} {expression.text}"
+        return ConditionCheck(name or default, mode, expression, start, end, latency, trigger)
+
+    def _metric_check(self, m: dict[str, Node], entry: Node, name: str | None) -> MetricCheck:
+        metric = m["metric"].string()
+        info = metric_info(metric)
+        if info is None:
+            from .metrics import METRICS
+
+            hint = ", ".join(sorted(METRICS)) + ", gear_N_speed_kmh, gear_N_time_s"
+            m["metric"].fail(f"unknown metric {metric!r} (known: {hint})")
+        shifts = None
+        if "shifts" in m:
+            if not info.per_shift:
+                m["shifts"].fail(f"metric {metric!r} is not per shift; 'shifts' does not apply")
+            shifts = str(m["shifts"].value)
+            if not valid_shift_filter(shifts):
+                m["shifts"].fail(f"{shifts!r} must be 'N-M' (gears 1-6), 'up', 'down' or 'any'")
+        validator = self._validator(m, entry)
+        default = metric if shifts is None else f"{metric}[{shifts}]"
+        return MetricCheck(name or default, metric, info.unit, validator, shifts)
+
+    def _measure_check(self, m: dict[str, Node], entry: Node, name: str | None) -> MeasureCheck:
+        expression = self._expression(m["measure"])
+        stat = m["stat"].choice(_STATS) if "stat" in m else "mean"
+        unit = str(m["unit"].value) if "unit" in m and m["unit"].value is not None else ""
+        validator = self._validator(m, entry)
+        start, end, _, trigger = self._window(m, entry, "measure")
+        default = f"{stat} {expression.text}"
+        return MeasureCheck(
+            name or default,
+            expression,
+            cast(Literal["min", "max", "mean", "first", "last", "range"], stat),
+            unit,
+            validator,
+            start,
+            end,
+            trigger,
+        )
+
+    def _dtc_check(self, m: dict[str, Node], entry: Node, name: str | None) -> ConditionCheck:
+        node = m["dtc"]
+        if node.value in ("any", "none"):
+            signal = "tcu_active_dtc"
+            text = "tcu_active_dtc != 0"
+            label = str(node.value)
+        else:
+            signal = "tcu_active_dtc"
+            code = self._dtc_code(node)
+            text = f"tcu_active_dtc == 0x{code:04X}"
+            label = f"0x{code:04X}"
+        if not self.names.known(signal):
+            node.fail(f"the signal map observes no {signal!r}, so DTCs cannot be checked")
+        expression = self._parse_expression(text, node)
+        if node.value == "none":
+            start, end, _, trigger = self._window(m, entry, "never")
+            return ConditionCheck(
+                name or "dtc none", "never", expression, start, end, trigger=trigger
+            )
+        start, end, latency, trigger = self._window(m, entry, "eventually")
+        return ConditionCheck(
+            name or f"dtc {label}", "eventually", expression, start, end, latency, trigger
+        )
+
+    def _dtc_code(self, node: Node) -> int:
+        if isinstance(node.value, str):
+            from hil.tcu.dtc import Dtc
+
+            try:
+                return int(Dtc[node.value])
+            except KeyError:
+                node.fail(
+                    f"{node.value!r} is not a DTC name of the reference TCU (use a number for "
+                    "other firmware, e.g. 0x0301), nor 'any' or 'none'"
+                )
+        return node.integer(minimum=1, maximum=0xFFFF)
+
+    def _expression(self, node: Node) -> Expression:
+        if not isinstance(node.value, str):
+            node.fail(f"expected a condition such as 'gear == 3', got {node.value!r}")
+        return self._parse_expression(node.value, node)
+
+    def _parse_expression(self, text: str, node: Node) -> Expression:
+        try:
+            return parse_expression(text, self.names.known)
+        except ExpressionError as exc:
+            node.fail(str(exc))
+
+    def _validator(self, m: dict[str, Node], entry: Node) -> Validator:
+        keys = [k for k in _VALIDATOR_KEYS if k in m]
+        if len(keys) != 1:
+            entry.fail(
+                f"needs exactly one limit: {', '.join(_VALIDATOR_KEYS)}"
+                + (f" (got {', '.join(keys)})" if keys else "")
+            )
+        key = keys[0]
+        node = m[key]
+        if key == "in_range":
+            pair = node.sequence()
+            if len(pair) != 2:
+                node.fail("in_range needs [MIN, MAX]")
+            lo, hi = pair[0].number(), pair[1].number()
+            if lo > hi:
+                node.fail(f"in_range minimum {lo:g} is above its maximum {hi:g}")
+            return InRange(lo, hi)
+        if key == "at_most":
+            return AtMost(node.number())
+        if key == "at_least":
+            return AtLeast(node.number())
+        if key == "equals":
+            return Equals(node.number())
+        if key == "within":
+            w = node.mapping(("target", "tolerance"))
+            target = self._require(w, "target", node).number()
+            return WithinTolerance(target, self._require(w, "tolerance", node).number(minimum=0.0))
+        w = node.mapping(("target", "percent"))
+        target = self._require(w, "target", node).number()
+        return WithinPercent(target, self._require(w, "percent", node).number(positive=True))
+
+    def _window(
+        self, m: dict[str, Node], entry: Node, mode: str
+    ) -> tuple[int, int, bool, Trigger | None]:
+        """(start_ns, end_ns, latency, trigger) of a check's window; see scenarios/README.md.
+
+        The start is ``from_s``, a fault's start (``after_fault``/``during_fault``) or, with
+        ``after: EXPR``, the first instant EXPR holds (searched from ``from_s``); ``skip_ms``
+        delays it.  The end is ``to_s``, the fault's end (``during_fault``), ``within_ms`` after
+        the start, or the end of the run.
+        """
+        anchors = [k for k in ("after_fault", "during_fault", "after") if k in m]
+        if len(anchors) > 1:
+            m[anchors[1]].fail(
+                f"use one of after_fault, during_fault, after; not {anchors[0]} and {anchors[1]}"
+            )
+        anchor = anchors[0] if anchors else None
+        if anchor in ("after_fault", "during_fault") and "from_s" in m:
+            m["from_s"].fail(f"use either from_s or {anchor}, not both")
+        if "within_ms" in m and ("to_s" in m or "during_fault" in m):
+            m["within_ms"].fail("use either within_ms or an end (to_s, during_fault), not both")
+        if "within_ms" in m and "skip_ms" in m:
+            m["skip_ms"].fail("skip_ms does not combine with within_ms")
+        start = 0
+        end = self.duration_ns
+        if "from_s" in m:
+            start = self._time(m["from_s"])
+        if anchor in ("after_fault", "during_fault"):
+            ref_node = m[anchor]
+            label = ref_node.string()
+            ref = self.fault_refs.get(label)
+            if ref is None:
+                known = ", ".join(sorted(self.fault_refs)) or "none; give a fault a 'label:'"
+                ref_node.fail(f"no fault labelled {label!r} (labels: {known})")
+            start = ref.start_ns
+            if anchor == "during_fault" and ref.end_ns is not None:
+                end = min(ref.end_ns, self.duration_ns)
+        within = _to_ns(m["within_ms"].number(positive=True) / 1000.0) if "within_ms" in m else None
+        skip = _to_ns(m["skip_ms"].number(minimum=0.0) / 1000.0) if "skip_ms" in m else 0
+        latency = within is not None and mode == "eventually"
+        if "to_s" in m:
+            end = self._time(m["to_s"])
+        trigger = None
+        if anchor == "after":
+            trigger = Trigger(self._expression(m["after"]), skip_ns=skip, within_ns=within)
+        else:
+            if within is not None:
+                end = min(start + within, self.duration_ns)
+            start += skip
+        if end <= start:
+            entry.fail(f"the check's window is empty ({start / _NS:g} s to {end / _NS:g} s)")
+        return start, end, latency, trigger
+
+
+def _family_key(m: dict[str, Node]) -> str:
+    """The family key (``can``/``sensor``/``actuator``) of a fault entry."""
+    return next(k for k in ("can", "sensor", "actuator") if k in m)
+
+
+def _to_ns(seconds: float) -> int:
+    return round(seconds * _NS)

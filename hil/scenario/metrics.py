@@ -1,0 +1,432 @@
+"""Run metrics computed online, one sample per bench step, in bounded memory.
+
+Definitions (what a check on a metric measures):
+
+* Standing-start times ``t_0_100_kmh_s``, ``t_0_400_m_s``, ``t_0_1000_m_s`` run from the *launch*:
+  the first sample with the pedal above 5 % while the car is at rest (below 0.5 km/h).  Crossing
+  instants are interpolated linearly between samples.  None when not reached.
+* ``vmax_kmh``: the highest vehicle speed (Truth).
+* ``peak_accel_mps2`` / ``peak_decel_mps2``: extremes of the acceleration averaged over a sliding
+  100 ms window (Δv/Δt over 100 ms), so single-step clutch transients do not count.
+* Shifts: a shift starts when the TCU's gear target (``tcu_gear_target`` from TCU_STATUS) changes
+  from one forward gear to another and ends when the on-coming clutch (1 for odd gears, 2 for
+  even) is locked with the target gear engaged on its shaft.  ``duration_s`` is that time; a
+  shift superseded by a new request or still open at the end has ``duration_s`` None.
+* Torque hole: the largest drop of wheel torque below the lower of the pre- and post-shift levels
+  during the shift, in Nm and in % of that lower level (% only when it is above 50 Nm).  The
+  levels are the wheel torque low-passed with τ = 20 ms, taken at the shift start and 50 ms after
+  its end; the minimum during the shift is of the unfiltered wheel torque.
+* Jerk: d(accel)/dt of the Truth acceleration low-passed at 10 Hz (first order, τ = 15.9 ms),
+  differentiated step to step; a shift's ``peak_jerk_mps3`` is the largest |jerk| during it.
+* Slip energy: per clutch per shift, the increase of ``Truth.clutchN_energy_j`` from start to end.
+* ``gear_N_speed_kmh`` / ``gear_N_time_s``: speed and time when Truth's drive gear first became N.
+* Clutch peak temperatures: maxima of ``Truth.clutchN_temp_c``.
+
+Per-shift metrics for checks (``max_shift_duration_s``, ``max_torque_hole_nm``,
+``max_torque_hole_pct``, ``max_shift_jerk_mps3``, ``max_shift_slip_energy_kj``) are the worst
+value over the completed shifts that match the check's ``shifts`` filter.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from typing import Any
+
+from plant.interface import Truth
+
+__all__ = ["METRICS", "MetricInfo", "RunMetrics", "ShiftRecord", "metric_info", "shift_matches"]
+
+
+@dataclass(frozen=True)
+class MetricInfo:
+    name: str
+    unit: str
+    description: str
+    per_shift: bool = False
+    """Takes the worst value over shifts matching a check's ``shifts`` filter."""
+
+
+def _m(name: str, unit: str, description: str, per_shift: bool = False) -> MetricInfo:
+    return MetricInfo(name, unit, description, per_shift)
+
+
+METRICS: dict[str, MetricInfo] = {
+    m.name: m
+    for m in (
+        _m("t_0_100_kmh_s", "s", "time from the launch to 100 km/h"),
+        _m("t_0_400_m_s", "s", "time from the launch to 400 m"),
+        _m("t_0_1000_m_s", "s", "time from the launch to 1000 m"),
+        _m("launch_time_s", "s", "when the launch (pedal > 5 % at rest) happened"),
+        _m("vmax_kmh", "km/h", "highest vehicle speed"),
+        _m("final_speed_kmh", "km/h", "vehicle speed at the end of the run"),
+        _m("distance_m", "m", "distance travelled (signed, reverse negative)"),
+        _m("peak_accel_mps2", "m/s2", "highest acceleration, 100 ms sliding mean"),
+        _m("peak_decel_mps2", "m/s2", "highest deceleration (positive), 100 ms sliding mean"),
+        _m("max_gear", "", "highest drive gear seen (Truth)"),
+        _m("final_gear", "", "drive gear at the end (Truth; -1 reverse, 0 none)"),
+        _m("shift_count", "", "shift requests between forward gears", per_shift=True),
+        _m("upshift_count", "", "upshift requests"),
+        _m("downshift_count", "", "downshift requests"),
+        _m("incomplete_shift_count", "", "shifts superseded or unfinished", per_shift=True),
+        _m("max_shift_duration_s", "s", "longest shift (request to on-coming lock)", True),
+        _m("max_torque_hole_nm", "Nm", "deepest torque hole", per_shift=True),
+        _m("max_torque_hole_pct", "%", "deepest torque hole relative to the level", True),
+        _m("max_shift_jerk_mps3", "m/s3", "largest |jerk| during a shift", per_shift=True),
+        _m("max_shift_slip_energy_kj", "kJ", "largest slip energy of one shift", per_shift=True),
+        _m("clutch1_peak_temp_c", "degC", "clutch 1 peak temperature"),
+        _m("clutch2_peak_temp_c", "degC", "clutch 2 peak temperature"),
+        _m("clutch_peak_temp_c", "degC", "peak temperature of either clutch"),
+        _m("clutch1_energy_kj", "kJ", "clutch 1 slip energy over the run"),
+        _m("clutch2_energy_kj", "kJ", "clutch 2 slip energy over the run"),
+    )
+}
+_GEAR_METRIC = re.compile(r"gear_([1-6])_(speed_kmh|time_s)\Z")
+_SHIFT_FILTER = re.compile(r"(?:[1-6]-[1-6]|up|down|any)\Z")
+
+LAUNCH_PEDAL_PCT = 5.0
+REST_MPS = 0.5 / 3.6
+ACCEL_WINDOW_S = 0.1
+JERK_CUTOFF_HZ = 10.0
+TORQUE_LEVEL_TAU_S = 0.020
+POST_LEVEL_DELAY_S = 0.050
+HOLE_PCT_MIN_NM = 50.0
+
+
+def metric_info(name: str) -> MetricInfo | None:
+    """The catalog entry of ``name``, including ``gear_N_speed_kmh`` / ``gear_N_time_s``."""
+    if name in METRICS:
+        return METRICS[name]
+    match = _GEAR_METRIC.match(name)
+    if match:
+        gear, what = match.groups()
+        unit = "km/h" if what == "speed_kmh" else "s"
+        return MetricInfo(name, unit, f"{what.split('_')[0]} when gear {gear} first drove")
+    return None
+
+
+def valid_shift_filter(text: str) -> bool:
+    return bool(_SHIFT_FILTER.match(text))
+
+
+def shift_matches(shift: ShiftRecord, selector: str | None) -> bool:
+    """Whether ``shift`` matches a filter (``"1-2"``, ``"up"``, ``"down"``, ``"any"``/None)."""
+    if selector is None or selector == "any":
+        return True
+    if selector == "up":
+        return shift.to_gear > shift.from_gear
+    if selector == "down":
+        return shift.to_gear < shift.from_gear
+    a, _, b = selector.partition("-")
+    return shift.from_gear == int(a) and shift.to_gear == int(b)
+
+
+@dataclass
+class ShiftRecord:
+    """One shift, filled in while it happens."""
+
+    from_gear: int
+    to_gear: int
+    start_s: float
+    speed_kmh: float
+    pre_level_nm: float
+    energy0: tuple[float, float]
+    end_s: float | None = None
+    min_torque_nm: float = math.inf
+    post_level_nm: float | None = None
+    peak_jerk: float = 0.0
+    slip_energy_j: tuple[float, float] | None = None
+
+    @property
+    def duration_s(self) -> float | None:
+        return None if self.end_s is None else self.end_s - self.start_s
+
+    @property
+    def torque_hole_nm(self) -> float | None:
+        if self.post_level_nm is None or self.min_torque_nm == math.inf:
+            return None
+        return max(0.0, min(self.pre_level_nm, self.post_level_nm) - self.min_torque_nm)
+
+    @property
+    def torque_hole_pct(self) -> float | None:
+        hole = self.torque_hole_nm
+        if hole is None or self.post_level_nm is None:
+            return None
+        level = min(self.pre_level_nm, self.post_level_nm)
+        return hole / level * 100.0 if level > HOLE_PCT_MIN_NM else None
+
+    @property
+    def slip_energy_kj(self) -> float | None:
+        return None if self.slip_energy_j is None else sum(self.slip_energy_j) / 1000.0
+
+    def as_record(self) -> dict[str, Any]:
+        e = self.slip_energy_j
+        return {
+            "from": self.from_gear,
+            "to": self.to_gear,
+            "start_s": _r(self.start_s),
+            "duration_s": _r(self.duration_s),
+            "speed_kmh": _r(self.speed_kmh),
+            "torque_hole_nm": _r(self.torque_hole_nm),
+            "torque_hole_pct": _r(self.torque_hole_pct),
+            "peak_jerk_mps3": _r(self.peak_jerk) if self.end_s is not None else None,
+            "clutch1_slip_energy_kj": None if e is None else _r(e[0] / 1000.0),
+            "clutch2_slip_energy_kj": None if e is None else _r(e[1] / 1000.0),
+        }
+
+
+def _r(x: float | None) -> float | None:
+    """Fixed rounding for reports: 6 decimals, so equal runs print equal bytes."""
+    if x is None or math.isnan(x) or math.isinf(x):
+        return None
+    return round(x, 6) + 0.0  # + 0.0 turns -0.0 into 0.0
+
+
+class RunMetrics:
+    """Streaming metrics: feed :meth:`sample` every step, read :meth:`results` at the end.
+
+    Memory is constant in run length except for the list of shifts (a few per minute).
+    """
+
+    def __init__(self, step_s: float) -> None:
+        self.step_s = step_s
+        n = max(1, round(ACCEL_WINDOW_S / step_s))
+        self._speeds = [0.0] * n
+        self._speed_i = 0
+        self._speed_n = 0
+        self._accel_window_s = n * step_s
+        tau = 1.0 / (2.0 * math.pi * JERK_CUTOFF_HZ)
+        self._alpha_accel = step_s / (tau + step_s)
+        self._alpha_torque = step_s / (TORQUE_LEVEL_TAU_S + step_s)
+        self._started = False
+        self._t = 0.0
+        self._v = 0.0
+        self._d = 0.0
+        self._accel_f = 0.0
+        self._torque_f = 0.0
+        self._launch_t: float | None = None
+        self._launch_d = 0.0
+        self.t_0_100: float | None = None
+        self.t_0_400: float | None = None
+        self.t_0_1000: float | None = None
+        self.vmax = -math.inf
+        self.peak_accel = -math.inf
+        self.peak_decel = -math.inf
+        self.max_gear = 0
+        self.final_gear = 0
+        self.temp_peak = [-math.inf, -math.inf]
+        self._energy_start: tuple[float, float] | None = None
+        self._energy_end = (0.0, 0.0)
+        self.gear_first: dict[int, tuple[float, float]] = {}
+        self.shifts: list[ShiftRecord] = []
+        self._target: int | None = None
+        self._active: ShiftRecord | None = None
+        self._settling: ShiftRecord | None = None
+        self._settle_until = 0.0
+
+    # ------------------------------------------------------------------ per step
+    def sample(self, truth: Truth, pedal_pct: float, gear_target: float) -> None:
+        """One step: ``truth`` after it, the driver's pedal and the TCU's gear target (NaN
+        until the TCU's status is valid)."""
+        t = truth.time_s
+        v = truth.vehicle_speed_mps
+        d = truth.distance_m
+        accel = truth.vehicle_accel_mps2
+        wheel = truth.wheel_torque_nm
+        if not self._started:
+            self._started = True
+            self._t, self._v, self._d = t, v, d
+            self._accel_f = accel
+            self._torque_f = wheel
+            self._energy_start = (truth.clutch1_energy_j, truth.clutch2_energy_j)
+        # standing start
+        if self._launch_t is None:
+            if pedal_pct > LAUNCH_PEDAL_PCT and abs(v) < REST_MPS:
+                self._launch_t, self._launch_d = t, d
+        else:
+            launch_t = self._launch_t
+            if self.t_0_100 is None and v >= 100.0 / 3.6:
+                self.t_0_100 = _cross(self._t, self._v, t, v, 100.0 / 3.6) - launch_t
+            run = d - self._launch_d
+            if self.t_0_400 is None and run >= 400.0:
+                self.t_0_400 = _cross(self._t, self._d - self._launch_d, t, run, 400.0) - launch_t
+            if self.t_0_1000 is None and run >= 1000.0:
+                prev = self._d - self._launch_d
+                self.t_0_1000 = _cross(self._t, prev, t, run, 1000.0) - launch_t
+        if v > self.vmax:
+            self.vmax = v
+        # sliding-mean acceleration
+        speeds = self._speeds
+        i = self._speed_i
+        if self._speed_n == len(speeds):
+            a_mean = (v - speeds[i]) / self._accel_window_s
+            if a_mean > self.peak_accel:
+                self.peak_accel = a_mean
+            if -a_mean > self.peak_decel:
+                self.peak_decel = -a_mean
+        else:
+            self._speed_n += 1
+        speeds[i] = v
+        self._speed_i = i + 1 if i + 1 < len(speeds) else 0
+        # filters
+        prev_accel_f = self._accel_f
+        self._accel_f = prev_accel_f + self._alpha_accel * (accel - prev_accel_f)
+        jerk = (self._accel_f - prev_accel_f) / self.step_s
+        self._torque_f += self._alpha_torque * (wheel - self._torque_f)
+        # gears and temperatures
+        gear = truth.gear
+        if gear > self.max_gear:
+            self.max_gear = gear
+        self.final_gear = gear
+        if gear > 0 and gear not in self.gear_first:
+            self.gear_first[gear] = (t, v * 3.6)
+        if truth.clutch1_temp_c > self.temp_peak[0]:
+            self.temp_peak[0] = truth.clutch1_temp_c
+        if truth.clutch2_temp_c > self.temp_peak[1]:
+            self.temp_peak[1] = truth.clutch2_temp_c
+        self._energy_end = (truth.clutch1_energy_j, truth.clutch2_energy_j)
+        # shifts
+        if gear_target == gear_target:  # not NaN
+            target = int(gear_target)
+            if target != self._target:
+                self._on_target(target, t, v, truth)
+        shift = self._active
+        if shift is not None:
+            if wheel < shift.min_torque_nm:
+                shift.min_torque_nm = wheel
+            if abs(jerk) > shift.peak_jerk:
+                shift.peak_jerk = abs(jerk)
+            odd = shift.to_gear % 2 == 1
+            locked = truth.clutch1_locked if odd else truth.clutch2_locked
+            engaged = truth.shaft1_gear if odd else truth.shaft2_gear
+            if locked and engaged == shift.to_gear:
+                shift.end_s = t
+                shift.slip_energy_j = (
+                    truth.clutch1_energy_j - shift.energy0[0],
+                    truth.clutch2_energy_j - shift.energy0[1],
+                )
+                self._active = None
+                self._settling = shift
+                self._settle_until = t + POST_LEVEL_DELAY_S
+        if self._settling is not None and t >= self._settle_until:
+            self._settling.post_level_nm = self._torque_f
+            self._settling = None
+        self._t, self._v, self._d = t, v, d
+
+    def _on_target(self, target: int, t: float, v: float, truth: Truth) -> None:
+        previous = self._target
+        self._target = target
+        if self._settling is not None:
+            self._settling.post_level_nm = self._torque_f
+            self._settling = None
+        self._active = None  # a superseded shift stays incomplete
+        if previous is not None and 1 <= previous <= 6 and 1 <= target <= 6:
+            shift = ShiftRecord(
+                from_gear=previous,
+                to_gear=target,
+                start_s=t,
+                speed_kmh=v * 3.6,
+                pre_level_nm=self._torque_f,
+                energy0=(truth.clutch1_energy_j, truth.clutch2_energy_j),
+            )
+            self.shifts.append(shift)
+            self._active = shift
+
+    # ------------------------------------------------------------------ results
+    def finish(self) -> None:
+        """Close what is still open (call once after the last sample)."""
+        if self._settling is not None:
+            self._settling.post_level_nm = self._torque_f
+            self._settling = None
+        self._active = None
+
+    def value(self, name: str, shifts: str | None = None) -> float | None:
+        """The value of metric ``name`` (None when the run never produced it)."""
+        if name in _SCALARS:
+            return _SCALARS[name](self)
+        match = _GEAR_METRIC.match(name)
+        if match:
+            first = self.gear_first.get(int(match.group(1)))
+            if first is None:
+                return None
+            return first[1] if match.group(2) == "speed_kmh" else first[0]
+        chosen = [s for s in self.shifts if shift_matches(s, shifts)]
+        if name == "shift_count":
+            return float(len(chosen))
+        if name == "incomplete_shift_count":
+            return float(sum(1 for s in chosen if s.end_s is None))
+        getter = _PER_SHIFT[name]
+        values = [v for v in (getter(s) for s in chosen if s.end_s is not None) if v is not None]
+        return max(values) if values else None
+
+    def results(self) -> dict[str, Any]:
+        """Every metric as plain data with fixed rounding (the summary's ``metrics``)."""
+        out: dict[str, Any] = {}
+        for name in METRICS:
+            value = self.value(name)
+            out[name] = int(value) if name in _INTEGERS and value is not None else _r(value)
+        for gear in sorted(self.gear_first):
+            t, v = self.gear_first[gear]
+            out[f"gear_{gear}_time_s"] = _r(t)
+            out[f"gear_{gear}_speed_kmh"] = _r(v)
+        out["shifts"] = [s.as_record() for s in self.shifts]
+        return out
+
+
+_INTEGERS = frozenset(
+    {
+        "shift_count",
+        "upshift_count",
+        "downshift_count",
+        "incomplete_shift_count",
+        "max_gear",
+        "final_gear",
+    }
+)
+
+
+def _cross(t0: float, y0: float, t1: float, y1: float, level: float) -> float:
+    """Time at which the line through (t0, y0), (t1, y1) reaches ``level``."""
+    if y1 == y0:
+        return t1
+    return t0 + (level - y0) * (t1 - t0) / (y1 - y0)
+
+
+def _finite(x: float) -> float | None:
+    return None if math.isinf(x) else x
+
+
+def _energy(m: RunMetrics, i: int) -> float | None:
+    if m._energy_start is None:
+        return None
+    return (m._energy_end[i] - m._energy_start[i]) / 1000.0
+
+
+_SCALARS: dict[str, Any] = {
+    "t_0_100_kmh_s": lambda m: m.t_0_100,
+    "t_0_400_m_s": lambda m: m.t_0_400,
+    "t_0_1000_m_s": lambda m: m.t_0_1000,
+    "launch_time_s": lambda m: m._launch_t,
+    "vmax_kmh": lambda m: None if m.vmax == -math.inf else m.vmax * 3.6,
+    "final_speed_kmh": lambda m: m._v * 3.6 if m._started else None,
+    "distance_m": lambda m: m._d if m._started else None,
+    "peak_accel_mps2": lambda m: _finite(m.peak_accel),
+    "peak_decel_mps2": lambda m: None if m.peak_decel == -math.inf else max(0.0, m.peak_decel),
+    "max_gear": lambda m: float(m.max_gear) if m._started else None,
+    "final_gear": lambda m: float(m.final_gear) if m._started else None,
+    "upshift_count": lambda m: float(sum(1 for s in m.shifts if s.to_gear > s.from_gear)),
+    "downshift_count": lambda m: float(sum(1 for s in m.shifts if s.to_gear < s.from_gear)),
+    "clutch1_peak_temp_c": lambda m: _finite(m.temp_peak[0]),
+    "clutch2_peak_temp_c": lambda m: _finite(m.temp_peak[1]),
+    "clutch_peak_temp_c": lambda m: _finite(max(m.temp_peak)),
+    "clutch1_energy_kj": lambda m: _energy(m, 0),
+    "clutch2_energy_kj": lambda m: _energy(m, 1),
+}
+_PER_SHIFT: dict[str, Any] = {
+    "max_shift_duration_s": lambda s: s.duration_s,
+    "max_torque_hole_nm": lambda s: s.torque_hole_nm,
+    "max_torque_hole_pct": lambda s: s.torque_hole_pct,
+    "max_shift_jerk_mps3": lambda s: s.peak_jerk,
+    "max_shift_slip_energy_kj": lambda s: s.slip_energy_kj,
+}

@@ -1,0 +1,153 @@
+"""A validated scenario as frozen data: what to run, what to inject, what to expect.
+
+:func:`hil.scenario.loader.load_scenario` builds these from YAML; the runner only reads them.
+Times are integer bench nanoseconds (the clock's unit) so windows and timeline changes land on
+exact steps; the YAML speaks seconds and milliseconds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+from hil.can.channels import BusSpec
+from hil.faults import Fault
+
+from .expressions import Expression
+from .measurements import Validator
+
+__all__ = [
+    "SELECTOR_CODES",
+    "Check",
+    "ConditionCheck",
+    "InputChange",
+    "MeasureCheck",
+    "MetricCheck",
+    "Scenario",
+    "TcuSpec",
+    "Trigger",
+]
+
+#: Selector lever positions as the SELECTOR message codes them.
+SELECTOR_CODES: dict[str, int] = {"P": 0, "R": 1, "N": 2, "D": 3, "S": 4}
+
+TcuKind = Literal["reference", "external"]
+
+
+@dataclass(frozen=True)
+class TcuSpec:
+    """Which TCU the bench talks to."""
+
+    kind: TcuKind = "reference"
+    calibration: str = "paper_dsg"
+    """The reference TCU's calibration: a shipped name or a path (resolved against the file)."""
+    startup_timeout_s: float = 2.0
+    """The TCU's actuating messages must be valid this long after t = 0, or the run stops."""
+
+
+@dataclass(frozen=True)
+class InputChange:
+    """One timeline change of one plant input: a step (``ramp_ns`` 0) or a linear ramp.
+
+    A ramp starts at ``at_ns`` from whatever the input holds then and reaches ``value`` at
+    ``at_ns + ramp_ns``.
+    """
+
+    channel: str
+    """A :class:`~plant.interface.PlantInputs` field (``pedal_pct``, ``selector`` ...)."""
+    at_ns: int
+    value: float
+    ramp_ns: int = 0
+
+
+@dataclass(frozen=True)
+class MetricCheck:
+    """A run metric (see :mod:`hil.scenario.metrics`) against a validator."""
+
+    name: str
+    metric: str
+    unit: str
+    validator: Validator
+    shifts: str | None = None
+    """For per-shift metrics: ``"1-2"``, ``"up"``, ``"down"`` or None (all shifts)."""
+
+
+@dataclass(frozen=True)
+class Trigger:
+    """Opens a check's window when ``expression`` first becomes true (``after: EXPR``).
+
+    The window then runs from the trigger instant (+ ``skip_ns``) for ``within_ns`` (or to the
+    check's static end).  A trigger that never fires fails the check.
+    """
+
+    expression: Expression
+    skip_ns: int = 0
+    within_ns: int | None = None
+
+
+@dataclass(frozen=True)
+class ConditionCheck:
+    """A condition over a window of time.
+
+    ``always``: true at every sample of the window; ``never``: false at every sample;
+    ``eventually``: true at some sample.  ``latency`` makes an eventually-check report the time
+    from the window start to the first true sample in ms (the "within 200 ms of the fault" form).
+    """
+
+    name: str
+    mode: Literal["always", "never", "eventually"]
+    expression: Expression
+    start_ns: int
+    end_ns: int
+    latency: bool = False
+    trigger: Trigger | None = None
+    """With a trigger, [start_ns, end_ns] is where the trigger is looked for."""
+
+
+@dataclass(frozen=True)
+class MeasureCheck:
+    """A statistic of an expression over a window: ``min``, ``max``, ``mean``, ``first``,
+    ``last`` or ``range`` (max - min: 0 when the value never changed)."""
+
+    name: str
+    expression: Expression
+    stat: Literal["min", "max", "mean", "first", "last", "range"]
+    unit: str
+    validator: Validator
+    start_ns: int
+    end_ns: int
+    trigger: Trigger | None = None
+
+
+Check = MetricCheck | ConditionCheck | MeasureCheck
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything one run needs, validated."""
+
+    name: str
+    path: Path
+    duration_ns: int
+    description: str = ""
+    seed: int = 0
+    step_ns: int = 1_000_000
+    trace_ns: int = 10_000_000
+    vehicle: str = "paper_dsg"
+    signal_map: Path | None = None
+    tcu: TcuSpec = field(default_factory=TcuSpec)
+    buses: tuple[BusSpec, ...] = ()
+    initial: tuple[tuple[str, float], ...] = ()
+    """Plant inputs at t = 0 (selector P, road from ``road:``), as (field, value)."""
+    changes: tuple[InputChange, ...] = ()
+    faults: tuple[Fault, ...] = ()
+    checks: tuple[Check, ...] = ()
+    tags: tuple[str, ...] = ()
+    xfail: str = ""
+    """A known failure and its reason (e.g. a TCU bug): pytest reports the item as a strict
+    xfail; ``hil run`` still gives the true verdict."""
+
+    @property
+    def duration_s(self) -> float:
+        return self.duration_ns / 1e9

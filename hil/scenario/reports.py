@@ -1,0 +1,187 @@
+"""Outputs written from a finished run: summary.json, JUnit XML, events, plots, console text.
+
+Like OpenHTF's output callbacks these only read the plain :class:`RunResult` record; the runner
+calls :func:`write_reports` inside its temporary folder, so each file is complete or absent.
+``summary.json`` is sorted and rounded (see :mod:`hil.scenario.metrics`), so two virtual runs of
+the same scenario and seed give the same ``metrics`` bytes; wall-clock figures live only under
+``timing``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import shutil
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from typing import Any
+
+from .measurements import Measurement, format_number
+from .runner import (
+    EVENTS_CSV,
+    JUNIT_XML,
+    SCENARIO_COPY,
+    SUMMARY_JSON,
+    TRACE_CSV,
+    RunResult,
+)
+
+__all__ = [
+    "format_result",
+    "summary_text",
+    "value_text",
+    "write_junit",
+    "write_reports",
+    "write_summary",
+]
+
+
+def write_reports(result: RunResult, folder: Path, *, plots: bool = True) -> list[str]:
+    """Write every report of ``result`` into ``folder``; the file names written."""
+    write_summary(result, folder / SUMMARY_JSON)
+    write_junit(result, folder / JUNIT_XML)
+    _write_events(result, folder / EVENTS_CSV)
+    shutil.copyfile(result.scenario.path, folder / SCENARIO_COPY)
+    files = [SUMMARY_JSON, JUNIT_XML, EVENTS_CSV, SCENARIO_COPY, "can.blf", TRACE_CSV]
+    if plots:
+        from .plots import plot_run
+
+        files += plot_run(folder / TRACE_CSV, folder, result.metrics.get("shifts", []))
+    return sorted(files)
+
+
+def summary_text(result: RunResult) -> str:
+    """summary.json's text: sorted keys, no NaN, a final newline."""
+    return json.dumps(_clean(result.summary()), indent=2, sort_keys=True, allow_nan=False) + "\n"
+
+
+def write_summary(result: RunResult, path: Path) -> None:
+    path.write_text(summary_text(result), encoding="utf-8")
+
+
+def _clean(value: Any) -> Any:
+    """NaN and infinities become null (JSON has neither)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    return value
+
+
+def write_junit(result: RunResult, path: Path) -> None:
+    """One ``<testsuite>`` per scenario, one ``<testcase>`` per check (failures named)."""
+    s = result.scenario
+    failures = len(result.failed_checks)
+    suites = ET.Element("testsuites")
+    suite = ET.SubElement(
+        suites,
+        "testsuite",
+        name=f"dct-hil.{s.name}",
+        tests=str(len(result.checks)),
+        failures=str(failures),
+        errors="0",
+        skipped="0",
+        time=str(result.timing.get("wall_time_s", 0)),
+    )
+    props = ET.SubElement(suite, "properties")
+    for key, value in (
+        ("scenario_file", str(s.path)),
+        ("seed", str(s.seed)),
+        ("tcu", s.tcu.kind),
+        ("mode", str(result.timing.get("mode"))),
+        ("sim_time_s", str(result.timing.get("sim_time_s"))),
+    ):
+        ET.SubElement(props, "property", name=key, value=value)
+    for m in result.checks:
+        case = ET.SubElement(
+            suite, "testcase", classname=f"scenario.{s.name}", name=m.name, time="0"
+        )
+        if not m.passed:
+            failure = ET.SubElement(case, "failure", message=_check_line(m), type="CheckFailed")
+            failure.text = m.detail or _check_line(m)
+    ET.indent(suites)
+    ET.ElementTree(suites).write(path, encoding="utf-8", xml_declaration=True)
+
+
+def _write_events(result: RunResult, path: Path) -> None:
+    with path.open("w", newline="", encoding="utf-8") as f:
+        writer = csv.writer(f, lineterminator="\n")
+        writer.writerow(("time_s", "bus", "message", "valid", "reason"))
+        for e in result.events:
+            reason = getattr(e.reason, "value", e.reason)
+            writer.writerow((f"{e.time_ns / 1e9:.6f}", e.bus, e.message, int(e.valid), reason))
+
+
+def value_text(m: Measurement) -> str:
+    """A measurement's value for people: 4 decimals and the unit, or 'none'."""
+    if m.value is None or (isinstance(m.value, float) and math.isnan(m.value)):
+        return "none"
+    text = format_number(round(m.value, 4))
+    return f"{text} {m.unit}" if m.unit else text
+
+
+def _check_line(m: Measurement) -> str:
+    return f"{m.name}: value {value_text(m)}, limit {m.limit}"
+
+
+def format_result(result: RunResult, *, max_events: int = 5) -> str:
+    """The one-screen result printed at the end of ``hil run``."""
+    s = result.scenario
+    t = result.timing
+    verdict = "PASSED" if result.passed else "FAILED"
+    lines = [
+        f"scenario {s.name}: {verdict}  ({t.get('sim_time_s')} s {t.get('mode')} in "
+        f"{t.get('wall_time_s')} s, x{t.get('realtime_factor')} real time, seed {s.seed}, "
+        f"TCU {s.tcu.kind})"
+    ]
+    m = result.metrics
+    parts = []
+    for key, label, unit in (
+        ("t_0_100_kmh_s", "0-100 km/h", "s"),
+        ("t_0_400_m_s", "0-400 m", "s"),
+        ("t_0_1000_m_s", "0-1000 m", "s"),
+        ("vmax_kmh", "vmax", "km/h"),
+        ("peak_accel_mps2", "peak accel", "m/s2"),
+        ("distance_m", "distance", "m"),
+    ):
+        value = m.get(key)
+        if value is not None:
+            parts.append(f"{label} {value:.2f} {unit}")
+    if parts:
+        lines.append("  " + " | ".join(parts))
+    shifts = m.get("shifts", [])
+    if shifts:
+        text = [
+            f"{sh['from']}-{sh['to']}@{sh['speed_kmh']:.0f}km/h "
+            + (f"{sh['duration_s']:.2f}s" if sh["duration_s"] is not None else "open")
+            for sh in shifts[:10]
+        ]
+        more = f" (+{len(shifts) - 10} more)" if len(shifts) > 10 else ""
+        lines.append(f"  shifts ({len(shifts)}): " + ", ".join(text) + more)
+    invalid = [e for e in result.events if not e.valid]
+    if invalid:
+        shown = ", ".join(
+            f"{e.message}@{e.time_ns / 1e9:.3f}s ({getattr(e.reason, 'value', e.reason)})"
+            for e in invalid[:max_events]
+        )
+        more = f" (+{len(invalid) - max_events} more)" if len(invalid) > max_events else ""
+        lines.append(
+            f"  TCU messages invalid at the bench (on_invalid reaction applied): {shown}{more}"
+        )
+    lines.append(
+        f"  checks ({len(result.checks) - len(result.failed_checks)}/{len(result.checks)} passed):"
+    )
+    width = max((len(c.name) for c in result.checks), default=10)
+    width = min(width, 48)
+    for c in result.checks:
+        mark = "PASS" if c.passed else "FAIL"
+        line = f"    {mark}  {c.name:<{width}}  {value_text(c):>14}   {c.limit}"
+        if not c.passed and c.detail:
+            line += f"   ({c.detail})"
+        lines.append(line)
+    if result.folder is not None:
+        lines.append(f"  run folder: {result.folder}")
+    return "\n".join(lines)

@@ -1,0 +1,377 @@
+"""Run one scenario on the bench and write its run folder.
+
+:func:`run_scenario` is the whole job behind ``hil run`` and the pytest plugin: build the bench
+(signal map, buses, faults, recorder), the TCU (the reference one on its own bus objects, or none
+for external firmware), play the timeline, sample metrics and checks online, write the trace as
+it goes, then evaluate and write the outputs.  Everything is written into a hidden temporary
+folder beside the target and renamed into place at the end, so a run that fails to start or
+crashes never leaves a half-written run folder; bad input fails before anything is opened.
+
+Time: scenario time 0 is bench time 0 ("ignition on").  Every message by which the TCU
+actuates the plant (clutch and rail commands, torque intervention) must be valid by
+``tcu.startup_timeout_s``, else the run stops with a :class:`~hil.errors.TcuError` (for
+external firmware: not connected or not running).  An
+external TCU runs in its own process, so ``tcu: external`` always runs in real time.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import shutil
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hil.bench import Bench, BenchConfig
+from hil.can.channels import open_bus
+from hil.can.supervision import SupervisionEvent
+from hil.clock import RealTimeClock, VirtualClock
+from hil.errors import ConfigError, TcuError
+from hil.recorder import VIRTUAL_EPOCH_S, CanRecorder
+from hil.signal_map import SignalMap, load_signal_map
+
+from .checks import CheckMonitor, signals_read
+from .measurements import Measurement
+from .metrics import RunMetrics
+from .model import Scenario
+from .signals import SignalNames
+from .timeline import TimelinePlayer
+from .trace import TraceWriter
+
+__all__ = [
+    "CAN_LOG",
+    "EVENTS_CSV",
+    "JUNIT_XML",
+    "SUMMARY_JSON",
+    "TRACE_CSV",
+    "RunOptions",
+    "RunResult",
+    "run_scenario",
+]
+
+SUMMARY_JSON = "summary.json"
+CAN_LOG = "can.blf"
+TRACE_CSV = "trace.csv"
+JUNIT_XML = "junit.xml"
+EVENTS_CSV = "events.csv"
+SCENARIO_COPY = "scenario.yaml"
+
+_NS = 1_000_000_000
+_RUN_COUNTER = itertools.count(1)
+
+# Trace columns (names in the scenario namespace); the observed TCU signals follow them.
+TRACE_SIGNALS: tuple[str, ...] = (
+    "speed_kmh",
+    "vehicle_accel_mps2",
+    "distance_m",
+    "engine_speed_rpm",
+    "engine_torque_nm",
+    "shaft1_speed_rpm",
+    "shaft2_speed_rpm",
+    "gear",
+    "shaft1_gear",
+    "shaft2_gear",
+    "clutch1_torque_nm",
+    "clutch2_torque_nm",
+    "clutch1_capacity_nm",
+    "clutch2_capacity_nm",
+    "clutch1_locked",
+    "clutch2_locked",
+    "clutch1_slip_rpm",
+    "clutch2_slip_rpm",
+    "clutch1_pressure_cmd_bar",
+    "clutch2_pressure_cmd_bar",
+    "sensors.clutch1_pressure_bar",
+    "sensors.clutch2_pressure_bar",
+    "sensors.line_pressure_bar",
+    "wheel_torque_nm",
+    "clutch1_temp_c",
+    "clutch2_temp_c",
+    "clutch1_energy_j",
+    "clutch2_energy_j",
+    "rail1_position_mm",
+    "rail2_position_mm",
+    "rail3_position_mm",
+    "rail4_position_mm",
+    "rail1_target_mm",
+    "rail2_target_mm",
+    "rail3_target_mm",
+    "rail4_target_mm",
+    "engine_torque_request_nm",
+    "engine_intervention",
+    "pedal_pct",
+    "brake_pressure_bar",
+    "selector",
+    "paddle_up",
+    "paddle_down",
+    "grade_pct",
+)
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How to run (station choices that are not part of the scenario)."""
+
+    realtime: bool = False
+    plots: bool = True
+    progress: Callable[[float, float], None] | None = None
+    """Called with (sim_time_s, duration_s) about twice a second of wall time."""
+
+
+@dataclass
+class RunResult:
+    """The finished run as plain data (what the reports are written from)."""
+
+    scenario: Scenario
+    passed: bool
+    metrics: dict[str, Any]
+    checks: list[Measurement]
+    timing: dict[str, Any]
+    frames: dict[str, Any]
+    events: list[SupervisionEvent] = field(default_factory=list)
+    folder: Path | None = None
+    files: list[str] = field(default_factory=list)
+
+    def summary(self) -> dict[str, Any]:
+        """The run folder's ``summary.json`` (contract: exactly these keys)."""
+        return {
+            "scenario": self.scenario.name,
+            "passed": self.passed,
+            "metrics": self.metrics,
+            "checks": [m.as_record() for m in self.checks],
+            "timing": self.timing,
+            "frames": self.frames,
+        }
+
+    @property
+    def failed_checks(self) -> list[Measurement]:
+        return [m for m in self.checks if not m.passed]
+
+
+def default_out_dir(scenario: Scenario, root: Path = Path("runs")) -> Path:
+    """``runs/<scenario>-<UTC timestamp>`` (seconds; a suffix keeps it unique)."""
+    stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+    candidate = root / f"{scenario.name}-{stamp}"
+    n = 2
+    while candidate.exists():
+        candidate = root / f"{scenario.name}-{stamp}-{n}"
+        n += 1
+    return candidate
+
+
+def run_scenario(scenario: Scenario, out_dir: Path, options: RunOptions | None = None) -> RunResult:
+    """Run ``scenario`` and write its run folder at ``out_dir`` (which must not exist).
+
+    Raises a :class:`~hil.errors.HilError` for anything the user can fix (signal map, bus spec,
+    calibration, an external TCU that never answers); then no folder is left behind.
+    """
+    options = options if options is not None else RunOptions()
+    out_dir = Path(out_dir)
+    if out_dir.exists():
+        raise ConfigError(f"{out_dir}: the output folder already exists; choose another --out")
+    signal_map = load_signal_map(scenario.signal_map)
+    calibration = None
+    if scenario.tcu.kind == "reference":
+        from hil.tcu.calibration import load_calibration
+
+        calibration = load_calibration(scenario.tcu.calibration)
+    created = [d for d in (out_dir.parent, *out_dir.parent.parents) if not d.exists()]
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.tmp-", dir=out_dir.parent))
+    try:
+        result = _run_in(scenario, signal_map, calibration, work, options)
+        from .reports import write_reports
+
+        result.files = write_reports(result, work, plots=options.plots)
+        os.replace(work, out_dir)
+        result.folder = out_dir
+        return result
+    except BaseException:
+        shutil.rmtree(work, ignore_errors=True)
+        for folder in created:  # innermost first: parents this run made, if still empty
+            try:
+                folder.rmdir()
+            except OSError:
+                break
+        raise
+
+
+def _run_in(
+    scenario: Scenario,
+    signal_map: SignalMap,
+    calibration: Any,
+    work: Path,
+    options: RunOptions,
+) -> RunResult:
+    realtime = options.realtime or scenario.tcu.kind == "external"
+    clock = RealTimeClock() if realtime else VirtualClock()
+    epoch = time.time() if realtime else VIRTUAL_EPOCH_S
+    run_tag = f"{scenario.name}-{os.getpid()}-{next(_RUN_COUNTER)}"
+    config = BenchConfig(
+        vehicle=scenario.vehicle,
+        signal_map=scenario.signal_map,
+        step_ns=scenario.step_ns,
+        buses={spec.name: spec for spec in scenario.buses},
+        seed=scenario.seed,
+        run_tag=run_tag,
+    )
+    recorder = CanRecorder(work / "can.blf", list(signal_map.buses), start_epoch_s=epoch)
+    bench: Bench | None = None
+    tcu_buses: dict[str, Any] = {}
+    trace: TraceWriter | None = None
+    try:
+        bench = Bench(
+            config, clock, faults=scenario.faults, recorder=recorder, signal_map=signal_map
+        )
+        if calibration is not None:
+            from hil.tcu.node import TcuNode
+
+            tcu_buses = {name: open_bus(spec) for name, spec in bench.bus_specs.items()}
+            tcu = TcuNode(
+                tcu_buses,
+                vehicle_dbc=signal_map.buses["vehicle"].db.path,
+                plant_dbc=signal_map.buses["plant"].db.path,
+                calibration=calibration,
+            )
+            bench.add_node(tcu)
+        names = SignalNames(signal_map.observed_names())
+        observed = tuple(sorted(signal_map.observed_names()))
+        wanted = signals_read(scenario.checks)
+        columns = (*TRACE_SIGNALS, *observed)
+        getters = names.getters(bench, {*wanted, *columns})
+        trace = TraceWriter(
+            work / TRACE_CSV, [c.removeprefix("sensors.") for c in columns] + ["faults_active"]
+        )
+        trace_getters = tuple(getters[c] for c in columns)
+        fault_windows = tuple(f.window for f in scenario.faults)
+        player = TimelinePlayer(scenario.changes, scenario.initial)
+        player.start(bench.inputs)
+        metrics = RunMetrics(scenario.step_ns / _NS)
+        monitor = CheckMonitor(scenario.checks, getters)
+        truth = bench.plant.truth
+        inputs = bench.inputs
+        gear_target = getters.get("tcu_gear_target") if "tcu_gear_target" in observed else None
+        nan = float("nan")
+
+        def on_step(b: Bench, t_ns: int) -> None:
+            player.apply(inputs, t_ns)
+            metrics.sample(truth, inputs.pedal_pct, gear_target() if gear_target else nan)
+            monitor.sample(t_ns)
+
+        trace_ns = scenario.trace_ns
+
+        def on_trace(b: Bench, t_ns: int) -> None:
+            if 0 < t_ns < trace_ns:  # the bench's first call comes after step 1; rows stay on
+                return  # multiples of trace_ms
+            row = [g() for g in trace_getters]
+            row.append(sum(1 for w in fault_windows if w.active(t_ns)))
+            assert trace is not None
+            trace.write(t_ns, row)
+
+        bench.add_observer(scenario.step_ns, on_step)
+        on_trace(bench, 0)
+        bench.add_observer(scenario.trace_ns, on_trace)
+        startup = _StartupWatch(bench, signal_map, int(scenario.tcu.startup_timeout_s * _NS))
+        if realtime:
+            # t = 0 now, not when the bench was built (loading DBCs and the TCU takes ~0.1 s,
+            # which would start the run that late and count every early step as an overrun)
+            bench.clock = RealTimeClock()
+        wall0 = time.perf_counter()
+        stop = _stopper(startup, options.progress, scenario.duration_ns, wall0)
+        bench.run(scenario.duration_ns, should_stop=stop)
+        wall = time.perf_counter() - wall0
+        if startup.failed is not None:
+            raise TcuError(startup.failed)
+        metrics.finish()
+        measurements = monitor.results(metrics)
+        sim_s = bench.now_ns / _NS
+        timing: dict[str, Any] = {
+            "mode": "realtime" if realtime else "virtual",
+            "sim_time_s": round(sim_s, 6),
+            "wall_time_s": round(wall, 3),
+            "realtime_factor": round(sim_s / wall, 2) if wall > 0 else None,
+            "steps": bench.steps,
+        }
+        if realtime:
+            timing.update(bench.timing.as_dict())
+        return RunResult(
+            scenario=scenario,
+            passed=all(m.passed for m in measurements),
+            metrics=metrics.results(),
+            checks=measurements,
+            timing=timing,
+            frames=bench.frame_counts(),
+            events=list(bench.events),
+        )
+    finally:
+        if trace is not None:
+            trace.close()
+        for bus in tcu_buses.values():
+            bus.shutdown()
+        if bench is not None:
+            bench.close()
+        recorder.close()
+
+
+class _StartupWatch:
+    """Says when every message by which the TCU actuates the plant (a received message with an
+    ``input`` signal) has become valid, or that the startup timeout passed without it."""
+
+    def __init__(self, bench: Bench, signal_map: SignalMap, timeout_ns: int) -> None:
+        self.bench = bench
+        self.timeout_ns = timeout_ns
+        self.pending = [
+            (bus, rm.codec.frame_id, rm.codec.name)
+            for bus, bus_map in signal_map.buses.items()
+            for rm in bus_map.receive
+            if any(sig.input is not None for sig in rm.signals)
+        ]
+        self.failed: str | None = None
+        self._next_ns = 0
+
+    def poll(self, t_ns: int) -> bool:
+        """True when the run must stop (the timeout passed with messages still invalid)."""
+        if t_ns < self._next_ns:
+            return False
+        self._next_ns = t_ns + 10_000_000
+        receivers = self.bench.receivers
+        self.pending = [p for p in self.pending if not receivers[p[0]].is_valid(p[1])]
+        if self.pending and t_ns >= self.timeout_ns:
+            missing = ", ".join(f"{name} on bus {bus!r}" for bus, _, name in self.pending)
+            self.failed = (
+                f"the TCU sent no valid {missing} within {self.timeout_ns / _NS:g} s "
+                "(is it connected, running and on the right bus spec?)"
+            )
+            return True
+        return False
+
+
+def _stopper(
+    startup: _StartupWatch,
+    progress: Callable[[float, float], None] | None,
+    duration_ns: int,
+    wall0: float,
+) -> Callable[[], bool]:
+    """The bench's should_stop: the startup watch, and a progress call now and then."""
+    state = {"steps": 0, "next_wall": wall0 + 0.5}
+    bench = startup.bench
+
+    def should_stop() -> bool:
+        state["steps"] += 1
+        if state["steps"] % 10:
+            return False
+        t_ns = bench.now_ns
+        if startup.pending and startup.poll(t_ns):
+            return True
+        if progress is not None and state["steps"] % 500 == 0:
+            now = time.perf_counter()
+            if now >= state["next_wall"]:
+                state["next_wall"] = now + 0.5
+                progress(t_ns / _NS, duration_ns / _NS)
+        return False
+
+    return should_stop

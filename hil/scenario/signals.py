@@ -1,0 +1,85 @@
+"""The names a scenario's conditions may read, and live getters for them on a bench.
+
+Bare names resolve in this order: the plant's :class:`~plant.interface.Truth` fields (``gear``,
+``clutch1_locked``, ``vehicle_accel_mps2`` ...), the derived ``speed_kmh``, the values the signal
+map *observes* from the TCU (``tcu_gear_target``, ``tcu_limp_home``, ``tcu_active_dtc`` ...;
+NaN until the first valid frame, and NaN compares false), then the plant's
+:class:`~plant.interface.PlantInputs` (``pedal_pct``, ``clutch1_pressure_cmd_bar`` ...).
+``truth.X``, ``sensors.X`` (the quantised sensor readings, before any sensor fault the bench
+puts on the bus) and ``inputs.X`` name one source explicitly.  Enumerations keep their bus
+codes: TCU gear 7 is reverse, Truth gear -1 is reverse.
+"""
+
+from __future__ import annotations
+
+import operator
+from collections.abc import Callable, Iterable, Mapping
+from functools import partial
+from typing import Any
+
+from plant.interface import PlantInputs, Sensors, Truth, field_names
+
+from .expressions import Getter
+
+__all__ = ["DERIVED", "SignalNames"]
+
+DERIVED: dict[str, str] = {
+    "speed_kmh": "vehicle speed in km/h (Truth.vehicle_speed_mps x 3.6)",
+}
+_TRUTH = frozenset(field_names(Truth))
+_SENSORS = frozenset(field_names(Sensors))
+_INPUTS = frozenset(field_names(PlantInputs))
+
+
+class SignalNames:
+    """The namespace of one configuration (its signal map decides the observed names)."""
+
+    def __init__(self, observed: Iterable[str]) -> None:
+        self.observed = frozenset(observed)
+
+    def known(self, name: str) -> bool:
+        source, _ = self.resolve(name)
+        return source != ""
+
+    def resolve(self, name: str) -> tuple[str, str]:
+        """``(source, field)`` for ``name``; source "" when unknown."""
+        qualifier, dot, field = name.partition(".")
+        if dot:
+            table = {"truth": _TRUTH, "sensors": _SENSORS, "inputs": _INPUTS}.get(qualifier)
+            return (qualifier, field) if table is not None and field in table else ("", name)
+        if name in _TRUTH:
+            return "truth", name
+        if name in DERIVED:
+            return "derived", name
+        if name in self.observed:
+            return "observed", name
+        if name in _INPUTS:
+            return "inputs", name
+        return "", name
+
+    def getters(self, bench: Any, names: Iterable[str]) -> dict[str, Getter]:
+        """Zero-argument getters reading ``names`` live from ``bench`` (a :class:`Bench`)."""
+        out: dict[str, Getter] = {}
+        for name in names:
+            source, field = self.resolve(name)
+            out[name] = _getter(bench, source, field)
+        return out
+
+
+def _getter(bench: Any, source: str, field: str) -> Getter:
+    plant = bench.plant
+    if source == "truth":
+        return partial(operator.attrgetter(f"truth.{field}"), plant)
+    if source == "inputs":
+        return partial(operator.attrgetter(f"inputs.{field}"), bench)
+    if source == "sensors":
+        read = operator.attrgetter(field)
+        sensors: Callable[[], Any] = plant.sensors
+        return lambda: read(sensors())
+    if source == "observed":
+        observed: Mapping[str, float] = bench.observed
+        return partial(observed.__getitem__, field)
+    if source == "derived" and field == "speed_kmh":
+        speed = operator.attrgetter("truth.vehicle_speed_mps")
+        return lambda: speed(plant) * 3.6
+    raise KeyError(f"unknown signal {field!r}")

@@ -1,0 +1,44 @@
+# TCU_CLUTCH_CMD stops while driving in 3rd: the mechatronic unit must fall back to its safe
+# state on its own (valves unpowered, clutch pressures decay, both clutches open) within the
+# message timeout.  The TCU cannot see that its frames are lost; it sees clutch pressures that
+# no longer follow its commands and must report that and stop using the clutches.
+scenario: clutch_cmd_stop
+description: >
+  The bench stops receiving TCU_CLUTCH_CMD for 1 s at 6 s (as if the TCU's frame were lost on
+  the plant bus).  Supervision must declare it invalid after 3 cycles (30 ms), apply 0 bar to
+  both clutches, and the clutches must stop transmitting torque within 200 ms; the TCU must
+  raise a clutch hydraulics DTC and leave normal operation within 500 ms.
+duration_s: 10
+timeline:
+  - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
+  - {at_s: 0.8, brake_pressure_bar: 0}
+  - {at_s: 1.0, pedal_pct: 40}
+faults:
+  - can: stop
+    message: TCU_CLUTCH_CMD
+    start_s: 6.0
+    duration_s: 1.0
+    label: clutch commands lost
+checks:
+  - name: pressure commands released within the timeout
+    eventually: clutch1_pressure_cmd_bar == 0 and clutch2_pressure_cmd_bar == 0
+    after_fault: clutch commands lost
+    within_ms: 50
+  - name: clutches open within 200 ms
+    eventually: abs(clutch1_torque_nm) < 5 and abs(clutch2_torque_nm) < 5
+    after_fault: clutch commands lost
+    within_ms: 200
+  - name: clutches stay open while the commands are missing
+    always: abs(clutch1_torque_nm) < 5 and abs(clutch2_torque_nm) < 5
+    during_fault: clutch commands lost
+    skip_ms: 200
+  - name: TCU reports the hydraulics fault
+    eventually: tcu_active_dtc >= 0x0301 and tcu_active_dtc <= 0x0305
+    after_fault: clutch commands lost
+    within_ms: 500
+  - name: TCU leaves normal operation
+    eventually: tcu_state >= 3
+    after_fault: clutch commands lost
+    within_ms: 500
+  - name: no tie-up while the commands return
+    never: clutch1_locked and clutch2_locked and shaft1_gear != 0 and shaft2_gear != 0

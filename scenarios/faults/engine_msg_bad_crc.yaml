@@ -1,0 +1,28 @@
+# ENG_1 arrives with a wrong CRC: the TCU must reject every frame, raise ENGINE_MSG_LOST and
+# hold its gear (no shift without a trustworthy engine speed and torque).
+scenario: engine_msg_bad_crc
+description: >
+  From 4 s for 2 s every ENG_1 frame carries a corrupted CRC byte.  The TCU must raise
+  ENGINE_MSG_LOST (0x0101) within 200 ms and request no shift while it is active.
+duration_s: 10
+timeline:
+  - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
+  - {at_s: 0.8, brake_pressure_bar: 0}
+  - {at_s: 1.0, pedal_pct: 30}
+faults:
+  - can: bad_crc
+    message: ENG_1
+    start_s: 4.0
+    duration_s: 2.0
+    label: ENG_1 CRC wrong
+checks:
+  - name: DTC engine message lost
+    dtc: ENGINE_MSG_LOST
+    after_fault: ENG_1 CRC wrong
+    within_ms: 200
+  - name: gear held while the engine message is invalid
+    measure: tcu_gear_target
+    stat: range
+    during_fault: ENG_1 CRC wrong
+    skip_ms: 200
+    equals: 0

@@ -1,0 +1,31 @@
+# The four wheel speeds on ESP_WHEELS freeze (a hung ESP that keeps sending a healthy frame):
+# the TCU must find its output speed implausible against them and hold the gear.
+scenario: wheel_speeds_stuck
+description: >
+  From 3 s to the end all four wheel speeds stay at their values of 3 s while the car keeps
+  accelerating.  Once the output speed leaves the wheel-speed range by more than the tolerance
+  for the debounce time, the TCU must raise OUTPUT_SPEED_IMPLAUSIBLE (0x0201), a latched code,
+  and stop shifting.
+duration_s: 10
+timeline:
+  - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
+  - {at_s: 0.8, brake_pressure_bar: 0}
+  - {at_s: 1.0, pedal_pct: 40}
+faults:
+  - {sensor: stuck, quantity: wheel_speed_fl_kmh, start_s: 3.0, label: wheel speeds stuck}
+  - {sensor: stuck, quantity: wheel_speed_fr_kmh, start_s: 3.0}
+  - {sensor: stuck, quantity: wheel_speed_rl_kmh, start_s: 3.0}
+  - {sensor: stuck, quantity: wheel_speed_rr_kmh, start_s: 3.0}
+checks:
+  - name: DTC output speed implausible
+    dtc: OUTPUT_SPEED_IMPLAUSIBLE
+    after_fault: wheel speeds stuck
+    within_ms: 2500
+  - name: code latched to the end
+    always: tcu_active_dtc == 0x0201
+    from_s: 6.0
+  - name: no shift once the code is set
+    measure: tcu_gear_target
+    stat: range
+    from_s: 6.0
+    equals: 0

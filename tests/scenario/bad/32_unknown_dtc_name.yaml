@@ -1,0 +1,5 @@
+# expect: line 5: checks[0].dtc: 'CLUTCH_ON_FIRE' is not a DTC name of the reference TCU
+scenario: unknown_dtc_name
+duration_s: 5
+checks:
+  - dtc: CLUTCH_ON_FIRE
