@@ -282,7 +282,7 @@ class _Parser:
         if node.is_scalar:
             kind = node.choice(("reference", "external"))
             return TcuSpec(kind=cast(Literal["reference", "external"], kind))
-        m = node.mapping(("type", "calibration", "startup_timeout_s"))
+        m = node.mapping(("type", "calibration", "startup_timeout_s", "tcu_map"))
         kind = m["type"].choice(("reference", "external")) if "type" in m else "reference"
         calibration = "paper_dsg"
         if "calibration" in m:
@@ -294,10 +294,14 @@ class _Parser:
         timeout = 2.0
         if "startup_timeout_s" in m:
             timeout = m["startup_timeout_s"].number(positive=True, maximum=60.0)
+        tcu_map: str | None = None
+        if "tcu_map" in m:
+            tcu_map = str(self._relative(m["tcu_map"]))
         return TcuSpec(
             kind=cast(Literal["reference", "external"], kind),
             calibration=calibration,
             startup_timeout_s=timeout,
+            tcu_map=tcu_map,
         )
 
     def _check_calibration(self, node: Node, name: str) -> None:

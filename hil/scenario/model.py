@@ -44,6 +44,9 @@ class TcuSpec:
     """The reference TCU's calibration: a shipped name or a path (resolved against the file)."""
     startup_timeout_s: float = 2.0
     """The TCU's actuating messages must be valid this long after t = 0, or the run stops."""
+    tcu_map: str | None = None
+    """The reference TCU's signal map (a path); None: hil/tcu/default_tcu_map.yaml.  Needed
+    with a foreign DBC, where the TCU's messages have other names."""
 
 
 @dataclass(frozen=True)

@@ -236,6 +236,7 @@ def _run_in(
                 vehicle_dbc=signal_map.buses["vehicle"].db.path,
                 plant_dbc=signal_map.buses["plant"].db.path,
                 calibration=calibration,
+                tcu_map=Path(scenario.tcu.tcu_map) if scenario.tcu.tcu_map else None,
             )
             bench.add_node(tcu)
         names = SignalNames(signal_map.observed_names())
