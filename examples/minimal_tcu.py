@@ -67,11 +67,11 @@ class MinimalTcu:
     rails: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0])
     frames_sent: int = 0
     frames_received: int = 0
+    """Frames of the plant's messages (udp_multicast also hands a sender its own frames)."""
 
     def poll(self, now_ns: int) -> None:
         for name, bus in self.buses.items():
             while (msg := bus.recv(0)) is not None:
-                self.frames_received += 1
                 self._take(self.dbs[name], msg)
         if now_ns >= self.next_cycle_ns:
             self.next_cycle_ns = now_ns + CYCLE_NS
@@ -83,6 +83,7 @@ class MinimalTcu:
             message = db.get_message_by_frame_id(msg.arbitration_id)
             if message.senders and "TCU" in message.senders:
                 return
+            self.frames_received += 1
             self.inputs.update(message.decode(msg.data, decode_choices=False))
         except (KeyError, ValueError, cantools.database.DecodeError):
             return  # not ours or garbage: a minimal TCU just ignores it
@@ -209,6 +210,7 @@ def main(argv: list[str] | None = None) -> int:
 
     signal.signal(signal.SIGTERM, _stop)
     signal.signal(signal.SIGINT, _stop)
+    print("minimal_tcu: running", file=sys.stderr, flush=True)
     t0 = time.perf_counter_ns()
     end = None if args.duration is None else t0 + int(args.duration * 1e9)
     try:

@@ -138,7 +138,9 @@ def run(args: argparse.Namespace) -> int:
         print(
             "hil tcu: stopped; "
             + ", ".join(
-                f"{n} sent {counts[n]['sent']} received {counts[n]['received']}" for n in BUS_NAMES
+                f"{n} sent {counts[n]['sent']} received {counts[n]['received']} "
+                f"(unknown ids {_unknown(counts[n])})"
+                for n in BUS_NAMES
             ),
             file=sys.stderr,
             flush=True,
@@ -149,3 +151,9 @@ def run(args: argparse.Namespace) -> int:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     return 0
+
+
+def _unknown(counts: dict[str, object]) -> int:
+    """Frames of ids the TCU does not receive: on udp_multicast, its own frames looped back."""
+    rejected = counts.get("rejected")
+    return int(rejected.get("unknown_id", 0)) if isinstance(rejected, dict) else 0

@@ -41,6 +41,9 @@ def _run_against(
         text=True,
         cwd=ROOT,
     )
+    assert tcu.stderr is not None
+    first = tcu.stderr.readline()  # the TCU says it is running once its buses are open
+    assert "running" in first, first
     try:
         bench = subprocess.run(
             netns.command(
@@ -67,7 +70,7 @@ def _run_against(
         _tcu_out, tcu_err = tcu.communicate(timeout=60)
     assert bench.returncode in (0, 1), bench.stderr
     assert tcu.returncode == 0, tcu_err
-    return json.loads((out / "summary.json").read_text()), tcu_err
+    return json.loads((out / "summary.json").read_text()), first + tcu_err
 
 
 def _check_run(summary: dict, out: Path) -> None:
@@ -90,9 +93,12 @@ def test_reference_tcu_in_its_own_process(netns: NetNamespace, tmp_path: Path) -
         netns, [sys.executable, "-m", "hil", "tcu", "--duration", "16"], out, index=0
     )
     _check_run(summary, out)
-    # the TCU heard every frame the bench sent (plus its own, looped back by udp_multicast)
-    for bus, sent, received in re.findall(r"(\w+) sent (\d+) received (\d+)", tcu_err):
-        assert int(received) == int(sent) + summary["frames"][bus]["sent"], tcu_err
+    # the TCU heard every frame the bench sent; the rest of what it received are ids it does not
+    # take: its own frames, looped back by udp_multicast
+    found = re.findall(r"(\w+) sent \d+ received (\d+) \(unknown ids (\d+)\)", tcu_err)
+    assert {bus for bus, _, _ in found} == {"vehicle", "plant"}, tcu_err
+    for bus, received, unknown in found:
+        assert int(received) - int(unknown) == summary["frames"][bus]["sent"], tcu_err
 
 
 def test_minimal_independent_tcu(netns: NetNamespace, tmp_path: Path) -> None:
@@ -112,4 +118,5 @@ def test_minimal_independent_tcu(netns: NetNamespace, tmp_path: Path) -> None:
     )
     _check_run(summary, out)
     sent, received = map(int, re.search(r"sent (\d+) received (\d+)", tcu_err).groups())  # type: ignore[union-attr]
-    assert received == sent + sum(c["sent"] for c in summary["frames"].values()), tcu_err
+    assert sent > 0
+    assert received == sum(c["sent"] for c in summary["frames"].values()), tcu_err
