@@ -76,6 +76,10 @@ class SignalMap:
     e2e: E2EConfig
     buses: Mapping[str, BusMap]
 
+    def received_names(self) -> tuple[str, ...]:
+        """Names of every message the bench receives (and supervises)."""
+        return tuple(msg.codec.name for bus in self.buses.values() for msg in bus.receive)
+
     def observed_names(self) -> tuple[str, ...]:
         """Names of every observed (recorded, not actuated) received signal."""
         return tuple(

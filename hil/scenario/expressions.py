@@ -44,7 +44,7 @@ _BINARY: dict[type[ast.operator], Callable[[float, float], float]] = {
     ast.Mult: operator.mul,
     ast.Div: lambda a, b: a / b if b != 0 else math.nan,
 }
-_QUALIFIERS = ("truth", "sensors", "inputs")
+_QUALIFIERS = ("truth", "sensors", "inputs", "valid")
 
 
 class ExpressionError(ValueError):

@@ -215,7 +215,7 @@ class _Parser:
         vehicle = self._vehicle(top["vehicle"]) if "vehicle" in top else "paper_dsg"
         signal_map = self._relative(top["signal_map"]) if "signal_map" in top else None
         self.map = load_signal_map(signal_map)
-        self.names = SignalNames(self.map.observed_names())
+        self.names = SignalNames(self.map.observed_names(), self.map.received_names())
         tcu_spec = self._tcu(top.get("tcu"))
         if tcu is not None:
             if tcu not in ("reference", "external"):

@@ -239,7 +239,7 @@ def _run_in(
                 tcu_map=Path(scenario.tcu.tcu_map) if scenario.tcu.tcu_map else None,
             )
             bench.add_node(tcu)
-        names = SignalNames(signal_map.observed_names())
+        names = SignalNames(signal_map.observed_names(), signal_map.received_names())
         observed = tuple(sorted(signal_map.observed_names()))
         wanted = signals_read(scenario.checks)
         columns = (*TRACE_SIGNALS, *observed)

@@ -6,7 +6,10 @@ map *observes* from the TCU (``tcu_gear_target``, ``tcu_limp_home``, ``tcu_activ
 NaN until the first valid frame, and NaN compares false), then the plant's
 :class:`~plant.interface.PlantInputs` (``pedal_pct``, ``clutch1_pressure_cmd_bar`` ...).
 ``truth.X``, ``sensors.X`` (the quantised sensor readings, before any sensor fault the bench
-puts on the bus) and ``inputs.X`` name one source explicitly.  Enumerations keep their bus
+puts on the bus) and ``inputs.X`` name one source explicitly; ``valid.MESSAGE`` is 1 while the
+bench's supervision holds a received message valid (its name in the signal map, e.g.
+``valid.TCU_CLUTCH_CMD``), 0 while it is timed out or corrupt, so a check can say which of the
+TCU's messages went missing.  Enumerations keep their bus
 codes: TCU gear 7 is reverse, Truth gear -1 is reverse.
 """
 
@@ -34,8 +37,10 @@ _INPUTS = frozenset(field_names(PlantInputs))
 class SignalNames:
     """The namespace of one configuration (its signal map decides the observed names)."""
 
-    def __init__(self, observed: Iterable[str]) -> None:
+    def __init__(self, observed: Iterable[str], received: Iterable[str] = ()) -> None:
         self.observed = frozenset(observed)
+        self.received = frozenset(received)
+        """Names of the messages the bench receives (for ``valid.MESSAGE``)."""
 
     def known(self, name: str) -> bool:
         source, _ = self.resolve(name)
@@ -45,7 +50,12 @@ class SignalNames:
         """``(source, field)`` for ``name``; source "" when unknown."""
         qualifier, dot, field = name.partition(".")
         if dot:
-            table = {"truth": _TRUTH, "sensors": _SENSORS, "inputs": _INPUTS}.get(qualifier)
+            table = {
+                "truth": _TRUTH,
+                "sensors": _SENSORS,
+                "inputs": _INPUTS,
+                "valid": self.received,
+            }.get(qualifier)
             return (qualifier, field) if table is not None and field in table else ("", name)
         if name in _TRUTH:
             return "truth", name
@@ -79,6 +89,14 @@ def _getter(bench: Any, source: str, field: str) -> Getter:
     if source == "observed":
         observed: Mapping[str, float] = bench.observed
         return partial(observed.__getitem__, field)
+    if source == "valid":
+        for bus, bus_map in bench.map.buses.items():
+            for rm in bus_map.receive:
+                if rm.codec.name == field:
+                    is_valid = bench.receivers[bus].is_valid
+                    frame_id = rm.codec.frame_id
+                    return lambda: 1.0 if is_valid(frame_id) else 0.0
+        raise KeyError(f"the bench receives no message {field!r}")
     if source == "derived" and field == "speed_kmh":
         speed = operator.attrgetter("truth.vehicle_speed_mps")
         return lambda: speed(plant) * 3.6

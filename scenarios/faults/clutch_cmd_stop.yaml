@@ -20,6 +20,13 @@ faults:
     duration_s: 1.0
     label: clutch commands lost
 checks:
+  - name: supervision declares TCU_CLUTCH_CMD invalid within 3 cycles
+    eventually: valid.TCU_CLUTCH_CMD == 0
+    after_fault: clutch commands lost
+    within_ms: 32
+  - name: TCU_CLUTCH_CMD valid again once it returns
+    always: valid.TCU_CLUTCH_CMD == 1
+    from_s: 7.1
   - name: pressure commands released within the timeout
     eventually: clutch1_pressure_cmd_bar == 0 and clutch2_pressure_cmd_bar == 0
     after_fault: clutch commands lost
