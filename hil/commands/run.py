@@ -94,6 +94,13 @@ def run(args: argparse.Namespace) -> int:
     finally:
         progress.clear()
     print(format_result(result))
+    if result.interrupted:
+        print(
+            f"interrupted at {result.timing['interrupted_at_s']:g} s of "
+            f"{scenario.duration_ns / 1e9:g} s: partial run folder {result.folder}",
+            file=sys.stderr,
+        )
+        return 130
     return 0 if result.passed else 1
 
 

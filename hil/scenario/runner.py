@@ -135,6 +135,9 @@ class RunResult:
     events: list[SupervisionEvent] = field(default_factory=list)
     folder: Path | None = None
     files: list[str] = field(default_factory=list)
+    interrupted: bool = False
+    """Stopped by SIGINT/SIGTERM before its end: the folder holds what was recorded up to then
+    (``timing.interrupted_at_s``) and the verdict is a fail."""
 
     def summary(self) -> dict[str, Any]:
         """The run folder's ``summary.json`` (contract: exactly these keys)."""
@@ -283,7 +286,13 @@ def _run_in(
             bench.clock = RealTimeClock()
         wall0 = time.perf_counter()
         stop = _stopper(startup, options.progress, scenario.duration_ns, wall0)
-        bench.run(scenario.duration_ns, should_stop=stop)
+        interrupted = False
+        try:
+            bench.run(scenario.duration_ns, should_stop=stop)
+        except KeyboardInterrupt:
+            # Ctrl-C or SIGTERM (the CLI turns it into KeyboardInterrupt): keep what was
+            # recorded, closed cleanly, and say so, rather than throw a long real-time run away.
+            interrupted = True
         wall = time.perf_counter() - wall0
         if startup.failed is not None:
             raise TcuError(startup.failed)
@@ -299,9 +308,12 @@ def _run_in(
         }
         if realtime:
             timing.update(bench.timing.as_dict())
+        if interrupted:
+            timing["interrupted_at_s"] = round(sim_s, 6)
         return RunResult(
             scenario=scenario,
-            passed=all(m.passed for m in measurements),
+            passed=not interrupted and all(m.passed for m in measurements),
+            interrupted=interrupted,
             metrics=metrics.results(),
             checks=measurements,
             timing=timing,
