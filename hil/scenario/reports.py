@@ -161,6 +161,13 @@ def format_result(result: RunResult, *, max_events: int = 5) -> str:
         ]
         more = f" (+{len(shifts) - 10} more)" if len(shifts) > 10 else ""
         lines.append(f"  shifts ({len(shifts)}): " + ", ".join(text) + more)
+    loads = [
+        f"{name} {bus['load_pct']:.1f} %"
+        for name, counts in result.frames.items()
+        if isinstance(bus := counts.get("bus"), dict) and bus.get("load_pct") is not None
+    ]
+    if loads:
+        lines.append("  bus load: " + ", ".join(loads))
     invalid = [e for e in result.events if not e.valid]
     if invalid:
         shown = ", ".join(

@@ -26,6 +26,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import can
+
 from hil.bench import Bench, BenchConfig
 from hil.can.channels import open_bus
 from hil.can.supervision import SupervisionEvent
@@ -187,6 +189,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, options: RunOptions | None =
     work = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.tmp-", dir=out_dir.parent))
     try:
         result = _run_in(scenario, signal_map, calibration, work, options)
+        _add_bus_timing(result, signal_map, work / CAN_LOG)
         from .reports import write_reports
 
         result.files = write_reports(result, work, plots=options.plots)
@@ -222,7 +225,7 @@ def _run_in(
         seed=scenario.seed,
         run_tag=run_tag,
     )
-    recorder = CanRecorder(work / "can.blf", list(signal_map.buses), start_epoch_s=epoch)
+    recorder = CanRecorder(work / CAN_LOG, list(signal_map.buses), start_epoch_s=epoch)
     bench: Bench | None = None
     tcu_buses: dict[str, Any] = {}
     trace: TraceWriter | None = None
@@ -328,6 +331,22 @@ def _run_in(
         if bench is not None:
             bench.close()
         recorder.close()
+
+
+def _add_bus_timing(result: RunResult, signal_map: SignalMap, log: Path) -> None:
+    """Per channel: bus load and each message's achieved cycle time, from the closed log."""
+    from hil.can.busload import bus_load
+
+    channels = list(signal_map.buses)
+    bitrates = {name: signal_map.buses[name].db.bitrate or 500_000 for name in channels}
+    names = {
+        name: {c.frame_id: c.name for c in signal_map.buses[name].db.codecs.values()}
+        for name in channels
+    }
+    frames = ((channels[m.channel], m) for m in can.BLFReader(log) if m.channel < len(channels))
+    loads = bus_load(frames, bitrates, float(result.timing.get("sim_time_s") or 0.0))
+    for name, load in loads.items():
+        result.frames.setdefault(name, {})["bus"] = load.as_dict(names[name])
 
 
 class _StartupWatch:
