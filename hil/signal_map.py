@@ -13,10 +13,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal, NoReturn
 
-import yaml
-
 from hil.can.codec import BusDatabase, MessageCodec
 from hil.can.e2e import E2EConfig
+from hil.config_yaml import load_config_yaml
 from hil.errors import DbcError, MapError
 from hil.quantities import quantity, units_compatible
 from hil.resources import dbc_dir
@@ -111,6 +110,8 @@ def load_signal_map(path: Path | str | None = None) -> SignalMap:
     for bus_name, bus_raw in buses_raw.items():
         buses[str(bus_name)] = _parse_bus(ctx, str(bus_name), bus_raw, e2e)
     _check_unique_targets(ctx, buses)
+    if not any(bus.send for bus in buses.values()):
+        ctx.fail("buses", "no bus has a 'send' section: the bench would publish no sensor frames")
     return SignalMap(path=map_path, e2e=e2e, buses=buses)
 
 
@@ -127,17 +128,7 @@ class _Context:
 
 
 def _read_yaml(path: Path) -> dict[str, Any]:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise MapError(f"{path}: cannot read signal map: {exc.strerror or exc}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = f"line {mark.line + 1}: " if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise MapError(f"{path}: {line}invalid YAML: {problem}") from None
+    data = load_config_yaml(path, MapError, "signal map")
     if not isinstance(data, dict):
         raise MapError(f"{path}: a signal map must be a YAML mapping with 'buses'")
     return data
@@ -182,6 +173,13 @@ def _parse_bus(ctx: _Context, name: str, raw: Any, e2e: E2EConfig) -> BusMap:
     receive = tuple(
         _parse_receive(ctx, f"{entry}.receive.{m}", db, str(m), r) for m, r in recv_raw.items()
     )
+    both = {s.codec.name for s in send} & {r.codec.name for r in receive}
+    if both:
+        ctx.fail(
+            f"{entry}.receive.{sorted(both)[0]}",
+            "the bench sends this message on this bus too; a message has one sender",
+            db.path,
+        )
     return BusMap(name=name, db=db, send=send, receive=receive)
 
 
@@ -300,6 +298,8 @@ def _parse_receive_signal(
         safe_quantity = safe
     elif safe is not None:
         safe_value = float(safe)
+        if not math.isfinite(safe_value):
+            ctx.fail(f"{entry}.safe", f"must be a finite number, not {safe!r}")
     return ReceiveSignal(
         signal=signal, input=target_in, safe_value=safe_value, safe_quantity=safe_quantity
     )

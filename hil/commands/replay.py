@@ -8,6 +8,7 @@ at the end one line per bus says what went out (and, in real time, how late).
 from __future__ import annotations
 
 import argparse
+import math
 import signal
 import threading
 from pathlib import Path
@@ -108,8 +109,10 @@ def _options(args: argparse.Namespace) -> ReplayOptions:
             channel_map = parse_channel_map(args.channel_map)
         except ValueError as exc:
             raise ConfigError(f"--channel-map {args.channel_map!r}: {exc}") from None
-    if not args.scale > 0:
-        raise ConfigError(f"--scale {args.scale!r}: must be > 0")
+    if not (args.scale > 0 and math.isfinite(args.scale)):
+        raise ConfigError(f"--scale {args.scale!r}: must be a finite number > 0")
+    if not math.isfinite(args.offset) or abs(args.offset) > 1e6:
+        raise ConfigError(f"--offset {args.offset!r}: must be a finite number of seconds")
     return ReplayOptions(
         channel_map=channel_map, only=args.only, offset_s=args.offset, time_scale=args.scale
     )

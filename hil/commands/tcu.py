@@ -9,6 +9,7 @@ buses are shut down, and the exit code is 0.  ``--duration`` ends it after that 
 from __future__ import annotations
 
 import argparse
+import math
 import signal
 import sys
 import threading
@@ -98,7 +99,7 @@ def _bus_specs(texts: list[str]) -> dict[str, BusSpec]:
 
 def run(args: argparse.Namespace) -> int:
     """Open the buses, run the TCU until stopped, shut the buses down; exit code 0."""
-    if args.duration is not None and not args.duration > 0:
+    if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
         raise ConfigError(f"--duration {args.duration}: must be a positive number of seconds")
     calibration = load_calibration(args.calibration)
     specs = _bus_specs(list(args.bus))

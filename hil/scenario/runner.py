@@ -185,8 +185,13 @@ def run_scenario(scenario: Scenario, out_dir: Path, options: RunOptions | None =
 
         calibration = load_calibration(scenario.tcu.calibration)
     created = [d for d in (out_dir.parent, *out_dir.parent.parents) if not d.exists()]
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    work = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.tmp-", dir=out_dir.parent))
+    try:
+        out_dir.parent.mkdir(parents=True, exist_ok=True)
+        work = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.tmp-", dir=out_dir.parent))
+    except OSError as exc:
+        raise ConfigError(
+            f"{out_dir}: cannot create the run folder ({exc.strerror or exc})"
+        ) from None
     try:
         result = _run_in(scenario, signal_map, calibration, work, options)
         _add_bus_timing(result, signal_map, work / CAN_LOG)
@@ -255,7 +260,11 @@ def _run_in(
         )
         trace_getters = tuple(getters[c] for c in columns)
         fault_windows = tuple(f.window for f in scenario.faults)
-        player = TimelinePlayer(scenario.changes, scenario.initial)
+        player = TimelinePlayer(
+            scenario.changes,
+            scenario.initial,
+            defaults={"adhesion": bench.plant.params.body.adhesion},
+        )
         player.start(bench.inputs)
         metrics = RunMetrics(scenario.step_ns / _NS)
         monitor = CheckMonitor(scenario.checks, getters)

@@ -8,7 +8,7 @@ releases the pedal from wherever it was).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from .model import InputChange
@@ -29,10 +29,17 @@ class TimelinePlayer:
     """Applies :class:`InputChange` s to an object with the plant input fields."""
 
     def __init__(
-        self, changes: Sequence[InputChange], initial: Sequence[tuple[str, float]] = ()
+        self,
+        changes: Sequence[InputChange],
+        initial: Sequence[tuple[str, float]] = (),
+        *,
+        defaults: Mapping[str, float] | None = None,
     ) -> None:
         self._changes = tuple(sorted(changes, key=lambda c: c.at_ns))
         self._initial = tuple(initial)
+        self._defaults = dict(defaults or {})
+        """Where an input left at None means "the vehicle's own value" (adhesion), what a ramp
+        on it starts from."""
         self._next = 0
         self._next_ns = self._changes[0].at_ns if self._changes else None
         self._ramps: list[_Ramp] = []
@@ -58,7 +65,10 @@ class TimelinePlayer:
             # a new change of a channel ends any ramp still running on it
             self._ramps = [r for r in self._ramps if r.channel != c.channel]
             if c.ramp_ns > 0:
-                start_value = float(getattr(inputs, c.channel) or 0.0)
+                present = getattr(inputs, c.channel)
+                if present is None:
+                    present = self._defaults.get(c.channel, 0.0)
+                start_value = float(present)
                 self._ramps.append(
                     _Ramp(c.channel, c.at_ns, c.at_ns + c.ramp_ns, start_value, c.value)
                 )

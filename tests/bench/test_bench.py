@@ -205,5 +205,7 @@ def test_garbage_on_the_bus_is_counted_and_never_crashes_the_bench(bench: Bench)
     assert echoes > 0  # random ids hit the bench's own: set aside, not supervised
     assert total_received + echoes == fed + len(tcu.sent)
     assert accepted + rejected == total_received
-    # the real commands still get through often enough to keep the clutch pressure up sometimes
+    # the real commands still get through between the junk: some were accepted and applied
+    clutch = rx["plant"]["messages"]["TCU_CLUTCH_CMD"]  # type: ignore[index]
+    assert clutch["accepted"] > 0
     assert bench.steps == 500

@@ -83,6 +83,22 @@ def test_default_map_binds_every_bus_both_ways() -> None:
             "{input: rail1_target_mm, safe: rail1_nowhere}",
             "'rail1_nowhere' is not a sensor",
         ),
+        (
+            "{input: clutch1_pressure_cmd_bar, safe: 0.0}",
+            "{input: clutch1_pressure_cmd_bar, safe: .nan}",
+            "must be a finite number",
+        ),
+        (
+            "        Shaft2Speed: shaft2_speed_rpm\n",
+            "        Shaft2Speed: shaft2_speed_rpm\n        Shaft2Speed: shaft1_speed_rpm\n",
+            "key 'Shaft2Speed' appears twice",
+        ),
+        (
+            "    receive:\n      TCU_CLUTCH_CMD:",
+            "      TCU_CLUTCH_CMD:\n        Clutch1PressureCmd: clutch1_pressure_bar\n"
+            "    receive:\n      TCU_CLUTCH_CMD:",
+            "the bench sends this message on this bus too",
+        ),
     ],
 )
 def test_bad_map_entry_is_one_clear_line(tmp_path: Path, old: str, new: str, expected: str) -> None:
@@ -118,3 +134,39 @@ def test_broken_yaml_names_the_line(tmp_path: Path) -> None:
 def test_missing_map_file(tmp_path: Path) -> None:
     with pytest.raises(MapError, match="cannot read signal map"):
         load_signal_map(tmp_path / "absent.yaml")
+
+
+def test_a_map_that_sends_nothing_is_refused(tmp_path: Path) -> None:
+    text = DEFAULT_MAP
+    for block in (
+        "ENG_1",
+        "ENG_2",
+        "SELECTOR",
+        "ESP_WHEELS",
+        "ESP_BRAKE",
+        "MECH_SPEEDS",
+        "MECH_CLUTCH",
+        "MECH_RAILS",
+        "MECH_TEMPS",
+    ):
+        assert f"      {block}:\n" in text
+    lines, out, skipping = text.splitlines(keepends=True), [], False
+    for line in lines:
+        if line.startswith("    send:"):
+            skipping = True
+            out.append("    send: {}\n")
+            continue
+        if skipping and line.startswith("    receive:"):
+            skipping = False
+        if not skipping:
+            out.append(line)
+    path = _write_map(tmp_path, "".join(out))
+    with pytest.raises(MapError, match="no bus has a 'send' section"):
+        load_signal_map(path)
+
+
+def test_a_map_that_is_not_utf8(tmp_path: Path) -> None:
+    path = _write_map(tmp_path, "")
+    path.write_bytes(b"version: 1\nbuses: \xff\xfe\n")
+    with pytest.raises(MapError, match="not UTF-8 text"):
+        load_signal_map(path)

@@ -169,7 +169,8 @@ def test_sensor_frames_decode_as_the_default_dbc_does() -> None:
 
 
 def test_foreign_tcu_map_binds_every_controller_field(foreign_map: SignalMap) -> None:
-    signals = pytest.importorskip("hil.tcu.signals")
+    from hil.tcu import signals
+
     spec = signals.read_tcu_map(FOREIGN_TCU_MAP)
     assert spec.e2e == foreign_map.e2e  # bench and TCU agree on the protection
     dbs = {name: bus.db for name, bus in foreign_map.buses.items()}

@@ -7,8 +7,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import can
-import pytest
 
+import hil.tcu.calibration as calibration_module
+import hil.tcu.node as node_module
 from hil.bench import Bench, BenchConfig
 from hil.can.channels import BusSpec, open_bus
 from hil.clock import VirtualClock
@@ -16,9 +17,6 @@ from hil.recorder import CanRecorder
 from hil.replay import Replayer, ReplayOptions, read_log
 from hil.resources import dbc_dir
 from tests.replay.conftest import EPOCH_S, MS
-
-node_module = pytest.importorskip("hil.tcu.node")
-calibration_module = pytest.importorskip("hil.tcu.calibration")
 
 BUSES = ("vehicle", "plant")
 

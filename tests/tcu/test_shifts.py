@@ -16,9 +16,12 @@ import pytest
 from tests.tcu.harness import DirectLoop
 from tests.tcu.metrics import ShiftMetrics, shift_metrics
 
-# (max shift time s, max torque hole, max jerk m/s^3, max slip energy J) per shift type
+# (max shift time s, max torque hole, max jerk m/s^3, max slip energy J) per shift type.
+# Power-on upshifts hold the hand-over one actuator lag (so the off-going clutch is empty
+# before the engine is pulled down) and ramp the intervention in and out: at full load the 1-2
+# slips longer (about 9.5 kJ, 0.44 s) for a shallower hole (0.16 instead of 0.28).
 LIMITS = {
-    "upshift_power_on": (0.45, 0.55, 250.0, 8000.0),
+    "upshift_power_on": (0.45, 0.55, 250.0, 10000.0),
     "upshift_power_off": (0.60, 0.60, 260.0, 500.0),
     "downshift_power_on": (0.45, 0.60, 150.0, 4000.0),
     "downshift_power_off": (0.35, 0.05, 200.0, 200.0),
