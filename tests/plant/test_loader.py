@@ -129,6 +129,15 @@ def test_unparsable_yaml_and_missing_files(tmp_path: Path) -> None:
         load_vehicle(top)
 
 
+def test_a_key_given_twice_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "twice.yaml"
+    path.write_text("vehicle:\n  mass_kg: 1316\n  mass_kg: 1500\n")
+    with pytest.raises(
+        PlantConfigError, match=r"twice\.yaml: invalid YAML at line 3: key 'mass_kg' appears twice"
+    ):
+        load_vehicle(path)
+
+
 def test_plant_config_error_is_a_value_error() -> None:
     assert issubclass(PlantConfigError, ValueError)
 
