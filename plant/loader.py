@@ -100,7 +100,7 @@ def load_vehicle(name_or_path: str | Path) -> VehicleParams:
     """Load, validate and freeze one vehicle file; raises :class:`PlantConfigError` if bad."""
     path = vehicle_path(name_or_path)
     try:
-        data = yaml.load(path.read_text(encoding="utf-8"), Loader=_UniqueKeyLoader)  # noqa: S506
+        data = yaml.load(path.read_text(encoding="utf-8"), Loader=_UniqueKeyLoader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
