@@ -22,15 +22,17 @@ checks:
   - name: in third at the end
     always: gear == 3 and tcu_gear_target == 3
     from_s: 9.0
+  # the reference TCU reaches 0.32 s, a 0 % hole and 12.9 m/s3 (torque-phase boost, hand-over
+  # held one actuator lag, intervention ramped in and out); 10.5 kJ on clutch 1
   - metric: max_shift_duration_s
-    at_most: 0.5
+    at_most: 0.35
   - metric: max_torque_hole_pct
-    at_most: 75
+    at_most: 5
   - metric: max_shift_jerk_mps3
-    at_most: 50
+    at_most: 15
   - name: launch slip energy
     metric: clutch1_energy_kj
-    at_most: 30
+    at_most: 12
   - name: no clutch tie-up
     never: clutch1_locked and clutch2_locked and shaft1_gear != 0 and shaft2_gear != 0
   - dtc: none

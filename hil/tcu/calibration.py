@@ -150,6 +150,13 @@ class ShiftCal:
     intervention_max_fraction: float
     timeout_ms: float
     max_blip_nm: float
+    actuator_lead_ms: float
+    """How far clutch and engine torque lag their commands (valve dead time plus pressure lag,
+    the engine's torque response): the power-on shifts command their plan this much ahead, and
+    an upshift holds the hand-over this long before the inertia phase starts."""
+    max_pull_factor: float
+    """Power-on upshift: the on-coming clutch's peak torque beyond the engine's during the
+    inertia phase, as a multiple of the driver's torque (part load stretches the phase)."""
 
 
 @dataclass(frozen=True)

@@ -74,6 +74,9 @@ class TcuController:
         self.target_gear = 0
         self.manual = False
         self._manual_until_ns = 0
+        self._manual_gear = 0
+        """The gear the paddles asked for and the strategy still pursues (0 none): one step
+        from the engaged gear at most, held until the shift is done or the request is dropped."""
         self._lever = _N
         self._paddle_up = False
         self._paddle_down = False
@@ -92,6 +95,7 @@ class TcuController:
         self._n_e = 0.0
         self._te = 0.0
         self._td = 0.0
+        self._engine_max = 0.0
         self._pedal = 0.0
         self._brake = False
         self._speed = 0.0
@@ -205,7 +209,7 @@ class TcuController:
         self.rails[2].read_engaged(self._positions)
         if inp.shaft_speeds_valid:
             out_rpm = inp.output_speed_rpm
-        elif inp.brake_valid:
+        elif inp.brake_valid and self.diagnostics.vehicle_speed_ok:
             sign = -1.0 if inp.driving_direction == 2 else 1.0
             out_rpm = sign * inp.vehicle_speed_kmh / self._kmh_per_rpm
         elif inp.wheels_valid:
@@ -229,8 +233,15 @@ class TcuController:
             self._te = 0.0
             self._pedal = 0.0
         self._td = inp.engine_torque_demand_nm if inp.engine_torques_valid else self._te
-        if inp.shaft_speeds_valid and inp.brake_valid:
+        # full-load torque now (0: unknown, so no torque-phase boost is asked for)
+        self._engine_max = inp.engine_torque_max_nm if inp.engine_torques_valid else 0.0
+        if inp.shaft_speeds_valid and inp.brake_valid and self.diagnostics.vehicle_speed_ok:
             self._wheel_slip = self._speed - inp.vehicle_speed_kmh
+        elif inp.shaft_speeds_valid and inp.wheels_valid:
+            # the ESP's speed is not believed: the undriven rear wheels give the car's speed
+            # (front-wheel drive, as the output-speed substitute below assumes too)
+            rear = 0.5 * (inp.wheel_speed_rl_kmh + inp.wheel_speed_rr_kmh)
+            self._wheel_slip = self._speed - rear
         else:
             self._wheel_slip = 0.0
         self._brake = inp.brake_valid and inp.brake_pedal_pressed > 0.5
@@ -251,6 +262,8 @@ class TcuController:
             self._manual_until_ns = self._now + int(self.cal.schedule.manual_timeout_s * 1e9)
         elif self.manual and self._lever == _D and self._now > self._manual_until_ns:
             self.manual = False
+        if not self.manual:
+            self._manual_gear = 0
 
     # ------------------------------------------------------------------ modes
     def _update_mode(self, inp: TcuInputs) -> None:
@@ -284,6 +297,7 @@ class TcuController:
 
     def _to_neutral(self) -> None:
         self.mode = Mode.NEUTRAL
+        self._manual_gear = 0
         self.sequencer.phase = Phase.IDLE
         self._set_open()
 
@@ -430,7 +444,7 @@ class TcuController:
             if not self.allowed(gear):
                 target = self._best_forward(gear)
             elif self.manual:
-                target = self.schedule.manual(gear, self._edge_up, self._edge_down, self._speed)
+                target = self._manual_target(gear)
             else:
                 target = self.schedule.automatic(gear, self._pedal, self._speed, self._lever == _S)
             if target != gear and not self.allowed(target):
@@ -456,10 +470,30 @@ class TcuController:
             and self._clutch_open_on(other)
         )
         if ready:
-            self.sequencer.start(gear, target, self._te, min(self._td, self.traction.limit_nm))
+            # no torque-phase boost while traction control bounds the torque
+            full_load = self._engine_max if self.traction.limit_nm > self._engine_max else 0.0
+            self.sequencer.start(
+                gear,
+                target,
+                self._te,
+                min(self._td, self.traction.limit_nm),
+                ratio_step=self._ratio[gear] / self._ratio[target],
+                engine_max_nm=full_load,
+            )
             self._shift_start_ns = self._now
             self.mode = Mode.SHIFT
             self._shift(inp)
+
+    def _manual_target(self, gear: int) -> int:
+        """Manual mode: the paddle request pending (a pull lasts one cycle, the shift longer),
+        moved by this cycle's pulls, within one step of ``gear`` and the rpm limits."""
+        pending = self._manual_gear
+        base = pending if pending and abs(pending - gear) == 1 else gear
+        target = self.schedule.manual(base, self._edge_up, self._edge_down, self._speed)
+        if abs(target - gear) > 1:
+            target = base
+        self._manual_gear = target if target != gear else 0
+        return target
 
     def _shift(self, inp: TcuInputs) -> None:
         seq = self.sequencer
@@ -494,6 +528,10 @@ class TcuController:
         out.engine_intervention = seq.intervention if self.diagnostics.intervention_ok else 0
         out.engine_torque_request_nm = seq.request_nm if out.engine_intervention else 0.0
         self.target_gear = seq.to_gear
+        if seq.phase == Phase.LOCK and seq.t_off <= 0.0:
+            # the off-going clutch is empty while the on-coming one locks: its shaft may
+            # already preselect the next gear
+            self._preselect(from_shaft, self._neighbour(seq.to_gear, from_shaft))
         if seq.phase == Phase.DONE:
             self.shift_log.append(
                 (self._shift_start_ns, seq.from_gear, seq.to_gear, seq.kind, seq.elapsed_s)

@@ -10,7 +10,9 @@ its DTC after a debounce time.  :class:`DtcMemory` keeps what is stored and what
 * ``hold_gear``: no shifts (speeds or fork positions unknown, the engine speed missing);
 * ``shaft_ok[1|2]``: a shaft whose clutch or speed sensor is suspect is not used (limp home on
   the other shaft);
-* ``intervention_ok``: engine torque intervention may be requested.
+* ``intervention_ok``: engine torque intervention may be requested;
+* ``vehicle_speed_ok``: the ESP's vehicle speed may be used (wheel slip, a substitute output
+  speed); otherwise the controller takes the speed from the output speed and the wheels.
 
 Reactions by code are in :data:`REACTIONS` so a reader sees them in one table.
 """
@@ -33,6 +35,8 @@ class Reaction:
     AVOID_GEAR = "avoid_gear"
     """The gears of a rail that will not engage are no longer asked for (limp home)."""
     NO_INTERVENTION = "no_intervention"
+    NO_VEHICLE_SPEED = "no_vehicle_speed"
+    """Degraded: the ESP vehicle speed is ignored; output speed and wheel speeds instead."""
     SAFE = "safe"
 
 
@@ -49,6 +53,7 @@ REACTIONS: dict[Dtc, tuple[str, ...]] = {
     Dtc.OUTPUT_SPEED_IMPLAUSIBLE: (Reaction.HOLD_GEAR,),
     Dtc.SHAFT1_SPEED_IMPLAUSIBLE: (Reaction.AVOID_SHAFT1,),
     Dtc.SHAFT2_SPEED_IMPLAUSIBLE: (Reaction.AVOID_SHAFT2,),
+    Dtc.VEHICLE_SPEED_IMPLAUSIBLE: (Reaction.NO_VEHICLE_SPEED,),
     Dtc.CLUTCH1_PRESSURE_LOW: (Reaction.AVOID_SHAFT1,),
     Dtc.CLUTCH2_PRESSURE_LOW: (Reaction.AVOID_SHAFT2,),
     Dtc.CLUTCH1_SLIP: (Reaction.AVOID_SHAFT1,),
@@ -148,6 +153,7 @@ class Diagnostics:
         self._start_ns: int | None = None
         self._first_inputs_ns = int(cal.timeouts.first_inputs_ms * 1e6)
         self._out_speed = _Debounce(d.speed_fault_ms)
+        self._vehicle_speed = _Debounce(d.speed_fault_ms)
         self._shaft = {1: _Debounce(d.speed_fault_ms), 2: _Debounce(d.speed_fault_ms)}
         self._pressure = {1: _Debounce(d.pressure_fault_ms), 2: _Debounce(d.pressure_fault_ms)}
         self._slip = {1: _Debounce(d.slip_fault_ms), 2: _Debounce(d.slip_fault_ms)}
@@ -161,6 +167,7 @@ class Diagnostics:
         self.shaft_ok = [True, True, True]
         """Index 1 and 2: may that shaft carry the drive."""
         self.intervention_ok = True
+        self.vehicle_speed_ok = True
         self.degraded = False
         self.limp = False
 
@@ -225,6 +232,30 @@ class Diagnostics:
             if self._out_speed.update(outside, dt_s):
                 mem.raise_(Dtc.OUTPUT_SPEED_IMPLAUSIBLE, now_ns)
 
+        # the ESP's vehicle speed (computed from the wheel speeds) against the wheel-speed range
+        # and the output speed: implausible only when it disagrees with every reference there
+        # is, so a wrong wheel speed or output speed is not blamed on the ESP
+        if inp.brake_valid and (inp.wheels_valid or inp.shaft_speeds_valid):
+            v_esp = inp.vehicle_speed_kmh
+            off_wheels = inp.wheels_valid
+            if off_wheels:
+                lo = min(inp.wheel_speed_fl_kmh, inp.wheel_speed_fr_kmh)
+                lo = min(lo, inp.wheel_speed_rl_kmh, inp.wheel_speed_rr_kmh)
+                hi = max(inp.wheel_speed_fl_kmh, inp.wheel_speed_fr_kmh)
+                hi = max(hi, inp.wheel_speed_rl_kmh, inp.wheel_speed_rr_kmh)
+                tol = max(d.speed_tolerance_kmh, d.speed_tolerance_fraction * hi)
+                off_wheels = v_esp > hi + tol or v_esp < lo - tol
+            off_output = inp.shaft_speeds_valid
+            if off_output:
+                v_out = abs(inp.output_speed_rpm) * self._kmh_per_rpm
+                tol = max(d.speed_tolerance_kmh, d.speed_tolerance_fraction * v_out)
+                off_output = abs(v_esp - v_out) > tol
+            disagrees = (off_wheels or not inp.wheels_valid) and (
+                off_output or not inp.shaft_speeds_valid
+            )
+            if self._vehicle_speed.update(disagrees, dt_s):
+                mem.raise_(Dtc.VEHICLE_SPEED_IMPLAUSIBLE, now_ns)
+
         # input-shaft speeds against output speed x ratio of the engaged gear (only while the
         # output speed itself is believed: a wrong output speed would blame both shafts)
         if inp.shaft_speeds_valid and inp.rails_valid and not output_suspect:
@@ -233,8 +264,10 @@ class Diagnostics:
                 (2, Dtc.SHAFT2_SPEED_IMPLAUSIBLE, inp.shaft2_speed_rpm),
             ):
                 if engaged[shaft - 1]:
-                    expected = inp.output_speed_rpm * overall_ratio[shaft - 1]
-                    bad = abs(measured - expected) > d.shaft_tolerance_rpm + 0.05 * abs(expected)
+                    # the output speed is signed (negative backwards, and the reverse ratio is
+                    # negative), a shaft speed sensor reads a magnitude: compare magnitudes
+                    expected = abs(inp.output_speed_rpm * overall_ratio[shaft - 1])
+                    bad = abs(abs(measured) - expected) > d.shaft_tolerance_rpm + 0.05 * expected
                 else:
                     bad = False
                 if self._shaft[shaft].update(bad, dt_s):
@@ -301,7 +334,7 @@ class Diagnostics:
 
     def _derive(self) -> None:
         hold = safe = avoid_gear = False
-        shaft1 = shaft2 = intervention = True
+        shaft1 = shaft2 = intervention = vehicle_speed = True
         for code in self.memory.active:
             for reaction in REACTIONS[code]:
                 if reaction == Reaction.HOLD_GEAR:
@@ -312,6 +345,8 @@ class Diagnostics:
                     shaft2 = False
                 elif reaction == Reaction.NO_INTERVENTION:
                     intervention = False
+                elif reaction == Reaction.NO_VEHICLE_SPEED:
+                    vehicle_speed = False
                 elif reaction == Reaction.SAFE:
                     safe = True
                 elif reaction == Reaction.AVOID_GEAR:
@@ -323,5 +358,6 @@ class Diagnostics:
         self.shaft_ok[1] = shaft1
         self.shaft_ok[2] = shaft2
         self.intervention_ok = intervention
+        self.vehicle_speed_ok = vehicle_speed
         self.degraded = bool(self.memory.active)
         self.limp = safe or hold or avoid_gear or not shaft1 or not shaft2

@@ -36,6 +36,8 @@ class Dtc(IntEnum):
     SHAFT1_SPEED_IMPLAUSIBLE = 0x0202
     """Shaft 1 speed disagrees with output speed x ratio of the gear engaged on it."""
     SHAFT2_SPEED_IMPLAUSIBLE = 0x0203
+    VEHICLE_SPEED_IMPLAUSIBLE = 0x0204
+    """The ESP's vehicle speed disagrees with both the wheel speeds and the output speed."""
 
     CLUTCH1_PRESSURE_LOW = 0x0301
     """Clutch 1 does not reach its commanded pressure."""
@@ -66,6 +68,7 @@ LATCHED: frozenset[Dtc] = frozenset(
         Dtc.OUTPUT_SPEED_IMPLAUSIBLE,
         Dtc.SHAFT1_SPEED_IMPLAUSIBLE,
         Dtc.SHAFT2_SPEED_IMPLAUSIBLE,
+        Dtc.VEHICLE_SPEED_IMPLAUSIBLE,
         Dtc.CLUTCH1_PRESSURE_LOW,
         Dtc.CLUTCH2_PRESSURE_LOW,
         Dtc.CLUTCH1_SLIP,

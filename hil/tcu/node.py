@@ -19,6 +19,7 @@ from pathlib import Path
 
 import can
 
+from hil.can.channels import waiting_probe
 from hil.can.codec import BusDatabase, MessageCodec
 from hil.can.frame import Frame
 from hil.can.supervision import BusReceiver
@@ -71,6 +72,7 @@ class TcuNode:
         }
         self.signal_map = bind_tcu_map(spec, self._dbs)
         self._buses = {name: buses[name] for name in BUS_NAMES}
+        self._waiting = {name: waiting_probe(bus) for name, bus in self._buses.items()}
         self.controller = TcuController(calibration)
         self.inputs = TcuInputs()
         rx_ids: dict[str, list[int]] = {name: [] for name in BUS_NAMES}
@@ -94,6 +96,8 @@ class TcuNode:
             for m in self.signal_map.send
         )
         self._next_cycle_ns: int | None = None
+        self._next_send_ns = 0
+        """No message is due before this: most polls return without looking at any."""
         self.sent: dict[str, int] = {name: 0 for name in BUS_NAMES}
         self.send_errors: dict[str, int] = {name: 0 for name in BUS_NAMES}
         self.cycles = 0
@@ -134,7 +138,8 @@ class TcuNode:
             self._next_cycle_ns += CYCLE_NS
             if self._next_cycle_ns <= now_ns:  # fell behind (real time): do not burst
                 self._next_cycle_ns = now_ns + CYCLE_NS
-        self._send_due(now_ns)
+        if now_ns >= self._next_send_ns:
+            self._send_due(now_ns)
 
     def _receive(self, now_ns: int) -> None:
         inputs = self.inputs
@@ -143,7 +148,8 @@ class TcuNode:
             bus = self._buses[name]
             receiver = self.receivers[name]
             pairs_by_id = self._rx_pairs[name]
-            while True:
+            waiting = self._waiting[name]
+            while waiting is None or waiting():
                 msg = bus.recv(0)
                 if msg is None:
                     break
@@ -177,10 +183,12 @@ class TcuNode:
 
     def _send_due(self, now_ns: int) -> None:
         outputs = self.controller.out
+        next_send = 1 << 62
         for tx in self._tx:
             if tx.due_ns is None:
                 tx.due_ns = now_ns
             if now_ns < tx.due_ns:
+                next_send = min(next_send, tx.due_ns)
                 continue
             values = tx.values
             for signal, field in tx.pairs:
@@ -192,13 +200,13 @@ class TcuNode:
             tx.due_ns += tx.cycle_ns
             if tx.due_ns <= now_ns:
                 tx.due_ns = now_ns + tx.cycle_ns
-            message = Frame(
-                arbitration_id=codec.frame_id,
+            next_send = min(next_send, tx.due_ns)
+            message = Frame.data_frame(
+                codec.frame_id,
+                data,
                 is_extended_id=codec.is_extended,
                 is_fd=codec.is_fd,
-                data=data,
                 timestamp=now_ns / 1e9,
-                check=False,
             )
             try:
                 self._buses[tx.bus].send(message)
@@ -206,6 +214,7 @@ class TcuNode:
                 self.send_errors[tx.bus] += 1
                 continue
             self.sent[tx.bus] += 1
+        self._next_send_ns = next_send
 
     def run(self, clock: Clock, stop_event: threading.Event, until_ns: int | None = None) -> None:
         """Poll every millisecond on ``clock`` until ``stop_event`` is set (or ``until_ns``)."""

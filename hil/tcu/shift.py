@@ -2,17 +2,23 @@
 
 Power-on upshift: *fill* (the on-coming clutch to its kiss point, the off-going one down to just
 above its slip point), *torque phase* (the engine torque handed linearly from the off-going to the
-on-coming clutch; the off-going clutch stays locked, so there is neither tie-up nor flare),
-*inertia phase* (the engine pulled down to the new gear's speed along a smoothstep slip profile,
-the torque that decelerates the engine taken away by a limit intervention so the on-coming
-clutch keeps carrying the driver's torque), *lock* (the on-coming clutch to its locked capacity,
-the intervention ramped out).
+on-coming clutch, the off-going capacity falling exactly as the on-coming one rises, a margin
+above what it still carries, so it stays locked and never reverses; a raise intervention lifts
+the engine torque by the ratio step so the wheel torque does not fall; then a hold of one
+actuator lag, so the off-going clutch is empty before the engine is pulled down), *inertia
+phase* (the engine pulled down to the new gear's speed along a smoothstep slip profile, planned
+one actuator lag ahead and by the slip actually taken away; the boost hands over to a limit
+intervention that takes part of the inertia torque away, ramped in and, before synchronisation,
+out again, so the on-coming clutch locks carrying the driver's torque), *lock* (the on-coming
+clutch to its locked capacity).  At part load the inertia phase is stretched so the clutch's
+extra pull stays within ``max_pull_factor`` x the driver's torque.
 
 Power-off upshift: *release* the off-going clutch, the engine falls by its drag (helped by the
 on-coming clutch when it falls too slowly), *lock*.
 
 Power-on downshift: *inertia phase* first (the off-going clutch slips so the engine flares up to
-just above the new gear's speed), then the *torque phase* hands the torque over, then *lock*.
+just above the new gear's speed, with a raise intervention where the driver's torque is too
+small to flare it in time), then the *torque phase* hands the torque over, then *lock*.
 
 Power-off downshift: *release* the off-going clutch and blip the engine with a raise intervention
 to the new gear's speed (without intervention the on-coming clutch drags the engine up), *lock*.
@@ -63,6 +69,7 @@ class ShiftSequencer:
         self._inertia = cal.engine.inertia_kgm2
         self._kp = s.speed_gain_nm_per_rpm
         self._max_t = clutch.max_torque_nm
+        self._lead_s = s.actuator_lead_ms / 1000.0
         self.kind = ""
         self.phase = Phase.IDLE
         self.from_gear = 0
@@ -81,13 +88,31 @@ class ShiftSequencer:
         self._t_on0 = 0.0
         self._req0 = 0.0
         self._inertia_started = False
+        self._ratio_step = 1.0
+        self._engine_max_nm = 1e9
+        self._boost_nm = 0.0
 
     @property
     def active(self) -> bool:
         return self.phase not in (Phase.IDLE, Phase.DONE)
 
-    def start(self, from_gear: int, to_gear: int, engine_nm: float, demand_nm: float) -> None:
+    def start(
+        self,
+        from_gear: int,
+        to_gear: int,
+        engine_nm: float,
+        demand_nm: float,
+        *,
+        ratio_step: float = 1.0,
+        engine_max_nm: float = 1e9,
+    ) -> None:
+        """Begin a shift.  ``ratio_step`` is the from-gear's overall ratio over the to-gear's
+        (the factor the wheel torque falls by in an upshift's torque phase), ``engine_max_nm``
+        the engine's full-load torque now (how far a torque-phase boost may go)."""
         up = to_gear > from_gear
+        self._ratio_step = ratio_step
+        self._engine_max_nm = engine_max_nm
+        self._boost_nm = 0.0
         power_on = max(engine_nm, demand_nm) > self._s.power_on_threshold_nm
         if up:
             self.kind = ShiftKind.UP_POWER_ON if power_on else ShiftKind.UP_POWER_OFF
@@ -127,7 +152,8 @@ class ShiftSequencer:
         self._e_end = 0.0 if up else s.downshift_overshoot_rpm
         span = abs(self._e0 - self._e_end)
         t_ip = span / 1000.0 * s.inertia_ms_per_1000rpm
-        if up and max(engine_nm, demand_nm) <= s.power_on_threshold_nm:
+        own_nm = engine_nm - self._boost_nm  # the torque-phase boost is not the driver's
+        if up and max(own_nm, demand_nm) <= s.power_on_threshold_nm:
             # the pedal is (or went) off: let the engine's drag do most of the work
             self.kind = ShiftKind.UP_POWER_OFF
             self.intervention = 0
@@ -135,6 +161,12 @@ class ShiftSequencer:
             drag = -engine_nm if engine_nm < -5.0 else 5.0
             natural_ms = 1000.0 * self._inertia * span * RPM_TO_RAD / drag
             t_ip = max(t_ip, 0.8 * natural_ms)
+        elif up:
+            # part load: stretch the phase so the clutch's extra pull (smoothstep peak: 1.5 x
+            # the mean) stays within a multiple of the driver's torque; full load is unchanged
+            pull_ms = 1500.0 * self._inertia * span * RPM_TO_RAD
+            driver_nm = max(own_nm, demand_nm, s.power_on_threshold_nm)  # not the boost
+            t_ip = max(t_ip, pull_ms / (s.max_pull_factor * driver_nm))
         t_ip = min(max(t_ip, s.min_inertia_ms), s.max_inertia_ms)
         self._t_ip = t_ip / 1000.0
         self._inertia_started = True
@@ -174,7 +206,7 @@ class ShiftSequencer:
             if y >= 1.0:
                 self._enter(Phase.INERTIA, engine_rpm, on_rpm)
         elif phase == Phase.TORQUE:
-            self._torque_phase(t, t_ref, engine_rpm, on_rpm)
+            self._torque_phase(t, t_ref, demand_nm, engine_rpm, on_rpm, intervention_allowed)
         elif phase == Phase.INERTIA:
             self._inertia_phase(
                 t, engine_nm, demand_nm, engine_rpm, on_rpm, on_accel_rpm_s, intervention_allowed
@@ -198,14 +230,28 @@ class ShiftSequencer:
         if self.t_off < 0.0:
             self.t_off = 0.0
 
-    def _torque_phase(self, t: float, t_ref: float, engine_rpm: float, on_rpm: float) -> None:
+    def _torque_phase(
+        self,
+        t: float,
+        t_ref: float,
+        demand_nm: float,
+        engine_rpm: float,
+        on_rpm: float,
+        intervention_allowed: bool,
+    ) -> None:
         s = self._s
         if self.to_gear > self.from_gear:
+            # the off-going capacity falls exactly as the on-coming one rises, a margin above
+            # what it still carries ((1 - f) of the torque): it stays locked, never reverses.
+            # Both actuators lag alike, so the hand-over holds at the clutches too; the
+            # inertia phase waits one actuator lag for the off-going clutch to be empty.
             y = t * 1000.0 / s.torque_phase_ms
             f = y if y < 1.0 else 1.0
             self.t_on = f * t_ref
             self.t_off = (1.0 - f) * (t_ref * 1.15 + 25.0)
-            if y >= 1.0:
+            if intervention_allowed:
+                self._torque_phase_boost(t, demand_nm)
+            if t >= s.torque_phase_ms / 1000.0 + self._lead_s:
                 self._enter(Phase.INERTIA, engine_rpm, on_rpm)
         else:
             y = t * 1000.0 / (0.8 * s.torque_phase_ms)
@@ -240,20 +286,21 @@ class ShiftSequencer:
         error_nm = self._kp * (engine_rpm - n_ref)
         e = engine_rpm - on_rpm
         kind = self.kind
-        if kind == ShiftKind.UP_POWER_ON or kind == ShiftKind.UP_POWER_OFF:
+        if kind == ShiftKind.UP_POWER_ON:
+            self._power_on_upshift_inertia(
+                t, demand_nm, engine_rpm, on_rpm, n_ref, on_accel_rpm_s, intervention_allowed
+            )
+            done = e < s.sync_slip_rpm and x > 0.3
+        elif kind == ShiftKind.UP_POWER_OFF:
             # on-coming clutch slips with the engine faster: it decelerates the engine
             self.t_off = 0.0
             self.t_on = engine_nm - inertia_nm + error_nm
-            if kind == ShiftKind.UP_POWER_ON and intervention_allowed:
-                reduction = -self._inertia * e_rate * RPM_TO_RAD
-                floor = demand_nm * (1.0 - s.intervention_max_fraction)
-                request = demand_nm - reduction
-                self.intervention = 1
-                self.request_nm = request if request > floor else floor
             done = e < s.sync_slip_rpm and x > 0.3
         elif kind == ShiftKind.DOWN_POWER_ON:
             # off-going clutch slips with the engine faster than its shaft: it holds the engine
             self.t_on = 0.0
+            if intervention_allowed:
+                self._downshift_blip(x, span, demand_nm, on_accel_rpm_s, error_nm)
             self.t_off = engine_nm - inertia_nm + error_nm
             lock = self._clutch.lock_torque(engine_nm, demand_nm)
             if self.t_off > lock:
@@ -276,5 +323,130 @@ class ShiftSequencer:
                 self.t_on = inertia_nm - engine_nm + self.t_off - error_nm
             done = e >= 0.5 * s.downshift_overshoot_rpm and y >= 1.0
         if done or x >= 1.5:
-            nxt = Phase.TORQUE if kind == ShiftKind.DOWN_POWER_ON else Phase.LOCK
-            self._enter(nxt, engine_rpm, on_rpm)
+            if kind == ShiftKind.DOWN_POWER_ON:
+                # synchronised: the blip ends (the engine's torque lag fades it out) and the
+                # torque phase hands the drive over
+                self.intervention = 0
+                self.request_nm = 0.0
+                self._enter(Phase.TORQUE, engine_rpm, on_rpm)
+            else:
+                self._enter(Phase.LOCK, engine_rpm, on_rpm)
+
+    def _downshift_blip(
+        self, x: float, span: float, demand_nm: float, on_accel_rpm_s: float, error_nm: float
+    ) -> None:
+        """Power-on downshift at part load: the driver's torque alone may not lift the engine
+        to the new gear's speed in time (the off-going clutch would open completely and the
+        drive is lost); a raise intervention adds what the flare needs, one actuator lag ahead,
+        so the off-going clutch keeps carrying the driver's torque."""
+        x_lead = x + self._lead_s / self._t_ip
+        rate_lead = span * smoothstep_slope(x_lead) / self._t_ip
+        # the speed error counts twice: with so little torque of its own the engine would
+        # otherwise settle short of the new gear's speed (the off-going clutch holds it)
+        need = demand_nm + self._inertia * (on_accel_rpm_s + rate_lead) * RPM_TO_RAD
+        need -= 2.0 * error_nm
+        if need > demand_nm:
+            most = demand_nm + self._s.max_blip_nm
+            self.intervention = 2
+            self.request_nm = need if need < most else most
+        else:
+            self.intervention = 0
+            self.request_nm = 0.0
+
+    def _torque_phase_boost(self, t: float, demand_nm: float) -> None:
+        """Fill the torque phase's hole: as the drive moves to the longer gear the wheel torque
+        would fall by the ratio step, so a raise intervention lifts the engine torque by that
+        step (within the engine's reserve and ``max_blip_nm``), one actuator lag ahead."""
+        s = self._s
+        full = demand_nm * (self._ratio_step - 1.0)
+        reserve = self._engine_max_nm - demand_nm
+        if full > reserve:
+            full = reserve
+        if full > s.max_blip_nm:
+            full = s.max_blip_nm
+        y = (t + self._lead_s) * 1000.0 / s.torque_phase_ms
+        boost = full * (y if y < 1.0 else 1.0)
+        if boost > 5.0:
+            self._boost_nm = boost
+            self.intervention = 2
+            self.request_nm = demand_nm + boost
+        else:
+            self._boost_nm = 0.0
+
+    def _power_on_upshift_inertia(
+        self,
+        t: float,
+        demand_nm: float,
+        engine_rpm: float,
+        on_rpm: float,
+        n_ref: float,
+        on_accel_rpm_s: float,
+        intervention_allowed: bool,
+    ) -> None:
+        """Pull the engine down to the new gear with the on-coming clutch and the intervention.
+
+        The plan (engine deceleration along the smoothstep, the share of its inertia torque the
+        intervention takes away) is evaluated one actuator lag ahead, so clutch and engine
+        torque arrive when the plan wants them; the speed error trims the clutch.  The
+        deceleration fades to zero at synchronisation, and so does the intervention: the
+        on-coming clutch locks carrying the driver's torque, with no step to ramp out.  The
+        intervention itself ramps in over two actuator lags and out over the last
+        ``_FADE_OUT`` of the plan (even when the pull it serves is still larger), so the
+        engine torque never steps; the clutch takes over what it gives back.
+        """
+        s = self._s
+        # progress along the plan: by time, or by the slip already taken away if the engine
+        # lags behind (then the pull goes on instead of fading with the slip still there)
+        x = t / self._t_ip
+        whole = self._e0 - self._e_end
+        taken = (self._e0 - (engine_rpm - on_rpm)) / whole if whole > 1.0 else 1.0
+        x_slip = _smoothstep_inverse(taken)
+        x_lead = (x if x < x_slip else x_slip) + self._lead_s / self._t_ip
+        span = self._e_end - self._e0
+        rate_lead = span * smoothstep_slope(x_lead) / self._t_ip
+        pull_nm = -self._inertia * (rate_lead + on_accel_rpm_s) * RPM_TO_RAD
+        engine_plan = demand_nm
+        if intervention_allowed:
+            reduction = pull_nm if pull_nm > 0.0 else 0.0
+            most = demand_nm * s.intervention_max_fraction
+            if reduction > most:
+                reduction = most
+            fade_in = t / (2.0 * self._lead_s)
+            if fade_in > 1.0:
+                fade_in = 1.0
+            fade = fade_in
+            fade_out = (1.0 - x_lead) / _FADE_OUT
+            if fade_out < fade:
+                fade = fade_out
+            if fade < 1.0:
+                reduction *= fade if fade > 0.0 else 0.0
+            # the torque phase's boost hands over to the reduction over the same ramp
+            engine_plan = demand_nm - reduction + self._boost_nm * (1.0 - fade_in)
+            self.intervention = 2 if engine_plan > demand_nm else 1
+            self.request_nm = engine_plan
+        self.t_off = 0.0
+        # the speed error is taken against the plan no further ahead than the lead: an engine
+        # that lags the timetable is not chased into a hard pull just before synchronisation
+        x_ref = x if x < x_lead else x_lead
+        e_ref = self._e0 + span * smoothstep(x_ref)
+        self.t_on = engine_plan + pull_nm + self._kp * (engine_rpm - on_rpm - e_ref)
+
+
+_FADE_OUT = 0.35
+"""Share of the inertia-phase plan over which a power-on upshift's intervention ramps out."""
+
+
+def _smoothstep_inverse(y: float) -> float:
+    """x in [0, 1] with smoothstep(x) = y (bisection: a dozen float steps, no allocation)."""
+    if y <= 0.0:
+        return 0.0
+    if y >= 1.0:
+        return 1.0
+    lo, hi = 0.0, 1.0
+    for _ in range(14):
+        mid = 0.5 * (lo + hi)
+        if mid * mid * (3.0 - 2.0 * mid) < y:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)

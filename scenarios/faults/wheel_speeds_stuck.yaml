@@ -29,3 +29,5 @@ checks:
     stat: range
     from_s: 6.0
     equals: 0
+  - name: the ESP vehicle speed is not blamed (it agrees with the output speed)
+    never: tcu_active_dtc == 0x0204

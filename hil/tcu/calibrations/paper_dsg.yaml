@@ -97,6 +97,8 @@ shift:
   intervention_max_fraction: 0.7  # share of the engine torque an upshift may take away
   timeout_ms: 1500.0
   max_blip_nm: 120.0
+  max_pull_factor: 1.8            # power-on upshift: peak extra clutch pull / driver torque
+  actuator_lead_ms: 20.0          # tuned; the clutch has 10 ms dead time + 30 ms lag, the engine 30 ms
 
 preselect:
   max_shaft_rpm: 5600.0           # never synchronise a gear that would spin the shaft faster
