@@ -22,7 +22,9 @@ def data_dir(name: str) -> Path:
     checkout = _PACKAGE_DIR.parent / name
     if checkout.is_dir():
         return checkout
-    raise FileNotFoundError(f"shipped data folder {name!r} not found (looked in {installed} and {checkout})")
+    raise FileNotFoundError(
+        f"shipped data folder {name!r} not found (looked in {installed} and {checkout})"
+    )
 
 
 def dbc_dir() -> Path:

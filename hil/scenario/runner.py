@@ -352,7 +352,11 @@ def _add_bus_timing(result: RunResult, signal_map: SignalMap, log: Path) -> None
         name: {c.frame_id: c.name for c in signal_map.buses[name].db.codecs.values()}
         for name in channels
     }
-    frames = ((channels[m.channel], m) for m in can.BLFReader(log) if m.channel < len(channels))
+    frames = (
+        (channels[m.channel], m)
+        for m in can.BLFReader(log)
+        if isinstance(m.channel, int) and 0 <= m.channel < len(channels)
+    )
     loads = bus_load(frames, bitrates, float(result.timing.get("sim_time_s") or 0.0))
     for name, load in loads.items():
         result.frames.setdefault(name, {})["bus"] = load.as_dict(names[name])
