@@ -13,6 +13,7 @@ import json
 import re
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import can
@@ -30,12 +31,14 @@ def _bus_args(specs: dict[str, str]) -> list[str]:
     return [a for name, spec in specs.items() for a in ("--bus", f"{name}={spec}")]
 
 
-def _run_against(
-    netns: NetNamespace, tcu_argv: list[str], out: Path, index: int
+def run_bench_against(
+    wrap: Callable[[list[str]], list[str]], specs: dict[str, str], tcu_argv: list[str], out: Path
 ) -> tuple[dict, str]:
-    specs = netns.bus_specs(index)
+    """Start a TCU process, then a real-time ``hil run --tcu external`` against it; both
+    commands pass through ``wrap`` (e.g. into a network namespace).  The summary and the TCU's
+    stderr."""
     tcu = subprocess.Popen(
-        netns.command([*tcu_argv, *_bus_args(specs)]),
+        wrap([*tcu_argv, *_bus_args(specs)]),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -44,23 +47,10 @@ def _run_against(
     assert tcu.stderr is not None
     first = tcu.stderr.readline()  # the TCU says it is running once its buses are open
     assert "running" in first, first
+    run = [sys.executable, "-m", "hil", "run", str(SCENARIO), "--tcu", "external", "--realtime"]
     try:
         bench = subprocess.run(
-            netns.command(
-                [
-                    sys.executable,
-                    "-m",
-                    "hil",
-                    "run",
-                    str(SCENARIO),
-                    "--tcu",
-                    "external",
-                    "--realtime",
-                    "--out",
-                    str(out),
-                    *_bus_args(specs),
-                ]
-            ),
+            wrap([*run, "--out", str(out), *_bus_args(specs)]),
             capture_output=True,
             text=True,
             timeout=120,
@@ -73,7 +63,13 @@ def _run_against(
     return json.loads((out / "summary.json").read_text()), first + tcu_err
 
 
-def _check_run(summary: dict, out: Path) -> None:
+def _run_against(
+    netns: NetNamespace, tcu_argv: list[str], out: Path, index: int
+) -> tuple[dict, str]:
+    return run_bench_against(netns.command, netns.bus_specs(index), tcu_argv, out)
+
+
+def check_run(summary: dict, out: Path) -> None:
     shifts = [(s["from"], s["to"]) for s in summary["metrics"]["shifts"]]
     assert shifts[:2] == [(1, 2), (2, 3)], shifts
     assert summary["metrics"]["vmax_kmh"] > 30.0
@@ -92,7 +88,7 @@ def test_reference_tcu_in_its_own_process(netns: NetNamespace, tmp_path: Path) -
     summary, tcu_err = _run_against(
         netns, [sys.executable, "-m", "hil", "tcu", "--duration", "16"], out, index=0
     )
-    _check_run(summary, out)
+    check_run(summary, out)
     # the TCU heard every frame the bench sent; the rest of what it received are ids it does not
     # take: its own frames, looped back by udp_multicast
     found = re.findall(r"(\w+) sent \d+ received (\d+) \(unknown ids (\d+)\)", tcu_err)
@@ -116,7 +112,7 @@ def test_minimal_independent_tcu(netns: NetNamespace, tmp_path: Path) -> None:
         out,
         index=1,
     )
-    _check_run(summary, out)
+    check_run(summary, out)
     sent, received = map(int, re.search(r"sent (\d+) received (\d+)", tcu_err).groups())  # type: ignore[union-attr]
     assert sent > 0
     assert received == sum(c["sent"] for c in summary["frames"].values()), tcu_err

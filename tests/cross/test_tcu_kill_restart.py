@@ -45,7 +45,10 @@ def _tcu(netns: NetNamespace, specs: dict[str, str]) -> subprocess.Popen[str]:
     bus_args = [a for n, s in specs.items() for a in ("--bus", f"{n}={s}")]
     proc = subprocess.Popen(
         netns.command([sys.executable, "-m", "hil", "tcu", *bus_args]),
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
     )
     assert proc.stderr is not None
     assert "running" in proc.stderr.readline()
@@ -62,9 +65,25 @@ def test_killed_tcu_gives_safe_state_and_a_restart_resumes(
     tcu = _tcu(netns, specs)
     bus_args = [a for n, s in specs.items() for a in ("--bus", f"{n}={s}")]
     bench = subprocess.Popen(
-        netns.command([sys.executable, "-m", "hil", "run", str(scenario), "--tcu", "external",
-                       "--realtime", "--out", str(out), *bus_args]),
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+        netns.command(
+            [
+                sys.executable,
+                "-m",
+                "hil",
+                "run",
+                str(scenario),
+                "--tcu",
+                "external",
+                "--realtime",
+                "--out",
+                str(out),
+                *bus_args,
+            ]
+        ),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
     )
     time.sleep(4.0)  # a wall-clock moment of the real-time run, not a wait for a condition
     tcu.send_signal(signal.SIGKILL)
@@ -93,8 +112,11 @@ def test_killed_tcu_gives_safe_state_and_a_restart_resumes(
     # the timeout came 3 cycles (30 ms) after the last good frame, seen at the next 1 ms step
     log = list(can.BLFReader(out / "can.blf"))
     epoch = min(m.timestamp for m in log if not m.is_rx) - 0.001  # first frames at t = 1 ms
-    last = max(m.timestamp - epoch for m in log
-               if m.is_rx and m.arbitration_id == 0x280 and m.timestamp - epoch < t_lost)
+    last = max(
+        m.timestamp - epoch
+        for m in log
+        if m.is_rx and m.arbitration_id == 0x280 and m.timestamp - epoch < t_lost
+    )
     assert 0.030 <= t_lost - last <= 0.032 + 0.005, (last, t_lost)
 
     with (out / "trace.csv").open() as f:
@@ -105,8 +127,7 @@ def test_killed_tcu_gives_safe_state_and_a_restart_resumes(
     assert during and all(r["clutch1_pressure_cmd_bar"] == 0.0 for r in during)
     assert all(r["clutch2_pressure_cmd_bar"] == 0.0 for r in during)
     settled = [r for r in during if r["time_s"] >= t_lost + 0.2]
-    assert all(r["clutch1_pressure_bar"] < 0.1 and r["clutch2_pressure_bar"] < 0.1
-               for r in settled)
+    assert all(r["clutch1_pressure_bar"] < 0.1 and r["clutch2_pressure_bar"] < 0.1 for r in settled)
     # control resumed: after the restart the TCU drives the car again
     after = [r for r in rows if r["time_s"] > t_back + 1.0]
     assert after and max(r["clutch1_pressure_bar"] + r["clutch2_pressure_bar"] for r in after) > 1
