@@ -23,7 +23,7 @@ from typing import Protocol
 
 import can
 
-from hil.can.channels import BusSpec, default_bus_specs, open_bus
+from hil.can.channels import BusSpec, default_bus_specs, open_bus, waiting_probe
 from hil.can.codec import MessageCodec
 from hil.can.frame import Frame
 from hil.can.supervision import BusReceiver, SupervisionEvent
@@ -31,7 +31,7 @@ from hil.clock import Clock, TimingStats
 from hil.errors import ConfigError, MapError
 from hil.faults import ActuatorFault, CanFault, Fault, FaultTimeline, SensorFault
 from hil.recorder import CanRecorder
-from hil.signal_map import ReceiveMessage, SendMessage, SignalMap, load_signal_map
+from hil.signal_map import ReceiveMessage, ReceiveSignal, SendMessage, SignalMap, load_signal_map
 from plant import Plant, PlantConfigError, load_vehicle
 from plant.interface import ActuatorFaults, PlantInputs, Sensors
 
@@ -61,6 +61,14 @@ class BenchConfig:
     seed: int = 0
     run_tag: str = "bench"
     """Makes default virtual channel names unique to this run."""
+    tx_phase: str = "aligned"
+    """When each periodic message is first sent: ``"aligned"``, every message with the first
+    step (then every cycle, so messages of related cycles leave in the same step); or
+    ``"spread"``, the i-th message (by cycle, bus, frame id) ``i`` steps later modulo its cycle,
+    so a step sends one or two frames instead of up to all of them back to back.  In real time
+    on a socket bus each send costs ≈ 20 µs, so aligned frames leave up to ≈ 150 µs after the
+    step and their timing jitters with how many share the step; spread keeps every frame
+    within a few µs of its schedule."""
 
 
 @dataclass
@@ -81,6 +89,17 @@ class _TxState:
     """For a multiplexed message: the multiplexer signal, and the pages sent in turn."""
     mux_pages: tuple[int, ...] = ()
     mux_index: int = 0
+
+
+class _Observer:
+    """A step observer and when it is next due (mutable: updated in place every call)."""
+
+    __slots__ = ("every_ns", "fn", "next_ns")
+
+    def __init__(self, every_ns: int, fn: StepObserver) -> None:
+        self.every_ns = every_ns
+        self.next_ns = 0
+        self.fn = fn
 
 
 @dataclass
@@ -125,7 +144,7 @@ class Bench:
         self.counts: dict[str, ChannelCounts] = {name: ChannelCounts() for name in self.map.buses}
         self._rng = random.Random(config.seed)
         self._nodes: list[Node] = []
-        self._observers: list[tuple[int, int, StepObserver]] = []  # (every_ns, next_ns, fn)
+        self._observers: list[_Observer] = []
         self._delayed: list[tuple[int, int, str, bytes, int, bool]] = []
         self._delay_seq = 0
         self.now_ns = 0
@@ -162,8 +181,16 @@ class Bench:
         except BaseException:
             self.close()
             raise
+        if config.tx_phase == "spread":
+            by_cycle = sorted(self._tx, key=lambda s: (s.cycle_ns, s.bus, s.codec.frame_id))
+            for i, state in enumerate(by_cycle):
+                state.next_ns = config.step_ns + (i * config.step_ns) % state.cycle_ns
+        elif config.tx_phase != "aligned":
+            self.close()
+            raise ConfigError(f"tx_phase {config.tx_phase!r}: expected 'aligned' or 'spread'")
         self._tx.sort(key=lambda s: (s.next_ns, s.codec.frame_id))
 
+        self._silenced: frozenset[str] = frozenset()
         self._timeline = FaultTimeline(tuple(faults))
         self._validate_faults()
         self._next_fault_instant = 0
@@ -182,6 +209,19 @@ class Bench:
             }
             for name in self.buses
         }
+        # What _receive walks every step, looked up once: (name, bus, receiver, counts,
+        # own ids, "anything waiting?" probe or None).
+        self._rx_paths = tuple(
+            (
+                name,
+                bus,
+                self.receivers[name],
+                self.counts[name],
+                self._own_ids[name],
+                waiting_probe(bus),
+            )
+            for name, bus in self.buses.items()
+        )
 
     # ---------------------------------------------------------------- construction helpers
     def _make_tx(self, bus: str, sm: SendMessage) -> _TxState:
@@ -193,14 +233,14 @@ class Bench:
                 "(GenMsgCycleTime) for a message the bench must send periodically"
             )
         quantities = tuple(q for _, q in sm.signals)
-        getter = operator.attrgetter(*quantities)
+        getter: Callable[[Sensors], tuple[float, ...]]
         if len(quantities) == 1:
-            single = getter
+            single = operator.attrgetter(quantities[0])
 
-            def getter_tuple(s: Sensors, _g=single) -> tuple[float, ...]:
-                return (_g(s),)
-
-            getter = getter_tuple
+            def getter(s: Sensors) -> tuple[float, ...]:
+                return (single(s),)
+        else:
+            getter = operator.attrgetter(*quantities)
         cycle_ns = round(cycle_ms * 1_000_000)
         selector, pages = _mux_pages(codec, {s for s, _ in sm.signals})
         return _TxState(
@@ -240,7 +280,7 @@ class Bench:
 
     def add_observer(self, every_ns: int, fn: StepObserver) -> None:
         """Call ``fn(bench, now_ns)`` every ``every_ns`` of bench time, after the step."""
-        self._observers.append((every_ns, 0, fn))
+        self._observers.append(_Observer(every_ns, fn))
 
     @property
     def sensors(self) -> Sensors:
@@ -281,11 +321,10 @@ class Bench:
             node.poll(t_ns)
         if self.recorder is not None:
             self.recorder.flush_due(t_ns)
-        if self._observers:
-            for i, (every, nxt, fn) in enumerate(self._observers):
-                if t_ns >= nxt:
-                    fn(self, t_ns)
-                    self._observers[i] = (every, nxt + every, fn)
+        for observer in self._observers:
+            if t_ns >= observer.next_ns:
+                observer.fn(self, t_ns)
+                observer.next_ns += observer.every_ns
 
     def close(self) -> None:
         """Shut every bus down (idempotent)."""
@@ -308,33 +347,42 @@ class Bench:
 
     # ---------------------------------------------------------------- receive side
     def _receive(self, t_ns: int) -> None:
-        for name, bus in self.buses.items():
-            receiver = self.receivers[name]
-            counts = self.counts[name]
-            own_ids = self._own_ids[name]
-            silenced = bool(self._bus_faults.get(name)) and any(
-                f.kind == "silence" for f in self._bus_faults[name]
-            )
-            while True:
-                msg = bus.recv(0)
+        for name, bus, receiver, counts, own_ids, waiting in self._rx_paths:
+            if waiting is None or waiting():
+                self._drain(name, bus, receiver, counts, own_ids, t_ns)
+            events = receiver.poll(t_ns)
+            if events:
+                for event in events:
+                    self.events.append(event)
+                    if not event.valid:
+                        self._apply_safe(name, event)
+
+    def _drain(
+        self,
+        name: str,
+        bus: can.BusABC,
+        receiver: BusReceiver,
+        counts: ChannelCounts,
+        own_ids: frozenset[int],
+        t_ns: int,
+    ) -> None:
+        silenced = name in self._silenced
+        while True:
+            msg = bus.recv(0)
+            if msg is None:
+                break
+            if msg.arbitration_id in own_ids and not msg.is_error_frame:
+                counts.own_echoes += 1
+                continue
+            if silenced:
+                counts.dropped_by_fault += 1
+                continue
+            if self._rx_faults:
+                msg = self._rx_fault(name, msg, t_ns)
                 if msg is None:
-                    break
-                if msg.arbitration_id in own_ids and not msg.is_error_frame:
-                    counts.own_echoes += 1
-                    continue
-                if silenced:
                     counts.dropped_by_fault += 1
                     continue
-                if self._rx_faults:
-                    msg = self._rx_fault(name, msg, t_ns)
-                    if msg is None:
-                        counts.dropped_by_fault += 1
-                        continue
-                self._accept(name, receiver, counts, msg, t_ns)
-            for event in receiver.poll(t_ns):
-                self.events.append(event)
-                if not event.valid:
-                    self._apply_safe(name, event)
+            self._accept(name, receiver, counts, msg, t_ns)
 
     def _accept(
         self, bus: str, receiver: BusReceiver, counts: ChannelCounts, msg: can.Message, t_ns: int
@@ -372,7 +420,7 @@ class Bench:
         for s in rm.signals:
             self._apply_safe_signal(rm, s)
 
-    def _apply_safe_signal(self, rm: ReceiveMessage, s) -> None:  # type: ignore[no-untyped-def]
+    def _apply_safe_signal(self, rm: ReceiveMessage, s: ReceiveSignal) -> None:
         if s.input is None:
             return
         if s.safe_quantity is not None:
@@ -412,8 +460,10 @@ class Bench:
         sensors = self.plant.sensors()
         if self._sensor_faults:
             sensors = self._faulted_sensors(sensors, t_ns)
-        due = [s for s in tx if s.next_ns <= t_ns]
-        for state in due:
+        n = 1
+        while n < len(tx) and tx[n].next_ns <= t_ns:  # tx is sorted by next_ns
+            n += 1
+        for state in tx[:n]:
             self._send_one(state, sensors, t_ns)
         tx.sort(key=lambda s: (s.next_ns, s.codec.frame_id))
         if self._bus_faults:
@@ -471,16 +521,15 @@ class Bench:
     def _send_payload(
         self, bus: str, frame_id: int, extended: bool, payload: bytes, t_ns: int
     ) -> None:
-        if self._bus_faults.get(bus) and any(f.kind == "silence" for f in self._bus_faults[bus]):
+        if bus in self._silenced:
             self.counts[bus].dropped_by_fault += 1
             return
-        msg = Frame(
-            arbitration_id=frame_id,
-            data=payload,
+        msg = Frame.data_frame(
+            frame_id,
+            payload,
             is_extended_id=extended,
             is_fd=len(payload) > 8,
             timestamp=t_ns / _NS,
-            check=False,
         )
         try:
             self.buses[bus].send(msg)
@@ -560,6 +609,9 @@ class Bench:
         for f in active:
             if isinstance(f, CanFault) and f.message is None:
                 self._bus_faults.setdefault(f.bus, []).append(f)
+        self._silenced = frozenset(
+            bus for bus, fl in self._bus_faults.items() if any(f.kind == "silence" for f in fl)
+        )
         previous = {f.quantity for f in self._sensor_faults if f.kind == "stuck"}
         self._sensor_faults = [f for f in active if isinstance(f, SensorFault)]
         now_stuck = {f.quantity for f in self._sensor_faults if f.kind == "stuck"}

@@ -10,12 +10,13 @@ virtual one only in how it waits: :class:`VirtualClock` jumps to a deadline, whi
 
 from __future__ import annotations
 
+import sys
 import time
 from array import array
 from collections.abc import Callable, Iterable
 from typing import Protocol
 
-__all__ = ["Clock", "RealTimeClock", "TimingStats", "VirtualClock"]
+__all__ = ["Clock", "RealTimeClock", "TimingStats", "VirtualClock", "set_timer_slack"]
 
 
 class Clock(Protocol):
@@ -63,13 +64,19 @@ class VirtualClock:
 class RealTimeClock:
     """Monotonic time (``time.perf_counter_ns``) with t = 0 at construction.
 
-    :meth:`wait_until` sleeps until ``spin_margin_ns`` before the deadline and busy-waits the
-    rest, so it never sleeps past a deadline as long as the OS wakes it up within the margin.
-    The spin costs CPU: the default 400 µs margin covers the p99 of ``time.sleep``'s overshoot
-    measured on a loaded 2-core Linux VM (p50 ≈ 85 µs, p99 ≈ 200-300 µs), so a 1 ms step spins
-    well under half of its time (it yields the GIL while spinning).  A larger margin buys
-    regularity against stalls with CPU; two spinning processes on two cores starve each other.  ``clock_ns`` and ``sleep`` are injectable
-    for tests.
+    :meth:`wait_until` sleeps until ``spin_margin_ns`` before the deadline, then yields in
+    short naps (``sleep(0)``, which releases the GIL for other threads) until ``spin_guard_ns``
+    before it, and busy-waits the rest without a system call.  So it never sleeps past a
+    deadline as long as the OS wakes it up within the margin, and it spins on the CPU only for
+    the last stretch.  Measured on a loaded 2-core Linux VM: ``time.sleep``'s overshoot is
+    p50 ≈ 85 µs, p99 ≈ 250 µs with Linux's default 50 µs timer slack (p50 ≈ 40 µs, p99 ≈ 200 µs
+    with 1 µs), and a ``sleep(0)`` is no free yield but a nap of ≈ 80 µs (≈ 25 µs, p99 ≈ 45 µs
+    with 1 µs of slack), so spinning with ``sleep(0)`` up to the deadline made the median step
+    ≈ 35 µs late.  Hence the guard, and ``timer_slack_ns``: on Linux the constructing thread's
+    timer slack is set to it (the thread that waits; None leaves it alone).  The defaults
+    (300 µs margin, 100 µs guard) keep a bare 1 ms loop at ≈ 0.3 core with a median lateness
+    of 0; a larger margin buys regularity against stalls with CPU.  ``clock_ns`` and ``sleep``
+    are injectable for tests.
     """
 
     is_virtual = False
@@ -77,19 +84,27 @@ class RealTimeClock:
     def __init__(
         self,
         *,
-        spin_margin_ns: int = 400_000,
+        spin_margin_ns: int = 300_000,
+        spin_guard_ns: int = 100_000,
+        timer_slack_ns: int | None = 1_000,
         clock_ns: Callable[[], int] = time.perf_counter_ns,
         sleep: Callable[[float], object] = time.sleep,
     ) -> None:
-        if spin_margin_ns < 0:
-            raise ValueError("spin_margin_ns must be >= 0")
+        if spin_margin_ns < 0 or spin_guard_ns < 0:
+            raise ValueError("spin_margin_ns and spin_guard_ns must be >= 0")
         self.spin_margin_ns = spin_margin_ns
+        self.spin_guard_ns = min(spin_guard_ns, spin_margin_ns)
         self._clock_ns = clock_ns
         self._sleep = sleep
+        if timer_slack_ns is not None and sleep is time.sleep:
+            set_timer_slack(timer_slack_ns)
         self._t0 = clock_ns()
 
     def __repr__(self) -> str:
-        return f"RealTimeClock(spin_margin_ns={self.spin_margin_ns})"
+        return (
+            f"RealTimeClock(spin_margin_ns={self.spin_margin_ns}, "
+            f"spin_guard_ns={self.spin_guard_ns})"
+        )
 
     def now_ns(self) -> int:
         return self._clock_ns() - self._t0
@@ -98,14 +113,34 @@ class RealTimeClock:
         clock_ns, t0 = self._clock_ns, self._t0
         now = clock_ns() - t0
         remaining = deadline_ns - now
-        if remaining > self.spin_margin_ns:
-            self._sleep((remaining - self.spin_margin_ns) / 1e9)
-            now = clock_ns() - t0
         sleep = self._sleep
+        if remaining > self.spin_margin_ns:
+            sleep((remaining - self.spin_margin_ns) / 1e9)
+            now = clock_ns() - t0
+        nap_until = deadline_ns - self.spin_guard_ns
+        while now < nap_until:
+            sleep(0)  # yields the GIL (and naps a few tens of µs)
+            now = clock_ns() - t0
         while now < deadline_ns:
-            sleep(0)  # yields the GIL; returns at once
             now = clock_ns() - t0
         return now - deadline_ns
+
+
+_PR_SET_TIMERSLACK = 29
+
+
+def set_timer_slack(slack_ns: int) -> bool:
+    """Set the calling thread's Linux timer slack (how late the kernel may wake a sleep, 50 µs by
+    default); False where that is not possible (not Linux, no libc)."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        return bool(libc.prctl(_PR_SET_TIMERSLACK, int(slack_ns), 0, 0, 0) == 0)
+    except (OSError, AttributeError):
+        return False
 
 
 class TimingStats:

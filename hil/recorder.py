@@ -20,6 +20,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import struct
 from collections.abc import Sequence
 from pathlib import Path
 from types import TracebackType
@@ -31,7 +32,10 @@ from can.io.blf import (
     CAN_MSG_STRUCT,
     DIR,
     FILE_HEADER_SIZE,
+    OBJ_HEADER_BASE_STRUCT,
+    OBJ_HEADER_V1_STRUCT,
     REMOTE_FLAG,
+    TIME_ONE_NANS,
     BLFWriter,
 )
 
@@ -41,7 +45,18 @@ __all__ = ["VIRTUAL_EPOCH_S", "CanRecorder", "SignalTrace"]
 VIRTUAL_EPOCH_S = 1_704_067_200.0
 
 _DEFAULT_FLUSH_NS = 100_000_000
-_pack_can_msg = CAN_MSG_STRUCT.pack
+# One classic CAN frame as BLFWriter._add_object lays it out (object header, v1 header with
+# nanosecond time, CAN_MESSAGE body, no padding), packed by one precompiled struct.
+_CAN_OBJECT = struct.Struct(
+    "<"
+    + OBJ_HEADER_BASE_STRUCT.format.lstrip("<")
+    + OBJ_HEADER_V1_STRUCT.format.lstrip("<")
+    + CAN_MSG_STRUCT.format.lstrip("<")
+)
+_CAN_HEADER_SIZE = OBJ_HEADER_BASE_STRUCT.size + OBJ_HEADER_V1_STRUCT.size
+_CAN_OBJECT_SIZE = _CAN_OBJECT.size
+assert _CAN_OBJECT_SIZE % 4 == 0  # BLFWriter pads objects to 4 bytes: none needed here
+_pack_can_object = _CAN_OBJECT.pack
 _MIN_UNIX_TIME_S = 631_152_000  # BLF headers hold a calendar time only from 1990 on
 
 
@@ -107,19 +122,40 @@ class CanRecorder:
         if msg.is_fd or msg.is_error_frame:
             self._log_via_message(msg, index, is_rx, timestamp)
         else:
-            # Classic frames, the hot path: the CAN_MESSAGE object exactly as
-            # BLFWriter.on_message_received packs it, without building a Message copy.
+            # Classic frames, the hot path: the bytes BLFWriter._add_object would buffer for
+            # on_message_received's CAN_MESSAGE object (same float arithmetic for the time, so
+            # the file is byte-identical), as one packed object and without a Message copy.
             arbitration_id = msg.arbitration_id
             if msg.is_extended_id:
                 arbitration_id |= CAN_MSG_EXT
             flags = REMOTE_FLAG if msg.is_remote_frame else 0
             if not is_rx:
                 flags |= DIR
-            self._writer._add_object(
-                CAN_MESSAGE,
-                _pack_can_msg(index + 1, flags, msg.dlc, arbitration_id, bytes(msg.data)),
-                timestamp,
+            writer = self._writer
+            writer.stop_timestamp = timestamp
+            offset_ns = int((timestamp - self.start_epoch_s) * 1e9)
+            writer._buffer.append(
+                _pack_can_object(
+                    b"LOBJ",
+                    _CAN_HEADER_SIZE,
+                    1,
+                    _CAN_OBJECT_SIZE,
+                    CAN_MESSAGE,
+                    TIME_ONE_NANS,
+                    0,
+                    0,
+                    offset_ns if offset_ns > 0 else 0,
+                    index + 1,
+                    flags,
+                    msg.dlc,
+                    arbitration_id,
+                    bytes(msg.data),
+                )
             )
+            writer.object_count += 1
+            writer._buffer_size += _CAN_OBJECT_SIZE
+            if writer._buffer_size >= writer.max_container_size:
+                writer._flush()
         if is_rx:
             self._rx[channel] += 1
         else:

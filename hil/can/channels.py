@@ -9,17 +9,29 @@ given (a ``~/.canrc`` never changes a bench's bitrate behind its back).
 
 from __future__ import annotations
 
+import os
 import re
+import socket
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import can
 import can.interfaces
+from can.interfaces.virtual import VirtualBus
 
 from hil.errors import BusSpecError
 
-__all__ = ["BusSpec", "default_bus_specs", "format_bus_spec", "open_bus", "parse_bus_spec"]
+__all__ = [
+    "BusSpec",
+    "default_bus_specs",
+    "enlarge_receive_buffer",
+    "format_bus_spec",
+    "open_bus",
+    "parse_bus_spec",
+    "waiting_probe",
+]
 
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_\-]*\Z")
 _KEY = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
@@ -126,9 +138,47 @@ def open_bus(spec: BusSpec, *, bitrate: int | None = None) -> can.BusABC:
     if spec.interface == "virtual":
         kwargs["receive_own_messages"] = False
     try:
-        return can.Bus(channel=spec.channel, interface=spec.interface, ignore_config=True, **kwargs)
+        bus = can.Bus(channel=spec.channel, interface=spec.interface, ignore_config=True, **kwargs)
     except Exception as exc:  # drivers raise anything from OSError to ImportError or TypeError
         raise BusSpecError(f"{where}: {_one_line(exc)}") from None
+    if spec.interface == "udp_multicast":
+        enlarge_receive_buffer(bus)
+    return bus
+
+
+#: Socket receive buffer asked for on socket-based buses: a saturated 1 Mbit/s bus (≈ 9,000
+#: frames/s, each ≈ 1 KiB of kernel memory as a datagram) for ≈ 0.4 s of stall.  Linux caps it
+#: at ``net.core.rmem_max`` (root may force more).
+RECEIVE_BUFFER_BYTES = 4 << 20
+
+
+def enlarge_receive_buffer(bus: can.BusABC, size: int = RECEIVE_BUFFER_BYTES) -> int:
+    """Grow the kernel receive buffer of a socket-based bus so that a stalled bench (a VM stall
+    of tens of ms, a slow flush) loses no frame; the size in effect, 0 if the bus has no socket.
+
+    The default (≈ 208 KiB) holds only ≈ 25 ms of a saturated bus over udp_multicast.  Works on
+    a duplicate of the bus's descriptor, so only public python-can API is used.
+    """
+    try:
+        fd = bus.fileno()
+    except (NotImplementedError, AttributeError, OSError):
+        return 0
+    if not isinstance(fd, int) or fd < 0:
+        return 0
+    try:
+        sock = socket.socket(fileno=os.dup(fd))
+    except OSError:
+        return 0
+    with sock:
+        for option in (getattr(socket, "SO_RCVBUFFORCE", None), socket.SO_RCVBUF):
+            if option is None:
+                continue
+            try:
+                sock.setsockopt(socket.SOL_SOCKET, option, size)
+                break
+            except OSError:
+                continue
+        return int(sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF))
 
 
 def _one_line(exc: BaseException) -> str:
@@ -143,3 +193,20 @@ def default_bus_specs(run_tag: str) -> dict[str, BusSpec]:
         name: BusSpec(name=name, interface="virtual", channel=f"dct-hil-{run_tag}-{name}")
         for name in ("vehicle", "plant")
     }
+
+
+def waiting_probe(bus: can.BusABC) -> Callable[[], int] | None:
+    """A cheap "anything to receive?" check for ``bus``, or None where only ``recv`` can tell.
+
+    A node that drains its buses every step mostly finds them empty, and on python-can's
+    virtual bus an empty ``recv(0)`` costs ≈ 1.1 µs (filters, the queue's lock and condition).
+    Its receive queue is a ``queue.Queue`` whose ``deque`` length can be read without the
+    lock (≈ 0.03 µs): frames are still taken only through ``recv``, the check only skips a
+    call that would have returned None.  The virtual bus delivers inside ``send``, so in
+    virtual time the answer is exact and runs stay deterministic.  Other interfaces (sockets,
+    drivers) return None: poll them with ``recv(0)``.
+    """
+    if not isinstance(bus, VirtualBus):
+        return None
+    items = getattr(getattr(bus, "queue", None), "queue", None)
+    return items.__len__ if isinstance(items, deque) else None

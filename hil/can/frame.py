@@ -1,10 +1,13 @@
-"""A python-can message that is cheap to copy.
+"""A python-can message that is cheap to build and to copy.
 
 python-can's virtual bus deep-copies every frame once per receiver (``copy.deepcopy``), which
 costs ≈ 4.5 µs through the generic deepcopy machinery and was the largest single cost of a
 virtual-time run.  A frame's fields are immutable in practice (``data`` is copied into a new
-bytearray), so :class:`Frame` copies itself field by field (≈ 1.5 µs).  It *is* a
-``can.Message``: every python-can bus, writer and reader treats it as one.
+bytearray), so :class:`Frame` copies itself slot by slot without going through
+``can.Message.__init__`` (≈ 0.3 µs, ≈ 0.9 µs with ``copy.deepcopy``'s own dispatch), and
+:meth:`Frame.data_frame` builds the frames the bench and the TCU send the same way (≈ 0.5 µs
+instead of ≈ 1.5 µs for ``can.Message(...)``).  It *is* a ``can.Message``: every python-can bus,
+writer and reader treats it as one.
 """
 
 from __future__ import annotations
@@ -15,23 +18,51 @@ import can
 
 __all__ = ["Frame"]
 
+_new = object.__new__
+
 
 class Frame(can.Message):
     __slots__ = ()
 
-    def __deepcopy__(self, memo: dict[int, Any] | None = None) -> can.Message:
-        return can.Message(
-            timestamp=self.timestamp,
-            arbitration_id=self.arbitration_id,
-            is_extended_id=self.is_extended_id,
-            is_remote_frame=self.is_remote_frame,
-            is_error_frame=self.is_error_frame,
-            channel=self.channel,
-            dlc=self.dlc,
-            data=bytearray(self.data),
-            is_fd=self.is_fd,
-            is_rx=self.is_rx,
-            bitrate_switch=self.bitrate_switch,
-            error_state_indicator=self.error_state_indicator,
-            check=False,
-        )
+    @classmethod
+    def data_frame(
+        cls,
+        arbitration_id: int,
+        data: bytes | bytearray,
+        *,
+        is_extended_id: bool = False,
+        is_fd: bool = False,
+        timestamp: float = 0.0,
+    ) -> Frame:
+        """A data frame as ``can.Message(..., check=False)`` would build it, without the
+        generic constructor (the per-frame hot path of the bench and the TCU)."""
+        frame = _new(cls)
+        frame.timestamp = timestamp
+        frame.arbitration_id = arbitration_id
+        frame.is_extended_id = is_extended_id
+        frame.is_remote_frame = False
+        frame.is_error_frame = False
+        frame.channel = None
+        frame.data = bytearray(data)
+        frame.dlc = len(data)
+        frame.is_fd = is_fd
+        frame.is_rx = True
+        frame.bitrate_switch = False
+        frame.error_state_indicator = False
+        return frame
+
+    def __deepcopy__(self, memo: dict[int, Any] | None = None) -> Frame:
+        clone = _new(Frame)
+        clone.timestamp = self.timestamp
+        clone.arbitration_id = self.arbitration_id
+        clone.is_extended_id = self.is_extended_id
+        clone.is_remote_frame = self.is_remote_frame
+        clone.is_error_frame = self.is_error_frame
+        clone.channel = self.channel
+        clone.dlc = self.dlc
+        clone.data = bytearray(self.data)
+        clone.is_fd = self.is_fd
+        clone.is_rx = self.is_rx
+        clone.bitrate_switch = self.bitrate_switch
+        clone.error_state_indicator = self.error_state_indicator
+        return clone

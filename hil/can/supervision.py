@@ -37,6 +37,8 @@ from hil.errors import DbcError
 
 __all__ = ["BusReceiver", "MessageSupervisor", "RxReason", "SupervisionEvent"]
 
+_NEVER = 1 << 62
+
 
 class RxReason(str, Enum):
     """Why a frame was accepted or rejected (and, for events, why validity changed)."""
@@ -155,6 +157,11 @@ class MessageSupervisor:
                 self._emit(now_ns, True, RxReason.OK)
         return RxReason.OK
 
+    @property
+    def timed_out(self) -> bool:
+        """True from a timeout until the next good frame."""
+        return self._timed_out
+
     def reject(self, now_ns: int, reason: RxReason) -> RxReason:
         """Count a bad frame of this message and make the message invalid; returns ``reason``."""
         self.rejected[reason.value] = self.rejected.get(reason.value, 0) + 1
@@ -237,6 +244,9 @@ class BusReceiver:
         self.received = 0
         self.accepted = 0
         self.rejected: dict[str, int] = {}
+        self._next_timeout_ns = _NEVER
+        """No supervisor can time out before this (an exact lower bound while frames come in
+        through :meth:`accept`): :meth:`poll` skips the scan before it."""
 
     def __repr__(self) -> str:
         return f"BusReceiver({self.bus_name!r}, {len(self._supervisors)} messages)"
@@ -282,14 +292,32 @@ class BusReceiver:
             self._reject(reason)
             return None
         self.accepted += 1
+        timeout = sup.timeout_ns
+        if timeout is not None and now_ns + timeout < self._next_timeout_ns:
+            self._next_timeout_ns = now_ns + timeout  # times out after, not at, this instant
         return codec, values if values is not None else codec.decode(data)
 
     def poll(self, now_ns: int) -> list[SupervisionEvent]:
-        """Apply timeouts at ``now_ns``; every event not yet handed out, oldest first."""
-        for sup in self._supervisors.values():
-            if sup.last_good_ns is not None:
-                sup.poll(now_ns)
-        return self.pending_events()
+        """Apply timeouts at ``now_ns``; every event not yet handed out, oldest first.
+
+        Called every step by the bench, so it scans its supervisors only once the earliest
+        possible timeout has passed (frames fed to a :meth:`supervisor` directly, not through
+        :meth:`accept`, are not seen by that shortcut)."""
+        if now_ns > self._next_timeout_ns:
+            earliest = _NEVER
+            for sup in self._supervisors.values():
+                last, timeout = sup.last_good_ns, sup.timeout_ns
+                if last is None or timeout is None or sup.timed_out:
+                    continue
+                if now_ns - last > timeout:
+                    sup.poll(now_ns)
+                elif last + timeout < earliest:
+                    earliest = last + timeout
+            self._next_timeout_ns = earliest
+        if not self._pending:
+            return []
+        out, self._pending = self._pending, []
+        return out
 
     def pending_events(self) -> list[SupervisionEvent]:
         """Events since the last :meth:`poll` / :meth:`pending_events` (each given out once)."""

@@ -1,0 +1,356 @@
+"""Real time: how well the bench's periodic frames keep their absolute schedule, seen from outside.
+
+In a private network namespace (``tests/netns.py``: loopback only, multicast routed to lo) three
+processes run at once:
+
+* the bench: ``hil run SCENARIO --realtime`` with both buses on python-can ``udp_multicast``
+  (1 ms plant step, the reference TCU in-process on its own bus objects, counters, CRCs, BLF
+  log, trace and metrics: the whole product);
+* the peer: python-can ``send_periodic`` sending the same frame ids at the same periods with
+  static payloads, on two buses of its own (own groups and ports);
+* the receiver: joins all four groups and keeps every frame's kernel receive timestamp
+  (``SO_TIMESTAMPNS``, which python-can's udp_multicast uses).
+
+The bench runs with the bench's two transmit phasings (``BenchConfig.tx_phase``) in turn:
+``aligned`` (what ``hil run`` does today: every message first with step 1, so up to 9 frames
+leave back to back in one step) and ``spread`` (first sends staggered, at most 2 frames a step).
+``hil run`` has no option for it yet, so for ``spread`` the bench process runs ``hil run``
+through ``--role bench``, which only makes the runner's ``BenchConfig`` default to it.
+
+For each (bus, id) the receiver's timestamps are fitted to an absolute grid ``t0 + k * T``
+(T by least squares over k, t0 by the median residual so stalls do not drag it), and a frame is
+on time when it is within 100 µs of its grid point; a frame never received counts as late.  The
+share of on-time frames is computed the same way for the bench and the peer over the same time
+window, per repeat; the table gives medians over repeats, the bench's own step lateness
+(p50/p99 from its summary) and the bench process's CPU use (user + sys over wall).
+
+    python benchmarks/bench_realtime.py [--scenario scenarios/launch_and_shift.yaml]
+                                        [--repeats 3] [--tx-phase both|aligned|spread]
+
+Needs root (``ip netns``).  Targets (issue 7): bench share >= peer share, bench p50 lateness
+<= 20 µs, bench CPU <= half a core.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import can
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+WITHIN_NS = 100_000
+
+
+# ------------------------------------------------------------------ roles (run in the netns)
+def _udp(spec: str) -> can.BusABC:
+    head, _, opts = spec.partition(",")
+    _, _, group = head.partition(":")
+    port = int(opts.split("=")[1])
+    return can.Bus(interface="udp_multicast", channel=group, port=port, receive_own_messages=False)
+
+
+def role_receiver(specs: dict[str, str], seconds: float, out: Path) -> None:
+    """Record (id, kernel timestamp) of every frame on each labelled group for ``seconds``."""
+    stop = threading.Event()
+    seen: dict[str, list[tuple[int, float]]] = {label: [] for label in specs}
+    buses = {label: _udp(spec) for label, spec in specs.items()}
+
+    def listen(label: str) -> None:
+        bus, sink = buses[label], seen[label]
+        while not stop.is_set():
+            msg = bus.recv(0.2)
+            if msg is not None:
+                sink.append((msg.arbitration_id, msg.timestamp))
+
+    threads = [threading.Thread(target=listen, args=(label,), daemon=True) for label in specs]
+    for t in threads:
+        t.start()
+    print("ready", flush=True)
+    time.sleep(seconds)
+    stop.set()
+    for t in threads:
+        t.join()
+    for bus in buses.values():
+        bus.shutdown()
+    out.write_text(json.dumps(seen))
+
+
+def role_peer(specs: dict[str, str], schedule: dict[str, list[list[int]]], seconds: float) -> None:
+    """python-can send_periodic: the same ids and periods, static payloads, for ``seconds``."""
+    buses = {name: _udp(spec) for name, spec in specs.items()}
+    tasks = []
+    for name, entries in schedule.items():
+        for frame_id, period_ms, length in entries:
+            msg = can.Message(arbitration_id=frame_id, data=bytes(length), is_extended_id=False)
+            tasks.append(buses[name].send_periodic(msg, period_ms / 1000))
+    print("ready", flush=True)
+    time.sleep(seconds)
+    for task in tasks:
+        task.stop()
+    for bus in buses.values():
+        bus.shutdown()
+
+
+# ------------------------------------------------------------------ analysis
+def on_time(stamps: list[float], period_ns: int, t_lo: float, t_hi: float) -> tuple[int, int]:
+    """(frames within 100 µs of the fitted absolute grid, frames the grid expects) in a window."""
+    ts = sorted(int(t * 1e9) for t in stamps if t_lo <= t <= t_hi)
+    if len(ts) < 3:
+        return 0, max(1, round((t_hi - t_lo) * 1e9 / period_ns))
+    first = ts[0]
+    ks = [round((t - first) / period_ns) for t in ts]
+    # least-squares period over k, then the offset as the median residual (robust to stalls)
+    mk, mt = statistics.fmean(ks), statistics.fmean(ts)
+    var = sum((k - mk) ** 2 for k in ks)
+    period = sum((k - mk) * (t - mt) for k, t in zip(ks, ts, strict=True)) / var if var else 0
+    t0 = statistics.median(t - k * period for k, t in zip(ks, ts, strict=True))
+    best: dict[int, float] = {}
+    for k, t in zip(ks, ts, strict=True):
+        err = abs(t - (t0 + k * period))
+        best[k] = min(best.get(k, err), err)
+    good = sum(1 for err in best.values() if err <= WITHIN_NS)
+    return good, ks[-1] - ks[0] + 1
+
+
+def analyse(
+    seen: dict[str, list[list[float]]], periods: dict[str, dict[int, int]]
+) -> dict[str, float]:
+    """On-time shares of the bench and the peer over the window where both sent."""
+    bench = [t for label in ("bench-vehicle", "bench-plant") for _, t in seen[label]]
+    peer = [t for label in ("peer-vehicle", "peer-plant") for _, t in seen[label]]
+    if not bench or not peer:
+        raise SystemExit("no frames received (bench or peer did not run)")
+    lo, hi = max(min(bench), min(peer)) + 0.5, min(max(bench), max(peer)) - 0.5
+    shares = {}
+    for who in ("bench", "peer"):
+        good = expected = 0
+        for bus in ("vehicle", "plant"):
+            by_id: dict[int, list[float]] = {}
+            for frame_id, t in seen[f"{who}-{bus}"]:
+                by_id.setdefault(int(frame_id), []).append(t)
+            for frame_id, period_ns in periods[bus].items():
+                g, e = on_time(by_id.get(frame_id, []), period_ns, lo, hi)
+                good, expected = good + g, expected + e
+        shares[who] = good / expected
+    shares["window_s"] = hi - lo
+    return shares
+
+
+# ------------------------------------------------------------------ orchestration
+def _schedule() -> tuple[dict[str, list[list[int]]], dict[str, dict[int, int]]]:
+    from hil.signal_map import load_signal_map
+
+    smap = load_signal_map(None)
+    schedule: dict[str, list[list[int]]] = {}
+    periods: dict[str, dict[int, int]] = {}
+    for name, bus_map in smap.buses.items():
+        schedule[name] = [
+            [m.codec.frame_id, int(m.codec.cycle_time_ms or 0), m.codec.length]
+            for m in bus_map.send
+        ]
+        periods[name] = {fid: ms * 1_000_000 for fid, ms, _ in schedule[name]}
+    return schedule, periods
+
+
+def role_bench(tx_phase: str, argv: list[str]) -> int:
+    """``hil run ARGV`` with the runner's bench built with ``tx_phase`` (benchmark shim)."""
+    import functools
+
+    import hil.bench
+    import hil.scenario.runner
+    from hil.bench import BenchConfig
+    from hil.cli import main as hil_main
+
+    shim: Any = functools.partial(BenchConfig, tx_phase=tx_phase)
+    hil.scenario.runner.BenchConfig = shim  # type: ignore[misc]
+    run = hil.bench.Bench.run
+
+    def timed_run(self: hil.bench.Bench, *a: Any, **k: Any) -> None:
+        cpu0, wall0 = time.process_time(), time.perf_counter()
+        try:
+            run(self, *a, **k)
+        finally:
+            cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
+            print(f"LOOP_CPU {cpu / wall:.4f}", file=sys.stderr, flush=True)
+
+    hil.bench.Bench.run = timed_run  # type: ignore[method-assign]
+    return hil_main(argv)
+
+
+def one_repeat(
+    ns: object, scenario: Path, work: Path, index: int, tx_phase: str
+) -> dict[str, float]:
+    from tests.netns import NetNamespace
+
+    assert isinstance(ns, NetNamespace)
+    bench_specs, peer_specs = ns.bus_specs(0), ns.bus_specs(1)
+    schedule, periods = _schedule()
+    labelled = {f"bench-{k}": v for k, v in bench_specs.items()}
+    labelled |= {f"peer-{k}": v for k, v in peer_specs.items()}
+    from hil.scenario.loader import load_scenario
+
+    duration = load_scenario(scenario).duration_s
+    window = duration + 5.0
+    seen_path = work / f"seen-{index}.json"
+    me = [sys.executable, str(Path(__file__).resolve())]
+    receiver = subprocess.Popen(
+        ns.command(
+            [
+                *me,
+                "--role",
+                "receiver",
+                "--specs",
+                json.dumps(labelled),
+                "--seconds",
+                str(window),
+                "--out",
+                str(seen_path),
+            ]
+        ),
+        stdout=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+    )
+    assert receiver.stdout is not None and receiver.stdout.readline().strip() == "ready"
+    peer = subprocess.Popen(
+        ns.command(
+            [
+                *me,
+                "--role",
+                "peer",
+                "--specs",
+                json.dumps(peer_specs),
+                "--seconds",
+                str(window - 1),
+                "--schedule",
+                json.dumps(schedule),
+            ]
+        ),
+        stdout=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+    )
+    assert peer.stdout is not None and peer.stdout.readline().strip() == "ready"
+    out = work / f"run-{index}"
+    argv = [*me, "--role", "bench", "--tx-phase", tx_phase, "--"]
+    argv += ["run", str(scenario), "--realtime", "--out", str(out)]
+    for name, spec in bench_specs.items():
+        argv += ["--bus", f"{name}={spec}"]
+    wall0 = time.perf_counter()
+    bench = subprocess.Popen(
+        ns.command(argv), cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+    )
+    _, status, usage = os.wait4(bench.pid, 0)
+    wall = time.perf_counter() - wall0
+    bench.returncode = os.waitstatus_to_exitcode(status)
+    if bench.returncode not in (0, 1):
+        raise SystemExit(f"hil run failed: {bench.stderr.read().decode() if bench.stderr else ''}")
+    errors = bench.stderr.read().decode() if bench.stderr else ""
+    loop_cpu = [float(line.split()[1]) for line in errors.splitlines() if line.startswith("LOOP_")]
+    peer.wait()
+    receiver.wait()
+    summary = json.loads((out / "summary.json").read_text())
+    shares = analyse(json.loads(seen_path.read_text()), periods)
+    timing = summary["timing"]
+    return {
+        **shares,
+        "p50_us": timing["lateness_p50_us"],
+        "p99_us": timing["lateness_p99_us"],
+        "max_us": timing["lateness_max_us"],
+        "overruns": timing["overruns"],
+        "step_within_100us": timing["within_100us_share"],
+        # the ip-netns-exec wrapper execs python, so this is the bench process itself
+        "cpu_share": (usage.ru_utime + usage.ru_stime) / wall,
+        "loop_cpu_share": loop_cpu[0] if loop_cpu else float("nan"),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", type=Path, default=ROOT / "scenarios/launch_and_shift.yaml")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--tx-phase", choices=("both", "aligned", "spread"), default="both")
+    parser.add_argument("--role", choices=("receiver", "peer", "bench"), help=argparse.SUPPRESS)
+    parser.add_argument("hil_args", nargs="*", help=argparse.SUPPRESS)
+    parser.add_argument("--specs", help=argparse.SUPPRESS)
+    parser.add_argument("--schedule", help=argparse.SUPPRESS)
+    parser.add_argument("--seconds", type=float, help=argparse.SUPPRESS)
+    parser.add_argument("--out", type=Path, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.role == "receiver":
+        role_receiver(json.loads(args.specs), args.seconds, args.out)
+        return
+    if args.role == "peer":
+        role_peer(json.loads(args.specs), json.loads(args.schedule), args.seconds)
+        return
+    if args.role == "bench":
+        raise SystemExit(role_bench(args.tx_phase, args.hil_args))
+    phases = ("aligned", "spread") if args.tx_phase == "both" else (args.tx_phase,)
+
+    from tests.netns import network_namespace
+
+    rows: dict[str, list[dict[str, float]]] = {phase: [] for phase in phases}
+    load0 = os.getloadavg()
+    with network_namespace() as ns, tempfile.TemporaryDirectory() as tmp:
+        if isinstance(ns, str):
+            raise SystemExit(f"cannot run: {ns}")
+        for i in range(args.repeats * len(phases)):
+            phase = phases[i % len(phases)]
+            row = one_repeat(ns, args.scenario, Path(tmp), i, phase)
+            rows[phase].append(row)
+            print(
+                f"repeat {i // len(phases) + 1} {phase:>7s}: bench {row['bench']:.1%} "
+                f"peer {row['peer']:.1%} on time, "
+                f"lateness p50 {row['p50_us']:.0f} us p99 {row['p99_us']:.0f} us, "
+                f"CPU {row['cpu_share']:.2f} core, window {row['window_s']:.1f} s",
+                flush=True,
+            )
+    load1 = os.getloadavg()
+
+    def med(phase: str, key: str) -> float:
+        return statistics.median(float(r[key]) for r in rows[phase])
+
+    print(
+        f"\nreal-time benchmark: {args.scenario.name}, 1 ms step, udp_multicast in a netns, "
+        f"median of {args.repeats}; load average {load0[0]:.2f} before, {load1[0]:.2f} after "
+        "(2 cores)"
+    )
+    head = "".join(f"{'bench ' + p:>16s}{'send_periodic':>15s}" for p in phases)
+    print(f"{'':44s}{head}")
+
+    def line(label: str, key: str, fmt: str, peer: bool = False) -> None:
+        cells = ""
+        for p in phases:
+            cells += f"{med(p, key):16{fmt}}"
+            cells += f"{med(p, 'peer'):15{fmt}}" if peer else f"{'':15s}"
+        print(f"{label:44s}{cells}")
+
+    line("frames within 100 us of the fitted schedule", "bench", ".1%", peer=True)
+    line("bench step lateness p50 (us)", "p50_us", ".0f")
+    line("bench step lateness p99 (us)", "p99_us", ".0f")
+    line("bench step lateness max (us)", "max_us", ".0f")
+    line("bench steps within 100 us of their deadline", "step_within_100us", ".1%")
+    line("bench overruns (steps > 1 ms late)", "overruns", ".0f")
+    line("bench CPU use (cores, whole process)", "cpu_share", ".2f")
+    line("bench CPU use (cores, during the run loop)", "loop_cpu_share", ".2f")
+    for p in phases:
+        ok = med(p, "bench") >= med(p, "peer") and med(p, "p50_us") <= 20
+        ok = ok and med(p, "loop_cpu_share") <= 0.5
+        print(f"targets with tx_phase={p} (share >= peer, p50 <= 20 us, CPU <= 0.5): ", end="")
+        print("met" if ok else "NOT met")
+
+
+if __name__ == "__main__":
+    main()

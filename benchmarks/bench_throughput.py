@@ -1,0 +1,227 @@
+"""Throughput: the bench takes a saturated 1 Mbit/s bus from another process without losing a frame.
+
+In a private network namespace (``tests/netns.py``) two processes run over python-can
+``udp_multicast``:
+
+* the sender stands in for a TCU gone wild on the ``plant`` bus: ``--rate`` frames/s (default
+  9,000, a saturated 1 Mbit/s bus of 8-byte frames) of the two messages the bench receives there
+  (TCU_CLUTCH_CMD, TCU_RAIL_CMD), alternately, each with a correct alive counter and CRC, paced
+  in 1 ms batches;
+* the bench, in real time with a 1 ms step: receives, supervises, decodes and logs (BLF) every
+  frame while stepping the plant and sending its own messages, for ``--seconds`` (default 60).
+
+Printed: frames sent vs received (lost = sent - received), frames rejected and alive-counter gaps
+seen by supervision, frames logged, the bench's step lateness and CPU use, and its memory over
+the run (RSS and Python's allocated blocks, sampled every second: bounded means the last sample
+is not above the one after the first 10 % of the run by more than a few MB).
+
+    python benchmarks/bench_throughput.py [--seconds 60] [--rate 9000]
+
+Needs root (``ip netns``).  Target (issue 7): zero frames lost, bounded memory.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+FLOOD_MESSAGES = ("TCU_CLUTCH_CMD", "TCU_RAIL_CMD")
+
+
+def _rss_bytes() -> int:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def role_sender(spec: str, seconds: float, rate: int) -> None:
+    """Send ``rate`` frames/s for ``seconds``; print how many were sent (JSON)."""
+    from hil.can.channels import open_bus, parse_bus_spec
+    from hil.can.frame import Frame
+    from hil.clock import RealTimeClock
+    from hil.signal_map import load_signal_map
+
+    plant = load_signal_map(None).buses["plant"]
+    codecs = [rm.codec for rm in plant.receive if rm.codec.name in FLOOD_MESSAGES]
+    # every payload a message can carry (static values, each alive counter), built once
+    payloads = []
+    for codec in codecs:
+        modulo = codec.e2e.counter_modulo if codec.e2e is not None else 1
+        payloads.append([codec.encode({}, c) for c in range(modulo)])
+    bus = open_bus(parse_bus_spec(f"plant={spec}"))
+    clock = RealTimeClock()
+    print("ready", flush=True)
+    per_ms = rate / 1000
+    sent = 0
+    counters = [0] * len(codecs)
+    owed = 0.0
+    t = 0
+    end = int(seconds * 1e9)
+    while t < end:
+        t += 1_000_000
+        clock.wait_until(t)
+        owed += per_ms
+        while owed >= 1:
+            owed -= 1
+            i = sent % len(codecs)
+            codec = codecs[i]
+            data = payloads[i][counters[i]]
+            counters[i] = (counters[i] + 1) % len(payloads[i])
+            bus.send(Frame.data_frame(codec.frame_id, data))
+            sent += 1
+    bus.shutdown()
+    print(json.dumps({"sent": sent, "seconds": seconds}), flush=True)
+
+
+def role_bench(specs: dict[str, str], seconds: float, work: Path) -> None:
+    """The bench in real time on udp_multicast for ``seconds``; its figures as JSON."""
+    from hil.bench import Bench, BenchConfig
+    from hil.can.channels import parse_bus_spec
+    from hil.clock import RealTimeClock
+    from hil.recorder import CanRecorder
+
+    buses = {name: parse_bus_spec(f"{name}={spec}") for name, spec in specs.items()}
+    recorder = CanRecorder(work / "can.blf", list(buses), start_epoch_s=time.time())
+    samples: list[tuple[float, int, int]] = []
+
+    def sample_memory(bench: Bench, t_ns: int) -> None:
+        samples.append((t_ns / 1e9, _rss_bytes(), sys.getallocatedblocks()))
+
+    clock = RealTimeClock()
+    with Bench(BenchConfig(buses=buses, run_tag="throughput"), clock, recorder=recorder) as bench:
+        bench.add_observer(1_000_000_000, sample_memory)
+        print("ready", flush=True)
+        bench.clock = RealTimeClock()
+        cpu0, wall0 = time.process_time(), time.perf_counter()
+        bench.run(int(seconds * 1e9))
+        cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
+        counts = bench.frame_counts()
+        rx = bench.rx_counts()["plant"]
+        timing = bench.timing.as_dict()
+    recorder.close()
+    print(
+        json.dumps(
+            {
+                "received": counts["plant"]["received"],
+                "rejected": counts["plant"]["rejected"],
+                "logged": counts["plant"]["logged"],
+                "sent_by_bench": counts["plant"]["sent"],
+                "lost_frames": rx["lost_frames"],
+                "rx_rejected_reasons": rx["rejected"],
+                "blf_bytes": (work / "can.blf").stat().st_size,
+                "memory": samples,
+                "maxrss_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
+                "cpu_share": cpu / wall,
+                "timing": timing,
+            }
+        ),
+        flush=True,
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=60.0)
+    parser.add_argument("--rate", type=int, default=9000, help="frames per second sent")
+    parser.add_argument("--role", choices=("sender", "bench"), help=argparse.SUPPRESS)
+    parser.add_argument("--specs", help=argparse.SUPPRESS)
+    parser.add_argument("--work", type=Path, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.role == "sender":
+        role_sender(args.specs, args.seconds, args.rate)
+        return
+    if args.role == "bench":
+        role_bench(json.loads(args.specs), args.seconds, args.work)
+        return
+
+    from tests.netns import network_namespace
+
+    me = [sys.executable, str(Path(__file__).resolve())]
+    load0 = os.getloadavg()
+    with network_namespace() as ns, tempfile.TemporaryDirectory() as tmp:
+        if isinstance(ns, str):
+            raise SystemExit(f"cannot run: {ns}")
+        specs = ns.bus_specs(0)
+        bench = subprocess.Popen(
+            [
+                *ns.command([*me, "--role", "bench", "--specs", json.dumps(specs)]),
+                "--seconds",
+                str(args.seconds + 3),
+                "--work",
+                tmp,
+            ],
+            stdout=subprocess.PIPE,
+            text=True,
+            cwd=ROOT,
+        )
+        assert bench.stdout is not None and bench.stdout.readline().strip() == "ready"
+        time.sleep(0.5)
+        sender = subprocess.run(
+            [
+                *ns.command([*me, "--role", "sender", "--specs", specs["plant"]]),
+                "--seconds",
+                str(args.seconds),
+                "--rate",
+                str(args.rate),
+            ],
+            capture_output=True,
+            text=True,
+            cwd=ROOT,
+            check=True,
+        )
+        sent = json.loads(sender.stdout.strip().splitlines()[-1])["sent"]
+        out, _ = bench.communicate(timeout=args.seconds + 60)
+        got = json.loads(out.strip().splitlines()[-1])
+    load1 = os.getloadavg()
+
+    memory = got["memory"]
+    early = memory[max(0, len(memory) // 10)]
+    last = memory[-1]
+    peak_rss = max(m[1] for m in memory)
+    lost = sent - got["received"]
+    timing = got["timing"]
+    print(
+        f"throughput benchmark: {args.rate} frames/s on 'plant' for {args.seconds:g} s from "
+        "another "
+        f"process (udp_multicast, netns); load average {load0[0]:.2f} before, {load1[0]:.2f} after"
+    )
+    print(f"  frames sent by the flooding process    {sent:>10,}")
+    print(f"  frames received by the bench           {got['received']:>10,}   lost {lost}")
+    print(
+        f"  rejected by supervision                {got['rejected']:>10,}   "
+        f"{got['rx_rejected_reasons']}"
+    )
+    print(f"  alive-counter gaps (lost_frames)       {got['lost_frames']:>10,}")
+    print(
+        f"  frames logged on 'plant' (rx + tx)     {got['logged']:>10,}   "
+        f"BLF {got['blf_bytes']:,} bytes"
+    )
+    print(
+        f"  RSS at {early[0]:.0f} s / at {last[0]:.0f} s / peak   {early[1] / 2**20:7.1f} / "
+        f"{last[1] / 2**20:.1f} / {peak_rss / 2**20:.1f} MiB"
+    )
+    print(
+        f"  Python allocated blocks {early[0]:.0f} s / {last[0]:.0f} s      "
+        f"{early[2]:,} / {last[2]:,}"
+    )
+    print(
+        f"  bench step lateness p50 / p99 / max    {timing['lateness_p50_us']:.0f} / "
+        f"{timing['lateness_p99_us']:.0f} / {timing['lateness_max_us']:.0f} us, "
+        f"overruns {timing['overruns']}, CPU {got['cpu_share']:.2f} core"
+    )
+    bounded = last[1] - early[1] < 8 * 2**20
+    ok = lost == 0 and got["rejected"] == 0 and got["lost_frames"] == 0 and bounded
+    print(f"target (zero lost, bounded memory): {'met' if ok else 'NOT met'}")
+
+
+if __name__ == "__main__":
+    main()
