@@ -192,7 +192,11 @@ class Bench:
 
         self._silenced: frozenset[str] = frozenset()
         self._timeline = FaultTimeline(tuple(faults))
-        self._validate_faults()
+        try:
+            self._validate_faults()
+        except BaseException:
+            self.close()  # the buses are open by now: never leave them behind
+            raise
         self._next_fault_instant = 0
         self._sensor_faults: list[SensorFault] = []
         self._rx_faults: dict[tuple[str, int], list[CanFault]] = {}
@@ -315,6 +319,8 @@ class Bench:
         self._receive(t_ns)
         self.plant.step(self.inputs)
         self._transmit(t_ns)
+        if self._bus_faults:  # a flood keeps its own rate, whether or not a message is due
+            self._flood(t_ns)
         if self._delayed:
             self._send_delayed(t_ns)
         for node in self._nodes:
@@ -466,8 +472,6 @@ class Bench:
         for state in tx[:n]:
             self._send_one(state, sensors, t_ns)
         tx.sort(key=lambda s: (s.next_ns, s.codec.frame_id))
-        if self._bus_faults:
-            self._flood(t_ns)
 
     def _send_one(self, state: _TxState, sensors: Sensors, t_ns: int) -> None:
         codec = state.codec
@@ -516,10 +520,12 @@ class Bench:
         if delay_ns:
             self._delay(t_ns + delay_ns, state.bus, payload, codec, rx=False)
             return
-        self._send_payload(state.bus, codec.frame_id, codec.is_extended, payload, t_ns)
+        self._send_payload(
+            state.bus, codec.frame_id, codec.is_extended, payload, t_ns, fd=codec.is_fd
+        )
 
     def _send_payload(
-        self, bus: str, frame_id: int, extended: bool, payload: bytes, t_ns: int
+        self, bus: str, frame_id: int, extended: bool, payload: bytes, t_ns: int, *, fd: bool
     ) -> None:
         if bus in self._silenced:
             self.counts[bus].dropped_by_fault += 1
@@ -528,7 +534,7 @@ class Bench:
             frame_id,
             payload,
             is_extended_id=extended,
-            is_fd=len(payload) > 8,
+            is_fd=fd,
             timestamp=t_ns / _NS,
         )
         try:
@@ -554,24 +560,25 @@ class Bench:
 
     def _delay(self, due_ns: int, bus: str, payload: bytes, source: object, *, rx: bool) -> None:
         if isinstance(source, can.Message):
-            frame_id, extended = source.arbitration_id, source.is_extended_id
+            frame_id, extended, fd = source.arbitration_id, source.is_extended_id, source.is_fd
         else:
             assert isinstance(source, MessageCodec)
-            frame_id, extended = source.frame_id, source.is_extended
+            frame_id, extended, fd = source.frame_id, source.is_extended, source.is_fd
         self._delay_seq += 1
-        heapq.heappush(
-            self._delayed, (due_ns, self._delay_seq, bus, payload, frame_id | (extended << 31), rx)
-        )
+        key = frame_id | (extended << 31) | (fd << 32)
+        heapq.heappush(self._delayed, (due_ns, self._delay_seq, bus, payload, key, rx))
 
     def _send_delayed(self, t_ns: int) -> None:
         while self._delayed and self._delayed[0][0] <= t_ns:
             _, _, bus, payload, key, rx = heapq.heappop(self._delayed)
-            frame_id, extended = key & 0x1FFFFFFF, bool(key >> 31)
+            frame_id, extended, fd = key & 0x1FFFFFFF, bool((key >> 31) & 1), bool(key >> 32)
             if rx:
-                msg = can.Message(arbitration_id=frame_id, data=payload, is_extended_id=extended)
+                msg = can.Message(
+                    arbitration_id=frame_id, data=payload, is_extended_id=extended, is_fd=fd
+                )
                 self._accept(bus, self.receivers[bus], self.counts[bus], msg, t_ns)
             else:
-                self._send_payload(bus, frame_id, extended, payload, t_ns)
+                self._send_payload(bus, frame_id, extended, payload, t_ns, fd=fd)
 
     def _flood(self, t_ns: int) -> None:
         for bus, faults in self._bus_faults.items():
@@ -582,7 +589,9 @@ class Bench:
                 period = int(_NS / f.rate_hz)
                 nxt = self._flood_next.setdefault(key, t_ns)
                 while nxt <= t_ns:
-                    self._send_payload(bus, f.frame_id, f.frame_id > 0x7FF, bytes(8), t_ns)
+                    self._send_payload(
+                        bus, f.frame_id, f.frame_id > 0x7FF, bytes(8), t_ns, fd=False
+                    )
                     nxt += period
                 self._flood_next[key] = nxt
 

@@ -194,7 +194,9 @@ def run_scenario(scenario: Scenario, out_dir: Path, options: RunOptions | None =
         ) from None
     try:
         result = _run_in(scenario, signal_map, calibration, work, options)
-        _add_bus_timing(result, signal_map, work / CAN_LOG)
+        if result.timing.get("mode") == "realtime":
+            # achieved cycle times and bus load: exact by construction in virtual time
+            _add_bus_timing(result, signal_map, work / CAN_LOG)
         from .reports import write_reports
 
         result.files = write_reports(result, work, plots=options.plots)
@@ -229,6 +231,10 @@ def _run_in(
         buses={spec.name: spec for spec in scenario.buses},
         seed=scenario.seed,
         run_tag=run_tag,
+        # In real time, staggering the messages' first sends keeps each step to a frame or two,
+        # so every frame leaves on time (benchmarks/bench_realtime.py measures it); in virtual
+        # time the aligned schedule is kept (the golden logs depend on it).
+        tx_phase="spread" if realtime else "aligned",
     )
     recorder = CanRecorder(work / CAN_LOG, list(signal_map.buses), start_epoch_s=epoch)
     bench: Bench | None = None

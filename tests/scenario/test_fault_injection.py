@@ -83,6 +83,12 @@ def test_the_flood_is_on_the_plant_channel(frames: list[Frame]) -> None:
     assert 490 <= len(flood) <= 510
     assert {f[1] for f in flood} == {1}  # channel order: vehicle, plant
     assert min(f[0] for f in flood) >= 1.5 and max(f[0] for f in flood) < 2.0
+    # at its own rate (1 kHz: one frame every 1 ms step), not in bursts when other frames go out
+    per_step: dict[int, int] = {}
+    for f in flood:
+        step = round(f[0] * 1000)
+        per_step[step] = per_step.get(step, 0) + 1
+    assert set(per_step.values()) == {1}
 
 
 def test_cycle_time_and_override_change_the_selector_frames(frames: list[Frame]) -> None:
