@@ -1,4 +1,6 @@
-"""Run recordings: every CAN frame in one BLF file, and a CSV trace of named signals.
+"""Run recordings: every CAN frame of every channel in one BLF file.
+
+(The signal trace of a scenario run is written by :mod:`hil.scenario.trace`.)
 
 :class:`CanRecorder` writes through python-can's ``BLFWriter`` (read by CANoe/CANalyzer,
 python-can and asammdf).  Timestamps are ``start_epoch_s`` + bench time, so with a fixed epoch
@@ -17,9 +19,6 @@ tests check it.  (Losing power is another matter: no ``fsync`` is done.)
 
 from __future__ import annotations
 
-import csv
-import io
-import math
 import struct
 from collections.abc import Sequence
 from pathlib import Path
@@ -39,7 +38,7 @@ from can.io.blf import (
     BLFWriter,
 )
 
-__all__ = ["VIRTUAL_EPOCH_S", "CanRecorder", "SignalTrace"]
+__all__ = ["VIRTUAL_EPOCH_S", "CanRecorder"]
 
 #: A fixed epoch (2024-01-01T00:00:00Z) for virtual runs: logs are identical run to run.
 VIRTUAL_EPOCH_S = 1_704_067_200.0
@@ -224,79 +223,3 @@ class CanRecorder:
             }
             for name in self.channels
         }
-
-
-def _format_ns(time_ns: int) -> str:
-    sign = "-" if time_ns < 0 else ""
-    seconds, ns = divmod(abs(time_ns), 1_000_000_000)
-    return f"{sign}{seconds}.{ns:09d}"
-
-
-def _format_value(value: float) -> str:
-    if isinstance(value, bool):
-        return str(int(value))
-    if isinstance(value, int):
-        return str(value)
-    if math.isnan(value):
-        return "nan"
-    return repr(float(value))
-
-
-class SignalTrace:
-    """A CSV of named columns: ``time_s`` then ``columns``, one row every ``decimation``-th
-    :meth:`record` call, flushed to disk every ``flush_interval_ns`` of bench time.
-
-    Values are written exactly (``repr`` of the float, ``nan`` for NaN) and the time as
-    seconds with 9 decimals from the integer bench time, so traces are reproducible.
-    """
-
-    def __init__(
-        self,
-        path: Path,
-        columns: Sequence[str],
-        *,
-        decimation: int = 1,
-        flush_interval_ns: int = _DEFAULT_FLUSH_NS,
-    ) -> None:
-        if decimation < 1:
-            raise ValueError("decimation must be >= 1")
-        if len(set(columns)) != len(columns) or "time_s" in columns:
-            raise ValueError("columns must be distinct names other than 'time_s'")
-        self.path = Path(path)
-        self.columns = tuple(columns)
-        self.decimation = decimation
-        self.flush_interval_ns = flush_interval_ns
-        self.rows = 0
-        self._calls = 0
-        self._last_flush_ns: int | None = None
-        self._file: io.TextIOWrapper = open(self.path, "w", newline="", encoding="utf-8")  # noqa: SIM115
-        self._csv = csv.writer(self._file, lineterminator="\n")
-        self._csv.writerow(("time_s", *self.columns))
-        self._closed = False
-
-    def __enter__(self) -> SignalTrace:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    def record(self, time_ns: int, values: Sequence[float]) -> None:
-        """Offer one sample (``values`` in column order); every ``decimation``-th is written."""
-        calls = self._calls
-        self._calls = calls + 1
-        if calls % self.decimation:
-            return
-        if len(values) != len(self.columns):
-            raise ValueError(f"expected {len(self.columns)} values, got {len(values)}")
-        self._csv.writerow((_format_ns(time_ns), *map(_format_value, values)))
-        self.rows += 1
-        if self._last_flush_ns is None:
-            self._last_flush_ns = time_ns
-        elif time_ns - self._last_flush_ns >= self.flush_interval_ns:
-            self._file.flush()
-            self._last_flush_ns = time_ns
-
-    def close(self) -> None:
-        if not self._closed:
-            self._closed = True
-            self._file.close()

@@ -3,8 +3,6 @@ files from identical runs, and a readable file after SIGKILL; the CSV signal tra
 
 from __future__ import annotations
 
-import csv
-import math
 import os
 import random
 import signal
@@ -16,7 +14,7 @@ from pathlib import Path
 import can
 import pytest
 
-from hil.recorder import VIRTUAL_EPOCH_S, CanRecorder, SignalTrace
+from hil.recorder import VIRTUAL_EPOCH_S, CanRecorder
 
 MS = 1_000_000
 CHANNELS = ("vehicle", "plant")
@@ -194,34 +192,6 @@ def test_killed_process_leaves_a_readable_file(tmp_path: Path) -> None:
         assert abs(msg.timestamp - (VIRTUAL_EPOCH_S + step / 1000)) < 1e-6
     # and nothing older than 100 ms of bench time at the kill is missing
     assert len(got) >= 3 * (ready_step - 100 + 1)
-
-
-def test_signal_trace_rows_decimation_and_exact_values(tmp_path: Path) -> None:
-    path = tmp_path / "trace.csv"
-    with SignalTrace(path, ("speed_kmh", "gear"), decimation=10) as trace:
-        for step in range(1000):
-            trace.record(step * MS, (step / 3, step % 7))
-        trace.record(1000 * MS, (math.nan, 1))
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
-    assert rows[0] == ["time_s", "speed_kmh", "gear"]
-    assert len(rows) == 1 + 100 + 1
-    assert rows[1] == ["0.000000000", "0.0", "0"]
-    assert rows[2][0] == "0.010000000" and float(rows[2][1]) == 10 / 3
-    assert rows[-1][1] == "nan"
-    with pytest.raises(ValueError):
-        SignalTrace(tmp_path / "t2.csv", ("time_s",))
-
-
-def test_signal_trace_is_flushed_periodically(tmp_path: Path) -> None:
-    path = tmp_path / "trace.csv"
-    trace = SignalTrace(path, ("x",), flush_interval_ns=100 * MS)
-    for step in range(301):
-        trace.record(step * MS, (float(step),))
-    lines = path.read_text().splitlines()
-    assert len(lines) - 1 >= 300 - 100  # rows older than the flush interval are on disk
-    trace.close()
-    assert len(path.read_text().splitlines()) == 302
 
 
 def test_fast_path_writes_what_blfwriter_itself_writes(tmp_path: Path) -> None:
