@@ -24,7 +24,7 @@ from hil.can.codec import BusDatabase, MessageCodec
 from hil.can.frame import Frame
 from hil.can.supervision import BusReceiver
 from hil.clock import Clock
-from hil.errors import TcuError
+from hil.errors import MapError, TcuError
 from hil.tcu.calibration import TcuCalibration
 from hil.tcu.controller import CYCLE_NS, TcuController
 from hil.tcu.signals import BUS_NAMES, bind_tcu_map, read_tcu_map
@@ -45,7 +45,12 @@ class _TxMessage:
         self.codec = codec
         self.pairs = pairs
         self.values: dict[str, float] = {}
-        self.cycle_ns = (codec.cycle_time_ms or 10) * 1_000_000
+        if not codec.cycle_time_ms:
+            raise MapError(
+                f"message {codec.name}: the DBC gives no cycle time (GenMsgCycleTime) for a "
+                "message the TCU must send periodically"
+            )
+        self.cycle_ns = round(codec.cycle_time_ms * 1_000_000)
         self.due_ns: int | None = None
         self.counter = 0
 
