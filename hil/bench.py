@@ -383,20 +383,25 @@ class Bench:
             if silenced:
                 counts.dropped_by_fault += 1
                 continue
+            # counted and logged as it came off the bus: the log holds what was on the wire;
+            # what an RX fault then does to the frame shows in the supervision events
+            counts.received += 1
+            if self.recorder is not None:
+                self.recorder.log(msg, name, True, t_ns)
+                counts.logged += 1
             if self._rx_faults:
+                delayed_before = self._delay_seq
                 msg = self._rx_fault(name, msg, t_ns)
                 if msg is None:
-                    counts.dropped_by_fault += 1
+                    if self._delay_seq == delayed_before:  # dropped, not merely delayed
+                        counts.dropped_by_fault += 1
                     continue
             self._accept(name, receiver, counts, msg, t_ns)
 
     def _accept(
         self, bus: str, receiver: BusReceiver, counts: ChannelCounts, msg: can.Message, t_ns: int
     ) -> None:
-        counts.received += 1
-        if self.recorder is not None:
-            self.recorder.log(msg, bus, True, t_ns)
-            counts.logged += 1
+        """Supervise, decode and apply one received frame (already counted and logged)."""
         result = receiver.accept(msg, t_ns)
         if result is None:
             counts.rejected += 1  # an invalidating reject reaches _receive as an event

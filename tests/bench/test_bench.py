@@ -209,3 +209,36 @@ def test_garbage_on_the_bus_is_counted_and_never_crashes_the_bench(bench: Bench)
     clutch = rx["plant"]["messages"]["TCU_CLUTCH_CMD"]  # type: ignore[index]
     assert clutch["accepted"] > 0
     assert bench.steps == 500
+
+
+def test_rx_faults_act_after_the_log_which_keeps_what_was_on_the_wire(tmp_path: Path) -> None:
+    from hil.faults import CanFault, Window
+
+    faults = [
+        CanFault("bad_crc", "plant", Window(50 * MS, 100 * MS), message="TCU_CLUTCH_CMD"),
+        CanFault(
+            "delay", "plant", Window(150 * MS, 200 * MS), message="TCU_RAIL_CMD", delay_ms=3.0
+        ),
+    ]
+    log_path = tmp_path / "rx.blf"
+    recorder = CanRecorder(log_path, ["vehicle", "plant"], start_epoch_s=1_700_000_000.0)
+    with Bench(
+        BenchConfig(run_tag="rxlog"), VirtualClock(), faults=faults, recorder=recorder
+    ) as bench:
+        tcu = FakeTcu(bench, commands(clutch1=2.0))
+        bench.add_node(tcu)
+        bench.run(300 * MS)
+        tcu.close()
+        recorder.close()
+        plant = bench.frame_counts()["plant"]
+        rejected = bench.rx_counts()["plant"]["rejected"]
+    assert plant["dropped_by_fault"] == 0  # corrupted and delayed frames are not lost ones
+    assert rejected.get("bad_crc", 0) == 5  # type: ignore[union-attr]
+    sent_by_tcu = sorted((i, d) for (_, b, i, d) in tcu.sent if b == "plant")
+    logged_rx = sorted(
+        (m.arbitration_id, bytes(m.data))
+        for m in can.BLFReader(log_path)
+        if m.is_rx and m.channel == 1
+    )
+    assert set(logged_rx) <= set(sent_by_tcu)  # the good CRCs as sent, not the corrupted ones
+    assert len(sent_by_tcu) - len(logged_rx) <= len(tcu.messages)
