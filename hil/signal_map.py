@@ -137,7 +137,13 @@ def _read_yaml(path: Path) -> dict[str, Any]:
 def _parse_e2e(ctx: _Context, raw: Any) -> E2EConfig:
     if not isinstance(raw, dict):
         ctx.fail("e2e", "must be a mapping")
-    known = {"profile", "crc_signal", "counter_signal", "data_id_attribute"}
+    known = {
+        "profile",
+        "crc_signal",
+        "counter_signal",
+        "data_id_attribute",
+        "data_id_list_attribute",
+    }
     unknown = set(raw) - known
     if unknown:
         ctx.fail("e2e", f"unknown key(s) {sorted(unknown)}; expected {sorted(known)}")
@@ -147,6 +153,9 @@ def _parse_e2e(ctx: _Context, raw: Any) -> E2EConfig:
         crc_signal=str(raw.get("crc_signal", defaults.crc_signal)),
         counter_signal=str(raw.get("counter_signal", defaults.counter_signal)),
         data_id_attribute=str(raw.get("data_id_attribute", defaults.data_id_attribute)),
+        data_id_list_attribute=str(
+            raw.get("data_id_list_attribute", defaults.data_id_list_attribute)
+        ),
     )
 
 

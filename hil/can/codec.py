@@ -596,6 +596,18 @@ def _resolve_e2e(
         data_id = -1
     if not 0 <= data_id <= 0xFFFF:
         raise DbcError(f"{where}: {config.data_id_attribute} must be an integer 0..65535")
+    data_id_list: tuple[int, ...] = ()
+    listed = _attribute(db, _message_attributes(msg), config.data_id_list_attribute)
+    if listed not in (None, ""):
+        try:
+            data_id_list = tuple(bytes.fromhex(str(listed).replace(",", " ")))
+        except ValueError:
+            data_id_list = ()
+        if len(data_id_list) != 16:
+            raise DbcError(
+                f"{where}: {config.data_id_list_attribute} must be 16 hex bytes, one per alive "
+                f"counter value (it is {listed!r})"
+            )
     return E2EMessageSpec(
         crc_signal=crc_name,
         counter_signal=counter_name,
@@ -603,4 +615,5 @@ def _resolve_e2e(
         counter_modulo=profile.counter_modulo,
         crc_byte=crc.start // 8,
         profile=profile.name,
+        data_id_list=data_id_list,
     )

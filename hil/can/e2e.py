@@ -67,13 +67,16 @@ class E2EConfig:
 
     ``crc_signal`` and ``counter_signal`` are :meth:`str.format` patterns with a ``{message}``
     field; a message is protected when it has both signals.  Its data ID is the value of the
-    DBC message attribute named ``data_id_attribute``.
+    DBC message attribute named ``data_id_attribute``.  Profiles that mix a per-counter "magic"
+    byte into the CRC (VW's) read the 16 bytes from the string attribute named
+    ``data_id_list_attribute`` (hex, e.g. ``"F5 F5 F5 ..."``) where a message has it.
     """
 
     profile: str = "crc8_sae_j1850"
     crc_signal: str = "{message}_CRC"
     counter_signal: str = "{message}_Counter"
     data_id_attribute: str = "DataID"
+    data_id_list_attribute: str = "DataIDList"
 
 
 @dataclass(frozen=True)
@@ -90,6 +93,8 @@ class E2EMessageSpec:
     counter_modulo: int
     crc_byte: int = 0
     profile: str = "crc8_sae_j1850"
+    data_id_list: tuple[int, ...] = ()
+    """The 16 per-counter magic bytes from the DBC (empty: none given there)."""
 
 
 class E2EProfile(Protocol):

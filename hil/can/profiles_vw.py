@@ -13,7 +13,10 @@ keeps them in code keyed by CAN ID), so this profile keeps them in :data:`VW_DAT
 by the message's data ID (the DBC attribute named by the map's ``e2e.data_id_attribute``; the
 foreign example sets it to the CAN ID, as VW does).  The table holds the public MQB entries of
 the messages the example uses plus example entries for its invented mechatronic messages.  A
-message whose data ID has no entry is refused when its DBC is loaded.
+DBC may carry the bytes itself, in a message string attribute (``DataIDList`` by default, the
+map's ``e2e.data_id_list_attribute``: 16 hex bytes, one per counter value); those win over the
+table, so a user's own VW-style DBC needs no code.  A message with neither is refused when its
+DBC is loaded.
 """
 
 from __future__ import annotations
@@ -108,8 +111,8 @@ class VwCrc8Profile:
         )
 
     def bind(self, spec: E2EMessageSpec) -> CrcFunction:
-        magic = self.data_id_lists.get(spec.data_id)
-        if magic is None:
+        magic = spec.data_id_list or self.data_id_lists.get(spec.data_id)
+        if not magic:
             raise DbcError(
                 f"E2E profile {self.name}: no DataIDList (16 magic bytes) for data ID "
                 f"0x{spec.data_id:X} of the message with CRC signal {spec.crc_signal}"

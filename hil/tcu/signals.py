@@ -99,7 +99,13 @@ def read_tcu_map(path: Path | None = None) -> TcuMapSpec:
     if top.get("version", 1) != 1:
         raise _fail(path, f"version {top.get('version')!r} is not supported (expected 1)")
     e2e_data = _mapping(top.get("e2e", {}), path, "e2e")
-    e2e_keys = {"profile", "crc_signal", "counter_signal", "data_id_attribute"}
+    e2e_keys = {
+        "profile",
+        "crc_signal",
+        "counter_signal",
+        "data_id_attribute",
+        "data_id_list_attribute",
+    }
     bad = sorted(set(e2e_data) - e2e_keys)
     if bad:
         raise _fail(path, f"e2e: unknown key {bad[0]!r}")

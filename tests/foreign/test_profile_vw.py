@@ -140,3 +140,41 @@ def test_a_map_with_an_unknown_profile_names_the_map(tmp_path: Path, foreign_dir
 def test_table_validation() -> None:
     with pytest.raises(ValueError, match="16 bytes"):
         VwCrc8Profile("short", {1: (1, 2, 3)})
+
+
+def _with_dbc_list(tmp_path: Path, attribute_value: str) -> Path:
+    """The foreign vehicle DBC with Motor_20 moved to a data ID no table knows, its 16 magic
+    bytes given in the DBC's own DataIDList attribute instead."""
+    text = (Path(__file__).parents[2] / "dbc/foreign/mqb_vehicle.dbc").read_text()
+    text = text.replace('BA_ "E2E_DataID" BO_ 289 289;', 'BA_ "E2E_DataID" BO_ 289 4660;')
+    text = text.replace("BA_DEF_ BO_ ", 'BA_DEF_ BO_  "DataIDList" STRING ;\nBA_DEF_ BO_ ', 1)
+    text = text.replace(
+        'BA_ "E2E_DataID" BO_ 289 4660;',
+        f'BA_ "E2E_DataID" BO_ 289 4660;\nBA_ "DataIDList" BO_ 289 "{attribute_value}";',
+    )
+    dbc = tmp_path / "listed.dbc"
+    dbc.write_text(text)
+    return dbc
+
+
+def test_the_dbc_can_carry_the_magic_bytes_itself(tmp_path: Path) -> None:
+    magic = tuple(range(0x10, 0x20))
+    dbc = _with_dbc_list(tmp_path, " ".join(f"{b:02X}" for b in magic))
+    codec = BusDatabase.load(dbc, e2e=FOREIGN_E2E).by_name("Motor_20")
+    assert codec.e2e is not None and codec.e2e.data_id_list == magic
+    rng = random.Random(3)
+    for counter in range(16):
+        values = {name: 0.0 for name in codec.signal_names}
+        data = codec.encode(values, counter)
+        assert codec.check_e2e(data) == (True, counter)
+        assert codec.crc_byte_index() == 0
+        assert data[0] == vw_reference(bytes(data), magic)  # the DBC's bytes, not a table's
+        corrupted = bytearray(data)
+        corrupted[rng.randrange(1, len(data))] ^= 1 << rng.randrange(8)
+        assert codec.check_e2e(bytes(corrupted))[0] is False
+
+
+def test_a_malformed_dbc_list_is_one_clear_line(tmp_path: Path) -> None:
+    dbc = _with_dbc_list(tmp_path, "01 02 03")
+    with pytest.raises(DbcError, match=r"listed\.dbc: message Motor_20: DataIDList must be 16 hex"):
+        BusDatabase.load(dbc, e2e=FOREIGN_E2E)
