@@ -21,6 +21,10 @@ BUSES = ["--bus", "vehicle=virtual:cli-a", "--bus", "plant=virtual:cli-b"]
         (["tcu", "--bus", "vehicle=nosuchiface:x", "--bus", "plant=virtual:b"], "nosuchiface"),
         (["run", SCENARIO, "--out", "/proc/dct-hil/x"], "cannot create the run folder"),
         (["run", SCENARIO, "--bus", "gearbox=virtual:x"], "gearbox"),
+        (
+            ["run", SCENARIO, "--bus", "vehicle=virtual:x", "--bus", "vehicle=virtual:y"],
+            "bus 'vehicle' given twice",
+        ),
         (["run", str(ROOT / "no_such.yaml")], "no such file"),
         (["replay", str(ROOT / "no_such.blf"), *BUSES], "no_such.blf"),
     ],

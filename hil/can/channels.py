@@ -13,7 +13,7 @@ import os
 import re
 import socket
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -30,6 +30,7 @@ __all__ = [
     "format_bus_spec",
     "open_bus",
     "parse_bus_spec",
+    "parse_bus_specs",
     "waiting_probe",
 ]
 
@@ -116,6 +117,24 @@ def parse_bus_spec(text: str) -> BusSpec:
             raise fail(f"option {key!r} given twice")
         options.append((key, _parse_value(value)))
     return BusSpec(name=name, interface=interface, channel=channel, options=tuple(options))
+
+
+def parse_bus_specs(
+    texts: Iterable[str], *, allowed: Sequence[str] | None = None
+) -> dict[str, BusSpec]:
+    """Several ``--bus`` values by bus name; a bus given twice (or not in ``allowed``) is a
+    :class:`BusSpecError` naming the spec, so every command treats ``--bus`` alike."""
+    specs: dict[str, BusSpec] = {}
+    for text in texts:
+        spec = parse_bus_spec(text)
+        if allowed is not None and spec.name not in allowed:
+            raise BusSpecError(
+                f"bus spec {text!r}: unknown bus {spec.name!r} (expected {', '.join(allowed)})"
+            )
+        if spec.name in specs:
+            raise BusSpecError(f"bus spec {text!r}: bus {spec.name!r} given twice")
+        specs[spec.name] = spec
+    return specs
 
 
 def _known_interfaces() -> str:

@@ -17,7 +17,7 @@ from typing import Any
 
 import can
 
-from hil.can.channels import BusSpec, open_bus, parse_bus_spec
+from hil.can.channels import BusSpec, open_bus, parse_bus_specs
 from hil.clock import Clock, RealTimeClock, VirtualClock
 from hil.errors import BusSpecError, ConfigError
 from hil.replay import (
@@ -93,13 +93,7 @@ def _bus_specs(texts: list[str]) -> dict[str, BusSpec]:
         raise BusSpecError(
             "--bus NAME=INTERFACE:CHANNEL is required (e.g. vehicle=socketcan:vcan0)"
         )
-    specs: dict[str, BusSpec] = {}
-    for text in texts:
-        spec = parse_bus_spec(text)
-        if spec.name in specs:
-            raise BusSpecError(f"bus spec {text!r}: bus {spec.name!r} given twice")
-        specs[spec.name] = spec
-    return specs
+    return parse_bus_specs(texts)
 
 
 def _options(args: argparse.Namespace) -> ReplayOptions:

@@ -69,7 +69,7 @@ def add_subparser(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """The ``run`` subcommand: 0 passed, 1 a check failed; bad input raises a HilError."""
-    from hil.can.channels import parse_bus_spec
+    from hil.can.channels import parse_bus_specs
     from hil.errors import ConfigError
     from hil.scenario import (
         RunOptions,
@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.seed is not None and not 0 <= args.seed < 2**32:
         raise ConfigError(f"--seed {args.seed}: must be between 0 and 2**32 - 1")
-    buses = [parse_bus_spec(text) for text in args.bus]
+    buses = list(parse_bus_specs(args.bus).values())
     scenario = load_scenario(args.scenario, tcu=args.tcu, buses=buses, seed=args.seed)
     out = args.out if args.out is not None else default_out_dir(scenario)
     progress = ProgressLine(sys.stderr)

@@ -19,7 +19,7 @@ from typing import Any
 
 import can
 
-from hil.can.channels import BusSpec, open_bus, parse_bus_spec
+from hil.can.channels import BusSpec, open_bus, parse_bus_specs
 from hil.can.codec import BusDatabase
 from hil.clock import RealTimeClock
 from hil.errors import BusSpecError, ConfigError
@@ -78,17 +78,7 @@ def add_subparser(subparsers: Any) -> None:
 
 
 def _bus_specs(texts: list[str]) -> dict[str, BusSpec]:
-    specs: dict[str, BusSpec] = {}
-    for text in texts:
-        spec = parse_bus_spec(text)
-        if spec.name not in BUS_NAMES:
-            raise BusSpecError(
-                f"bus spec {text!r}: unknown bus {spec.name!r} "
-                f"(the TCU uses {', '.join(BUS_NAMES)})"
-            )
-        if spec.name in specs:
-            raise BusSpecError(f"bus spec {text!r}: bus {spec.name!r} given twice")
-        specs[spec.name] = spec
+    specs = parse_bus_specs(texts, allowed=BUS_NAMES)
     for name in BUS_NAMES:
         if name not in specs:
             raise BusSpecError(
