@@ -52,13 +52,17 @@ def make_crc8_table(poly: int) -> tuple[int, ...]:
 _J1850_TABLE = make_crc8_table(0x1D)
 
 
-def crc8_sae_j1850(data: Bytes, init: int = 0xFF) -> int:
-    """CRC-8 SAE J1850 of ``data`` (AUTOSAR ``Crc_CalculateCRC8``): check value 0x4B."""
-    table = _J1850_TABLE
+def table_crc8(table: tuple[int, ...], data: Bytes, init: int = 0xFF) -> int:
+    """A table-driven CRC-8 with final XOR 0xFF (the AUTOSAR CRC-8 routines)."""
     crc = init & 0xFF
     for byte in data:
         crc = table[crc ^ byte]
     return crc ^ 0xFF
+
+
+def crc8_sae_j1850(data: Bytes, init: int = 0xFF) -> int:
+    """CRC-8 SAE J1850 of ``data`` (AUTOSAR ``Crc_CalculateCRC8``): check value 0x4B."""
+    return table_crc8(_J1850_TABLE, data, init)
 
 
 @dataclass(frozen=True)

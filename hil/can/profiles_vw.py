@@ -24,7 +24,14 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from types import MappingProxyType
 
-from hil.can.e2e import Bytes, CrcFunction, E2EMessageSpec, make_crc8_table, register_profile
+from hil.can.e2e import (
+    Bytes,
+    CrcFunction,
+    E2EMessageSpec,
+    make_crc8_table,
+    register_profile,
+    table_crc8,
+)
 from hil.errors import DbcError
 
 __all__ = [
@@ -39,11 +46,7 @@ _H2F_TABLE = make_crc8_table(0x2F)
 
 def crc8_h2f(data: Bytes, init: int = 0xFF) -> int:
     """CRC-8H2F of ``data`` (AUTOSAR ``Crc_CalculateCRC8H2F``): check value 0xDF."""
-    table = _H2F_TABLE
-    crc = init & 0xFF
-    for byte in data:
-        crc = table[crc ^ byte]
-    return crc ^ 0xFF
+    return table_crc8(_H2F_TABLE, data, init)
 
 
 def _table(hex_bytes: str) -> tuple[int, ...]:
