@@ -1,10 +1,10 @@
-"""Real-time replay keeps each frame within the lateness the clock reports (asserted on shares
-and medians: the machine stalls now and then), and ``hil replay`` end to end on virtual buses."""
+"""Real-time replay keeps each frame within the lateness the clock reports (on a scripted wall
+clock, so the test is deterministic; the figure on a real machine is
+``benchmarks/bench_replay.py``'s), and ``hil replay`` end to end on virtual buses."""
 
 from __future__ import annotations
 
 import argparse
-import statistics
 
 import pytest
 
@@ -18,35 +18,67 @@ from tests.replay.test_replay import BUSES, Listeners
 US = 1_000
 
 
+class _ScriptedTime:
+    """A stand-in for the wall clock: time moves only when the replayer sleeps, and each sleep
+    overshoots by the next scripted amount (a loaded machine, deterministically)."""
+
+    def __init__(self, overshoots_ns: list[int]) -> None:
+        self.now = 0
+        self._overshoots = iter(overshoots_ns)
+
+    def clock_ns(self) -> int:
+        self.now += 50  # every reading of the clock costs a little time
+        return self.now
+
+    def sleep(self, seconds: float) -> None:
+        self.now += round(seconds * 1e9)
+        if seconds > 0:  # a real sleep (not a yield) may overshoot its deadline
+            self.now += next(self._overshoots, 0)
+
+
+class _StampingBus:
+    """Records, per frame, the scripted time at which the replayer handed it over."""
+
+    def __init__(self, time: _ScriptedTime) -> None:
+        self.time = time
+        self.sent: list[tuple[int, int]] = []
+
+    def send(self, msg: object, timeout: float | None = None) -> None:
+        self.sent.append((self.time.now, getattr(msg, "arbitration_id", -1)))
+
+
 def test_realtime_replay_sends_each_frame_within_the_reported_lateness(
     recording: Recording,
 ) -> None:
-    # the first 0.3 s of what the bench sent; listeners stamp frames with the wall clock
+    # Real-time replay on an injected wall clock whose sleeps overshoot by scripted amounts
+    # (the wall-clock figure on a real machine is benchmarks/bench_replay.py's): every frame
+    # leaves no earlier than its schedule, and exactly as late as the timing statistics say.
     log = read_log(recording.path, ReplayOptions(only="tx"))
     log.frames[:] = [f for f in log.frames if f.time_ns <= 300 * MS]
-    buses = Listeners("replay-rt", preserve=False)
-    try:
-        result = Replayer(log, buses.send, RealTimeClock()).run()
-        seen = buses.drain()
-    finally:
-        buses.close()
-    assert sum(result.sent.values()) == len(log.frames) > 150
+    overshoots = [(400 + (k * 7919) % 600) * US if k % 5 == 0 else 0 for k in range(300)]
+    time = _ScriptedTime(overshoots)
+    clock = RealTimeClock(clock_ns=time.clock_ns, sleep=time.sleep, timer_slack_ns=None)
+    buses = {bus: _StampingBus(time) for bus in BUSES}
+    result = Replayer(log, buses, clock).run()  # type: ignore[arg-type]
+    sent = sorted(
+        (t, bus, fid) for bus, stamper in buses.items() for t, fid in stamper.sent
+    )
+    assert sum(result.sent.values()) == len(sent) == len(log.frames) > 150
     assert result.timing.samples == len(log.frames)
-    scheduled = {bus: [f.time_ns for f in log.frames if f.bus == bus] for bus in BUSES}
-    t0 = min(m.timestamp for msgs in seen.values() for m in msgs)
+    start = clock._t0  # the replay's t = 0 on the scripted clock
     deviations = [
-        round((m.timestamp - t0) * 1e9) - t
-        for bus in BUSES
-        for m, t in zip(seen[bus], scheduled[bus], strict=True)
+        t - start - frame.time_ns
+        for (t, _, _), frame in zip(sent, log.frames, strict=True)
     ]
-    p50 = result.timing.percentile_ns(0.5)
+    assert [fid for _, _, fid in sent] == [f.message.arbitration_id for f in log.frames]
+    assert min(deviations) >= 0  # never early
+    # the statistics are the deviations themselves (to the clock's 50 ns reading cost)
+    assert result.timing.max_ns == pytest.approx(max(deviations), abs=200)
+    assert max(deviations) >= 300 * US  # the scripted stalls did happen and were seen
     p99 = result.timing.percentile_ns(0.99)
-    assert p50 is not None and p99 is not None
-    assert p50 <= 200 * US  # the clock itself keeps time
-    # the frames go out when the clock says: wall-clock stamps agree with the reported lateness
-    assert statistics.median(abs(d) for d in deviations) <= p50 + 300 * US
-    within = sum(1 for d in deviations if abs(d) <= p99 + 500 * US) / len(deviations)
-    assert within >= 0.95
+    assert p99 is not None
+    within = sum(1 for d in deviations if d <= p99 + 200) / len(deviations)
+    assert within >= 0.99
 
 
 def _args(*argv: str) -> argparse.Namespace:
