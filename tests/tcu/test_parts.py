@@ -1,9 +1,8 @@
 """Small parts alone: rail sequencing with retry, DTC memory, clutch characteristic, signal map,
-traction limiter, controller timing."""
+traction limiter (the controller's cost per cycle is benchmarks/bench_virtual.py --breakdown's)."""
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import pytest
@@ -13,13 +12,12 @@ from hil.errors import MapError
 from hil.resources import dbc_dir
 from hil.tcu.calibration import TcuCalibration
 from hil.tcu.clutch import ClutchModel
-from hil.tcu.controller import TcuController
 from hil.tcu.diagnostics import DtcMemory
 from hil.tcu.dtc import Dtc, describe
 from hil.tcu.rails import ShaftRails
 from hil.tcu.signals import DEFAULT_TCU_MAP, bind_tcu_map, read_tcu_map
 from hil.tcu.traction import TractionLimiter
-from hil.tcu.values import INPUT_GROUPS, OUTPUT_FIELDS, TcuInputs
+from hil.tcu.values import INPUT_GROUPS, OUTPUT_FIELDS
 
 
 class _Fork:
@@ -146,16 +144,3 @@ def test_traction_limiter_bounds_torque_while_wheels_spin(cal: TcuCalibration) -
     for _ in range(500):
         t.update(0.0, 200.0, 300.0, 0.01)
     assert not t.active and t.limit_nm == float("inf")
-
-
-def test_controller_cycle_is_fast(cal: TcuCalibration) -> None:
-    ctl = TcuController(cal)
-    inp = TcuInputs()
-    for group in INPUT_GROUPS:
-        setattr(inp, group + "_valid", True)
-    inp.engine_speed_rpm, inp.selector_lever, inp.pedal_pct = 2000.0, 3.0, 50.0
-    t0 = time.perf_counter()
-    for i in range(2000):
-        ctl.step(inp, i * 10_000_000)
-    per_cycle_us = (time.perf_counter() - t0) / 2000 * 1e6
-    assert per_cycle_us < 100.0
