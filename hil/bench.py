@@ -23,7 +23,13 @@ from typing import Protocol
 
 import can
 
-from hil.can.channels import BusSpec, default_bus_specs, open_bus, waiting_probe
+from hil.can.channels import (
+    BusSpec,
+    check_distinct_channels,
+    default_bus_specs,
+    open_bus,
+    waiting_probe,
+)
 from hil.can.codec import MessageCodec
 from hil.can.frame import Frame
 from hil.can.supervision import BusReceiver, SupervisionEvent
@@ -163,14 +169,16 @@ class Bench:
         self.receivers: dict[str, BusReceiver] = {}
         self._rx_maps: dict[tuple[str, int], ReceiveMessage] = {}
         self._tx: list[_TxState] = []
+        for name in self.map.buses:
+            self.bus_specs[name] = (
+                specs.get(name)
+                or defaults.get(name)
+                or BusSpec(name=name, interface="virtual", channel=f"{config.run_tag}-{name}")
+            )
+        check_distinct_channels(self.bus_specs.values())
         try:
             for name, bus_map in self.map.buses.items():
-                spec = (
-                    specs.get(name)
-                    or defaults.get(name)
-                    or BusSpec(name=name, interface="virtual", channel=f"{config.run_tag}-{name}")
-                )
-                self.bus_specs[name] = spec
+                spec = self.bus_specs[name]
                 self.buses[name] = open_bus(spec, bitrate=bus_map.db.bitrate)
                 rx_ids = [m.codec.frame_id for m in bus_map.receive]
                 self.receivers[name] = BusReceiver(name, bus_map.db, rx_ids)

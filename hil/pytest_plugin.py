@@ -112,7 +112,11 @@ class ScenarioFailed(Exception):
     """A scenario ran and at least one check failed."""
 
     def __init__(self, result: Any) -> None:
-        super().__init__(f"{len(result.failed_checks)} check(s) failed")
+        unexpected = len(result.unexpected_periods)
+        super().__init__(
+            f"{len(result.failed_checks)} check(s) failed"
+            + (f", {unexpected} undeclared invalid TCU message period(s)" if unexpected else "")
+        )
         self.result = result
 
 
@@ -166,6 +170,10 @@ class ScenarioItem(pytest.Item):
                 f"  check {m.name!r} failed: value {value_text(m)}, limit {m.limit}"
                 + (f" ({m.detail})" if m.detail else "")
                 for m in exc.result.failed_checks
+            )
+            failed += "".join(
+                f"\n  supervision: {p.text()} not declared (a fault or allow: would)"
+                for p in exc.result.unexpected_periods
             )
             return f"{failed}\n\n{format_result(exc.result)}"
         if isinstance(exc, HilError):

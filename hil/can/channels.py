@@ -25,6 +25,7 @@ from hil.errors import BusSpecError
 
 __all__ = [
     "BusSpec",
+    "check_distinct_channels",
     "default_bus_specs",
     "enlarge_receive_buffer",
     "format_bus_spec",
@@ -135,6 +136,46 @@ def parse_bus_specs(
             raise BusSpecError(f"bus spec {text!r}: bus {spec.name!r} given twice")
         specs[spec.name] = spec
     return specs
+
+
+UDP_MULTICAST_DEFAULT_PORT = 43113
+"""python-can's default port for ``udp_multicast``."""
+
+
+def channel_identity(spec: BusSpec) -> tuple[str, str]:
+    """What a bus spec opens on the host: two specs with the same identity hear each other.
+
+    ``udp_multicast`` binds its socket to the port on every address, so on Linux two groups on
+    one port receive each other's datagrams: its identity is the port (and IP version).  Every
+    other interface is identified by its channel (a vcan device, a virtual channel name, a PCAN
+    or Kvaser channel).
+    """
+    if spec.interface == "udp_multicast":
+        port = dict(spec.options).get("port", UDP_MULTICAST_DEFAULT_PORT)
+        family = "ipv6" if ":" in spec.channel else "ipv4"
+        return (spec.interface, f"{family} port {port}")
+    return (spec.interface, spec.channel)
+
+
+def check_distinct_channels(specs: Iterable[BusSpec]) -> None:
+    """:class:`BusSpecError` when two buses would share one channel: every frame would appear
+    on both, the bench would reject the other bus's traffic by thousands and a run could still
+    pass.  Different buses must be different wires."""
+    seen: dict[tuple[str, str], BusSpec] = {}
+    for spec in specs:
+        key = channel_identity(spec)
+        other = seen.get(key)
+        if other is not None:
+            why = (
+                f"both use udp_multicast {key[1]} (python-can binds the port on every address, "
+                "so two groups on one port hear each other); give each bus its own port"
+                if spec.interface == "udp_multicast"
+                else f"both use {spec.interface}:{spec.channel}; give each bus its own channel"
+            )
+            raise BusSpecError(
+                f"buses {other.name!r} and {spec.name!r} are on the same channel: {why}"
+            )
+        seen[key] = spec
 
 
 def _known_interfaces() -> str:

@@ -19,7 +19,7 @@ from typing import Any
 
 import can
 
-from hil.can.channels import BusSpec, open_bus, parse_bus_specs
+from hil.can.channels import BusSpec, check_distinct_channels, open_bus, parse_bus_specs
 from hil.can.codec import BusDatabase
 from hil.clock import RealTimeClock
 from hil.errors import BusSpecError, ConfigError
@@ -84,6 +84,7 @@ def _bus_specs(texts: list[str]) -> dict[str, BusSpec]:
             raise BusSpecError(
                 f"--bus {name}=INTERFACE:CHANNEL is required (e.g. {name}=socketcan:vcan0)"
             )
+    check_distinct_channels(specs.values())
     return specs
 
 

@@ -43,6 +43,7 @@ from .measurements import (
 from .metrics import metric_info, valid_shift_filter
 from .model import (
     SELECTOR_CODES,
+    Allowance,
     Check,
     ConditionCheck,
     InputChange,
@@ -76,6 +77,7 @@ TOP_KEYS = (
     "timeline",
     "faults",
     "checks",
+    "allow",
     "tags",
     "xfail",
 )
@@ -228,6 +230,7 @@ class _Parser:
         changes = self._timeline(top.get("timeline"))
         faults = self._faults(top.get("faults"))
         checks = self._checks(top.get("checks"))
+        allow = self._allow(top.get("allow"))
         return Scenario(
             name=name,
             path=self.path,
@@ -244,6 +247,7 @@ class _Parser:
             changes=changes,
             faults=faults,
             checks=checks,
+            allow=allow,
             tags=tags,
             xfail=xfail,
         )
@@ -396,6 +400,36 @@ class _Parser:
         if isinstance(node.value, int) and not isinstance(node.value, bool):
             return float(node.integer(minimum=0, maximum=4))
         return float(SELECTOR_CODES[node.choice(tuple(SELECTOR_CODES))])
+
+    # ------------------------------------------------------------------ allow
+    def _allow(self, node: Node | None) -> tuple[Allowance, ...]:
+        """``allow:`` entries: a message the bench receives, ``from_s``, optional ``to_s``,
+        ``bus`` and ``reason``."""
+        if node is None:
+            return ()
+        assert self.map is not None
+        out: list[Allowance] = []
+        for entry in node.sequence():
+            m = entry.mapping(("message", "bus", "from_s", "to_s", "reason"))
+            bus = m["bus"].choice(tuple(self.map.buses)) if "bus" in m else None
+            msg_node = self._require(m, "message", entry)
+            name = msg_node.string()
+            where = [
+                b for b, bm in self.map.buses.items() if name in {r.codec.name for r in bm.receive}
+            ]
+            if not where or (bus is not None and bus not in where):
+                known = ", ".join(sorted(self.map.received_names()))
+                msg_node.fail(
+                    f"allow: {name!r} is not a message the bench receives from the TCU"
+                    f" (those are: {known})"
+                )
+            start = self._time(self._require(m, "from_s", entry), end_ok=False)
+            end = self._time(m["to_s"]) if "to_s" in m else None
+            if end is not None and end <= start:
+                m["to_s"].fail("must be after from_s")
+            reason = m["reason"].string() if "reason" in m else ""
+            out.append(Allowance(name, start, end, bus, reason))
+        return tuple(out)
 
     # ------------------------------------------------------------------ faults
     def _faults(self, node: Node | None) -> tuple[Fault, ...]:

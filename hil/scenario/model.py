@@ -19,6 +19,7 @@ from .measurements import Validator
 
 __all__ = [
     "SELECTOR_CODES",
+    "Allowance",
     "Check",
     "ConditionCheck",
     "InputChange",
@@ -127,6 +128,23 @@ Check = MetricCheck | ConditionCheck | MeasureCheck
 
 
 @dataclass(frozen=True)
+class Allowance:
+    """``allow:`` entry: a received message may be invalid inside this window without failing
+    the run (see :mod:`hil.scenario.validity`)."""
+
+    message: str
+    start_ns: int
+    end_ns: int | None = None
+    """None: to the end of the run."""
+    bus: str | None = None
+    reason: str = ""
+
+    def describe(self) -> str:
+        end = "end" if self.end_ns is None else f"{self.end_ns / 1e9:g}"
+        return f"allow {self.start_ns / 1e9:g}-{end} s"
+
+
+@dataclass(frozen=True)
 class Scenario:
     """Everything one run needs, validated."""
 
@@ -146,6 +164,8 @@ class Scenario:
     changes: tuple[InputChange, ...] = ()
     faults: tuple[Fault, ...] = ()
     checks: tuple[Check, ...] = ()
+    allow: tuple[Allowance, ...] = ()
+    """Declared invalid periods of received messages (besides those a fault explains)."""
     tags: tuple[str, ...] = ()
     xfail: str = ""
     """A known failure and its reason (e.g. a TCU bug): pytest reports the item as a strict

@@ -30,6 +30,7 @@ from .runner import (
 __all__ = [
     "format_result",
     "summary_text",
+    "supervision_lines",
     "value_text",
     "write_junit",
     "write_reports",
@@ -74,13 +75,13 @@ def _clean(value: Any) -> Any:
 def write_junit(result: RunResult, path: Path) -> None:
     """One ``<testsuite>`` per scenario, one ``<testcase>`` per check (failures named)."""
     s = result.scenario
-    failures = len(result.failed_checks)
+    failures = len(result.failed_checks) + (0 if result.supervision_passed else 1)
     suites = ET.Element("testsuites")
     suite = ET.SubElement(
         suites,
         "testsuite",
         name=f"dct-hil.{s.name}",
-        tests=str(len(result.checks)),
+        tests=str(len(result.checks) + 1),
         failures=str(failures),
         errors="0",
         skipped="0",
@@ -102,8 +103,51 @@ def write_junit(result: RunResult, path: Path) -> None:
         if not m.passed:
             failure = ET.SubElement(case, "failure", message=_check_line(m), type="CheckFailed")
             failure.text = m.detail or _check_line(m)
+    _junit_supervision(suite, result)
     ET.indent(suites)
     ET.ElementTree(suites).write(path, encoding="utf-8", xml_declaration=True)
+
+
+def _junit_supervision(suite: ET.Element, result: RunResult) -> None:
+    """The ``supervision`` test case: fails on an undeclared invalid period; lists them all."""
+    case = ET.SubElement(
+        suite, "testcase", classname=f"scenario.{result.scenario.name}", name="supervision"
+    )
+    unexpected = result.unexpected_periods
+    if unexpected:
+        failure = ET.SubElement(
+            case,
+            "failure",
+            message="TCU messages invalid at the bench, not declared: "
+            + "; ".join(p.text() for p in unexpected),
+            type="SupervisionFailed",
+        )
+        failure.text = "\n".join(p.text() for p in unexpected)
+    if result.invalid_periods:
+        out = ET.SubElement(case, "system-out")
+        out.text = "\n".join(
+            p.text() + (f" expected: {p.expected_by}" if p.expected else " NOT DECLARED")
+            for p in result.invalid_periods
+        )
+
+
+def supervision_lines(result: RunResult, *, max_periods: int = 5) -> list[str]:
+    """Console lines naming the invalid periods (undeclared ones first)."""
+    periods = result.invalid_periods
+    if not periods:
+        return []
+    unexpected = result.unexpected_periods
+    expected = [p for p in periods if p.expected]
+    lines = []
+    if unexpected:
+        shown = ", ".join(p.text() for p in unexpected[:max_periods])
+        more = f" (+{len(unexpected) - max_periods} more)" if len(unexpected) > max_periods else ""
+        lines.append(f"  FAIL  supervision: TCU messages invalid, not declared: {shown}{more}")
+    if expected:
+        shown = ", ".join(f"{p.text()} [{p.expected_by}]" for p in expected[:max_periods])
+        more = f" (+{len(expected) - max_periods} more)" if len(expected) > max_periods else ""
+        lines.append(f"  supervision: expected invalid periods: {shown}{more}")
+    return lines
 
 
 def _write_events(result: RunResult, path: Path) -> None:
@@ -168,15 +212,12 @@ def format_result(result: RunResult, *, max_events: int = 5) -> str:
     ]
     if loads:
         lines.append("  bus load: " + ", ".join(loads))
-    invalid = [e for e in result.events if not e.valid]
-    if invalid:
-        shown = ", ".join(
-            f"{e.message}@{e.time_ns / 1e9:.3f}s ({getattr(e.reason, 'value', e.reason)})"
-            for e in invalid[:max_events]
-        )
-        more = f" (+{len(invalid) - max_events} more)" if len(invalid) > max_events else ""
+    lines += supervision_lines(result, max_periods=max_events)
+    failed_sends = [e for e in result.events if not e.valid and e.reason.startswith("send failed")]
+    if failed_sends:
         lines.append(
-            f"  TCU messages invalid at the bench (on_invalid reaction applied): {shown}{more}"
+            f"  frames the channel refused: {len(failed_sends)} (first at "
+            f"{failed_sends[0].time_ns / 1e9:.3f} s: {failed_sends[0].reason})"
         )
     lines.append(
         f"  checks ({len(result.checks) - len(result.failed_checks)}/{len(result.checks)} passed):"

@@ -43,6 +43,7 @@ from .model import Scenario
 from .signals import SignalNames
 from .timeline import TimelinePlayer
 from .trace import TraceWriter
+from .validity import InvalidPeriod, MessageTiming, declare, invalid_periods
 
 __all__ = [
     "CAN_LOG",
@@ -135,6 +136,8 @@ class RunResult:
     timing: dict[str, Any]
     frames: dict[str, Any]
     events: list[SupervisionEvent] = field(default_factory=list)
+    invalid_periods: list[InvalidPeriod] = field(default_factory=list)
+    """Every invalid period of a message received from the TCU; an undeclared one fails."""
     folder: Path | None = None
     files: list[str] = field(default_factory=list)
     interrupted: bool = False
@@ -142,7 +145,8 @@ class RunResult:
     (``timing.interrupted_at_s``) and the verdict is a fail."""
 
     def summary(self) -> dict[str, Any]:
-        """The run folder's ``summary.json`` (contract: exactly these keys)."""
+        """The run folder's ``summary.json`` (contract: DESIGN.md's keys; keys are added, never
+        removed or renamed)."""
         return {
             "scenario": self.scenario.name,
             "passed": self.passed,
@@ -150,7 +154,19 @@ class RunResult:
             "checks": [m.as_record() for m in self.checks],
             "timing": self.timing,
             "frames": self.frames,
+            "supervision": {
+                "passed": self.supervision_passed,
+                "invalid_periods": [p.as_record() for p in self.invalid_periods],
+            },
         }
+
+    @property
+    def supervision_passed(self) -> bool:
+        return all(p.expected for p in self.invalid_periods)
+
+    @property
+    def unexpected_periods(self) -> list[InvalidPeriod]:
+        return [p for p in self.invalid_periods if not p.expected]
 
     @property
     def failed_checks(self) -> list[Measurement]:
@@ -328,9 +344,13 @@ def _run_in(
             timing.update(bench.timing.as_dict())
         if interrupted:
             timing["interrupted_at_s"] = round(sim_s, 6)
+        periods = _supervision_periods(scenario, signal_map, bench)
         return RunResult(
             scenario=scenario,
-            passed=not interrupted and all(m.passed for m in measurements),
+            passed=not interrupted
+            and all(m.passed for m in measurements)
+            and all(p.expected for p in periods),
+            invalid_periods=periods,
             interrupted=interrupted,
             metrics=metrics.results(),
             checks=measurements,
@@ -346,6 +366,30 @@ def _run_in(
         if bench is not None:
             bench.close()
         recorder.close()
+
+
+def _supervision_periods(
+    scenario: Scenario, signal_map: SignalMap, bench: Bench
+) -> list[InvalidPeriod]:
+    """Every invalid period of a message the bench receives, declared or not."""
+    messages = [
+        MessageTiming(
+            bus,
+            rm.codec.name,
+            bench.receivers[bus].supervisor(rm.codec.frame_id).timeout_ns,
+            round(rm.codec.cycle_time_ms * 1_000_000) if rm.codec.cycle_time_ms else None,
+        )
+        for bus, bus_map in signal_map.buses.items()
+        for rm in bus_map.receive
+    ]
+    end_ns = bench.now_ns
+    periods = invalid_periods(
+        bench.events,
+        messages,
+        startup_ns=int(scenario.tcu.startup_timeout_s * _NS),
+        end_ns=end_ns,
+    )
+    return declare(periods, messages, scenario.faults, scenario.allow, end_ns)
 
 
 def _add_bus_timing(result: RunResult, signal_map: SignalMap, log: Path) -> None:

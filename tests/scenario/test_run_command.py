@@ -98,7 +98,8 @@ def test_a_passing_run_writes_the_whole_folder(
         ]
     )
     summary = json.loads((out / "summary.json").read_text())
-    assert set(summary) == {"scenario", "passed", "metrics", "checks", "timing", "frames"}
+    # the contract keys are all there (issue 13 adds keys, never removes or renames one)
+    assert set(summary) >= {"scenario", "passed", "metrics", "checks", "timing", "frames"}
     assert summary["scenario"] == "short" and summary["passed"] is True
     for key in (
         "t_0_100_kmh_s",
@@ -124,9 +125,10 @@ def test_a_passing_run_writes_the_whole_folder(
         frames = list(reader)
     assert len(frames) == logged > 0
     assert {f.channel for f in frames} == {0, 1}
-    # JUnit: one testcase per check
+    # JUnit: one testcase per check, and the supervision verdict (issue 13)
     suite = ET.parse(out / "junit.xml").getroot().find("testsuite")
-    assert suite is not None and suite.get("tests") == "2" and suite.get("failures") == "0"
+    assert suite is not None and suite.get("tests") == "3" and suite.get("failures") == "0"
+    assert [c.get("name") for c in suite.iter("testcase")][-1] == "supervision"
     header = (out / "trace.csv").read_text().splitlines()[0].split(",")
     assert header[:3] == ["time_s", "speed_kmh", "vehicle_accel_mps2"]
     assert {"tcu_gear_target", "clutch1_pressure_bar", "faults_active"} <= set(header)
