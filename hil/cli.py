@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import io
 import os
 import signal
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from types import FrameType
+from typing import Any, TextIO
 
 from hil.errors import HilError
 
@@ -49,7 +51,79 @@ def _terminate(signum: int, frame: FrameType | None) -> None:
     raise KeyboardInterrupt
 
 
+class _OutputGuard:
+    """``sys.stdout``/``sys.stderr`` for the length of a command: output can neither change
+    the exit code nor crash the command.
+
+    A reader that went away (``hil run S.yaml | head -1``) makes the next write raise
+    ``BrokenPipeError``; caught here, the stream's descriptor is pointed at ``/dev/null`` (what
+    the Python documentation advises, so the flush at exit does not fail either) and the
+    command carries on to its verdict.  Text that the stream's encoding cannot hold (a lone
+    surrogate in a check name) is written with backslash escapes instead of raising.
+    """
+
+    def __init__(self, stream: TextIO) -> None:
+        self._stream = stream
+        self.closed_pipe = False
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            with contextlib.suppress(Exception):
+                reconfigure(errors="backslashreplace")
+
+    def write(self, text: str) -> int:
+        if self.closed_pipe:
+            return len(text)
+        try:
+            return self._stream.write(text)
+        except UnicodeEncodeError:
+            encoding = getattr(self._stream, "encoding", None) or "utf-8"
+            safe = text.encode(encoding, "backslashreplace").decode(encoding, "replace")
+            return self._guarded(lambda: self._stream.write(safe))
+        except BrokenPipeError:
+            self._silence()
+            return len(text)
+
+    def flush(self) -> None:
+        if not self.closed_pipe:
+            self._guarded(self._stream.flush)
+
+    def _guarded(self, call: Callable[[], object]) -> int:
+        try:
+            call()
+        except BrokenPipeError:
+            self._silence()
+        return 0
+
+    def _silence(self) -> None:
+        self.closed_pipe = True
+        with contextlib.suppress(OSError, ValueError, AttributeError, io.UnsupportedOperation):
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            try:
+                os.dup2(devnull, self._stream.fileno())
+            finally:
+                os.close(devnull)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command; the exit code is the command's verdict and nothing else (never the
+    state of the pipe the output goes to)."""
+    stdout, stderr = sys.stdout, sys.stderr
+    sys.stdout = _OutputGuard(stdout)  # type: ignore[assignment]
+    sys.stderr = _OutputGuard(stderr)  # type: ignore[assignment]
+    try:
+        code = _main(argv)
+        with contextlib.suppress(Exception):
+            sys.stdout.flush()
+            sys.stderr.flush()
+        return code
+    finally:
+        sys.stdout, sys.stderr = stdout, stderr
+
+
+def _main(argv: Sequence[str] | None) -> int:
     args_list = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in args_list
     args_list = [a for a in args_list if a != "--debug"]
@@ -71,10 +145,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-    except BrokenPipeError:  # the output went to a pager or `head` that closed early
-        with contextlib.suppress(OSError):
-            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silence the flush at exit
-        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

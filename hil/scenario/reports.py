@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import re
 import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -104,6 +105,10 @@ def write_junit(result: RunResult, path: Path) -> None:
             failure = ET.SubElement(case, "failure", message=_check_line(m), type="CheckFailed")
             failure.text = m.detail or _check_line(m)
     _junit_supervision(suite, result)
+    for element in suites.iter():  # well-formed whatever the check names hold
+        element.attrib = {k: _xml_text(v) for k, v in element.attrib.items()}
+        if element.text:
+            element.text = _xml_text(element.text)
     ET.indent(suites)
     ET.ElementTree(suites).write(path, encoding="utf-8", xml_declaration=True)
 
@@ -148,6 +153,16 @@ def supervision_lines(result: RunResult, *, max_periods: int = 5) -> list[str]:
         more = f" (+{len(expected) - max_periods} more)" if len(expected) > max_periods else ""
         lines.append(f"  supervision: expected invalid periods: {shown}{more}")
     return lines
+
+
+# Characters XML 1.0 cannot hold at all, not even as &#...; references: C0 controls other than
+# tab/newline/return, lone surrogates, U+FFFE and U+FFFF.
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
+
+
+def _xml_text(text: str) -> str:
+    """``text`` with every character XML cannot hold written as a ``\\uXXXX`` escape."""
+    return _NOT_XML.sub(lambda m: f"\\u{ord(m.group()):04x}", text)
 
 
 def _write_events(result: RunResult, path: Path) -> None:
