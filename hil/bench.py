@@ -16,6 +16,8 @@ import heapq
 import math
 import operator
 import random
+import struct
+from collections import deque
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,6 +29,7 @@ from hil.can.channels import (
     BusSpec,
     check_distinct_channels,
     default_bus_specs,
+    echoes_own_frames,
     open_bus,
     waiting_probe,
 )
@@ -44,6 +47,11 @@ from plant.interface import ActuatorFaults, PlantInputs, Sensors
 __all__ = ["Bench", "BenchConfig", "Node", "StepObserver"]
 
 _NS = 1_000_000_000
+_MAX_RECEIVE_ERRORS = 64
+"""Receive errors in one drain of one bus before the bench moves on to the next step."""
+_MAX_PENDING_ECHOES = 4096
+_ECHO_LOOKAHEAD = 16
+"""How far past the oldest pending echo a frame is looked for (echoes lost in between)."""
 
 
 class Node(Protocol):
@@ -118,6 +126,9 @@ class ChannelCounts:
     own_echoes: int = 0
     """Frames the bench sent that its own channel handed back (udp_multicast loops every frame
     back to its sender); neither logged again nor supervised."""
+    foreign: int = 0
+    """Frames of one of the bench's own ids that are not its echoes: another sender of the
+    bench's messages (a spoofer); counted in ``received`` and logged, never supervised."""
 
     def as_dict(self) -> dict[str, int]:
         return dict(self.__dict__)
@@ -189,6 +200,13 @@ class Bench:
         except BaseException:
             self.close()
             raise
+        # Buses that hand the bench its own frames back: what was sent and not yet seen again
+        # (in send order; bounded, so a channel that stops echoing costs no memory).
+        self._echoes: dict[str, deque[tuple[int, bytes]]] = {
+            name: deque(maxlen=_MAX_PENDING_ECHOES)
+            for name, spec in self.bus_specs.items()
+            if echoes_own_frames(spec)
+        }
         if config.tx_phase == "spread":
             by_cycle = sorted(self._tx, key=lambda s: (s.cycle_ns, s.bus, s.codec.frame_id))
             for i, state in enumerate(by_cycle):
@@ -381,22 +399,36 @@ class Bench:
         t_ns: int,
     ) -> None:
         silenced = name in self._silenced
+        errors = 0
         while True:
-            msg = bus.recv(0)
+            try:
+                msg = bus.recv(0)
+            except Exception:  # any driver: a datagram it cannot unpack, ...
+                # ... a frame it refuses: counted, and the bench goes on (never a crash)
+                counts.rejected += 1
+                receiver.count_malformed()
+                errors += 1
+                if errors >= _MAX_RECEIVE_ERRORS:  # a channel that fails on every call
+                    break
+                continue
             if msg is None:
                 break
             if msg.arbitration_id in own_ids and not msg.is_error_frame:
-                counts.own_echoes += 1
+                echoes = self._echoes.get(name)
+                if echoes is not None and _take_echo(echoes, msg):
+                    counts.own_echoes += 1
+                    continue
+                # someone else sends one of the bench's own ids: in the record, not supervised
+                counts.foreign += 1
+                self._log_received(name, msg, counts, receiver, t_ns)
                 continue
             if silenced:
                 counts.dropped_by_fault += 1
                 continue
             # counted and logged as it came off the bus: the log holds what was on the wire;
             # what an RX fault then does to the frame shows in the supervision events
-            counts.received += 1
-            if self.recorder is not None:
-                self.recorder.log(msg, name, True, t_ns)
-                counts.logged += 1
+            if not self._log_received(name, msg, counts, receiver, t_ns):
+                continue
             if self._rx_faults:
                 delayed_before = self._delay_seq
                 msg = self._rx_fault(name, msg, t_ns)
@@ -406,11 +438,31 @@ class Bench:
                     continue
             self._accept(name, receiver, counts, msg, t_ns)
 
+    def _log_received(
+        self, name: str, msg: can.Message, counts: ChannelCounts, receiver: BusReceiver, t_ns: int
+    ) -> bool:
+        """Count and log a received frame; False (counted as rejected) when no CAN frame can
+        be what it holds (an id or DLC out of range, only an unchecked Message has those)."""
+        if self.recorder is not None:
+            try:
+                self.recorder.log(msg, name, True, t_ns)
+            except (ValueError, TypeError, OverflowError, struct.error):
+                counts.rejected += 1
+                receiver.count_malformed()
+                return False
+            counts.logged += 1
+        counts.received += 1
+        return True
+
     def _accept(
         self, bus: str, receiver: BusReceiver, counts: ChannelCounts, msg: can.Message, t_ns: int
     ) -> None:
         """Supervise, decode and apply one received frame (already counted and logged)."""
-        result = receiver.accept(msg, t_ns)
+        try:
+            result = receiver.accept(msg, t_ns)
+        except Exception:  # an unchecked frame no decoder expects
+            receiver.count_malformed()
+            result = None
         if result is None:
             counts.rejected += 1  # an invalidating reject reaches _receive as an event
             return
@@ -567,6 +619,9 @@ class Bench:
             return
         counts = self.counts[bus]
         counts.sent += 1
+        echoes = self._echoes.get(bus)
+        if echoes is not None:
+            echoes.append((frame_id, payload))
         if self.recorder is not None:
             self.recorder.log(msg, bus, False, t_ns)
             counts.logged += 1
@@ -680,6 +735,25 @@ class Bench:
             elif f.kind == "dropout":
                 setattr(faulted, q, math.nan)
         return faulted
+
+
+def _take_echo(pending: deque[tuple[int, bytes]], msg: can.Message) -> bool:
+    """True when ``msg`` is the bench's own frame handed back (and no longer pending).
+
+    A channel echoes in send order, so the oldest pending frame is the one expected; one a few
+    places later means the ones before it were lost (a full socket buffer)."""
+    if not pending:
+        return False
+    key = (msg.arbitration_id, bytes(msg.data))
+    if pending[0] == key:
+        pending.popleft()
+        return True
+    for i in range(1, min(len(pending), _ECHO_LOOKAHEAD)):
+        if pending[i] == key:
+            for _ in range(i + 1):
+                pending.popleft()
+            return True
+    return False
 
 
 def _mux_pages(codec: MessageCodec, mapped: set[str]) -> tuple[str | None, tuple[int, ...]]:

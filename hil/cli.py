@@ -111,8 +111,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run one command; the exit code is the command's verdict and nothing else (never the
     state of the pipe the output goes to)."""
     stdout, stderr = sys.stdout, sys.stderr
-    sys.stdout = _OutputGuard(stdout)  # type: ignore[assignment]
-    sys.stderr = _OutputGuard(stderr)  # type: ignore[assignment]
+    sys.stdout = _OutputGuard(stdout)
+    sys.stderr = _OutputGuard(stderr)
     try:
         code = _main(argv)
         with contextlib.suppress(Exception):

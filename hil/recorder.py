@@ -125,6 +125,12 @@ class CanRecorder:
             # on_message_received's CAN_MESSAGE object (same float arithmetic for the time, so
             # the file is byte-identical), as one packed object and without a Message copy.
             arbitration_id = msg.arbitration_id
+            dlc = msg.dlc
+            data = bytes(msg.data)
+            if len(data) > 8 or not 0 <= dlc <= 15 or not 0 <= arbitration_id <= 0x1FFFFFFF:
+                # what an unchecked Message (a virtual bus passes anything) may hold, and no
+                # CAN frame can: refused before anything is buffered, the caller counts it
+                raise ValueError(f"not a CAN frame: {_frame_text(msg)}")
             if msg.is_extended_id:
                 arbitration_id |= CAN_MSG_EXT
             flags = REMOTE_FLAG if msg.is_remote_frame else 0
@@ -146,9 +152,9 @@ class CanRecorder:
                     offset_ns if offset_ns > 0 else 0,
                     index + 1,
                     flags,
-                    msg.dlc,
+                    dlc,
                     arbitration_id,
-                    bytes(msg.data),
+                    data,
                 )
             )
             writer.object_count += 1
@@ -163,6 +169,12 @@ class CanRecorder:
             self._oldest_unflushed_ns = time_ns
 
     def _log_via_message(self, msg: can.Message, index: int, is_rx: bool, timestamp: float) -> None:
+        if (
+            len(msg.data) > 64
+            or not 0 <= msg.dlc <= 64
+            or not 0 <= msg.arbitration_id <= 0x1FFFFFFF
+        ):
+            raise ValueError(f"not a CAN frame: {_frame_text(msg)}")
         self._writer.on_message_received(
             can.Message(
                 timestamp=timestamp,
@@ -223,3 +235,7 @@ class CanRecorder:
             }
             for name in self.channels
         }
+
+
+def _frame_text(msg: can.Message) -> str:
+    return f"id {msg.arbitration_id}, dlc {msg.dlc}, {len(msg.data)} data bytes"

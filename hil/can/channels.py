@@ -27,6 +27,7 @@ __all__ = [
     "BusSpec",
     "check_distinct_channels",
     "default_bus_specs",
+    "echoes_own_frames",
     "enlarge_receive_buffer",
     "format_bus_spec",
     "open_bus",
@@ -180,6 +181,16 @@ def check_distinct_channels(specs: Iterable[BusSpec]) -> None:
 
 def _known_interfaces() -> str:
     return "known: " + ", ".join(sorted(can.interfaces.VALID_INTERFACES))
+
+
+def echoes_own_frames(spec: BusSpec) -> bool:
+    """Whether a bus opened from ``spec`` hands its own sent frames back to ``recv``:
+    udp_multicast always does (multicast loop-back); others only when asked to."""
+    if spec.interface == "udp_multicast":
+        return True
+    return spec.interface != "virtual" and any(
+        k == "receive_own_messages" and v is True for k, v in spec.options
+    )
 
 
 def open_bus(spec: BusSpec, *, bitrate: int | None = None) -> can.BusABC:

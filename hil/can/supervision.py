@@ -60,6 +60,9 @@ class RxReason(str, Enum):
     """A CAN FD frame for a classic message, or the other way round."""
     UNDECODABLE = "undecodable"
     """Passed the checks but cannot be decoded (a multiplexer value the DBC does not define)."""
+    MALFORMED = "malformed"
+    """Not a CAN frame at all: a datagram the driver could not unpack (``recv`` raised), an id
+    below 0 or beyond 29 bits, a DLC above 64 (what an unchecked python-can Message may hold)."""
     TIMEOUT = "timeout"
     """Event reason only: no good frame within timeout_factor x cycle time."""
 
@@ -257,6 +260,12 @@ class BusReceiver:
 
     def _reject(self, reason: RxReason) -> None:
         self.rejected[reason.value] = self.rejected.get(reason.value, 0) + 1
+
+    def count_malformed(self) -> None:
+        """Count one receive that gave no usable frame (``recv`` raised, or the frame cannot be
+        a CAN frame): received, and rejected as ``malformed``; no message's validity changes."""
+        self.received += 1
+        self._reject(RxReason.MALFORMED)
 
     def accept(self, msg: can.Message, now_ns: int) -> tuple[MessageCodec, dict[str, float]] | None:
         """Check ``msg`` received at ``now_ns``: its codec and decoded values, None if rejected."""

@@ -33,6 +33,9 @@ from hil.tcu.values import INPUT_GROUPS, TcuInputs, TcuOutputs
 __all__ = ["TcuNode"]
 
 _POLL_PERIOD_NS = 1_000_000
+_MAX_RECEIVE_ERRORS = 64
+"""Receive errors in one drain of one bus before the TCU moves on (a channel that fails
+forever must not hang the cycle)."""
 
 
 class _TxMessage:
@@ -154,11 +157,20 @@ class TcuNode:
             receiver = self.receivers[name]
             pairs_by_id = self._rx_pairs[name]
             waiting = self._waiting[name]
+            errors = 0
             while waiting is None or waiting():
-                msg = bus.recv(0)
-                if msg is None:
-                    break
-                accepted = receiver.accept(msg, now_ns)
+                try:
+                    msg = bus.recv(0)
+                    if msg is None:
+                        break
+                    accepted = receiver.accept(msg, now_ns)
+                except Exception:  # a datagram the driver cannot unpack, a
+                    # frame no decoder expects: counted as rejected, and the TCU goes on
+                    receiver.count_malformed()
+                    errors += 1
+                    if errors >= _MAX_RECEIVE_ERRORS:  # a channel that fails on every call
+                        break
+                    continue
                 if accepted is None:
                     continue
                 codec, values = accepted

@@ -200,10 +200,13 @@ def test_garbage_on_the_bus_is_counted_and_never_crashes_the_bench(bench: Bench)
     total_received = sum(c["received"] for c in rx.values())  # type: ignore[misc]
     accepted = sum(c["accepted"] for c in rx.values())  # type: ignore[misc]
     rejected = sum(sum(c["rejected"].values()) for c in rx.values())  # type: ignore[union-attr]
-    echoes = sum(c["own_echoes"] for c in bench.frame_counts().values())
+    foreign = sum(c["foreign"] for c in bench.frame_counts().values())
     assert fed == 100_000
-    assert echoes > 0  # random ids hit the bench's own: set aside, not supervised
-    assert total_received + echoes == fed + len(tcu.sent)
+    # random ids hit the bench's own: another sender's frames (a virtual bus never echoes),
+    # logged and counted as foreign, not supervised
+    assert foreign > 0
+    assert sum(c["own_echoes"] for c in bench.frame_counts().values()) == 0
+    assert total_received + foreign == fed + len(tcu.sent)
     assert accepted + rejected == total_received
     # the real commands still get through between the junk: some were accepted and applied
     clutch = rx["plant"]["messages"]["TCU_CLUTCH_CMD"]  # type: ignore[index]

@@ -116,6 +116,7 @@ def test_fuzz_default_bus(vehicle_db: BusDatabase, plant_db: BusDatabase) -> Non
         "fd_mismatch",
         "wrong_id_type",
         "undecodable",
+        "malformed",  # only the bus side (recv raising, an unloggable frame) counts these
     }
     assert expected <= seen, expected - seen
     assert accepted > n // 10
