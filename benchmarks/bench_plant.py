@@ -1,29 +1,49 @@
-"""Plant speed: steps per second and real-time factor at 1 ms, medians over repeats.
+"""Plant speed beside its peer: this tree's plant and git's plant before the component split.
 
-Run ``python benchmarks/bench_plant.py`` (``--repeats N``, ``--seconds S``).  The budget: the plant
-alone at least 100x faster than real time (<= 10 us per 1 ms step), so the whole bench (CAN
-encode/decode, reference TCU) can reach 50x.  Three cases:
+Run ``python benchmarks/bench_plant.py`` (``--repeats N``, ``--seconds S``, ``--baseline REV``).
+The peer is the plant package at ``REV`` (default: the last commit with the one-function step),
+extracted with ``git archive`` into a temporary folder; both run as worker subprocesses of this
+script, alternately, one per repeat, so they see the same machine.  Each worker also steps every
+case once untimed and prints a digest of every truth field after every step and of the energy
+ledger: equal digests mean the two plants agree bit for bit.  Three cases:
 
 * idle: standstill, engine idling, neutral (the cheapest path);
 * cruise: 100 km/h in 4th, clutch locked, constant pedal;
 * launch: full-throttle standing start with timed clutch-to-clutch upshifts 1-2-3-4-5-6
   (clutch slip, wheelspin, synchronisers, tie-up), the busiest path.
 
-Sensors are read every 5 ms, as the bench does at its fastest message cycle.
+Sensors are read every 5 ms, as the bench does at its fastest message cycle.  The budget: the
+plant alone at least 100x faster than real time (<= 10 us per 1 ms step).
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
+import os
 import statistics
+import struct
+import subprocess
+import sys
+import tarfile
+import tempfile
 import time
+from dataclasses import astuple
+from io import BytesIO
+from pathlib import Path
+from typing import Any
 
 from plant import Plant, PlantInputs, load_vehicle
 
 DT_S = 0.001
 SENSOR_EVERY = 5
+CASES = ("idle", "cruise", "launch")
+#: The last commit whose plant stepped in one function (the peer of the component split).
+BASELINE = "89e2d53"
+REPO = Path(__file__).resolve().parents[1]
 
-#: Launch schedule: (time s, clutch 1 bar, clutch 2 bar, rail targets mm) — odd gears on clutch 1.
+#: Launch schedule: (time s, gear, clutch) — odd gears on clutch 1.
 _SHIFTS = (
     (0.3, "1", 1),
     (1.5, "2", 2),
@@ -40,10 +60,6 @@ _RAIL = {
     "5": (1, -8.0),
     "6": (3, -8.0),
 }
-
-
-def _set_rail(inputs: PlantInputs, rail: int, mm: float) -> None:
-    setattr(inputs, f"rail{rail + 1}_target_mm", mm)
 
 
 def _launch_events() -> list[tuple[int, str, float]]:
@@ -69,8 +85,9 @@ def _launch_events() -> list[tuple[int, str, float]]:
     return events
 
 
-def _run(case: str, seconds: float, report: bool = False) -> float:
-    """Wall seconds for ``seconds`` of simulated time."""
+def _run(case: str, seconds: float, report: bool = False, hasher: Any = None) -> float:
+    """Wall seconds for ``seconds`` of simulated time; with ``hasher`` (a hashlib object), feed
+    it every truth field and sensor reading after every step and the final energy ledger."""
     plant = Plant(load_vehicle("paper_dsg"), dt_s=DT_S)
     inputs = PlantInputs()
     events: list[tuple[int, str, float]] = []
@@ -96,6 +113,10 @@ def _run(case: str, seconds: float, report: bool = False) -> float:
         step(inputs)
         if k % SENSOR_EVERY == 0:
             sensors()
+        if hasher is not None:
+            hasher.update(struct.pack(f"{len(astuple(plant.truth))}d", *astuple(plant.truth)))
+            readings = astuple(plant.sensors())
+            hasher.update(struct.pack(f"{len(readings)}d", *readings))
     elapsed = time.perf_counter() - start
     if report and case == "launch":
         t = plant.truth
@@ -103,26 +124,86 @@ def _run(case: str, seconds: float, report: bool = False) -> float:
             f"  (launch check: {t.vehicle_speed_mps * 3.6:.1f} km/h in gear {t.gear} "
             f"after {plant.time_s:.0f} s)"
         )
+    if hasher is not None:
+        hasher.update(repr(astuple(plant.energy_ledger())).encode())
     return elapsed
+
+
+def _worker(seconds: float, digest: bool) -> None:
+    """One repeat of every case (or their digests), as JSON on stdout."""
+    out: dict[str, float | str] = {}
+    for case in CASES:
+        if digest:
+            hasher = hashlib.sha256()
+            _run(case, seconds, hasher=hasher)
+            out[case] = hasher.hexdigest()[:16]
+        else:
+            out[case] = _run(case, seconds)
+    print(json.dumps(out))
+
+
+def _baseline_tree(rev: str, into: Path) -> Path | None:
+    """Extract ``plant/`` at ``rev`` into ``into``; None (with a line saying why) if git cannot."""
+    try:
+        blob = subprocess.run(
+            ["git", "-C", str(REPO), "archive", "--format=tar", rev, "plant"],
+            check=True,
+            capture_output=True,
+        ).stdout
+    except (OSError, subprocess.CalledProcessError) as exc:
+        print(f"baseline {rev}: not available ({exc}); measuring this tree only")
+        return None
+    with tarfile.open(fileobj=BytesIO(blob)) as tar:
+        tar.extractall(into, filter="data")
+    return into
+
+
+def _spawn(pythonpath: Path, seconds: float, digest: bool) -> dict[str, float | str]:
+    env = dict(os.environ, PYTHONPATH=str(pythonpath))
+    cmd = [sys.executable, __file__, "--worker", "--seconds", str(seconds)]
+    if digest:
+        cmd.append("--digest")
+    done = subprocess.run(cmd, env=env, check=True, capture_output=True, text=True)
+    result: dict[str, float | str] = json.loads(done.stdout.strip().splitlines()[-1])
+    return result
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per run")
+    parser.add_argument("--baseline", default=BASELINE, help="git revision of the peer plant")
+    parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--digest", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.worker:
+        _worker(args.seconds, args.digest)
+        return
     print(
         f"plant benchmark: dt = {DT_S * 1e3:g} ms, {args.seconds:g} s simulated, "
-        f"median of {args.repeats}"
+        f"median of {args.repeats}, peer = plant at {args.baseline}"
     )
-    for case in ("idle", "cruise", "launch"):
-        walls = [_run(case, args.seconds, report=n == 0) for n in range(args.repeats)]
-        wall = statistics.median(walls)
-        steps = args.seconds / DT_S
-        print(
-            f"{case:>7}: {wall / steps * 1e6:6.2f} us/step  {steps / wall:10,.0f} steps/s  "
-            f"real-time factor {args.seconds / wall:6.0f}x"
-        )
+    _run("launch", 20.0, report=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        trees = {"this tree": REPO}
+        base = _baseline_tree(args.baseline, Path(tmp))
+        if base is not None:
+            trees[f"peer {args.baseline}"] = base
+        walls: dict[str, dict[str, list[float]]] = {name: {c: [] for c in CASES} for name in trees}
+        digests = {name: _spawn(path, args.seconds, digest=True) for name, path in trees.items()}
+        for _ in range(args.repeats):
+            for name, path in trees.items():
+                for case, wall in _spawn(path, args.seconds, digest=False).items():
+                    walls[name][case].append(float(wall))
+    steps = args.seconds / DT_S
+    for case in CASES:
+        per_step = {name: statistics.median(w[case]) / steps * 1e6 for name, w in walls.items()}
+        line = "  ".join(f"{name}: {us:6.2f} us/step" for name, us in per_step.items())
+        if len(per_step) == 2:
+            new, old = per_step.values()
+            same = digests["this tree"][case] == digests[f"peer {args.baseline}"][case]
+            line += f"  ratio {new / old:4.2f}x  {'bit-identical' if same else 'DIFFERENT'}"
+        print(f"{case:>7}: {line}")
 
 
 if __name__ == "__main__":

@@ -1,21 +1,38 @@
-"""Clutch pressure actuator: dead time, then first-order lag, capped by the line pressure.
+"""Hydraulics: line pressure from the engine-driven pump, each clutch's pressure and capacity.
 
-The command travels through a ring buffer of ``round(dead_time / dt)`` steps (valve and fill
-dead time), then the pressure follows it with time constant ``lag_s``.  A stuck valve holds the
-present pressure whatever arrives; the line pressure (pump and leak faults) caps it from above.
+* Line pressure: nominal pressure times the pump's share of its full delivery (proportional to
+  engine speed up to ``pump_full_speed``), times a leak fault factor.
+* Clutch pressure (:class:`PressureActuator`): the command travels through a ring buffer of
+  ``round(dead_time / dt)`` steps (valve and fill dead time), then the pressure follows it with
+  time constant ``lag_s``.  A stuck valve holds the present pressure whatever arrives; the line
+  pressure caps it from above.
+* Torque capacity of a wet clutch: ``gain · max(0, p - p_kiss)``, scaled by an actuator fault
+  (:func:`clutch_capacity`).
+
+A settled actuator (the same command for longer than the dead time, the lag at its fixed point,
+below the line pressure) is skipped: its update would change nothing.
 """
 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-__all__ = ["PressureActuator", "clutch_capacity"]
+from plant.interface import ActuatorFaults, PlantInputs
+from plant.params import ClutchParams
+
+if TYPE_CHECKING:
+    from plant.branch import GearboxBranch
+
+__all__ = ["Hydraulics", "PressureActuator", "clutch_capacity"]
+
+_RAD_S_PER_RPM = math.pi / 30.0
 
 
 class PressureActuator:
     """One clutch's pressure path from command to clutch piston, on plain floats."""
 
-    __slots__ = ("_alpha", "_buf", "_idx", "_n", "pressure_bar")
+    __slots__ = ("_alpha", "_buf", "_command", "_idx", "_n", "_repeats", "_settled", "pressure_bar")
 
     def __init__(self, dead_time_s: float, lag_s: float, dt_s: float) -> None:
         self._n = round(dead_time_s / dt_s)
@@ -23,9 +40,31 @@ class PressureActuator:
         self._idx = 0
         self._alpha = 1.0 - math.exp(-dt_s / lag_s) if lag_s > 0.0 else 1.0
         self.pressure_bar = 0.0
+        self._command = 0.0
+        self._repeats = self._n
+        """How many of the latest commands in a row equal ``_command`` (the buffer starts full
+        of zeros)."""
+        self._settled = False
+        """The last update changed nothing and would change nothing again for ``_command``."""
+
+    def hold(self, pressure_bar: float) -> None:
+        """Start at a steady ``pressure_bar``, as if it had been commanded for a long time."""
+        self.pressure_bar = pressure_bar
+        self._buf[:] = [pressure_bar] * self._n
+        self._command = pressure_bar
+        self._repeats = self._n
+        self._settled = False
 
     def update(self, command_bar: float, line_bar: float, stuck: bool) -> float:
         """Advance one step; return the clutch pressure (bar)."""
+        p = self.pressure_bar
+        if command_bar == self._command:
+            if self._settled and not stuck and p <= line_bar:
+                return p  # every buffered command is this one and the lag is at rest
+        else:
+            self._command = command_bar
+            self._repeats = 0
+        uniform = self._repeats >= self._n
         if self._n:
             idx = self._idx
             delayed = self._buf[idx]
@@ -34,13 +73,18 @@ class PressureActuator:
             self._idx = 0 if idx == self._n else idx
         else:
             delayed = command_bar
-        p = self.pressure_bar
+        self._repeats += 1
+        settled = False
         if not stuck:
             if delayed < 0.0:
                 delayed = 0.0
-            p += self._alpha * (delayed - p)
+            new = p + self._alpha * (delayed - p)
+            settled = uniform and new == p
+            p = new
         if p > line_bar:
             p = line_bar
+            settled = False
+        self._settled = settled
         self.pressure_bar = p
         return p
 
@@ -48,3 +92,37 @@ class PressureActuator:
 def clutch_capacity(pressure_bar: float, kiss_bar: float, gain_nm_per_bar: float) -> float:
     """Torque capacity of a wet clutch: ``gain · max(0, p - p_kiss)``."""
     return (pressure_bar - kiss_bar) * gain_nm_per_bar if pressure_bar > kiss_bar else 0.0
+
+
+class Hydraulics:
+    """The pump, both clutch actuators, and the capacities they give (set on the branches)."""
+
+    __slots__ = ("_branches", "_gain", "_inv_full_speed", "_kiss", "_nominal_bar", "line_bar")
+
+    def __init__(self, cl: ClutchParams, branches: tuple[GearboxBranch, GearboxBranch]) -> None:
+        self._nominal_bar = cl.line_pressure_bar
+        self._inv_full_speed = 1.0 / (cl.pump_full_speed_rpm * _RAD_S_PER_RPM)
+        self._kiss = cl.kiss_pressure_bar
+        self._gain = cl.torque_gain_nm_per_bar
+        self._branches = branches
+        self.line_bar = cl.line_pressure_bar
+
+    def update(self, engine_rad_s: float, inputs: PlantInputs, faults: ActuatorFaults) -> None:
+        """Advance the line pressure and both clutch pressures; set each clutch's capacity."""
+        pump = engine_rad_s * self._inv_full_speed
+        if pump > 1.0:
+            pump = 1.0
+        elif pump < 0.0:
+            pump = 0.0
+        line = self._nominal_bar * faults.line_pressure_factor * pump
+        self.line_bar = line
+        b1, b2 = self._branches
+        p1 = b1.actuator.update(inputs.clutch1_pressure_cmd_bar, line, faults.clutch1_stuck)
+        p2 = b2.actuator.update(inputs.clutch2_pressure_cmd_bar, line, faults.clutch2_stuck)
+        f1 = faults.clutch1_capacity_factor
+        f2 = faults.clutch2_capacity_factor
+        # a capacity changes only with its pressure or its fault factor
+        if p1 != b1.cap_pressure_bar or f1 != b1.cap_factor:
+            b1.set_capacity(p1, f1, self._kiss, self._gain)
+        if p2 != b2.cap_pressure_bar or f2 != b2.cap_factor:
+            b2.set_capacity(p2, f2, self._kiss, self._gain)

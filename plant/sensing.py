@@ -27,65 +27,75 @@ def quantise(value: float, resolution: float) -> float:
 
 
 def fill_sensors(plant: Plant, out: Sensors) -> None:
-    """Write the plant's present sensor readings into ``out``."""
+    """Write the plant's present sensor readings into ``out``.
+
+    Each reading is quantised (:func:`quantise`), written out as ``round(value / res) * res``
+    because this runs at every message cycle (a call per reading costs more than the rounding).
+    """
     res = plant.params.sensors
     eng = plant._engine
+    dl = plant._driveline
+    b1, b2 = dl.branches
     inputs = plant._inputs
     r = plant._r
     rpm = res.speed_rpm
     nm = res.torque_nm
-    out.engine_speed_rpm = quantise(plant._we * _RPM, rpm)
-    out.engine_torque_nm = quantise(eng.torque_nm, nm)
-    out.engine_torque_demand_nm = quantise(eng.demand_nm, nm)
-    out.engine_torque_max_nm = quantise(eng.full_nm, nm)
-    out.engine_torque_drag_nm = quantise(eng.drag_nm, nm)
+    out.engine_speed_rpm = round((dl.we * _RPM) / rpm) * rpm
+    out.engine_torque_nm = round(eng.torque_nm / nm) * nm
+    out.engine_torque_demand_nm = round(eng.demand_nm / nm) * nm
+    out.engine_torque_max_nm = round(eng.full_nm / nm) * nm
+    out.engine_torque_drag_nm = round(eng.drag_nm / nm) * nm
     out.engine_intervention_active = eng.intervention_active
     out.engine_running = 1 if eng.running else 0
-    out.coolant_temp_c = quantise(plant.params.engine.coolant_temp_c, res.coolant_temp_c)
-    out.pedal_pct = quantise(inputs.pedal_pct, res.pedal_pct)
+    deg = res.coolant_temp_c
+    out.coolant_temp_c = round(plant.params.engine.coolant_temp_c / deg) * deg
+    pct = res.pedal_pct
+    out.pedal_pct = round(inputs.pedal_pct / pct) * pct
     out.selector_lever = inputs.selector
     out.paddle_up = inputs.paddle_up
     out.paddle_down = inputs.paddle_down
 
-    out.shaft1_speed_rpm = quantise(abs(plant._w1) * _RPM, rpm)
-    out.shaft2_speed_rpm = quantise(abs(plant._w2) * _RPM, rpm)
-    out.output_speed_rpm = quantise(plant._ww * _RPM, rpm)
+    out.shaft1_speed_rpm = round((abs(b1.w) * _RPM) / rpm) * rpm
+    out.shaft2_speed_rpm = round((abs(b2.w) * _RPM) / rpm) * rpm
+    out.output_speed_rpm = round((dl.ww * _RPM) / rpm) * rpm
 
     wheel = res.wheel_speed_kmh
-    driven = quantise(abs(plant._ww) * r * 3.6, wheel)
-    rolling = quantise(abs(plant._wb) * r * 3.6, wheel)
+    driven = round((abs(dl.ww) * r * 3.6) / wheel) * wheel
+    rolling = round((abs(dl.wb) * r * 3.6) / wheel) * wheel
     if plant.params.body.driven_axle == "front":
         out.wheel_speed_fl_kmh = out.wheel_speed_fr_kmh = driven
         out.wheel_speed_rl_kmh = out.wheel_speed_rr_kmh = rolling
     else:
         out.wheel_speed_fl_kmh = out.wheel_speed_fr_kmh = rolling
         out.wheel_speed_rl_kmh = out.wheel_speed_rr_kmh = driven
-    v = plant._wb * r
+    v = dl.wb * r
     speed_kmh = abs(v) * 3.6
-    out.vehicle_speed_kmh = quantise(speed_kmh, res.vehicle_speed_kmh)
+    out.vehicle_speed_kmh = round(speed_kmh / res.vehicle_speed_kmh) * res.vehicle_speed_kmh
     if speed_kmh < res.standstill_kmh:
         out.driving_direction = 0
     else:
         out.driving_direction = 1 if v > 0.0 else 2
     gravity = plant.params.body.gravity_mps2
-    out.longitudinal_accel_mps2 = quantise(plant._accel + gravity * plant._sin, res.accel_mps2)
-    out.brake_pressure_bar = quantise(inputs.brake_pressure_bar, res.brake_pressure_bar)
+    accel = plant._accel + gravity * plant._road.sin
+    out.longitudinal_accel_mps2 = round(accel / res.accel_mps2) * res.accel_mps2
+    bar = res.brake_pressure_bar
+    out.brake_pressure_bar = round(inputs.brake_pressure_bar / bar) * bar
     out.brake_pedal_pressed = (
         1 if inputs.brake_pressure_bar >= plant.params.brakes.pedal_switch_bar else 0
     )
 
     bar = res.pressure_bar
-    out.clutch1_pressure_bar = quantise(plant._act1.pressure_bar, bar)
-    out.clutch2_pressure_bar = quantise(plant._act2.pressure_bar, bar)
-    out.line_pressure_bar = quantise(plant._line, bar)
+    out.clutch1_pressure_bar = round(b1.actuator.pressure_bar / bar) * bar
+    out.clutch2_pressure_bar = round(b2.actuator.pressure_bar / bar) * bar
+    out.line_pressure_bar = round(plant._hydraulics.line_bar / bar) * bar
     mm = res.position_mm
-    pos = plant._rail_pos
-    out.rail1_position_mm = quantise(pos[0], mm)
-    out.rail2_position_mm = quantise(pos[1], mm)
-    out.rail3_position_mm = quantise(pos[2], mm)
-    out.rail4_position_mm = quantise(pos[3], mm)
+    pos = plant._rails.pos
+    out.rail1_position_mm = round(pos[0] / mm) * mm
+    out.rail2_position_mm = round(pos[1] / mm) * mm
+    out.rail3_position_mm = round(pos[2] / mm) * mm
+    out.rail4_position_mm = round(pos[3] / mm) * mm
     deg = res.temperature_c
     th = plant._thermal
-    out.oil_temp_c = quantise(th.oil_c, deg)
-    out.clutch1_temp_c = quantise(th.clutch1_c, deg)
-    out.clutch2_temp_c = quantise(th.clutch2_c, deg)
+    out.oil_temp_c = round(th.oil_c / deg) * deg
+    out.clutch1_temp_c = round(th.clutch1_c / deg) * deg
+    out.clutch2_temp_c = round(th.clutch2_c / deg) * deg

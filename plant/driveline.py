@@ -1,0 +1,519 @@
+"""The coupled driveline: bodies, friction elements, and the solve of one step.
+
+Bodies (rad/s): engine ``we`` (inertia ``je``), the two input shafts (one per
+:class:`~plant.branch.GearboxBranch`), the driven-wheel node ``ww`` (``jw``) and the car body
+``wb = v / r`` (``jb = δ·m·r²``).  Friction elements, each locked or slipping: the two clutches,
+the tyre (capacity: the adhesion limit) and the ground (brakes + rolling resistance).  The paper's
+"knots" (section 2.2.3) are the engine node, which divides the engine's torque between the
+clutches, and the wheel node, which adds up what the branches deliver.
+
+With locked elements merged the bodies form a chain ``road - body - wheel - engine - free
+shafts``.  :meth:`Driveline.solve` goes up the chain (inertia and torque of each locked subtree:
+:meth:`_engine_node`, :meth:`_wheel_node`) and back down (accelerations and the torque each
+locked element must carry: :meth:`_descend`).  A locked element that would need more than its
+capacity unlocks, the worst first (:meth:`_overloaded`), and the chain is solved again; so is it
+when the power through a mesh turns round (``η`` <-> ``1/η``, at most twice).
+
+:meth:`integrate` then advances the speeds (semi-implicit Euler; locked bodies follow their
+constraint exactly), and :meth:`lock_crossings` locks each slipping element whose slip crossed
+zero within the step, merging its two sides at their common-momentum speed (an inelastic snap
+whose small, always dissipative energy is booked to the element); :meth:`engage` does the same
+when dogs go in.
+"""
+
+from __future__ import annotations
+
+import math
+
+from plant.branch import GearboxBranch
+from plant.ledger import EnergyBooks
+from plant.road import Road
+
+__all__ = ["Driveline"]
+
+#: Passes of the solve: each may unlock one element or turn one mesh efficiency round.
+_MAX_PASSES = 12
+
+
+class Driveline:
+    """Speeds, lock states and the per-step torques and accelerations of the whole chain."""
+
+    __slots__ = (
+        "_idle_gear",
+        "_loaded",
+        "_pairs",
+        "_stale",
+        "a_b",
+        "a_e",
+        "a_w",
+        "branches",
+        "cs",
+        "dk",
+        "dt_dir",
+        "events",
+        "fk",
+        "ft",
+        "geared",
+        "j_e",
+        "j_w",
+        "jb",
+        "je",
+        "jw",
+        "lk",
+        "lt",
+        "tk",
+        "tt",
+        "wb",
+        "wb0",
+        "we",
+        "we0",
+        "ww",
+        "ww0",
+    )
+
+    def __init__(
+        self,
+        je: float,
+        jw: float,
+        jb: float,
+        branches: tuple[GearboxBranch, GearboxBranch],
+        shaft_drag_nm_per_rad_s: float,
+    ) -> None:
+        self.je = je
+        self.cs = shaft_drag_nm_per_rad_s
+        """Bearing drag of a free input shaft (the gearbox's, the same for both)."""
+        self.jw = jw
+        self.jb = jb
+        self.branches = branches
+        self._pairs = ((branches[0], branches[1]), (branches[1], branches[0]))
+        self.we = self.ww = self.wb = 0.0
+        self.we0 = self.ww0 = self.wb0 = 0.0
+        self.lt = True
+        """Tyre locked (rolling without slip)."""
+        self.lk = True
+        """Ground locked (standstill)."""
+        self.dt_dir = 1.0
+        self.dk = 1.0
+        self.a_e = self.a_w = self.a_b = 0.0
+        self.ft = self.tt = self.fk = self.tk = 0.0
+        self.geared: GearboxBranch | None = None
+        """The branch whose clutch is locked on an engaged gear (engine rigid with the wheels)."""
+        self.j_e = self.j_w = 0.0
+        self.events = 0
+        """Count of discrete changes (locks, gears, cones, mesh directions), for observers."""
+        self._idle_gear: GearboxBranch | None = None
+        self._loaded: tuple[GearboxBranch, ...] = branches
+        self._stale = True
+        self.events += 1
+
+    # ------------------------------------------------------------------ the solve
+    def solve(self, te: float, road: Road) -> None:
+        """Torques and accelerations for this step under engine torque ``te``."""
+        if self._stale:
+            self._structure()
+        tau_w0 = 0.0
+        ww = self.ww
+        for b in self._loaded:
+            tau_w0 += b.explicit_torque(ww)
+        if self._idle_gear is not None:
+            self._idle_gear.t = 0.0
+        if not self.lk:
+            self.tk = 0.0
+        flips = 0
+        for _ in range(_MAX_PASSES):
+            if self._stale:
+                self._structure()
+            t_e, t_w = self._ascend(te, tau_w0)
+            self._descend(t_e, t_w, road)
+            changed = self._settle(road, flips < 2)
+            if changed == 0:
+                break
+            flips += changed - 1  # 1: an element unlocked, 2: a mesh turned round
+
+    def invalidate(self) -> None:
+        """A lock, a gear, a cone or a mesh direction changed: the chain's structure (which
+        shafts feel explicit torques, the inertias of the locked subtrees) needs computing."""
+        self._stale = True
+        self.events += 1
+
+    def _structure(self) -> None:
+        """What changes only with locks, gears, cones and mesh directions: the shafts that feel
+        explicit torques (a free shaft's bearing drag, a pressed cone; an engaged shaft without
+        a cone feels none), and the inertias of the locked subtrees: the engine node (engine +
+        free shafts locked to it) and the wheel node (wheel + geared shafts + the engine subtree
+        if a clutch locks it to a gear)."""
+        j_e = self.je
+        j_w = self.jw
+        geared = idle_gear = None
+        loaded = []
+        for b in self.branches:
+            n = b.n
+            if n == 0.0 or b.nc != 0.0:
+                loaded.append(b)
+            else:
+                b.tau = b.tc = 0.0
+            if n != 0.0:
+                j_w += b.e * n * n * b.j
+                if b.locked:
+                    if geared is None:
+                        geared = b
+                    else:
+                        idle_gear = b  # a second clutch locked on a second gear carries 0
+            elif b.locked:
+                j_e += b.j
+        if geared is not None:
+            n = geared.n
+            j_w += geared.e * n * n * j_e
+        self.j_e = j_e
+        self.j_w = j_w
+        self.geared = geared
+        self._idle_gear = idle_gear
+        self._loaded = tuple(loaded)
+        self._stale = False
+
+    def _ascend(self, te: float, tau_w0: float) -> tuple[float, float]:
+        """Up the chain: torque on the engine node and on the wheel node; the torque of each
+        slipping clutch (capacity in the direction of the slip plus viscous drag) and the net
+        torque of a slipping free shaft (``b.ts``)."""
+        t_e = te
+        t_w = tau_w0
+        we = self.we
+        ww = self.ww
+        for b in self.branches:
+            n = b.n
+            if b.locked:
+                if n == 0.0:
+                    t_e += b.tau
+                continue
+            s = we - (n * ww if n != 0.0 else b.w)
+            cap = b.cap
+            t = (cap if s > 0.0 else -cap if s < 0.0 else b.d * cap) + b.drag * s
+            b.t = t
+            t_e -= t
+            if n != 0.0:
+                t_w += b.e * n * t
+            else:
+                b.ts = b.tau + t
+        geared = self.geared
+        if geared is not None:
+            t_w += geared.e * geared.n * t_e
+        return t_e, t_w
+
+    def _descend(self, t_e: float, t_w: float, road: Road) -> None:
+        """Down the chain: body, wheel, engine and shaft accelerations, and the torques that the
+        locked elements carry."""
+        wb = self.wb
+        j_w = self.j_w
+        if self.lt:
+            j_b = self.jb + j_w
+            t_b = road.tau_b + t_w
+        else:
+            s = self.ww - wb
+            cap_t = road.cap_t
+            ft = cap_t if s > 0.0 else -cap_t if s < 0.0 else self.dt_dir * cap_t
+            self.ft = ft
+            t_w -= ft
+            t_b = road.tau_b + ft
+            j_b = self.jb
+        if self.lk:
+            a_b = 0.0
+            self.tk = t_b
+        else:
+            kin_k = road.kin_k
+            fk = kin_k if wb > 0.0 else -kin_k if wb < 0.0 else self.dk * kin_k
+            self.fk = fk
+            a_b = (t_b - fk) / j_b
+        self.a_b = a_b
+        if self.lt:
+            a_w = a_b
+            self.tt = t_w - j_w * a_w
+        else:
+            a_w = t_w / j_w
+        self.a_w = a_w
+        geared = self.geared
+        if geared is not None:
+            a_e = geared.n * a_w
+            geared.t = t_e - self.j_e * a_e
+        else:
+            a_e = t_e / self.j_e
+        self.a_e = a_e
+        for b in self.branches:
+            if b.n != 0.0:
+                b.a = b.n * a_w
+            elif b.locked:
+                b.a = a_e
+                b.t = b.j * a_e - b.tau
+            else:
+                b.a = b.ts / b.j
+
+    def _settle(self, road: Road, may_turn: bool) -> int:
+        """Check the solution: unlock the locked element most over its capacity (return 1), or
+        turn round the first mesh whose power flow reversed (2, only ``may_turn``), or accept
+        it (0).  Sets each engaged gear's mesh torque ``b.m``."""
+        worst = 1.0
+        which: GearboxBranch | str | None = None
+        for b in self.branches:
+            if b.locked:
+                x = abs(b.t) / (b.cap + 1e-9)
+                if x > worst:
+                    worst = x
+                    which = b
+        if self.lt:
+            x = abs(self.tt) / (road.cap_t + 1e-9)
+            if x > worst:
+                worst = x
+                which = "tyre"
+        if self.lk and abs(self.tk) / (road.cap_k + 1e-9) > worst:
+            which = "ground"
+        if which is not None:
+            self._unlock(which)
+            return 1
+        for b in self.branches:
+            if b.n != 0.0:
+                m = b.m = b.t - b.j * b.a
+                w = b.w
+                # η while the shaft drives the wheels (power m·w >= 0), 1/η while driven back
+                want = b.eta if m * (w if w != 0.0 else b.a) >= 0.0 else 1.0 / b.eta
+                if want != b.e and may_turn:
+                    b.e = want
+                    self._stale = True
+                    self.events += 1
+                    return 2
+            else:
+                b.m = 0.0
+        return 0
+
+    def _unlock(self, element: GearboxBranch | str) -> None:
+        """Let an overloaded element slip, in the direction of the torque it could not hold."""
+        if element == "tyre":
+            self.lt = False
+            self.events += 1
+            self.dt_dir = 1.0 if self.tt > 0.0 else -1.0
+        elif element == "ground":
+            self.lk = False
+            self.events += 1
+            self.dk = 1.0 if self.tk > 0.0 else -1.0
+        else:
+            assert isinstance(element, GearboxBranch)
+            element.locked = False
+            element.d = 1.0 if element.t > 0.0 else -1.0
+            self._stale = True
+            self.events += 1
+
+    # ------------------------------------------------------------------ integration
+    def integrate(self, dt: float, te: float, road: Road, books: EnergyBooks) -> None:
+        """Advance all speeds by ``dt`` (semi-implicit Euler; locked bodies follow their
+        constraint) and book the step's energy with the mid speeds, exact for this integrator.
+        Sets each branch's slip heat ``q`` for the step."""
+        self.we0 = we = self.we
+        self.ww0 = ww = self.ww
+        self.wb0 = wb = self.wb
+        wb_new = wb + self.a_b * dt if not self.lk else 0.0
+        ww_new = wb_new if self.lt else ww + self.a_w * dt
+        geared = self.geared
+        if geared is not None:
+            we_new = geared.n * ww_new
+        else:
+            we_new = we + self.a_e * dt
+            if we_new < 0.0:  # an engine cannot turn backwards: it stops, the energy is lost
+                books.stop += 0.5 * self.je * we_new * we_new
+                we_new = 0.0
+        self.we = we_new
+        self.ww = ww_new
+        self.wb = wb_new
+        wem = 0.5 * (we + we_new)
+        wwm = 0.5 * (ww + ww_new)
+        wbm = 0.5 * (wb + wb_new)
+        books.engine += te * wem * dt
+        mesh = cones = drag = 0.0
+        pressing = False
+        for b in self.branches:
+            w0 = b.w0 = b.w
+            n = b.n
+            if n != 0.0:
+                w = b.w = n * ww_new
+            elif b.locked:
+                w = b.w = we_new
+            else:
+                w = b.w = w0 + b.a * dt
+            wm = 0.5 * (w0 + w)
+            b.q = 0.0 if b.locked else b.t * (wem - (n * wwm if n != 0.0 else wm)) * dt
+            mesh += (1.0 - b.e) * b.m * wm
+            if b.nc != 0.0:
+                pressing = True
+            cones += b.tc * (wm - b.nc * wwm)
+            if n == 0.0:
+                drag += w0 * wm
+        books.mesh += mesh * dt
+        if pressing:
+            books.sync -= cones * dt
+        books.drag += self.cs * drag * dt
+        books.book_road(road, self.lt, self.lk, self.ft, self.fk, wwm, wbm, dt)
+
+    def kinetic_energy_j(self) -> float:
+        """Kinetic energy of all bodies (J)."""
+        b1, b2 = self.branches
+        return 0.5 * (
+            self.je * self.we**2
+            + b1.j * b1.w**2
+            + b2.j * b2.w**2
+            + self.jw * self.ww**2
+            + self.jb * self.wb**2
+        )
+
+    # ------------------------------------------------------------------ locking
+    def lock_crossings(self, books: EnergyBooks, braking: bool) -> None:
+        """Lock each slipping element whose slip crossed zero within the step just integrated
+        (ground, tyre, then the clutches), booking the snap's energy to it."""
+        if not self.lk and (self.wb0 if self.wb0 != 0.0 else self.dk) * self.wb <= 0.0:
+            lost = self._snap_ground()
+            if braking:
+                books.brake += lost
+            else:
+                books.roll += lost
+        if not self.lt:
+            s_old = self.ww0 - self.wb0
+            if (s_old if s_old != 0.0 else self.dt_dir) * (self.ww - self.wb) <= 0.0:
+                books.tyre += self._snap_tyre()
+        for b, other in self._pairs:
+            if b.locked or not b.cap > 0.0 or (b.n != 0.0 and other.locked and other.n != 0.0):
+                continue  # a second clutch cannot lock on a second gear: that is a tie-up
+            n = b.n
+            s_old = self.we0 - (n * self.ww0 if n != 0.0 else b.w0)
+            if (s_old if s_old != 0.0 else b.d) * b.slip(self.we, self.ww) <= 0.0:
+                b.q += self._snap_clutch(b)
+
+    def engage(self, b: GearboxBranch, gear: int, ratio: float, eta: float) -> float:
+        """Put ``gear`` (0: neutral) on branch ``b``; return the energy the dogs' snap destroys.
+
+        Dogs in: the (nearly synchronised) shaft takes the gear's speed; a shaft whose clutch is
+        locked drags the engine along, which the next solve sorts out through capacities.
+        """
+        if gear == b.gear:
+            return 0.0
+        self._stale = True
+        self.events += 1
+        b.gear = gear
+        b.n = ratio
+        b.eta = eta
+        b.e = eta
+        if gear == 0:
+            return 0.0
+        before = self.kinetic_energy_j()
+        other = self.branches[1] if b is self.branches[0] else self.branches[0]
+        if b.locked and other.locked and other.n != 0.0:
+            b.locked = False  # a second locked clutch on a second gear is impossible: it slips
+        b.w = ratio * self.ww
+        if b.locked:
+            self._set_engine_speed(ratio * self.ww)
+        return before - self.kinetic_energy_j()
+
+    def _engine_core(self) -> float:
+        """Inertia locked to the crank: engine plus free shafts whose clutch is locked."""
+        j = self.je
+        for b in self.branches:
+            if b.locked and b.n == 0.0:
+                j += b.j
+        return j
+
+    def _geared_ratio(self) -> float:
+        """Ratio of the engaged gear whose clutch is locked (engine rigid with wheels), or 0."""
+        for b in self.branches:
+            if b.locked and b.n != 0.0:
+                return b.n
+        return 0.0
+
+    def _wheel_core(self) -> float:
+        """Inertia at the wheel node: the node plus the shafts geared to it."""
+        j = self.jw
+        for b in self.branches:
+            j += b.j * b.n * b.n
+        return j
+
+    def _wheel_side(self, with_engine: bool = True) -> float:
+        """Inertia of everything locked to the wheel node, at the wheel (inf on the ground)."""
+        j = self._wheel_core()
+        ratio = self._geared_ratio()
+        if with_engine and ratio != 0.0:
+            j += self._engine_core() * ratio * ratio
+        if self.lt:
+            j = math.inf if self.lk else j + self.jb
+        return j
+
+    def _set_engine_speed(self, we: float) -> None:
+        """Give the engine and the free shafts locked to it the speed ``we``."""
+        self.we = we
+        for b in self.branches:
+            if b.locked and b.n == 0.0:
+                b.w = we
+
+    def _set_wheel_speed(self, ww: float) -> None:
+        """Give the wheel node ``ww`` and all that is geared or locked to it (body, engine)."""
+        self.ww = ww
+        if self.lt:
+            self.wb = ww
+        for b in self.branches:
+            if b.n != 0.0:
+                b.w = b.n * ww
+        ratio = self._geared_ratio()
+        if ratio != 0.0:
+            self._set_engine_speed(ratio * ww)
+
+    def _snap_ground(self) -> float:
+        """The car comes to rest: body (and what rolls with it) stop."""
+        before = self.kinetic_energy_j()
+        self.lk = True
+        self.events += 1
+        self.wb = 0.0
+        if self.lt:
+            self._set_wheel_speed(0.0)
+        return before - self.kinetic_energy_j()
+
+    def _snap_tyre(self) -> float:
+        """Tyre grips again: wheel side and body merge at their common momentum speed."""
+        before = self.kinetic_energy_j()
+        side = self._wheel_side()  # tyre still slipping here: the wheel side without the body
+        if self.lk:
+            common = 0.0
+        else:
+            common = (side * self.ww + self.jb * self.wb) / (side + self.jb)
+        self.lt = True
+        self.events += 1
+        self.wb = common
+        self._set_wheel_speed(common)
+        return before - self.kinetic_energy_j()
+
+    def _snap_clutch(self, b: GearboxBranch) -> float:
+        """Lock clutch ``b`` at the common momentum speed of its two sides."""
+        before = self.kinetic_energy_j()
+        n = b.n
+        if n != 0.0:
+            # engine side meets wheel side through the gear, in wheel coordinates
+            j_engine = self._engine_core() * n * n
+            j_wheel = self._wheel_side()
+            if math.isinf(j_wheel):
+                common = self.ww
+            else:
+                common = (j_engine * (self.we / n) + j_wheel * self.ww) / (j_engine + j_wheel)
+            b.locked = True
+            self._stale = True
+            self.events += 1
+            self._set_wheel_speed(common)
+        else:
+            # a free shaft meets the engine side (which may be geared to the wheels)
+            j_engine = self._engine_core()
+            ratio = self._geared_ratio()
+            if ratio != 0.0:
+                j_engine += self._wheel_side(with_engine=False) / (ratio * ratio)
+            if math.isinf(j_engine):
+                common = self.we
+            else:
+                common = (b.j * b.w + j_engine * self.we) / (b.j + j_engine)
+            b.locked = True
+            self._stale = True
+            self.events += 1
+            if ratio != 0.0:
+                self._set_wheel_speed(common / ratio)
+            else:
+                self._set_engine_speed(common)
+        return before - self.kinetic_energy_j()
