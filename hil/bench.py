@@ -12,6 +12,7 @@ knows who is on the other side of its buses.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import heapq
 import math
 import operator
@@ -33,7 +34,7 @@ from hil.can.channels import (
     open_bus,
     waiting_probe,
 )
-from hil.can.codec import MessageCodec
+from hil.can.codec import MessageCodec, frame_key
 from hil.can.frame import Frame
 from hil.can.supervision import BusReceiver, SupervisionEvent
 from hil.clock import Clock, TimingStats
@@ -103,6 +104,8 @@ class _TxState:
     """For a multiplexed message: the multiplexer signal, and the pages sent in turn."""
     mux_pages: tuple[int, ...] = ()
     mux_index: int = 0
+    enums: tuple[tuple[str, Mapping[float, float]], ...] = ()
+    """Enum signals: the bench's code -> the DBC's value (by value-table name)."""
 
 
 class _Observer:
@@ -191,10 +194,10 @@ class Bench:
             for name, bus_map in self.map.buses.items():
                 spec = self.bus_specs[name]
                 self.buses[name] = open_bus(spec, bitrate=bus_map.db.bitrate)
-                rx_ids = [m.codec.frame_id for m in bus_map.receive]
+                rx_ids = [m.codec.key for m in bus_map.receive]
                 self.receivers[name] = BusReceiver(name, bus_map.db, rx_ids)
                 for rm in bus_map.receive:
-                    self._rx_maps[(name, rm.codec.frame_id)] = rm
+                    self._rx_maps[(name, rm.codec.key)] = rm
                 for sm in bus_map.send:
                     self._tx.append(self._make_tx(name, sm))
         except BaseException:
@@ -217,7 +220,7 @@ class Bench:
         self._tx.sort(key=lambda s: (s.next_ns, s.codec.frame_id))
 
         self._silenced: frozenset[str] = frozenset()
-        self._timeline = FaultTimeline(tuple(faults))
+        self._timeline = FaultTimeline(tuple(self._resolve_fault(f) for f in faults))
         try:
             self._validate_faults()
         except BaseException:
@@ -260,7 +263,7 @@ class Bench:
         if not cycle_ms:
             raise MapError(
                 f"{self.map.path}: buses.{bus}.send.{codec.name}: the DBC gives no cycle time "
-                "(GenMsgCycleTime) for a message the bench must send periodically"
+                "(GenMsgCycleTime) for a message the bench must send periodically; set cycle_ms"
             )
         quantities = tuple(q for _, q in sm.signals)
         getter: Callable[[Sensors], tuple[float, ...]]
@@ -283,7 +286,20 @@ class Bench:
             next_ns=self.config.step_ns,  # first frames with the first step, then every cycle
             mux_selector=selector,
             mux_pages=pages,
+            enums=sm.enums,
         )
+
+    def _resolve_fault(self, f: Fault) -> Fault:
+        """A CAN fault naming the library's message and signal names, in this map's names."""
+        if not isinstance(f, CanFault) or f.message is None:
+            return f
+        message = self.map.resolve_message(f.bus, f.message)
+        signal = f.signal
+        if signal is not None:
+            signal = self.map.resolve_signal(f.bus, message, signal)
+        if (message, signal) == (f.message, f.signal):
+            return f
+        return dataclasses.replace(f, message=message, signal=signal)
 
     def _validate_faults(self) -> None:
         tx_names = {(s.bus, s.codec.name) for s in self._tx}
@@ -467,12 +483,14 @@ class Bench:
             counts.rejected += 1  # an invalidating reject reaches _receive as an event
             return
         codec, values = result
-        rm = self._rx_maps.get((bus, codec.frame_id))
-        if rm is None or not receiver.is_valid(codec.frame_id):
+        rm = self._rx_maps.get((bus, codec.key))
+        if rm is None or not receiver.is_valid(codec.key):
             return
         inputs = self.inputs
         for s in rm.signals:
             value = values.get(s.signal, math.nan)
+            if s.enum is not None:
+                value = s.enum.get(value, math.nan)
             if s.observe is not None:
                 self.observed[s.observe] = value
             elif value != value:  # NaN: the sender says Init/Error -> treat as invalid
@@ -500,11 +518,12 @@ class Bench:
             setattr(self.inputs, s.input, s.safe_value)
 
     def _rx_fault(self, bus: str, msg: can.Message, t_ns: int) -> can.Message | None:
-        faults = self._rx_faults.get((bus, msg.arbitration_id))
+        key = frame_key(msg.arbitration_id, msg.is_extended_id)
+        faults = self._rx_faults.get((bus, key))
         if not faults:
             return msg
         data = bytearray(msg.data)
-        rm = self._rx_maps[(bus, msg.arbitration_id)]
+        rm = self._rx_maps[(bus, key)]
         for f in faults:
             kind = f.kind
             if kind == "stop" or (kind == "drop" and self._rng.random() < f.probability):
@@ -571,6 +590,8 @@ class Bench:
                 payload = state.last_payload
             elif kind == "delay":
                 delay_ns = int(f.delay_ms * 1_000_000)
+        for name, table in state.enums:  # after overrides: a fault speaks the bench's codes
+            values[name] = table.get(values[name], math.nan)
         state.next_ns += cycle
         if state.next_ns <= t_ns:  # a cycle change or a stall: never send bursts to catch up
             state.next_ns = t_ns + cycle

@@ -13,7 +13,8 @@ Each item runs the scenario into a run folder under pytest's temporary directory
 recorded as the item's ``run_folder`` user property (JUnit XML).  A failed item names each
 failed check with its value and limit; a bad scenario fails with its one-line error.
 ``--hil-tcu`` and ``--hil-bus NAME=SPEC`` select the TCU and buses, so the same library runs
-against external firmware.  Nothing heavy is imported until a scenario is collected.
+against external firmware; ``--hil-signal-map MAP --hil-tcu-map MAP`` run it on another
+matrix.  Nothing heavy is imported until a scenario is collected.
 """
 
 from __future__ import annotations
@@ -54,6 +55,18 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     )
     group.addoption(
         "--hil-realtime", action="store_true", help="run scenarios paced to the wall clock"
+    )
+    group.addoption(
+        "--hil-signal-map",
+        default=None,
+        metavar="MAP",
+        help="run every scenario on another matrix: the bench's signal map",
+    )
+    group.addoption(
+        "--hil-tcu-map",
+        default=None,
+        metavar="MAP",
+        help="the reference TCU's map for that matrix",
     )
     group.addoption("--hil-plots", action="store_true", help="draw the PNG plots of each run")
 
@@ -129,7 +142,13 @@ class ScenarioItem(pytest.Item):
 
         config = self.config
         buses = [parse_bus_spec(text) for text in config.getoption("hil_bus")]
-        scenario = load_scenario(self.path, tcu=config.getoption("hil_tcu"), buses=buses)
+        scenario = load_scenario(
+            self.path,
+            tcu=config.getoption("hil_tcu"),
+            buses=buses,
+            signal_map=config.getoption("hil_signal_map"),
+            tcu_map=config.getoption("hil_tcu_map"),
+        )
         out = self._out_dir()
         options = RunOptions(
             realtime=bool(config.getoption("hil_realtime")),

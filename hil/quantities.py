@@ -43,14 +43,20 @@ _SUFFIX_UNITS: tuple[tuple[str, str], ...] = (
     ("_c", "degC"),
 )
 _UNIT_ALIASES: dict[str, frozenset[str]] = {
-    "rpm": frozenset({"rpm", "1/min", "min-1", "u/min", "upm"}),
-    "Nm": frozenset({"nm", "n.m", "n*m"}),
-    "%": frozenset({"%", "pct", "percent"}),
-    "km/h": frozenset({"km/h", "kmh", "kph"}),
-    "m/s2": frozenset({"m/s2", "m/s^2", "m/s²", "m/s/s"}),
-    "bar": frozenset({"bar"}),
-    "mm": frozenset({"mm"}),
-    "degC": frozenset({"degc", "°c", "c", "deg c", "celsius"}),
+    "rpm": frozenset(
+        {"rpm", "1/min", "min-1", "min^-1", "u/min", "upm", "r/min", "unit_minutinver", "tr/min"}
+    ),
+    "Nm": frozenset({"nm", "n.m", "n*m", "n m", "unit_newtomete", "unit_newtometer"}),
+    "%": frozenset({"%", "pct", "percent", "unit_percent"}),
+    "km/h": frozenset({"km/h", "kmh", "kph", "km/hr", "unit_kilometerperhour", "unit_kilomperhour"}),
+    "m/s2": frozenset(
+        {"m/s2", "m/s^2", "m/s²", "m/s/s", "m/s**2", "unit_meterperseconsquar", "unit_metepersecosqua"}
+    ),
+    "bar": frozenset({"bar", "unit_bar"}),
+    "mm": frozenset({"mm", "unit_millimeter", "unit_millimete"}),
+    "degC": frozenset(
+        {"degc", "°c", "c", "deg c", "celsius", "deg_c", "℃", "unit_degrecelsi", "unit_degreecelsius"}
+    ),
     "": frozenset({""}),
 }
 
@@ -125,7 +131,10 @@ def quantity(name: str, *, sensor: bool) -> Quantity | None:
 
 
 def units_compatible(quantity_unit: str, dbc_unit: str) -> bool:
-    """True when a DBC unit string names the quantity's unit (an empty DBC unit always fits)."""
+    """True when a DBC unit string names the quantity's unit (an empty DBC unit always fits).
+
+    Spellings of real house styles are accepted (VW's ``Unit_MinutInver``, ``Unit_NewtoMeter``,
+    ``Unit_DegreCelsi`` ...); a map's per-signal ``unit:`` covers the rest."""
     if not dbc_unit.strip():
         return True
     return dbc_unit.strip().lower() in _UNIT_ALIASES.get(quantity_unit, frozenset())

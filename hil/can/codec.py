@@ -11,21 +11,26 @@ Value rules, the same on both paths:
 
 * physical floats in and out; a missing signal is encoded as its start value
   (``GenSigStartValue``, a raw value);
-* *reserved* raw values are those the value table names ``Init`` or ``Error`` (case-insensitive)
-  and that are among the two highest raw values of the signal (the DBC convention "max = Error,
-  max-1 = Init"; a value ``0 "Init"`` of a state enum is an ordinary state, not a reserved value).
-  Decoding a reserved value gives ``nan``; encoding ``nan`` gives the ``Error`` raw value (else
-  ``Init``, else the start value);
+* *reserved* raw values are those the value table names with one of the *reserved names*
+  (:data:`RESERVED_NAMES` by default: ``Init``, ``Error``, ``Fehler``, ``SNA``, ``Invalid``,
+  ``Not available`` ...; case, ``_`` and ``-`` ignored; a map may give its own list) and that are
+  among the two highest raw values of the signal or outside its [min, max] (the DBC convention
+  "max = Error, max-1 = Init"; a value ``0 "Init"`` of a state enum is an ordinary state).
+  Decoding a reserved value gives ``nan``; encoding ``nan`` gives the reserved value whose name
+  comes first in the list (``Error`` before ``Init``), else the start value;
 * out-of-range physical values saturate to the signal's [min, max] as a real sensor would, and
-  saturation never lands on a reserved raw value;
+  saturation never lands on a reserved raw value; a value that is exactly one the value table
+  names outside [min, max] (an ``SNA``) is sent as it is;
+* a signal may be the bitwise inverse of another (``inverted_of`` in the map), filled in from it;
 * on protected messages (:mod:`hil.can.e2e`) the alive counter and the CRC are filled in.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass
+import re
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -34,15 +39,99 @@ import cantools.database
 from cantools.database.can import Message as CantoolsMessage
 from cantools.database.can import Signal as CantoolsSignal
 
-from hil.can.e2e import CrcFunction, E2EConfig, E2EMessageSpec, E2EProfile, get_profile
+from hil.can.e2e import (
+    NO_PROFILE,
+    CrcFunction,
+    E2EConfig,
+    E2EMessageSpec,
+    E2EProfile,
+    get_profile,
+)
 from hil.errors import DbcError
 
-__all__ = ["BusDatabase", "MessageCodec", "SignalLayout"]
+__all__ = [
+    "RESERVED_NAMES",
+    "BusDatabase",
+    "MessageCodec",
+    "MessageSettings",
+    "SignalLayout",
+    "frame_key",
+    "normalise_label",
+    "physical_raw",
+]
 
 _NAN = math.nan
-_RESERVED_NAMES = ("init", "error")
-# (name, shift, mask, offset, scale, raw_lo, raw_hi, init_raw, nan_raw)
-_EncodeEntry = tuple[str, int, int, float, float, int, int, int, int]
+#: Value-table names that mark a raw value as "no valid value" (see the module docstring), in
+#: order of preference for the value sent for NaN.
+RESERVED_NAMES: tuple[str, ...] = (
+    "error",
+    "err",
+    "fehler",
+    "sna",
+    "signal not available",
+    "not available",
+    "invalid",
+    "ungueltig",
+    "ungültig",
+    "nicht verfuegbar",
+    "nicht verfügbar",
+    "fault",
+    "init",
+    "initial",
+    "initialisierung",
+    "not initialized",
+)
+_EXTENDED_KEY = 1 << 31
+# (name, shift, mask, offset, scale, raw_lo, raw_hi, init_raw, nan_raw, named raws outside)
+_EncodeEntry = tuple[str, int, int, float, float, int, int, int, int, "frozenset[int] | None"]
+_CRC_LOOKING = re.compile(r"(crc|chks|checksum|chksm|pruefsumme|prüfsumme)", re.IGNORECASE)
+_COUNTER_LOOKING = re.compile(
+    r"(counter|cntr|_cnt|alive|rolling|_bz$|^bz_|zaehler|zähler)", re.IGNORECASE
+)
+
+
+def _named_or(r: float, named: frozenset[int], bound: int) -> int:
+    """``r`` itself when it is (to rounding) a raw value the value table names outside the
+    signal's range (an SNA sent on purpose), else the saturation ``bound``."""
+    if r != r or r in (math.inf, -math.inf):
+        return bound
+    n = round(r)
+    return n if n in named and abs(r - n) < 1e-6 else bound
+
+
+def frame_key(frame_id: int, is_extended: bool) -> int:
+    """The key of a frame id in :attr:`BusDatabase.codecs`: the id itself for an 11-bit id, the
+    id with bit 31 set for a 29-bit one (a standard and an extended frame with the same number
+    are two messages)."""
+    return frame_id | _EXTENDED_KEY if is_extended else frame_id
+
+
+def normalise_label(label: object) -> str:
+    """A value-table name compared without case, ``_``/``-`` and repeated blanks."""
+    return " ".join(str(label).replace("_", " ").replace("-", " ").lower().split())
+
+
+def physical_raw(sig: CantoolsSignal, value: float) -> int:
+    """The raw integer of physical ``value`` on ``sig`` (no saturation)."""
+    return round((float(value) - float(sig.offset)) / float(sig.scale))
+
+
+@dataclass(frozen=True)
+class MessageSettings:
+    """What a map says about one message beyond the DBC (compiled into its codec).
+
+    ``cycle_ms`` wins over ``GenMsgCycleTime``; ``e2e`` is the message's resolved E2E
+    configuration (None: the database's default); ``start_raw`` overrides signals' start values
+    (the map's ``constant:``, raw integers); ``inverted`` maps a signal to the signal it is the
+    bitwise inverse of.
+    """
+
+    cycle_ms: float | None = None
+    e2e: E2EConfig | None = None
+    start_raw: Mapping[str, int] = field(default_factory=dict)
+    inverted: Mapping[str, str] = field(default_factory=dict)
+
+
 # (name, shift, mask, sign bit, scale, offset, reserved raw values or None)
 _DecodeEntry = tuple[str, int, int, int, float, float, "frozenset[int] | None"]
 
@@ -68,6 +157,8 @@ class SignalLayout:
     nan_raw: int
     reserved: frozenset[int]
     """Raw values that decode to ``nan`` (Init / Error)."""
+    named_outside: frozenset[int] = frozenset()
+    """Raw values the value table names outside [raw_lo, raw_hi]: sent as they are."""
 
     @property
     def mask(self) -> int:
@@ -81,9 +172,9 @@ class SignalLayout:
         if self.is_float:
             return r
         if r >= self.raw_hi:
-            return self.raw_hi
+            return _named_or(r, self.named_outside, self.raw_hi)
         if r <= self.raw_lo:
-            return self.raw_lo
+            return _named_or(r, self.named_outside, self.raw_lo)
         return round(r)
 
     def to_physical(self, raw: float) -> float:
@@ -105,38 +196,55 @@ class MessageCodec:
         self,
         message: CantoolsMessage,
         *,
-        cycle_time_ms: int | None,
+        cycle_time_ms: float | None,
         timeout_factor: int,
         e2e: E2EMessageSpec | None,
         initial_raw: Mapping[str, int],
+        reserved_names: tuple[str, ...] = RESERVED_NAMES,
+        inverted: Mapping[str, str] | None = None,
     ) -> None:
         self.cantools_message = message
         self.name: str = message.name
         self.frame_id: int = message.frame_id
         self.is_extended: bool = bool(message.is_extended_frame)
+        self.key: int = frame_key(self.frame_id, self.is_extended)
+        """This message's key in :attr:`BusDatabase.codecs` (see :func:`frame_key`)."""
         self.is_fd: bool = bool(message.is_fd)
         self.length: int = int(message.length)
-        self.cycle_time_ms: int | None = cycle_time_ms
+        self.cycle_time_ms: float | None = cycle_time_ms
         self.timeout_factor: int = timeout_factor
         self.e2e: E2EMessageSpec | None = e2e
         self.signal_names: tuple[str, ...] = tuple(s.name for s in message.signals)
+        inverted = dict(inverted or {})
         self.layouts: dict[str, SignalLayout] = {
-            s.name: _compile_signal(s, self.length, initial_raw.get(s.name, 0))
+            s.name: _compile_signal(
+                s,
+                self.length,
+                initial_raw.get(s.name, 0),
+                reserved_names,
+                full_range=s.name in inverted,
+            )
             for s in message.signals
         }
+        self._inversions: tuple[tuple[str, str], ...] = tuple(inverted.items())
         self.uses_cantools: bool = bool(message.is_multiplexed()) or any(
             lay.is_float for lay in self.layouts.values()
         )
         self._initial: dict[str, float] = {
             n: lay.to_physical(lay.init_raw) for n, lay in self.layouts.items()
         }
-        self._profile: E2EProfile | None = get_profile(e2e.profile) if e2e is not None else None
+        self._profile: E2EProfile | None = (
+            get_profile(e2e.profile) if e2e is not None and not e2e.counter_only else None
+        )
         self._crc: CrcFunction | None = (
-            self._profile.bind(e2e) if self._profile is not None and e2e is not None else None
+            self._profile.bind(e2e)
+            if self._profile is not None and e2e is not None and not e2e.counter_only
+            else None
         )
 
         # Hot-path tables: plain tuples of plain ints and floats.
         special = {e2e.crc_signal, e2e.counter_signal} if e2e is not None else set()
+        special |= set(inverted)  # filled in from their source signal
         enc_le: list[_EncodeEntry] = []
         enc_be: list[_EncodeEntry] = []
         dec_le: list[_DecodeEntry] = []
@@ -157,6 +265,7 @@ class MessageCodec:
                 lay.raw_hi,
                 lay.init_raw,
                 lay.nan_raw,
+                lay.named_outside or None,
             )
             (enc_be if lay.big_endian else enc_le).append(enc)
         self._enc_le: tuple[_EncodeEntry, ...] = tuple(enc_le)
@@ -170,6 +279,12 @@ class MessageCodec:
             self._counter_mask = counter.mask
             self._counter_init = counter.init_raw
             self._crc_shift = 8 * e2e.crc_byte
+        for dst, _src in self._inversions:
+            lay = self.layouts[dst]
+            entry = (dst, lay.shift, lay.mask, 0.0, 1.0, 0, lay.mask, 0, 0, None)
+            (enc_be if lay.big_endian else enc_le).append(entry)
+        self._enc_le = tuple(enc_le)
+        self._enc_be = tuple(enc_be)
 
     def __repr__(self) -> str:
         return f"MessageCodec({self.name!r}, 0x{self.frame_id:X}, length={self.length})"
@@ -180,8 +295,8 @@ class MessageCodec:
         return dict(self._initial)
 
     def crc_byte_index(self) -> int | None:
-        """The payload byte that holds the CRC, None for an unprotected message."""
-        return self.e2e.crc_byte if self.e2e is not None else None
+        """The payload byte that holds the CRC, None for an unprotected or counter-only one."""
+        return self.e2e.crc_byte if self.e2e is not None and not self.e2e.counter_only else None
 
     def next_counter(self, counter: int) -> int:
         """The alive counter that follows ``counter`` (0..modulo-1 wrapping)."""
@@ -206,9 +321,11 @@ class MessageCodec:
         """
         if self.uses_cantools:
             return self._encode_cantools(values, counter, corrupt_crc)
+        if self._inversions:
+            values = self._with_inversions(values)
         get = values.get
         acc = 0
-        for name, shift, mask, offset, scale, lo, hi, init_raw, nan_raw in self._enc_le:
+        for name, shift, mask, offset, scale, lo, hi, init_raw, nan_raw, named in self._enc_le:
             v = get(name)
             if v is None:
                 raw = init_raw
@@ -217,15 +334,15 @@ class MessageCodec:
             else:
                 r = (v - offset) / scale
                 if r >= hi:
-                    raw = hi
+                    raw = hi if named is None else _named_or(r, named, hi)
                 elif r <= lo:
-                    raw = lo
+                    raw = lo if named is None else _named_or(r, named, lo)
                 else:
                     raw = round(r)
             acc |= (raw & mask) << shift
         big = 0
         if self._enc_be:
-            for name, shift, mask, offset, scale, lo, hi, init_raw, nan_raw in self._enc_be:
+            for name, shift, mask, offset, scale, lo, hi, init_raw, nan_raw, named in self._enc_be:
                 v = get(name)
                 if v is None:
                     raw = init_raw
@@ -234,9 +351,9 @@ class MessageCodec:
                 else:
                     r = (v - offset) / scale
                     if r >= hi:
-                        raw = hi
+                        raw = hi if named is None else _named_or(r, named, hi)
                     elif r <= lo:
-                        raw = lo
+                        raw = lo if named is None else _named_or(r, named, lo)
                     else:
                         raw = round(r)
                 big |= (raw & mask) << shift
@@ -254,17 +371,34 @@ class MessageCodec:
             acc |= (counter & self._counter_mask) << self._counter_shift
         if big:
             acc |= int.from_bytes(big.to_bytes(self.length, "big"), "little")
-        assert self._crc is not None
+        if self._crc is None:  # counter-only
+            return acc.to_bytes(self.length, "little")
         crc = self._crc(acc.to_bytes(self.length, "little"), counter)
         if corrupt_crc:
             crc ^= 0xFF
         return (acc | (crc << self._crc_shift)).to_bytes(self.length, "little")
 
+    def _with_inversions(self, values: Mapping[str, float]) -> dict[str, float]:
+        """``values`` plus each inverted signal's raw value (bitwise NOT of its source's)."""
+        out = dict(values)
+        for dst, src in self._inversions:
+            lay = self.layouts[src]
+            v = values.get(src)
+            raw = lay.init_raw if v is None else lay.to_raw(v)
+            out[dst] = float(~int(raw) & self.layouts[dst].mask)
+        return out
+
     def _raw_values(self, values: Mapping[str, float]) -> dict[str, int | float]:
+        if self._inversions:
+            values = self._with_inversions(values)
+        inverted = {dst for dst, _ in self._inversions}
         raws: dict[str, int | float] = {}
         for name, lay in self.layouts.items():
             v = values.get(name)
-            raws[name] = lay.init_raw if v is None else lay.to_raw(v)
+            if name in inverted:
+                raws[name] = int(values[name])
+            else:
+                raws[name] = lay.init_raw if v is None else lay.to_raw(v)
         return raws
 
     def _encode_cantools(
@@ -276,15 +410,16 @@ class MessageCodec:
             if counter is None:
                 counter = int(raws[e2e.counter_signal])
             raws[e2e.counter_signal] = counter & self._counter_mask
-            raws[e2e.crc_signal] = 0
+            if e2e.crc_signal is not None:
+                raws[e2e.crc_signal] = 0
         try:
             encoded = self.cantools_message.encode(raws, scaling=False, padding=False, strict=False)
         except cantools.database.EncodeError as exc:  # e.g. a multiplexer value with no signals
             raise ValueError(f"message {self.name}: {exc}") from None
         payload = bytes(encoded)
-        if e2e is None:
+        if e2e is None or self._crc is None:
             return payload
-        assert self._crc is not None and counter is not None
+        assert counter is not None
         crc = self._crc(payload, counter)
         if corrupt_crc:
             crc ^= 0xFF
@@ -362,11 +497,19 @@ class MessageCodec:
         else:
             x = int.from_bytes(data, "little")
         counter = (x >> self._counter_shift) & self._counter_mask
-        assert self._crc is not None
+        if self._crc is None:  # counter-only
+            return True, counter
         return self._crc(data, counter) == data[e2e.crc_byte], counter
 
 
-def _compile_signal(sig: CantoolsSignal, length: int, init_raw: int) -> SignalLayout:
+def _compile_signal(
+    sig: CantoolsSignal,
+    length: int,
+    init_raw: int,
+    reserved_names: tuple[str, ...] = RESERVED_NAMES,
+    *,
+    full_range: bool = False,
+) -> SignalLayout:
     big_endian = sig.byte_order == "big_endian"
     if big_endian:
         msb = 8 * (sig.start // 8) + (7 - sig.start % 8)  # network (MSB-first) bit index
@@ -382,26 +525,32 @@ def _compile_signal(sig: CantoolsSignal, length: int, init_raw: int) -> SignalLa
         init_raw -= 1 << bits  # a start value written as the unsigned bit pattern
     scale = float(sig.scale)
     offset = float(sig.offset)
-    choices: Mapping[Any, Any] = sig.choices or {}
-    named = {str(label).strip().lower(): int(raw) for raw, label in choices.items()}
-    reserved = frozenset(
-        raw
-        for raw, label in choices.items()
-        if str(label).strip().lower() in _RESERVED_NAMES and int(raw) >= bit_hi - 1
-    )
     lo, hi = bit_lo, bit_hi
-    if sig.minimum is not None and sig.maximum is not None and not sig.is_float:
+    if sig.minimum is not None and sig.maximum is not None and not sig.is_float and not full_range:
         a = round((float(sig.minimum) - offset) / scale)
         b = round((float(sig.maximum) - offset) / scale)
         lo, hi = max(bit_lo, min(a, b)), min(bit_hi, max(a, b))
+    choices: Mapping[Any, Any] = sig.choices or {}
+    dbc_lo, dbc_hi = lo, hi
+    named_outside = frozenset(
+        int(raw)
+        for raw in choices
+        if not dbc_lo <= int(raw) <= dbc_hi and bit_lo <= int(raw) <= bit_hi
+    )
+    rank = {name: i for i, name in enumerate(reserved_names)}
+    reserved_rank: dict[int, int] = {}
+    for raw, label in choices.items():
+        r = int(raw)
+        name = normalise_label(label)
+        if name in rank and (r >= bit_hi - 1 or r > hi or r < lo):
+            reserved_rank[r] = rank[name]
+    reserved = frozenset(reserved_rank)
     while hi in reserved and hi > lo:
         hi -= 1
     while lo in reserved and lo < hi:
         lo += 1
-    if "error" in named and named["error"] in reserved:
-        nan_raw = named["error"]
-    elif "init" in named and named["init"] in reserved:
-        nan_raw = named["init"]
+    if reserved_rank:
+        nan_raw = min(reserved_rank, key=lambda r: (reserved_rank[r], -r))
     else:
         nan_raw = init_raw
     return SignalLayout(
@@ -418,7 +567,63 @@ def _compile_signal(sig: CantoolsSignal, length: int, init_raw: int) -> SignalLa
         init_raw=init_raw,
         nan_raw=nan_raw,
         reserved=reserved,
+        named_outside=named_outside,
     )
+
+
+def _occupied_bits(sig: CantoolsSignal, length: int) -> tuple[int, int] | None:
+    """(first, last) absolute bit of ``sig`` as little-endian indices, None if it leaves the
+    payload (a Motorola signal's bits are contiguous in the big-endian view)."""
+    if sig.byte_order == "big_endian":
+        msb = 8 * (sig.start // 8) + (7 - sig.start % 8)
+        shift = 8 * length - msb - sig.length
+        if shift < 0 or msb < 0:
+            return None
+        return shift, shift + sig.length - 1  # in the big-endian view, compared among themselves
+    if sig.start < 0 or sig.start + sig.length > 8 * length:
+        return None
+    return sig.start, sig.start + sig.length - 1
+
+
+def _bit_set(sig: CantoolsSignal, length: int) -> set[int] | None:
+    """The absolute payload bits (byte * 8 + bit) of ``sig``; None if any leaves the payload."""
+    span = _occupied_bits(sig, length)
+    if span is None:
+        return None
+    first, last = span
+    if sig.byte_order != "big_endian":
+        return set(range(first, last + 1))
+    out = set()
+    for p in range(first, last + 1):  # big-endian integer bit p: byte length-1-p//8, bit p%8
+        byte = length - 1 - p // 8
+        if byte < 0:
+            return None
+        out.add(8 * byte + p % 8)
+    return out
+
+
+def message_problems(msg: CantoolsMessage) -> list[str]:
+    """What a DBC message gets wrong for the bench: overlapping signals, a signal past the
+    message's length, a scale of 0 (cantools accepts them with ``strict=False``)."""
+    problems: list[str] = []
+    length = int(msg.length)
+    seen: list[tuple[CantoolsSignal, set[int]]] = []
+    for sig in msg.signals:
+        if not sig.scale:
+            problems.append(f"signal {sig.name} has scale 0")
+        bits = _bit_set(sig, length)
+        if bits is None:
+            problems.append(f"signal {sig.name} ends past the message's {length} bytes")
+            continue
+        pages = set(sig.multiplexer_ids or ())
+        for other, other_bits in seen:
+            other_pages = set(other.multiplexer_ids or ())
+            if pages and other_pages and not pages & other_pages:
+                continue  # on different multiplexer pages
+            if bits & other_bits:
+                problems.append(f"signals {other.name} and {sig.name} overlap")
+        seen.append((sig, bits))
+    return problems
 
 
 class BusDatabase:
@@ -445,15 +650,32 @@ class BusDatabase:
         return f"BusDatabase({str(self.path)!r}, {len(self.codecs)} messages)"
 
     @classmethod
-    def load(cls, path: Path, e2e: E2EConfig = E2EConfig()) -> BusDatabase:  # noqa: B008
-        """Parse and compile the DBC at ``path``; :class:`DbcError` ``"<file>: <problem>"``."""
+    def load(
+        cls,
+        path: Path,
+        e2e: E2EConfig = E2EConfig(),  # noqa: B008
+        *,
+        messages: Mapping[str, MessageSettings] | None = None,
+        reserved_names: tuple[str, ...] = RESERVED_NAMES,
+        warn: Callable[[str], None] | None = None,
+    ) -> BusDatabase:
+        """Parse and compile the DBC at ``path``; :class:`DbcError` ``"<file>: <problem>"``.
+
+        The DBC is read as cantools reads it with ``strict=False``.  ``messages`` names the
+        messages a map uses, with what the map says about each: only those must be sound
+        (overlapping signals, a signal past the message's length: an error naming file, message
+        and signals) and only for those are the E2E protection and the cycle time resolved.  A
+        broken message no map uses is left out with one ``warn`` line.  ``messages=None``
+        treats every message as used (a DBC of the bench's own).
+        """
         path = Path(path)
+        say = warn if warn is not None else (lambda text: None)
         try:
-            profile = get_profile(e2e.profile)
+            get_profile(e2e.profile) if e2e.profile != NO_PROFILE else None
         except KeyError as exc:
             raise DbcError(f"{path}: {exc.args[0]}") from None
         try:
-            db = cantools.database.load_file(str(path), database_format="dbc", strict=True)
+            db = cantools.database.load_file(str(path), database_format="dbc", strict=False)
         except FileNotFoundError:
             raise DbcError(f"{path}: file not found") from None
         except OSError as exc:
@@ -465,25 +687,77 @@ class BusDatabase:
 
         codecs: dict[int, MessageCodec] = {}
         for msg in db.messages:
-            if msg.frame_id in codecs:
-                raise DbcError(
-                    f"{path}: messages {codecs[msg.frame_id].name} and {msg.name} share frame "
-                    f"id 0x{msg.frame_id:X}"
+            mapped = messages is None or msg.name in messages
+            settings = (messages or {}).get(msg.name) or MessageSettings()
+            key = frame_key(msg.frame_id, bool(msg.is_extended_frame))
+            where = f"{path}: message {msg.name}"
+            if key in codecs:
+                other = codecs[key]
+                text = (
+                    f"messages {other.name} and {msg.name} share "
+                    f"{'extended' if msg.is_extended_frame else 'standard'} frame id "
+                    f"0x{msg.frame_id:X}"
                 )
-            for sig in msg.signals:
-                if not sig.scale:
-                    raise DbcError(f"{path}: message {msg.name}: signal {sig.name} has scale 0")
-            spec = _resolve_e2e(path, db, msg, e2e, profile)
-            cycle = msg.cycle_time
-            codecs[msg.frame_id] = MessageCodec(
-                msg,
-                cycle_time_ms=int(cycle) if cycle else None,
-                timeout_factor=_timeout_factor(path, db, msg),
-                e2e=spec,
-                initial_raw=_initial_raws(db, msg),
-            )
+                if mapped or messages is None or (messages is not None and other.name in messages):
+                    raise DbcError(f"{path}: {text}")
+                say(f"{path}: {text}; {msg.name} is not in the map and is ignored")
+                continue
+            problems = message_problems(msg)
+            if problems:
+                if mapped:
+                    raise DbcError(f"{where}: {'; '.join(problems)}")
+                say(f"{where} is not in the map and is ignored: {'; '.join(problems)}")
+                continue
+            if not mapped:
+                codecs[key] = MessageCodec(
+                    msg,
+                    cycle_time_ms=int(msg.cycle_time) if msg.cycle_time else None,
+                    timeout_factor=3,
+                    e2e=None,
+                    initial_raw=_initial_raws(db, msg),
+                    reserved_names=reserved_names,
+                )
+                continue
+            config = settings.e2e if settings.e2e is not None else e2e
+            spec = _resolve_e2e(path, db, msg, config)
+            if spec is None and config.profile != NO_PROFILE:
+                looking = [
+                    sig.name
+                    for sig in msg.signals
+                    if _CRC_LOOKING.search(sig.name) or _COUNTER_LOOKING.search(sig.name)
+                ]
+                if looking:
+                    say(
+                        f"{where}: signal(s) {', '.join(looking)} look like a CRC or an alive "
+                        "counter but no E2E setting of the map matches them: the bench sends "
+                        "them as constants and does not check them (set e2e for the message, "
+                        "or e2e: none to silence this)"
+                    )
+            cycle = settings.cycle_ms if settings.cycle_ms is not None else msg.cycle_time
+            initial = _initial_raws(db, msg)
+            initial.update(settings.start_raw)
+            for dst, src in settings.inverted.items():
+                for name in (dst, src):
+                    if name not in {s.name for s in msg.signals}:
+                        raise DbcError(f"{where}: no signal {name!r} (inverted_of)")
+            try:
+                codecs[key] = MessageCodec(
+                    msg,
+                    cycle_time_ms=cycle if cycle else None,
+                    timeout_factor=_timeout_factor(path, db, msg),
+                    e2e=spec,
+                    initial_raw=initial,
+                    reserved_names=reserved_names,
+                    inverted=settings.inverted,
+                )
+            except DbcError as exc:  # a profile refusing the message's layout
+                raise DbcError(f"{where}: {exc}") from None
         bitrate = _attribute(db, db.dbc.attributes if db.dbc else {}, "Baudrate")
         return cls(path, db, codecs, int(bitrate) if bitrate else None)
+
+    def by_key(self, frame_id: int, is_extended: bool) -> MessageCodec | None:
+        """The codec of a frame id of the given kind, None if the DBC has none."""
+        return self.codecs.get(frame_key(frame_id, is_extended))
 
     def by_name(self, name: str) -> MessageCodec:
         """The codec of message ``name``; :class:`DbcError` if the DBC has none."""
@@ -551,21 +825,53 @@ def _initial_raws(db: Any, msg: CantoolsMessage) -> dict[str, int]:
     return out
 
 
+def _find_signal(msg: CantoolsMessage, patterns: Iterable[str]) -> str | None:
+    names = {sig.name for sig in msg.signals}
+    for pattern in patterns:
+        name = pattern.format(message=msg.name)
+        if name in names:
+            return name
+    return None
+
+
 def _resolve_e2e(
-    path: Path, db: Any, msg: CantoolsMessage, config: E2EConfig, profile: E2EProfile
+    path: Path, db: Any, msg: CantoolsMessage, config: E2EConfig
 ) -> E2EMessageSpec | None:
+    """The protection of one mapped message: None when the map switches it off or the message
+    has no counter signal; counter-only when it has a counter and no CRC signal."""
+    if config.profile == NO_PROFILE:
+        return None
     try:
-        crc_name = config.crc_signal.format(message=msg.name)
-        counter_name = config.counter_signal.format(message=msg.name)
+        crc_name = _find_signal(msg, config.crc_patterns)
+        counter_name = _find_signal(msg, config.counter_patterns)
     except (KeyError, IndexError, ValueError) as exc:
         raise DbcError(
             f"{path}: E2E signal name patterns {config.crc_signal!r} / {config.counter_signal!r} "
             f"are not valid (use the field {{message}}): {exc}"
         ) from None
-    names = {s.name for s in msg.signals}
-    if crc_name not in names or counter_name not in names:
+    if counter_name is None:
         return None
+    try:
+        profile = get_profile(config.profile)
+    except KeyError as exc:
+        raise DbcError(f"{path}: message {msg.name}: {exc.args[0]}") from None
     where = f"{path}: message {msg.name}"
+    counter = msg.get_signal_by_name(counter_name)
+    if counter.is_signed or counter.is_float:
+        raise DbcError(f"{where}: signal {counter_name}: an alive counter must be unsigned")
+    span = _bit_set(counter, int(msg.length))
+    counter_bit = min(span) if span else 0
+    if crc_name is None:
+        return E2EMessageSpec(
+            crc_signal=None,
+            counter_signal=counter_name,
+            data_id=0,
+            counter_modulo=1 << counter.length,
+            crc_byte=0,
+            profile="counter",
+            counter_bit=counter_bit,
+            counter_bits=counter.length,
+        )
     crc = msg.get_signal_by_name(crc_name)
     if crc.byte_order == "big_endian":
         aligned = crc.start % 8 == 7
@@ -573,47 +879,59 @@ def _resolve_e2e(
         aligned = crc.start % 8 == 0
     if crc.length != 8 or not aligned or crc.is_signed or crc.is_float:
         raise DbcError(
-            f"{where}: CRC signal {crc_name} must be an unsigned 8-bit signal on a byte boundary "
-            f"(it is {crc.length} bits at start bit {crc.start})"
+            f"{where}: signal {crc_name}: a CRC signal must be an unsigned 8-bit signal on a "
+            f"byte boundary (it is {crc.length} bits at start bit {crc.start})"
         )
-    counter = msg.get_signal_by_name(counter_name)
-    if counter.length < profile.counter_bits or counter.is_signed or counter.is_float:
+    if counter.length < profile.counter_bits:
         raise DbcError(
-            f"{where}: counter signal {counter_name} must be an unsigned signal of at least "
-            f"{profile.counter_bits} bits (it is {counter.length} bits)"
+            f"{where}: signal {counter_name}: profile {profile.name} needs an alive counter of "
+            f"at least {profile.counter_bits} bits (it is {counter.length} bits)"
         )
     if msg.is_multiplexed() and (crc.multiplexer_ids or counter.multiplexer_ids):
-        raise DbcError(f"{where}: CRC and counter signals must not be multiplexed")
-    data_id = _attribute(db, _message_attributes(msg), config.data_id_attribute)
-    if data_id is None:
         raise DbcError(
-            f"{where}: has E2E signals but no {config.data_id_attribute} attribute "
-            "(the data ID of its CRC)"
+            f"{where}: signals {crc_name}, {counter_name}: CRC and counter must not be multiplexed"
         )
+    data_id_list: tuple[int, ...] = config.data_id_list
+    if not data_id_list:
+        listed = _attribute(db, _message_attributes(msg), config.data_id_list_attribute)
+        if listed not in (None, ""):
+            try:
+                data_id_list = tuple(bytes.fromhex(str(listed).replace(",", " ")))
+            except ValueError:
+                data_id_list = ()
+            if len(data_id_list) != 16:
+                raise DbcError(
+                    f"{where}: {config.data_id_list_attribute} must be 16 hex bytes, one per "
+                    f"alive counter value (it is {listed!r})"
+                )
+    data_id: Any = config.data_id
+    if data_id is None:
+        data_id = _attribute(db, _message_attributes(msg), config.data_id_attribute)
+    if data_id is None:
+        if not data_id_list:
+            raise DbcError(
+                f"{where}: signal {crc_name}: no data ID for its CRC (no "
+                f"{config.data_id_attribute} attribute; give e2e.data_id for the message in "
+                "the map)"
+            )
+        data_id = 0
     try:
         data_id = int(data_id)
     except (TypeError, ValueError):
         data_id = -1
     if not 0 <= data_id <= 0xFFFF:
         raise DbcError(f"{where}: {config.data_id_attribute} must be an integer 0..65535")
-    data_id_list: tuple[int, ...] = ()
-    listed = _attribute(db, _message_attributes(msg), config.data_id_list_attribute)
-    if listed not in (None, ""):
-        try:
-            data_id_list = tuple(bytes.fromhex(str(listed).replace(",", " ")))
-        except ValueError:
-            data_id_list = ()
-        if len(data_id_list) != 16:
-            raise DbcError(
-                f"{where}: {config.data_id_list_attribute} must be 16 hex bytes, one per alive "
-                f"counter value (it is {listed!r})"
-            )
+    modulo = profile.counter_modulo
+    if getattr(profile, "counter_from_signal", False) and counter.length != profile.counter_bits:
+        modulo = (1 << counter.length) - 1
     return E2EMessageSpec(
         crc_signal=crc_name,
         counter_signal=counter_name,
         data_id=data_id,
-        counter_modulo=profile.counter_modulo,
+        counter_modulo=modulo,
         crc_byte=crc.start // 8,
         profile=profile.name,
         data_id_list=data_id_list,
+        counter_bit=counter_bit,
+        counter_bits=counter.length,
     )

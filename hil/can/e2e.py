@@ -15,12 +15,14 @@ without touching the codec or the supervision: both only call ``compute`` and ``
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Protocol
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
+from typing import Any, NoReturn, Protocol
 
 __all__ = [
     "DEFAULT_PROFILE",
+    "E2E_KEYS",
+    "NO_PROFILE",
     "Crc8SaeJ1850Profile",
     "CrcFunction",
     "E2EConfig",
@@ -30,6 +32,7 @@ __all__ = [
     "get_profile",
     "known_profiles",
     "make_crc8_table",
+    "parse_e2e_block",
     "register_profile",
 ]
 
@@ -65,22 +68,121 @@ def crc8_sae_j1850(data: Bytes, init: int = 0xFF) -> int:
     return table_crc8(_J1850_TABLE, data, init)
 
 
+Patterns = str | tuple[str, ...]
+
+#: The keys an ``e2e:`` block of a map may hold (on top, on a bus or on one message).
+E2E_KEYS = frozenset(
+    {
+        "profile",
+        "crc_signal",
+        "counter_signal",
+        "data_id_attribute",
+        "data_id_list_attribute",
+        "data_id",
+        "data_id_list",
+    }
+)
+#: Profile name that switches protection off for a bus or a message.
+NO_PROFILE = "none"
+
+
 @dataclass(frozen=True)
 class E2EConfig:
-    """How to find protected messages in a DBC: the signal map's ``e2e:`` section.
+    """How to find protected messages in a DBC: a map's ``e2e:`` block (top, bus or message).
 
     ``crc_signal`` and ``counter_signal`` are :meth:`str.format` patterns with a ``{message}``
-    field; a message is protected when it has both signals.  Its data ID is the value of the
-    DBC message attribute named ``data_id_attribute``.  Profiles that mix a per-counter "magic"
-    byte into the CRC (VW's) read the 16 bytes from the string attribute named
-    ``data_id_list_attribute`` (hex, e.g. ``"F5 F5 F5 ..."``) where a message has it.
+    field, or tuples of them (the first that names a signal of the message wins; real matrices
+    mix ``{message}_CRC``, ``CHECKSUM``, ``{message}_Chksum`` ...).  A message with both signals
+    is protected by ``profile``; a message with a counter and no CRC signal is *counter-only*
+    (its alive counter is supervised, counting through the counter signal's whole range).
+    Profile ``none`` switches protection off.  The data ID is ``data_id`` when the map gives one
+    (message level), else the DBC message attribute named ``data_id_attribute``.  Profiles that
+    mix a per-counter "magic" byte into the CRC (VW's, AUTOSAR P02) read the 16 bytes from
+    ``data_id_list`` (map) or the string attribute named ``data_id_list_attribute`` (hex).
     """
 
     profile: str = "crc8_sae_j1850"
-    crc_signal: str = "{message}_CRC"
-    counter_signal: str = "{message}_Counter"
+    crc_signal: Patterns = "{message}_CRC"
+    counter_signal: Patterns = "{message}_Counter"
     data_id_attribute: str = "DataID"
     data_id_list_attribute: str = "DataIDList"
+    data_id: int | None = None
+    data_id_list: tuple[int, ...] = ()
+
+    @property
+    def crc_patterns(self) -> tuple[str, ...]:
+        return (self.crc_signal,) if isinstance(self.crc_signal, str) else self.crc_signal
+
+    @property
+    def counter_patterns(self) -> tuple[str, ...]:
+        return (
+            (self.counter_signal,) if isinstance(self.counter_signal, str) else self.counter_signal
+        )
+
+    def merged(self, overrides: Mapping[str, Any]) -> E2EConfig:
+        """This configuration with the keys of ``overrides`` (already checked) replaced."""
+        return replace(self, **dict(overrides)) if overrides else self
+
+
+def parse_e2e_block(
+    raw: Any, where: str, fail: Callable[[str, str], NoReturn], *, message_level: bool
+) -> dict[str, Any]:
+    """The checked keys of one ``e2e:`` block of a map (top, bus or message level).
+
+    ``fail(entry, problem)`` raises the caller's one-line error.  ``data_id`` and
+    ``data_id_list`` belong to one message, so they are refused above the message level.
+    """
+    if raw is None:
+        return {}
+    if isinstance(raw, str) and raw == NO_PROFILE:
+        return {"profile": NO_PROFILE}
+    if not isinstance(raw, Mapping):
+        fail(where, "must be a mapping of E2E settings (or 'none')")
+    unknown = sorted(set(raw) - E2E_KEYS)
+    if unknown:
+        fail(where, f"unknown key {unknown[0]!r} (expected one of {', '.join(sorted(E2E_KEYS))})")
+    out: dict[str, Any] = {}
+    for key, value in raw.items():
+        entry = f"{where}.{key}"
+        if key in ("crc_signal", "counter_signal"):
+            items = value if isinstance(value, list) else [value]
+            if not items or not all(isinstance(v, str) and v for v in items):
+                fail(entry, "must be a signal name pattern or a list of them")
+            for pattern in items:
+                try:
+                    pattern.format(message="M")
+                except (KeyError, IndexError, ValueError):
+                    fail(entry, f"pattern {pattern!r} is not valid (the only field is {{message}})")
+            out[key] = items[0] if len(items) == 1 else tuple(items)
+        elif key in ("profile", "data_id_attribute", "data_id_list_attribute"):
+            if not isinstance(value, str) or not value:
+                fail(entry, "must be a non-empty string")
+            if key == "profile" and value != NO_PROFILE and value not in _PROFILES:
+                fail(
+                    entry,
+                    f"E2E profile {value!r} is not known "
+                    f"(known: {', '.join(known_profiles())}, none)",
+                )
+            out[key] = value
+        elif key == "data_id":
+            if not message_level:
+                fail(entry, "a data ID belongs to one message: give it in the message's e2e block")
+            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 0xFFFF:
+                fail(entry, f"must be an integer 0..65535, not {value!r}")
+            out[key] = value
+        elif key == "data_id_list":
+            if not message_level:
+                fail(
+                    entry, "a DataIDList belongs to one message: give it in the message's e2e block"
+                )
+            try:
+                listed = tuple(bytes.fromhex(str(value).replace(",", " ")))
+            except ValueError:
+                listed = ()
+            if len(listed) != 16:
+                fail(entry, f"must be 16 hex bytes, one per alive counter value (it is {value!r})")
+            out[key] = listed
+    return out
 
 
 @dataclass(frozen=True)
@@ -91,14 +193,23 @@ class E2EMessageSpec:
     ``crc_byte`` is the payload byte holding the CRC; ``profile`` names the registry entry.
     """
 
-    crc_signal: str
+    crc_signal: str | None
+    """None: a counter-only message (no CRC; the counter is still supervised)."""
     counter_signal: str
     data_id: int
     counter_modulo: int
     crc_byte: int = 0
     profile: str = "crc8_sae_j1850"
     data_id_list: tuple[int, ...] = ()
-    """The 16 per-counter magic bytes from the DBC (empty: none given there)."""
+    """The 16 per-counter magic bytes from the map or the DBC (empty: none given there)."""
+    counter_bit: int = 8
+    """Position of the counter's LSB in the payload, as a little-endian bit index (byte * 8 +
+    bit); profiles with a fixed layout (AUTOSAR P01/P02) check it."""
+    counter_bits: int = 4
+
+    @property
+    def counter_only(self) -> bool:
+        return self.crc_signal is None
 
 
 class E2EProfile(Protocol):
@@ -131,6 +242,9 @@ class Crc8SaeJ1850Profile:
     name = "crc8_sae_j1850"
     counter_modulo = 15
     counter_bits = 4
+    counter_from_signal = True
+    """The counter may be wider than 4 bits: it then counts 0..2**width - 2 (top value reserved,
+    as 15 is for a 4-bit counter)."""
 
     def compute(self, spec: E2EMessageSpec, data: Bytes, counter: int) -> int:
         return self.bind(spec)(data, counter)
@@ -196,4 +310,5 @@ def get_profile(name: str) -> E2EProfile:
 register_profile(DEFAULT_PROFILE)
 
 # Further profiles register themselves when imported (kept last: they import this module).
+import hil.can.profiles_autosar  # noqa: E402
 import hil.can.profiles_vw  # noqa: E402,F401

@@ -32,12 +32,13 @@ from enum import Enum
 
 import can
 
-from hil.can.codec import BusDatabase, MessageCodec
+from hil.can.codec import BusDatabase, MessageCodec, frame_key
 from hil.errors import DbcError
 
 __all__ = ["BusReceiver", "MessageSupervisor", "RxReason", "SupervisionEvent"]
 
 _NEVER = 1 << 62
+_EXTENDED_KEY = frame_key(0, True)
 
 
 class RxReason(str, Enum):
@@ -238,10 +239,11 @@ class BusReceiver:
         self._pending: list[SupervisionEvent] = []
         self._supervisors: dict[int, MessageSupervisor] = {}
         for frame_id in rx_ids:
-            codec = db.codecs.get(frame_id)
+            # a key of db.codecs; a bare 29-bit frame id finds its extended message too
+            codec = db.codecs.get(frame_id) or db.codecs.get(frame_key(frame_id, True))
             if codec is None:
                 raise DbcError(f"{db.path}: no message with frame id 0x{frame_id:X} to receive")
-            self._supervisors[frame_id] = MessageSupervisor(
+            self._supervisors[codec.key] = MessageSupervisor(
                 codec, bus_name, recovery_frames=recovery_frames, sink=self._emit
             )
         self.received = 0
@@ -273,10 +275,18 @@ class BusReceiver:
         if msg.is_error_frame:
             self._reject(RxReason.ERROR_FRAME)
             return None
-        sup = self._supervisors.get(msg.arbitration_id)
+        arbitration_id = msg.arbitration_id
+        sup = self._supervisors.get(
+            arbitration_id | _EXTENDED_KEY if msg.is_extended_id else arbitration_id
+        )
         if sup is None:
-            self._reject(RxReason.UNKNOWN_ID)
-            return None
+            # the same number of the other id kind: a wrong id type, not an unknown frame
+            sup = self._supervisors.get(
+                arbitration_id if msg.is_extended_id else arbitration_id | _EXTENDED_KEY
+            )
+            if sup is None:
+                self._reject(RxReason.UNKNOWN_ID)
+                return None
         codec = sup.codec
         if msg.is_extended_id != codec.is_extended:
             self._reject(sup.count_only(RxReason.WRONG_ID_TYPE))
@@ -336,11 +346,15 @@ class BusReceiver:
         return out
 
     def is_valid(self, frame_id: int) -> bool:
+        """Whether the message with key (or bare frame id) ``frame_id`` is valid."""
         sup = self._supervisors.get(frame_id)
+        if sup is None:
+            sup = self._supervisors.get(frame_id | _EXTENDED_KEY)
         return sup is not None and sup.valid
 
     def supervisor(self, frame_id: int) -> MessageSupervisor:
-        return self._supervisors[frame_id]
+        sup = self._supervisors.get(frame_id)
+        return sup if sup is not None else self._supervisors[frame_id | _EXTENDED_KEY]
 
     @property
     def supervisors(self) -> dict[int, MessageSupervisor]:

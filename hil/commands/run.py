@@ -62,6 +62,19 @@ def add_subparser(subparsers: Any) -> None:
         action="store_true",
         help="pace the plant to the wall clock (default: virtual time, as fast as possible)",
     )
+    parser.add_argument(
+        "--signal-map",
+        type=Path,
+        metavar="MAP",
+        help="run on another matrix: the bench's signal map (overrides the scenario's "
+        "signal_map; its faults and valid.NAME find this map's messages)",
+    )
+    parser.add_argument(
+        "--tcu-map",
+        type=Path,
+        metavar="MAP",
+        help="the reference TCU's map for that matrix (overrides the scenario's tcu.tcu_map)",
+    )
     parser.add_argument("--seed", type=int, metavar="N", help="override the scenario's seed")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.set_defaults(func=run)
@@ -82,7 +95,14 @@ def run(args: argparse.Namespace) -> int:
     if args.seed is not None and not 0 <= args.seed < 2**32:
         raise ConfigError(f"--seed {args.seed}: must be between 0 and 2**32 - 1")
     buses = list(parse_bus_specs(args.bus).values())
-    scenario = load_scenario(args.scenario, tcu=args.tcu, buses=buses, seed=args.seed)
+    scenario = load_scenario(
+        args.scenario,
+        tcu=args.tcu,
+        buses=buses,
+        seed=args.seed,
+        signal_map=args.signal_map,
+        tcu_map=args.tcu_map,
+    )
     out = args.out if args.out is not None else default_out_dir(scenario)
     progress = ProgressLine(sys.stderr)
     try:

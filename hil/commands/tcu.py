@@ -99,7 +99,10 @@ def run(args: argparse.Namespace) -> int:
         "plant": args.plant_dbc or dbc_dir() / "plant_io.dbc",
     }
     e2e = read_tcu_map(args.tcu_map).e2e
-    bitrates = {name: BusDatabase.load(Path(dbcs[name]), e2e=e2e).bitrate for name in BUS_NAMES}
+    bitrates = {
+        name: BusDatabase.load(Path(dbcs[name]), e2e=e2e, messages={}).bitrate
+        for name in BUS_NAMES
+    }
     buses: dict[str, can.BusABC] = {}
     stop = threading.Event()
 

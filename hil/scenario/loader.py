@@ -150,14 +150,21 @@ def load_scenario(
     tcu: str | None = None,
     buses: Sequence[BusSpec] = (),
     seed: int | None = None,
+    signal_map: Path | str | None = None,
+    tcu_map: Path | str | None = None,
 ) -> Scenario:
-    """Load and validate ``path``; ``tcu``, ``buses``, ``seed`` override the file (CLI options).
+    """Load and validate ``path``; ``tcu``, ``buses``, ``seed`` override the file (CLI options),
+    as do ``signal_map`` and ``tcu_map`` (``--signal-map/--tcu-map``: the scenario runs on
+    another matrix, its faults and ``valid.NAME`` resolved to that map's messages).
 
     Raises :class:`~hil.errors.ScenarioError` (or another :class:`~hil.errors.ConfigError` for a
     broken signal map, calibration or bus spec) with one line naming the file and the problem.
     """
     path = Path(path)
-    return _Parser(path, load_yaml_file(path)).parse(tcu=tcu, buses=buses, seed=seed)
+    parser = _Parser(path, load_yaml_file(path))
+    parser.map_override = Path(signal_map) if signal_map is not None else None
+    parser.tcu_map_override = str(tcu_map) if tcu_map is not None else None
+    return parser.parse(tcu=tcu, buses=buses, seed=seed)
 
 
 def load_scenario_text(text: str, path: Path | str = "<scenario>") -> Scenario:
@@ -180,6 +187,8 @@ class _Parser:
         self.duration_ns = 0
         self.names = SignalNames(())
         self.map: SignalMap | None = None
+        self.map_override: Path | None = None
+        self.tcu_map_override: str | None = None
         self.fault_refs: dict[str, _FaultRef] = {}
 
     # ------------------------------------------------------------------ top level
@@ -216,6 +225,8 @@ class _Parser:
         file_seed = top["seed"].integer(minimum=0, maximum=2**32 - 1) if "seed" in top else 0
         vehicle = self._vehicle(top["vehicle"]) if "vehicle" in top else "paper_dsg"
         signal_map = self._relative(top["signal_map"]) if "signal_map" in top else None
+        if self.map_override is not None:
+            signal_map = self.map_override
         self.map = load_signal_map(signal_map)
         self.names = SignalNames(self.map.observed_names(), self.map.received_names())
         tcu_spec = self._tcu(top.get("tcu"))
@@ -223,6 +234,8 @@ class _Parser:
             if tcu not in ("reference", "external"):
                 raise ScenarioError(f"--tcu must be 'reference' or 'external', not {tcu!r}")
             tcu_spec = replace(tcu_spec, kind=cast(Literal["reference", "external"], tcu))
+        if self.tcu_map_override is not None:
+            tcu_spec = replace(tcu_spec, tcu_map=self.tcu_map_override)
         bus_specs = self._buses(top.get("buses"), buses)
         tags = tuple(t.string() for t in top["tags"].sequence()) if "tags" in top else ()
         xfail = top["xfail"].string() if "xfail" in top else ""
@@ -511,16 +524,20 @@ class _Parser:
     def _message(self, node: Node, bus: str | None) -> tuple[str, str]:
         """Find the message on the bench's buses; return (message, bus)."""
         assert self.map is not None
-        name = node.string()
+        given = node.string()
         where: list[str] = []
+        resolved: dict[str, str] = {}
         for bus_name, bus_map in self.map.buses.items():
             names = {m.codec.name for m in bus_map.send} | {m.codec.name for m in bus_map.receive}
-            if name in names:
+            # a library name (ENG_1 ...) stands for the message of this map with its quantities
+            resolved[bus_name] = self.map.resolve_message(bus_name, given)
+            if resolved[bus_name] in names:
                 where.append(bus_name)
+        name = resolved[where[0]] if len(where) == 1 else given
         if bus is not None:
             if bus not in where:
-                node.fail(f"bus {bus!r} has no message {name!r} that the bench sends or receives")
-            return name, bus
+                node.fail(f"bus {bus!r} has no message {given!r} that the bench sends or receives")
+            return resolved[bus], bus
         if not where:
             known = sorted(
                 {s.codec.name for b in self.map.buses.values() for s in b.send}
@@ -535,14 +552,23 @@ class _Parser:
         assert self.map is not None
         db = self.map.buses[bus].db
         codec = db.by_name(message)
-        signal = sig.string()
+        signal = self.map.resolve_signal(bus, message, sig.string())
         if signal not in codec.signal_names:
             sig.fail(
                 f"message {message!r} has no signal {signal!r} "
                 f"(it has {', '.join(codec.signal_names)})"
             )
-        value = val.number()
         dbc_signal = db.cantools_signal(message, signal)
+        if isinstance(val.value, str):  # a value-table name, e.g. SNA: sent as it is
+            named = {str(v).strip().lower(): int(r) for r, v in (dbc_signal.choices or {}).items()}
+            raw = named.get(val.value.strip().lower())
+            if raw is None:
+                val.fail(
+                    f"{message}.{signal} has no value named {val.value!r} (it has "
+                    f"{', '.join(str(v) for v in (dbc_signal.choices or {}).values()) or 'none'})"
+                )
+            return signal, raw * float(dbc_signal.scale) + float(dbc_signal.offset)
+        value = val.number()
         lo, hi = dbc_signal.minimum, dbc_signal.maximum
         if (lo is not None and value < lo) or (hi is not None and value > hi):
             val.fail(

@@ -92,9 +92,9 @@ def _getter(bench: Any, source: str, field: str) -> Getter:
     if source == "valid":
         for bus, bus_map in bench.map.buses.items():
             for rm in bus_map.receive:
-                if rm.codec.name == field:
+                if rm.codec.name == field or field in rm.aliases:
                     is_valid = bench.receivers[bus].is_valid
-                    frame_id = rm.codec.frame_id
+                    frame_id = rm.codec.key
                     return lambda: 1.0 if is_valid(frame_id) else 0.0
         raise KeyError(f"the bench receives no message {field!r}")
     if source == "derived" and field == "speed_kmh":

@@ -27,7 +27,7 @@ from hil.clock import Clock
 from hil.errors import MapError, TcuError
 from hil.tcu.calibration import TcuCalibration
 from hil.tcu.controller import CYCLE_NS, TcuController
-from hil.tcu.signals import BUS_NAMES, bind_tcu_map, read_tcu_map
+from hil.tcu.signals import BUS_NAMES, bind_tcu_map, load_tcu_databases, read_tcu_map
 from hil.tcu.values import INPUT_GROUPS, TcuInputs, TcuOutputs
 
 __all__ = ["TcuNode"]
@@ -41,12 +41,19 @@ forever must not hang the cycle)."""
 class _TxMessage:
     """One message the TCU sends: its codec, fields, schedule and alive counter."""
 
-    __slots__ = ("bus", "codec", "counter", "cycle_ns", "due_ns", "pairs", "values")
+    __slots__ = ("bus", "codec", "counter", "cycle_ns", "due_ns", "enums", "pairs", "values")
 
-    def __init__(self, bus: str, codec: MessageCodec, pairs: tuple[tuple[str, str], ...]) -> None:
+    def __init__(
+        self,
+        bus: str,
+        codec: MessageCodec,
+        pairs: tuple[tuple[str, str], ...],
+        enums: tuple[tuple[str, Mapping[float, float]], ...] = (),
+    ) -> None:
         self.bus = bus
         self.codec = codec
         self.pairs = pairs
+        self.enums = enums
         self.values: dict[str, float] = {}
         if not codec.cycle_time_ms:
             raise MapError(
@@ -74,10 +81,10 @@ class TcuNode:
         if missing:
             raise TcuError(f"the TCU needs buses {', '.join(BUS_NAMES)}; missing {missing[0]!r}")
         spec = read_tcu_map(tcu_map)
-        self._dbs = {
-            "vehicle": BusDatabase.load(Path(vehicle_dbc), e2e=spec.e2e),
-            "plant": BusDatabase.load(Path(plant_dbc), e2e=spec.e2e),
-        }
+        self.map_spec = spec
+        self._dbs: dict[str, BusDatabase] = load_tcu_databases(
+            spec, {"vehicle": Path(vehicle_dbc), "plant": Path(plant_dbc)}
+        )
         self.signal_map = bind_tcu_map(spec, self._dbs)
         self._buses = {name: buses[name] for name in BUS_NAMES}
         self._waiting = {name: waiting_probe(bus) for name, bus in self._buses.items()}
@@ -87,9 +94,14 @@ class TcuNode:
         self._rx_pairs: dict[str, dict[int, tuple[tuple[str, str], ...]]] = {
             name: {} for name in BUS_NAMES
         }
+        self._rx_enums: dict[str, dict[int, tuple[tuple[str, Mapping[float, float]], ...]]] = {
+            name: {} for name in BUS_NAMES
+        }
         for message in self.signal_map.receive:
             rx_ids[message.bus].append(message.frame_id)
             self._rx_pairs[message.bus][message.frame_id] = message.signals
+            if message.enums:
+                self._rx_enums[message.bus][message.frame_id] = message.enums
         self.receivers = {
             name: BusReceiver(name, self._dbs[name], rx_ids[name]) for name in BUS_NAMES
         }
@@ -100,7 +112,7 @@ class TcuNode:
             (group + "_valid", self.signal_map.group_sources[group]) for group in INPUT_GROUPS
         )
         self._tx = tuple(
-            _TxMessage(m.bus, self._dbs[m.bus].codecs[m.frame_id], m.signals)
+            _TxMessage(m.bus, self._dbs[m.bus].codecs[m.frame_id], m.signals, m.enums)
             for m in self.signal_map.send
         )
         self._next_cycle_ns: int | None = None
@@ -156,6 +168,7 @@ class TcuNode:
             bus = self._buses[name]
             receiver = self.receivers[name]
             pairs_by_id = self._rx_pairs[name]
+            enums_by_id = self._rx_enums[name]
             waiting = self._waiting[name]
             errors = 0
             while waiting is None or waiting():
@@ -174,8 +187,12 @@ class TcuNode:
                 if accepted is None:
                     continue
                 codec, values = accepted
+                if enums_by_id:
+                    for signal, table in enums_by_id.get(codec.key, ()):
+                        if signal in values:
+                            values[signal] = table.get(values[signal], math.nan)
                 has_nan = False
-                for signal, field in pairs_by_id[codec.frame_id]:
+                for signal, field in pairs_by_id[codec.key]:
                     value = values.get(signal)
                     if value is None:  # a multiplexed signal not on the page received
                         continue
@@ -183,7 +200,7 @@ class TcuNode:
                         has_nan = True
                     else:
                         setattr(inputs, field, value)
-                nan_flags[(name, codec.frame_id)] = has_nan
+                nan_flags[(name, codec.key)] = has_nan
             receiver.poll(now_ns)
 
     def _update_validity(self) -> None:
@@ -211,6 +228,8 @@ class TcuNode:
             for signal, field in tx.pairs:
                 value = float(getattr(outputs, field))
                 values[signal] = value if not math.isinf(value) else math.nan
+            for signal, table in tx.enums:
+                values[signal] = table.get(values[signal], math.nan)
             codec = tx.codec
             data = codec.encode(values, tx.counter)
             tx.counter = codec.next_counter(tx.counter)

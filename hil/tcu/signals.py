@@ -6,21 +6,35 @@ in two steps because the E2E settings are needed to compile the DBCs: :func:`rea
 parses the YAML, :func:`bind_tcu_map` checks it against the compiled DBCs (messages and signals
 exist, every input and output field is placed exactly once, no message both sent and received)
 and resolves frame ids.  Errors are :class:`~hil.errors.MapError` lines naming the file.
+
+Beyond the signal pairs a TCU map may say, like the bench's map: ``extends:`` another map,
+``e2e:`` on top, per bus and per message, a bus ``messages:`` section with ``cycle_ms`` and
+``e2e`` per message, the long form ``MESSAGE: {cycle_ms, e2e, signals: {SIGNAL: FIELD or
+{field: FIELD, values: {STATE: DBC_NAME}}}}``, and ``input_groups: {GROUP: [MESSAGE, ...]}``: which
+messages a group's validity depends on (default: the messages that carry the group's fields).
+Fields in :data:`~hil.tcu.values.OPTIONAL_INPUTS` / ``OPTIONAL_OUTPUTS`` may be left out.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
-import yaml
-
-from hil.can.codec import BusDatabase
-from hil.can.e2e import E2EConfig
-from hil.errors import MapError
-from hil.tcu.values import INPUT_GROUPS, OUTPUT_FIELDS, TcuInputs
+from hil.can.codec import BusDatabase, MessageCodec, MessageSettings
+from hil.can.e2e import E2EConfig, parse_e2e_block
+from hil.enums import ENUMS, EnumBindingError, bind_enum, enum_kind
+from hil.errors import DbcError, MapError
+from hil.map_files import read_map_tree
+from hil.tcu.values import (
+    INPUT_GROUPS,
+    OPTIONAL_INPUTS,
+    OPTIONAL_OUTPUTS,
+    OUTPUT_FIELDS,
+    TcuInputs,
+)
 
 __all__ = [
     "BUS_NAMES",
@@ -49,6 +63,19 @@ class TcuMapSpec:
     """bus -> message -> {signal: input field}."""
     send: dict[str, dict[str, dict[str, str]]]
     """bus -> message -> {signal: output field}."""
+    bus_e2e: dict[str, E2EConfig] = field(default_factory=dict)
+    settings: dict[str, dict[str, MessageSettings]] = field(default_factory=dict)
+    """bus -> message -> what the map says about it (cycle_ms, e2e)."""
+    values: dict[tuple[str, str, str], dict[str, str]] = field(default_factory=dict)
+    """(bus, message, signal) -> the map's ``values:`` (state name -> DBC value name)."""
+    input_groups: dict[str, tuple[str, ...]] = field(default_factory=dict)
+
+    def database_settings(self, bus: str) -> dict[str, MessageSettings]:
+        """Every message the map uses on ``bus`` with its settings (for BusDatabase.load)."""
+        e2e = self.bus_e2e.get(bus, self.e2e)
+        out = {m: MessageSettings(e2e=e2e) for m in (*self.receive[bus], *self.send[bus])}
+        out.update(self.settings.get(bus, {}))
+        return out
 
 
 @dataclass(frozen=True)
@@ -58,6 +85,8 @@ class MappedMessage:
     frame_id: int
     signals: tuple[tuple[str, str], ...]
     """(DBC signal, controller field) pairs."""
+    enums: tuple[tuple[str, Mapping[float, float]], ...] = ()
+    """Enum signals: receive: DBC physical value -> controller code; send: code -> value."""
 
 
 @dataclass(frozen=True)
@@ -66,7 +95,7 @@ class TcuSignalMap:
     receive: tuple[MappedMessage, ...]
     send: tuple[MappedMessage, ...]
     group_sources: dict[str, tuple[tuple[str, int], ...]]
-    """Input group -> the (bus, frame id) pairs whose validity it depends on."""
+    """Input group -> the (bus, frame key) pairs whose validity it depends on."""
 
 
 def _fail(path: Path, problem: str) -> MapError:
@@ -82,37 +111,26 @@ def _mapping(value: Any, path: Path, where: str) -> Mapping[str, Any]:
 def read_tcu_map(path: Path | None = None) -> TcuMapSpec:
     """Parse a TCU map (the shipped default when ``path`` is None)."""
     path = Path(path) if path is not None else DEFAULT_TCU_MAP
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise _fail(path, "TCU map not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise _fail(path, f"cannot read the TCU map: {exc}") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = f"line {mark.line + 1}: " if mark is not None else ""
-        raise _fail(path, f"{line}{getattr(exc, 'problem', None) or 'invalid YAML'}") from None
-    top = _mapping(data, path, "top level")
-    unknown = sorted(set(top) - {"version", "e2e", "buses"})
+
+    def fail(entry: str, problem: str) -> NoReturn:
+        raise _fail(path, f"{entry}: {problem}")
+
+    top = _mapping(read_map_tree(path, MapError, "TCU map"), path, "top level")
+    unknown = sorted(set(top) - {"version", "e2e", "buses", "input_groups"})
     if unknown:
-        raise _fail(path, f"unknown key {unknown[0]!r} (expected version, e2e, buses)")
+        raise _fail(
+            path,
+            f"unknown key {unknown[0]!r} (expected version, extends, e2e, input_groups, buses)",
+        )
     if top.get("version", 1) != 1:
         raise _fail(path, f"version {top.get('version')!r} is not supported (expected 1)")
-    e2e_data = _mapping(top.get("e2e", {}), path, "e2e")
-    e2e_keys = {
-        "profile",
-        "crc_signal",
-        "counter_signal",
-        "data_id_attribute",
-        "data_id_list_attribute",
-    }
-    bad = sorted(set(e2e_data) - e2e_keys)
-    if bad:
-        raise _fail(path, f"e2e: unknown key {bad[0]!r}")
-    e2e = E2EConfig(**{k: str(v) for k, v in e2e_data.items()})
+    e2e = E2EConfig().merged(parse_e2e_block(top.get("e2e", {}), "e2e", fail, message_level=False))
     buses = _mapping(top.get("buses"), path, "buses")
     receive: dict[str, dict[str, dict[str, str]]] = {}
     send: dict[str, dict[str, dict[str, str]]] = {}
+    bus_e2e: dict[str, E2EConfig] = {}
+    settings: dict[str, dict[str, MessageSettings]] = {}
+    values: dict[tuple[str, str, str], dict[str, str]] = {}
     for bus in BUS_NAMES:
         if bus not in buses:
             raise _fail(path, f"buses: bus {bus!r} missing (the TCU needs {', '.join(BUS_NAMES)})")
@@ -120,22 +138,175 @@ def read_tcu_map(path: Path | None = None) -> TcuMapSpec:
         if bus not in BUS_NAMES:
             raise _fail(path, f"buses: unknown bus {bus!r} (expected {', '.join(BUS_NAMES)})")
         section = _mapping(section, path, f"buses.{bus}")
-        bad = sorted(set(section) - {"receive", "send"})
+        bad = sorted(set(section) - {"receive", "send", "e2e", "messages", "dbc"})
         if bad:
-            raise _fail(path, f"buses.{bus}: unknown key {bad[0]!r} (expected receive, send)")
+            raise _fail(
+                path, f"buses.{bus}: unknown key {bad[0]!r} (expected receive, send, e2e, messages)"
+            )
+        this_e2e = e2e.merged(
+            parse_e2e_block(section.get("e2e"), f"buses.{bus}.e2e", fail, message_level=False)
+        )
+        bus_e2e[bus] = this_e2e
+        bus_settings: dict[str, MessageSettings] = {}
+        origin: dict[str, str] = {}
+        settings[bus] = bus_settings
+        for message, mraw in _mapping(
+            section.get("messages", {}), path, f"buses.{bus}.messages"
+        ).items():
+            where = f"buses.{bus}.messages.{message}"
+            mraw = _mapping(mraw, path, where)
+            bad = sorted(set(mraw) - {"cycle_ms", "e2e"})
+            if bad:
+                raise _fail(path, f"{where}: unknown key {bad[0]!r} (expected cycle_ms, e2e)")
+            _add_settings(bus_settings, origin, str(message), where, mraw, this_e2e, fail)
         for kind, target in (("receive", receive), ("send", send)):
             messages = _mapping(section.get(kind, {}), path, f"buses.{bus}.{kind}")
             target[bus] = {}
             for message, signals in messages.items():
                 where = f"buses.{bus}.{kind}.{message}"
                 sigs = _mapping(signals, path, where)
+                if "signals" in sigs or "cycle_ms" in sigs or "e2e" in sigs:
+                    bad = sorted(set(sigs) - {"signals", "cycle_ms", "e2e"})
+                    if bad:
+                        raise _fail(
+                            path,
+                            f"{where}: unknown key {bad[0]!r} (expected signals, cycle_ms, e2e)",
+                        )
+                    _add_settings(bus_settings, origin, str(message), where, sigs, this_e2e, fail)
+                    sigs = _mapping(sigs.get("signals"), path, f"{where}.signals")
                 entry: dict[str, str] = {}
-                for signal, field in sigs.items():
-                    if not isinstance(field, str):
-                        raise _fail(path, f"{where}.{signal}: expected a field name, got {field!r}")
-                    entry[str(signal)] = field
+                for signal, spec in sigs.items():
+                    if isinstance(spec, Mapping):
+                        bad = sorted(set(spec) - {"field", "values"})
+                        if bad:
+                            raise _fail(
+                                path,
+                                f"{where}.{signal}: unknown key {bad[0]!r} "
+                                "(expected field, values)",
+                            )
+                        named = spec.get("values")
+                        if named is not None:
+                            named = _mapping(named, path, f"{where}.{signal}.values")
+                            values[(bus, str(message), str(signal))] = {
+                                str(k): str(v) for k, v in named.items()
+                            }
+                        spec = spec.get("field")
+                    if not isinstance(spec, str):
+                        raise _fail(path, f"{where}.{signal}: expected a field name, got {spec!r}")
+                    entry[str(signal)] = spec
                 target[bus][str(message)] = entry
-    return TcuMapSpec(path=path, e2e=e2e, receive=receive, send=send)
+    groups: dict[str, tuple[str, ...]] = {}
+    for group, names in _mapping(top.get("input_groups", {}), path, "input_groups").items():
+        if group not in INPUT_GROUPS:
+            raise _fail(
+                path,
+                f"input_groups.{group}: not an input group (groups: {', '.join(INPUT_GROUPS)})",
+            )
+        if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+            raise _fail(path, f"input_groups.{group}: must be a list of received message names")
+        for name in names:
+            if not any(name in receive[b] for b in receive):
+                raise _fail(
+                    path, f"input_groups.{group}: {name!r} is not a message the TCU map receives"
+                )
+        groups[str(group)] = tuple(names)
+    return TcuMapSpec(
+        path=path,
+        e2e=e2e,
+        receive=receive,
+        send=send,
+        bus_e2e=bus_e2e,
+        settings=settings,
+        values=values,
+        input_groups=groups,
+    )
+
+
+def _add_settings(
+    target: dict[str, MessageSettings],
+    origin: dict[str, str],
+    message: str,
+    where: str,
+    raw: Mapping[str, Any],
+    bus_e2e: E2EConfig,
+    fail: Any,
+) -> None:
+    cycle = raw.get("cycle_ms")
+    if cycle is not None and (
+        isinstance(cycle, bool) or not isinstance(cycle, (int, float)) or not 0 < cycle <= 60000
+    ):
+        fail(f"{where}.cycle_ms", f"must be a number of milliseconds > 0, not {cycle!r}")
+    e2e = (
+        bus_e2e.merged(parse_e2e_block(raw["e2e"], f"{where}.e2e", fail, message_level=True))
+        if "e2e" in raw
+        else None
+    )
+    previous = target.get(message)
+    if previous is not None:
+        if e2e is not None and previous.e2e is not None:
+            fail(
+                where,
+                f"a second E2E setting for message {message} (the first is at {origin[message]})",
+            )
+        if cycle is not None and previous.cycle_ms is not None:
+            fail(
+                where,
+                f"a second cycle_ms for message {message} (the first is at {origin[message]})",
+            )
+        cycle = cycle if cycle is not None else previous.cycle_ms
+        e2e = e2e if e2e is not None else previous.e2e
+    origin.setdefault(message, where)
+    target[message] = MessageSettings(
+        cycle_ms=float(cycle) if cycle is not None else None, e2e=e2e or bus_e2e
+    )
+
+
+def load_tcu_databases(spec: TcuMapSpec, dbc_paths: Mapping[str, Path]) -> dict[str, BusDatabase]:
+    """The TCU's DBCs compiled with what its map says about the messages it uses."""
+    out: dict[str, BusDatabase] = {}
+    for bus in BUS_NAMES:
+        try:
+            out[bus] = BusDatabase.load(
+                Path(dbc_paths[bus]),
+                e2e=spec.bus_e2e.get(bus, spec.e2e),
+                messages=spec.database_settings(bus),
+            )
+        except DbcError as exc:
+            raise _fail(spec.path, f"buses.{bus}: {exc}") from None
+    return out
+
+
+def _enum(
+    spec: TcuMapSpec,
+    path: Path,
+    where: str,
+    bus: str,
+    codec: MessageCodec,
+    signal: str,
+    name: str,
+    kind_of: str,
+    db: BusDatabase,
+) -> tuple[str, Mapping[float, float]] | None:
+    kind = enum_kind(name)
+    explicit = spec.values.get((bus, codec.name, signal))
+    if kind is None:
+        if explicit is not None:
+            raise _fail(path, f"{where}.values: {name} is not an enumeration")
+        return None
+    sig = db.cantools_signal(codec.name, signal)
+    try:
+        table = bind_enum(kind, dict(sig.choices or {}), explicit)
+    except EnumBindingError as exc:
+        raise _fail(path, f"{where}: {db.path.name} {codec.name}.{signal}: {exc}") from None
+    if table is None:
+        return None
+    lay = codec.layouts[signal]
+    if kind_of == "receive":
+        return signal, {raw * lay.scale + lay.offset: float(code) for code, raw in table.items()}
+    return signal, {
+        float(code): (table[code] * lay.scale + lay.offset if code in table else math.nan)
+        for code in ENUMS[kind].values()
+    }
 
 
 def bind_tcu_map(spec: TcuMapSpec, dbs: Mapping[str, BusDatabase]) -> TcuSignalMap:
@@ -145,6 +316,7 @@ def bind_tcu_map(spec: TcuMapSpec, dbs: Mapping[str, BusDatabase]) -> TcuSignalM
     receive: list[MappedMessage] = []
     send: list[MappedMessage] = []
     sources: dict[str, list[tuple[str, int]]] = {g: [] for g in INPUT_GROUPS}
+    keys: dict[str, tuple[str, int]] = {}
     for kind, table, allowed, out in (
         ("receive", spec.receive, _INPUT_FIELDS, receive),
         ("send", spec.send, frozenset(OUTPUT_FIELDS), send),
@@ -153,37 +325,53 @@ def bind_tcu_map(spec: TcuMapSpec, dbs: Mapping[str, BusDatabase]) -> TcuSignalM
             db = dbs[bus]
             for message, signals in messages.items():
                 where = f"buses.{bus}.{kind}.{message}"
-                codec = db.codecs.get(_frame_id(db, message, path, where))
-                assert codec is not None
+                codec = _codec(db, message, path, where)
+                if not codec.cycle_time_ms:
+                    raise _fail(
+                        path,
+                        f"{where}: {db.path.name} gives no cycle time (GenMsgCycleTime) for "
+                        f"message {message}; set cycle_ms for it in the map",
+                    )
                 pairs = []
-                for signal, field in signals.items():
+                enums = []
+                for signal, fld in signals.items():
                     if signal not in codec.signal_names:
                         raise _fail(
                             path,
                             f"{where}: {db.path.name} message {message} has no signal {signal!r}",
                         )
-                    if field not in allowed:
+                    if fld not in allowed:
                         what = "controller input" if kind == "receive" else "controller output"
-                        raise _fail(path, f"{where}.{signal}: {field!r} is not a {what}")
-                    if field in placed:
+                        raise _fail(path, f"{where}.{signal}: {fld!r} is not a {what}")
+                    if fld in placed:
                         raise _fail(
                             path,
-                            f"{where}.{signal}: {field!r} is already mapped at {placed[field]}",
+                            f"{where}.{signal}: {fld!r} is already mapped at {placed[fld]}",
                         )
-                    placed[field] = f"{where}.{signal}"
-                    pairs.append((signal, field))
+                    placed[fld] = f"{where}.{signal}"
+                    pairs.append((signal, fld))
+                    bound = _enum(
+                        spec, path, f"{where}.{signal}", bus, codec, signal, fld, kind, db
+                    )
+                    if bound is not None:
+                        enums.append(bound)
                     if kind == "receive":
-                        group_sources = sources[_GROUP_OF_FIELD[field]]
-                        if (bus, codec.frame_id) not in group_sources:
-                            group_sources.append((bus, codec.frame_id))
-                out.append(MappedMessage(bus, message, codec.frame_id, tuple(pairs)))
+                        group_sources = sources[_GROUP_OF_FIELD[fld]]
+                        if (bus, codec.key) not in group_sources:
+                            group_sources.append((bus, codec.key))
+                if kind == "receive":
+                    keys[message] = (bus, codec.key)
+                out.append(MappedMessage(bus, message, codec.key, tuple(pairs), tuple(enums)))
     for bus in BUS_NAMES:
         both = set(spec.receive.get(bus, {})) & set(spec.send.get(bus, {}))
         if both:
             raise _fail(path, f"buses.{bus}: message {sorted(both)[0]} is both received and sent")
-    missing = sorted((_INPUT_FIELDS | set(OUTPUT_FIELDS)) - set(placed))
+    required = (_INPUT_FIELDS - OPTIONAL_INPUTS) | (set(OUTPUT_FIELDS) - OPTIONAL_OUTPUTS)
+    missing = sorted(required - set(placed))
     if missing:
         raise _fail(path, f"controller field {missing[0]!r} is not mapped to any signal")
+    for group, names in spec.input_groups.items():
+        sources[group] = [keys[name] for name in names]
     return TcuSignalMap(
         path=path,
         receive=tuple(receive),
@@ -192,8 +380,8 @@ def bind_tcu_map(spec: TcuMapSpec, dbs: Mapping[str, BusDatabase]) -> TcuSignalM
     )
 
 
-def _frame_id(db: BusDatabase, message: str, path: Path, where: str) -> int:
+def _codec(db: BusDatabase, message: str, path: Path, where: str) -> MessageCodec:
     for codec in db.codecs.values():
         if codec.name == message:
-            return codec.frame_id
+            return codec
     raise _fail(path, f"{where}: {db.path.name} has no message {message!r}")

@@ -18,6 +18,8 @@ from dataclasses import dataclass, fields
 
 __all__ = [
     "INPUT_GROUPS",
+    "OPTIONAL_INPUTS",
+    "OPTIONAL_OUTPUTS",
     "OUTPUT_FIELDS",
     "TcuInputs",
     "TcuOutputs",
@@ -148,3 +150,28 @@ class TcuOutputs:
 
 #: Names of every TcuOutputs field (the TCU map must place each one).
 OUTPUT_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(TcuOutputs))
+
+
+#: Inputs a car may not carry; a TCU map may leave them out.  Without them the reference TCU
+#: keeps the field's default: no drag torque, coolant and oil taken as warm (not used for
+#: decisions), intervention and running flags 0 (not used), no longitudinal acceleration or brake
+#: pressure (not used: the brake switch decides), driving direction "standstill" (the output
+#: speed's sign is trusted instead), no paddles (no manual tip shifts).
+OPTIONAL_INPUTS: frozenset[str] = frozenset(
+    {
+        "engine_torque_drag_nm",
+        "coolant_temp_c",
+        "engine_intervention_active",
+        "engine_running",
+        "longitudinal_accel_mps2",
+        "brake_pressure_bar",
+        "driving_direction",
+        "paddle_up",
+        "paddle_down",
+    }
+)
+#: Outputs a car's matrix may have no signal for; the reference TCU then simply does not send
+#: them (display gear and mode, DTC count, shift-active flag, selector echo).
+OPTIONAL_OUTPUTS: frozenset[str] = frozenset(
+    {"display_gear", "display_mode", "dtc_count", "shift_active", "selector_actual"}
+)

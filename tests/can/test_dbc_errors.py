@@ -62,7 +62,8 @@ def test_crc_signal_of_wrong_width(tmp_path: Path) -> None:
         'BO_ 256 P: 8 BENCH\n SG_ P_CRC : 0|7@1+ (1,0) [0|127] "" TCU\n'
         ' SG_ P_Counter : 8|4@1+ (1,0) [0|15] "" TCU\n\n' + DATA_ID_DEF,
     )
-    assert "P_CRC must be an unsigned 8-bit signal" in load_error(path)
+    problem = load_error(path)
+    assert "message P: signal P_CRC: a CRC signal must be an unsigned 8-bit signal" in problem
 
 
 def test_counter_too_narrow(tmp_path: Path) -> None:
@@ -89,7 +90,7 @@ def test_overlapping_signals(tmp_path: Path) -> None:
         'BO_ 256 P: 8 BENCH\n SG_ A : 0|8@1+ (1,0) [0|255] "" TCU\n'
         ' SG_ B : 4|8@1+ (1,0) [0|255] "" TCU\n',
     )
-    assert "overlapping" in load_error(path)
+    assert load_error(path) == "message P: signals A and B overlap"
 
 
 def test_signal_with_scale_zero(tmp_path: Path) -> None:
@@ -108,6 +109,8 @@ def test_bad_name_pattern() -> None:
 
 
 def test_other_patterns_find_other_signals(tmp_path: Path) -> None:
-    """The patterns decide protection: with other names nothing of the default DBC matches."""
+    """The patterns decide protection: with another CRC name no message of the default DBC has a
+    CRC, so the ones with a counter are counter-only."""
     db = BusDatabase.load(dbc_dir() / "vehicle.dbc", E2EConfig(crc_signal="{message}_Chk"))
-    assert all(c.e2e is None for c in db.codecs.values())
+    assert all(c.e2e is None or c.e2e.counter_only for c in db.codecs.values())
+    assert any(c.e2e is not None for c in db.codecs.values())
