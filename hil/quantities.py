@@ -48,14 +48,34 @@ _UNIT_ALIASES: dict[str, frozenset[str]] = {
     ),
     "Nm": frozenset({"nm", "n.m", "n*m", "n m", "unit_newtomete", "unit_newtometer"}),
     "%": frozenset({"%", "pct", "percent", "unit_percent"}),
-    "km/h": frozenset({"km/h", "kmh", "kph", "km/hr", "unit_kilometerperhour", "unit_kilomperhour"}),
+    "km/h": frozenset(
+        {"km/h", "kmh", "kph", "km/hr", "unit_kilometerperhour", "unit_kilomperhour"}
+    ),
     "m/s2": frozenset(
-        {"m/s2", "m/s^2", "m/s²", "m/s/s", "m/s**2", "unit_meterperseconsquar", "unit_metepersecosqua"}
+        {
+            "m/s2",
+            "m/s^2",
+            "m/s²",
+            "m/s/s",
+            "m/s**2",
+            "unit_meterperseconsquar",
+            "unit_metepersecosqua",
+        }
     ),
     "bar": frozenset({"bar", "unit_bar"}),
     "mm": frozenset({"mm", "unit_millimeter", "unit_millimete"}),
     "degC": frozenset(
-        {"degc", "°c", "c", "deg c", "celsius", "deg_c", "℃", "unit_degrecelsi", "unit_degreecelsius"}
+        {
+            "degc",
+            "°c",
+            "c",
+            "deg c",
+            "celsius",
+            "deg_c",
+            "℃",
+            "unit_degrecelsi",
+            "unit_degreecelsius",
+        }
     ),
     "": frozenset({""}),
 }
