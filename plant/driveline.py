@@ -61,6 +61,7 @@ class Driveline:
         "jw",
         "lk",
         "lt",
+        "tau_cones",
         "tk",
         "tt",
         "wb",
@@ -96,6 +97,8 @@ class Driveline:
         self.dk = 1.0
         self.a_e = self.a_w = self.a_b = 0.0
         self.ft = self.tt = self.fk = self.tk = 0.0
+        self.tau_cones = 0.0
+        """The synchroniser cones' reaction on the wheel node in the last solve (N·m)."""
         self.geared: GearboxBranch | None = None
         """The branch whose clutch is locked on an engaged gear (engine rigid with the wheels)."""
         self.j_e = self.j_w = 0.0
@@ -115,6 +118,7 @@ class Driveline:
         ww = self.ww
         for b in self._loaded:
             tau_w0 += b.explicit_torque(ww)
+        self.tau_cones = tau_w0
         if self._idle_gear is not None:
             self._idle_gear.t = 0.0
         if not self.lk:

@@ -151,6 +151,11 @@ class Truth:
     clutch1_temp_c: float = 80.0
     clutch2_temp_c: float = 80.0
     wheel_torque_nm: float = 0.0
+    """Torque the driveline puts on the wheels (the road sees it): both gear meshes plus the
+    synchronisers' reaction (``synchro_torque_nm``)."""
+    synchro_torque_nm: float = 0.0
+    """The synchroniser cones' reaction on the wheels while a fork presses one (a preselection
+    pulling a free shaft to its gear's speed pushes or drags the car)."""
     tractive_force_n: float = 0.0
     resistance_force_n: float = 0.0
     brake_force_n: float = 0.0

@@ -357,7 +357,8 @@ class Plant:
         th = self._thermal
         tr.clutch1_temp_c = th.clutch1_c
         tr.clutch2_temp_c = th.clutch2_c
-        tr.wheel_torque_nm = b1.e * n1 * b1.m + b2.e * n2 * b2.m
+        tr.synchro_torque_nm = dl.tau_cones
+        tr.wheel_torque_nm = b1.e * n1 * b1.m + b2.e * n2 * b2.m + dl.tau_cones
         tr.tractive_force_n = tyre_t / r
         vs = dl.wb
         sign = 1.0 if vs > 0.0 else -1.0 if vs < 0.0 else 0.0

@@ -22,12 +22,21 @@ checks:
   - name: in third at the end
     always: gear == 3 and tcu_gear_target == 3
     from_s: 9.0
-  # the reference TCU reaches 0.32 s, a 0 % hole and 12.9 m/s3 (torque-phase boost, hand-over
-  # held one actuator lag, intervention ramped in and out); 10.5 kJ on clutch 1
+  # Shift metrics span request to settled lock-up (scenarios/README.md "Shift metrics"), so the
+  # lock-up clunk counts.  The reference TCU (shaped lock-up: the slip rate fades with the slip,
+  # the intervention does most of the engine's deceleration so the clutch torque the wheels
+  # feel stays near the driver's) reaches 0.48 s to lock, 0.54 s to settled, an 8 % hole (the
+  # last of the inertia torque at the lock), a 25 % surge (the torque-phase boost arrives ahead
+  # of the hand-over) and 12.8 m/s3; 10.5 kJ on clutch 1.  (Before issue 13 the metrics stopped
+  # at the lock: 0.32 s, "0 %" and "12.9 m/s3" hid an 84 m/s3 clunk.)
   - metric: max_shift_duration_s
-    at_most: 0.35
+    at_most: 0.5
+  - metric: max_shift_settle_s
+    at_most: 0.6
   - metric: max_torque_hole_pct
-    at_most: 5
+    at_most: 10
+  - metric: max_torque_surge_pct
+    at_most: 30
   - metric: max_shift_jerk_mps3
     at_most: 15
   - name: launch slip energy

@@ -8,22 +8,34 @@ Definitions (what a check on a metric measures):
 * ``vmax_kmh``: the highest vehicle speed (Truth).
 * ``peak_accel_mps2`` / ``peak_decel_mps2``: extremes of the acceleration averaged over a sliding
   100 ms window (Δv/Δt over 100 ms), so single-step clutch transients do not count.
-* Shifts: a shift starts when the TCU's gear target (``tcu_gear_target`` from TCU_STATUS) changes
-  from one forward gear to another and ends when the on-coming clutch (1 for odd gears, 2 for
-  even) is locked with the target gear engaged on its shaft.  ``duration_s`` is that time; a
-  shift superseded by a new request or still open at the end has ``duration_s`` None.
-* Torque hole: the largest drop of wheel torque below the lower of the pre- and post-shift levels
-  during the shift, in Nm and in % of that lower level (% only when it is above 50 Nm).  The
-  levels are the wheel torque low-passed with τ = 20 ms, taken at the shift start and 50 ms after
-  its end; the minimum during the shift is of the unfiltered wheel torque.
+* Shifts (full definitions, to recompute from trace.csv: scenarios/README.md "Shift metrics"):
+  a shift is *requested* when the TCU's gear target (``tcu_gear_target`` from TCU_STATUS)
+  changes from one forward gear to another; it *locks* when the on-coming clutch (1 for odd
+  gears, 2 for even) is locked with the target gear engaged on its shaft (``duration_s``:
+  request to lock, the shift time); it is *settled* at the end of the lock-up transient: the
+  first instant at least ``SETTLE_HOLD_S`` (50 ms) after the lock whose preceding 50 ms all had
+  |jerk| <= ``SETTLE_JERK_MPS3`` (3 m/s³), at most ``SETTLE_MAX_S`` (1 s) after the lock
+  (``settled`` false then).  Every per-shift figure below spans request to settled, so the
+  lock-up clunk counts.  A shift superseded by a new request or still open at the end is
+  incomplete (``duration_s`` None).
+* Levels: the wheel torque (``Truth.wheel_torque_nm``, synchronisers included) low-passed with
+  τ = 20 ms (first order), at the request (*pre*) and at the settled instant (*post*).
+* Torque hole: max(0, min(pre, post) - the lowest unfiltered wheel torque in the shift), in Nm
+  and in % of min(pre, post) (% only above 50 Nm).  Torque surge: max(0, the highest wheel
+  torque in the shift - max(pre, post)), in Nm and in % of max(pre, post).
 * Jerk: d(accel)/dt of the Truth acceleration low-passed at 10 Hz (first order, τ = 15.9 ms),
-  differentiated step to step; a shift's ``peak_jerk_mps3`` is the largest |jerk| during it.
-* Slip energy: per clutch per shift, the increase of ``Truth.clutchN_energy_j`` from start to end.
+  differentiated step to step; a shift's ``peak_jerk_mps3`` is the largest |jerk| in it.
+* Slip energy: per clutch per shift, the increase of ``Truth.clutchN_energy_j`` from request to
+  settled.
+* Synchronisers: ``max_synchro_torque_nm`` is the largest |``Truth.synchro_torque_nm``| (the
+  cones' push or drag on the wheels); ``max_preselect_jerk_mps3`` the largest |jerk| while a
+  cone works outside every shift (a preselection felt by the driver).
 * ``gear_N_speed_kmh`` / ``gear_N_time_s``: speed and time when Truth's drive gear first became N.
 * Clutch peak temperatures: maxima of ``Truth.clutchN_temp_c``.
 
-Per-shift metrics for checks (``max_shift_duration_s``, ``max_torque_hole_nm``,
-``max_torque_hole_pct``, ``max_shift_jerk_mps3``, ``max_shift_slip_energy_kj``) are the worst
+Per-shift metrics for checks (``max_shift_duration_s``, ``max_shift_settle_s``,
+``max_torque_hole_nm``, ``max_torque_hole_pct``, ``max_torque_surge_nm``,
+``max_torque_surge_pct``, ``max_shift_jerk_mps3``, ``max_shift_slip_energy_kj``) are the worst
 value over the completed shifts that match the check's ``shifts`` filter.
 """
 
@@ -71,10 +83,15 @@ METRICS: dict[str, MetricInfo] = {
         _m("downshift_count", "", "downshift requests"),
         _m("incomplete_shift_count", "", "shifts superseded or unfinished", per_shift=True),
         _m("max_shift_duration_s", "s", "longest shift (request to on-coming lock)", True),
+        _m("max_shift_settle_s", "s", "longest request to settled lock-up", per_shift=True),
         _m("max_torque_hole_nm", "Nm", "deepest torque hole", per_shift=True),
         _m("max_torque_hole_pct", "%", "deepest torque hole relative to the level", True),
+        _m("max_torque_surge_nm", "Nm", "highest torque surge above the levels", True),
+        _m("max_torque_surge_pct", "%", "highest torque surge relative to the level", True),
         _m("max_shift_jerk_mps3", "m/s3", "largest |jerk| during a shift", per_shift=True),
         _m("max_shift_slip_energy_kj", "kJ", "largest slip energy of one shift", per_shift=True),
+        _m("max_synchro_torque_nm", "Nm", "largest synchroniser torque on the wheels"),
+        _m("max_preselect_jerk_mps3", "m/s3", "largest |jerk| of a preselection outside shifts"),
         _m("clutch1_peak_temp_c", "degC", "clutch 1 peak temperature"),
         _m("clutch2_peak_temp_c", "degC", "clutch 2 peak temperature"),
         _m("clutch_peak_temp_c", "degC", "peak temperature of either clutch"),
@@ -90,8 +107,12 @@ REST_MPS = 0.5 / 3.6
 ACCEL_WINDOW_S = 0.1
 JERK_CUTOFF_HZ = 10.0
 TORQUE_LEVEL_TAU_S = 0.020
-POST_LEVEL_DELAY_S = 0.050
+SETTLE_HOLD_S = 0.050
+SETTLE_JERK_MPS3 = 3.0
+SETTLE_MAX_S = 1.0
 HOLE_PCT_MIN_NM = 50.0
+SYNCHRO_ACTIVE_NM = 0.5
+"""|synchro_torque_nm| above this: a cone is working."""
 
 
 def metric_info(name: str) -> MetricInfo | None:
@@ -124,7 +145,7 @@ def shift_matches(shift: ShiftRecord, selector: str | None) -> bool:
 
 @dataclass
 class ShiftRecord:
-    """One shift, filled in while it happens."""
+    """One shift, filled in while it happens (request, lock, settled)."""
 
     from_gear: int
     to_gear: int
@@ -133,7 +154,13 @@ class ShiftRecord:
     pre_level_nm: float
     energy0: tuple[float, float]
     end_s: float | None = None
+    """Lock: the on-coming clutch locked with the target gear engaged."""
+    settled_s: float | None = None
+    settled: bool = False
+    """False when the settle criterion was not met within SETTLE_MAX_S (settled_s is then
+    the lock + SETTLE_MAX_S, or the end of the run)."""
     min_torque_nm: float = math.inf
+    max_torque_nm: float = -math.inf
     post_level_nm: float | None = None
     peak_jerk: float = 0.0
     slip_energy_j: tuple[float, float] | None = None
@@ -141,6 +168,10 @@ class ShiftRecord:
     @property
     def duration_s(self) -> float | None:
         return None if self.end_s is None else self.end_s - self.start_s
+
+    @property
+    def settle_s(self) -> float | None:
+        return None if self.settled_s is None else self.settled_s - self.start_s
 
     @property
     def torque_hole_nm(self) -> float | None:
@@ -157,20 +188,41 @@ class ShiftRecord:
         return hole / level * 100.0 if level > HOLE_PCT_MIN_NM else None
 
     @property
+    def torque_surge_nm(self) -> float | None:
+        if self.post_level_nm is None or self.max_torque_nm == -math.inf:
+            return None
+        return max(0.0, self.max_torque_nm - max(self.pre_level_nm, self.post_level_nm))
+
+    @property
+    def torque_surge_pct(self) -> float | None:
+        surge = self.torque_surge_nm
+        if surge is None or self.post_level_nm is None:
+            return None
+        level = max(self.pre_level_nm, self.post_level_nm)
+        return surge / level * 100.0 if level > HOLE_PCT_MIN_NM else None
+
+    @property
     def slip_energy_kj(self) -> float | None:
         return None if self.slip_energy_j is None else sum(self.slip_energy_j) / 1000.0
 
     def as_record(self) -> dict[str, Any]:
         e = self.slip_energy_j
+        done = self.settled_s is not None
         return {
             "from": self.from_gear,
             "to": self.to_gear,
             "start_s": _r(self.start_s),
             "duration_s": _r(self.duration_s),
+            "settle_s": _r(self.settle_s),
+            "settled": self.settled,
             "speed_kmh": _r(self.speed_kmh),
+            "pre_level_nm": _r(self.pre_level_nm),
+            "post_level_nm": _r(self.post_level_nm),
             "torque_hole_nm": _r(self.torque_hole_nm),
             "torque_hole_pct": _r(self.torque_hole_pct),
-            "peak_jerk_mps3": _r(self.peak_jerk) if self.end_s is not None else None,
+            "torque_surge_nm": _r(self.torque_surge_nm),
+            "torque_surge_pct": _r(self.torque_surge_pct),
+            "peak_jerk_mps3": _r(self.peak_jerk) if done else None,
             "clutch1_slip_energy_kj": None if e is None else _r(e[0] / 1000.0),
             "clutch2_slip_energy_kj": None if e is None else _r(e[1] / 1000.0),
         }
@@ -222,8 +274,12 @@ class RunMetrics:
         self.shifts: list[ShiftRecord] = []
         self._target: int | None = None
         self._active: ShiftRecord | None = None
-        self._settling: ShiftRecord | None = None
-        self._settle_until = 0.0
+        """The shift between request and settled (locked or not)."""
+        self._quiet_since: float | None = None
+        """Since when |jerk| has stayed within SETTLE_JERK_MPS3 after the lock."""
+        self.synchro_peak = 0.0
+        self.preselect_jerk = 0.0
+        self._synchro_seen = False
 
     # ------------------------------------------------------------------ per step
     def sample(self, truth: Truth, pedal_pct: float, gear_target: float) -> None:
@@ -291,36 +347,69 @@ class RunMetrics:
             target = int(gear_target)
             if target != self._target:
                 self._on_target(target, t, v, truth)
+        synchro = truth.synchro_torque_nm
+        cone = synchro > SYNCHRO_ACTIVE_NM or synchro < -SYNCHRO_ACTIVE_NM
+        if cone:
+            self._synchro_seen = True
+            if abs(synchro) > self.synchro_peak:
+                self.synchro_peak = abs(synchro)
         shift = self._active
         if shift is not None:
-            if wheel < shift.min_torque_nm:
-                shift.min_torque_nm = wheel
-            if abs(jerk) > shift.peak_jerk:
-                shift.peak_jerk = abs(jerk)
+            self._shift_sample(shift, t, truth, wheel, jerk)
+        elif cone and abs(jerk) > self.preselect_jerk:
+            self.preselect_jerk = abs(jerk)
+        self._t, self._v, self._d = t, v, d
+
+    def _shift_sample(
+        self, shift: ShiftRecord, t: float, truth: Truth, wheel: float, jerk: float
+    ) -> None:
+        """One sample of the shift in progress: extremes, lock, settle."""
+        if wheel < shift.min_torque_nm:
+            shift.min_torque_nm = wheel
+        if wheel > shift.max_torque_nm:
+            shift.max_torque_nm = wheel
+        if abs(jerk) > shift.peak_jerk:
+            shift.peak_jerk = abs(jerk)
+        if shift.end_s is None:
             odd = shift.to_gear % 2 == 1
             locked = truth.clutch1_locked if odd else truth.clutch2_locked
             engaged = truth.shaft1_gear if odd else truth.shaft2_gear
             if locked and engaged == shift.to_gear:
                 shift.end_s = t
-                shift.slip_energy_j = (
-                    truth.clutch1_energy_j - shift.energy0[0],
-                    truth.clutch2_energy_j - shift.energy0[1],
-                )
-                self._active = None
-                self._settling = shift
-                self._settle_until = t + POST_LEVEL_DELAY_S
-        if self._settling is not None and t >= self._settle_until:
-            self._settling.post_level_nm = self._torque_f
-            self._settling = None
-        self._t, self._v, self._d = t, v, d
+                self._quiet_since = None
+            return
+        if abs(jerk) <= SETTLE_JERK_MPS3:
+            if self._quiet_since is None:
+                self._quiet_since = t
+        else:
+            self._quiet_since = None
+        # quiet for the hold (the samples after t - hold, the first of them after the lock)
+        quiet = (
+            self._quiet_since is not None
+            and t - self._quiet_since >= SETTLE_HOLD_S - self.step_s * 0.5
+            and t - shift.end_s >= SETTLE_HOLD_S - self.step_s * 0.5
+        )
+        if quiet or t - shift.end_s >= SETTLE_MAX_S - self.step_s * 0.5:
+            self._settle(shift, t, truth, settled=quiet)
+
+    def _settle(self, shift: ShiftRecord, t: float, truth: Truth, *, settled: bool) -> None:
+        shift.settled_s = t
+        shift.settled = settled
+        shift.post_level_nm = self._torque_f
+        shift.slip_energy_j = (
+            truth.clutch1_energy_j - shift.energy0[0],
+            truth.clutch2_energy_j - shift.energy0[1],
+        )
+        self._active = None
 
     def _on_target(self, target: int, t: float, v: float, truth: Truth) -> None:
         previous = self._target
         self._target = target
-        if self._settling is not None:
-            self._settling.post_level_nm = self._torque_f
-            self._settling = None
-        self._active = None  # a superseded shift stays incomplete
+        active = self._active
+        if active is not None and active.end_s is not None:
+            # locked but not yet settled: the new request ends the old shift here
+            self._settle(active, t, truth, settled=False)
+        self._active = None  # a superseded (unlocked) shift stays incomplete
         if previous is not None and 1 <= previous <= 6 and 1 <= target <= 6:
             shift = ShiftRecord(
                 from_gear=previous,
@@ -335,10 +424,17 @@ class RunMetrics:
 
     # ------------------------------------------------------------------ results
     def finish(self) -> None:
-        """Close what is still open (call once after the last sample)."""
-        if self._settling is not None:
-            self._settling.post_level_nm = self._torque_f
-            self._settling = None
+        """Close what is still open (call once after the last sample): a locked shift is
+        settled at the end of the run (``settled`` false), an unlocked one stays incomplete."""
+        active = self._active
+        if active is not None and active.end_s is not None:
+            active.settled_s = self._t
+            active.settled = False
+            active.post_level_nm = self._torque_f
+            active.slip_energy_j = (
+                self._energy_end[0] - active.energy0[0],
+                self._energy_end[1] - active.energy0[1],
+            )
         self._active = None
 
     def value(self, name: str, shifts: str | None = None) -> float | None:
@@ -357,7 +453,9 @@ class RunMetrics:
         if name == "incomplete_shift_count":
             return float(sum(1 for s in chosen if s.end_s is None))
         getter = _PER_SHIFT[name]
-        values = [v for v in (getter(s) for s in chosen if s.end_s is not None) if v is not None]
+        values = [
+            v for v in (getter(s) for s in chosen if s.settled_s is not None) if v is not None
+        ]
         return max(values) if values else None
 
     def results(self) -> dict[str, Any]:
@@ -417,6 +515,8 @@ _SCALARS: dict[str, Any] = {
     "final_gear": lambda m: float(m.final_gear) if m._started else None,
     "upshift_count": lambda m: float(sum(1 for s in m.shifts if s.to_gear > s.from_gear)),
     "downshift_count": lambda m: float(sum(1 for s in m.shifts if s.to_gear < s.from_gear)),
+    "max_synchro_torque_nm": lambda m: m.synchro_peak if m._started else None,
+    "max_preselect_jerk_mps3": lambda m: m.preselect_jerk if m._synchro_seen else None,
     "clutch1_peak_temp_c": lambda m: _finite(m.temp_peak[0]),
     "clutch2_peak_temp_c": lambda m: _finite(m.temp_peak[1]),
     "clutch_peak_temp_c": lambda m: _finite(max(m.temp_peak)),
@@ -425,8 +525,11 @@ _SCALARS: dict[str, Any] = {
 }
 _PER_SHIFT: dict[str, Any] = {
     "max_shift_duration_s": lambda s: s.duration_s,
+    "max_shift_settle_s": lambda s: s.settle_s,
     "max_torque_hole_nm": lambda s: s.torque_hole_nm,
     "max_torque_hole_pct": lambda s: s.torque_hole_pct,
+    "max_torque_surge_nm": lambda s: s.torque_surge_nm,
+    "max_torque_surge_pct": lambda s: s.torque_surge_pct,
     "max_shift_jerk_mps3": lambda s: s.peak_jerk,
     "max_shift_slip_energy_kj": lambda s: s.slip_energy_kj,
 }

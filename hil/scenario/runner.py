@@ -92,6 +92,7 @@ TRACE_SIGNALS: tuple[str, ...] = (
     "sensors.clutch2_pressure_bar",
     "sensors.line_pressure_bar",
     "wheel_torque_nm",
+    "synchro_torque_nm",
     "clutch1_temp_c",
     "clutch2_temp_c",
     "clutch1_energy_j",

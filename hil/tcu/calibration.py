@@ -157,6 +157,18 @@ class ShiftCal:
     max_pull_factor: float
     """Power-on upshift: the on-coming clutch's peak torque beyond the engine's during the
     inertia phase, as a multiple of the driver's torque (part load stretches the phase)."""
+    lockup_tau_ms: float = 30.0
+    """Power-on upshift: the slip's approach to the new gear's speed, slip rate = slip / tau +
+    ``lockup_rate_rpm_s`` (at most what the deceleration budget gives), so the rate, and with
+    it the inertia torque the on-coming clutch carries, fades out before the lock."""
+    lockup_rate_rpm_s: float = 200.0
+    """Slip rate left at the lock (the clutch locks in finite time, with a small step)."""
+    inertia_pull_fraction: float = 0.3
+    """Power-on upshift with intervention: the on-coming clutch's pull beyond the driver's
+    torque, at most this share of it (the intervention does the rest of the deceleration)."""
+    inertia_pull_rate_nm_s: float = 500.0
+    """How fast the on-coming clutch's torque may change in the inertia phase (the wheels feel
+    it: 500 Nm/s is about 9 m/s³ in 2nd)."""
 
 
 @dataclass(frozen=True)

@@ -91,6 +91,12 @@ class ShiftSequencer:
         self._ratio_step = 1.0
         self._engine_max_nm = 1e9
         self._boost_nm = 0.0
+        self._dt = 0.01
+        self._e_prev: float | None = None
+        self._base_nm = 0.0
+        self._pull_nm = 0.0
+        self._reduction_nm = 0.0
+        self._on_accel = 0.0
 
     @property
     def active(self) -> bool:
@@ -140,6 +146,7 @@ class ShiftSequencer:
         self._t_off0 = self.t_off
         self._t_on0 = self.t_on
         self._req0 = self.request_nm
+        self._e_prev = None
         if phase == Phase.INERTIA:
             self._inertia_started = False
 
@@ -183,6 +190,8 @@ class ShiftSequencer:
     ) -> None:
         """Advance one cycle; sets t_off, t_on, intervention, request_nm and phase."""
         s = self._s
+        self._dt = dt_s
+        self._on_accel = on_accel_rpm_s
         self.elapsed_s += dt_s
         self._phase_t += dt_s
         t = self._phase_t
@@ -255,13 +264,29 @@ class ShiftSequencer:
                 self._enter(Phase.INERTIA, engine_rpm, on_rpm)
         else:
             y = t * 1000.0 / (0.8 * s.torque_phase_ms)
-            f = y if y < 1.0 else 1.0
-            n_ref = on_rpm + s.downshift_overshoot_rpm * (1.0 - f)
-            correction = self._kp * (engine_rpm - n_ref)
-            self.t_on = f * t_ref + correction
-            self.t_off = (1.0 - f) * t_ref
-            if y >= 1.0:
+            e = engine_rpm - on_rpm
+            rate = (e - self._e_prev) / self._dt if self._e_prev is not None else 0.0
+            self._e_prev = e
+            if y < 1.0:
+                n_ref = on_rpm + s.downshift_overshoot_rpm * (1.0 - y)
+                correction = self._kp * (engine_rpm - n_ref)
+                if e > s.downshift_overshoot_rpm:
+                    # the flare overshot: take it away along the shaped approach (a harder
+                    # pull just before the lock would clunk)
+                    approach = self._approach_decel(e, rate, self._on_accel, _DOWNSHIFT_RATE)
+                    if approach < correction:
+                        correction = approach
+                self.t_on = y * t_ref + correction
+                self.t_off = (1.0 - y) * t_ref
+                return
+            # handed over: the slip left (the flare's overshoot) is taken away along the shaped
+            # approach, so the on-coming clutch locks with little inertia torque to lose
+            self.t_off = 0.0
+            if e < 0.25 * s.sync_slip_rpm or t > 0.8 * s.torque_phase_ms / 1000.0 + 0.3:
                 self._enter(Phase.LOCK, engine_rpm, on_rpm)
+                return
+            goal = t_ref + self._approach_decel(e, rate, self._on_accel, _DOWNSHIFT_RATE)
+            self.t_on = _towards(self.t_on, goal, s.inertia_pull_rate_nm_s * self._dt)
 
     def _inertia_phase(
         self,
@@ -288,9 +313,18 @@ class ShiftSequencer:
         kind = self.kind
         if kind == ShiftKind.UP_POWER_ON:
             self._power_on_upshift_inertia(
-                t, demand_nm, engine_rpm, on_rpm, n_ref, on_accel_rpm_s, intervention_allowed
+                t,
+                engine_nm,
+                demand_nm,
+                engine_rpm,
+                on_rpm,
+                n_ref,
+                on_accel_rpm_s,
+                intervention_allowed,
             )
-            done = e < s.sync_slip_rpm and x > 0.3
+            # the shaped lock-up ends only when the slip is (nearly) gone: a ramp to the locked
+            # capacity while the clutch still slips would pull the engine down again
+            done = e < 0.25 * s.sync_slip_rpm and x > 0.3
         elif kind == ShiftKind.UP_POWER_OFF:
             # on-coming clutch slips with the engine faster: it decelerates the engine
             self.t_off = 0.0
@@ -322,7 +356,7 @@ class ShiftSequencer:
                 # no blip available: the on-coming clutch (shaft faster) drags the engine up
                 self.t_on = inertia_nm - engine_nm + self.t_off - error_nm
             done = e >= 0.5 * s.downshift_overshoot_rpm and y >= 1.0
-        if done or x >= 1.5:
+        if done or x >= (2.5 if kind == ShiftKind.UP_POWER_ON else 1.5):
             if kind == ShiftKind.DOWN_POWER_ON:
                 # synchronised: the blip ends (the engine's torque lag fades it out) and the
                 # torque phase hands the drive over
@@ -376,6 +410,7 @@ class ShiftSequencer:
     def _power_on_upshift_inertia(
         self,
         t: float,
+        engine_nm: float,
         demand_nm: float,
         engine_rpm: float,
         on_rpm: float,
@@ -383,70 +418,114 @@ class ShiftSequencer:
         on_accel_rpm_s: float,
         intervention_allowed: bool,
     ) -> None:
-        """Pull the engine down to the new gear with the on-coming clutch and the intervention.
+        """Pull the engine down to the new gear, mostly with the engine's own torque.
 
-        The plan (engine deceleration along the smoothstep, the share of its inertia torque the
-        intervention takes away) is evaluated one actuator lag ahead, so clutch and engine
-        torque arrive when the plan wants them; the speed error trims the clutch.  The
-        deceleration fades to zero at synchronisation, and so does the intervention: the
-        on-coming clutch locks carrying the driver's torque, with no step to ramp out.  The
-        intervention itself ramps in over two actuator lags and out over the last
-        ``_FADE_OUT`` of the plan (even when the pull it serves is still larger), so the
-        engine torque never steps; the clutch takes over what it gives back.
+        While the on-coming clutch slips the wheels feel only its torque, not the engine's: so
+        the clutch carries the driver's torque (reached from the torque phase's level along a
+        slope of ``inertia_pull_rate_nm_s``) plus a small pull (at most
+        ``inertia_pull_fraction`` of it, along the same slope), and a limit intervention takes
+        the rest of the inertia torque out of the engine.  The slip rate wanted is as fast as
+        that budget allows, and near the end ``slip / lockup_tau + lockup_rate`` evaluated one
+        actuator lag ahead: the deceleration, and with it the inertia torque the clutch
+        carries beyond the engine's, fades out before the lock, so the on-coming clutch locks
+        with no clunk (the pull goes first, the intervention last, as the engine's torque does
+        not reach the wheels).  A feedback on the slip-rate error corrects the engine's lag and
+        the inertia estimate.  Without intervention the clutch pull does it all, on the same
+        slope.
         """
         s = self._s
-        # progress along the plan: by time, or by the slip already taken away if the engine
-        # lags behind (then the pull goes on instead of fading with the slip still there)
-        x = t / self._t_ip
-        whole = self._e0 - self._e_end
-        taken = (self._e0 - (engine_rpm - on_rpm)) / whole if whole > 1.0 else 1.0
-        x_slip = _smoothstep_inverse(taken)
-        x_lead = (x if x < x_slip else x_slip) + self._lead_s / self._t_ip
-        span = self._e_end - self._e0
-        rate_lead = span * smoothstep_slope(x_lead) / self._t_ip
-        pull_nm = -self._inertia * (rate_lead + on_accel_rpm_s) * RPM_TO_RAD
-        engine_plan = demand_nm
-        if intervention_allowed:
-            reduction = pull_nm if pull_nm > 0.0 else 0.0
-            most = demand_nm * s.intervention_max_fraction
-            if reduction > most:
-                reduction = most
-            fade_in = t / (2.0 * self._lead_s)
-            if fade_in > 1.0:
-                fade_in = 1.0
-            fade = fade_in
-            fade_out = (1.0 - x_lead) / _FADE_OUT
-            if fade_out < fade:
-                fade = fade_out
-            if fade < 1.0:
-                reduction *= fade if fade > 0.0 else 0.0
-            # the torque phase's boost hands over to the reduction over the same ramp
-            engine_plan = demand_nm - reduction + self._boost_nm * (1.0 - fade_in)
-            self.intervention = 2 if engine_plan > demand_nm else 1
-            self.request_nm = engine_plan
+        dt = self._dt
+        e = engine_rpm - on_rpm
+        rate = (e - self._e_prev) / dt if self._e_prev is not None else 0.0
+        if self._e_prev is None:
+            self._base_nm = self.t_on
+            self._pull_nm = 0.0
+            self._reduction_nm = 0.0
+        self._e_prev = e
+        j = self._inertia * RPM_TO_RAD  # Nm per rpm/s
+        demand = demand_nm if demand_nm > 0.0 else 0.0
+        red_max = demand * s.intervention_max_fraction if intervention_allowed else 0.0
+        pull_cap = demand * (s.inertia_pull_fraction if intervention_allowed else s.max_pull_factor)
+        tau = s.lockup_tau_ms / 1000.0
+        rate_max = (red_max + pull_cap) / j + on_accel_rpm_s
+        if rate_max < s.lockup_rate_rpm_s:
+            rate_max = s.lockup_rate_rpm_s
+        wanted_now = (e if e > 0.0 else 0.0) / tau + s.lockup_rate_rpm_s
+        if wanted_now > rate_max:
+            wanted_now = rate_max
+        decel_nm = self._approach_decel(e, rate, on_accel_rpm_s, rate_max)
+        # near the lock the engine must follow the accelerating shaft: the clutch then carries
+        # a little less than the engine (a negative pull), as it will once locked
+        reduction = decel_nm if decel_nm < red_max else red_max
+        if reduction < 0.0:
+            reduction = 0.0
+        pull_want = decel_nm - reduction
+        if pull_want > pull_cap:
+            pull_want = pull_cap
+        step = s.inertia_pull_rate_nm_s * dt
+        self._pull_nm = _towards(self._pull_nm, pull_want, step)
+        # the driver's torque as the engine delivers it (its own estimate may differ): what
+        # the clutch carries once locked
+        delivered = engine_nm + self._reduction_nm
+        self._reduction_nm = reduction
+        self._base_nm = _towards(self._base_nm, demand if demand < delivered else delivered, step)
+        if decel_nm < 0.0:
+            decel_nm = 0.0
         self.t_off = 0.0
-        # the speed error is taken against the plan no further ahead than the lead: an engine
-        # that lags the timetable is not chased into a hard pull just before synchronisation
-        x_ref = x if x < x_lead else x_lead
-        e_ref = self._e0 + span * smoothstep(x_ref)
-        self.t_on = engine_plan + pull_nm + self._kp * (engine_rpm - on_rpm - e_ref)
+        self.t_on = self._base_nm + self._pull_nm
+        if intervention_allowed:
+            # the engine answers slower than the clutch (its torque lag): its share of the
+            # deceleration is planned two actuator lags ahead, so it is back at the clutch's
+            # torque when the slip is gone
+            e_far = e + 2.0 * rate * self._lead_s
+            wanted_far = (e_far if e_far > 0.0 else 0.0) / tau + s.lockup_rate_rpm_s
+            if wanted_far > rate_max:
+                wanted_far = rate_max
+            decel_far = j * (wanted_far - on_accel_rpm_s) + 0.5 * j * (rate + wanted_now)
+            if decel_far > decel_nm:
+                decel_far = decel_nm
+            engine_plan = self.t_on - (decel_far if decel_far > 0.0 else 0.0)
+            # ramped in over two actuator lags: the off-going clutch may still hold a little,
+            # and an engine torque falling through it would reach the wheels
+            ramp = t / (3.0 * self._lead_s)
+            if ramp < 1.0:
+                start = self._req0 if self._req0 > 0.0 else self.t_on
+                engine_plan = start + (engine_plan - start) * ramp
+            floor = demand - red_max
+            if engine_plan < floor:
+                engine_plan = floor
+            self._boost_nm = 0.0
+            self.intervention = 2 if engine_plan > demand else 1
+            self.request_nm = engine_plan if engine_plan > 0.0 else 0.0
+
+    def _approach_decel(
+        self, e: float, rate: float, on_accel_rpm_s: float, rate_max: float
+    ) -> float:
+        """The torque the on-coming clutch must carry beyond the engine's (N·m) so the slip
+        ``e`` (rpm; ``rate`` its measured change, rpm/s) falls at ``e / lockup_tau +
+        lockup_rate`` one actuator lag ahead (at most ``rate_max``), trimmed by half the
+        slip-rate error now: the inertia torque fades out before the lock."""
+        s = self._s
+        j = self._inertia * RPM_TO_RAD
+        tau = s.lockup_tau_ms / 1000.0
+        e_lead = e + rate * self._lead_s
+        wanted_lead = (e_lead if e_lead > 0.0 else 0.0) / tau + s.lockup_rate_rpm_s
+        wanted_now = (e if e > 0.0 else 0.0) / tau + s.lockup_rate_rpm_s
+        if wanted_lead > rate_max:
+            wanted_lead = rate_max
+        if wanted_now > rate_max:
+            wanted_now = rate_max
+        return j * (wanted_lead - on_accel_rpm_s) + 0.5 * j * (rate + wanted_now)
 
 
-_FADE_OUT = 0.35
-"""Share of the inertia-phase plan over which a power-on upshift's intervention ramps out."""
+_DOWNSHIFT_RATE = 2000.0
+"""rpm/s: the fastest a power-on downshift's overshoot is taken away before the lock."""
 
 
-def _smoothstep_inverse(y: float) -> float:
-    """x in [0, 1] with smoothstep(x) = y (bisection: a dozen float steps, no allocation)."""
-    if y <= 0.0:
-        return 0.0
-    if y >= 1.0:
-        return 1.0
-    lo, hi = 0.0, 1.0
-    for _ in range(14):
-        mid = 0.5 * (lo + hi)
-        if mid * mid * (3.0 - 2.0 * mid) < y:
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
+def _towards(value: float, goal: float, step: float) -> float:
+    """``value`` moved toward ``goal`` by at most ``step``."""
+    if value < goal - step:
+        return value + step
+    if value > goal + step:
+        return value - step
+    return goal

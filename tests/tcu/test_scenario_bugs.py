@@ -186,7 +186,7 @@ def test_part_throttle_upshifts_hand_over_without_a_hole() -> None:
         where = f"{m.from_gear}->{m.to_gear} at {m.start_s:.2f} s"
         assert m.torque_hole <= 0.30, where  # 0.51 before the fix
         assert m.jerk_max_mps3 <= 120.0, where  # 231 before
-        assert m.duration_s <= 0.45, where
+        assert m.duration_s <= 0.56, where  # 0.45 before the shaped lock-up (issue 13)
         window = [s for s in loop.samples if m.start_s <= s.t <= m.start_s + m.duration_s]
         off = [s.c1_torque if shaft_of_gear(m.from_gear) == 1 else s.c2_torque for s in window]
         assert min(off) > -5.0, f"{where}: the off-going clutch dragged backwards"

@@ -99,6 +99,10 @@ shift:
   max_blip_nm: 120.0
   max_pull_factor: 1.8            # power-on upshift: peak extra clutch pull / driver torque
   actuator_lead_ms: 20.0          # tuned; the clutch has 10 ms dead time + 30 ms lag, the engine 30 ms
+  lockup_tau_ms: 30.0             # power-on upshift: slip rate = slip / tau + lockup_rate near the lock
+  lockup_rate_rpm_s: 200.0        # slip rate left when the on-coming clutch locks
+  inertia_pull_fraction: 0.3      # clutch pull beyond the driver's torque (intervention does the rest)
+  inertia_pull_rate_nm_s: 500.0   # on-coming clutch torque slope in the inertia phase (~9 m/s3 in 2nd)
 
 preselect:
   max_shaft_rpm: 5600.0           # never synchronise a gear that would spin the shaft faster
