@@ -14,7 +14,9 @@ recorded as the item's ``run_folder`` user property (JUnit XML).  A failed item 
 failed check with its value and limit; a bad scenario fails with its one-line error.
 ``--hil-tcu`` and ``--hil-bus NAME=SPEC`` select the TCU and buses, so the same library runs
 against external firmware; ``--hil-signal-map MAP --hil-tcu-map MAP`` run it on another
-matrix.  Nothing heavy is imported until a scenario is collected.
+matrix; ``--hil-sil ADDR`` runs it against external firmware in lock-step (one TCU connection
+per scenario: the firmware reconnects for each).  Nothing heavy is imported until a scenario is
+collected.
 """
 
 from __future__ import annotations
@@ -46,6 +48,13 @@ def pytest_addoption(parser: pytest.Parser) -> None:
         default=[],
         metavar="NAME=SPEC",
         help="bus for scenario runs, NAME=INTERFACE:CHANNEL[,key=value] (repeatable)",
+    )
+    group.addoption(
+        "--hil-sil",
+        default=None,
+        metavar="ADDR",
+        help="run scenarios against an external TCU in lock-step (virtual time), listening on "
+        "ADDR (unix:PATH or tcp:HOST:PORT); implies --hil-tcu external",
     )
     group.addoption(
         "--hil-out",
@@ -142,9 +151,13 @@ class ScenarioItem(pytest.Item):
 
         config = self.config
         buses = [parse_bus_spec(text) for text in config.getoption("hil_bus")]
+        sil = config.getoption("hil_sil")
+        tcu = config.getoption("hil_tcu")
+        if sil is not None and tcu is None:
+            tcu = "external"
         scenario = load_scenario(
             self.path,
-            tcu=config.getoption("hil_tcu"),
+            tcu=tcu,
             buses=buses,
             signal_map=config.getoption("hil_signal_map"),
             tcu_map=config.getoption("hil_tcu_map"),
@@ -153,9 +166,14 @@ class ScenarioItem(pytest.Item):
         options = RunOptions(
             realtime=bool(config.getoption("hil_realtime")),
             plots=bool(config.getoption("hil_plots")),
+            sil=sil,
         )
         result = run_scenario(scenario, out, options)
         self.user_properties.append(("run_folder", str(out)))
+        if result.aborted is not None:
+            from hil.errors import TcuError
+
+            raise TcuError(f"{result.aborted}; run folder kept: {out}")
         if not result.passed:
             raise ScenarioFailed(result)
 

@@ -32,7 +32,10 @@ def add_subparser(subparsers: Any) -> None:
         ),
         epilog=(
             "Example: hil run scenarios/paper_table3.yaml --out runs/table3.  "
-            "External firmware: hil run S.yaml --tcu external --bus vehicle=socketcan:vcan0 "
+            "External firmware in lock-step (virtual time): hil run S.yaml --tcu external "
+            "--sil unix:/tmp/tcu.sock, then hil tcu --sil unix:/tmp/tcu.sock or "
+            "examples/c_tcu/tcu --sil unix:/tmp/tcu.sock.  "
+            "In real time on buses: hil run S.yaml --tcu external --bus vehicle=socketcan:vcan0 "
             "--bus plant=socketcan:vcan1"
         ),
     )
@@ -56,6 +59,14 @@ def add_subparser(subparsers: Any) -> None:
         metavar="NAME=SPEC",
         help="a bus as NAME=INTERFACE:CHANNEL[,key=value]... (repeatable), e.g. "
         "vehicle=socketcan:vcan0 or plant=udp_multicast:239.74.163.2,port=43114",
+    )
+    parser.add_argument(
+        "--sil",
+        metavar="ADDR",
+        default=None,
+        help="run the external TCU in lock-step, in virtual time: listen on ADDR "
+        "(unix:PATH, tcp:HOST:PORT or tcp:PORT; TCP binds loopback unless HOST says otherwise) "
+        "for a client of docs/lockstep-protocol.md; implies --tcu external",
     )
     parser.add_argument(
         "--realtime",
@@ -95,9 +106,14 @@ def run(args: argparse.Namespace) -> int:
     if args.seed is not None and not 0 <= args.seed < 2**32:
         raise ConfigError(f"--seed {args.seed}: must be between 0 and 2**32 - 1")
     buses = list(parse_bus_specs(args.bus).values())
+    tcu = args.tcu
+    if args.sil is not None:
+        if tcu == "reference":
+            raise ConfigError("--sil runs an external TCU: it cannot be used with --tcu reference")
+        tcu = "external"
     scenario = load_scenario(
         args.scenario,
-        tcu=args.tcu,
+        tcu=tcu,
         buses=buses,
         seed=args.seed,
         signal_map=args.signal_map,
@@ -109,7 +125,13 @@ def run(args: argparse.Namespace) -> int:
         result = run_scenario(
             scenario,
             out,
-            RunOptions(realtime=args.realtime, plots=not args.no_plots, progress=progress),
+            RunOptions(
+                realtime=args.realtime,
+                plots=not args.no_plots,
+                progress=progress,
+                sil=args.sil,
+                on_listening=_say_listening if args.sil is not None else None,
+            ),
         )
     finally:
         progress.clear()
@@ -121,7 +143,14 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 130
+    if result.aborted is not None:
+        print(f"error: {result.aborted}; run folder kept: {result.folder}", file=sys.stderr)
+        return 2
     return 0 if result.passed else 1
+
+
+def _say_listening(address: str) -> None:
+    print(f"hil run: waiting for the external TCU on {address}", file=sys.stderr, flush=True)
 
 
 class ProgressLine:

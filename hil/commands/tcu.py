@@ -1,9 +1,16 @@
-"""``hil tcu``: run the reference TCU alone, in real time, on two CAN buses until stopped.
+"""``hil tcu``: run the reference TCU alone, on two CAN buses in real time until stopped, or
+as a lock-step client of a bench (``--sil ADDR``) in the bench's virtual time.
 
 The TCU sees only its buses (``vehicle`` and ``plant``), so a bench in another process (or a
 real mechatronic unit) can drive it.  SIGINT and SIGTERM stop it cleanly: the loop ends, the
 buses are shut down, and the exit code is 0.  ``--duration`` ends it after that many seconds
 (for tests and scripted runs).
+
+With ``--sil ADDR`` the same :class:`~hil.tcu.node.TcuNode` runs on lock-step buses and clock
+(:mod:`hil.sil.adapters`): it connects to the bench at ``ADDR`` (retrying until the bench
+listens, so either may start first), steps every 1 ms of virtual time as the bench grants it and
+exits 0 when the bench ends the run; a bench that vanishes or refuses it is one error line, exit
+2.  ``--duration`` then counts virtual seconds.
 """
 
 from __future__ import annotations
@@ -22,7 +29,7 @@ import can
 from hil.can.channels import BusSpec, check_distinct_channels, open_bus, parse_bus_specs
 from hil.can.codec import BusDatabase
 from hil.clock import RealTimeClock
-from hil.errors import BusSpecError, ConfigError
+from hil.errors import BusSpecError, ConfigError, TcuError
 from hil.resources import dbc_dir
 from hil.tcu.calibration import load_calibration
 from hil.tcu.node import TcuNode
@@ -68,6 +75,22 @@ def add_subparser(subparsers: Any) -> None:
     parser.add_argument("--vehicle-dbc", type=Path, default=None, help="vehicle bus DBC")
     parser.add_argument("--plant-dbc", type=Path, default=None, help="plant I/O bus DBC")
     parser.add_argument(
+        "--sil",
+        metavar="ADDR",
+        default=None,
+        help=(
+            "run in lock-step with a bench listening on ADDR (unix:PATH or tcp:HOST:PORT, see "
+            "docs/lockstep-protocol.md) instead of on CAN buses in real time"
+        ),
+    )
+    parser.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=60.0,
+        metavar="SECONDS",
+        help="with --sil: how long to keep retrying until the bench listens (default 60)",
+    )
+    parser.add_argument(
         "--duration",
         type=float,
         default=None,
@@ -93,11 +116,15 @@ def run(args: argparse.Namespace) -> int:
     if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
         raise ConfigError(f"--duration {args.duration}: must be a positive number of seconds")
     calibration = load_calibration(args.calibration)
-    specs = _bus_specs(list(args.bus))
     dbcs = {
         "vehicle": args.vehicle_dbc or dbc_dir() / "vehicle.dbc",
         "plant": args.plant_dbc or dbc_dir() / "plant_io.dbc",
     }
+    if args.sil is not None:
+        if args.bus:
+            raise BusSpecError("--bus and --sil exclude each other: --sil uses the bench's buses")
+        return _run_lockstep(args, calibration, dbcs)
+    specs = _bus_specs(list(args.bus))
     e2e = read_tcu_map(args.tcu_map).e2e
     bitrates = {
         name: BusDatabase.load(Path(dbcs[name]), e2e=e2e, messages={}).bitrate
@@ -145,6 +172,62 @@ def run(args: argparse.Namespace) -> int:
             bus.shutdown()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+    return 0
+
+
+def _run_lockstep(args: argparse.Namespace, calibration: Any, dbcs: dict[str, Path]) -> int:
+    """The reference TCU as a lock-step client: same node, lock-step buses and clock."""
+    from hil.sil.adapters import LockstepBus, LockstepClock
+    from hil.sil.client import LockstepClient, ProtocolError
+    from hil.tcu.node import POLL_PERIOD_NS
+
+    if not (args.connect_timeout > 0 and math.isfinite(args.connect_timeout)):
+        raise ConfigError(f"--connect-timeout {args.connect_timeout}: must be positive seconds")
+    try:
+        client = LockstepClient(
+            args.sil, name=f"hil tcu ({calibration.name})", tick_ns=POLL_PERIOD_NS, buses=BUS_NAMES
+        )
+    except ValueError as exc:
+        raise ConfigError(f"--sil {exc}") from None
+    stop = threading.Event()
+    buses = {name: LockstepBus(client, name) for name in BUS_NAMES}
+    try:
+        node = TcuNode(
+            buses,
+            vehicle_dbc=Path(dbcs["vehicle"]),
+            plant_dbc=Path(dbcs["plant"]),
+            calibration=calibration,
+            tcu_map=args.tcu_map,
+        )
+        clock = LockstepClock(client, stop)
+        until = int(args.duration * 1e9) if args.duration is not None else None
+        try:
+            welcome = client.connect(timeout_s=args.connect_timeout)
+            print(
+                f"hil tcu: lock-step with {welcome.info or 'a bench'} on {args.sil}",
+                file=sys.stderr,
+                flush=True,
+            )
+            if client.next_step():
+                node.run(clock, stop, until_ns=until)
+            if not stop.is_set():  # --duration reached before the bench ended the run
+                client.bye(f"duration {args.duration:g} s reached")
+        except ProtocolError as exc:
+            at = f" at t = {client.now_ns / 1e9:.3f} s" if client.step is not None else ""
+            raise TcuError(f"lock-step with the bench on {args.sil}{at}: {exc}") from None
+        counts = node.frame_counts
+        print(
+            f"hil tcu: bench ended the run at t = {client.now_ns / 1e9:.3f} s; "
+            + ", ".join(
+                f"{n} sent {counts[n]['sent']} received {counts[n]['received']}" for n in BUS_NAMES
+            ),
+            file=sys.stderr,
+            flush=True,
+        )
+    finally:
+        client.close()
+        for bus in buses.values():
+            bus.shutdown()
     return 0
 
 

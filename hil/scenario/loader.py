@@ -299,7 +299,16 @@ class _Parser:
         if node.is_scalar:
             kind = node.choice(("reference", "external"))
             return TcuSpec(kind=cast(Literal["reference", "external"], kind))
-        m = node.mapping(("type", "calibration", "startup_timeout_s", "tcu_map"))
+        m = node.mapping(
+            (
+                "type",
+                "calibration",
+                "startup_timeout_s",
+                "step_timeout_s",
+                "connect_timeout_s",
+                "tcu_map",
+            )
+        )
         kind = m["type"].choice(("reference", "external")) if "type" in m else "reference"
         calibration = "paper_dsg"
         if "calibration" in m:
@@ -311,6 +320,14 @@ class _Parser:
         timeout = 2.0
         if "startup_timeout_s" in m:
             timeout = m["startup_timeout_s"].number(positive=True, maximum=60.0)
+        defaults = TcuSpec()
+        step_timeout, connect_timeout = (
+            m[key].number(positive=True, maximum=3600.0) if key in m else default
+            for key, default in (
+                ("step_timeout_s", defaults.step_timeout_s),
+                ("connect_timeout_s", defaults.connect_timeout_s),
+            )
+        )
         tcu_map: str | None = None
         if "tcu_map" in m:
             tcu_map = str(self._relative(m["tcu_map"]))
@@ -318,6 +335,8 @@ class _Parser:
             kind=cast(Literal["reference", "external"], kind),
             calibration=calibration,
             startup_timeout_s=timeout,
+            step_timeout_s=step_timeout,
+            connect_timeout_s=connect_timeout,
             tcu_map=tcu_map,
         )
 

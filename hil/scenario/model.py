@@ -45,6 +45,10 @@ class TcuSpec:
     """The reference TCU's calibration: a shipped name or a path (resolved against the file)."""
     startup_timeout_s: float = 2.0
     """The TCU's actuating messages must be valid this long after t = 0, or the run stops."""
+    step_timeout_s: float = 5.0
+    """Lock-step watchdog: wall-clock seconds an external TCU may take to answer one step."""
+    connect_timeout_s: float = 60.0
+    """Lock-step: wall-clock seconds the bench waits for the external TCU to connect."""
     tcu_map: str | None = None
     """The reference TCU's signal map (a path); None: hil/tcu/default_tcu_map.yaml.  Needed
     with a foreign DBC, where the TCU's messages have other names."""

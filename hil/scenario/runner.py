@@ -11,7 +11,11 @@ Time: scenario time 0 is bench time 0 ("ignition on").  Every message by which t
 actuates the plant (clutch and rail commands, torque intervention) must be valid by
 ``tcu.startup_timeout_s``, else the run stops with a :class:`~hil.errors.TcuError` (for
 external firmware: not connected or not running).  An
-external TCU runs in its own process, so ``tcu: external`` always runs in real time.
+external TCU on the buses runs in its own process, so ``tcu: external`` runs in real time;
+with ``RunOptions.sil`` it runs in lock-step instead (:mod:`hil.sil.server`: the bench listens
+on that address and owns the virtual time).  A lock-step TCU that fails mid-run (watchdog,
+disconnect, garbage) ends the run there: the folder is kept, ``timing.aborted`` says why and
+:attr:`RunResult.aborted` carries the one line the CLI prints.
 """
 
 from __future__ import annotations
@@ -124,6 +128,12 @@ class RunOptions:
     plots: bool = True
     progress: Callable[[float, float], None] | None = None
     """Called with (sim_time_s, duration_s) about twice a second of wall time."""
+    sil: str | None = None
+    """Lock-step address (``unix:PATH``, ``tcp:HOST:PORT``) for an external TCU in virtual
+    time; None: an external TCU runs on the buses in real time."""
+    on_listening: Callable[[str], None] | None = None
+    """Called with the bound address once the lock-step bench listens (a TCP port 0 becomes
+    the port chosen)."""
 
 
 @dataclass
@@ -144,6 +154,9 @@ class RunResult:
     interrupted: bool = False
     """Stopped by SIGINT/SIGTERM before its end: the folder holds what was recorded up to then
     (``timing.interrupted_at_s``) and the verdict is a fail."""
+    aborted: str | None = None
+    """The external lock-step TCU failed mid-run (this line says how and when): the folder
+    holds the run up to then, ``timing.aborted`` repeats the line, the verdict is a fail."""
 
     def summary(self) -> dict[str, Any]:
         """The run folder's ``summary.json`` (contract: DESIGN.md's keys; keys are added, never
@@ -237,7 +250,19 @@ def _run_in(
     work: Path,
     options: RunOptions,
 ) -> RunResult:
-    realtime = options.realtime or scenario.tcu.kind == "external"
+    sil = options.sil if scenario.tcu.kind == "external" else None
+    if options.sil is not None and sil is None:
+        raise ConfigError("--sil runs an external TCU in lock-step: use it with --tcu external")
+    if sil is not None and options.realtime:
+        raise ConfigError("--sil runs in virtual time; --realtime is for TCUs on real buses")
+    if sil is not None:
+        wired = [s for s in scenario.buses if s.interface != "virtual"]
+        if wired:
+            raise ConfigError(
+                f"--sil runs on the bench's own virtual buses; bus spec {wired[0]} cannot be "
+                "used with it"
+            )
+    realtime = options.realtime or (scenario.tcu.kind == "external" and sil is None)
     clock = RealTimeClock() if realtime else VirtualClock()
     epoch = time.time() if realtime else VIRTUAL_EPOCH_S
     run_tag = f"{scenario.name}-{os.getpid()}-{next(_RUN_COUNTER)}"
@@ -255,6 +280,7 @@ def _run_in(
     )
     recorder = CanRecorder(work / CAN_LOG, list(signal_map.buses), start_epoch_s=epoch)
     bench: Bench | None = None
+    lockstep: Any = None
     tcu_buses: dict[str, Any] = {}
     trace: TraceWriter | None = None
     try:
@@ -273,6 +299,19 @@ def _run_in(
                 tcu_map=Path(scenario.tcu.tcu_map) if scenario.tcu.tcu_map else None,
             )
             bench.add_node(tcu)
+        if sil is not None:
+            from hil.sil.server import open_lockstep
+
+            lockstep = open_lockstep(
+                sil,
+                bench.bus_specs,
+                step_ns=scenario.step_ns,
+                connect_timeout_s=scenario.tcu.connect_timeout_s,
+                step_timeout_s=scenario.tcu.step_timeout_s,
+                info=f"dct-hil scenario {scenario.name}",
+                on_listening=options.on_listening,
+            )
+            bench.add_node(lockstep)
         names = SignalNames(signal_map.observed_names(), signal_map.received_names())
         observed = tuple(sorted(signal_map.observed_names()))
         wanted = signals_read(scenario.checks)
@@ -322,12 +361,19 @@ def _run_in(
         wall0 = time.perf_counter()
         stop = _stopper(startup, options.progress, scenario.duration_ns, wall0)
         interrupted = False
+        aborted: str | None = None
         try:
             bench.run(scenario.duration_ns, should_stop=stop)
         except KeyboardInterrupt:
             # Ctrl-C or SIGTERM (the CLI turns it into KeyboardInterrupt): keep what was
             # recorded, closed cleanly, and say so, rather than throw a long real-time run away.
             interrupted = True
+        except TcuError as exc:
+            from hil.sil.server import LockstepAbort
+
+            if not isinstance(exc, LockstepAbort):
+                raise
+            aborted = str(exc)  # the run up to the failure is kept, marked as aborted
         wall = time.perf_counter() - wall0
         if startup.failed is not None:
             raise TcuError(startup.failed)
@@ -345,14 +391,29 @@ def _run_in(
             timing.update(bench.timing.as_dict())
         if interrupted:
             timing["interrupted_at_s"] = round(sim_s, 6)
+        if aborted is not None:
+            timing["aborted"] = aborted
+            timing["aborted_at_s"] = round(sim_s, 6)
+        if lockstep is not None:
+            timing["lockstep"] = {
+                "address": sil,
+                "tcu": lockstep.name,
+                "tick_ms": lockstep.tick_ns / 1e6,
+                "steps": lockstep.index,
+                "frames_to_tcu": lockstep.frames_to_tcu,
+                "frames_from_tcu": lockstep.frames_from_tcu,
+                "tcu_wall_time_s": round(lockstep.wall_wait_s, 3),
+            }
         periods = _supervision_periods(scenario, signal_map, bench)
         return RunResult(
             scenario=scenario,
             passed=not interrupted
+            and aborted is None
             and all(m.passed for m in measurements)
             and all(p.expected for p in periods),
             invalid_periods=periods,
             interrupted=interrupted,
+            aborted=aborted,
             metrics=metrics.results(),
             checks=measurements,
             timing=timing,
@@ -364,6 +425,8 @@ def _run_in(
             trace.close()
         for bus in tcu_buses.values():
             bus.shutdown()
+        if lockstep is not None:
+            lockstep.close(f"end of scenario {scenario.name}")
         if bench is not None:
             bench.close()
         recorder.close()

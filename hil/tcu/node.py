@@ -30,9 +30,10 @@ from hil.tcu.controller import CYCLE_NS, TcuController
 from hil.tcu.signals import BUS_NAMES, bind_tcu_map, load_tcu_databases, read_tcu_map
 from hil.tcu.values import INPUT_GROUPS, TcuInputs, TcuOutputs
 
-__all__ = ["TcuNode"]
+__all__ = ["POLL_PERIOD_NS", "TcuNode"]
 
-_POLL_PERIOD_NS = 1_000_000
+POLL_PERIOD_NS = 1_000_000
+"""How often :meth:`TcuNode.run` polls (and the tick it asks for in lock-step)."""
 _MAX_RECEIVE_ERRORS = 64
 """Receive errors in one drain of one bus before the TCU moves on (a channel that fails
 forever must not hang the cycle)."""
@@ -260,7 +261,7 @@ class TcuNode:
             if until_ns is not None and now >= until_ns:
                 break
             self.poll(now)
-            deadline += _POLL_PERIOD_NS
+            deadline += POLL_PERIOD_NS
             if deadline <= now:
-                deadline = now + _POLL_PERIOD_NS
+                deadline = now + POLL_PERIOD_NS
             clock.wait_until(deadline)

@@ -1,0 +1,105 @@
+"""python-can buses and a clock backed by a :class:`~hil.sil.client.LockstepClient`.
+
+They let a TCU written against python-can and the :class:`hil.clock.Clock` protocol (the
+reference :class:`hil.tcu.node.TcuNode`) run in lock-step with no change to its code: its
+``recv(0)`` takes the frames the bench granted with the current step, its ``send`` queues a frame
+for the step's DONE, and the clock's :meth:`LockstepClock.wait_until` is where time moves, by
+finishing steps until the bench grants one at or after the deadline.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+import can
+
+from hil.can.frame import Frame
+
+from .client import CanFrame, LockstepClient
+
+__all__ = ["LockstepBus", "LockstepClock"]
+
+_NS = 1_000_000_000
+
+
+def _message(frame: CanFrame) -> can.Message:
+    ts = frame.timestamp_ns / _NS
+    if frame.remote or frame.error or frame.brs or frame.esi:
+        return can.Message(
+            arbitration_id=frame.can_id,
+            data=frame.data,
+            is_extended_id=frame.extended,
+            is_fd=frame.fd,
+            bitrate_switch=frame.brs,
+            error_state_indicator=frame.esi,
+            is_remote_frame=frame.remote,
+            is_error_frame=frame.error,
+            dlc=frame.dlc if frame.remote else None,
+            timestamp=ts,
+            check=False,
+        )
+    return Frame.data_frame(
+        frame.can_id, frame.data, is_extended_id=frame.extended, is_fd=frame.fd, timestamp=ts
+    )
+
+
+class LockstepBus(can.BusABC):
+    """One bus of a lock-step session as a python-can bus.
+
+    ``recv`` never waits (time does not move inside a step): with no frame left in this step it
+    returns None whatever the timeout.  ``send`` stamps the frame with the step's time.
+    """
+
+    def __init__(self, client: LockstepClient, bus: str, **kwargs: Any) -> None:
+        if bus not in client.buses:
+            raise ValueError(f"bus {bus!r} is not one of the session's {client.buses}")
+        self._client = client
+        self._bus = bus
+        self.channel_info = f"lock-step {bus} on {client.address}"
+        super().__init__(channel=bus, **kwargs)
+
+    def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
+        frame = self._client.recv(self._bus)
+        if frame is None:
+            return None, False
+        msg = _message(frame)
+        msg.channel = self._bus
+        return msg, False
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        try:
+            self._client.send(
+                self._bus,
+                msg.arbitration_id,
+                msg.data,
+                extended=msg.is_extended_id,
+                fd=msg.is_fd,
+                brs=msg.bitrate_switch,
+            )
+        except (RuntimeError, ValueError) as exc:
+            raise can.CanOperationError(str(exc)) from None
+
+
+class LockstepClock:
+    """The session's virtual time as a :class:`hil.clock.Clock`.
+
+    ``wait_until(deadline)`` finishes the current step (DONE) and waits for grants until one is
+    at or after ``deadline``; when the bench shuts the run down it sets ``stop`` and returns.
+    """
+
+    is_virtual = True
+
+    def __init__(self, client: LockstepClient, stop: threading.Event) -> None:
+        self._client = client
+        self._stop = stop
+
+    def now_ns(self) -> int:
+        return self._client.now_ns
+
+    def wait_until(self, deadline_ns: int) -> int:
+        client = self._client
+        while client.now_ns < deadline_ns and not self._stop.is_set():
+            if not client.next_step():
+                self._stop.set()
+        return 0
