@@ -62,3 +62,41 @@ def start_process() -> Iterator[Callable[..., subprocess.Popen[str]]]:
 
 def hil_tcu_argv(address: str, *extra: str) -> list[str]:
     return [sys.executable, "-m", "hil", "tcu", "--sil", address, *extra]
+
+
+C_TCU_DIR = ROOT / "examples" / "c_tcu"
+
+
+@pytest.fixture(scope="session")
+def c_tcu() -> Path:
+    """The example TCU in C, built with the system compiler (``make -C examples/c_tcu``)."""
+    if shutil.which("make") is None or shutil.which("cc") is None:
+        pytest.skip("no make/cc on this machine")
+    built = subprocess.run(
+        ["make", "-s", "-C", str(C_TCU_DIR)], capture_output=True, text=True, check=False
+    )
+    assert built.returncode == 0, built.stderr
+    return C_TCU_DIR / "tcu"
+
+
+@pytest.fixture
+def short_scenario(tmp_path: Path) -> Callable[..., Path]:
+    """launch_and_shift cut to ``duration_s`` with ``tcu`` settings (a YAML flow mapping)."""
+
+    def write(duration_s: float = 3.0, tcu: str = "{type: external}", checks: str = "") -> Path:
+        text = (
+            "scenario: short_launch\n"
+            f"duration_s: {duration_s}\n"
+            f"tcu: {tcu}\n"
+            "timeline:\n"
+            "  - {at_s: 0.0, selector: D, brake_pressure_bar: 30}\n"
+            "  - {at_s: 0.8, brake_pressure_bar: 0}\n"
+            "  - {at_s: 1.0, pedal_pct: 30}\n"
+            "checks:\n"
+            "  - {name: moving, metric: vmax_kmh, at_least: 1}\n" + checks
+        )
+        path = tmp_path / "short_launch.yaml"
+        path.write_text(text, encoding="utf-8")
+        return path
+
+    return write

@@ -1,0 +1,51 @@
+"""The example TCU in C: built by make, its DBC header generated and current, and it drives
+launch_and_shift in lock-step through 1-2-3 with valid counters and CRCs."""
+
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+from collections.abc import Callable
+from pathlib import Path
+
+from hil.scenario import RunOptions, load_scenario, run_scenario
+
+from .conftest import C_TCU_DIR, SCENARIOS
+
+Start = Callable[[list[str]], subprocess.Popen[str]]
+
+
+def test_the_committed_dbc_header_is_generated_from_the_dbcs() -> None:
+    spec = importlib.util.spec_from_file_location("gen_dbc_header", C_TCU_DIR / "gen_dbc_header.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    header = (C_TCU_DIR / "dbc_gen.h").read_text(encoding="utf-8")
+    assert header == module.render(), "run python examples/c_tcu/gen_dbc_header.py"
+    assert "#define TCU_CLUTCH_CMD_ID 0x280u" in header
+    assert "#define SIG_ENG_1_EngineSpeed DBC_SIGNAL(16u, 16u, 0, 0.25, 0.0)" in header
+
+
+def test_c_tcu_drives_launch_and_shift(
+    c_tcu: Path, address: str, start_process: Start, tmp_path: Path
+) -> None:
+    tcu = start_process([str(c_tcu), "--sil", address])
+    scenario = load_scenario(SCENARIOS / "launch_and_shift.yaml", tcu="external")
+    result = run_scenario(scenario, tmp_path / "run", RunOptions(plots=False, sil=address))
+    _, err = tcu.communicate(timeout=60)
+    assert tcu.returncode == 0, err
+    assert "the bench ended the run at t = 10.000 s in gear 3" in err
+    assert result.aborted is None
+    shifts = [(s["from"], s["to"]) for s in result.metrics["shifts"]]
+    assert shifts == [(1, 2), (2, 3)]
+    by_name = {m.name: m for m in result.checks}
+    for name in ("one 1-2 shift", "one 2-3 shift", "in third at the end", "no clutch tie-up"):
+        assert by_name[name].passed, name
+    assert by_name["dtc none"].passed
+    # every frame the C TCU sent was valid: counters, CRCs, lengths, cycle times
+    assert [p.text() for p in result.invalid_periods] == []
+    for bus, counts in result.frames.items():
+        assert counts["rejected"] == 0, (bus, counts)
+        assert counts["received"] > 0
+    assert result.timing["lockstep"]["tick_ms"] == 10.0
+    assert result.timing["lockstep"]["steps"] == 1000
