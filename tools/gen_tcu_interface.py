@@ -1055,7 +1055,12 @@ def render_bad_frame(ctx: Context) -> str:
     t_bad = float(off[0]["time_s"])
     t_ok = min(float(e["time_s"]) for e in on if float(e["time_s"]) > t_bad)
     i0 = bad.index_at(t_bad)
-    locked = 1 if bad.column("clutch1_locked")[i0 - 1] == 1 else 2
+    held = [c for c in (1, 2) if bad.column(f"clutch{c}_locked")[i0 - 1] == 1]
+    if len(held) != 1:
+        raise GenerationError(
+            f"BAD_CRC_AT_S = {BAD_CRC_AT_S} s: one clutch must be locked then (locked: {held})"
+        )
+    locked = held[0]
     p_cmd = bad.column(f"clutch{locked}_pressure_cmd_bar")
     p = bad.column(f"clutch{locked}_pressure_bar")
     cap = bad.column(f"clutch{locked}_capacity_nm")
