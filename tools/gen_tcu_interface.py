@@ -940,6 +940,20 @@ def render_shift_phases(ctx: Context) -> str:
         f"(+{round(1000 * (t[ph.done] - t0))} ms). Steepest engine-speed slope in the inertia "
         f"phase: {fixed(slope, 1)} rpm/ms.\n"
     )
+    shift = next(
+        s
+        for s in run.summary["metrics"]["shifts"]
+        if s["from"] == ph.from_gear and s["to"] == ph.to_gear
+    )
+    if shift.get("settle_s") is not None:
+        text += (
+            f"\nThe shift metrics of this shift (`summary.json` `metrics.shifts`, definitions in "
+            f"`scenarios/README.md`): duration (request to lock) {fixed(shift['duration_s'], 3)} "
+            f"s, settled (end of the lock-up transient) {fixed(shift['settle_s'], 3)} s after the "
+            f"request, peak jerk {fixed(shift['peak_jerk_mps3'], 1)} m/s³, torque hole "
+            f"{fixed(shift['torque_hole_pct'], 1)} %, surge {fixed(shift['torque_surge_pct'], 1)} "
+            f"%, slip energy {fixed(shift['clutch2_slip_energy_kj'], 2)} kJ on clutch 2.\n"
+        )
     return text
 
 
@@ -1069,7 +1083,9 @@ def render_bad_frame(ctx: Context) -> str:
     window = range(i0 - 5, i0 + 150)
     zero = [i for i in window if p_cmd[i] == 0.0]
     p_before = p[i0 - 1]
-    moved = next(i for i in window if i >= i0 and p[i] < p_before - 1e-9)
+    # the first millisecond the pressure is clearly below its value before the bad frame (more
+    # than 0.05 bar: the sensor's quantisation makes a held pressure flicker by 0.01 bar)
+    moved = next(i for i in window if i >= i0 and p[i] < p_before - 0.05)
     p_min_i = min(window, key=lambda i: p[i])
     cap_min_i = min(window, key=lambda i: cap[i])
     accel_b = base.column("vehicle_accel_mps2")
@@ -1103,7 +1119,7 @@ def render_bad_frame(ctx: Context) -> str:
             f"{len(zero)} ms at 0 instead of {fixed(p_cmd[i0 - 1], 2)} bar",
         ),
         (
-            f"clutch {locked} pressure starts to fall (dead time)",
+            f"clutch {locked} pressure 0.05 bar below its value (dead time, then the lag)",
             f"{fixed(t[moved], 3)} s",
             f"{round(1000 * (t[moved] - t[zero[0]]))} ms after the command fell",
         ),
