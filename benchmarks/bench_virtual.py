@@ -1,19 +1,24 @@
-"""Virtual time: real-time factor of a whole scenario run next to the plant-only loop's.
+"""Virtual time: a whole scenario run per step, beside a bare python-can + cantools restbus.
 
 The ``paper_table3`` scenario (60 s full-throttle standing start) runs through
 ``hil.scenario.runner.run_scenario`` exactly as ``hil run`` does it: the reference TCU on its own
 python-can virtual buses, both buses, every frame encoded (counter, CRC), sent, received,
-supervised, decoded and logged to BLF, the trace CSV and the metrics, plots off.  In the same
-process and the same run, the plant alone (``bench_plant``'s full-throttle launch with timed
-shifts, same 60 s) gives the ceiling, so the cost of everything but the physics is a ratio.
-Figures are medians over ``--repeats``; the load average is printed because other engineers'
-test suites share the 2 cores.  ``--breakdown`` adds one instrumented run that times each part
-of the step (the wrappers add ≈ 0.3 µs per call, so the parts sum to more than the plain run).
+supervised, decoded and logged to BLF, the trace CSV, the metrics and the checks; plots off.  Its
+peer (:mod:`restbus_peer`) moves the same periodic messages (read from the run's own CAN log:
+same buses, same ids, same senders, the DBC's cycles) over python-can virtual buses for the same
+simulated time at the same step, with cantools encoding and decoding every frame and nothing
+else to do.  In the same process, alternately, ``--repeats`` times; the plant alone
+(``bench_plant``'s launch) is measured beside them.
+
+Per-step cost is CPU time of the calling thread (``time.thread_time``) over the step loop
+(``Bench.run`` for the bench, the peer's loop for the peer), so the figure does not depend on
+how many other processes share the 2 cores; wall time is printed beside it.  The figure of merit
+is the ratio bench / peer (target: <= 1.2).  A profile of one more bench run follows: CPU time
+by area of the code (cProfile, own time of each function attributed to its module) and the
+functions with the most own time.
 
     python benchmarks/bench_virtual.py [--scenario scenarios/paper_table3.yaml] [--repeats 3]
-                                       [--breakdown] [--profile]
-
-Target (issue 7): the scenario at least 50x faster than real time.
+                                       [--top 25] [--no-profile]
 """
 
 from __future__ import annotations
@@ -27,164 +32,156 @@ import sys
 import tempfile
 import time
 from collections import defaultdict
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import bench_plant
+import restbus_peer
 
+import hil.bench
 from hil.scenario.loader import load_scenario
-from hil.scenario.runner import RunOptions, RunResult, run_scenario
+from hil.scenario.runner import CAN_LOG, RunOptions, RunResult, run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
-TARGET_FACTOR = 50.0
+TARGET_RATIO = 1.2
+NAN = float("nan")
+
+#: Areas of the code for the profile, by path fragment (first match wins).
+_AREAS = (
+    ("plant/", "plant (physics)"),
+    ("hil/tcu/", "reference TCU"),
+    ("hil/bench.py", "bench (hil/bench.py)"),
+    ("hil/can/supervision", "supervision"),
+    ("hil/can/codec", "codec (hil/can/codec.py)"),
+    ("hil/can/e2e", "E2E"),
+    ("hil/can/", "hil/can other"),
+    ("hil/recorder", "recorder (BLF log)"),
+    ("hil/scenario/", "scenario runner, metrics, checks, trace"),
+    ("can/", "python-can"),
+    ("cantools/", "cantools"),
+)
 
 
-def run_once(scenario_path: Path) -> tuple[float, RunResult]:
-    """Wall seconds of one scenario run (load + run + reports, plots off) and its result."""
+class _LoopTimer:
+    """CPU and wall seconds spent in ``Bench.run`` (the step loop), by wrapping it."""
+
+    def __init__(self) -> None:
+        self.cpu_s = 0.0
+        self.wall_s = 0.0
+        self._original = hil.bench.Bench.run
+
+    def __enter__(self) -> _LoopTimer:
+        original = self._original
+        timer = self
+
+        def run(bench: Any, *args: Any, **kwargs: Any) -> None:
+            cpu0, wall0 = time.thread_time(), time.perf_counter()
+            try:
+                original(bench, *args, **kwargs)
+            finally:
+                timer.cpu_s += time.thread_time() - cpu0
+                timer.wall_s += time.perf_counter() - wall0
+
+        hil.bench.Bench.run = run  # type: ignore[method-assign,assignment]
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        hil.bench.Bench.run = self._original  # type: ignore[method-assign]
+
+
+def run_bench(scenario_path: Path) -> tuple[RunResult, _LoopTimer, list[Any]]:
+    """One scenario run as ``hil run`` does it (plots off): its result, its step loop's times,
+    and the periodic messages its CAN log shows."""
     scenario = load_scenario(scenario_path)
-    with tempfile.TemporaryDirectory() as tmp:
-        start = time.perf_counter()
-        result = run_scenario(scenario, Path(tmp) / "run", RunOptions(plots=False))
-        return time.perf_counter() - start, result
+    with tempfile.TemporaryDirectory() as tmp, _LoopTimer() as loop:
+        out = Path(tmp) / "run"
+        result = run_scenario(scenario, out, RunOptions(plots=False))
+        schedule = restbus_peer.schedule_from_log(out / CAN_LOG, scenario.signal_map)
+    return result, loop, schedule
 
 
-def _wrap(owner: Any, name: str, label: str, totals: dict[str, int]) -> Callable[[], None]:
-    original = getattr(owner, name)
-    clock = time.perf_counter_ns
-
-    def timed(*args: Any, **kwargs: Any) -> Any:
-        t0 = clock()
-        try:
-            return original(*args, **kwargs)
-        finally:
-            totals[label] += clock() - t0
-
-    setattr(owner, name, timed)
-    return lambda: setattr(owner, name, original)
-
-
-def breakdown(scenario_path: Path) -> tuple[dict[str, int], int]:
-    """ns spent per part of the step over one instrumented run, and the number of steps."""
-    import can.interfaces.virtual as virtual
-
-    import hil.bench as bench
-    import hil.can.codec as codec
-    import hil.can.supervision as supervision
-    import hil.recorder as recorder
-    import hil.tcu.controller as controller
-    import hil.tcu.node as node
-    import plant.model as model
-
-    totals: dict[str, int] = defaultdict(int)
-    parts = [
-        (bench.Bench, "step_to", "bench step (all of it)"),
-        (model.Plant, "step", "plant.step"),
-        (model.Plant, "sensors", "plant.sensors"),
-        (bench.Bench, "_receive", "bench receive (drain, supervise, decode, log)"),
-        (bench.Bench, "_transmit", "bench transmit (encode, send, log)"),
-        (node.TcuNode, "_receive", "TCU receive"),
-        (node.TcuNode, "_send_due", "TCU transmit"),
-        (controller.TcuController, "step", "TCU controller"),
-        (recorder.CanRecorder, "flush_due", "recorder flush"),
-        (recorder.CanRecorder, "log", "  of which recorder.log"),
-        (codec.MessageCodec, "encode", "  of which codec.encode"),
-        (supervision.BusReceiver, "accept", "  of which BusReceiver.accept"),
-        (virtual.VirtualBus, "send", "  of which VirtualBus.send"),
-        (virtual.VirtualBus, "recv", "  of which VirtualBus.recv"),
-    ]
-    undo = [_wrap(owner, name, label, totals) for owner, name, label in parts]
-    original_add = bench.Bench.add_observer
-
-    def add_observer(self: bench.Bench, every_ns: int, fn: Any) -> None:
-        label = f"runner observer {fn.__name__}"
-
-        def timed(b: bench.Bench, t_ns: int) -> None:
-            t0 = time.perf_counter_ns()
-            fn(b, t_ns)
-            totals[label] += time.perf_counter_ns() - t0
-
-        original_add(self, every_ns, timed)
-
-    bench.Bench.add_observer = add_observer  # type: ignore[method-assign]
-    try:
-        _, result = run_once(scenario_path)
-    finally:
-        bench.Bench.add_observer = original_add  # type: ignore[method-assign]
-        for restore in undo:
-            restore()
-    return dict(totals), int(result.timing["steps"])
+def profile_bench(scenario_path: Path, top: int) -> None:
+    """cProfile one run; print own time by area and the top functions."""
+    profiler = cProfile.Profile(time.thread_time)
+    profiler.enable()
+    run_bench(scenario_path)
+    profiler.disable()
+    stats = pstats.Stats(profiler)
+    by_area: dict[str, float] = defaultdict(float)
+    total = 0.0
+    raw: dict[Any, Any] = stats.stats  # type: ignore[attr-defined]
+    for (path, _, _), (_, _, own, _, _) in raw.items():
+        total += own
+        area = next((label for frag, label in _AREAS if frag in path), "other (stdlib, builtins)")
+        by_area[area] += own
+    print(f"\nprofile of one run (cProfile, CPU s; profiling inflates calls): total {total:.2f} s")
+    for area, own in sorted(by_area.items(), key=lambda kv: -kv[1]):
+        print(f"  {area:42s}{own:7.2f} s {100 * own / total:5.1f} %")
+    print(f"\ntop {top} functions by own time:")
+    stats.sort_stats("tottime").print_stats(top)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", type=Path, default=ROOT / "scenarios" / "paper_table3.yaml")
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--breakdown", action="store_true", help="time each part of the step")
-    parser.add_argument("--profile", action="store_true", help="cProfile one run (top 25)")
+    parser.add_argument("--top", type=int, default=25, help="functions listed in the profile")
+    parser.add_argument("--no-profile", action="store_true")
     args = parser.parse_args()
 
     load = os.getloadavg()
-    walls: list[float] = []
-    loop_walls: list[float] = []
-    plant_walls: list[float] = []
+    bench_cpu: list[float] = []
+    bench_wall: list[float] = []
+    peer_cpu: list[float] = []
+    peer_wall: list[float] = []
+    plant_wall: list[float] = []
     result: RunResult | None = None
+    peer: dict[str, float] = {}
     for _ in range(args.repeats):
-        wall, result = run_once(args.scenario)
-        walls.append(wall)
-        loop_walls.append(float(result.timing["wall_time_s"]))
-        sim_s = float(result.timing["sim_time_s"])
-        plant_walls.append(bench_plant._run("launch", sim_s))
+        result, loop, schedule = run_bench(args.scenario)
+        bench_cpu.append(loop.cpu_s)
+        bench_wall.append(loop.wall_s)
+        sim_ns = round(float(result.timing["sim_time_s"]) * 1e9)
+        peer = restbus_peer.measure(schedule, sim_ns, result.scenario.step_ns)
+        peer_cpu.append(peer["cpu_s"])
+        peer_wall.append(peer["wall_s"])
+        plant_wall.append(bench_plant._run("launch", sim_ns / 1e9))
     assert result is not None
-    sim_s = float(result.timing["sim_time_s"])
     steps = int(result.timing["steps"])
-    frames = sum(c["sent"] for c in result.frames.values())
-    wall, plant_wall = statistics.median(walls), statistics.median(plant_walls)
-    loop_wall = statistics.median(loop_walls)
-    factor, plant_factor = sim_s / wall, sim_s / plant_wall
-    loop_factor = sim_s / loop_wall
-    print(f"virtual-time benchmark: {args.scenario.name}, {sim_s:g} s simulated, {steps} steps,")
+    counts = result.frames
+    sent = sum(c["sent"] for c in counts.values())
+    received = sum(c["received"] for c in counts.values())
+    us = 1e6 / steps
+    cpu_b, cpu_p = statistics.median(bench_cpu), statistics.median(peer_cpu)
     print(
-        f"  {frames} frames sent by the bench (+ the TCU's), median of {args.repeats}, "
-        f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (2 cores)"
-    )
-    print(f"{'':28s}{'wall s':>9s}{'us/step':>10s}{'x real time':>13s}")
-    print(
-        f"{'whole run (load+run+reports)':28s}{wall:9.3f}{wall / steps * 1e6:10.1f}{factor:13.1f}"
+        f"virtual-time benchmark: {args.scenario.name}, {result.timing['sim_time_s']:g} s "
+        f"simulated, {steps} steps, median of {args.repeats}, load average "
+        f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (2 cores)"
     )
     print(
-        f"{'  of which the step loop':28s}{loop_wall:9.3f}{loop_wall / steps * 1e6:10.1f}"
-        f"{loop_factor:13.1f}"
+        f"  bench: {sent} frames sent, {received} received (all supervised, decoded, logged); "
+        f"peer: {len(schedule)} periodic messages, {peer['sent']:.0f} sent, "
+        f"{peer['received']:.0f} received and decoded"
     )
+    print(f"{'':44s}{'CPU us/step':>12s}{'wall us/step':>14s}")
+    rows = (
+        ("bench step loop (paper_table3, everything)", cpu_b, statistics.median(bench_wall)),
+        ("peer: bare python-can + cantools restbus", cpu_p, statistics.median(peer_wall)),
+        ("plant alone (bench_plant launch, wall)", NAN, statistics.median(plant_wall)),
+    )
+    for label, cpu, wall in rows:
+        cpu_text = f"{cpu * us:12.1f}" if cpu == cpu else f"{'':12s}"
+        print(f"{label:44s}{cpu_text}{wall * us:14.1f}")
+    ratio = cpu_b / cpu_p
+    verdict = "met" if ratio <= TARGET_RATIO else "NOT met"
     print(
-        f"{'plant-only loop':28s}{plant_wall:9.3f}{plant_wall / steps * 1e6:10.1f}"
-        f"{plant_factor:13.1f}"
+        f"bench / peer (CPU per step): {ratio:.2f}x; target <= {TARGET_RATIO:g}x: {verdict}; "
+        f"checks passed: {result.passed}"
     )
-    print(
-        f"step loop minus plant (CAN + TCU + runner observers): "
-        f"{(loop_wall - plant_wall) / steps * 1e6:.1f} us/step; plant-only / step loop = "
-        f"{plant_factor / loop_factor:.2f}; load + reports {wall - loop_wall:.2f} s"
-    )
-    print(f"checks passed: {result.passed}; runs (s): {', '.join(f'{w:.3f}' for w in walls)}")
-    verdict = "met" if factor >= TARGET_FACTOR else "NOT met"
-    print(
-        f"target {TARGET_FACTOR:g}x real time: {verdict} ({factor:.1f}x whole run, "
-        f"{loop_factor:.1f}x step loop)"
-    )
-
-    if args.breakdown:
-        totals, n = breakdown(args.scenario)
-        print("\nbreakdown (one instrumented run, us per 1 ms step):")
-        for label, ns in sorted(totals.items(), key=lambda item: -item[1]):
-            print(f"  {label:48s}{ns / n / 1000:7.2f}")
-    if args.profile:
-        profiler = cProfile.Profile()
-        profiler.enable()
-        run_once(args.scenario)
-        profiler.disable()
-        pstats.Stats(profiler).sort_stats("tottime").print_stats(25)
+    if not args.no_profile:
+        profile_bench(args.scenario, args.top)
 
 
 if __name__ == "__main__":
