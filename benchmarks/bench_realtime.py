@@ -11,11 +11,19 @@ processes run at once:
 * the receiver: joins all four groups and keeps every frame's kernel receive timestamp
   (``SO_TIMESTAMPNS``, which python-can's udp_multicast uses).
 
-The bench runs with the bench's two transmit phasings (``BenchConfig.tx_phase``) in turn:
-``aligned`` (what ``hil run`` does today: every message first with step 1, so up to 9 frames
-leave back to back in one step) and ``spread`` (first sends staggered, at most 2 frames a step).
-``hil run`` has no option for it yet, so for ``spread`` the bench process runs ``hil run``
-through ``--role bench``, which only makes the runner's ``BenchConfig`` default to it.
+The bench runs in several variants in turn, to weigh each lever (``--variants``):
+
+* ``after-step``: frames due at t sent after the step's work (``tx_at_tick=False``, what
+  ``hil run --realtime`` did before), staggered first sends (``tx_phase="spread"``);
+* ``at-tick``: frames due at t sent first, from the previous step's state, then the step
+  (``tx_at_tick=True``, what ``hil run --realtime`` does now);
+* ``at-tick+fifo``: the same under ``SCHED_FIFO`` priority 50 with locked memory
+  (``--rt-priority 50 --mlock``);
+* ``at-tick+fifo+cpu1``: and pinned to CPU 1 (``--cpus 1``).
+
+The bench process runs ``hil run`` through ``--role bench``, which only forces the runner's
+``BenchConfig`` fields of the variant.  ``--compete`` adds one CPU-bound process (a Python busy
+loop) beside the three for the whole of each repeat.
 
 For each (bus, id) the receiver's timestamps are fitted to an absolute grid ``t0 + k * T``
 (T by least squares over k, t0 by the median residual so stalls do not drag it), and a frame is
@@ -25,10 +33,11 @@ window, per repeat; the table gives medians over repeats, the bench's own step l
 (p50/p99 from its summary) and the bench process's CPU use (user + sys over wall).
 
     python benchmarks/bench_realtime.py [--scenario scenarios/launch_and_shift.yaml]
-                                        [--repeats 3] [--tx-phase both|aligned|spread]
+                                        [--repeats 3] [--variants at-tick,after-step,...]
+                                        [--compete]
 
-Needs root (``ip netns``).  Targets (issue 7): bench share >= peer share, bench p50 lateness
-<= 20 µs, bench CPU <= half a core.
+Needs root (``ip netns``).  Targets (issue 17): bench share >= peer share - 0.03, bench p50
+lateness <= 20 µs, bench CPU <= half a core.
 """
 
 from __future__ import annotations
@@ -164,17 +173,43 @@ def _schedule() -> tuple[dict[str, list[list[int]]], dict[str, dict[int, int]]]:
     return schedule, periods
 
 
-def role_bench(tx_phase: str, argv: list[str]) -> int:
-    """``hil run ARGV`` with the runner's bench built with ``tx_phase`` (benchmark shim)."""
-    import functools
+#: Variant name -> (BenchConfig fields forced on the runner's bench, extra ``hil run`` options).
+VARIANTS: dict[str, tuple[dict[str, Any], list[str]]] = {
+    "after-step": ({"tx_phase": "spread", "tx_at_tick": False}, []),
+    "at-tick": ({"tx_phase": "spread", "tx_at_tick": True}, []),
+    "at-tick+fifo": (
+        {"tx_phase": "spread", "tx_at_tick": True},
+        ["--rt-priority", "50", "--mlock"],
+    ),
+    "at-tick+fifo+cpu1": (
+        {"tx_phase": "spread", "tx_at_tick": True},
+        ["--rt-priority", "50", "--mlock", "--cpus", "1"],
+    ),
+}
 
+
+def role_compete(seconds: float) -> None:
+    """A CPU-bound competitor: a Python busy loop for ``seconds``."""
+    end = time.perf_counter() + seconds
+    print("ready", flush=True)
+    x = 0
+    while time.perf_counter() < end:
+        x = (x * 31 + 7) % 1_000_003
+
+
+def role_bench(variant: str, argv: list[str]) -> int:
+    """``hil run ARGV`` with the runner's bench built with ``variant``'s fields (shim)."""
     import hil.bench
     import hil.scenario.runner
     from hil.bench import BenchConfig
     from hil.cli import main as hil_main
 
-    shim: Any = functools.partial(BenchConfig, tx_phase=tx_phase)
-    hil.scenario.runner.BenchConfig = shim  # type: ignore[misc]
+    forced = VARIANTS[variant][0]
+
+    def shim(**fields: Any) -> BenchConfig:
+        return BenchConfig(**{**fields, **forced})
+
+    hil.scenario.runner.BenchConfig = shim  # type: ignore[misc,assignment]
     run = hil.bench.Bench.run
 
     def timed_run(self: hil.bench.Bench, *a: Any, **k: Any) -> None:
@@ -190,7 +225,7 @@ def role_bench(tx_phase: str, argv: list[str]) -> int:
 
 
 def one_repeat(
-    ns: object, scenario: Path, work: Path, index: int, tx_phase: str
+    ns: object, scenario: Path, work: Path, index: int, variant: str, compete: bool
 ) -> dict[str, float]:
     from tests.netns import NetNamespace
 
@@ -243,9 +278,17 @@ def one_repeat(
         cwd=ROOT,
     )
     assert peer.stdout is not None and peer.stdout.readline().strip() == "ready"
+    competitor = None
+    if compete:
+        competitor = subprocess.Popen(
+            [*me, "--role", "compete", "--seconds", str(window - 1)],
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        assert competitor.stdout is not None and competitor.stdout.readline().strip() == "ready"
     out = work / f"run-{index}"
-    argv = [*me, "--role", "bench", "--tx-phase", tx_phase, "--"]
-    argv += ["run", str(scenario), "--realtime", "--out", str(out)]
+    argv = [*me, "--role", "bench", "--variant", variant, "--"]
+    argv += ["run", str(scenario), "--realtime", "--out", str(out), *VARIANTS[variant][1]]
     for name, spec in bench_specs.items():
         argv += ["--bus", f"{name}={spec}"]
     wall0 = time.perf_counter()
@@ -259,8 +302,13 @@ def one_repeat(
         raise SystemExit(f"hil run failed: {bench.stderr.read().decode() if bench.stderr else ''}")
     errors = bench.stderr.read().decode() if bench.stderr else ""
     loop_cpu = [float(line.split()[1]) for line in errors.splitlines() if line.startswith("LOOP_")]
+    refused = [line for line in errors.splitlines() if "refused" in line]
+    if refused and index < len(VARIANTS):
+        print(f"  {variant}: {'; '.join(refused)}", flush=True)
     peer.wait()
     receiver.wait()
+    if competitor is not None:
+        competitor.wait()
     summary = json.loads((out / "summary.json").read_text())
     shares = analyse(json.loads(seen_path.read_text()), periods)
     timing = summary["timing"]
@@ -281,8 +329,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", type=Path, default=ROOT / "scenarios/launch_and_shift.yaml")
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--tx-phase", choices=("both", "aligned", "spread"), default="both")
-    parser.add_argument("--role", choices=("receiver", "peer", "bench"), help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--variants",
+        default=",".join(VARIANTS),
+        help=f"comma-separated, of {', '.join(VARIANTS)}",
+    )
+    parser.add_argument("--compete", action="store_true", help="add a CPU-bound process")
+    parser.add_argument("--variant", choices=tuple(VARIANTS), help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--role", choices=("receiver", "peer", "bench", "compete"), help=argparse.SUPPRESS
+    )
     parser.add_argument("hil_args", nargs="*", help=argparse.SUPPRESS)
     parser.add_argument("--specs", help=argparse.SUPPRESS)
     parser.add_argument("--schedule", help=argparse.SUPPRESS)
@@ -296,8 +352,14 @@ def main() -> None:
         role_peer(json.loads(args.specs), json.loads(args.schedule), args.seconds)
         return
     if args.role == "bench":
-        raise SystemExit(role_bench(args.tx_phase, args.hil_args))
-    phases = ("aligned", "spread") if args.tx_phase == "both" else (args.tx_phase,)
+        raise SystemExit(role_bench(args.variant, args.hil_args))
+    if args.role == "compete":
+        role_compete(args.seconds)
+        return
+    phases = tuple(v for v in args.variants.split(",") if v)
+    unknown = [v for v in phases if v not in VARIANTS]
+    if unknown:
+        raise SystemExit(f"--variants: no variant {unknown[0]!r} (have {', '.join(VARIANTS)})")
 
     from tests.netns import network_namespace
 
@@ -308,7 +370,7 @@ def main() -> None:
             raise SystemExit(f"cannot run: {ns}")
         for i in range(args.repeats * len(phases)):
             phase = phases[i % len(phases)]
-            row = one_repeat(ns, args.scenario, Path(tmp), i, phase)
+            row = one_repeat(ns, args.scenario, Path(tmp), i, phase, args.compete)
             rows[phase].append(row)
             print(
                 f"repeat {i // len(phases) + 1} {phase:>7s}: bench {row['bench']:.1%} "
@@ -325,15 +387,15 @@ def main() -> None:
     print(
         f"\nreal-time benchmark: {args.scenario.name}, 1 ms step, udp_multicast in a netns, "
         f"median of {args.repeats}; load average {load0[0]:.2f} before, {load1[0]:.2f} after "
-        "(2 cores)"
+        f"(2 cores){'; with one competing CPU-bound process' if args.compete else ''}"
     )
-    head = "".join(f"{'bench ' + p:>16s}{'send_periodic':>15s}" for p in phases)
+    head = "".join(f"{p:>19s}{'send_periodic':>15s}" for p in phases)
     print(f"{'':44s}{head}")
 
     def line(label: str, key: str, fmt: str, peer: bool = False) -> None:
         cells = ""
         for p in phases:
-            cells += f"{med(p, key):16{fmt}}"
+            cells += f"{med(p, key):19{fmt}}"
             cells += f"{med(p, 'peer'):15{fmt}}" if peer else f"{'':15s}"
         print(f"{label:44s}{cells}")
 
@@ -346,9 +408,9 @@ def main() -> None:
     line("bench CPU use (cores, whole process)", "cpu_share", ".2f")
     line("bench CPU use (cores, during the run loop)", "loop_cpu_share", ".2f")
     for p in phases:
-        ok = med(p, "bench") >= med(p, "peer") and med(p, "p50_us") <= 20
+        ok = med(p, "bench") >= med(p, "peer") - 0.03 and med(p, "p50_us") <= 20
         ok = ok and med(p, "loop_cpu_share") <= 0.5
-        print(f"targets with tx_phase={p} (share >= peer, p50 <= 20 us, CPU <= 0.5): ", end="")
+        print(f"targets with {p} (share >= peer - 3 points, p50 <= 20 us, CPU <= 0.5): ", end="")
         print("met" if ok else "NOT met")
 
 

@@ -84,6 +84,11 @@ class BenchConfig:
     on a socket bus each send costs ≈ 20 µs, so aligned frames leave up to ≈ 150 µs after the
     step and their timing jitters with how many share the step; spread keeps every frame
     within a few µs of its schedule."""
+    tx_at_tick: bool = False
+    """Send the frames due at ``t`` first, encoded from the state the previous step computed,
+    then compute the step (one step of latency, none of jitter: in real time a frame leaves at
+    its tick instead of after the step's work); False: compute the step, then send the frames
+    due at ``t`` with its state (virtual time: frames carry the state at their timestamp)."""
 
 
 @dataclass
@@ -169,6 +174,7 @@ class Bench:
         self._delay_seq = 0
         self.now_ns = 0
         self.steps = 0
+        self._tx_at_tick = config.tx_at_tick
 
         specs = dict(config.buses) if config.buses is not None else {}
         defaults = default_bus_specs(config.run_tag)
@@ -358,9 +364,12 @@ class Bench:
         self.steps += 1
         if t_ns >= self._next_fault_instant:
             self._apply_fault_instant(t_ns)
+        if self._tx_at_tick:
+            self._transmit(t_ns)
         self._receive(t_ns)
         self.plant.step(self.inputs)
-        self._transmit(t_ns)
+        if not self._tx_at_tick:
+            self._transmit(t_ns)
         if self._bus_faults:  # a flood keeps its own rate, whether or not a message is due
             self._flood(t_ns)
         if self._delayed:

@@ -10,13 +10,23 @@ virtual one only in how it waits: :class:`VirtualClock` jumps to a deadline, whi
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from array import array
 from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from typing import Protocol
 
-__all__ = ["Clock", "RealTimeClock", "TimingStats", "VirtualClock", "set_timer_slack"]
+__all__ = [
+    "Clock",
+    "ProcessPriority",
+    "RealTimeClock",
+    "TimingStats",
+    "VirtualClock",
+    "apply_process_priority",
+    "set_timer_slack",
+]
 
 
 class Clock(Protocol):
@@ -225,3 +235,79 @@ class TimingStats:
             "within_100us_share": None if self.samples == 0 else self.within / self.samples,
             "samples": self.samples,
         }
+
+
+@dataclass(frozen=True)
+class ProcessPriority:
+    """What a real-time run may ask of the OS for its process (all off by default).
+
+    ``fifo_priority``: run under ``SCHED_FIFO`` at that priority (1-99), so a ready bench
+    thread preempts every normal process instead of waiting for its time slice;
+    ``lock_memory``: ``mlockall`` (current and future pages), so no page fault stalls a step;
+    ``cpus``: pin the process to these CPUs (``sched_setaffinity``).  Each needs the right
+    privilege (root or ``CAP_SYS_NICE`` / ``CAP_IPC_LOCK``, an RLIMIT_RTPRIO / RLIMIT_MEMLOCK
+    that allows it); :func:`apply_process_priority` says in one line what was refused.
+    """
+
+    fifo_priority: int | None = None
+    lock_memory: bool = False
+    cpus: tuple[int, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if self.fifo_priority is not None and not 1 <= self.fifo_priority <= 99:
+            raise ValueError(f"SCHED_FIFO priority {self.fifo_priority}: must be 1-99")
+        if self.cpus is not None and (not self.cpus or min(self.cpus) < 0):
+            raise ValueError(f"CPUs {self.cpus}: must be CPU numbers >= 0")
+
+    @property
+    def any(self) -> bool:
+        return self.fifo_priority is not None or self.lock_memory or self.cpus is not None
+
+
+_MCL_CURRENT = 1
+_MCL_FUTURE = 2
+
+
+def apply_process_priority(priority: ProcessPriority) -> list[str]:
+    """Apply ``priority`` to the calling process; one line per request saying what happened
+    (``realtime: ...``), so a refusal is never silent and never fatal."""
+    lines: list[str] = []
+    if priority.cpus is not None:
+        try:
+            os.sched_setaffinity(0, set(priority.cpus))
+            lines.append(f"realtime: pinned to CPU {','.join(map(str, priority.cpus))}")
+        except (OSError, AttributeError) as exc:
+            lines.append(f"realtime: CPU affinity {priority.cpus} refused ({_why(exc)})")
+    if priority.lock_memory:
+        lines.append(_mlockall())
+    if priority.fifo_priority is not None:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority.fifo_priority))
+            lines.append(f"realtime: SCHED_FIFO priority {priority.fifo_priority}")
+        except (OSError, AttributeError) as exc:
+            lines.append(
+                f"realtime: SCHED_FIFO priority {priority.fifo_priority} refused ({_why(exc)}); "
+                "running under the normal scheduler"
+            )
+    return lines
+
+
+def _mlockall() -> str:
+    if not sys.platform.startswith("linux"):
+        return "realtime: mlockall refused (not Linux); memory may be paged"
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.mlockall(_MCL_CURRENT | _MCL_FUTURE) == 0:
+            return "realtime: memory locked (mlockall)"
+        err = ctypes.get_errno()
+        return f"realtime: mlockall refused ({os.strerror(err)}); memory may be paged"
+    except (OSError, AttributeError) as exc:
+        return f"realtime: mlockall refused ({_why(exc)}); memory may be paged"
+
+
+def _why(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and exc.strerror:
+        return exc.strerror
+    return str(exc) or type(exc).__name__

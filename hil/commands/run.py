@@ -15,7 +15,10 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
+
+if TYPE_CHECKING:
+    from hil.clock import ProcessPriority
 
 __all__ = ["add_subparser", "run"]
 
@@ -86,6 +89,22 @@ def add_subparser(subparsers: Any) -> None:
         metavar="MAP",
         help="the reference TCU's map for that matrix (overrides the scenario's tcu.tcu_map)",
     )
+    parser.add_argument(
+        "--rt-priority",
+        type=int,
+        metavar="N",
+        help="with --realtime: run under SCHED_FIFO at priority N (1-99; needs the privilege)",
+    )
+    parser.add_argument(
+        "--mlock",
+        action="store_true",
+        help="with --realtime: lock the process's memory (mlockall; needs the privilege)",
+    )
+    parser.add_argument(
+        "--cpus",
+        metavar="LIST",
+        help="with --realtime: pin the process to these CPUs, e.g. 1 or 0,1",
+    )
     parser.add_argument("--seed", type=int, metavar="N", help="override the scenario's seed")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.set_defaults(func=run)
@@ -105,6 +124,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.seed is not None and not 0 <= args.seed < 2**32:
         raise ConfigError(f"--seed {args.seed}: must be between 0 and 2**32 - 1")
+    priority = _process_priority(args)
     buses = list(parse_bus_specs(args.bus).values())
     tcu = args.tcu
     if args.sil is not None:
@@ -121,6 +141,11 @@ def run(args: argparse.Namespace) -> int:
     )
     out = args.out if args.out is not None else default_out_dir(scenario)
     progress = ProgressLine(sys.stderr)
+    if priority.any:
+        from hil.clock import apply_process_priority
+
+        for line in apply_process_priority(priority):
+            print(line, file=sys.stderr)
     try:
         result = run_scenario(
             scenario,
@@ -151,6 +176,26 @@ def run(args: argparse.Namespace) -> int:
 
 def _say_listening(address: str) -> None:
     print(f"hil run: waiting for the external TCU on {address}", file=sys.stderr, flush=True)
+
+
+def _process_priority(args: argparse.Namespace) -> ProcessPriority:
+    """``--rt-priority``, ``--mlock`` and ``--cpus`` as a checked ProcessPriority."""
+    from hil.clock import ProcessPriority
+    from hil.errors import ConfigError
+
+    cpus = None
+    if args.cpus is not None:
+        try:
+            cpus = tuple(int(c) for c in args.cpus.split(","))
+        except ValueError:
+            raise ConfigError(f"--cpus {args.cpus}: expected CPU numbers like 1 or 0,1") from None
+    try:
+        priority = ProcessPriority(args.rt_priority, args.mlock, cpus)
+    except ValueError as exc:
+        raise ConfigError(f"--rt-priority/--cpus: {exc}") from None
+    if priority.any and not args.realtime:
+        raise ConfigError("--rt-priority, --mlock and --cpus apply to real time: add --realtime")
+    return priority
 
 
 class ProgressLine:

@@ -277,6 +277,9 @@ def _run_in(
         # so every frame leaves on time (benchmarks/bench_realtime.py measures it); in virtual
         # time the aligned schedule is kept (the golden logs depend on it).
         tx_phase="spread" if realtime else "aligned",
+        # in real time, frames leave at their tick from the previous step's state, before the
+        # step's work (benchmarks/bench_realtime.py weighs it); virtual time keeps them after
+        tx_at_tick=realtime,
     )
     recorder = CanRecorder(work / CAN_LOG, list(signal_map.buses), start_epoch_s=epoch)
     bench: Bench | None = None

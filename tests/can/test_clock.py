@@ -140,3 +140,39 @@ def test_timing_stats_beyond_histogram_and_bounded_memory() -> None:
 def test_timing_stats_empty() -> None:
     d = TimingStats(step_ns=MS).as_dict()
     assert d["samples"] == 0 and d["lateness_p50_us"] is None and d["overruns"] == 0
+
+
+def test_process_priority_refusals_are_one_line_each() -> None:
+    """An unprivileged process asking for SCHED_FIFO and mlockall gets a line per refusal."""
+    import subprocess
+    import sys
+
+    code = (
+        "import ctypes, os, resource\n"  # everything imported before root is dropped
+        "from hil.clock import ProcessPriority, apply_process_priority\n"
+        "resource.setrlimit(resource.RLIMIT_RTPRIO, (0, 0))\n"
+        "resource.setrlimit(resource.RLIMIT_MEMLOCK, (0, 0))\n"
+        "if os.geteuid() == 0:\n"
+        "    os.setgid(65534); os.setuid(65534)\n"  # no privilege: the requests are refused
+        "print('\\n'.join(apply_process_priority(ProcessPriority(50, True))))\n"
+        "print(os.sched_getscheduler(0) == os.SCHED_OTHER)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True
+    )
+    lines = done.stdout.splitlines()
+    assert lines[-1] == "True"
+    assert any(line.startswith("realtime: mlockall refused (") for line in lines)
+    assert any(line.startswith("realtime: SCHED_FIFO priority 50 refused (") for line in lines)
+
+
+def test_process_priority_checks_its_values() -> None:
+    import pytest
+
+    from hil.clock import ProcessPriority
+
+    with pytest.raises(ValueError, match="1-99"):
+        ProcessPriority(fifo_priority=0)
+    with pytest.raises(ValueError, match="CPU"):
+        ProcessPriority(cpus=())
+    assert not ProcessPriority().any
