@@ -17,7 +17,9 @@ is not above the one after the first 10 % of the run by more than a few MB).
 
     python benchmarks/bench_throughput.py [--seconds 60] [--rate 9000]
 
-Needs root (``ip netns``).  Target (issue 7): zero frames lost, bounded memory.
+Needs root (``ip netns``).  Targets (issue 17): zero frames lost, bounded memory, and the pace
+holds: p99 step lateness <= 1 ms, <= 1 % of steps overrun.  ``--rt-priority N --mlock --cpus
+LIST`` give the bench process the options of ``hil run --realtime``.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -82,12 +85,17 @@ def role_sender(spec: str, seconds: float, rate: int) -> None:
     print(json.dumps({"sent": sent, "seconds": seconds}), flush=True)
 
 
-def role_bench(specs: dict[str, str], seconds: float, work: Path) -> None:
-    """The bench in real time on udp_multicast for ``seconds``; its figures as JSON."""
+def role_bench(specs: dict[str, str], seconds: float, work: Path, rt: dict[str, Any]) -> None:
+    """The bench in real time on udp_multicast for ``seconds`` (as ``hil run --realtime``
+    builds it: staggered first sends, frames at their tick; ``rt``: the process priority
+    options); its figures as JSON."""
     from hil.bench import Bench, BenchConfig
     from hil.can.channels import parse_bus_spec
-    from hil.clock import RealTimeClock
+    from hil.clock import ProcessPriority, RealTimeClock, apply_process_priority
     from hil.recorder import CanRecorder
+
+    for line in apply_process_priority(ProcessPriority(**rt)):
+        print(line, file=sys.stderr, flush=True)
 
     buses = {name: parse_bus_spec(f"{name}={spec}") for name, spec in specs.items()}
     recorder = CanRecorder(work / "can.blf", list(buses), start_epoch_s=time.time())
@@ -97,7 +105,8 @@ def role_bench(specs: dict[str, str], seconds: float, work: Path) -> None:
         samples.append((t_ns / 1e9, _rss_bytes(), sys.getallocatedblocks()))
 
     clock = RealTimeClock()
-    with Bench(BenchConfig(buses=buses, run_tag="throughput"), clock, recorder=recorder) as bench:
+    config = BenchConfig(buses=buses, run_tag="throughput", tx_phase="spread", tx_at_tick=True)
+    with Bench(config, clock, recorder=recorder) as bench:
         bench.add_observer(1_000_000_000, sample_memory)
         print("ready", flush=True)
         bench.clock = RealTimeClock()
@@ -132,6 +141,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--rate", type=int, default=9000, help="frames per second sent")
+    parser.add_argument("--rt-priority", type=int, metavar="N", help="bench under SCHED_FIFO N")
+    parser.add_argument("--mlock", action="store_true", help="bench with locked memory")
+    parser.add_argument("--cpus", metavar="LIST", help="pin the bench to these CPUs, e.g. 1")
+    parser.add_argument("--rt", help=argparse.SUPPRESS)
     parser.add_argument("--role", choices=("sender", "bench"), help=argparse.SUPPRESS)
     parser.add_argument("--specs", help=argparse.SUPPRESS)
     parser.add_argument("--work", type=Path, help=argparse.SUPPRESS)
@@ -140,8 +153,10 @@ def main() -> None:
         role_sender(args.specs, args.seconds, args.rate)
         return
     if args.role == "bench":
-        role_bench(json.loads(args.specs), args.seconds, args.work)
+        role_bench(json.loads(args.specs), args.seconds, args.work, json.loads(args.rt))
         return
+    cpus = [int(c) for c in args.cpus.split(",")] if args.cpus else None
+    rt = {"fifo_priority": args.rt_priority, "lock_memory": args.mlock, "cpus": cpus}
 
     from tests.netns import network_namespace
 
@@ -158,6 +173,8 @@ def main() -> None:
                 str(args.seconds + 3),
                 "--work",
                 tmp,
+                "--rt",
+                json.dumps(rt),
             ],
             stdout=subprocess.PIPE,
             text=True,
@@ -194,6 +211,8 @@ def main() -> None:
         "another "
         f"process (udp_multicast, netns); load average {load0[0]:.2f} before, {load1[0]:.2f} after"
     )
+    options = [f"{k}={v}" for k, v in rt.items() if v]
+    print(f"  bench process options: {', '.join(options) if options else 'none'}")
     print(f"  frames sent by the flooding process    {sent:>10,}")
     print(f"  frames received by the bench           {got['received']:>10,}   lost {lost}")
     print(
@@ -221,6 +240,12 @@ def main() -> None:
     bounded = last[1] - early[1] < 8 * 2**20
     ok = lost == 0 and got["rejected"] == 0 and got["lost_frames"] == 0 and bounded
     print(f"target (zero lost, bounded memory): {'met' if ok else 'NOT met'}")
+    steps = max(1, timing["samples"])
+    pace = timing["lateness_p99_us"] <= 1000 and timing["overruns"] <= 0.01 * steps
+    print(
+        f"target (pace holds: p99 lateness <= 1 ms, <= 1 % of steps overrun): "
+        f"{'met' if pace else 'NOT met'} ({100 * timing['overruns'] / steps:.2f} % overrun)"
+    )
 
 
 if __name__ == "__main__":
