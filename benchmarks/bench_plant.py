@@ -12,8 +12,9 @@ ledger: equal digests mean the two plants agree bit for bit.  Three cases:
 * launch: full-throttle standing start with timed clutch-to-clutch upshifts 1-2-3-4-5-6
   (clutch slip, wheelspin, synchronisers, tie-up), the busiest path.
 
-Sensors are read every 5 ms, as the bench does at its fastest message cycle.  The budget: the
-plant alone at least 100x faster than real time (<= 10 us per 1 ms step).
+Sensors are read every 5 ms, as the bench does at its fastest message cycle.  Times are CPU
+time of the stepping thread (``time.thread_time``), so the ratio holds on a shared machine.
+The budget: the plant alone at least 100x faster than real time (<= 10 us per 1 ms step).
 """
 
 from __future__ import annotations
@@ -86,8 +87,9 @@ def _launch_events() -> list[tuple[int, str, float]]:
 
 
 def _run(case: str, seconds: float, report: bool = False, hasher: Any = None) -> float:
-    """Wall seconds for ``seconds`` of simulated time; with ``hasher`` (a hashlib object), feed
-    it every truth field and sensor reading after every step and the final energy ledger."""
+    """CPU seconds (of this thread) for ``seconds`` of simulated time; with ``hasher`` (a
+    hashlib object), feed it every truth field and sensor reading after every step and the
+    final energy ledger."""
     plant = Plant(load_vehicle("paper_dsg"), dt_s=DT_S)
     inputs = PlantInputs()
     events: list[tuple[int, str, float]] = []
@@ -103,7 +105,7 @@ def _run(case: str, seconds: float, report: bool = False, hasher: Any = None) ->
     sensors = plant.sensors
     nxt = 0
     next_at = events[0][0] if events else steps + 1
-    start = time.perf_counter()
+    start = time.thread_time()
     for k in range(steps):
         while k >= next_at:
             _, name, value = events[nxt]
@@ -117,7 +119,7 @@ def _run(case: str, seconds: float, report: bool = False, hasher: Any = None) ->
             hasher.update(struct.pack(f"{len(astuple(plant.truth))}d", *astuple(plant.truth)))
             readings = astuple(plant.sensors())
             hasher.update(struct.pack(f"{len(readings)}d", *readings))
-    elapsed = time.perf_counter() - start
+    elapsed = time.thread_time() - start
     if report and case == "launch":
         t = plant.truth
         print(
@@ -198,7 +200,7 @@ def main() -> None:
     steps = args.seconds / DT_S
     for case in CASES:
         per_step = {name: statistics.median(w[case]) / steps * 1e6 for name, w in walls.items()}
-        line = "  ".join(f"{name}: {us:6.2f} us/step" for name, us in per_step.items())
+        line = "  ".join(f"{name}: {us:6.2f} CPU us/step" for name, us in per_step.items())
         if len(per_step) == 2:
             new, old = per_step.values()
             same = digests["this tree"][case] == digests[f"peer {args.baseline}"][case]

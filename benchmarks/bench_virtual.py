@@ -136,7 +136,7 @@ def main() -> None:
     bench_wall: list[float] = []
     peer_cpu: list[float] = []
     peer_wall: list[float] = []
-    plant_wall: list[float] = []
+    plant_cpu: list[float] = []
     result: RunResult | None = None
     peer: dict[str, float] = {}
     for _ in range(args.repeats):
@@ -147,7 +147,7 @@ def main() -> None:
         peer = restbus_peer.measure(schedule, sim_ns, result.scenario.step_ns)
         peer_cpu.append(peer["cpu_s"])
         peer_wall.append(peer["wall_s"])
-        plant_wall.append(bench_plant._run("launch", sim_ns / 1e9))
+        plant_cpu.append(bench_plant._run("launch", sim_ns / 1e9))
     assert result is not None
     steps = int(result.timing["steps"])
     counts = result.frames
@@ -169,11 +169,11 @@ def main() -> None:
     rows = (
         ("bench step loop (paper_table3, everything)", cpu_b, statistics.median(bench_wall)),
         ("peer: bare python-can + cantools restbus", cpu_p, statistics.median(peer_wall)),
-        ("plant alone (bench_plant launch, wall)", NAN, statistics.median(plant_wall)),
+        ("plant alone (bench_plant launch)", statistics.median(plant_cpu), NAN),
     )
     for label, cpu, wall in rows:
-        cpu_text = f"{cpu * us:12.1f}" if cpu == cpu else f"{'':12s}"
-        print(f"{label:44s}{cpu_text}{wall * us:14.1f}")
+        wall_text = f"{wall * us:14.1f}" if wall == wall else ""
+        print(f"{label:44s}{cpu * us:12.1f}{wall_text}")
     ratio = cpu_b / cpu_p
     verdict = "met" if ratio <= TARGET_RATIO else "NOT met"
     print(

@@ -287,13 +287,16 @@ class Plant:
             self._driveline.ww,
             self.faults.sync_fail_rails,
         )
+        dl = self._driveline
         for b, cone in zip(self._branches, rails.cone_ratio, strict=True):
-            b.nc = cone
+            if cone != b.nc:
+                b.nc = cone
+                dl.invalidate()  # a cone pressed or released: explicit torques change
             gear = rails.engaged_gear(b.index)
             ratio = self._gear_ratio[gear] if gear else 0.0
             eta = self._gear_eta[gear] if gear else 1.0
-            self._books.sync += self._driveline.engage(b, gear, ratio, eta)
-        self._driveline.invalidate()
+            self._books.sync += dl.engage(b, gear, ratio, eta)  # invalidates if it changes
+        self._update_state_truth()  # the forks moved
 
     def _update_state_truth(self) -> None:
         """The truth of the discrete state (locks, gears, forks), written when it changed."""
