@@ -2,9 +2,11 @@
  *
  *     make -C examples/c_tcu && examples/c_tcu/tcu --sil unix:/tmp/tcu.sock
  *
- * It launches in 1st on clutch 1 and upshifts 1-2-3 by a clutch-to-clutch cross-fade with the
- * next gear preselected on the other shaft: the launch_and_shift smoke test, and nothing more
- * (no downshifts, no fault reactions).  Every id, length, cycle time, E2E data id and signal
+ * It launches in 1st on clutch 1 and upshifts 1-2-3 with the next gear preselected on the other
+ * shaft: a torque phase (the on-coming clutch takes the engine torque over from the off-going
+ * one), an inertia phase (engine torque limited by intervention while the on-coming clutch pulls
+ * the engine down to the new gear's speed) and a lock-up (clutch clamped, torque given back).
+ * That is the launch_and_shift smoke test and nothing more (no downshifts, no fault reactions).  Every id, length, cycle time, E2E data id and signal
  * scaling comes from dbc_gen.h, generated from the DBCs by gen_dbc_header.py.  Frames carry
  * the alive counter (0..14) and CRC-8 SAE J1850 over the data id and payload; received frames
  * with a bad CRC are ignored.
@@ -30,7 +32,12 @@
 #define NM_PER_BAR 60.0
 #define LOCK_BAR 12.0
 #define UPSHIFT_RPM 2100.0
-#define CROSSFADE_NS 250000000ull
+#define TORQUE_PHASE_NS 120000000ull /* on-coming clutch takes over the engine torque */
+#define RAMP_NS 40000000ull          /* intervention and boost ramps */
+#define INERTIA_BOOST 1.4            /* on-coming capacity over engine torque while slipping */
+#define LOCK_RPM 40.0
+#define RESTORE_RPM 600.0            /* slip below which the engine torque is given back */
+#define LAUNCH_GAIN 0.0004           /* launch capacity in Nm per rpm^2 above 1100 rpm */
 #define RAIL_ENGAGED_MM 8.0
 
 /* ------------------------------------------------------------------ signals (Intel order) */
@@ -102,7 +109,7 @@ static void e2e_protect(uint8_t *payload, unsigned dlc, unsigned data_id, unsign
 }
 
 /* ------------------------------------------------------------------ the controller */
-enum phase { INIT, ENGAGE1, LAUNCH, DRIVE, CROSSFADE, PRESELECT };
+enum phase { INIT, ENGAGE1, LAUNCH, DRIVE, TORQUE_PHASE, INERTIA_PHASE, LOCKUP, PRESELECT };
 
 typedef struct {
     double lever, engine_rpm, demand_nm, shaft[2], rail_pos[4];
@@ -110,6 +117,9 @@ typedef struct {
     uint64_t phase_start_ns;
     int gear;
     double clutch[2], rail[4];
+    int intervention;          /* TCU_ENG_REQ.InterventionType: 0 None, 1 Limit, 2 Raise */
+    double torque_request_nm;
+    double raised_nm;          /* engine torque at the end of the torque phase */
 } tcu_state;
 
 static void rail_of_gear(int gear, int *rail, double *target) {
@@ -152,10 +162,10 @@ static void control(tcu_state *t, uint64_t now) {
     case LAUNCH: {
         double demand = t->demand_nm > 0 ? t->demand_nm : 0;
         double over = t->engine_rpm > 1100 ? t->engine_rpm - 1100 : 0;
-        double capacity = 0.00025 * over * over;
+        double capacity = LAUNCH_GAIN * over * over;
         if (capacity > demand * 1.1) capacity = demand * 1.1;
         t->clutch[0] = demand > 5 ? KISS_BAR + capacity / NM_PER_BAR : 0.0;
-        if (t->engine_rpm - t->shaft[0] < 40.0 && t->shaft[0] > 1200.0) {
+        if (t->engine_rpm - t->shaft[0] < LOCK_RPM && t->shaft[0] > 1000.0) {
             t->clutch[0] = LOCK_BAR;
             t->phase = DRIVE;
         }
@@ -163,20 +173,64 @@ static void control(tcu_state *t, uint64_t now) {
     }
     case DRIVE:
         if ((t->gear == 1 || t->gear == 2) && t->engine_rpm > UPSHIFT_RPM && engaged(t, t->gear + 1)) {
-            t->phase = CROSSFADE;
+            t->phase = TORQUE_PHASE;
             t->phase_start_ns = now;
         }
         break;
-    case CROSSFADE: {
-        double share = (double)(now - t->phase_start_ns) / (double)CROSSFADE_NS;
-        if (share > 1.0) share = 1.0;
+    case TORQUE_PHASE: { /* hand the engine torque from the off-going to the on-coming clutch */
+        double te = t->demand_nm > 0 ? t->demand_nm : 0;
+        double s = (double)(now - t->phase_start_ns) / (double)TORQUE_PHASE_NS;
+        if (s > 1.0) s = 1.0;
         int off = (t->gear % 2 == 1) ? 0 : 1, on = 1 - off;
-        t->clutch[on] = KISS_BAR + share * (LOCK_BAR - KISS_BAR);
-        t->clutch[off] = (1.0 - share) * LOCK_BAR;
-        if (share >= 1.0) {
+        /* raise the engine torque by the ratio step as the lower ratio takes over, so the
+           wheel torque holds its level (no torque hole) */
+        double step = t->shaft[on] > 100.0 ? t->shaft[off] / t->shaft[on] : 1.0;
+        double raised = te * (1.0 + s * (step - 1.0));
+        t->torque_request_nm = raised;
+        t->intervention = 2; /* Raise */
+        t->clutch[on] = KISS_BAR + s * raised * 1.1 / NM_PER_BAR;
+        t->clutch[off] = KISS_BAR + (1.0 - s) * raised * 1.3 / NM_PER_BAR;
+        if (s >= 1.0) {
+            t->clutch[off] = 0.0;
+            t->raised_nm = raised;
+            t->phase = INERTIA_PHASE;
+            t->phase_start_ns = now;
+        }
+        break;
+    }
+    case INERTIA_PHASE: { /* pull the engine down to the new gear's speed, torque cut */
+        double te = t->demand_nm > 0 ? t->demand_nm : 0;
+        double r = (double)(now - t->phase_start_ns) / (double)RAMP_NS;
+        if (r > 1.0) r = 1.0;
+        int on = (t->gear % 2 == 1) ? 1 : 0;
+        double slip = t->engine_rpm - t->shaft[on];
+        double near = 1.0 - slip / RESTORE_RPM; /* 0 far from sync .. 1 at sync */
+        if (near < 0.0) near = 0.0;
+        if (near > 1.0) near = 1.0;
+        t->clutch[on] = KISS_BAR + te * (1.05 + (1.0 - near) * r * (INERTIA_BOOST - 1.05)) / NM_PER_BAR;
+        t->intervention = 1; /* Limit: cut while far from sync, give back approaching it */
+        double cut = t->raised_nm * (1.0 - r); /* down from the raised torque, not a step */
+        double back = te * 1.1 * near;          /* ahead of the engine's torque lag */
+        t->torque_request_nm = cut > back ? cut : back;
+        if (slip < LOCK_RPM) {
+            t->phase = LOCKUP;
+            t->phase_start_ns = now;
+        }
+        break;
+    }
+    case LOCKUP: { /* clamp the on-coming clutch, give the torque back */
+        double te = t->demand_nm > 0 ? t->demand_nm : 0;
+        double r = (double)(now - t->phase_start_ns) / (double)RAMP_NS;
+        if (r > 1.0) r = 1.0;
+        int on = (t->gear % 2 == 1) ? 1 : 0;
+        t->clutch[on] = KISS_BAR + te * 1.05 / NM_PER_BAR + r * LOCK_BAR;
+        t->intervention = 1;
+        t->torque_request_nm = te;
+        if (r >= 1.0) {
             int rail;
             double target;
-            t->clutch[off] = 0.0;
+            t->clutch[on] = LOCK_BAR;
+            t->intervention = 0;
             rail_of_gear(t->gear, &rail, &target);
             t->rail[rail] = 0.0; /* the released gear back to neutral */
             t->gear += 1;
@@ -244,10 +298,10 @@ static void fill(const tcu_state *t, const tx_message *m, uint8_t *d) {
         sig_set(d, SIG_TCU_RAIL_CMD_Rail3Target, t->rail[2]);
         sig_set(d, SIG_TCU_RAIL_CMD_Rail4Target, t->rail[3]);
     } else if (m->id == TCU_ENG_REQ_ID) {
-        sig_set(d, SIG_TCU_ENG_REQ_InterventionType, 0);
-        sig_set(d, SIG_TCU_ENG_REQ_TorqueRequest, 0.0);
+        sig_set(d, SIG_TCU_ENG_REQ_InterventionType, t->intervention);
+        sig_set(d, SIG_TCU_ENG_REQ_TorqueRequest, t->intervention ? t->torque_request_nm : 0.0);
     } else if (m->id == TCU_STATUS_ID) {
-        int shifting = t->phase == CROSSFADE;
+        int shifting = t->phase == TORQUE_PHASE || t->phase == INERTIA_PHASE || t->phase == LOCKUP;
         sig_set(d, SIG_TCU_STATUS_GearActual, t->gear);
         sig_set(d, SIG_TCU_STATUS_GearTarget, shifting ? t->gear + 1 : t->gear);
         sig_set(d, SIG_TCU_STATUS_SelectorActual, t->lever == 3 ? 3 : 2);

@@ -39,8 +39,18 @@ def test_c_tcu_drives_launch_and_shift(
     shifts = [(s["from"], s["to"]) for s in result.metrics["shifts"]]
     assert shifts == [(1, 2), (2, 3)]
     by_name = {m.name: m for m in result.checks}
-    for name in ("one 1-2 shift", "one 2-3 shift", "in third at the end", "no clutch tie-up"):
+    for name in (
+        "one 1-2 shift",
+        "one 2-3 shift",
+        "in third at the end",
+        "max_shift_duration_s",
+        "max_shift_settle_s",
+        "launch slip energy",
+        "no clutch tie-up",
+    ):
         assert by_name[name].passed, name
+    # the example's shift quality is short of the reference TCU's (hole and jerk limits)
+    assert {m.name for m in result.failed_checks} <= {"max_torque_hole_pct", "max_shift_jerk_mps3"}
     assert by_name["dtc none"].passed
     # every frame the C TCU sent was valid: counters, CRCs, lengths, cycle times
     assert [p.text() for p in result.invalid_periods] == []
