@@ -5,7 +5,8 @@ The peer is the plant package at ``REV`` (default: the last commit with the one-
 extracted with ``git archive`` into a temporary folder; both run as worker subprocesses of this
 script, alternately, one per repeat, so they see the same machine.  Each worker also steps every
 case once untimed and prints a digest of every truth field after every step and of the energy
-ledger: equal digests mean the two plants agree bit for bit.  Three cases:
+ledger: equal digests mean the two plants agree bit for bit (on every truth field and sensor
+reading both define the same way; the script names the ones it leaves out).  Three cases:
 
 * idle: standstill, engine idling, neutral (the cheapest path);
 * cruise: 100 km/h in 4th, clutch locked, constant pedal;
@@ -86,10 +87,16 @@ def _launch_events() -> list[tuple[int, str, float]]:
     return events
 
 
-def _run(case: str, seconds: float, report: bool = False, hasher: Any = None) -> float:
+def _run(
+    case: str,
+    seconds: float,
+    report: bool = False,
+    hasher: Any = None,
+    fields: tuple[tuple[str, ...], tuple[str, ...]] = ((), ()),
+) -> float:
     """CPU seconds (of this thread) for ``seconds`` of simulated time; with ``hasher`` (a
-    hashlib object), feed it every truth field and sensor reading after every step and the
-    final energy ledger."""
+    hashlib object), feed it the truth and sensor ``fields`` after every step and the final
+    energy ledger."""
     plant = Plant(load_vehicle("paper_dsg"), dt_s=DT_S)
     inputs = PlantInputs()
     events: list[tuple[int, str, float]] = []
@@ -116,9 +123,10 @@ def _run(case: str, seconds: float, report: bool = False, hasher: Any = None) ->
         if k % SENSOR_EVERY == 0:
             sensors()
         if hasher is not None:
-            hasher.update(struct.pack(f"{len(astuple(plant.truth))}d", *astuple(plant.truth)))
-            readings = astuple(plant.sensors())
-            hasher.update(struct.pack(f"{len(readings)}d", *readings))
+            truth, readings = plant.truth, plant.sensors()
+            values = [getattr(truth, f) for f in fields[0]]
+            values += [getattr(readings, f) for f in fields[1]]
+            hasher.update(struct.pack(f"{len(values)}d", *values))
     elapsed = time.thread_time() - start
     if report and case == "launch":
         t = plant.truth
@@ -131,13 +139,20 @@ def _run(case: str, seconds: float, report: bool = False, hasher: Any = None) ->
     return elapsed
 
 
-def _worker(seconds: float, digest: bool) -> None:
-    """One repeat of every case (or their digests), as JSON on stdout."""
+def _worker(seconds: float, digest: str | None) -> None:
+    """One repeat of every case, or (``digest``: JSON of the truth and sensor field names to
+    hash) their digests, or (``digest`` "?") the names of the fields this plant has."""
+    from plant.interface import Sensors, Truth, field_names
+
+    if digest == "?":
+        print(json.dumps([field_names(Truth), field_names(Sensors)]))
+        return
     out: dict[str, float | str] = {}
     for case in CASES:
-        if digest:
+        if digest is not None:
+            names = json.loads(digest)
             hasher = hashlib.sha256()
-            _run(case, seconds, hasher=hasher)
+            _run(case, seconds, hasher=hasher, fields=(tuple(names[0]), tuple(names[1])))
             out[case] = hasher.hexdigest()[:16]
         else:
             out[case] = _run(case, seconds)
@@ -160,14 +175,36 @@ def _baseline_tree(rev: str, into: Path) -> Path | None:
     return into
 
 
-def _spawn(pythonpath: Path, seconds: float, digest: bool) -> dict[str, float | str]:
+def _spawn(pythonpath: Path, seconds: float, digest: str | None) -> Any:
     env = dict(os.environ, PYTHONPATH=str(pythonpath))
     cmd = [sys.executable, __file__, "--worker", "--seconds", str(seconds)]
-    if digest:
-        cmd.append("--digest")
+    if digest is not None:
+        cmd += ["--digest", digest]
     done = subprocess.run(cmd, env=env, check=True, capture_output=True, text=True)
-    result: dict[str, float | str] = json.loads(done.stdout.strip().splitlines()[-1])
-    return result
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+#: Truth fields whose definition changed since the baseline (not comparable bit for bit).
+REDEFINED = {"wheel_torque_nm": "includes the synchronisers' reaction since 9bcb104"}
+
+
+def _common_fields(trees: dict[str, Path]) -> list[list[str]]:
+    """Truth and sensor fields every tree defines, minus the redefined ones (said aloud)."""
+    names = [_spawn(path, 0.0, "?") for path in trees.values()]
+    common = []
+    for kind in (0, 1):
+        shared = set.intersection(*(set(n[kind]) for n in names))
+        common.append(sorted(shared - set(REDEFINED)))
+        others = sorted(set.union(*(set(n[kind]) for n in names)) - shared)
+        if others and len(trees) > 1:
+            print(
+                f"  not compared ({'truth' if kind == 0 else 'sensors'}, in one tree only): "
+                f"{', '.join(others)}"
+            )
+    if len(trees) > 1:
+        for name, why in REDEFINED.items():
+            print(f"  not compared: {name} ({why})")
+    return common
 
 
 def main() -> None:
@@ -176,7 +213,7 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per run")
     parser.add_argument("--baseline", default=BASELINE, help="git revision of the peer plant")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
-    parser.add_argument("--digest", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--digest", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
         _worker(args.seconds, args.digest)
@@ -192,10 +229,11 @@ def main() -> None:
         if base is not None:
             trees[f"peer {args.baseline}"] = base
         walls: dict[str, dict[str, list[float]]] = {name: {c: [] for c in CASES} for name in trees}
-        digests = {name: _spawn(path, args.seconds, digest=True) for name, path in trees.items()}
+        fields = json.dumps(_common_fields(trees))
+        digests = {name: _spawn(path, args.seconds, fields) for name, path in trees.items()}
         for _ in range(args.repeats):
             for name, path in trees.items():
-                for case, wall in _spawn(path, args.seconds, digest=False).items():
+                for case, wall in _spawn(path, args.seconds, None).items():
                     walls[name][case].append(float(wall))
     steps = args.seconds / DT_S
     for case in CASES:
