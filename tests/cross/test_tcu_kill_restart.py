@@ -109,7 +109,9 @@ def test_killed_tcu_gives_safe_state_and_a_restart_resumes(
     assert back, "the restarted TCU's commands were never accepted again"
     t_back = float(back[0]["time_s"])
 
-    # the timeout came 3 cycles (30 ms) after the last good frame, seen at the next 1 ms step
+    # the timeout came no earlier than 3 cycles (30 ms) after the last good frame; how much later
+    # depends on the wall clock here (a stalled bench step sees it late), so the exact 30-31 ms
+    # is asserted in virtual time (tests/bench/test_bench.py), not here
     log = list(can.BLFReader(out / "can.blf"))
     epoch = min(m.timestamp for m in log if not m.is_rx) - 0.001  # first frames at t = 1 ms
     last = max(
@@ -117,7 +119,7 @@ def test_killed_tcu_gives_safe_state_and_a_restart_resumes(
         for m in log
         if m.is_rx and m.arbitration_id == 0x280 and m.timestamp - epoch < t_lost
     )
-    assert 0.030 <= t_lost - last <= 0.032 + 0.005, (last, t_lost)
+    assert t_lost - last >= 0.030, (last, t_lost)
 
     with (out / "trace.csv").open() as f:
         rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
