@@ -43,6 +43,7 @@ __all__ = [
     "ReceiveSignal",
     "SendMessage",
     "SignalMap",
+    "cross_check",
     "default_map_path",
     "load_signal_map",
     "message_settings_keys",
@@ -108,6 +109,7 @@ class SignalMap:
     warnings: tuple[str, ...] = ()
     _aliases: Mapping[tuple[str, str], str] = field(default_factory=dict)
     _signal_aliases: Mapping[tuple[str, str, str], str] = field(default_factory=dict)
+    _targets: Mapping[tuple[str, str, str], tuple[str, str]] = field(default_factory=dict)
 
     def received_names(self) -> tuple[str, ...]:
         """Names of every message the bench receives (and supervises), and the library's names
@@ -137,6 +139,11 @@ class SignalMap:
     def resolve_signal(self, bus: str, message: str, signal: str) -> str:
         """This map's signal for the default map's ``message.signal`` (same quantity)."""
         return self._signal_aliases.get((bus, message, signal), signal)
+
+    def resolve_target(self, bus: str, message: str, signal: str) -> tuple[str, str] | None:
+        """(message, signal) of this map carrying the quantity of the default map's
+        ``message.signal`` on ``bus`` (None: this map uses that name itself, or has none)."""
+        return self._targets.get((bus, message, signal))
 
 
 def default_map_path() -> Path:
@@ -683,6 +690,49 @@ def _check_unique_targets(ctx: _Context, buses: Mapping[str, BusMap]) -> None:
                 seen[key] = where
 
 
+# ------------------------------------------------------------------ bench map vs TCU map
+def _e2e_text(codec: MessageCodec) -> str:
+    e2e = codec.e2e
+    if e2e is None:
+        return "no E2E"
+    if e2e.counter_only:
+        return f"counter-only ({e2e.counter_signal}, 0..{e2e.counter_modulo - 1})"
+    listed = " DataIDList " + bytes(e2e.data_id_list).hex(" ") if e2e.data_id_list else ""
+    return (
+        f"{e2e.profile} CRC {e2e.crc_signal} in byte {e2e.crc_byte}, counter "
+        f"{e2e.counter_signal} 0..{e2e.counter_modulo - 1}, data id 0x{e2e.data_id:X}{listed}"
+    )
+
+
+def cross_check(
+    smap: SignalMap, other: Mapping[str, tuple[MessageCodec, ...]], other_path: Path
+) -> None:
+    """Refuse to start when the bench map and another map (the TCU's) disagree on a message
+    both use: its E2E protection or its cycle time.  One :class:`MapError` line naming the
+    message and both maps."""
+    for bus_name, codecs in other.items():
+        bus = smap.buses.get(bus_name)
+        if bus is None:
+            continue
+        mine = {m.codec.name: m.codec for m in bus.send}
+        mine.update({m.codec.name: m.codec for m in bus.receive})
+        for theirs in codecs:
+            codec = mine.get(theirs.name)
+            if codec is None:
+                continue
+            where = f"{smap.path} vs {other_path}: message {theirs.name} on bus {bus_name!r}"
+            if codec.e2e != theirs.e2e:
+                raise MapError(
+                    f"{where}: the maps disagree on E2E: bench {_e2e_text(codec)}; TCU "
+                    f"{_e2e_text(theirs)}"
+                )
+            if codec.cycle_time_ms != theirs.cycle_time_ms:
+                raise MapError(
+                    f"{where}: the maps disagree on the cycle time: bench "
+                    f"{codec.cycle_time_ms:g} ms, TCU {theirs.cycle_time_ms or 0:g} ms"
+                )
+
+
 # ------------------------------------------------------------------ the library's names
 @lru_cache(maxsize=1)
 def _default_map() -> SignalMap:
@@ -707,6 +757,7 @@ def _with_aliases(smap: SignalMap) -> SignalMap:
     reference = _default_map()
     aliases: dict[tuple[str, str], str] = {}
     signal_aliases: dict[tuple[str, str, str], str] = {}
+    targets: dict[tuple[str, str, str], tuple[str, str]] = {}
     buses: dict[str, BusMap] = {}
     for bus_name, bus in smap.buses.items():
         mine = _quantities(bus)
@@ -716,6 +767,11 @@ def _with_aliases(smap: SignalMap) -> SignalMap:
         for ref_name, (direction, ref_q) in theirs.items():
             if ref_name in mine:
                 continue
+            for q, ref_signal in ref_q.items():
+                for name, (d, carried) in mine.items():
+                    if d == direction and q in carried:
+                        targets[(bus_name, ref_name, ref_signal)] = (name, carried[q])
+                        break
             best = max(
                 (
                     (len(set(ref_q) & set(q)), -len(q), name)
@@ -753,4 +809,5 @@ def _with_aliases(smap: SignalMap) -> SignalMap:
         warnings=smap.warnings,
         _aliases=aliases,
         _signal_aliases=signal_aliases,
+        _targets=targets,
     )

@@ -8,9 +8,11 @@
   map's ``data_id_list`` or the DBC attribute the map's ``data_id_list_attribute`` names.
 
 The layouts are fixed by the profiles, so binding a message whose counter is elsewhere is a
-:class:`~hil.errors.DbcError` naming the message's CRC signal.  ``crc8_sae_j1850`` and
-``vw_crc8_h2f`` stay as the bench's own, faster routines for the same arithmetic (the tests check
-them against these).
+:class:`~hil.errors.DbcError` naming the message's CRC signal.  ``vw_crc8_h2f`` is the same
+arithmetic as ``autosar_p02`` in the bench's own faster routine (the tests check that).
+``crc8_sae_j1850`` is *not* P01: AUTOSAR P01 chains ``Crc_CalculateCRC8`` with start value 0xFF
+as a "not first" call (a register starting at 0x00) and inverts the result; an ECU that
+implements P01 needs ``autosar_p01``.
 """
 
 from __future__ import annotations

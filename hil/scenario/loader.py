@@ -515,7 +515,17 @@ class _Parser:
         message = None
         kw: dict[str, Any] = {}
         if "message" in m:
-            message, bus = self._message(m["message"], bus)
+            given = None
+            if kind == "override_signal" and "signal" in m:
+                # the library's MESSAGE.SIGNAL: the message of this map carrying its quantity
+                for bus_name in (bus,) if bus is not None else tuple(self.map.buses):
+                    target = self.map.resolve_target(
+                        bus_name, str(m["message"].value), str(m["signal"].value)
+                    )
+                    if target is not None:
+                        given = target[0]
+                        break
+            message, bus = self._message(m["message"], bus, given)
             received = {r.codec.name for r in self.map.buses[bus].receive}
             if message in received and kind not in _RX_KINDS:
                 m[_family_key(m)].fail(
@@ -537,13 +547,15 @@ class _Parser:
             kw["frame_id"] = m["frame_id"].integer(minimum=0, maximum=0x1FFFFFFF)
         if kind == "override_signal":
             assert message is not None
-            kw["signal"], kw["value"] = self._override(m["signal"], m["value"], bus, message)
+            kw["signal"], kw["value"] = self._override(
+                m["signal"], m["value"], bus, message, str(m["message"].value)
+            )
         return CanFault(kind=kind, bus=bus, window=window, message=message, label=label, **kw)
 
-    def _message(self, node: Node, bus: str | None) -> tuple[str, str]:
+    def _message(self, node: Node, bus: str | None, given: str | None = None) -> tuple[str, str]:
         """Find the message on the bench's buses; return (message, bus)."""
         assert self.map is not None
-        given = node.string()
+        given = given if given is not None else node.string()
         where: list[str] = []
         resolved: dict[str, str] = {}
         for bus_name, bus_map in self.map.buses.items():
@@ -567,11 +579,16 @@ class _Parser:
             node.fail(f"message {name!r} is on buses {', '.join(where)}; say which with 'bus:'")
         return name, where[0]
 
-    def _override(self, sig: Node, val: Node, bus: str, message: str) -> tuple[str, float]:
+    def _override(
+        self, sig: Node, val: Node, bus: str, message: str, named: str
+    ) -> tuple[str, float]:
         assert self.map is not None
         db = self.map.buses[bus].db
         codec = db.by_name(message)
-        signal = self.map.resolve_signal(bus, message, sig.string())
+        signal = sig.string()
+        target = self.map.resolve_target(bus, named, signal)
+        if target is not None and target[0] == message:
+            signal = target[1]
         if signal not in codec.signal_names:
             sig.fail(
                 f"message {message!r} has no signal {signal!r} "
@@ -579,8 +596,8 @@ class _Parser:
             )
         dbc_signal = db.cantools_signal(message, signal)
         if isinstance(val.value, str):  # a value-table name, e.g. SNA: sent as it is
-            named = {str(v).strip().lower(): int(r) for r, v in (dbc_signal.choices or {}).items()}
-            raw = named.get(val.value.strip().lower())
+            labels = {str(v).strip().lower(): int(r) for r, v in (dbc_signal.choices or {}).items()}
+            raw = labels.get(val.value.strip().lower())
             if raw is None:
                 val.fail(
                     f"{message}.{signal} has no value named {val.value!r} (it has "

@@ -38,7 +38,7 @@ from hil.can.supervision import SupervisionEvent
 from hil.clock import RealTimeClock, VirtualClock
 from hil.errors import ConfigError, TcuError
 from hil.recorder import VIRTUAL_EPOCH_S, CanRecorder
-from hil.signal_map import SignalMap, load_signal_map
+from hil.signal_map import SignalMap, cross_check, load_signal_map
 
 from .checks import CheckMonitor, signals_read
 from .measurements import Measurement
@@ -301,6 +301,7 @@ def _run_in(
                 calibration=calibration,
                 tcu_map=Path(scenario.tcu.tcu_map) if scenario.tcu.tcu_map else None,
             )
+            cross_check(signal_map, tcu.used_codecs, tcu.map_spec.path)
             bench.add_node(tcu)
         if sil is not None:
             from hil.sil.server import open_lockstep
@@ -382,6 +383,11 @@ def _run_in(
             raise TcuError(startup.failed)
         metrics.finish()
         measurements = monitor.results(metrics)
+        if startup.rejected is not None:
+            # frames came but were refused (bad CRC, wrong counter): a failed run to look at,
+            # not a TCU that is not there
+            measurements.insert(0, startup.rejected_check())
+            bench.events.extend(startup.rejected_events())
         sim_s = bench.now_ns / _NS
         timing: dict[str, Any] = {
             "mode": "realtime" if realtime else "virtual",
@@ -487,12 +493,16 @@ class _StartupWatch:
         self.bench = bench
         self.timeout_ns = timeout_ns
         self.pending = [
-            (bus, rm.codec.frame_id, rm.codec.name)
+            (bus, rm.codec.key, rm.codec.name)
             for bus, bus_map in signal_map.buses.items()
             for rm in bus_map.receive
             if any(sig.input is not None for sig in rm.signals)
         ]
         self.failed: str | None = None
+        self.rejected: list[tuple[str, str, dict[str, int]]] | None = None
+        """(bus, message, rejected frames by reason) of the messages whose frames came but were
+        all refused by the timeout."""
+        self._stopped_ns = 0
         self._next_ns = 0
 
     def poll(self, t_ns: int) -> bool:
@@ -503,6 +513,14 @@ class _StartupWatch:
         receivers = self.bench.receivers
         self.pending = [p for p in self.pending if not receivers[p[0]].is_valid(p[1])]
         if self.pending and t_ns >= self.timeout_ns:
+            refused = [
+                (bus, name, dict(receivers[bus].supervisor(key).rejected))
+                for bus, key, name in self.pending
+            ]
+            if any(counts for _, _, counts in refused):
+                self.rejected = [r for r in refused if r[2]]
+                self._stopped_ns = t_ns
+                return True
             missing = ", ".join(f"{name} on bus {bus!r}" for bus, _, name in self.pending)
             self.failed = (
                 f"the TCU sent no valid {missing} within {self.timeout_ns / _NS:g} s "
@@ -510,6 +528,41 @@ class _StartupWatch:
             )
             return True
         return False
+
+
+    def _why(self) -> str:
+        assert self.rejected is not None
+        return "; ".join(
+            f"{name} on bus {bus!r}: "
+            + ", ".join(f"{n} {reason}" for reason, n in sorted(counts.items()))
+            for bus, name, counts in self.rejected
+        )
+
+    def rejected_check(self) -> Measurement:
+        """The failed start-up check of a run stopped because the TCU's frames were refused."""
+        return Measurement(
+            name="TCU frames accepted at start-up",
+            unit="",
+            value=None,
+            limit=f"valid within {self.timeout_ns / _NS:g} s",
+            passed=False,
+            detail=f"every frame was rejected: {self._why()}",
+        )
+
+    def rejected_events(self) -> list[SupervisionEvent]:
+        assert self.rejected is not None
+        return [
+            SupervisionEvent(
+                time_ns=self._stopped_ns,
+                bus=bus,
+                message=name,
+                valid=False,
+                reason="start-up stopped: every frame rejected ("
+                + ", ".join(f"{n} {reason}" for reason, n in sorted(counts.items()))
+                + ")",
+            )
+            for bus, name, counts in self.rejected
+        ]
 
 
 def _stopper(

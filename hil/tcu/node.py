@@ -125,6 +125,18 @@ class TcuNode:
 
     # ------------------------------------------------------------------ properties
     @property
+    def used_codecs(self) -> dict[str, tuple[MessageCodec, ...]]:
+        """Per bus, the compiled messages the TCU reads or sends (for cross-checks)."""
+        return {
+            name: tuple(
+                self._dbs[name].codecs[m.frame_id]
+                for m in (*self.signal_map.receive, *self.signal_map.send)
+                if m.bus == name
+            )
+            for name in BUS_NAMES
+        }
+
+    @property
     def outputs(self) -> TcuOutputs:
         """The controller's last outputs (what the node sends)."""
         return self.controller.out

@@ -179,3 +179,86 @@ def test_a_registered_profile_is_used_by_the_codec() -> None:
         e2e._PROFILES.pop("test_xor", None)
     with pytest.raises(KeyError, match="test_xor"):
         get_profile("test_xor")
+
+
+# ------------------------------------------------------------------ AUTOSAR P01 / P02
+# Test vectors of the autosar-e2e package's own tests (test/test_p01.py, test/test_p02.py):
+# an 8-byte zero payload, data id 0x123 (P01) and DataIDLists of zeros / 0..15 / 1..16 (P02).
+def _spec(profile: str, **kw: object) -> E2EMessageSpec:
+    from hil.can.e2e import E2EMessageSpec
+
+    base: dict[str, object] = dict(
+        crc_signal="CRC", counter_signal="CNT", data_id=0x123, counter_modulo=15, crc_byte=0,
+        profile=profile, counter_bit=8, counter_bits=4,
+    )
+    base.update(kw)
+    return E2EMessageSpec(**base)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("profile", "counter", "crc"),
+    [
+        ("autosar_p01", 0, 0xCC),
+        ("autosar_p01", 1, 0x91),
+        ("autosar_p01_alt", 0, 0xCE),
+        ("autosar_p01_alt", 1, 0x02),
+        ("autosar_p01_low", 0, 0xCE),
+        ("autosar_p01_low", 1, 0x93),
+    ],
+)
+def test_autosar_p01_matches_the_package_vectors(profile: str, counter: int, crc: int) -> None:
+    from hil.can.e2e import get_profile
+
+    data = bytes([0, counter, 0, 0, 0, 0, 0, 0])
+    assert get_profile(profile).compute(_spec(profile), data, counter) == crc
+
+
+@pytest.mark.parametrize(
+    ("payload", "data_id_list", "crc"),
+    [
+        (bytes([0, 1, 0, 0, 0, 0, 0, 0]), bytes(16), 0x45),
+        (bytes([0, 2, 2, 3, 4, 5, 6, 7]), bytes(range(16)), 0xBC),
+        (bytes([0, 1, 2, 3, 4, 5, 6, 7]), bytes(range(16)), 0x61),
+        (bytes([0, 1, 0, 0, 0, 0, 0, 0]), bytes(range(1, 17)), 0x1B),
+        (bytes([0, 15, 0, 0, 0, 0, 0, 0]), bytes(range(1, 17)), 0xCD),
+        (bytes([0, 0, 0, 0, 0, 0, 0, 0]), bytes(range(1, 17)), 0x0E),
+    ],
+)
+def test_autosar_p02_matches_the_package_vectors(
+    payload: bytes, data_id_list: bytes, crc: int
+) -> None:
+    from hil.can.e2e import get_profile
+
+    spec = _spec("autosar_p02", data_id_list=tuple(data_id_list), counter_modulo=16)
+    assert get_profile("autosar_p02").compute(spec, payload, payload[1]) == crc
+
+
+def test_the_bench_routines_agree_with_the_package() -> None:
+    """vw_crc8_h2f is P02 with the CRC in byte 0.  (crc8_sae_j1850 is not P01: AUTOSAR P01
+    chains Crc_CalculateCRC8 with start value 0xFF and "not first call", i.e. a register
+    starting at 0x00, and inverts the result; the bench's profile starts at 0xFF.)"""
+    import random
+
+    from hil.can.e2e import get_profile
+
+    rng = random.Random(7)
+    table = tuple(rng.randrange(256) for _ in range(16))
+    for _ in range(200):
+        counter = rng.randrange(15)
+        data = bytes([0, counter | (rng.randrange(16) << 4)]) + bytes(
+            rng.randrange(256) for _ in range(6)
+        )
+        vw = _spec("vw_crc8_h2f", data_id_list=table, counter_modulo=16)
+        p02 = _spec("autosar_p02", data_id_list=table, counter_modulo=16)
+        assert get_profile("vw_crc8_h2f").compute(vw, data, counter) == get_profile(
+            "autosar_p02"
+        ).compute(p02, data, counter)
+
+
+def test_p02_refuses_a_counter_outside_its_fixed_place() -> None:
+    from hil.can.e2e import get_profile
+    from hil.errors import DbcError
+
+    spec = _spec("autosar_p02", data_id_list=tuple(range(16)), counter_bit=48)
+    with pytest.raises(DbcError, match="counter signal CNT must be the low nibble of byte 1"):
+        get_profile("autosar_p02").bind(spec)

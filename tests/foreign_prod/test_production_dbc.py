@@ -274,3 +274,76 @@ def test_sna_outside_the_range_is_sendable(tmp_path: Path) -> None:
     assert codec.encode({"Speed": 400.0}) == (30000).to_bytes(2, "little")  # clamped
     assert codec.encode({"Speed": math.nan}) == b"\xff\xff"
     assert math.isnan(codec.decode(b"\xff\xff")["Speed"])
+
+
+# ------------------------------------------------------------------ values
+LEVER = (
+    "BO_ 1536 Lever: 4 BENCH\n"
+    ' SG_ Pos : 0|4@1+ (1,0) [0|15] "" TCU\n'
+    ' SG_ Pos_inv : 8|4@1+ (1,0) [0|15] "" TCU\n'
+    ' SG_ Mode : 16|8@1+ (1,0) [0|255] "" TCU\n\n'
+    'VAL_ 1536 Pos 1 "Parken" 2 "Rueck" 3 "Leer" 8 "Fahren" 15 "Ungueltig" ;\n'
+    'VAL_ 1536 Mode 0 "Eco" 1 "Normal" 254 "Fehler" ;\n'
+)
+
+
+def lever_map(tmp_path: Path, signals: str, top: str = "") -> Path:
+    vehicle_with(tmp_path, LEVER)
+    path = tmp_path / "map.yaml"
+    path.write_text(
+        map_text(
+            "car.dbc",
+            "      Lever:\n        cycle_ms: 20\n        signals:\n" + signals,
+        ).replace("version: 1\n", "version: 1\n" + top)
+    )
+    return path
+
+
+NAMES = "values: {P: Parken, R: Rueck, N: Leer, D: Fahren}"
+
+
+def test_enum_by_value_table_name_constant_and_inverted_copy(tmp_path: Path) -> None:
+    path = lever_map(
+        tmp_path,
+        f"          Pos: {{quantity: selector_lever, {NAMES}}}\n"
+        "          Pos_inv: {inverted_of: Pos}\n"
+        "          Mode: {constant: Normal}\n",
+    )
+    smap = load_signal_map(path, warn=lambda text: None)
+    lever = next(s for s in smap.buses["vehicle"].send if s.codec.name == "Lever")
+    (_, table), = lever.enums
+    assert table[3.0] == 8.0  # D is 8 on this matrix
+    payload = lever.codec.encode({"Pos": table[3.0]})
+    assert payload[0] == 0x08 and payload[1] == 0x07 and payload[2] == 1  # ~8 & 0xF; Normal
+
+
+def test_a_value_table_name_not_in_the_dbc_is_one_line(tmp_path: Path) -> None:
+    path = lever_map(
+        tmp_path, "          Pos: {quantity: selector_lever, values: {D: Drive}}\n"
+    )
+    with pytest.raises(MapError) as info:
+        load_signal_map(path, warn=lambda text: None)
+    assert str(info.value) == (
+        f"{path}: buses.vehicle.send.Lever.signals.Pos.values: Lever.Pos: the value table has "
+        "no name 'Drive' (it has Parken, Rueck, Leer, Fahren, Ungueltig) (DBC car.dbc)"
+    )
+
+
+def test_reserved_names_in_any_language_and_configurable(tmp_path: Path) -> None:
+    path = lever_map(tmp_path, f"          Pos: {{quantity: selector_lever, {NAMES}}}\n")
+    codec = next(
+        s for s in load_signal_map(path, warn=lambda t: None).buses["vehicle"].send
+        if s.codec.name == "Lever"
+    ).codec
+    assert math.isnan(codec.decode(bytes([15, 0, 0, 0]))["Pos"])  # "Ungueltig"
+    assert math.isnan(codec.decode(bytes([0, 0, 254, 0]))["Mode"])  # "Fehler"
+    path = lever_map(
+        tmp_path, f"          Pos: {{quantity: selector_lever, {NAMES}}}\n",
+        top="reserved_names: [Fehler]\n",
+    )
+    codec = next(
+        s for s in load_signal_map(path, warn=lambda t: None).buses["vehicle"].send
+        if s.codec.name == "Lever"
+    ).codec
+    assert codec.decode(bytes([15, 0, 0, 0]))["Pos"] == 15.0  # no longer reserved
+    assert math.isnan(codec.decode(bytes([0, 0, 254, 0]))["Mode"])
