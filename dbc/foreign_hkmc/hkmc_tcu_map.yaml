@@ -8,6 +8,7 @@ extends: builtin:default_tcu_map.yaml
 input_groups: {brake: [TCS13, CLU11]}
 buses:
   vehicle:
+    dbc: hkmc_vehicle.dbc
     e2e: {crc_signal: [CHECKSUM, "{message}_Chksum"], counter_signal: [COUNTER, "{message}_AliveCnt"]}
     messages:
       EMS11: {cycle_ms: 10, e2e: {data_id: 0x316}}

@@ -116,9 +116,10 @@ def run(args: argparse.Namespace) -> int:
     if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
         raise ConfigError(f"--duration {args.duration}: must be a positive number of seconds")
     calibration = load_calibration(args.calibration)
+    named = read_tcu_map(args.tcu_map).dbc_paths  # a TCU map may name its DBCs (dbc: per bus)
     dbcs = {
-        "vehicle": args.vehicle_dbc or dbc_dir() / "vehicle.dbc",
-        "plant": args.plant_dbc or dbc_dir() / "plant_io.dbc",
+        "vehicle": args.vehicle_dbc or named.get("vehicle") or dbc_dir() / "vehicle.dbc",
+        "plant": args.plant_dbc or named.get("plant") or dbc_dir() / "plant_io.dbc",
     }
     if args.sil is not None:
         if args.bus:

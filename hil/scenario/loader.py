@@ -603,6 +603,8 @@ class _Parser:
                     f"{message}.{signal} has no value named {val.value!r} (it has "
                     f"{', '.join(str(v) for v in (dbc_signal.choices or {}).values()) or 'none'})"
                 )
+            if raw in codec.layouts[signal].reserved:
+                return signal, float("nan")  # the encoder sends the reserved value (SNA/Error)
             return signal, raw * float(dbc_signal.scale) + float(dbc_signal.offset)
         value = val.number()
         lo, hi = dbc_signal.minimum, dbc_signal.maximum

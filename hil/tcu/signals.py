@@ -69,6 +69,9 @@ class TcuMapSpec:
     values: dict[tuple[str, str, str], dict[str, str]] = field(default_factory=dict)
     """(bus, message, signal) -> the map's ``values:`` (state name -> DBC value name)."""
     input_groups: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    dbc_paths: dict[str, Path] = field(default_factory=dict)
+    """bus -> the DBC the map names (``dbc:``, used by ``hil tcu`` when no ``--*-dbc`` is given;
+    in a bench run the TCU reads the bench map's DBCs)."""
 
     def database_settings(self, bus: str) -> dict[str, MessageSettings]:
         """Every message the map uses on ``bus`` with its settings (for BusDatabase.load)."""
@@ -131,6 +134,7 @@ def read_tcu_map(path: Path | None = None) -> TcuMapSpec:
     bus_e2e: dict[str, E2EConfig] = {}
     settings: dict[str, dict[str, MessageSettings]] = {}
     values: dict[tuple[str, str, str], dict[str, str]] = {}
+    dbc_paths: dict[str, Path] = {}
     for bus in BUS_NAMES:
         if bus not in buses:
             raise _fail(path, f"buses: bus {bus!r} missing (the TCU needs {', '.join(BUS_NAMES)})")
@@ -141,12 +145,17 @@ def read_tcu_map(path: Path | None = None) -> TcuMapSpec:
         bad = sorted(set(section) - {"receive", "send", "e2e", "messages", "dbc"})
         if bad:
             raise _fail(
-                path, f"buses.{bus}: unknown key {bad[0]!r} (expected receive, send, e2e, messages)"
+                path,
+                f"buses.{bus}: unknown key {bad[0]!r} (expected dbc, receive, send, e2e, messages)",
             )
         this_e2e = e2e.merged(
             parse_e2e_block(section.get("e2e"), f"buses.{bus}.e2e", fail, message_level=False)
         )
         bus_e2e[bus] = this_e2e
+        if "dbc" in section:
+            if not isinstance(section["dbc"], str) or not section["dbc"]:
+                raise _fail(path, f"buses.{bus}.dbc: must name a DBC file (or builtin:NAME)")
+            dbc_paths[bus] = Path(section["dbc"])  # made absolute by read_map_tree
         bus_settings: dict[str, MessageSettings] = {}
         origin: dict[str, str] = {}
         settings[bus] = bus_settings
@@ -219,6 +228,7 @@ def read_tcu_map(path: Path | None = None) -> TcuMapSpec:
         settings=settings,
         values=values,
         input_groups=groups,
+        dbc_paths=dbc_paths,
     )
 
 

@@ -111,3 +111,37 @@ def test_the_tcu_map_leaves_optional_fields_out_and_groups_brake_over_two_messag
         "shift_active", "selector_actual",
     }
     assert bound.group_sources["brake"] == (("vehicle", 0x394), ("vehicle", 0x4F1))
+
+
+def test_hil_tcu_runs_on_the_dbc_its_map_names(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    import subprocess
+    import sys
+
+    proc = subprocess.run(
+        [
+            sys.executable, "-m", "hil", "tcu", "--tcu-map", str(HKMC_TCU_MAP),
+            "--bus", "vehicle=virtual:hkmc-veh", "--bus", "plant=virtual:hkmc-plant",
+            "--duration", "0.05",
+        ],
+        capture_output=True, text=True, check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "hil tcu: stopped; vehicle sent" in proc.stderr
+
+
+def test_a_scenario_may_send_a_named_value_such_as_sna(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from hil.scenario.loader import load_scenario
+
+    path = tmp_path / "sna.yaml"
+    path.write_text(
+        "scenario: sna\nduration_s: 1\n"
+        "faults:\n  - {can: override_signal, message: ESP_BRAKE, signal: VehicleSpeed,"
+        " value: SNA, start_s: 0.5}\n"
+    )
+    scenario = load_scenario(path, signal_map=HKMC_MAP, tcu_map=HKMC_TCU_MAP)
+    (fault,) = scenario.faults
+    assert (fault.message, fault.signal) == ("CLU11", "CF_Clu_Vanz")
+    assert math.isnan(fault.value)  # a reserved name: the encoder sends it (raw 511 "SNA")
+    smap = load_signal_map(HKMC_MAP, warn=lambda text: None)
+    clu11 = _send(smap, "CLU11").codec
+    assert clu11.encode({"CF_Clu_Vanz": fault.value}, 0)[:2] == bytes([0xFF, 0x01])
