@@ -150,8 +150,14 @@ def default_map_path() -> Path:
     return dbc_dir() / "default_map.yaml"
 
 
+_PRINTED: set[str] = set()
+
+
 def _print_warning(text: str) -> None:
-    print(f"warning: {text}", file=sys.stderr)
+    """One ``warning:`` line on stderr, once per process (a run loads its map more than once)."""
+    if text not in _PRINTED:
+        _PRINTED.add(text)
+        print(f"warning: {text}", file=sys.stderr)
 
 
 def load_signal_map(
