@@ -41,12 +41,14 @@ __all__ = ["add_subparser", "run"]
 def add_subparser(subparsers: Any) -> None:
     parser = subparsers.add_parser(
         "tcu",
-        help="run the reference TCU alone in real time",
+        help="run the reference TCU alone (real time, or lock-step with --sil)",
         description=(
             "Run the built-in reference TCU in real time on two CAN buses named vehicle and "
-            "plant, until SIGINT/SIGTERM (exit 0).  It reads the engine, ESP, selector and "
-            "mechatronic frames, and sends torque intervention, status, clutch and rail commands "
-            "with E2E counters and CRCs."
+            "plant, until SIGINT/SIGTERM (exit 0); or, with --sil ADDR, as a lock-step client "
+            "of a bench in virtual time until the bench ends the run (exit 0; a bench that "
+            "vanishes or refuses it: one error line, exit 2).  It reads the engine, ESP, "
+            "selector and mechatronic frames, and sends torque intervention, status, clutch "
+            "and rail commands with E2E counters and CRCs."
         ),
     )
     parser.add_argument(
