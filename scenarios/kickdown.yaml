@@ -13,9 +13,13 @@ timeline:
   - {at_s: 7.0, pedal_pct: 15, ramp_s: 0.5}
   - {at_s: 14.0, pedal_pct: 100, ramp_s: 0.1}
 checks:
+  # timed from the driver leaving the cruise pedal: the reference TCU asks for the lower gear
+  # at 91.5 % (its kickdown threshold), before the pedal reaches 95 %, so a trigger at 95 %
+  # would time nothing (such a check now fails: the reaction came before its trigger)
   - name: downshift requested within 300 ms of the kickdown
     eventually: tcu_gear_target < gear
-    after: pedal_pct > 95
+    after: pedal_pct > 20
+    from_s: 13.0
     within_ms: 300
   - name: downshift done within 0.8 s
     metric: max_shift_duration_s

@@ -130,8 +130,7 @@ def run(args: argparse.Namespace) -> int:
     specs = _bus_specs(list(args.bus))
     e2e = read_tcu_map(args.tcu_map).e2e
     bitrates = {
-        name: BusDatabase.load(Path(dbcs[name]), e2e=e2e, messages={}).bitrate
-        for name in BUS_NAMES
+        name: BusDatabase.load(Path(dbcs[name]), e2e=e2e, messages={}).bitrate for name in BUS_NAMES
     }
     buses: dict[str, can.BusABC] = {}
     stop = threading.Event()

@@ -49,6 +49,11 @@ class _Tally:
     end_ns: int
     trigger: Callable[[], float] | None = None
     triggered_ns: int | None = None
+    trigger_false_seen: bool = False
+    """The trigger fires on becoming true: it must be false at some sample of its window first."""
+    trigger_early_ns: int | None = None
+    """The trigger was already true when its search window opened (then it never fires)."""
+    first_sample_ns: int | None = None
     condition: bool = False
     """Whether the bound expression is a condition whose value is exactly 0.0 or 1.0."""
     samples: int = 0
@@ -88,6 +93,8 @@ class CheckMonitor:
             if tally.start_ns <= t_ns <= tally.end_ns:
                 if tally.trigger is not None and not self._armed(tally, t_ns):
                     continue
+                if tally.first_sample_ns is None:
+                    tally.first_sample_ns = t_ns
                 if tally.condition:  # the common case, inline: a condition sample
                     if tally.fn() == 1.0:
                         tally.true_samples += 1
@@ -102,7 +109,15 @@ class CheckMonitor:
     def _armed(self, tally: _Tally, t_ns: int) -> bool:
         """Whether a triggered check's window is open at ``t_ns`` (fires the trigger)."""
         if tally.triggered_ns is None:
-            if tally.trigger is None or not tally.trigger():
+            if tally.trigger is None or tally.trigger_early_ns is not None:
+                return False
+            if not tally.trigger():
+                tally.trigger_false_seen = True
+                return False
+            if not tally.trigger_false_seen:
+                # true from the first sample on: the event happened before the window, so the
+                # check would time nothing (kickdown's request came before its pedal trigger)
+                tally.trigger_early_ns = t_ns
                 return False
             trigger = tally.check.trigger
             assert trigger is not None
@@ -158,7 +173,12 @@ def _metric_result(c: MetricCheck, metrics: RunMetrics) -> Measurement:
 
 
 def _untriggered(c: ConditionCheck | MeasureCheck, t: _Tally) -> str | None:
-    """Why a triggered check has no window: its trigger never fired."""
+    """Why a triggered check has no window: its trigger never fired, or was true already."""
+    if c.trigger is not None and t.trigger_early_ns is not None:
+        return (
+            f"the trigger '{c.trigger.expression.text}' was already true when its search window "
+            f"opened ({_s(t.trigger_early_ns)}): it must become true inside the window"
+        )
     if c.trigger is not None and t.triggered_ns is None:
         return f"the trigger '{c.trigger.expression.text}' never became true"
     return None
@@ -205,6 +225,14 @@ def _condition_result(c: ConditionCheck, t: _Tally) -> Measurement:
         if c.trigger is not None:
             limit += f" of '{c.trigger.expression.text}'"
         detail = "" if passed else "never became true in the window"
+        if passed and t.first_true_ns == t.first_sample_ns:
+            # a reaction timed from an event must come after it: true from the window's first
+            # sample on, the latency is 0 and proves nothing
+            passed = False
+            detail = (
+                f"already true when the window opened ({_s(t.first_sample_ns)}): the reaction "
+                "came before what it is timed from"
+            )
         return Measurement(c.name, "ms", value, limit, passed, detail)
     value = None if t.first_true_ns is None else t.first_true_ns / _NS
     detail = "" if passed else "never became true in the window"

@@ -77,6 +77,7 @@ TRACE_SIGNALS: tuple[str, ...] = (
     "distance_m",
     "engine_speed_rpm",
     "engine_torque_nm",
+    "fuel_cut",
     "shaft1_speed_rpm",
     "shaft2_speed_rpm",
     "gear",

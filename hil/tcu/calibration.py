@@ -70,6 +70,11 @@ class EngineCal:
     max_rpm: float
     inertia_kgm2: float
     stall_guard_rpm: float
+    open_limit_rpm: float = 3000.0
+    """With both clutches open (neutral, safe state, limp home with the drive lost) the TCU
+    limits the engine to about this speed by a torque limit request, so a driver on the pedal
+    does not hold the engine on its fuel cut."""
+    open_limit_gain_nm_per_rpm: float = 0.2
 
 
 @dataclass(frozen=True)

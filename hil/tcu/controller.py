@@ -556,6 +556,32 @@ class TcuController:
             may_move = False
         rails.update(gear, self._positions, self._now, may_move)
 
+    def _limit_open_engine(self, inp: TcuInputs) -> None:
+        """Both clutches open (or commanded closed while the engine runs away from both
+        shafts: the drive is lost) and the engine above ``engine.open_limit_rpm``: a torque
+        limit request (proportional to the excess speed, never above the driver's torque) keeps
+        a driver on the pedal from holding the unloaded engine on its fuel cut, as after a
+        hydraulics fault that opened the clutches at speed."""
+        if not inp.engine_valid or self.mode in (Mode.ENGAGE, Mode.SHIFT):
+            return  # a launch or a shift slips the clutches on purpose
+        if self._torque[1] > 0.0 or self._torque[2] > 0.0:
+            # commanded closed, yet the engine runs away from both shafts: the drive is lost
+            # (no pressure reaches the clutches)
+            if not inp.shaft_speeds_valid:
+                return
+            fastest = max(self.shaft_speed(1, inp), self.shaft_speed(2, inp))
+            if self._n_e - fastest < self.cal.diagnostics.slip_fault_rpm:
+                return
+        e = self.cal.engine
+        excess = self._n_e - e.open_limit_rpm
+        if excess <= 0.0:
+            return
+        demand = self._td if self._td > 0.0 else 0.0
+        request = demand - e.open_limit_gain_nm_per_rpm * excess
+        out = self.out
+        out.engine_intervention = 1
+        out.engine_torque_request_nm = request if request > 0.0 else 0.0
+
     def _write_outputs(self, inp: TcuInputs) -> None:
         out = self.out
         clutch = self.clutch
@@ -583,6 +609,7 @@ class TcuController:
             if inp.rails_valid:
                 out.rail1_target_mm, out.rail2_target_mm = p[0], p[1]
                 out.rail3_target_mm, out.rail4_target_mm = p[2], p[3]
+        self._limit_open_engine(inp)
         if not self.diagnostics.intervention_ok and out.engine_intervention:
             out.engine_intervention = 0
             out.engine_torque_request_nm = 0.0

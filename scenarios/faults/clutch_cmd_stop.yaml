@@ -7,7 +7,8 @@ description: >
   The bench stops receiving TCU_CLUTCH_CMD for 1 s at 6 s (as if the TCU's frame were lost on
   the plant bus).  Supervision must declare it invalid after 3 cycles (30 ms), apply 0 bar to
   both clutches, and the clutches must stop transmitting torque within 200 ms; the TCU must
-  raise a clutch hydraulics DTC and leave normal operation within 500 ms.
+  raise a clutch hydraulics DTC and leave normal operation within 500 ms, and keep the engine
+  off its fuel cut (a torque limit request) while the drive is lost.
 duration_s: 10
 timeline:
   - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
@@ -47,5 +48,18 @@ checks:
     eventually: tcu_state >= 3
     after_fault: clutch commands lost
     within_ms: 500
+  # with the drive lost and the driver still on the pedal, the unloaded engine would run to its
+  # fuel cut and stay there (3 s at 5000 rpm before issue 13): the TCU limits its torque
+  - name: engine not held on the fuel cut
+    never: fuel_cut == 1
+    after_fault: clutch commands lost
+    skip_ms: 500
+  - name: engine limited while the drive is lost
+    measure: engine_speed_rpm
+    stat: max
+    unit: rpm
+    after_fault: clutch commands lost
+    skip_ms: 1000
+    at_most: 4600
   - name: no tie-up while the commands return
     never: clutch1_locked and clutch2_locked and shaft1_gear != 0 and shaft2_gear != 0

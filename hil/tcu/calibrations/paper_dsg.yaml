@@ -16,6 +16,8 @@ engine:
   max_rpm: 5000.0
   inertia_kgm2: 0.15          # crank plus clutch drum, for the inertia-phase feed-forward
   stall_guard_rpm: 850.0      # below this engine speed a locked clutch is opened (or slipped)
+  open_limit_rpm: 3000.0      # both clutches open: engine limited to about this by a torque request
+  open_limit_gain_nm_per_rpm: 0.2
 
 clutch:
   kiss_point_bar: 0.8
