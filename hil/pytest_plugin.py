@@ -17,6 +17,11 @@ against external firmware; ``--hil-signal-map MAP --hil-tcu-map MAP`` run it on 
 matrix; ``--hil-sil ADDR`` runs it against external firmware in lock-step (one TCU connection
 per scenario: the firmware reconnects for each).  Nothing heavy is imported until a scenario is
 collected.
+
+With pytest-html, ``pytest scenarios/ --html FILE`` writes one self-contained report (the
+images inline, no assets folder): each scenario's verdict, its checks with value and limit,
+the supervision's invalid periods, and its plots (drawn for the report even without
+``--hil-plots``).
 """
 
 from __future__ import annotations
@@ -78,6 +83,31 @@ def pytest_addoption(parser: pytest.Parser) -> None:
         help="the reference TCU's map for that matrix",
     )
     group.addoption("--hil-plots", action="store_true", help="draw the PNG plots of each run")
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_cmdline_main(config: pytest.Config) -> None:
+    """``--html FILE`` means one file: pytest-html's self-contained mode (set before its
+    ``pytest_configure`` picks the report kind)."""
+    if getattr(config.option, "htmlpath", None):
+        config.option.self_contained_html = True
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) -> Any:
+    """Attach a scenario's verdict, checks and plots to its report for pytest-html."""
+    outcome = yield
+    report = outcome.get_result()
+    result = getattr(item, "hil_result", None)
+    if report.when != "call" or result is None or not _html_wanted(item.config):
+        return
+    from hil.scenario.reports import html_extras
+
+    report.extras = [*getattr(report, "extras", []), *html_extras(result)]
+
+
+def _html_wanted(config: pytest.Config) -> bool:
+    return bool(getattr(config.option, "htmlpath", None))
 
 
 def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool | None:
@@ -165,10 +195,11 @@ class ScenarioItem(pytest.Item):
         out = self._out_dir()
         options = RunOptions(
             realtime=bool(config.getoption("hil_realtime")),
-            plots=bool(config.getoption("hil_plots")),
+            plots=bool(config.getoption("hil_plots")) or _html_wanted(config),
             sil=sil,
         )
         result = run_scenario(scenario, out, options)
+        self.hil_result = result
         self.user_properties.append(("run_folder", str(out)))
         if result.aborted is not None:
             from hil.errors import TcuError

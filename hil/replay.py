@@ -18,6 +18,7 @@ enough to drive a TCU alone), ``only="rx"`` only those it received.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -202,7 +203,10 @@ class ReplayResult:
     unrouted: int
     timing: TimingStats
     duration_ns: int
+    """Replay time covered (on the replay clock: in virtual time, the log's span)."""
     stopped: bool = False
+    wall_ns: int = 0
+    """Wall-clock time the replay took (what a user waited), from the injected wall clock."""
 
     def as_dict(self) -> dict[str, object]:
         return {
@@ -210,6 +214,7 @@ class ReplayResult:
             "failed": dict(self.failed),
             "unrouted": self.unrouted,
             "duration_s": self.duration_ns / _NS,
+            "wall_time_s": self.wall_ns / _NS,
             "stopped": self.stopped,
             "timing": self.timing.as_dict(),
         }
@@ -236,9 +241,12 @@ class Replayer:
         *,
         nodes: Sequence[Pollable] = (),
         poll_ns: int = 1_000_000,
+        wall_ns: Callable[[], int] = time.perf_counter_ns,
     ) -> None:
         if poll_ns <= 0:
             raise ValueError("poll_ns must be > 0")
+        self.wall_ns = wall_ns
+        """The wall clock the replay's own duration is read from (injected for tests)."""
         self.log = log
         self.buses = dict(buses)
         self.clock = clock
@@ -257,6 +265,7 @@ class Replayer:
         failed = dict.fromkeys(buses, 0)
         unrouted = 0
         start = clock.now_ns()
+        wall0 = self.wall_ns()
         next_poll = frames[0].time_ns if frames else 0
         stopped = False
         for frame in frames:
@@ -297,4 +306,5 @@ class Replayer:
             timing=timing,
             duration_ns=clock.now_ns() - start,
             stopped=stopped,
+            wall_ns=self.wall_ns() - wall0,
         )

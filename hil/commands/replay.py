@@ -153,7 +153,9 @@ def _report(path: Path, read: int, result: ReplayResult, *, realtime: bool) -> s
     text = f"{path}: replayed {sum(result.sent.values())} of {read} frames ({per_bus})"
     if result.unrouted:
         text += f"; {result.unrouted} for buses without --bus"
-    text += f" in {result.duration_ns / 1e9:.3f} s"
+    # what the user waited, not the log's length (in virtual time the replay clock covers the
+    # log's span in no time at all)
+    text += f" ({result.duration_ns / 1e9:.3f} s of log) in {result.wall_ns / 1e9:.3f} s"
     if realtime:
         t = result.timing.as_dict()
         text += (

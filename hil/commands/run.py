@@ -140,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
         tcu_map=args.tcu_map,
     )
     out = args.out if args.out is not None else default_out_dir(scenario)
-    progress = ProgressLine(sys.stderr)
+    progress = ProgressLine(sys.stderr, companion=sys.stdout)
     if priority.any:
         from hil.clock import apply_process_priority
 
@@ -160,7 +160,9 @@ def run(args: argparse.Namespace) -> int:
         )
     finally:
         progress.clear()
-    print(format_result(result))
+    # flushed now: a pipe or file buffers stdout, and the stderr lines that follow must come
+    # after the summary in a combined log (2>&1), not before it
+    print(format_result(result), flush=True)
     if result.interrupted:
         print(
             f"interrupted at {result.timing['interrupted_at_s']:g} s of "
@@ -199,13 +201,23 @@ def _process_priority(args: argparse.Namespace) -> ProcessPriority:
 
 
 class ProgressLine:
-    """A progress line on stderr: redrawn in place on a terminal, else one line every 5 s."""
+    """A progress line on stderr: redrawn in place when stderr and stdout (``companion``) are
+    both a terminal, else one whole line every 5 s.  A line redrawn with carriage returns is
+    only safe where nothing else writes: with stdout on a pipe or file the summary would land
+    in the middle of it.  Before each whole line the companion is flushed, so a combined log
+    keeps the order in which things were written."""
 
     def __init__(
-        self, stream: TextIO, *, every_s: float = 5.0, clock: Callable[[], float] = time.monotonic
+        self,
+        stream: TextIO,
+        *,
+        every_s: float = 5.0,
+        clock: Callable[[], float] = time.monotonic,
+        companion: TextIO | None = None,
     ) -> None:
         self.stream = stream
-        self.tty = bool(getattr(stream, "isatty", lambda: False)())
+        self.companion = companion
+        self.tty = _is_tty(stream) and (companion is None or _is_tty(companion))
         self.every_s = every_s
         self.clock = clock
         self.start = clock()
@@ -223,6 +235,8 @@ class ProgressLine:
             self.drawn = True
         elif now >= self.next_line:
             self.next_line = now + self.every_s
+            if self.companion is not None:
+                self.companion.flush()
             self.stream.write(text + "\n")
             self.stream.flush()
 
@@ -231,3 +245,7 @@ class ProgressLine:
             self.stream.write("\r" + " " * 60 + "\r")
             self.stream.flush()
             self.drawn = False
+
+
+def _is_tty(stream: TextIO) -> bool:
+    return bool(getattr(stream, "isatty", lambda: False)())

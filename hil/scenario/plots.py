@@ -1,24 +1,63 @@
 """PNG plots of a run, read back from its trace CSV (so the run itself keeps no history).
 
 ``vehicle.png`` follows the paper's Figures 10-12 (acceleration, speed and distance against time,
-shift instants marked); ``driveline.png`` shows engine and shaft speeds, gears (plant and TCU
-target), clutch torques and clutch pressures (commanded and measured).  Matplotlib's
-object-oriented API with the Agg canvas is used directly: no pyplot state, no GUI backend,
-safe in parallel test workers.
+shift requests marked).  ``driveline.png`` is the page a TCU engineer reads first: driver
+inputs, wheel torque (synchronisers included), engine torque against the TCU's request and
+intervention, clutch capacity beside clutch torque, slip speeds, rail positions against their
+targets, the gear engaged on each shaft beside the TCU's reported and target gear (axis
+N/1-6/R), and the jerk; fault windows and invalid-message periods are shaded, DTCs and limp
+home marked, and the title names scenario, TCU, verdict and failed checks.  ``shifts.png`` has
+one zoomed panel per shift, request to settled, with the shift named and its figures.
+Matplotlib's object-oriented API with the Agg canvas is used directly: no pyplot state, no GUI
+backend, safe in parallel test workers.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["plot_run"]
+__all__ = ["PlotInfo", "plot_run"]
 
 VEHICLE_PNG = "vehicle.png"
 DRIVELINE_PNG = "driveline.png"
+SHIFTS_PNG = "shifts.png"
+MAX_SHIFT_PANELS = 12
+FAULT_COLOUR = "tab:orange"
+INVALID_COLOUR = "tab:red"
+GEAR_TICKS = (-1, 0, 1, 2, 3, 4, 5, 6)
+GEAR_LABELS = ("R", "N", "1", "2", "3", "4", "5", "6")
+TCU_REVERSE = 7
+"""``tcu_gear_actual``/``tcu_gear_target`` code for reverse (plotted at the R tick)."""
+JERK_CUTOFF_HZ = 10.0
+
+
+@dataclass(frozen=True)
+class PlotInfo:
+    """What the plots say beyond the trace: title facts and the windows to shade."""
+
+    scenario: str = ""
+    tcu: str = ""
+    verdict: str = ""
+    failed: tuple[str, ...] = ()
+    shifts: Sequence[dict[str, Any]] = ()
+    fault_windows: tuple[tuple[float, float | None, str], ...] = ()
+    """(start_s, end_s or None: to the end, label)."""
+    invalid_periods: tuple[tuple[float, float | None, str], ...] = ()
+    """(start_s, end_s or None, message)."""
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def title(self) -> str:
+        head = f"{self.scenario} — TCU {self.tcu} — {self.verdict}"
+        if self.failed:
+            names = ", ".join(self.failed[:4]) + (" …" if len(self.failed) > 4 else "")
+            head += f" — failed: {names}"
+        return head
 
 
 def _read_trace(path: Path) -> dict[str, np.ndarray]:
@@ -28,59 +67,268 @@ def _read_trace(path: Path) -> dict[str, np.ndarray]:
     return {name: data[:, i] for i, name in enumerate(header)}
 
 
-def plot_run(trace_csv: Path, folder: Path, shifts: Sequence[dict[str, Any]] = ()) -> list[str]:
+def plot_run(trace_csv: Path, folder: Path, info: PlotInfo | None = None) -> list[str]:
     """Draw the plots of the trace into ``folder``; the file names written."""
+    info = info if info is not None else PlotInfo()
+    cols = _read_trace(trace_csv)
+    files = [_vehicle(cols, folder, info), _driveline(cols, folder, info)]
+    if info.shifts:
+        files.append(_shift_panels(cols, folder, info))
+    return files
+
+
+def _figure(width: float, height: float) -> Any:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    cols = _read_trace(trace_csv)
-    t = cols["time_s"]
-    shift_times = [s["start_s"] for s in shifts if s.get("start_s") is not None]
-
-    fig = Figure(figsize=(10, 9), dpi=90, layout="constrained")
+    fig = Figure(figsize=(width, height), dpi=90, layout="constrained")
     FigureCanvasAgg(fig)
+    return fig
+
+
+def _vehicle(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> str:
+    t = cols["time_s"]
+    fig = _figure(10, 9)
     axes = fig.subplots(3, 1, sharex=True)
     _line(axes[0], t, cols, "vehicle_accel_mps2", "acceleration [m/s²]")
     _line(axes[1], t, cols, "speed_kmh", "speed [km/h]")
     _line(axes[2], t, cols, "distance_m", "distance [m]")
     for ax in axes:
-        for st in shift_times:
-            ax.axvline(st, color="0.7", linewidth=0.6, linestyle="--")
+        _mark_shifts(ax, info.shifts)
+        _shade(ax, info)
         ax.grid(True, linewidth=0.3)
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle("vehicle: acceleration, speed, distance (shift requests dashed)")
+    fig.suptitle(info.title() + "\nvehicle: acceleration, speed, distance (shift requests dashed)")
     fig.savefig(folder / VEHICLE_PNG)
+    return VEHICLE_PNG
 
-    fig = Figure(figsize=(10, 11), dpi=90, layout="constrained")
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(4, 1, sharex=True)
-    for name in ("engine_speed_rpm", "shaft1_speed_rpm", "shaft2_speed_rpm"):
-        _line(axes[0], t, cols, name, "speed [rpm]", label=name.removesuffix("_speed_rpm"))
-    _line(axes[1], t, cols, "gear", "gear", label="plant drive gear", step=True)
-    if "tcu_gear_target" in cols:
-        _line(
-            axes[1], t, cols, "tcu_gear_target", "gear", label="TCU target", step=True, style="--"
-        )
+
+def _driveline(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> str:
+    t = cols["time_s"]
+    fig = _figure(12, 22)
+    axes = fig.subplots(9, 1, sharex=True)
+    ax = axes[0]
+    _line(ax, t, cols, "pedal_pct", "pedal [%] / brake [bar]", label="pedal %")
+    _line(ax, t, cols, "brake_pressure_bar", "pedal [%] / brake [bar]", label="brake bar")
+    if "selector" in cols:
+        sel = ax.twinx()
+        sel.step(t, cols["selector"], where="post", color="0.4", linewidth=0.8, label="selector")
+        sel.set_yticks(range(5), ["P", "R", "N", "D", "S"])
+        sel.set_ylim(-0.5, 4.5)
+        sel.set_ylabel("selector")
+    ax.set_title("driver inputs", loc="left", fontsize="small")
+    ax = axes[1]
+    _line(ax, t, cols, "wheel_torque_nm", "torque [Nm]", label="wheel torque (road)")
+    _line(ax, t, cols, "synchro_torque_nm", "torque [Nm]", label="of it: synchronisers")
+    ax.set_title("wheel torque (the torque the road sees)", loc="left", fontsize="small")
+    ax = axes[2]
+    _line(ax, t, cols, "engine_torque_nm", "torque [Nm]", label="engine torque")
+    if "engine_torque_request_nm" in cols and "engine_intervention" in cols:
+        req = np.where(cols["engine_intervention"] > 0, cols["engine_torque_request_nm"], np.nan)
+        ax.plot(t, req, linestyle="--", linewidth=1.0, label="TCU torque request")
+        iv = ax.twinx()
+        iv.step(t, cols["engine_intervention"], where="post", color="0.5", linewidth=0.8)
+        iv.set_yticks((0, 1, 2), ("none", "limit", "raise"))
+        iv.set_ylim(-0.2, 2.2)
+        iv.set_ylabel("intervention")
+    ax.set_title("engine torque, request and intervention", loc="left", fontsize="small")
+    ax = axes[3]
     for i in (1, 2):
-        _line(axes[2], t, cols, f"clutch{i}_torque_nm", "clutch torque [Nm]", label=f"clutch {i}")
         _line(
-            axes[3],
-            t,
-            cols,
-            f"clutch{i}_pressure_cmd_bar",
-            "pressure [bar]",
-            label=f"clutch {i} cmd",
-            style="--",
+            ax, t, cols, f"clutch{i}_capacity_nm", "torque [Nm]", label=f"C{i} capacity", style="--"
         )
-        _line(axes[3], t, cols, f"clutch{i}_pressure_bar", "pressure [bar]", label=f"clutch {i}")
+        _line(ax, t, cols, f"clutch{i}_torque_nm", "torque [Nm]", label=f"C{i} torque")
+    ax.set_title("clutch capacity and transmitted torque", loc="left", fontsize="small")
+    ax = axes[4]
+    for name in ("engine_speed_rpm", "shaft1_speed_rpm", "shaft2_speed_rpm"):
+        _line(ax, t, cols, name, "speed [rpm]", label=name.removesuffix("_speed_rpm"))
+    ax.set_title("engine and input-shaft speeds", loc="left", fontsize="small")
+    ax = axes[5]
+    _line(ax, t, cols, "clutch1_slip_rpm", "slip [rpm]", label="C1 slip")
+    _line(ax, t, cols, "clutch2_slip_rpm", "slip [rpm]", label="C2 slip")
+    ax.set_title("clutch slip speeds", loc="left", fontsize="small")
+    ax = axes[6]
+    for r in (1, 2, 3, 4):
+        line = _line(ax, t, cols, f"rail{r}_position_mm", "position [mm]", label=f"rail {r}")
+        colour = line.get_color() if line is not None else None
+        _line(ax, t, cols, f"rail{r}_target_mm", "position [mm]", style=":", colour=colour)
+    ax.set_title(
+        "shift rails: positions (solid) and targets (dotted)", loc="left", fontsize="small"
+    )
+    ax = axes[7]
+    _gear_line(ax, t, cols, "shaft1_gear", "odd shaft (1/3/5/R)", False)
+    _gear_line(ax, t, cols, "shaft2_gear", "even shaft (2/4/6)", False)
+    _gear_line(ax, t, cols, "tcu_gear_actual", "TCU reported gear", True, style="--")
+    _gear_line(ax, t, cols, "tcu_gear_target", "TCU target gear", True, style=":")
+    ax.set_yticks(GEAR_TICKS, GEAR_LABELS)
+    ax.set_ylim(-1.5, 6.5)
+    ax.set_ylabel("gear")
+    ax.set_title("gears engaged per shaft, TCU reported and target", loc="left", fontsize="small")
+    ax = axes[8]
+    jerk = _jerk(t, cols.get("vehicle_accel_mps2"))
+    if jerk is not None:
+        ax.plot(t, jerk, linewidth=0.8, label="jerk")
+        ax.set_ylabel("jerk [m/s³]")
+    ax.set_title(
+        f"jerk ({JERK_CUTOFF_HZ:g} Hz low-passed acceleration, from the trace rows)",
+        loc="left",
+        fontsize="small",
+    )
     for ax in axes:
+        _mark_shifts(ax, info.shifts)
+        _shade(ax, info)
+        _mark_tcu_events(ax, t, cols)
         ax.grid(True, linewidth=0.3)
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(loc="upper right", fontsize="small")
+            ax.legend(loc="upper left", fontsize="x-small", ncol=4)
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle("driveline: speeds, gears, clutch torques and pressures")
+    fig.suptitle(
+        info.title() + "\nshaded: fault windows (orange), invalid TCU messages (red); "
+        "red lines: DTC set, purple: limp home / safe state"
+    )
     fig.savefig(folder / DRIVELINE_PNG)
-    return [VEHICLE_PNG, DRIVELINE_PNG]
+    return DRIVELINE_PNG
+
+
+def _shift_panels(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> str:
+    t = cols["time_s"]
+    shifts = [s for s in info.shifts if s.get("start_s") is not None][:MAX_SHIFT_PANELS]
+    n = len(shifts)
+    ncols = 2 if n > 1 else 1
+    nrows = math.ceil(n / ncols)
+    fig = _figure(7 * ncols, 6.5 * nrows)
+    grid = fig.subfigures(nrows, ncols, squeeze=False)
+    jerk = _jerk(t, cols.get("vehicle_accel_mps2"))
+    for k, s in enumerate(shifts):
+        sub = grid[k // ncols][k % ncols]
+        start = float(s["start_s"])
+        span = s.get("settle_s") or s.get("duration_s") or 0.6
+        end = start + float(span)
+        lo, hi = start - 0.1, end + 0.15
+        m = (t >= lo) & (t <= hi)
+        axes = sub.subplots(3, 1, sharex=True)
+        _line(axes[0], t[m], _sel(cols, m), "wheel_torque_nm", "wheel [Nm]", label="wheel")
+        for name in ("engine_speed_rpm", "shaft1_speed_rpm", "shaft2_speed_rpm"):
+            _line(
+                axes[1],
+                t[m],
+                _sel(cols, m),
+                name,
+                "speed [rpm]",
+                label=name.removesuffix("_speed_rpm"),
+            )
+        for i in (1, 2):
+            _line(
+                axes[2], t[m], _sel(cols, m), f"clutch{i}_torque_nm", "clutch [Nm]", label=f"C{i}"
+            )
+        if jerk is not None:
+            twin = axes[0].twinx()
+            twin.plot(t[m], jerk[m], color="0.6", linewidth=0.7)
+            twin.set_ylabel("jerk [m/s³]", color="0.5")
+        for ax in axes:
+            ax.axvline(start, color="k", linewidth=0.8, linestyle="--")
+            ax.axvline(end, color="k", linewidth=0.8, linestyle="-.")
+            if s.get("duration_s") is not None:
+                ax.axvline(start + float(s["duration_s"]), color="tab:green", linewidth=0.8)
+            ax.grid(True, linewidth=0.3)
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(loc="lower right", fontsize="x-small")
+        axes[-1].set_xlabel("time [s] (dashed: request, green: lock, dash-dot: settled)")
+        sub.suptitle(_shift_title(s), fontsize="medium")
+    fig.suptitle(info.title())
+    fig.savefig(folder / SHIFTS_PNG)
+    return SHIFTS_PNG
+
+
+def _shift_title(s: dict[str, Any]) -> str:
+    def num(key: str, fmt: str) -> str:
+        value = s.get(key)
+        return "–" if value is None else format(value, fmt)
+
+    return (
+        f"{s['from']}-{s['to']} at {s['start_s']:.2f} s ({num('speed_kmh', '.0f')} km/h): "
+        f"lock {num('duration_s', '.2f')} s, settled {num('settle_s', '.2f')} s, "
+        f"hole {num('torque_hole_pct', '.0f')} %, surge {num('torque_surge_pct', '.0f')} %, "
+        f"jerk {num('peak_jerk_mps3', '.1f')} m/s³"
+    )
+
+
+def _sel(cols: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, np.ndarray]:
+    return {k: v[mask] for k, v in cols.items()}
+
+
+def _jerk(t: np.ndarray, accel: np.ndarray | None) -> np.ndarray | None:
+    """The metrics' jerk (first-order 10 Hz low-pass, differentiated) on the trace rows."""
+    if accel is None or len(t) < 2:
+        return None
+    dt = float(t[1] - t[0]) or 0.001
+    tau = 1.0 / (2.0 * math.pi * JERK_CUTOFF_HZ)
+    alpha = dt / (tau + dt)
+    filtered = np.empty_like(accel)
+    value = float(accel[0])
+    for i, a in enumerate(accel):
+        value += alpha * (float(a) - value)
+        filtered[i] = value
+    jerk = np.zeros_like(accel)
+    jerk[1:] = np.diff(filtered) / dt
+    return jerk
+
+
+def _shade(ax: Any, info: PlotInfo) -> None:
+    for start, end, _label in info.fault_windows:
+        ax.axvspan(
+            start,
+            end if end is not None else ax.get_xlim()[1],
+            color=FAULT_COLOUR,
+            alpha=0.15,
+            linewidth=0,
+        )
+    for start, end, _message in info.invalid_periods:
+        ax.axvspan(
+            start,
+            end if end is not None else ax.get_xlim()[1],
+            color=INVALID_COLOUR,
+            alpha=0.25,
+            linewidth=0,
+        )
+
+
+def _mark_shifts(ax: Any, shifts: Sequence[dict[str, Any]]) -> None:
+    for s in shifts:
+        if s.get("start_s") is not None:
+            ax.axvline(s["start_s"], color="0.7", linewidth=0.6, linestyle="--")
+
+
+def _mark_tcu_events(ax: Any, t: np.ndarray, cols: dict[str, np.ndarray]) -> None:
+    """A red line where a DTC becomes active, purple where the TCU enters limp home or safe."""
+    dtc = cols.get("tcu_active_dtc")
+    if dtc is not None:
+        active = np.nan_to_num(dtc, nan=0.0)
+        for i in np.flatnonzero((active[1:] != 0) & (active[1:] != active[:-1])) + 1:
+            ax.axvline(t[i], color="tab:red", linewidth=0.9)
+    state = cols.get("tcu_state")
+    if state is not None:
+        degraded = np.nan_to_num(state, nan=0.0) >= 3
+        for i in np.flatnonzero(degraded[1:] & ~degraded[:-1]) + 1:
+            ax.axvline(t[i], color="tab:purple", linewidth=0.9)
+
+
+def _gear_line(
+    ax: Any,
+    t: np.ndarray,
+    cols: dict[str, np.ndarray],
+    name: str,
+    label: str,
+    tcu: bool,
+    *,
+    style: str = "-",
+) -> None:
+    if name not in cols:
+        return
+    gear = cols[name].copy()
+    if tcu:
+        gear[gear == TCU_REVERSE] = -1
+    ax.step(t, gear, where="post", linestyle=style, linewidth=1.0, label=label)
 
 
 def _line(
@@ -93,11 +341,15 @@ def _line(
     label: str | None = None,
     step: bool = False,
     style: str = "-",
-) -> None:
+    colour: str | None = None,
+) -> Any:
     if name not in cols:
-        return
+        return None
     if step:
-        ax.step(t, cols[name], where="post", linestyle=style, linewidth=1.0, label=label)
+        (line,) = ax.step(
+            t, cols[name], where="post", linestyle=style, linewidth=1.0, label=label, color=colour
+        )
     else:
-        ax.plot(t, cols[name], linestyle=style, linewidth=1.0, label=label)
+        (line,) = ax.plot(t, cols[name], linestyle=style, linewidth=1.0, label=label, color=colour)
     ax.set_ylabel(ylabel)
+    return line

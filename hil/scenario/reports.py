@@ -30,6 +30,7 @@ from .runner import (
 
 __all__ = [
     "format_result",
+    "html_extras",
     "summary_text",
     "supervision_lines",
     "value_text",
@@ -49,8 +50,82 @@ def write_reports(result: RunResult, folder: Path, *, plots: bool = True) -> lis
     if plots:
         from .plots import plot_run
 
-        files += plot_run(folder / TRACE_CSV, folder, result.metrics.get("shifts", []))
+        files += plot_run(folder / TRACE_CSV, folder, plot_info(result))
     return sorted(files)
+
+
+def plot_info(result: RunResult) -> Any:
+    """The title facts and shaded windows of ``result``'s plots."""
+    from .plots import PlotInfo
+
+    s = result.scenario
+    faults = tuple(
+        (
+            f.window.start_ns / 1e9,
+            None if f.window.end_ns is None else f.window.end_ns / 1e9,
+            f.label or f.kind,
+        )
+        for f in s.faults
+    )
+    periods = tuple(
+        (p.start_ns / 1e9, None if p.end_ns is None else p.end_ns / 1e9, p.message)
+        for p in result.invalid_periods
+    )
+    failed = tuple(m.name for m in result.failed_checks)
+    if not result.supervision_passed:
+        failed += ("supervision",)
+    return PlotInfo(
+        scenario=s.name,
+        tcu=s.tcu.kind if s.tcu.kind != "reference" else f"reference ({s.tcu.calibration})",
+        verdict="PASSED" if result.passed else "FAILED",
+        failed=failed,
+        shifts=result.metrics.get("shifts", []),
+        fault_windows=faults,
+        invalid_periods=periods,
+    )
+
+
+def html_extras(result: RunResult) -> list[dict[str, Any]]:
+    """pytest-html extras of a run: a verdict and checks table, then each plot (inline PNG)."""
+    import base64
+    import html
+
+    from pytest_html import extras
+
+    s = result.scenario
+    verdict = "PASSED" if result.passed else "FAILED"
+    colour = "#1a7f37" if result.passed else "#cf222e"
+    rows = "".join(
+        f"<tr><td>{'PASS' if m.passed else '<b>FAIL</b>'}</td><td>{html.escape(m.name)}</td>"
+        f"<td>{html.escape(value_text(m))}</td><td>{html.escape(m.limit)}</td>"
+        f"<td>{html.escape(m.detail)}</td></tr>"
+        for m in result.checks
+    )
+    periods = "".join(
+        f"<li>{'expected' if p.expected else '<b>NOT DECLARED</b>'}: {html.escape(p.text())}"
+        + (f" ({html.escape(p.expected_by)})" if p.expected else "")
+        + "</li>"
+        for p in result.invalid_periods
+    )
+    tcu = s.tcu.kind + (f" ({s.tcu.calibration})" if s.tcu.kind == "reference" else "")
+    text = (
+        f"<div><h3 style='color:{colour}'>scenario {html.escape(s.name)}: {verdict}</h3>"
+        f"<p>TCU {html.escape(tcu)}, seed {s.seed}, {result.timing.get('sim_time_s')} s "
+        f"{result.timing.get('mode')}; run folder {html.escape(str(result.folder))}</p>"
+        "<table border='1' cellpadding='3' style='border-collapse:collapse'>"
+        "<tr><th></th><th>check</th><th>value</th><th>limit</th><th>detail</th></tr>"
+        f"{rows}</table>"
+        f"<p>supervision: {'passed' if result.supervision_passed else '<b>FAILED</b>'}"
+        f"{'<ul>' + periods + '</ul>' if periods else ' (no invalid period)'}</p></div>"
+    )
+    out: list[dict[str, Any]] = [extras.html(text)]
+    folder = result.folder
+    if folder is not None:
+        for name in sorted(result.files):
+            if name.endswith(".png"):
+                data = base64.b64encode((folder / name).read_bytes()).decode("ascii")
+                out.append(extras.png(data, name=f"{s.name}: {name}"))
+    return out
 
 
 def summary_text(result: RunResult) -> str:
@@ -76,6 +151,7 @@ def _clean(value: Any) -> Any:
 def write_junit(result: RunResult, path: Path) -> None:
     """One ``<testsuite>`` per scenario, one ``<testcase>`` per check (failures named)."""
     s = result.scenario
+    summary = result.summary()
     failures = len(result.failed_checks) + (0 if result.supervision_passed else 1)
     suites = ET.Element("testsuites")
     suite = ET.SubElement(
@@ -91,8 +167,12 @@ def write_junit(result: RunResult, path: Path) -> None:
     props = ET.SubElement(suite, "properties")
     for key, value in (
         ("scenario_file", str(s.path)),
+        ("scenario_sha256", str(summary.get("scenario_sha256"))),
         ("seed", str(s.seed)),
         ("tcu", s.tcu.kind),
+        ("tcu_name", str(summary["tcu"].get("name"))),
+        ("tcu_version", str(summary["tcu"].get("version"))),
+        ("dct_hil_version", str(summary.get("dct_hil_version"))),
         ("mode", str(result.timing.get("mode"))),
         ("sim_time_s", str(result.timing.get("sim_time_s"))),
     ):

@@ -150,6 +150,8 @@ class RunResult:
     events: list[SupervisionEvent] = field(default_factory=list)
     invalid_periods: list[InvalidPeriod] = field(default_factory=list)
     """Every invalid period of a message received from the TCU; an undeclared one fails."""
+    buses: dict[str, str] = field(default_factory=dict)
+    """The bus specs the run used, by bus name (``NAME=INTERFACE:CHANNEL[,k=v]``)."""
     folder: Path | None = None
     files: list[str] = field(default_factory=list)
     interrupted: bool = False
@@ -173,6 +175,12 @@ class RunResult:
                 "passed": self.supervision_passed,
                 "invalid_periods": [p.as_record() for p in self.invalid_periods],
             },
+            "seed": self.scenario.seed,
+            "tcu": tcu_record(self.scenario),
+            "scenario_path": str(self.scenario.path),
+            "scenario_sha256": _sha256(self.scenario.path),
+            "dct_hil_version": dct_hil_version(),
+            "buses": dict(self.buses),
         }
 
     @property
@@ -186,6 +194,40 @@ class RunResult:
     @property
     def failed_checks(self) -> list[Measurement]:
         return [m for m in self.checks if not m.passed]
+
+
+def dct_hil_version() -> str:
+    """The installed dct-hil's version ("unknown" when run from a bare checkout)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("dct-hil")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def tcu_record(scenario: Scenario) -> dict[str, Any]:
+    """What the bench knows of the TCU it ran against: type, name, version (None: unknown,
+    an external TCU's identity is read over UDS where a scenario asks for it)."""
+    tcu = scenario.tcu
+    if tcu.kind == "reference":
+        return {
+            "type": "reference",
+            "name": "dct-hil reference TCU",
+            "version": dct_hil_version(),
+            "calibration": tcu.calibration,
+            "tcu_map": tcu.tcu_map,
+        }
+    return {"type": tcu.kind, "name": None, "version": None}
+
+
+def _sha256(path: Path) -> str | None:
+    import hashlib
+
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return None
 
 
 def default_out_dir(scenario: Scenario, root: Path = Path("runs")) -> Path:
@@ -429,6 +471,7 @@ def _run_in(
             timing=timing,
             frames=bench.frame_counts(),
             events=list(bench.events),
+            buses={name: str(spec) for name, spec in bench.bus_specs.items()},
         )
     finally:
         if trace is not None:

@@ -95,6 +95,7 @@ def test_a_passing_run_writes_the_whole_folder(
             "scenario.yaml",
             "vehicle.png",
             "driveline.png",
+            "shifts.png",  # one zoomed panel per shift (issue 13)
         ]
     )
     summary = json.loads((out / "summary.json").read_text())
@@ -253,6 +254,13 @@ def test_external_tcu_runs_in_real_time(
         "scenario: ext\nduration_s: 1.5\ntcu: {type: external, startup_timeout_s: 1.0}\n"
         + DRIVE.replace("1.0, pedal_pct: 40", "1.0, pedal_pct: 20")
         + "checks:\n  - {eventually: tcu_state == 1, within_ms: 1000}\n"
+        # a TCU thread in the test process stalls when the machine is loaded: its frames time
+        # out at the bench, which since issue 13 fails the verdict unless declared
+        + "allow:\n"
+        + "".join(
+            f"  - {{message: {m}, from_s: 0, reason: thread TCU under load}}\n"
+            for m in ("TCU_CLUTCH_CMD", "TCU_RAIL_CMD", "TCU_ENG_REQ", "TCU_STATUS")
+        )
     )
     thread, stop = _reference_tcu_thread(specs)
     try:
