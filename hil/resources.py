@@ -1,4 +1,4 @@
-"""Find the data files the bench ships (DBCs, signal maps, scenarios).
+"""Find the data files the bench ships (DBCs, signal maps, scenarios, campaigns).
 
 In a source checkout they live at the top level (``dbc/``, ``scenarios/``); a wheel carries them
 under ``hil/_data/``.  Looking in both places keeps editable and non-editable installs working
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["data_dir", "dbc_dir", "scenarios_dir"]
+__all__ = ["campaigns_dir", "data_dir", "dbc_dir", "scenarios_dir"]
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -33,3 +33,7 @@ def dbc_dir() -> Path:
 
 def scenarios_dir() -> Path:
     return data_dir("scenarios")
+
+
+def campaigns_dir() -> Path:
+    return data_dir("campaigns")

@@ -1,0 +1,477 @@
+"""Read a campaign file into a validated :class:`~hil.campaign.model.Campaign`.
+
+Same rules as scenarios (it uses the scenario's YAML reader, :mod:`hil.scenario.source`): one
+line ``<file>: line N: <where>: <problem>`` for any mistake, found before anything runs or is
+written.  Beyond the file's own shape, the loader builds a variant at each end of every
+parameter's domain and loads it through the normal scenario loader (and the vehicle and
+calibration loaders), so a value that makes a scenario invalid is reported against the
+campaign's line, not discovered on a worker.  The format: ``docs/campaign-format.md``.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import re
+import tempfile
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, Literal, cast
+
+import yaml
+
+from hil.errors import ConfigError, HilError, ScenarioError
+from hil.scenario.loader import load_scenario
+from hil.scenario.metrics import METRICS, metric_info
+from hil.scenario.source import Node, load_yaml_file, load_yaml_text
+from plant import PlantConfigError, load_vehicle
+from plant.loader import vehicle_path
+
+from .model import Campaign, Design, Distribution, Parameter, ReportSpec, Scalar, Search
+from .paths import ParamPath, PathError, parse_path, set_value
+from .variants import build_task, write_documents
+
+__all__ = ["TOP_KEYS", "load_campaign", "load_campaign_text", "metric_columns"]
+
+TOP_KEYS = (
+    "campaign",
+    "description",
+    "base",
+    "seed",
+    "set",
+    "checks",
+    "parameters",
+    "design",
+    "search",
+    "report",
+)
+_PARAM_KEYS = ("path", "values", "range", "count", "distribution", "description")
+_SEARCH_GOALS = {"minimise_margin": "min_margin", "maximise": "max", "minimise": "min"}
+_MAX_VARIANTS = 1_000_000
+
+
+def metric_columns() -> tuple[str, ...]:
+    """The scalar metrics a results row holds: the catalog, then gear N's first time/speed."""
+    gears = [f"gear_{g}_{what}" for g in range(1, 7) for what in ("time_s", "speed_kmh")]
+    return (*METRICS, *gears)
+
+
+def load_campaign(path: Path | str, *, budget: int | None = None) -> Campaign:
+    """Load and validate the campaign file ``path``; ``budget`` is the CLI's size knob
+    (see docs/campaign-format.md).  Raises a :class:`~hil.errors.ConfigError`."""
+    path = Path(path)
+    root = load_yaml_file(path)
+    text = path.read_text(encoding="utf-8")
+    return _Parser(path, root, text, budget).parse()
+
+
+def load_campaign_text(
+    text: str, path: Path | str = "<campaign>", *, budget: int | None = None
+) -> Campaign:
+    """Like :func:`load_campaign` from text (``base:`` resolves against ``path``'s folder)."""
+    path = Path(path)
+    return _Parser(path, load_yaml_text(text, str(path)), text, budget).parse()
+
+
+class _Parser:
+    def __init__(self, path: Path, root: Node, text: str, budget: int | None) -> None:
+        self.path = path
+        self.root = root
+        self.text = text
+        self.budget = budget
+
+    def parse(self) -> Campaign:
+        top = self.root.mapping(TOP_KEYS)
+        if "campaign" not in top:
+            self.root.fail("missing 'campaign: NAME' (the top-level key that makes a campaign)")
+        name = top["campaign"].string()
+        if not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*", name):
+            top["campaign"].fail(
+                f"campaign name {name!r} must be a word (letters, digits, '_', '-', '.')"
+            )
+        description = top["description"].string().strip() if "description" in top else ""
+        seed = top["seed"].integer(minimum=0, maximum=2**32 - 1) if "seed" in top else 0
+        base_node = self._require(top, "base", self.root)
+        base = self._file(base_node)
+        scenario = load_scenario(base)  # the base itself must be a valid scenario
+        base_data = _absolute_paths(load_yaml_file(base).plain(), base.parent)
+        check_names = tuple(c.name for c in scenario.checks)
+        if "checks" in top:
+            base_data, check_names = self._keep_checks(top["checks"], base_data, check_names)
+        if "set" in top:
+            for key, value in top["set"].mapping().items():
+                path = self._path(value, key)
+                if path.document != "scenario":
+                    value.fail(f"'set' writes the scenario only, not {path.document}: files")
+                self._apply(value, base_data, path, value.plain())
+        params_node = self._require(top, "parameters", self.root)
+        parameters = tuple(
+            self._parameter(key, node) for key, node in params_node.mapping().items()
+        )
+        if not parameters:
+            params_node.fail("a campaign needs at least one parameter")
+        documents = {path.document for p in parameters for path in p.paths}
+        vehicle_data = self._vehicle_data(base_data) if "vehicle" in documents else None
+        calibration_data = self._calibration_data(base_data) if "calibration" in documents else None
+        if ("design" in top) == ("search" in top):
+            self.root.fail("a campaign needs exactly one of 'design' or 'search'")
+        design = None
+        if "design" in top:
+            design, parameters = self._design(top["design"], parameters)
+        search = self._search(top["search"], parameters, check_names) if "search" in top else None
+        report = self._report(top.get("report"), parameters, check_names)
+        campaign = Campaign(
+            name=name,
+            path=self.path,
+            text=self.text,
+            base=base,
+            base_data=base_data,
+            vehicle_data=vehicle_data,
+            calibration_data=calibration_data,
+            parameters=parameters,
+            check_names=check_names,
+            metric_names=metric_columns(),
+            description=description,
+            seed=seed,
+            design=design,
+            search=search,
+            report=report,
+        )
+        self._try_variants(campaign, params_node)
+        return campaign
+
+    # ------------------------------------------------------------------ helpers
+    def _require(self, mapping: Mapping[str, Node], key: str, owner: Node) -> Node:
+        if key not in mapping:
+            owner.fail(f"missing required key {key!r}")
+        return mapping[key]
+
+    def _file(self, node: Node) -> Path:
+        p = Path(node.string())
+        resolved = (p if p.is_absolute() else self.path.parent / p).resolve()
+        if not resolved.is_file():
+            node.fail(f"file {str(resolved)!r} not found")
+        return resolved
+
+    def _path(self, node: Node, text: str) -> ParamPath:
+        try:
+            return parse_path(text)
+        except PathError as exc:
+            node.fail(str(exc))
+
+    def _apply(self, node: Node, data: dict[str, Any], path: ParamPath, value: Any) -> None:
+        try:
+            set_value(data, path, value)
+        except PathError as exc:
+            node.fail(str(exc))
+
+    def _keep_checks(
+        self, node: Node, data: dict[str, Any], names: tuple[str, ...]
+    ) -> tuple[dict[str, Any], tuple[str, ...]]:
+        wanted = [n.string() for n in node.sequence()]
+        for item, label in zip(node.sequence(), wanted, strict=True):
+            if label not in names:
+                item.fail(f"the base scenario has no check {label!r} (it has: {', '.join(names)})")
+        keep = [i for i, n in enumerate(names) if n in wanted]
+        data = copy.deepcopy(data)
+        data["checks"] = [data["checks"][i] for i in keep]
+        return data, tuple(names[i] for i in keep)
+
+    # ------------------------------------------------------------------ parameters
+    def _parameter(self, name: str, node: Node) -> Parameter:
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
+            node.fail(f"parameter name {name!r} must be an identifier (letters, digits, '_')")
+        if name in metric_columns() or name in ("variant", "status", "passed", "seed", "error"):
+            node.fail(f"parameter name {name!r} is taken by a results.csv column; choose another")
+        m = node.mapping(_PARAM_KEYS)
+        path_node = self._require(m, "path", node)
+        raw_paths = path_node.sequence() if isinstance(path_node.value, list) else [path_node]
+        if not raw_paths:
+            path_node.fail("give at least one path")
+        paths = tuple(self._path(p, p.string()) for p in raw_paths)
+        domains = [k for k in ("values", "range", "distribution") if k in m]
+        if len(domains) != 1:
+            node.fail(
+                "a parameter needs exactly one of values, range, distribution"
+                + (f" (got {', '.join(domains)})" if domains else "")
+            )
+        kind = domains[0]
+        if "count" in m and kind != "range":
+            m["count"].fail("'count' goes with 'range'")
+        if kind == "values":
+            items = m["values"].sequence()
+            if not items:
+                m["values"].fail("give at least one value")
+            values: list[Scalar] = []
+            for item in items:
+                if not item.is_scalar or item.value is None:
+                    item.fail("values must be numbers, strings or true/false")
+                values.append(cast(Scalar, item.value))
+            return Parameter(name, paths, values=tuple(values), line=node.line)
+        if kind == "range":
+            lo, hi = self._pair(m["range"])
+            count = m["count"].integer(minimum=1, maximum=10_000) if "count" in m else None
+            return Parameter(name, paths, bounds=(lo, hi), count=count, line=node.line)
+        return Parameter(
+            name, paths, distribution=self._distribution(m["distribution"]), line=node.line
+        )
+
+    def _pair(self, node: Node) -> tuple[float, float]:
+        items = node.sequence()
+        if len(items) != 2:
+            node.fail("expected [LOW, HIGH]")
+        lo, hi = items[0].number(), items[1].number()
+        if lo >= hi:
+            node.fail(f"the low end {lo:g} must be below the high end {hi:g}")
+        return lo, hi
+
+    def _distribution(self, node: Node) -> Distribution:
+        m = node.mapping(("uniform", "loguniform", "normal"))
+        if len(m) != 1:
+            node.fail(
+                "a distribution is one of uniform: [LOW, HIGH], loguniform: [LOW, HIGH], "
+                "normal: {mean: M, sd: S}"
+            )
+        kind, value = next(iter(m.items()))
+        if kind == "normal":
+            w = value.mapping(("mean", "sd"))
+            mean = self._require(w, "mean", value).number()
+            sd = self._require(w, "sd", value).number(positive=True)
+            return Distribution("normal", mean, sd)
+        lo, hi = self._pair(value)
+        if kind == "loguniform" and lo <= 0:
+            value.fail("loguniform needs a low end above 0")
+        return Distribution(cast(Literal["uniform", "loguniform"], kind), lo, hi)
+
+    def _vehicle_data(self, data: dict[str, Any]) -> dict[str, Any]:
+        name = data.get("vehicle", "paper_dsg")
+        try:
+            path = vehicle_path(str(name))
+        except PlantConfigError as exc:
+            raise ConfigError(str(exc)) from None
+        return _read_mapping(path, "vehicle")
+
+    def _calibration_data(self, data: dict[str, Any]) -> dict[str, Any]:
+        from hil.tcu.calibration import CALIBRATIONS_DIR
+
+        tcu = data.get("tcu")
+        if tcu == "external" or (isinstance(tcu, dict) and tcu.get("type") == "external"):
+            self.root.fail("'calibration:' parameters need the reference TCU; the base is external")
+        name = tcu.get("calibration", "paper_dsg") if isinstance(tcu, dict) else "paper_dsg"
+        path = Path(name)
+        if not path.is_absolute():
+            path = CALIBRATIONS_DIR / f"{name}.yaml"
+        return _read_mapping(path, "calibration")
+
+    # ------------------------------------------------------------------ design and search
+    def _design(
+        self, node: Node, parameters: tuple[Parameter, ...]
+    ) -> tuple[Design, tuple[Parameter, ...]]:
+        """The design, and the parameters (a grid's ranges resized by ``--budget``)."""
+        if node.value == "grid":
+            for p in parameters:
+                if p.values is None and p.count is None:
+                    node.fail(
+                        f"a grid needs values or a range with count; parameter {p.name!r} has "
+                        + ("a distribution" if p.distribution else "a range without count")
+                    )
+            if self.budget is not None:
+                parameters = _fit_grid(parameters, self.budget)
+            size = math.prod(len(p.grid_values()) for p in parameters)
+            if size > _MAX_VARIANTS:
+                node.fail(f"the grid has {size} variants (at most {_MAX_VARIANTS})")
+            return Design("grid", size), parameters
+        if node.is_scalar:
+            node.fail(f"expected grid, {{random: COUNT}} or {{lhs: COUNT}}, got {node.value!r}")
+        m = node.mapping(("random", "lhs"))
+        if len(m) != 1:
+            node.fail("expected one of random: COUNT, lhs: COUNT")
+        kind, count_node = next(iter(m.items()))
+        count = count_node.integer(minimum=1, maximum=_MAX_VARIANTS)
+        if self.budget is not None:
+            count = self.budget
+        return Design(cast(Literal["random", "lhs"], kind), count), parameters
+
+    def _search(
+        self, node: Node, parameters: tuple[Parameter, ...], checks: tuple[str, ...]
+    ) -> Search:
+        m = node.mapping((*_SEARCH_GOALS, "budget", "population", "method"))
+        goals = [k for k in _SEARCH_GOALS if k in m]
+        if len(goals) != 1:
+            node.fail(
+                "a search needs exactly one of minimise_margin: CHECK, maximise: METRIC, "
+                "minimise: METRIC"
+            )
+        goal = _SEARCH_GOALS[goals[0]]
+        target = self._target(m[goals[0]], goal, checks)
+        budget = self._require(m, "budget", node).integer(minimum=2, maximum=_MAX_VARIANTS)
+        if self.budget is not None:
+            budget = self.budget
+        population = m["population"].integer(minimum=4, maximum=1000) if "population" in m else None
+        if population is not None and population > budget:
+            m["population"].fail(f"the population {population} is larger than the budget {budget}")
+        if "method" in m:
+            m["method"].choice(("differential_evolution",))
+        for p in parameters:
+            if p.search_bounds is None:
+                node.fail(f"a search needs bounds; parameter {p.name!r} has a normal distribution")
+        return Search(cast(Literal["min_margin", "max", "min"], goal), target, budget, population)
+
+    def _target(self, node: Node, goal: str, checks: tuple[str, ...]) -> str:
+        target = node.string()
+        if goal == "min_margin":
+            if target not in checks:
+                node.fail(f"no check named {target!r} (checks: {', '.join(checks)})")
+        elif metric_info(target) is None or target not in metric_columns():
+            node.fail(f"unknown metric {target!r} (known: {', '.join(metric_columns())})")
+        return target
+
+    def _report(
+        self, node: Node | None, parameters: tuple[Parameter, ...], checks: tuple[str, ...]
+    ) -> ReportSpec:
+        names = [p.name for p in parameters]
+        default_map = tuple(names[:2])
+        if node is None:
+            return ReportSpec(map_params=default_map)
+        m = node.mapping(("map", "worst", "rank", "metrics"))
+        metrics = None
+        if "metrics" in m:
+            metrics = tuple(self._target(i, "max", checks) for i in m["metrics"].sequence())
+        map_params = default_map
+        if "map" in m:
+            items = m["map"].sequence()
+            if len(items) != 2:
+                m["map"].fail("the map needs two parameter names")
+            map_params = tuple(i.choice(names, "parameter") for i in items)
+            if map_params[0] == map_params[1]:
+                m["map"].fail("the map needs two different parameters")
+        worst = m["worst"].integer(minimum=0, maximum=100) if "worst" in m else 3
+        if "rank" not in m:
+            return ReportSpec(map_params, worst, metrics=metrics)
+        r = m["rank"].mapping(("margin", "max", "min"))
+        if len(r) != 1:
+            m["rank"].fail("rank by one of margin: CHECK, max: METRIC, min: METRIC")
+        kind, target_node = next(iter(r.items()))
+        goal = "min_margin" if kind == "margin" else kind
+        target = self._target(target_node, goal, checks)
+        rank = cast(Literal["margin", "max", "min"], kind)
+        return ReportSpec(map_params, worst, rank, target, metrics)
+
+    # ------------------------------------------------------------------ variants
+    def _try_variants(self, campaign: Campaign, params_node: Node) -> None:
+        """Load a variant at each end of every parameter's domain (the other parameters left
+        at the base's values, so an error names its parameter), then the first variant."""
+        nodes = params_node.mapping()
+        for p in campaign.parameters:
+            spec = nodes[p.name].mapping()
+            domain = next(spec[k] for k in ("values", "range", "distribution") if k in spec)
+            seen: set[str] = set()
+            for value in _ends(p):
+                if repr(value) not in seen:
+                    seen.add(repr(value))
+                    self._try(
+                        campaign,
+                        {p.name: value},
+                        nodes[p.name],
+                        domain,
+                        f"the value {value!r} makes an invalid scenario",
+                    )
+        first = {p.name: _ends(p)[0] for p in campaign.parameters}
+        self._try(
+            campaign,
+            first,
+            params_node,
+            params_node,
+            "the parameters' first values together make an invalid scenario",
+        )
+
+    def _try(
+        self,
+        campaign: Campaign,
+        values: dict[str, Scalar],
+        path_node: Node,
+        value_node: Node,
+        what: str,
+    ) -> None:
+        try:
+            task = build_task(campaign, 0, values)
+        except PathError as exc:
+            path_node.fail(str(exc))
+        with tempfile.TemporaryDirectory(prefix="hil-campaign-check-") as tmp:
+            folder = Path(tmp)
+            scenario_file = write_documents(task, folder)
+            try:
+                _load_variant(scenario_file)
+            except (HilError, PlantConfigError) as exc:
+                problem = " ".join(str(exc).replace(str(folder) + "/", "variant ").split())
+                value_node.fail(f"{what}: {problem}")
+
+
+def _load_variant(scenario_file: Path) -> None:
+    scenario = load_scenario(scenario_file)
+    load_vehicle(scenario.vehicle)
+    if scenario.tcu.kind == "reference":
+        from hil.tcu.calibration import load_calibration
+
+        load_calibration(scenario.tcu.calibration)
+
+
+def _ends(p: Parameter) -> list[Scalar]:
+    if p.values is not None:
+        return list(p.values)
+    if p.bounds is not None:
+        return [p.bounds[0], p.bounds[1]]
+    assert p.distribution is not None
+    if p.distribution.kind == "normal":
+        d = p.distribution.frozen()
+        return [float(d.ppf(0.001)), float(d.ppf(0.999))]
+    return [p.distribution.a, p.distribution.b]
+
+
+def _fit_grid(parameters: tuple[Parameter, ...], budget: int) -> tuple[Parameter, ...]:
+    """The ``--budget`` of a grid: every ranged parameter gets the largest equal count k that
+    keeps the grid at most ``budget`` variants (lists keep their values; k >= 1)."""
+    from dataclasses import replace
+
+    fixed = math.prod(len(p.values) for p in parameters if p.values is not None)
+    ranged = [p for p in parameters if p.values is None]
+    if not ranged:
+        return parameters
+    k = 1
+    while fixed * (k + 1) ** len(ranged) <= budget:
+        k += 1
+    return tuple(p if p.values is not None else replace(p, count=k) for p in parameters)
+
+
+def _absolute_paths(data: Any, folder: Path) -> dict[str, Any]:
+    """The base scenario's data with every file it names made absolute (the variant file lives
+    elsewhere): signal_map, a vehicle file, tcu.calibration and tcu.tcu_map files."""
+    if not isinstance(data, dict):  # pragma: no cover - load_scenario checked it
+        raise ScenarioError("the base scenario is not a mapping")
+
+    def fix(value: Any) -> Any:
+        if isinstance(value, str) and (value.endswith((".yaml", ".yml")) or "/" in value):
+            p = Path(value)
+            return str(p if p.is_absolute() else (folder / p).resolve())
+        return value
+
+    out = copy.deepcopy(data)
+    for key in ("signal_map", "vehicle"):
+        if key in out:
+            out[key] = fix(out[key])
+    tcu = out.get("tcu")
+    if isinstance(tcu, dict):
+        for key in ("calibration", "tcu_map"):
+            if key in tcu:
+                tcu[key] = fix(tcu[key])
+    return out
+
+
+def _read_mapping(path: Path, what: str) -> dict[str, Any]:
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise ConfigError(f"{path}: cannot read the {what} file: {exc}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: the {what} file is not a mapping")
+    return data

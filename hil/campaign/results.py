@@ -1,0 +1,157 @@
+"""results.csv: one row per variant, appended as variants finish, sorted at the end.
+
+Columns (specified in docs/campaign-format.md): ``variant``, ``status``, ``passed``, ``seed``,
+one column per parameter, one per scalar metric (the catalog of
+:mod:`hil.scenario.metrics`), then per check ``value: NAME``, ``margin: NAME`` and
+``passed: NAME``, and ``error``.  Floats are written with ``repr`` (shortest text that reads
+back to the same float), so a resumed campaign rewrites exactly the bytes an uninterrupted one
+writes, and the file does not depend on the number of workers.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import IO, Any
+
+from .model import Campaign, Scalar
+from .worker import CheckOutcome, VariantOutcome
+
+__all__ = ["ResultsFile", "columns", "format_value", "read_results"]
+
+RESULTS_CSV = "results.csv"
+_FIXED = ("variant", "status", "passed", "seed")
+RESERVED = (*_FIXED, "error")
+
+
+def columns(campaign: Campaign) -> list[str]:
+    cols = [*_FIXED, *campaign.parameter_names, *campaign.metric_names]
+    for name in campaign.check_names:
+        cols += [f"value: {name}", f"margin: {name}", f"passed: {name}"]
+    cols.append("error")
+    return cols
+
+
+def format_value(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def _parse_number(text: str) -> float | int | None:
+    if text == "":
+        return None
+    if text.lstrip("-").isdigit():
+        return int(text)
+    return float(text)
+
+
+def row_of(campaign: Campaign, outcome: VariantOutcome, values: Mapping[str, Scalar]) -> list[str]:
+    metrics = dict(outcome.metrics)
+    row: dict[str, Any] = {
+        "variant": outcome.index,
+        "status": outcome.status,
+        "passed": outcome.passed,
+        "seed": outcome.seed,
+        "error": outcome.error,
+    }
+    row.update(values)
+    for name in campaign.metric_names:
+        row[name] = metrics.get(name)
+    for c in outcome.checks:
+        row[f"value: {c.name}"] = c.value
+        row[f"margin: {c.name}"] = c.margin
+        row[f"passed: {c.name}"] = c.passed
+    return [format_value(row.get(col)) for col in columns(campaign)]
+
+
+class ResultsFile:
+    """Appends rows as variants finish (flushed each time, so an interrupted campaign keeps
+    every finished variant); :meth:`rewrite_sorted` leaves it in variant order."""
+
+    def __init__(self, path: Path, campaign: Campaign) -> None:
+        self.path = path
+        self.campaign = campaign
+        fresh = not path.exists() or path.stat().st_size == 0
+        self._file: IO[str] = path.open("a", encoding="utf-8", newline="")
+        self._writer = csv.writer(self._file, lineterminator="\n")
+        if fresh:
+            self._writer.writerow(columns(campaign))
+            self._file.flush()
+
+    def append(self, outcome: VariantOutcome, values: Mapping[str, Scalar]) -> None:
+        self._writer.writerow(row_of(self.campaign, outcome, values))
+        self._file.flush()
+
+    def close(self) -> None:
+        self._file.close()
+
+    def rewrite_sorted(
+        self, outcomes: Iterable[tuple[VariantOutcome, Mapping[str, Scalar]]]
+    ) -> None:
+        """Replace the file by these rows in variant order (atomically)."""
+        self.close()
+        tmp = self.path.with_name(f".{self.path.name}.tmp")
+        with tmp.open("w", encoding="utf-8", newline="") as f:
+            writer = csv.writer(f, lineterminator="\n")
+            writer.writerow(columns(self.campaign))
+            for outcome, values in sorted(outcomes, key=lambda ov: ov[0].index):
+                writer.writerow(row_of(self.campaign, outcome, values))
+        os.replace(tmp, self.path)
+
+
+def read_results(
+    path: Path, campaign: Campaign
+) -> dict[int, tuple[VariantOutcome, dict[str, str]]]:
+    """The finished variants (passed or failed) of an earlier run of the same campaign, by
+    index, with their parameter values as written.  Error rows are not finished: they run
+    again.  A file with other columns is not this campaign's (raises ValueError)."""
+    if not path.exists():
+        return {}
+    out: dict[int, tuple[VariantOutcome, dict[str, str]]] = {}
+    with path.open(encoding="utf-8", newline="") as f:
+        reader = csv.DictReader(f)
+        if reader.fieldnames is not None and list(reader.fieldnames) != columns(campaign):
+            raise ValueError(f"{path}: its columns are not this campaign's")
+        for row in reader:
+            if row.get("status") not in ("passed", "failed"):
+                continue
+            try:
+                index = int(row["variant"])
+                outcome = _outcome(row, campaign, index)
+            except (KeyError, ValueError, TypeError):
+                continue  # a row cut short by an interruption: run the variant again
+            out[index] = (outcome, {p: row[p] for p in campaign.parameter_names})
+    return out
+
+
+def _outcome(row: dict[str, str], campaign: Campaign, index: int) -> VariantOutcome:
+    metrics = tuple((name, _parse_number(row[name])) for name in campaign.metric_names)
+    checks = tuple(
+        CheckOutcome(
+            name,
+            row[f"passed: {name}"] == "true",
+            _float(row[f"value: {name}"]),
+            _float(row[f"margin: {name}"]),
+            "",
+        )
+        for name in campaign.check_names
+    )
+    return VariantOutcome(
+        index,
+        int(row["seed"]),
+        row["status"],
+        metrics=tuple((k, v) for k, v in metrics if v is not None),
+        checks=checks,
+        error=row.get("error", ""),
+    )
+
+
+def _float(text: str) -> float | None:
+    return None if text == "" else float(text)
