@@ -1,4 +1,13 @@
-"""Scale: the scenario library as a pytest-xdist campaign, scenarios per minute at -n 1 / -n 2.
+"""Scale: campaigns, in variants (or scenarios) per minute at 1 and 2 workers.
+
+Part 1, ``hil campaign`` on Dask: the variants of a campaign file (default
+``campaigns/hill_start.yaml`` cut to ``--variants`` by ``--budget``) run three ways in the same
+run: plain sequential ``hil run`` processes of the same variant files (the peer: what a shell
+loop would do), ``hil campaign --workers 1`` and ``hil campaign --workers 2`` (a LocalCluster;
+start-up, report and the worst variants' plot reruns included).  The table gives wall time and
+variants per minute.
+
+Part 2, the scenario library as a pytest-xdist campaign, scenarios per minute at -n 1 / -n 2.
 
 Each scenario YAML under ``scenarios/`` is one pytest item through ``hil.pytest_plugin``
 (virtual time, reference TCU, run folders in pytest's tmp dir).  The campaign is run with
@@ -8,7 +17,8 @@ items run and their verdicts, and scenarios per minute.  Verdicts are the scenar
 failing check is a result, not a benchmark error).  The load average is printed because the
 machine is shared.
 
-    python benchmarks/bench_campaign.py [--workers 1 2] [--repeats 1] [-- extra pytest args]
+    python benchmarks/bench_campaign.py [--variants 8] [--campaign FILE] [--skip-library]
+        [--workers 1 2] [--repeats 1] [-- extra pytest args]
 """
 
 from __future__ import annotations
@@ -19,6 +29,7 @@ import re
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -44,12 +55,70 @@ def run_campaign(workers: int, extra: list[str]) -> tuple[float, dict[str, int],
     return wall, counts, summary
 
 
+def _timed(argv: list[str]) -> tuple[float, int]:
+    start = time.perf_counter()
+    done = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True)
+    if done.returncode not in (0, 1):
+        raise SystemExit(f"{' '.join(argv)} failed: {done.stderr.strip()[-300:]}")
+    return time.perf_counter() - start, done.returncode
+
+
+def bench_variants(campaign_file: Path, variants: int, worker_counts: list[int]) -> None:
+    """Part 1: the same variants by sequential ``hil run`` and by ``hil campaign``."""
+    from hil.campaign import load_campaign
+    from hil.campaign.design import design_points
+    from hil.campaign.variants import build_task, write_documents
+
+    campaign = load_campaign(campaign_file, budget=variants)
+    points = design_points(campaign) if campaign.design is not None else []
+    if not points:
+        raise SystemExit(f"{campaign_file}: part 1 needs a design (not a search)")
+    hil = [sys.executable, "-m", "hil"]
+    rows = []
+    load0 = os.getloadavg()
+    with tempfile.TemporaryDirectory(prefix="bench-campaign-") as tmp:
+        folder = Path(tmp)
+        start = time.perf_counter()
+        for i, values in enumerate(points):
+            task = build_task(campaign, i, values)
+            scenario = write_documents(task, folder / "variants" / task.label)
+            _timed([*hil, "run", str(scenario), "--out", str(folder / "runs" / task.label),
+                    "--no-plots"])
+        rows.append(("sequential hil run", time.perf_counter() - start))
+        for n in worker_counts:
+            wall, _ = _timed([*hil, "campaign", str(campaign_file), "--budget", str(variants),
+                              "--workers", str(n), "--out", str(folder / f"campaign-{n}"),
+                              "--no-progress"])
+            rows.append((f"hil campaign --workers {n}", wall))
+    load1 = os.getloadavg()
+    print(
+        f"campaign benchmark, part 1: {len(points)} variants of {campaign_file.name} "
+        f"({campaign.base.name}, virtual time); load average {load0[0]:.2f} before, "
+        f"{load1[0]:.2f} after ({os.cpu_count()} cores)"
+    )
+    print(f"{'how':>28s}{'wall s':>9s}{'variants/min':>14s}")
+    base = None
+    for label, wall in rows:
+        rate = len(points) / wall * 60
+        base = base or rate
+        print(f"{label:>28s}{wall:9.1f}{rate:14.1f}  (x{rate / base:.2f})")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--repeats", type=int, default=1)
+    parser.add_argument("--variants", type=int, default=8, help="variants of part 1")
+    parser.add_argument(
+        "--campaign", type=Path, default=ROOT / "campaigns" / "hill_start.yaml",
+        help="the campaign of part 1 (a design; cut to --variants by --budget)",
+    )
+    parser.add_argument("--skip-library", action="store_true", help="part 1 only")
     parser.add_argument("extra", nargs="*", help="extra pytest arguments (after --)")
     args = parser.parse_args()
+    bench_variants(args.campaign, args.variants, [n for n in args.workers if n > 0])
+    if args.skip_library:
+        return
     rows = []
     load0 = os.getloadavg()
     for workers in args.workers:
@@ -62,7 +131,8 @@ def main() -> None:
         rows.append((workers, statistics.median(walls), counts, summary))
     load1 = os.getloadavg()
     print(
-        f"campaign benchmark: pytest scenarios/ (hil.pytest_plugin, virtual time), median of "
+        f"campaign benchmark, part 2: pytest scenarios/ (hil.pytest_plugin, virtual time), "
+        f"median of "
         f"{args.repeats}; load average {load0[0]:.2f} before, {load1[0]:.2f} after (2 cores)"
     )
     print(f"{'workers':>8s}{'wall s':>9s}{'items':>7s}{'scenarios/min':>15s}  verdicts")

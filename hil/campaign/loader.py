@@ -304,10 +304,13 @@ class _Parser:
             )
         goal = _SEARCH_GOALS[goals[0]]
         target = self._target(m[goals[0]], goal, checks)
-        budget = self._require(m, "budget", node).integer(minimum=2, maximum=_MAX_VARIANTS)
+        budget_node = self._require(m, "budget", node)
+        budget = budget_node.integer(minimum=5, maximum=_MAX_VARIANTS)
         if self.budget is not None:
+            if self.budget < 5:
+                raise ConfigError(f"--budget {self.budget}: a search needs at least 5 runs")
             budget = self.budget
-        population = m["population"].integer(minimum=4, maximum=1000) if "population" in m else None
+        population = m["population"].integer(minimum=5, maximum=1000) if "population" in m else None
         if population is not None and population > budget:
             m["population"].fail(f"the population {population} is larger than the budget {budget}")
         if "method" in m:

@@ -43,8 +43,8 @@ def objective(search: Search, outcome: VariantOutcome) -> float:
 
 def plan(search: Search, dims: int) -> tuple[int, int]:
     """(population, generations): the population is ``search.population`` or
-    max(4, min(10·dims, budget // 4)); generations fill the budget."""
-    population = search.population or max(4, min(10 * dims, search.budget // 4))
+    max(5, min(10·dims, budget // 4)); generations fill the budget."""
+    population = search.population or max(5, min(10 * dims, search.budget // 4))
     population = min(population, search.budget)
     return population, search.budget // population - 1
 

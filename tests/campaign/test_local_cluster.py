@@ -153,3 +153,46 @@ def test_progress_bar_shows_count_and_eta() -> None:
     line = Progress(4, 0, plain, clock=lambda: next(ticks2))
     line.update("passed")
     assert plain.getvalue() == "1/4 variants, ETA 00:00:33\n"
+
+
+SEARCH = """\
+campaign: worst_grade
+base: base.yaml
+seed: 3
+parameters:
+  grade:
+    path: road.grade_pct
+    range: [0, 30]
+  pedal:
+    path: timeline[2].pedal_pct
+    values: [20, 40, 60]
+search:
+  minimise_margin: no roll-back
+  budget: 10
+  population: 5
+report:
+  worst: 1
+  metrics: [vmax_kmh]
+"""
+
+
+def test_search_hunts_the_lowest_margin_within_the_budget(
+    client: Any, write_campaign: Callable[..., Path], tmp_path: Path
+) -> None:
+    from hil.campaign.search import objective
+
+    campaign = load_campaign(write_campaign(SEARCH))
+    out = tmp_path / "out"
+    result = run_campaign(campaign, out, client, progress=False)
+    rows = _rows(out)
+    assert len(rows) == len(result.history) == 10  # population 5, one generation after it
+    assert all(0 <= float(r["grade"]) <= 30 and r["pedal"] in ("20", "40", "60") for r in rows)
+    margins = [float(r["margin: no roll-back"]) for r in rows]
+    assert result.history == margins  # the objective is the margin
+    # the worst variant is the one with the lowest margin, and it is a steep one
+    assert result.worst == [margins.index(min(margins))]
+    assert objective(campaign.search, result.outcomes[result.worst[0]]) == min(margins)  # type: ignore[arg-type]
+    # deterministic: with the same seed the search asks for the same variants, so a rerun
+    # into the same folder finds every one of them in results.csv
+    resumed = run_campaign(campaign, out, client, progress=False)
+    assert resumed.resumed == 10
