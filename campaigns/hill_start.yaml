@@ -1,7 +1,8 @@
-# Hill start: where does the car begin to roll back?  Grade x adhesion x mass on the 10 % hill
-# start scenario; the brake is released at 1 s with 50 % pedal.  Roll-back begins where the
-# tyres cannot hold the car (adhesion below about the grade) or the launch cannot (a heavy car
-# on a steep grade).  `--budget 200` makes a finer grid (at most 200 variants).
+# Hill start: where does the car begin to roll back?  Grade x adhesion x mass (56 variants) on
+# the 10 % hill start scenario: the brake is released at 1 s while the pedal goes to 50 %.
+# Roll-back begins where the launch clutch cannot take the car's weight on the grade before it
+# moves, or where the tyres cannot hold it at all (low adhesion on a steep grade).
+# `--budget 400` makes a finer grid (at most 400 variants).
 campaign: hill_start
 description: >
   Grade x adhesion x vehicle mass around the launch_grade10 hill start: the pass/fail map shows
@@ -15,10 +16,10 @@ parameters:
   grade:
     path: road.grade_pct
     range: [0, 30]
-    count: 4
+    count: 7
   adhesion:
     path: road.adhesion
-    range: [0.2, 0.8]
+    range: [0.15, 0.6]
     count: 4
   mass:
     path: vehicle:vehicle.mass_kg
@@ -28,3 +29,4 @@ report:
   map: [grade, adhesion]
   worst: 3
   rank: {margin: no roll-back}
+  metrics: [vmax_kmh, distance_m, clutch1_peak_temp_c, clutch1_energy_kj, gear_2_time_s]

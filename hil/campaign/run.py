@@ -29,7 +29,14 @@ from .search import objective, run_search
 from .variants import VariantTask, build_task
 from .worker import VariantOutcome, unzip_folder
 
-__all__ = ["CAMPAIGN_COPY", "REPORT_HTML", "RUNS_DIR", "CampaignResult", "run_campaign"]
+__all__ = [
+    "CAMPAIGN_COPY",
+    "REPORT_HTML",
+    "RUNS_DIR",
+    "CampaignResult",
+    "check_out",
+    "run_campaign",
+]
 
 CAMPAIGN_COPY = "campaign.yaml"
 REPORT_HTML = "report.html"
@@ -57,21 +64,31 @@ class CampaignResult:
         return sum(1 for o in self.outcomes if o.status == status)
 
 
+def check_out(campaign: Campaign, out: Path) -> bool:
+    """Whether ``out`` already holds this campaign (a resume); raises ConfigError when it is
+    something else.  Writes nothing (the CLI calls it before starting a cluster)."""
+    copy = out / CAMPAIGN_COPY
+    if not out.exists():
+        return False
+    if not out.is_dir():
+        raise ConfigError(f"{out}: exists and is not a folder; choose another --out")
+    if copy.is_file():
+        if copy.read_text(encoding="utf-8") != campaign.text:
+            raise ConfigError(
+                f"{out}: holds another campaign (its campaign.yaml differs from "
+                f"{campaign.path}); choose another --out"
+            )
+        return True
+    if any(out.iterdir()):
+        raise ConfigError(f"{out}: exists and is not a campaign folder; choose another --out")
+    return False
+
+
 def prepare_out(campaign: Campaign, out: Path) -> None:
     """Create ``out`` with campaign.yaml, or check that it holds this campaign (resume)."""
+    if check_out(campaign, out):
+        return
     copy = out / CAMPAIGN_COPY
-    if out.exists():
-        if not out.is_dir():
-            raise ConfigError(f"{out}: exists and is not a folder; choose another --out")
-        if copy.is_file():
-            if copy.read_text(encoding="utf-8") != campaign.text:
-                raise ConfigError(
-                    f"{out}: holds another campaign (its campaign.yaml differs from "
-                    f"{campaign.path}); choose another --out"
-                )
-            return
-        if any(out.iterdir()):
-            raise ConfigError(f"{out}: exists and is not a campaign folder; choose another --out")
     try:
         out.mkdir(parents=True, exist_ok=True)
         tmp = out / f".{CAMPAIGN_COPY}.tmp"

@@ -66,6 +66,7 @@ def add_subparser(subparsers: Any) -> None:
 
 def campaign(args: argparse.Namespace) -> int:
     from hil.campaign import dask_client, load_campaign, run_campaign
+    from hil.campaign.run import check_out
     from hil.errors import ConfigError
 
     if args.workers is not None and args.workers < 1:
@@ -84,6 +85,7 @@ def campaign(args: argparse.Namespace) -> int:
         if sys.argv[1:2] == ["campaign"]
         else f"hil campaign {args.file}"
     )
+    check_out(loaded, out)  # another campaign's folder: refused before a cluster starts
     with dask_client(args.workers, args.scheduler) as client:
         try:
             result = run_campaign(

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -14,6 +15,7 @@ import pytest
 
 from hil.campaign import dask_client, load_campaign, run_campaign, variant_seed
 from hil.campaign.executor import Progress
+from hil.cli import main
 
 from . import killer
 
@@ -65,6 +67,18 @@ def test_grid_campaign_writes_results_runs_and_report(
     html = (out / "report.html").read_text(encoding="utf-8")
     assert "Pass/fail map" in html and "Worst variants" in html
     assert "hil run " in html and "input/scenario.yaml" in html
+    # self-contained: figures inline, nothing fetched, no scripts
+    assert html.count("src='data:image/png;base64,") >= 4  # map, margins, vmax, worst plots
+    assert "http://" not in html and "https://" not in html and "<script" not in html
+    # a kept variant reruns alone (the report's command) with the same result
+    kept = out / "runs" / "v0003"
+    rerun = tmp_path / "rerun"
+    code = main(["run", str(kept / "input" / "scenario.yaml"), "--out", str(rerun), "--no-plots"])
+    assert code == 1  # v0003 rolls back
+    first = json.loads((kept / "summary.json").read_text())
+    again = json.loads((rerun / "summary.json").read_text())
+    assert again["metrics"] == first["metrics"] and again["checks"] == first["checks"]
+    assert (rerun / "can.blf").read_bytes() == (kept / "can.blf").read_bytes()
 
 
 def test_results_do_not_depend_on_the_number_of_workers(
