@@ -6,7 +6,8 @@ itself down.  Dask reschedules the task of a worker that died; the local cluster
 ``distributed.scheduler.allowed-failures = 1``, so a variant costs one retry and then comes
 back as ``KilledWorker``, which the campaign records as an ``error`` and goes on.  With
 ``--scheduler`` the scheduler's own setting applies (start it with
-``DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES=1`` for the same rule).
+``DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES=1`` and
+``DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION=1.0`` for the same rule).
 """
 
 from __future__ import annotations
@@ -52,6 +53,9 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     n = workers if workers is not None else (os.cpu_count() or 1)
     settings = {
         "distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
+        # one task per one-thread worker, none queued behind it: a dying worker then takes only
+        # the variant it was running (a queued one would count a death too)
+        "distributed.scheduler.worker-saturation": 1.0,
         "distributed.worker.daemon": False,
     }
     with dask.config.set(settings):

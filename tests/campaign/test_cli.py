@@ -105,6 +105,7 @@ def dask_processes(tmp_path: Path) -> Iterator[str]:
         pytest.skip("the dask command is not installed")
     env = _env()
     env["DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES"] = "1"
+    env["DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION"] = "1.0"
     procs: list[subprocess.Popen[str]] = []
     drains: list[threading.Thread] = []
 
