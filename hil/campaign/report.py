@@ -383,7 +383,7 @@ def _worst_section(result: CampaignResult) -> str:
         cmd = f"hil run {folder / 'input' / 'scenario.yaml'} --out {rerun_out}"
         plots = "".join(
             _img(_file_uri(folder / name), name)
-            for name in ("vehicle.png", "driveline.png")
+            for name in ("vehicle.png", "driveline.png", "shifts.png")
             if (folder / name).is_file()
         )
         blocks.append(
