@@ -5,7 +5,8 @@ Part 1, ``hil campaign`` on Dask: the variants of a campaign file (default
 run: plain sequential ``hil run`` processes of the same variant files (the peer: what a shell
 loop would do), ``hil campaign --workers 1`` and ``hil campaign --workers 2`` (a LocalCluster;
 start-up, report and the worst variants' plot reruns included).  The table gives wall time and
-variants per minute.
+variants per minute, and for the campaigns the time spent running the variants alone (their
+own "s running variants" figure: without cluster start-up, plot reruns and report).
 
 Part 2, the scenario library as a pytest-xdist campaign, scenarios per minute at -n 1 / -n 2.
 
@@ -55,12 +56,14 @@ def run_campaign(workers: int, extra: list[str]) -> tuple[float, dict[str, int],
     return wall, counts, summary
 
 
-def _timed(argv: list[str]) -> tuple[float, int]:
+def _timed(argv: list[str]) -> tuple[float, float | None]:
+    """Wall seconds, and the campaign's own "s running variants" figure when it prints one."""
     start = time.perf_counter()
     done = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True)
     if done.returncode not in (0, 1):
         raise SystemExit(f"{' '.join(argv)} failed: {done.stderr.strip()[-300:]}")
-    return time.perf_counter() - start, done.returncode
+    match = re.search(r"([\d.]+) s running variants", done.stdout)
+    return time.perf_counter() - start, float(match.group(1)) if match else None
 
 
 def bench_variants(campaign_file: Path, variants: int, worker_counts: list[int]) -> None:
@@ -84,24 +87,27 @@ def bench_variants(campaign_file: Path, variants: int, worker_counts: list[int])
             scenario = write_documents(task, folder / "variants" / task.label)
             _timed([*hil, "run", str(scenario), "--out", str(folder / "runs" / task.label),
                     "--no-plots"])
-        rows.append(("sequential hil run", time.perf_counter() - start))
+        rows.append(("sequential hil run", time.perf_counter() - start, None))
         for n in worker_counts:
-            wall, _ = _timed([*hil, "campaign", str(campaign_file), "--budget", str(variants),
+            wall, running = _timed([*hil, "campaign", str(campaign_file), "--budget", str(variants),
                               "--workers", str(n), "--out", str(folder / f"campaign-{n}"),
                               "--no-progress"])
-            rows.append((f"hil campaign --workers {n}", wall))
+            rows.append((f"hil campaign --workers {n}", wall, running))
     load1 = os.getloadavg()
     print(
         f"campaign benchmark, part 1: {len(points)} variants of {campaign_file.name} "
         f"({campaign.base.name}, virtual time); load average {load0[0]:.2f} before, "
         f"{load1[0]:.2f} after ({os.cpu_count()} cores)"
     )
-    print(f"{'how':>28s}{'wall s':>9s}{'variants/min':>14s}")
+    print(f"{'how':>28s}{'wall s':>9s}{'variants/min':>14s}   running the variants only")
     base = None
-    for label, wall in rows:
+    for label, wall, running in rows:
         rate = len(points) / wall * 60
         base = base or rate
-        print(f"{label:>28s}{wall:9.1f}{rate:14.1f}  (x{rate / base:.2f})")
+        alone = ""
+        if running:
+            alone = f"{running:.1f} s, {len(points) / running * 60:.1f}/min"
+        print(f"{label:>28s}{wall:9.1f}{rate:14.1f}  (x{rate / base:.2f})   {alone}")
 
 
 def main() -> None:

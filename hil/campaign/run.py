@@ -52,6 +52,9 @@ class CampaignResult:
     worst: list[int] = field(default_factory=list)
     resumed: int = 0
     wall_s: float = 0.0
+    run_s: float = 0.0
+    """Wall time of running the variants (without the worst variants' plot reruns and the
+    report)."""
     workers: int = 0
     history: list[float] = field(default_factory=list)
     nondeterministic: list[int] = field(default_factory=list)
@@ -178,6 +181,7 @@ def run_campaign(
         workers=worker_count(client),
         history=history,
     )
+    result.run_s = time.perf_counter() - start
     result.worst = rank_worst(campaign, result.outcomes)[: campaign.report.worst]
     _keep_worst(result, executor)
     result.wall_s = time.perf_counter() - start

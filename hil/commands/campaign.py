@@ -103,7 +103,7 @@ def campaign(args: argparse.Namespace) -> int:
         f"campaign {loaded.name}: {'PASSED' if result.passed else 'FAILED'}  ({total} variants: "
         f"{result.count('passed')} passed, {result.count('failed')} failed, "
         f"{result.count('error')} errors; {result.resumed} resumed; {result.workers} workers, "
-        f"{result.wall_s:.1f} s)"
+        f"{result.wall_s:.1f} s, {result.run_s:.1f} s running variants)"
     )
     for index in result.worst:
         o = next(x for x in result.outcomes if x.index == index)
