@@ -209,6 +209,23 @@ class DiagnosticsCal:
     intervention_fault_ms: float
     clutch_overtemp_c: float
     heal_ms: float
+    # -- fault memory and UDS server (defaults keep older calibration files loading)
+    enable_delay_ms: float = 0.0
+    """Monitoring starts this long after the operation cycle began (ignition on)."""
+    comm_fault_ms: float = 0.0
+    """A message-lost code needs its message invalid this long (debounce)."""
+    confirm_cycles: int = 1
+    """Operation cycles with a failure before confirmedDTC is set."""
+    aging_cycles: int = 40
+    """Operation cycles completed without failure before a confirmed DTC is erased."""
+    p2_ms: float = 50.0
+    """P2server_max: the server answers (or sends 0x78) within this."""
+    p2_star_ms: float = 5000.0
+    """P2*server_max: after a 0x78, the final answer comes within this."""
+    s3_ms: float = 5000.0
+    """S3server: a non-default session without a request for this long ends."""
+    nv_write_ms: float = 120.0
+    """Time an EEPROM write takes (0x14, 0x2E answer 0x78 first when it exceeds P2)."""
 
 
 @dataclass(frozen=True)
@@ -350,6 +367,17 @@ def _check(cal: TcuCalibration) -> None:
         raise _Bad("clutch", "need torque_per_bar_nm > 0 and max_pressure_bar > kiss_point_bar")
     if cal.engine.inertia_kgm2 <= 0.0:
         raise _Bad("engine.inertia_kgm2", "must be > 0")
+    diag = cal.diagnostics
+    for key in ("confirm_cycles", "aging_cycles"):
+        if not 1 <= getattr(diag, key) <= 255:
+            raise _Bad(f"diagnostics.{key}", "must be 1-255 operation cycles")
+    for key in ("enable_delay_ms", "comm_fault_ms", "nv_write_ms"):
+        if getattr(diag, key) < 0.0:
+            raise _Bad(f"diagnostics.{key}", "must be >= 0")
+    if not 0.0 < diag.p2_ms < diag.p2_star_ms <= 655_350.0 or diag.p2_ms > 65_535.0:
+        raise _Bad("diagnostics.p2_ms", "need 0 < p2_ms <= 65535 and p2_ms < p2_star_ms <= 655350")
+    if diag.s3_ms <= 0.0:
+        raise _Bad("diagnostics.s3_ms", "must be > 0")
 
 
 def _check_rising(values: tuple[float, ...], key: str) -> None:

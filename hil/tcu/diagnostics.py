@@ -3,8 +3,14 @@
 Each monitor watches one thing the TCU can check from CAN alone (a message missing, a speed that
 disagrees with another, a clutch that does not reach its pressure or slips while commanded
 locked, a fork that will not engage, an engine that ignores the torque intervention) and raises
-its DTC after a debounce time.  :class:`DtcMemory` keeps what is stored and what is active;
-:class:`Diagnostics` turns the active codes into the constraints the controller obeys:
+its DTC after a debounce time: a test result, failed or passed, that
+:class:`~hil.tcu.dtc_memory.DtcMemory` turns into ISO 14229 status bits (it outlives this
+object: the node keeps it over ignition cycles).  Monitoring starts ``diagnostics.enable_delay_ms``
+after the operation cycle began (ignition on, or power-up without an ignition signal), so a TCU
+that was powered before the bench raises nothing from the bench's absence.  A message-lost code
+needs the message invalid for ``diagnostics.comm_fault_ms`` (the debounce); the reaction to a
+missing message starts at once.  :class:`Diagnostics` turns the failed codes into the
+constraints the controller obeys:
 
 * ``safe_state``: open both clutches (no trustworthy way to drive);
 * ``hold_gear``: no shifts (speeds or fork positions unknown, the engine speed missing);
@@ -20,7 +26,8 @@ Reactions by code are in :data:`REACTIONS` so a reader sees them in one table.
 from __future__ import annotations
 
 from hil.tcu.calibration import TcuCalibration
-from hil.tcu.dtc import LATCHED, SYNC_FAILED_BY_RAIL, Dtc
+from hil.tcu.dtc import SYNC_FAILED_BY_RAIL, Dtc
+from hil.tcu.dtc_memory import DtcMemory, SnapshotFn
 from hil.tcu.values import TcuInputs
 
 __all__ = ["REACTIONS", "Diagnostics", "DtcMemory", "Reaction"]
@@ -83,37 +90,7 @@ _GROUP_DTCS: tuple[tuple[str, Dtc], ...] = (
 )
 
 
-class DtcMemory:
-    """Stored and active DTCs; ``active_dtc`` is the most recently raised active one."""
-
-    def __init__(self) -> None:
-        self.stored: list[Dtc] = []
-        self.active: list[Dtc] = []
-        """Active codes, oldest first."""
-        self.raised_ns: dict[Dtc, int] = {}
-
-    def raise_(self, code: Dtc, now_ns: int) -> None:
-        if code in self.active:
-            return
-        self.active.append(code)
-        self.raised_ns[code] = now_ns
-        if code not in self.stored:
-            self.stored.append(code)
-
-    def heal(self, code: Dtc) -> None:
-        if code in self.active and code not in LATCHED:
-            self.active.remove(code)
-
-    def is_active(self, code: Dtc) -> bool:
-        return code in self.active
-
-    @property
-    def active_dtc(self) -> int:
-        return int(self.active[-1]) if self.active else 0
-
-    @property
-    def count(self) -> int:
-        return len(self.stored)
+_GROUPS: tuple[tuple[str, str, Dtc], ...] = tuple((g, g + "_valid", c) for g, c in _GROUP_DTCS)
 
 
 class _Debounce:
@@ -142,12 +119,26 @@ class _Debounce:
 class Diagnostics:
     """Runs every monitor once per cycle and derives the constraints (attributes below)."""
 
-    def __init__(self, cal: TcuCalibration) -> None:
+    def __init__(self, cal: TcuCalibration, memory: DtcMemory | None = None) -> None:
         d = cal.diagnostics
         self._d = d
         self._cal = cal
-        self.memory = DtcMemory()
+        self.memory = (
+            memory
+            if memory is not None
+            else DtcMemory(confirm_cycles=d.confirm_cycles, aging_cycles=d.aging_cycles)
+        )
         self._heal_s = d.heal_ms / 1000.0
+        self._comm_fault_s = d.comm_fault_ms / 1000.0
+        self._enable_ns = int(d.enable_delay_ms * 1e6)
+        self.monitoring = False
+        """True once the enable delay after the cycle start has passed."""
+        self._snapshot: SnapshotFn | None = None
+        self._now_ns = 0
+        self._qualifying: list[Dtc] = []
+        """Message-lost codes whose message is invalid but not yet for the debounce time: their
+        reaction applies already."""
+        self._invalid_for: dict[str, float] = {g: 0.0 for g, _ in _GROUP_DTCS}
         self._valid_for: dict[str, float] = {g: 0.0 for g, _ in _GROUP_DTCS}
         self._seen: dict[str, bool] = {g: False for g, _ in _GROUP_DTCS}
         self._start_ns: int | None = None
@@ -185,33 +176,49 @@ class Diagnostics:
         intervention: int,
         request_nm: float,
         failed_rail: int | None,
+        snapshot: SnapshotFn | None = None,
     ) -> None:
         """Run the monitors.  ``pressure_cmd``/``locked``/``engaged``/``overall_ratio`` are per
         shaft (1, 2): last cycle's commands, whether the strategy holds that clutch locked, the
-        gear engaged on it (0 none) and that gear's overall ratio."""
+        gear engaged on it (0 none) and that gear's overall ratio.  ``snapshot`` gives the
+        snapshot DIDs' values if a code fails now (taken only then)."""
         d = self._d
-        mem = self.memory
         if self._start_ns is None:
             self._start_ns = now_ns
-        startup_over = now_ns - self._start_ns > self._first_inputs_ns
-        for group, code in _GROUP_DTCS:
-            valid = getattr(inp, group + "_valid")
-            if valid:
-                self._seen[group] = True
+        self._snapshot = snapshot
+        self._now_ns = now_ns
+        since_start = now_ns - self._start_ns
+        seen = self._seen
+        for group, flag, _ in _GROUPS:
+            if getattr(inp, flag):
+                seen[group] = True
+        self.monitoring = since_start >= self._enable_ns
+        if not self.monitoring:
+            self._derive()
+            return
+        startup_over = since_start > self._first_inputs_ns
+        self._qualifying = []
+        for group, flag, code in _GROUPS:
+            if getattr(inp, flag):
+                self._invalid_for[group] = 0.0
                 self._valid_for[group] += dt_s
                 if self._valid_for[group] >= self._heal_s:
-                    mem.heal(code)
+                    self.heal(code)
             else:
                 self._valid_for[group] = 0.0
                 if self._seen[group] or startup_over:
-                    mem.raise_(code, now_ns)
+                    self._invalid_for[group] += dt_s
+                    if self._invalid_for[group] + 1e-9 >= self._comm_fault_s:
+                        self.raise_(code, now_ns)
+                    else:
+                        self._qualifying.append(code)
         if startup_over and not (self._seen["engine"] and self._seen["shaft_speeds"]):
-            mem.raise_(Dtc.NO_INPUTS_AT_START, now_ns)
+            self.raise_(Dtc.NO_INPUTS_AT_START, now_ns)
         elif self._seen["engine"] and self._seen["shaft_speeds"] and self._seen["rails"]:
-            mem.heal(Dtc.NO_INPUTS_AT_START)
+            self.heal(Dtc.NO_INPUTS_AT_START)
 
         # output speed (the driven wheels) within the range of the four wheel speeds
-        output_suspect = mem.is_active(Dtc.OUTPUT_SPEED_IMPLAUSIBLE)
+        output_suspect = self.is_active(Dtc.OUTPUT_SPEED_IMPLAUSIBLE)
         if inp.shaft_speeds_valid and inp.wheels_valid:
             v_out = abs(inp.output_speed_rpm) * self._kmh_per_rpm
             lo = min(
@@ -229,8 +236,7 @@ class Diagnostics:
             tol = max(d.speed_tolerance_kmh, d.speed_tolerance_fraction * hi)
             outside = v_out > hi + tol or v_out < lo - tol
             output_suspect = output_suspect or outside
-            if self._out_speed.update(outside, dt_s):
-                mem.raise_(Dtc.OUTPUT_SPEED_IMPLAUSIBLE, now_ns)
+            self._judge(self._out_speed.update(outside, dt_s), outside, Dtc.OUTPUT_SPEED_IMPLAUSIBLE)
 
         # the ESP's vehicle speed (computed from the wheel speeds) against the wheel-speed range
         # and the output speed: implausible only when it disagrees with every reference there
@@ -253,8 +259,8 @@ class Diagnostics:
             disagrees = (off_wheels or not inp.wheels_valid) and (
                 off_output or not inp.shaft_speeds_valid
             )
-            if self._vehicle_speed.update(disagrees, dt_s):
-                mem.raise_(Dtc.VEHICLE_SPEED_IMPLAUSIBLE, now_ns)
+            failed = self._vehicle_speed.update(disagrees, dt_s)
+            self._judge(failed, disagrees, Dtc.VEHICLE_SPEED_IMPLAUSIBLE)
 
         # input-shaft speeds against output speed x ratio of the engaged gear (only while the
         # output speed itself is believed: a wrong output speed would blame both shafts)
@@ -270,8 +276,7 @@ class Diagnostics:
                     bad = abs(abs(measured) - expected) > d.shaft_tolerance_rpm + 0.05 * expected
                 else:
                     bad = False
-                if self._shaft[shaft].update(bad, dt_s):
-                    mem.raise_(code, now_ns)
+                self._judge(self._shaft[shaft].update(bad, dt_s), bad, code)
 
         # clutch hydraulics
         if inp.clutch_pressures_valid:
@@ -281,10 +286,11 @@ class Diagnostics:
             ):
                 cmd = pressure_cmd[shaft - 1]
                 low = cmd >= d.pressure_min_cmd_bar and measured < cmd - d.pressure_tolerance_bar
-                if self._pressure[shaft].update(low, dt_s):
-                    mem.raise_(code, now_ns)
-            if self._line.update(inp.line_pressure_bar < d.line_pressure_min_bar, dt_s):
-                mem.raise_(Dtc.LINE_PRESSURE_LOW, now_ns)
+                failed = self._pressure[shaft].update(low, dt_s)
+                if failed or cmd >= d.pressure_min_cmd_bar:  # the test runs while commanded
+                    self._judge(failed, low, code)
+            line_low = inp.line_pressure_bar < d.line_pressure_min_bar
+            self._judge(self._line.update(line_low, dt_s), line_low, Dtc.LINE_PRESSURE_LOW)
         if inp.engine_valid and inp.shaft_speeds_valid:
             for shaft, code, speed in (
                 (1, Dtc.CLUTCH1_SLIP, inp.shaft1_speed_rpm),
@@ -293,8 +299,9 @@ class Diagnostics:
                 slipping = (
                     locked[shaft - 1] and abs(inp.engine_speed_rpm - speed) > d.slip_fault_rpm
                 )
-                if self._slip[shaft].update(slipping, dt_s):
-                    mem.raise_(code, now_ns)
+                failed = self._slip[shaft].update(slipping, dt_s)
+                if failed or locked[shaft - 1]:  # the test runs while the clutch is held locked
+                    self._judge(failed, slipping, code)
 
         if inp.temps_valid:
             for code, temp in (
@@ -302,12 +309,12 @@ class Diagnostics:
                 (Dtc.CLUTCH2_OVERTEMP, inp.clutch2_temp_c),
             ):
                 if temp > d.clutch_overtemp_c:
-                    mem.raise_(code, now_ns)
+                    self.raise_(code, now_ns)
                 elif temp < d.clutch_overtemp_c - 30.0:
-                    mem.heal(code)
+                    self.heal(code)
 
         if failed_rail is not None:
-            mem.raise_(SYNC_FAILED_BY_RAIL[failed_rail], now_ns)
+            self.raise_(SYNC_FAILED_BY_RAIL[failed_rail], now_ns)
 
         # engine following the torque intervention
         if intervention != self._last_intervention:
@@ -316,26 +323,57 @@ class Diagnostics:
         else:
             self._intervention_since += dt_s
         bad = False
-        if (
+        evaluated = (
             intervention
             and inp.engine_valid
             and self._intervention_since * 1000.0 >= d.intervention_grace_ms
-        ):
+        )
+        if evaluated:
             te = inp.engine_torque_nm
             tol = d.intervention_tolerance_nm
             if intervention == 1:
                 bad = te > request_nm + tol
             elif intervention == 2:
                 bad = te < request_nm - tol
-        if self._intervention.update(bad, dt_s):
-            mem.raise_(Dtc.ENGINE_INTERVENTION_IGNORED, now_ns)
+        failed = self._intervention.update(bad, dt_s)
+        if failed:
+            self.raise_(Dtc.ENGINE_INTERVENTION_IGNORED, now_ns)
+        elif evaluated and not bad:
+            self.heal(Dtc.ENGINE_INTERVENTION_IGNORED)
 
         self._derive()
+
+    # ------------------------------------------------------------------ results
+    def raise_(self, code: Dtc, now_ns: int) -> None:
+        """A failed test result (with the snapshot of this cycle)."""
+        self.memory.fail(code, now_ns, self._snapshot)
+
+    def heal(self, code: Dtc) -> None:
+        """A passed test result."""
+        self.memory.passed(code)
+
+    def is_active(self, code: Dtc) -> bool:
+        return self.memory.is_active(code)
+
+    def _judge(self, failed: bool, condition: bool, code: Dtc) -> None:
+        """One debounced monitor's result: failed once debounced, passed when the condition
+        did not hold this cycle, nothing while it holds but is not yet debounced."""
+        if failed:
+            self.raise_(code, self._now_ns)
+        elif not condition:
+            self.heal(code)
+
+    def restart_monitors(self) -> None:
+        """Forget every debounce (after a clear: a persisting fault qualifies again)."""
+        fresh = Diagnostics(self._cal, self.memory)
+        for name in ("_out_speed", "_vehicle_speed", "_shaft", "_pressure", "_slip", "_line",
+                     "_intervention", "_invalid_for", "_valid_for"):  # fmt: skip
+            setattr(self, name, getattr(fresh, name))
 
     def _derive(self) -> None:
         hold = safe = avoid_gear = False
         shaft1 = shaft2 = intervention = vehicle_speed = True
-        for code in self.memory.active:
+        for code in (*self.memory.active, *self._qualifying):
             for reaction in REACTIONS[code]:
                 if reaction == Reaction.HOLD_GEAR:
                     hold = True
@@ -359,5 +397,5 @@ class Diagnostics:
         self.shaft_ok[2] = shaft2
         self.intervention_ok = intervention
         self.vehicle_speed_ok = vehicle_speed
-        self.degraded = bool(self.memory.active)
+        self.degraded = bool(self.memory.active or self._qualifying)
         self.limp = safe or hold or avoid_gear or not shaft1 or not shaft2

@@ -51,6 +51,8 @@ class EngageController:
         self.lockup = False
         self.ready_to_lock = False
         self.creeping = False
+        self.creep_torque_nm = lc.creep_torque_nm
+        """The creep torque in use: the calibration's, or what a tester wrote (DID 0x0110)."""
         self._lockup_t = 0.0
         self._slip0 = 0.0
 
@@ -89,7 +91,7 @@ class EngageController:
         if self.creeping:
             self.ready_to_lock = False
             self.n_ref = engine_rpm
-            return lc.creep_brake_torque_nm if brake else lc.creep_torque_nm
+            return lc.creep_brake_torque_nm if brake else self.creep_torque_nm
         if self.lockup:
             self._lockup_t += dt_s
             x = self._lockup_t / self._lockup_s

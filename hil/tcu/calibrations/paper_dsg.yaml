@@ -134,3 +134,12 @@ diagnostics:
   intervention_fault_ms: 200.0
   clutch_overtemp_c: 300.0
   heal_ms: 1000.0
+  enable_delay_ms: 250.0          # monitoring starts this long after ignition on
+  comm_fault_ms: 50.0             # a message must be invalid this long to set its DTC
+  confirm_cycles: 1               # confirmedDTC at the first failure
+  aging_cycles: 3                 # ignition cycles without failure that erase a confirmed DTC
+                                  # (production TCUs use about 40; 3 keeps bench tests short)
+  p2_ms: 50.0                     # UDS P2server_max
+  p2_star_ms: 5000.0              # UDS P2*server_max (after 0x78 responsePending)
+  s3_ms: 5000.0                   # extended session ends without a request for this long
+  nv_write_ms: 120.0              # EEPROM write (0x14 clear, 0x2E write): answered with 0x78 first
