@@ -52,6 +52,8 @@ buses:
         BrakePressure: brake_pressure_bar
         VehicleSpeed: vehicle_speed_kmh
         LongitudinalAccel: longitudinal_accel_mps2
+      IGNITION:
+        Terminal15: ignition
     receive:
       TCU_ENG_REQ:
         on_invalid: safe

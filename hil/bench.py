@@ -131,6 +131,9 @@ class ChannelCounts:
     logged: int = 0
     rejected: int = 0
     dropped_by_fault: int = 0
+    diagnostic: int = 0
+    """Received UDS frames (the diagnostics response id): logged, handed to the tester, never
+    supervised or counted as rejected."""
     own_echoes: int = 0
     """Frames the bench sent that its own channel handed back (udp_multicast loops every frame
     back to its sender); neither logged again nor supervised."""
@@ -248,8 +251,20 @@ class Bench:
             }
             for name in self.buses
         }
+        # Diagnostics (UDS) frames are not DBC messages: the response id is handed to the
+        # tester (when one is attached), the request ids are the bench's own.
+        self.diagnostics = self.map.diagnostics
+        self._diag_ids: dict[str, frozenset[int]] = {name: frozenset() for name in self.buses}
+        self._diag_sink: Callable[[can.Message, int], None] | None = None
+        if self.diagnostics is not None and self.diagnostics.bus in self.buses:
+            d = self.diagnostics
+            self._diag_ids[d.bus] = frozenset({d.response_id})
+            self._own_ids[d.bus] = self._own_ids[d.bus] | {d.request_id, d.functional_id}
+        self._build_rx_paths()
+
+    def _build_rx_paths(self) -> None:
         # What _receive walks every step, looked up once: (name, bus, receiver, counts,
-        # own ids, "anything waiting?" probe or None).
+        # own ids, diagnostic ids, "anything waiting?" probe or None).
         self._rx_paths = tuple(
             (
                 name,
@@ -257,6 +272,7 @@ class Bench:
                 self.receivers[name],
                 self.counts[name],
                 self._own_ids[name],
+                self._diag_ids[name],
                 waiting_probe(bus),
             )
             for name, bus in self.buses.items()
@@ -334,6 +350,41 @@ class Bench:
         """Call ``fn(bench, now_ns)`` every ``every_ns`` of bench time, after the step."""
         self._observers.append(_Observer(every_ns, fn))
 
+    def attach_tester(self, sink: Callable[[can.Message, int], None]) -> None:
+        """Hand every received frame with the diagnostics response id to ``sink(msg, t_ns)``
+        (after it is counted and logged): the UDS tester's receive path."""
+        if self.diagnostics is None:
+            raise ConfigError(f"{self.map.path}: the signal map has no diagnostics address")
+        self._diag_sink = sink
+
+    def send_frame(self, bus: str, msg: can.Message) -> None:
+        """Send one frame that is no DBC message (a UDS request) now: counted, logged, and
+        subject to a silenced channel like any other."""
+        self._send_payload(
+            bus, msg.arbitration_id, msg.is_extended_id, bytes(msg.data), self.now_ns, fd=msg.is_fd
+        )
+
+    def send_now(self, quantity: str, value: float) -> bool:
+        """Send the message that carries sensor ``quantity`` at once, with ``value`` in its
+        place (the ignition off before t = 0 and after the run); False if none carries it."""
+        sensors = self.plant.sensors()
+        for state in self._tx:
+            signals = [s for s, q in state.send.signals if q == quantity]
+            if not signals:
+                continue
+            values = dict(zip(state.names, state.getter(sensors), strict=True))
+            for signal in signals:
+                values[signal] = value
+            codec = state.codec
+            payload = codec.encode(values, state.counter)
+            modulo = codec.e2e.counter_modulo if codec.e2e is not None else 16
+            state.counter = (state.counter + 1) % modulo
+            self._send_payload(
+                state.bus, codec.frame_id, codec.is_extended, payload, self.now_ns, fd=codec.is_fd
+            )
+            return True
+        return False
+
     @property
     def sensors(self) -> Sensors:
         return self.plant.sensors()
@@ -404,9 +455,9 @@ class Bench:
 
     # ---------------------------------------------------------------- receive side
     def _receive(self, t_ns: int) -> None:
-        for name, bus, receiver, counts, own_ids, waiting in self._rx_paths:
+        for name, bus, receiver, counts, own_ids, diag_ids, waiting in self._rx_paths:
             if waiting is None or waiting():
-                self._drain(name, bus, receiver, counts, own_ids, t_ns)
+                self._drain(name, bus, receiver, counts, own_ids, diag_ids, t_ns)
             events = receiver.poll(t_ns)
             if events:
                 for event in events:
@@ -421,6 +472,7 @@ class Bench:
         receiver: BusReceiver,
         counts: ChannelCounts,
         own_ids: frozenset[int],
+        diag_ids: frozenset[int],
         t_ns: int,
     ) -> None:
         silenced = name in self._silenced
@@ -453,6 +505,11 @@ class Bench:
             # counted and logged as it came off the bus: the log holds what was on the wire;
             # what an RX fault then does to the frame shows in the supervision events
             if not self._log_received(name, msg, counts, receiver, t_ns):
+                continue
+            if msg.arbitration_id in diag_ids and not msg.is_error_frame:
+                counts.diagnostic += 1
+                if self._diag_sink is not None:
+                    self._diag_sink(msg, t_ns)
                 continue
             if self._rx_faults:
                 delayed_before = self._delay_seq

@@ -36,6 +36,7 @@ from hil.errors import DbcError, MapError
 from hil.map_files import read_map_tree
 from hil.quantities import quantity, units_compatible
 from hil.resources import dbc_dir
+from hil.uds.addressing import DEFAULT_ADDRESSING, UdsAddressing, parse_addressing
 
 __all__ = [
     "BusMap",
@@ -110,6 +111,9 @@ class SignalMap:
     _aliases: Mapping[tuple[str, str], str] = field(default_factory=dict)
     _signal_aliases: Mapping[tuple[str, str, str], str] = field(default_factory=dict)
     _targets: Mapping[tuple[str, str, str], tuple[str, str]] = field(default_factory=dict)
+    diagnostics: UdsAddressing | None = DEFAULT_ADDRESSING
+    """Where the TCU's UDS server is (``diagnostics:`` in the map; by default the contract's
+    addressing on the ``vehicle`` bus; None: no diagnostics)."""
 
     def received_names(self) -> tuple[str, ...]:
         """Names of every message the bench receives (and supervises), and the library's names
@@ -176,7 +180,13 @@ def load_signal_map(
         sink(text)
 
     smap = _load(map_path, say)
-    smap = SignalMap(path=smap.path, e2e=smap.e2e, buses=smap.buses, warnings=tuple(collected))
+    smap = SignalMap(
+        path=smap.path,
+        e2e=smap.e2e,
+        buses=smap.buses,
+        warnings=tuple(collected),
+        diagnostics=smap.diagnostics,
+    )
     if map_path.resolve() != default_map_path().resolve():
         smap = _with_aliases(smap)
     return smap
@@ -185,9 +195,12 @@ def load_signal_map(
 def _load(map_path: Path, say: Callable[[str], None]) -> SignalMap:
     raw = read_map_tree(map_path, MapError, "signal map")
     ctx = _Context(map_path)
-    unknown = sorted(set(raw) - {"version", "e2e", "buses", "reserved_names"})
+    unknown = sorted(set(raw) - {"version", "e2e", "buses", "reserved_names", "diagnostics"})
     if unknown:
-        ctx.fail(unknown[0], "unknown key (expected version, extends, e2e, reserved_names, buses)")
+        ctx.fail(
+            unknown[0],
+            "unknown key (expected version, extends, e2e, reserved_names, buses, diagnostics)",
+        )
     version = raw.get("version", 1)
     if version != 1:
         ctx.fail("version", f"unsupported map version {version!r} (expected 1)")
@@ -204,7 +217,17 @@ def _load(map_path: Path, say: Callable[[str], None]) -> SignalMap:
     _check_unique_targets(ctx, buses)
     if not any(bus.send for bus in buses.values()):
         ctx.fail("buses", "no bus has a 'send' section: the bench would publish no sensor frames")
-    return SignalMap(path=map_path, e2e=e2e, buses=buses)
+    diagnostics: UdsAddressing | None = DEFAULT_ADDRESSING
+    if "diagnostics" in raw:
+        try:
+            diagnostics = parse_addressing(raw["diagnostics"])
+        except ValueError as exc:
+            ctx.fail("diagnostics", str(exc))
+        if diagnostics is not None and diagnostics.bus not in buses:
+            ctx.fail("diagnostics", f"no bus named {diagnostics.bus!r} in the map")
+    elif DEFAULT_ADDRESSING.bus not in buses:
+        diagnostics = None
+    return SignalMap(path=map_path, e2e=e2e, buses=buses, diagnostics=diagnostics)
 
 
 # --------------------------------------------------------------------------------------------
@@ -813,6 +836,7 @@ def _with_aliases(smap: SignalMap) -> SignalMap:
         e2e=smap.e2e,
         buses=buses,
         warnings=smap.warnings,
+        diagnostics=smap.diagnostics,
         _aliases=aliases,
         _signal_aliases=signal_aliases,
         _targets=targets,

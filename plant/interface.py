@@ -51,6 +51,10 @@ class PlantInputs:
     """Selector lever: 0 P, 1 R, 2 N, 3 D, 4 S (the DBC's SelectorLever value table)."""
     paddle_up: int = 0
     paddle_down: int = 0
+    ignition: int = 1
+    """Terminal 15 (ignition switch): 1 on, 0 off.  Echoed to the sensors for the bus; the
+    plant's engine does not depend on it (the bench switches the TCU's ignition, not the
+    engine ECU's)."""
 
     # --- TCU -> engine (vehicle bus) ---
     engine_torque_request_nm: float = 0.0
@@ -86,6 +90,8 @@ class Sensors:
     selector_lever: int = 0
     paddle_up: int = 0
     paddle_down: int = 0
+    ignition: int = 1
+    """Terminal 15 as the ignition switch says (the driver's input, echoed)."""
 
     shaft1_speed_rpm: float = 0.0
     shaft2_speed_rpm: float = 0.0

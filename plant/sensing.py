@@ -54,6 +54,7 @@ def fill_sensors(plant: Plant, out: Sensors) -> None:
     out.selector_lever = inputs.selector
     out.paddle_up = inputs.paddle_up
     out.paddle_down = inputs.paddle_down
+    out.ignition = inputs.ignition
 
     out.shaft1_speed_rpm = round((abs(b1.w) * _RPM) / rpm) * rpm
     out.shaft2_speed_rpm = round((abs(b2.w) * _RPM) / rpm) * rpm

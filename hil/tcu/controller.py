@@ -23,6 +23,7 @@ from __future__ import annotations
 from hil.tcu.calibration import TcuCalibration
 from hil.tcu.clutch import ClutchModel
 from hil.tcu.diagnostics import Diagnostics
+from hil.tcu.dtc_memory import DtcMemory
 from hil.tcu.gearbox import REVERSE, shaft_of_gear, status_gear_code
 from hil.tcu.launch import EngageController
 from hil.tcu.rails import ShaftRails
@@ -30,8 +31,11 @@ from hil.tcu.schedule import ShiftSchedule
 from hil.tcu.shift import Phase, ShiftSequencer
 from hil.tcu.traction import TractionLimiter
 from hil.tcu.values import TcuInputs, TcuOutputs, TcuState
+from hil.uds.description import SNAPSHOT_DIDS, did_config
 
 __all__ = ["CYCLE_NS", "Mode", "TcuController"]
+
+_CODECS = did_config()
 
 CYCLE_NS = 10_000_000
 """The controller's cycle: 10 ms."""
@@ -54,13 +58,15 @@ class Mode:
 class TcuController:
     """``step(inputs, now_ns) -> outputs`` at a 10 ms cycle (see the module docstring)."""
 
-    def __init__(self, cal: TcuCalibration) -> None:
+    def __init__(self, cal: TcuCalibration, memory: DtcMemory | None = None) -> None:
+        """``memory``: the fault memory to report to (the node keeps one over ignition cycles);
+        None makes a fresh one."""
         self.cal = cal
         self.clutch = ClutchModel(cal)
         self.schedule = ShiftSchedule(cal)
         self.engage = EngageController(cal)
         self.sequencer = ShiftSequencer(cal, self.clutch)
-        self.diagnostics = Diagnostics(cal)
+        self.diagnostics = Diagnostics(cal, memory)
         self.traction = TractionLimiter(cal)
         self.rails = {1: ShaftRails(1, cal), 2: ShaftRails(2, cal)}
         self.out = TcuOutputs()
@@ -69,6 +75,11 @@ class TcuController:
         self._ratio[0] = 0.0
         self._kmh_per_rpm = 2.0 * 3.141592653589793 / 60.0 * gb.wheel_radius_m * 3.6
         self.mode = Mode.INIT
+        self.ignition_on = True
+        """False after terminal 15 went off: the strategy stays in Init (clutches open, forks
+        held, no intervention) and nothing is monitored; the node starts a new controller at the
+        next ignition on."""
+        self._inp = TcuInputs()
         self.gear = 0
         """The gear carrying (or about to carry) the drive; the from-gear during a shift."""
         self.target_gear = 0
@@ -157,6 +168,28 @@ class TcuController:
             return "N" if moving_back else "D"
         return "N"
 
+    # ------------------------------------------------------------------ diagnostics data
+    def diagnostic_values(self) -> dict[int, tuple[float, ...]]:
+        """Physical values of the numeric DIDs of :mod:`hil.uds.description`, now."""
+        inp = self._inp
+        speed = inp.vehicle_speed_kmh if inp.brake_valid else self._speed
+        kiss = self.clutch.kiss_bar
+        return {
+            0x0100: (speed,),
+            0x0101: (self._n_e,),
+            0x0102: (float(self.out.gear_actual), float(self.out.gear_target)),
+            0x0103: (inp.clutch1_temp_c, inp.clutch2_temp_c),
+            0x0104: (kiss, kiss),
+            0x0105: (float(self.diagnostics.memory.count),),
+            0x0110: (self.engage.creep_torque_nm,),
+        }
+
+    def snapshot(self) -> dict[int, bytes]:
+        """The snapshot record's DIDs (vehicle speed, engine speed, gear, clutch temperatures)
+        encoded as UDS returns them: taken when a code first fails."""
+        values = self.diagnostic_values()
+        return {did: _CODECS[did].encode(*values[did]) for did in SNAPSHOT_DIDS}
+
     # ------------------------------------------------------------------ cycle
     def step(self, inp: TcuInputs, now_ns: int) -> TcuOutputs:
         """One control cycle at ``now_ns``; returns the (reused) outputs."""
@@ -179,6 +212,12 @@ class TcuController:
             self.mode == Mode.DRIVE and shaft_of_gear(self.gear) == 1,
             self.mode == Mode.DRIVE and shaft_of_gear(self.gear) == 2,
         )
+        self._inp = inp
+        if not self.ignition_on:
+            self.mode = Mode.INIT
+            self._set_open()
+            self._write_outputs(inp)
+            return out
         diag.update(
             inp,
             now_ns,
@@ -193,6 +232,7 @@ class TcuController:
             intervention=out.engine_intervention,
             request_nm=out.engine_torque_request_nm,
             failed_rail=failed_rail,
+            snapshot=self.snapshot,
         )
         self._update_mode(inp)
         self._write_outputs(inp)
@@ -270,7 +310,7 @@ class TcuController:
         diag = self.diagnostics
         mode = self.mode
         if mode == Mode.INIT:
-            if inp.engine_valid and inp.shaft_speeds_valid and inp.rails_valid:
+            if inp.engine_valid and inp.shaft_speeds_valid and inp.rails_valid and self.ignition_on:
                 self._to_neutral()
             else:
                 self._set_open()

@@ -9,6 +9,8 @@
 #                                                input group invalid)
 #   send:     MESSAGE: {SIGNAL: output_field}   frames the TCU sends at their GenMsgCycleTime
 #   e2e:      how protected messages are recognised (as in the bench's signal map)
+#   diagnostics: where the TCU serves UDS (optional; default: bus vehicle, request 0x7E1,
+#             response 0x7E9, functional 0x7DF, frames padded to 8 bytes; 'none': no UDS)
 version: 1
 e2e:
   profile: crc8_sae_j1850
@@ -44,6 +46,8 @@ buses:
         BrakePressure: brake_pressure_bar
         VehicleSpeed: vehicle_speed_kmh
         LongitudinalAccel: longitudinal_accel_mps2
+      IGNITION:                     # optional: without it the TCU's operation cycle starts
+        Terminal15: ignition        # at power-up (see hil/tcu/node.py)
     send:
       TCU_ENG_REQ:
         InterventionType: engine_intervention

@@ -8,6 +8,19 @@ due at the DBC's cycle time with alive counter and CRC.  In virtual time the ben
 ``poll(now_ns)`` every plant step; in real time :meth:`~TcuNode.run` loops on a clock until a
 stop event.  Before the first valid inputs the controller is in Init and the node sends the safe
 values (clutches 0 bar, forks held, no intervention).
+
+Start-up like a car: with the TCU map's optional ``ignition`` input (terminal 15, the bench's
+IGNITION message) the TCU is off until a valid frame says on, and the last state holds while
+the message is missing.  Ignition on starts an operation cycle with a fresh controller (every
+volatile state cleared; DTC monitoring after ``diagnostics.enable_delay_ms``); ignition off ends
+it (clutches open, forks held, nothing monitored; the TCU keeps sending its messages, as an ECU
+on terminal 30 does).  Without the input the operation cycle starts at the first poll.  The
+fault memory (:class:`~hil.tcu.dtc_memory.DtcMemory`) and values written over UDS belong to
+the node and outlive controllers, like an ECU's EEPROM.
+
+Diagnostics: frames with the UDS request ids (``diagnostics:`` of the TCU map, by default
+0x7E1 and 0x7DF on the vehicle bus) go to the UDS server (:mod:`hil.tcu.uds_server`), which
+answers on 0x7E9 in the same 10 ms cycle.
 """
 
 from __future__ import annotations
@@ -27,7 +40,9 @@ from hil.clock import Clock
 from hil.errors import MapError, TcuError
 from hil.tcu.calibration import TcuCalibration
 from hil.tcu.controller import CYCLE_NS, TcuController
+from hil.tcu.dtc_memory import DtcMemory
 from hil.tcu.signals import BUS_NAMES, bind_tcu_map, load_tcu_databases, read_tcu_map
+from hil.tcu.uds_server import ServerTiming, UdsEndpoint, UdsServer
 from hil.tcu.values import INPUT_GROUPS, TcuInputs, TcuOutputs
 
 __all__ = ["POLL_PERIOD_NS", "TcuNode"]
@@ -89,8 +104,28 @@ class TcuNode:
         self.signal_map = bind_tcu_map(spec, self._dbs)
         self._buses = {name: buses[name] for name in BUS_NAMES}
         self._waiting = {name: waiting_probe(bus) for name, bus in self._buses.items()}
-        self.controller = TcuController(calibration)
+        self.calibration = calibration
+        d = calibration.diagnostics
+        self.memory = DtcMemory(confirm_cycles=d.confirm_cycles, aging_cycles=d.aging_cycles)
+        self._written: dict[int, tuple[float, ...]] = {}
+        """DID values written over UDS (non-volatile: applied to every new controller)."""
+        self.controller = TcuController(calibration, self.memory)
         self.inputs = TcuInputs()
+        self._has_ignition = bool(self.signal_map.group_sources.get("ignition"))
+        self.ignition_on = False
+        """Terminal 15 as the TCU believes it (always on from the first poll without the input)."""
+        self.ignition_cycles = 0
+        self.resets = 0
+        self._now_ns = 0
+        self.uds: UdsEndpoint | None = None
+        self._uds_bus: str | None = None
+        self.diagnostic_frames = 0
+        if spec.diagnostics is not None:
+            self._uds_bus = spec.diagnostics.bus
+            server = UdsServer(self, ServerTiming.from_calibration(calibration.diagnostics))
+            self.uds = UdsEndpoint(
+                spec.diagnostics, server, self._send_diagnostic, lambda: self._now_ns
+            )
         rx_ids: dict[str, list[int]] = {name: [] for name in BUS_NAMES}
         self._rx_pairs: dict[str, dict[int, tuple[tuple[str, str], ...]]] = {
             name: {} for name in BUS_NAMES
@@ -149,6 +184,7 @@ class TcuNode:
                 "sent": self.sent[name],
                 "send_errors": self.send_errors[name],
                 **self.receivers[name].counts,
+                "diagnostic": self.diagnostic_frames if name == self._uds_bus else 0,
             }
             for name in BUS_NAMES
         }
@@ -164,9 +200,13 @@ class TcuNode:
         if self._next_cycle_ns is None:
             self._next_cycle_ns = now_ns
         if now_ns >= self._next_cycle_ns:
+            self._now_ns = now_ns
             self._receive(now_ns)
             self._update_validity()
+            self._update_ignition()
             self.controller.step(self.inputs, now_ns)
+            if self.uds is not None:
+                self.uds.step()
             self.cycles += 1
             self._next_cycle_ns += CYCLE_NS
             if self._next_cycle_ns <= now_ns:  # fell behind (real time): do not burst
@@ -184,11 +224,15 @@ class TcuNode:
             enums_by_id = self._rx_enums[name]
             waiting = self._waiting[name]
             errors = 0
+            uds = self.uds if name == self._uds_bus else None
             while waiting is None or waiting():
                 try:
                     msg = bus.recv(0)
                     if msg is None:
                         break
+                    if uds is not None and uds.feed(msg):
+                        self.diagnostic_frames += 1
+                        continue
                     accepted = receiver.accept(msg, now_ns)
                 except Exception:  # a datagram the driver cannot unpack, a
                     # frame no decoder expects: counted as rejected, and the TCU goes on
@@ -227,6 +271,71 @@ class TcuNode:
                     valid = False
                     break
             setattr(inputs, flag, valid)
+
+    # ------------------------------------------------------------------ ignition and ECU
+    def _update_ignition(self) -> None:
+        """Follow terminal 15: a valid frame sets it, a missing message keeps the last state."""
+        inputs = self.inputs
+        if not self._has_ignition:
+            on = True
+        elif inputs.ignition_valid:
+            on = inputs.ignition >= 0.5
+        else:
+            on = self.ignition_on
+        if on and not self.ignition_on:
+            self.ignition_on = True
+            self.ignition_cycles += 1
+            self.memory.start_cycle()
+            self._new_controller()
+        elif not on and self.ignition_on:
+            self.ignition_on = False
+            self.memory.end_cycle()
+            self.controller.ignition_on = False
+        elif not on:
+            self.controller.ignition_on = False
+
+    def _new_controller(self) -> None:
+        """A fresh strategy (volatile state cleared) on the same fault memory."""
+        out = self.controller.out
+        self.controller = TcuController(self.calibration, self.memory)
+        self.controller.ignition_on = self.ignition_on
+        # the frames keep what they sent until the new controller's first cycle
+        self.controller.out = out
+        for did, values in self._written.items():
+            self._apply_written(did, values)
+
+    def _apply_written(self, did: int, values: tuple[float, ...]) -> None:
+        if did == 0x0110:
+            self.controller.engage.creep_torque_nm = values[0]
+
+    def _send_diagnostic(self, msg: can.Message) -> None:
+        assert self._uds_bus is not None
+        msg.timestamp = self._now_ns / 1e9
+        try:
+            self._buses[self._uds_bus].send(msg)
+        except can.CanError:
+            self.send_errors[self._uds_bus] += 1
+            return
+        self.sent[self._uds_bus] += 1
+
+    # EcuPort: what the UDS server reads and does ------------------------------------------
+    def did_values(self) -> dict[int, tuple[float, ...]]:
+        return self.controller.diagnostic_values()
+
+    def write_did(self, did: int, values: tuple[float, ...]) -> None:
+        self._written[did] = values
+        self._apply_written(did, values)
+
+    def vehicle_speed_kmh(self) -> float:
+        return self.controller.diagnostic_values()[0x0100][0]
+
+    def hard_reset(self) -> None:
+        self.resets += 1
+        self._new_controller()
+
+    def clear_dtcs(self) -> None:
+        self.memory.clear()
+        self.controller.diagnostics.restart_monitors()
 
     def _send_due(self, now_ns: int) -> None:
         outputs = self.controller.out

@@ -35,6 +35,7 @@ from hil.tcu.values import (
     OUTPUT_FIELDS,
     TcuInputs,
 )
+from hil.uds.addressing import DEFAULT_ADDRESSING, UdsAddressing, parse_addressing
 
 __all__ = [
     "BUS_NAMES",
@@ -72,6 +73,8 @@ class TcuMapSpec:
     dbc_paths: dict[str, Path] = field(default_factory=dict)
     """bus -> the DBC the map names (``dbc:``, used by ``hil tcu`` when no ``--*-dbc`` is given;
     in a bench run the TCU reads the bench map's DBCs)."""
+    diagnostics: UdsAddressing | None = DEFAULT_ADDRESSING
+    """Where the TCU serves UDS (``diagnostics:`` in the map; None: it serves none)."""
 
     def database_settings(self, bus: str) -> dict[str, MessageSettings]:
         """Every message the map uses on ``bus`` with its settings (for BusDatabase.load)."""
@@ -119,11 +122,22 @@ def read_tcu_map(path: Path | None = None) -> TcuMapSpec:
         raise _fail(path, f"{entry}: {problem}")
 
     top = _mapping(read_map_tree(path, MapError, "TCU map"), path, "top level")
-    unknown = sorted(set(top) - {"version", "e2e", "buses", "input_groups"})
+    unknown = sorted(set(top) - {"version", "e2e", "buses", "input_groups", "diagnostics"})
     if unknown:
         raise _fail(
             path,
-            f"unknown key {unknown[0]!r} (expected version, extends, e2e, input_groups, buses)",
+            f"unknown key {unknown[0]!r} (expected version, extends, e2e, input_groups, buses, "
+            "diagnostics)",
+        )
+    try:
+        diagnostics = (
+            parse_addressing(top["diagnostics"]) if "diagnostics" in top else DEFAULT_ADDRESSING
+        )
+    except ValueError as exc:
+        raise _fail(path, f"diagnostics: {exc}") from None
+    if diagnostics is not None and diagnostics.bus not in BUS_NAMES:
+        raise _fail(
+            path, f"diagnostics: bus {diagnostics.bus!r} is not one of {', '.join(BUS_NAMES)}"
         )
     if top.get("version", 1) != 1:
         raise _fail(path, f"version {top.get('version')!r} is not supported (expected 1)")
@@ -229,6 +243,7 @@ def read_tcu_map(path: Path | None = None) -> TcuMapSpec:
         values=values,
         input_groups=groups,
         dbc_paths=dbc_paths,
+        diagnostics=diagnostics,
     )
 
 

@@ -70,6 +70,7 @@ INPUT_GROUPS: dict[str, tuple[str, ...]] = {
     "clutch_pressures": ("clutch1_pressure_bar", "clutch2_pressure_bar", "line_pressure_bar"),
     "rails": ("rail1_position_mm", "rail2_position_mm", "rail3_position_mm", "rail4_position_mm"),
     "temps": ("oil_temp_c", "clutch1_temp_c", "clutch2_temp_c"),
+    "ignition": ("ignition",),
 }
 
 
@@ -111,6 +112,8 @@ class TcuInputs:
     oil_temp_c: float = 0.0
     clutch1_temp_c: float = 0.0
     clutch2_temp_c: float = 0.0
+    ignition: float = 0.0
+    """Terminal 15: 1 on, 0 off (off until a frame says on)."""
 
     engine_valid: bool = False
     engine_torques_valid: bool = False
@@ -121,6 +124,7 @@ class TcuInputs:
     clutch_pressures_valid: bool = False
     rails_valid: bool = False
     temps_valid: bool = False
+    ignition_valid: bool = False
 
 
 @dataclass(slots=True)
@@ -156,9 +160,11 @@ OUTPUT_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(TcuOutputs))
 #: keeps the field's default: no drag torque, coolant and oil taken as warm (not used for
 #: decisions), intervention and running flags 0 (not used), no longitudinal acceleration or brake
 #: pressure (not used: the brake switch decides), driving direction "standstill" (the output
-#: speed's sign is trusted instead), no paddles (no manual tip shifts).
+#: speed's sign is trusted instead), no paddles (no manual tip shifts), no ignition (terminal
+#: 15: the operation cycle starts at power-up and lasts until the TCU stops).
 OPTIONAL_INPUTS: frozenset[str] = frozenset(
     {
+        "ignition",
         "engine_torque_drag_nm",
         "coolant_temp_c",
         "engine_intervention_active",

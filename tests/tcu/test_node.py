@@ -93,16 +93,33 @@ def test_sends_safe_values_and_init_before_any_input(buses, cal, request) -> Non
         )
         assert all(v["InterventionType"] == 0 for v in seen["TCU_ENG_REQ"])
         assert all(v["TcuState"] == TcuState.INIT for v in seen["TCU_STATUS"][:5])
-        # no inputs at all: after the start-up timeout the TCU says so and stays safe
+        # no inputs at all, not even the ignition: the TCU is off, so it monitors nothing
+        # (before ignition frames existed it raised NO_INPUTS_AT_START here)
         assert seen["TCU_STATUS"][-1]["TcuState"] == TcuState.INIT
         for ms in range(200, 1300):
             node.poll(ms * 1_000_000)
-        assert node.outputs.tcu_state == TcuState.SAFE_STATE
-        assert node.outputs.active_dtc != 0
+        assert node.outputs.tcu_state == TcuState.INIT
+        assert node.outputs.active_dtc == 0 and node.memory.count == 0
+        assert not node.ignition_on
         assert node.frame_counts["vehicle"]["received"] == 0
     finally:
         for bus in listeners.values():
             bus.shutdown()
+
+
+def test_without_an_ignition_input_the_cycle_starts_at_power_up(buses, cal, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """A TCU map without the optional ignition input: on from the first poll, and with no
+    inputs at all the start-up timeout gives the safe state."""
+    text = (Path(__file__).resolve().parents[2] / "hil/tcu/default_tcu_map.yaml").read_text()
+    lines = [line for line in text.splitlines() if "IGNITION" not in line and "Terminal15" not in line]
+    tcu_map = tmp_path / "no_ignition.yaml"
+    tcu_map.write_text("\n".join(lines) + "\n")
+    node = _node(buses, cal, tcu_map)
+    for ms in range(0, 1300):
+        node.poll(ms * 1_000_000)
+    assert node.ignition_on
+    assert node.outputs.tcu_state == TcuState.SAFE_STATE
+    assert node.memory.is_active(Dtc.NO_INPUTS_AT_START)
 
 
 class _Rig:
