@@ -4,9 +4,11 @@ can-isotp reads time itself: its :class:`isotp.tools.Timer` calls ``time.perf_co
 for the flow-control, consecutive-frame and STmin timers, and its rate limiter calls
 ``time.perf_counter``.  A bench in virtual time must drive those timers from its own clock,
 so :class:`IsoTpLink` subclasses can-isotp's thread-free ``TransportLayerLogic`` and replaces
-its three timers with :class:`ClockTimer` s that read ``now_ns`` (the bench's clock, in
-integer ns).  The rate limiter is the only other reader of the wall clock; it is off by
-default and refused here.  Nothing is patched globally: other can-isotp users in the same
+its three timers (where it builds them: ``__init__``, ``load_params`` and the two
+``_start_rx_*_timer`` methods) with :class:`ClockTimer` s that read ``now_ns`` (the bench's clock, in
+integer ns).  The rate limiter is the only other reader of the wall clock: it is refused
+here, and switched off (can-isotp 2.0's RateLimiter enables itself in its constructor and then
+reads ``time.perf_counter`` in every ``process()``, whatever ``rate_limit_enable`` says).  Nothing is patched globally: other can-isotp users in the same
 process (a real-time tester, a udsoncan client) keep the library's own timers.
 
 The link owns no bus.  Frames addressed to it are handed in with :meth:`IsoTpLink.feed`,
@@ -75,10 +77,23 @@ class _Link(isotp.TransportLayerLogic):
         if self.params.rate_limit_enable:
             raise ValueError("the ISO-TP rate limiter reads the wall clock; it cannot be enabled")
         super().load_params()
+        # RateLimiter enables itself in its constructor whatever rate_limit_enable says, and
+        # then reads time.perf_counter on every process(): switch it off
+        self.rate_limiter.disable()
         self.timer_rx_fc = ClockTimer(self.timer_rx_fc.timeout / 1e9, self._now_ns)
         self.timer_rx_cf = ClockTimer(self.timer_rx_cf.timeout / 1e9, self._now_ns)
         if not isinstance(self.timer_tx_stmin, ClockTimer):
             self.timer_tx_stmin = ClockTimer(0, self._now_ns)
+
+    # can-isotp 2.0 makes a new Timer each time it starts these two: make ours instead
+    def _start_rx_fc_timer(self) -> None:
+        self.timer_rx_fc = ClockTimer(float(self.params.rx_flowcontrol_timeout) / 1000, self._now_ns)
+        self.timer_rx_fc.start()
+
+    def _start_rx_cf_timer(self) -> None:
+        timeout = float(self.params.rx_consecutive_frame_timeout) / 1000
+        self.timer_rx_cf = ClockTimer(timeout, self._now_ns)
+        self.timer_rx_cf.start()
 
 
 class IsoTpLink:

@@ -206,7 +206,10 @@ def test_garbage_on_the_bus_is_counted_and_never_crashes_the_bench(bench: Bench)
     # logged and counted as foreign, not supervised
     assert foreign > 0
     assert sum(c["own_echoes"] for c in bench.frame_counts().values()) == 0
-    assert total_received + foreign == fed + len(tcu.sent)
+    # random ids hit the UDS response id too: handed to the (absent) tester, not supervised
+    diagnostic = sum(c["diagnostic"] for c in bench.frame_counts().values())
+    assert diagnostic > 0
+    assert total_received + foreign + diagnostic == fed + len(tcu.sent)
     assert accepted + rejected == total_received
     # the real commands still get through between the junk: some were accepted and applied
     clutch = rx["plant"]["messages"]["TCU_CLUTCH_CMD"]  # type: ignore[index]
