@@ -42,6 +42,7 @@ from hil.errors import ConfigError, MapError
 from hil.faults import ActuatorFault, CanFault, Fault, FaultTimeline, SensorFault
 from hil.recorder import CanRecorder
 from hil.signal_map import ReceiveMessage, ReceiveSignal, SendMessage, SignalMap, load_signal_map
+from hil.uds.addressing import UdsAddressing
 from plant import Plant, PlantConfigError, load_vehicle
 from plant.interface import ActuatorFaults, PlantInputs, Sensors
 
@@ -350,11 +351,22 @@ class Bench:
         """Call ``fn(bench, now_ns)`` every ``every_ns`` of bench time, after the step."""
         self._observers.append(_Observer(every_ns, fn))
 
-    def attach_tester(self, sink: Callable[[can.Message, int], None]) -> None:
+    def attach_tester(
+        self,
+        sink: Callable[[can.Message, int], None],
+        addressing: UdsAddressing | None = None,
+    ) -> None:
         """Hand every received frame with the diagnostics response id to ``sink(msg, t_ns)``
-        (after it is counted and logged): the UDS tester's receive path."""
-        if self.diagnostics is None:
-            raise ConfigError(f"{self.map.path}: the signal map has no diagnostics address")
+        (after it is counted and logged): the UDS tester's receive path.  ``addressing``
+        (a scenario's own) replaces the signal map's."""
+        d = addressing if addressing is not None else self.diagnostics
+        if d is None or d.bus not in self.buses:
+            raise ConfigError(f"{self.map.path}: no diagnostics address on the bench's buses")
+        self.diagnostics = d
+        self._diag_ids = {name: frozenset() for name in self.buses}
+        self._diag_ids[d.bus] = frozenset({d.response_id})
+        self._own_ids[d.bus] = self._own_ids[d.bus] | {d.request_id, d.functional_id}
+        self._build_rx_paths()
         self._diag_sink = sink
 
     def send_frame(self, bus: str, msg: can.Message) -> None:

@@ -31,7 +31,7 @@ def signals_read(checks: Sequence[Check]) -> set[str]:
     """Every signal name the checks' expressions and triggers read."""
     names: set[str] = set()
     for c in checks:
-        if isinstance(c, MetricCheck):
+        if not isinstance(c, (ConditionCheck, MeasureCheck)):
             continue
         names.update(c.expression.names)
         if c.trigger is not None:
@@ -77,8 +77,8 @@ class CheckMonitor:
         self._conditions: list[_Tally] = []
         self._measures: list[_Tally] = []
         for c in self.checks:
-            if isinstance(c, MetricCheck):
-                continue
+            if not isinstance(c, (ConditionCheck, MeasureCheck)):
+                continue  # metrics are read at the end; UDS checks (uds_checks.py) go by UDS
             tally = _Tally(c, c.expression.bind(getters), c.start_ns, c.end_ns)
             tally.condition = isinstance(c, ConditionCheck) and c.expression.is_boolean
             if c.trigger is not None:
@@ -153,15 +153,20 @@ class CheckMonitor:
         tally.last = value
 
     # ------------------------------------------------------------------ results
-    def results(self, metrics: RunMetrics) -> list[Measurement]:
+    def results(
+        self, metrics: RunMetrics, uds: Mapping[str, Measurement] | None = None
+    ) -> list[Measurement]:
+        """Every check's measurement in the declared order; ``uds`` holds the UDS checks'."""
         out: list[Measurement] = []
         for c in self.checks:
             if isinstance(c, MetricCheck):
                 out.append(_metric_result(c, metrics))
             elif isinstance(c, ConditionCheck):
                 out.append(_condition_result(c, self._tallies[c.name]))
-            else:
+            elif isinstance(c, MeasureCheck):
                 out.append(_measure_result(c, self._tallies[c.name]))
+            else:
+                out.append((uds or {})[c.name])
         return out
 
 

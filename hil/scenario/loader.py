@@ -15,6 +15,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Literal, cast
 
+from udsoncan import Response
+
 from hil.can.channels import BusSpec, parse_bus_spec
 from hil.errors import BusSpecError, ScenarioError
 from hil.faults import (
@@ -28,6 +30,10 @@ from hil.faults import (
     Window,
 )
 from hil.signal_map import SignalMap, load_signal_map
+from hil.uds.addressing import UdsAddressing, parse_addressing
+from hil.uds.description import DIDS, SNAPSHOT_DIDS, Field, FieldCodec, find_did
+from hil.uds.requests import status_mask, status_names
+from hil.uds.tester import nrc_name
 from plant.interface import RAIL_GEARS, Sensors, field_names
 
 from .expressions import Expression, ExpressionError, parse_expression
@@ -55,6 +61,8 @@ from .model import (
 )
 from .signals import SignalNames
 from .source import Node, load_yaml_file, load_yaml_text
+from .uds_actions import UdsAction, dtc_number, dtc_text, parse_did, parse_uds_action
+from .uds_checks import SnapshotLimit, UdsDidCheck, UdsDtcCheck, UdsResponseCheck
 
 __all__ = ["is_scenario_file", "load_scenario", "load_scenario_text"]
 
@@ -80,6 +88,7 @@ TOP_KEYS = (
     "allow",
     "tags",
     "xfail",
+    "diagnostics",
 )
 # Timeline inputs: key -> (plant input field, minimum, maximum).  Selector and paddle are discrete.
 _CONTINUOUS: dict[str, tuple[str, float, float]] = {
@@ -88,7 +97,17 @@ _CONTINUOUS: dict[str, tuple[str, float, float]] = {
     "grade_pct": ("grade_pct", -40.0, 40.0),
     "adhesion": ("adhesion", 0.05, 1.5),
 }
-_TIMELINE_KEYS = (*_CONTINUOUS, "at_s", "ramp_s", "selector", "paddle", "paddle_hold_s", "note")
+_TIMELINE_KEYS = (
+    *_CONTINUOUS,
+    "at_s",
+    "ramp_s",
+    "selector",
+    "paddle",
+    "paddle_hold_s",
+    "ignition",
+    "note",
+    "uds",
+)
 _DEFAULT_PADDLE_HOLD_S = 0.2
 
 # Fault parameters per kind (besides the common start_s, duration_s, label).
@@ -123,7 +142,17 @@ _FAULT_COMMON = ("start_s", "duration_s", "label")
 #: What the bench can do to a frame it receives from the TCU (hil/bench.py ``_rx_fault``).
 _RX_KINDS = ("stop", "drop", "delay", "bad_crc")
 
-_CHECK_KINDS = ("metric", "always", "never", "eventually", "measure", "dtc")
+_CHECK_KINDS = (
+    "metric",
+    "always",
+    "never",
+    "eventually",
+    "measure",
+    "dtc",
+    "uds_dtc",
+    "uds_did",
+    "uds_response",
+)
 _VALIDATOR_KEYS = ("in_range", "at_most", "at_least", "equals", "within", "within_percent")
 _WINDOW_KEYS = ("from_s", "to_s", "after_fault", "during_fault", "after", "skip_ms", "within_ms")
 _STATS = ("min", "max", "mean", "first", "last", "range")
@@ -190,6 +219,9 @@ class _Parser:
         self.map_override: Path | None = None
         self.tcu_map_override: str | None = None
         self.fault_refs: dict[str, _FaultRef] = {}
+        self.uds_actions: list[UdsAction] = []
+        self.uds_check_nodes: list[Node] = []
+        """Entries of checks that need a diagnostics address (for the error message)."""
 
     # ------------------------------------------------------------------ top level
     def parse(
@@ -244,6 +276,8 @@ class _Parser:
         faults = self._faults(top.get("faults"))
         checks = self._checks(top.get("checks"))
         allow = self._allow(top.get("allow"))
+        diagnostics = self._diagnostics(top.get("diagnostics"))
+        self._check_uds(checks, diagnostics)
         return Scenario(
             name=name,
             path=self.path,
@@ -263,6 +297,8 @@ class _Parser:
             allow=allow,
             tags=tags,
             xfail=xfail,
+            uds_actions=tuple(self.uds_actions),
+            diagnostics=diagnostics,
         )
 
     def _require(self, mapping: dict[str, Node], key: str, owner: Node) -> Node:
@@ -380,7 +416,8 @@ class _Parser:
         changes: list[InputChange] = []
         last_at = -1
         for entry in node.sequence():
-            m = entry.mapping(_TIMELINE_KEYS)
+            raw = entry.mapping()
+            m = raw if "uds" in raw else entry.mapping(_TIMELINE_KEYS)
             at_ns = self._time(self._require(m, "at_s", entry), end_ok=False)
             if at_ns < last_at:
                 m["at_s"].fail(
@@ -388,6 +425,10 @@ class _Parser:
                     f"{last_at / _NS:g} s)"
                 )
             last_at = at_ns
+            if "uds" in m:
+                self.uds_actions.append(parse_uds_action(m, entry, at_ns))
+                self.uds_check_nodes.append(m["uds"])
+                continue
             ramp_ns = 0
             if "ramp_s" in m:
                 ramp_ns = _to_ns(m["ramp_s"].number(positive=True))
@@ -402,7 +443,8 @@ class _Parser:
             if not inputs:
                 entry.fail(
                     "a timeline entry must set at least one input "
-                    f"({', '.join((*_CONTINUOUS, 'selector', 'paddle'))})"
+                    f"({', '.join((*_CONTINUOUS, 'selector', 'paddle', 'ignition'))}) or "
+                    "send a request ('uds:')"
                 )
             for key in inputs:
                 value = m[key]
@@ -413,6 +455,8 @@ class _Parser:
                     )
                 elif key == "selector":
                     changes.append(InputChange("selector", at_ns, self._selector(value)))
+                elif key == "ignition":
+                    changes.append(InputChange("ignition", at_ns, self._ignition(value)))
                 elif key == "paddle":
                     side = value.choice(("up", "down"))
                     hold = _DEFAULT_PADDLE_HOLD_S
@@ -427,6 +471,44 @@ class _Parser:
                 m["paddle_hold_s"].fail("paddle_hold_s needs 'paddle: up|down' in the same entry")
         changes.sort(key=lambda c: c.at_ns)  # stable: the order written is kept at equal times
         return tuple(changes)
+
+    def _ignition(self, node: Node) -> float:
+        """``ignition: on|off`` (or true/false): terminal 15, sent in the IGNITION message."""
+        if isinstance(node.value, bool):
+            return 1.0 if node.value else 0.0
+        return 1.0 if node.choice(("on", "off")) == "on" else 0.0
+
+    # ------------------------------------------------------------------ diagnostics
+    def _diagnostics(self, node: Node | None) -> UdsAddressing | None:
+        """The scenario's ``diagnostics:`` over the signal map's addressing."""
+        assert self.map is not None
+        base = self.map.diagnostics
+        if node is None:
+            return base
+        try:
+            addressing = parse_addressing(node.plain(), base)
+        except ValueError as exc:
+            node.fail(str(exc))
+        if addressing is not None and addressing.bus not in self.map.buses:
+            node.fail(f"no bus named {addressing.bus!r} in the signal map")
+        return addressing
+
+    def _check_uds(self, checks: tuple[Check, ...], diagnostics: UdsAddressing | None) -> None:
+        labels = [a.label for a in self.uds_actions if a.label]
+        for label in labels:
+            if labels.count(label) > 1:
+                raise ScenarioError(f"{self.path}: timeline: UDS label {label!r} is used twice")
+        if diagnostics is None and self.uds_check_nodes:
+            self.uds_check_nodes[0].fail(
+                "UDS needs a diagnostics address, and the signal map / scenario has none "
+                "(add 'diagnostics: {bus: ..., request_id: ..., response_id: ...}')"
+            )
+        for c in checks:
+            if isinstance(c, UdsResponseCheck) and c.label not in labels:
+                raise ScenarioError(
+                    f"{self.path}: check {c.name!r}: no timeline UDS request labelled "
+                    f"{c.label!r} (labels: {', '.join(labels) or 'none'})"
+                )
 
     def _selector(self, node: Node) -> float:
         if isinstance(node.value, int) and not isinstance(node.value, bool):
@@ -680,6 +762,9 @@ class _Parser:
             )
         kind = kinds[0]
         name = m["name"].string() if "name" in m else None
+        if kind.startswith("uds_"):
+            self.uds_check_nodes.append(m[kind])
+            return self._uds_check(kind, m, entry, name)
         if kind == "metric":
             entry.mapping(("metric", "name", "shifts", *_VALIDATOR_KEYS))
             return self._metric_check(m, entry, name)
@@ -694,6 +779,139 @@ class _Parser:
         start, end, latency, trigger = self._window(m, entry, mode)
         default = f"{kind} {expression.text}"
         return ConditionCheck(name or default, mode, expression, start, end, latency, trigger)
+
+    def _uds_check(self, kind: str, m: dict[str, Node], entry: Node, name: str | None) -> Check:
+        poll_keys = ("poll_ms",)
+        if kind == "uds_response":
+            entry.mapping(("uds_response", "name", "positive", "nrc", "timing"))
+            label = m["uds_response"].string()
+            expects = [k for k in ("positive", "nrc", "timing") if k in m]
+            if len(expects) != 1:
+                entry.fail(
+                    "uds_response needs exactly one of positive: true, nrc: CODE, timing: p2"
+                )
+            expect = expects[0]
+            nrc = None
+            if expect == "positive" and not m["positive"].boolean():
+                m["positive"].fail("write 'positive: true' (or check an 'nrc:')")
+            if expect == "timing":
+                m["timing"].choice(("p2",))
+            if expect == "nrc":
+                nrc = self._nrc(m["nrc"])
+            default = f"{label}: {expect}" + (f" 0x{nrc:02X}" if nrc is not None else "")
+            return UdsResponseCheck(name or default, label, expect, nrc)
+        if kind == "uds_dtc":
+            entry.mapping(("uds_dtc", "name", "status", "reported", "snapshot", *poll_keys,
+                           *_WINDOW_KEYS))  # fmt: skip
+            if "after" in m:
+                m["after"].fail("UDS checks take from_s/to_s, after_fault/during_fault, not after:")
+            number = dtc_number(m["uds_dtc"])
+            status = 0x08
+            if "status" in m:
+                try:
+                    status = status_mask(m["status"].plain())
+                except ValueError as exc:
+                    m["status"].fail(str(exc))
+                if status == 0:
+                    m["status"].fail("a status with no bit set says nothing; name a bit")
+            reported = m["reported"].boolean() if "reported" in m else True
+            mode = "eventually" if reported else "never"
+            start, end, latency, _ = self._window(m, entry, mode)
+            snapshot = self._snapshot_limits(m["snapshot"]) if "snapshot" in m else ()
+            if snapshot and not reported:
+                m["snapshot"].fail("a snapshot can only be checked on a DTC that is reported")
+            text = dtc_text(number)
+            default = f"DTC {text} {'' if reported else 'not '}{'/'.join(status_names(status))}"
+            return UdsDtcCheck(
+                name or default, number, text, status, reported, start, end, latency,
+                self._poll_ns(m), snapshot,
+            )  # fmt: skip
+        entry.mapping(("uds_did", "name", "field", "format", "scale", "offset", "stat", "unit",
+                       *poll_keys, *_VALIDATOR_KEYS, *_WINDOW_KEYS))  # fmt: skip
+        if "after" in m:
+            m["after"].fail("UDS checks take from_s/to_s, after_fault/during_fault, not after:")
+        did, definition = parse_did(m["uds_did"])
+        if "format" in m:
+            fmt = m["format"].string().lstrip("<>!=")
+            if fmt not in ("B", "b", "H", "h", "I", "i"):
+                m["format"].fail(f"format {fmt!r}: expected one of B, b, H, h, I, i (big-endian)")
+            scale = m["scale"].number() if "scale" in m else 1.0
+            offset = m["offset"].number() if "offset" in m else 0.0
+            unit = str(m["unit"].value) if "unit" in m else ""
+            codec = FieldCodec((Field("value", fmt, scale, offset, unit),))
+            field_name = "value"
+        else:
+            if definition is None or definition.text_length:
+                m["uds_did"].fail(
+                    f"DID 0x{did:04X} is not a numeric DID of the description; say how to read "
+                    "it with 'format:' (e.g. '>H') and 'scale:'"
+                )
+            fields = definition.fields
+            if "field" in m:
+                field_name = m["field"].choice(tuple(f.name for f in fields))
+            elif len(fields) == 1:
+                field_name = fields[0].name
+            else:
+                entry.fail(f"DID {definition.name} has several fields; say which with 'field:' "
+                           f"({', '.join(f.name for f in fields)})")  # fmt: skip
+            codec = definition.codec()
+            unit = next(f.unit for f in fields if f.name == field_name)
+            if "unit" in m:
+                unit = str(m["unit"].value)
+        stat = m["stat"].choice(("last", "first", "min", "max", "mean")) if "stat" in m else "last"
+        validator = self._validator(m, entry)
+        start, end, _, _ = self._window(m, entry, "measure")
+        default = f"DID 0x{did:04X} {field_name} {stat}"
+        return UdsDidCheck(
+            name or default, did, field_name, codec, stat, unit, validator, start, end,
+            self._poll_ns(m),
+        )  # fmt: skip
+
+    def _poll_ns(self, m: dict[str, Node]) -> int:
+        if "poll_ms" not in m:
+            return 100_000_000
+        return _to_ns(m["poll_ms"].number(minimum=10.0, maximum=10_000.0) / 1000.0)
+
+    def _nrc(self, node: Node) -> int:
+        value = node.value
+        if isinstance(value, str) and not value.lower().startswith("0x"):
+            codes = {nrc_name(c): c for c in range(0x10, 0x100) if Response.Code.get_name(c)}
+            if value not in codes:
+                node.fail(f"{value!r} is not an NRC name (e.g. requestOutOfRange) nor a number")
+            return codes[value]
+        if isinstance(value, str):
+            try:
+                value = int(value, 16)
+            except ValueError:
+                node.fail(f"{value!r} is not hex")
+        if isinstance(value, bool) or not isinstance(value, int) or not 0x10 <= value <= 0xFF:
+            node.fail(f"an NRC is a byte 0x10-0xFF, got {value!r}")
+        return value
+
+    def _snapshot_limits(self, node: Node) -> tuple[SnapshotLimit, ...]:
+        """``snapshot: {vehicle_speed: [MIN, MAX], gear.actual: [1, 6], ...}``."""
+        limits = []
+        for key, value in node.mapping().items():
+            did_name, _, field_name = key.partition(".")
+            definition = find_did(did_name)
+            if definition is None or definition.did not in SNAPSHOT_DIDS:
+                names = ", ".join(d.name for d in DIDS if d.did in SNAPSHOT_DIDS)
+                value.fail(f"{key!r}: not a snapshot DID (snapshot DIDs: {names})")
+            fields = [f.name for f in definition.fields]
+            if not field_name:
+                if len(fields) != 1:
+                    value.fail(f"{key!r} has fields {', '.join(fields)}; write {did_name}.FIELD")
+                field_name = fields[0]
+            elif field_name not in fields:
+                value.fail(f"{key!r}: {did_name} has fields {', '.join(fields)}")
+            pair = value.sequence()
+            if len(pair) != 2:
+                value.fail("expected [MIN, MAX]")
+            low, high = pair[0].number(), pair[1].number()
+            if low > high:
+                value.fail(f"minimum {low:g} is above maximum {high:g}")
+            limits.append(SnapshotLimit(definition.did, field_name, low, high, key))
+        return tuple(limits)
 
     def _metric_check(self, m: dict[str, Node], entry: Node, name: str | None) -> MetricCheck:
         metric = m["metric"].string()

@@ -13,9 +13,12 @@ from typing import Literal
 
 from hil.can.channels import BusSpec
 from hil.faults import Fault
+from hil.uds.addressing import UdsAddressing
 
 from .expressions import Expression
 from .measurements import Validator
+from .uds_actions import UdsAction
+from .uds_checks import UdsCheck
 
 __all__ = [
     "SELECTOR_CODES",
@@ -128,7 +131,7 @@ class MeasureCheck:
     trigger: Trigger | None = None
 
 
-Check = MetricCheck | ConditionCheck | MeasureCheck
+Check = MetricCheck | ConditionCheck | MeasureCheck | UdsCheck
 
 
 @dataclass(frozen=True)
@@ -170,6 +173,10 @@ class Scenario:
     checks: tuple[Check, ...] = ()
     allow: tuple[Allowance, ...] = ()
     """Declared invalid periods of received messages (besides those a fault explains)."""
+    uds_actions: tuple[UdsAction, ...] = ()
+    """Timeline requests of the bench's UDS tester."""
+    diagnostics: UdsAddressing | None = None
+    """Where the TCU serves UDS (the signal map's, or the scenario's ``diagnostics:``)."""
     tags: tuple[str, ...] = ()
     xfail: str = ""
     """A known failure and its reason (e.g. a TCU bug): pytest reports the item as a strict

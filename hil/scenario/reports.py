@@ -246,12 +246,49 @@ def _xml_text(text: str) -> str:
 
 
 def _write_events(result: RunResult, path: Path) -> None:
+    """Supervision events, and every UDS exchange (``message`` UDS, ``valid`` 1 for a positive
+    or suppressed response, ``reason`` the outcome, then the request, the responses and the
+    latencies), in time order."""
+    rows: list[tuple[int, int, tuple[str, ...]]] = []
+    for i, e in enumerate(result.events):
+        reason = getattr(e.reason, "value", e.reason)
+        row = (f"{e.time_ns / 1e9:.6f}", e.bus, e.message, str(int(e.valid)), str(reason))
+        rows.append((e.time_ns, i, (*row, "", "", "", "")))
+    bus = result.scenario.diagnostics.bus if result.scenario.diagnostics else ""
+    for i, x in enumerate(result.uds_exchanges):
+        t = x.sent_ns if x.sent_ns is not None else x.queued_ns
+        ok = x.outcome in ("positive", "suppressed")
+        responses = " | ".join(p.hex(" ").upper() for _, p in x.responses)
+        row = (
+            f"{t / 1e9:.6f}",
+            bus,
+            "UDS" + (f" {x.label}" if x.label else ""),
+            str(int(ok)),
+            x.describe(),
+            x.request.hex(" ").upper(),
+            responses,
+            "" if x.latency_ms is None else f"{x.latency_ms:.3f}",
+            "" if x.final_latency_ms is None else f"{x.final_latency_ms:.3f}",
+        )
+        rows.append((t, len(result.events) + i, row))
+    rows.sort(key=lambda r: (r[0], r[1]))
     with path.open("w", newline="", encoding="utf-8") as f:
         writer = csv.writer(f, lineterminator="\n")
-        writer.writerow(("time_s", "bus", "message", "valid", "reason"))
-        for e in result.events:
-            reason = getattr(e.reason, "value", e.reason)
-            writer.writerow((f"{e.time_ns / 1e9:.6f}", e.bus, e.message, int(e.valid), reason))
+        writer.writerow(
+            (
+                "time_s",
+                "bus",
+                "message",
+                "valid",
+                "reason",
+                "request",
+                "response",
+                "latency_ms",
+                "final_latency_ms",
+            )
+        )
+        for _, _, row in rows:
+            writer.writerow(row)
 
 
 def value_text(m: Measurement) -> str:

@@ -39,6 +39,7 @@ from hil.clock import RealTimeClock, VirtualClock
 from hil.errors import ConfigError, TcuError
 from hil.recorder import VIRTUAL_EPOCH_S, CanRecorder
 from hil.signal_map import SignalMap, cross_check, load_signal_map
+from hil.uds.tester import Exchange
 
 from .checks import CheckMonitor, signals_read
 from .measurements import Measurement
@@ -47,6 +48,8 @@ from .model import Scenario
 from .signals import SignalNames
 from .timeline import TimelinePlayer
 from .trace import TraceWriter
+from .uds_actions import UdsSession
+from .uds_checks import UdsDidCheck, UdsDtcCheck, UdsResponseCheck
 from .validity import InvalidPeriod, MessageTiming, declare, invalid_periods
 
 __all__ = [
@@ -68,6 +71,7 @@ EVENTS_CSV = "events.csv"
 SCENARIO_COPY = "scenario.yaml"
 
 _NS = 1_000_000_000
+UDS_CHECK_TYPES = (UdsDtcCheck, UdsDidCheck, UdsResponseCheck)
 _RUN_COUNTER = itertools.count(1)
 
 # Trace columns (names in the scenario namespace); the observed TCU signals follow them.
@@ -160,6 +164,11 @@ class RunResult:
     aborted: str | None = None
     """The external lock-step TCU failed mid-run (this line says how and when): the folder
     holds the run up to then, ``timing.aborted`` repeats the line, the verdict is a fail."""
+    uds_exchanges: list[Exchange] = field(default_factory=list)
+    """Every UDS request of the bench's tester and its responses (events.csv)."""
+    diagnostics: dict[str, Any] | None = None
+    """summary.json's ``diagnostics`` (exchanges, the DTCs read with their status), when the
+    scenario used UDS."""
 
     def summary(self) -> dict[str, Any]:
         """The run folder's ``summary.json`` (contract: DESIGN.md's keys; keys are added, never
@@ -181,6 +190,7 @@ class RunResult:
             "scenario_sha256": _sha256(self.scenario.path),
             "dct_hil_version": dct_hil_version(),
             "buses": dict(self.buses),
+            **({"diagnostics": self.diagnostics} if self.diagnostics is not None else {}),
         }
 
     @property
@@ -359,6 +369,10 @@ def _run_in(
                 on_listening=options.on_listening,
             )
             bench.add_node(lockstep)
+        # start-up like a car: terminal 15 off before scenario time 0, on from t = 0 (the
+        # timeline's ignition, on unless it says otherwise), off again after the run
+        bench.send_now("ignition", 0.0)
+        uds = _uds_session(scenario, bench)
         names = SignalNames(signal_map.observed_names(), signal_map.received_names())
         observed = tuple(sorted(signal_map.observed_names()))
         wanted = signals_read(scenario.checks)
@@ -398,6 +412,9 @@ def _run_in(
             trace.write(t_ns, row)
 
         bench.add_observer(scenario.step_ns, on_step)
+        if uds is not None:
+            session = uds
+            bench.add_observer(scenario.step_ns, lambda b, t_ns: session.step(t_ns))
         on_trace(bench, 0)
         bench.add_observer(scenario.trace_ns, on_trace)
         startup = _StartupWatch(bench, signal_map, int(scenario.tcu.startup_timeout_s * _NS))
@@ -421,11 +438,12 @@ def _run_in(
             if not isinstance(exc, LockstepAbort):
                 raise
             aborted = str(exc)  # the run up to the failure is kept, marked as aborted
+        bench.send_now("ignition", 0.0)
         wall = time.perf_counter() - wall0
         if startup.failed is not None:
             raise TcuError(startup.failed)
         metrics.finish()
-        measurements = monitor.results(metrics)
+        measurements = monitor.results(metrics, uds.results() if uds is not None else None)
         if startup.rejected is not None:
             # frames came but were refused (bad CRC, wrong counter): a failed run to look at,
             # not a TCU that is not there
@@ -472,6 +490,8 @@ def _run_in(
             frames=bench.frame_counts(),
             events=list(bench.events),
             buses={name: str(spec) for name, spec in bench.bus_specs.items()},
+            uds_exchanges=uds.exchanges if uds is not None else [],
+            diagnostics=uds.summary() if uds is not None else None,
         )
     finally:
         if trace is not None:
@@ -483,6 +503,24 @@ def _run_in(
         if bench is not None:
             bench.close()
         recorder.close()
+
+
+def _uds_session(scenario: Scenario, bench: Bench) -> UdsSession | None:
+    """The bench's UDS tester, when the scenario sends a request or checks through UDS."""
+    uds_checks = tuple(c for c in scenario.checks if isinstance(c, UDS_CHECK_TYPES))
+    if not scenario.uds_actions and not uds_checks:
+        return None
+    addressing = scenario.diagnostics
+    assert addressing is not None  # the loader refuses UDS without an address
+    session = UdsSession(
+        addressing,
+        scenario.uds_actions,
+        uds_checks,
+        lambda msg: bench.send_frame(addressing.bus, msg),
+        lambda: bench.now_ns,
+    )
+    bench.attach_tester(session.on_frame, addressing)
+    return session
 
 
 def _supervision_periods(

@@ -93,6 +93,6 @@ class TimelinePlayer:
 
 def _typed(channel: str, value: float) -> float | int:
     """The lever and paddles are integer codes in :class:`~plant.interface.PlantInputs`."""
-    if channel in ("selector", "paddle_up", "paddle_down"):
+    if channel in ("selector", "paddle_up", "paddle_down", "ignition"):
         return int(value)
     return value

@@ -236,7 +236,8 @@ class Diagnostics:
             tol = max(d.speed_tolerance_kmh, d.speed_tolerance_fraction * hi)
             outside = v_out > hi + tol or v_out < lo - tol
             output_suspect = output_suspect or outside
-            self._judge(self._out_speed.update(outside, dt_s), outside, Dtc.OUTPUT_SPEED_IMPLAUSIBLE)
+            failed = self._out_speed.update(outside, dt_s)
+            self._judge(failed, outside, Dtc.OUTPUT_SPEED_IMPLAUSIBLE)
 
         # the ESP's vehicle speed (computed from the wheel speeds) against the wheel-speed range
         # and the output speed: implausible only when it disagrees with every reference there

@@ -165,7 +165,7 @@ class UdsServer:
     def poll(self, now_ns: int) -> bytes | None:
         """Time passing: the final response of a slow request when it is done, the S3 timeout."""
         if self._pending is not None:
-            sid, due, work = self._pending
+            _sid, due, work = self._pending
             if now_ns >= due:
                 self._pending = None
                 return work()
@@ -252,7 +252,9 @@ class UdsServer:
             records = memory.matching(req[2])
             if sub == 0x01:
                 count = struct.pack(">H", len(records))
-                return _positive(0x19, bytes([sub, STATUS_AVAILABILITY, _DTC_FORMAT_ISO14229]) + count)
+                return _positive(
+                    0x19, bytes([sub, STATUS_AVAILABILITY, _DTC_FORMAT_ISO14229]) + count
+                )
             return _positive(0x19, bytes([sub, STATUS_AVAILABILITY]) + _dtc_list(records))
         if sub == 0x0A:
             if len(req) != 2:

@@ -93,9 +93,7 @@ class FieldCodec(DidCodec):
 
     def decode(self, did_payload: bytes) -> dict[str, float]:
         raws = self._struct.unpack(bytes(did_payload))
-        return {
-            f.name: raw * f.scale + f.offset for f, raw in zip(self.fields, raws, strict=True)
-        }
+        return {f.name: raw * f.scale + f.offset for f, raw in zip(self.fields, raws, strict=True)}
 
     def __len__(self) -> int:
         return self._struct.size
@@ -132,26 +130,44 @@ class DidDefinition:
         return self.text_length or sum(f.size for f in self.fields)
 
 
+_C = "clutch1"
+_D = "clutch2"
 DIDS: tuple[DidDefinition, ...] = (
-    DidDefinition(0xF195, "software_version", text_length=16,
-                  description="systemSupplierECUSoftwareVersionNumber"),
-    DidDefinition(0x0100, "vehicle_speed", (Field("vehicle_speed", "H", 0.01, unit="km/h"),),
-                  description="vehicle speed the TCU uses"),
-    DidDefinition(0x0101, "engine_speed", (Field("engine_speed", "H", 1.0, unit="rpm"),),
-                  description="engine speed from ENG_1"),
-    DidDefinition(0x0102, "gear", (Field("actual", "B"), Field("target", "B")),
-                  description="gear actual and target (0 N, 1-6, 7 R)"),
-    DidDefinition(0x0103, "clutch_temperatures",
-                  (Field("clutch1", "h", 0.1, unit="degC"), Field("clutch2", "h", 0.1, unit="degC")),
-                  description="clutch temperatures from MECH_TEMPS"),
-    DidDefinition(0x0104, "clutch_kiss_points",
-                  (Field("clutch1", "H", 0.001, unit="bar"), Field("clutch2", "H", 0.001, unit="bar")),
-                  description="kiss-point pressures the clutch model uses"),
-    DidDefinition(0x0105, "dtc_count", (Field("dtc_count", "B"),),
-                  description="DTCs stored since the last clear"),
-    DidDefinition(0x0110, "creep_torque", (Field("creep_torque", "B", 1.0, unit="Nm"),),
-                  writable=True, minimum=0.0, maximum=100.0,
-                  description="calibration: creep torque in D with the brake released"),
+    DidDefinition(
+        0xF195, "software_version", text_length=16,
+        description="systemSupplierECUSoftwareVersionNumber",
+    ),
+    DidDefinition(
+        0x0100, "vehicle_speed", (Field("vehicle_speed", "H", 0.01, unit="km/h"),),
+        description="vehicle speed the TCU uses",
+    ),
+    DidDefinition(
+        0x0101, "engine_speed", (Field("engine_speed", "H", 1.0, unit="rpm"),),
+        description="engine speed from ENG_1",
+    ),
+    DidDefinition(
+        0x0102, "gear", (Field("actual", "B"), Field("target", "B")),
+        description="gear actual and target (0 N, 1-6, 7 R)",
+    ),
+    DidDefinition(
+        0x0103, "clutch_temperatures",
+        (Field(_C, "h", 0.1, unit="degC"), Field(_D, "h", 0.1, unit="degC")),
+        description="clutch temperatures from MECH_TEMPS",
+    ),
+    DidDefinition(
+        0x0104, "clutch_kiss_points",
+        (Field(_C, "H", 0.001, unit="bar"), Field(_D, "H", 0.001, unit="bar")),
+        description="kiss-point pressures the clutch model uses",
+    ),
+    DidDefinition(
+        0x0105, "dtc_count", (Field("dtc_count", "B"),),
+        description="DTCs stored since the last clear",
+    ),
+    DidDefinition(
+        0x0110, "creep_torque", (Field("creep_torque", "B", 1.0, unit="Nm"),),
+        writable=True, minimum=0.0, maximum=100.0,
+        description="calibration: creep torque in D with the brake released",
+    ),
 )  # fmt: skip
 
 DID_BY_NAME: dict[str, DidDefinition] = {d.name: d for d in DIDS}

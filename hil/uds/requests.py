@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-from udsoncan import Dtc, DidCodec, services
+from udsoncan import DidCodec, Dtc, services
 
 __all__ = [
     "STATUS_BITS",
@@ -78,9 +78,7 @@ def status_mask(spec: Any) -> int:
             pass
         bit = _ALIASES.get(text.lower()) or _ALIASES.get(text)
         if bit is None:
-            raise ValueError(
-                f"unknown DTC status bit {text!r} (known: {', '.join(STATUS_BITS)})"
-            )
+            raise ValueError(f"unknown DTC status bit {text!r} (known: {', '.join(STATUS_BITS)})")
         mask |= bit
     return mask
 

@@ -5,11 +5,12 @@ for the flow-control, consecutive-frame and STmin timers, and its rate limiter c
 ``time.perf_counter``.  A bench in virtual time must drive those timers from its own clock,
 so :class:`IsoTpLink` subclasses can-isotp's thread-free ``TransportLayerLogic`` and replaces
 its three timers (where it builds them: ``__init__``, ``load_params`` and the two
-``_start_rx_*_timer`` methods) with :class:`ClockTimer` s that read ``now_ns`` (the bench's clock, in
-integer ns).  The rate limiter is the only other reader of the wall clock: it is refused
-here, and switched off (can-isotp 2.0's RateLimiter enables itself in its constructor and then
-reads ``time.perf_counter`` in every ``process()``, whatever ``rate_limit_enable`` says).  Nothing is patched globally: other can-isotp users in the same
-process (a real-time tester, a udsoncan client) keep the library's own timers.
+``_start_rx_*_timer`` methods) with :class:`ClockTimer` s that read ``now_ns`` (the bench's
+clock, in integer ns).  The rate limiter is the only other reader of the wall clock: it is
+refused here, and switched off (can-isotp 2.0's RateLimiter enables itself in its constructor
+and then reads ``time.perf_counter`` in every ``process()``, whatever ``rate_limit_enable``
+says).  Nothing is patched globally: other can-isotp users in the same process (a real-time
+tester, a udsoncan client) keep the library's own timers.
 
 The link owns no bus.  Frames addressed to it are handed in with :meth:`IsoTpLink.feed`,
 frames it sends go to the ``send`` callable, and :meth:`IsoTpLink.step` runs the state
@@ -87,7 +88,9 @@ class _Link(isotp.TransportLayerLogic):
 
     # can-isotp 2.0 makes a new Timer each time it starts these two: make ours instead
     def _start_rx_fc_timer(self) -> None:
-        self.timer_rx_fc = ClockTimer(float(self.params.rx_flowcontrol_timeout) / 1000, self._now_ns)
+        self.timer_rx_fc = ClockTimer(
+            float(self.params.rx_flowcontrol_timeout) / 1000, self._now_ns
+        )
         self.timer_rx_fc.start()
 
     def _start_rx_cf_timer(self) -> None:
@@ -128,10 +131,14 @@ class IsoTpLink:
         )
         if role == "tester":
             physical = isotp.Address(mode, txid=addressing.request_id, rxid=addressing.response_id)
-            functional = isotp.Address(mode, txid=addressing.functional_id, rxid=addressing.response_id)
+            functional = isotp.Address(
+                mode, txid=addressing.functional_id, rxid=addressing.response_id
+            )
         else:
             physical = isotp.Address(mode, txid=addressing.response_id, rxid=addressing.request_id)
-            functional = isotp.Address(mode, txid=addressing.response_id, rxid=addressing.functional_id)
+            functional = isotp.Address(
+                mode, txid=addressing.response_id, rxid=addressing.functional_id
+            )
         params = {
             "stmin": stmin_ms,
             "blocksize": blocksize,

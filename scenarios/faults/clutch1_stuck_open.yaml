@@ -30,3 +30,9 @@ checks:
   - name: moving on clutch 2
     metric: final_speed_kmh
     at_least: 15
+  - name: UDS DTC clutch 1 pressure low, confirmed, with its snapshot
+    uds_dtc: CLUTCH1_PRESSURE_LOW
+    status: [testFailed, confirmedDTC]
+    from_s: 1.0
+    within_ms: 1600
+    snapshot: {vehicle_speed: [0, 5], gear.actual: [1, 1], clutch_temperatures.clutch1: [60, 120]}

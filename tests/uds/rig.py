@@ -19,9 +19,13 @@ MS = 1_000_000
 class Rig:
     """``node`` (the reference TCU) and ``tester`` share the vehicle bus; time moves in ms."""
 
-    def __init__(self, tag: str, cal: TcuCalibration, addressing: UdsAddressing = DEFAULT_ADDRESSING) -> None:
+    def __init__(
+        self, tag: str, cal: TcuCalibration, addressing: UdsAddressing = DEFAULT_ADDRESSING
+    ) -> None:
         def bus(name: str) -> can.BusABC:
-            return can.Bus(interface="virtual", channel=f"uds-{tag}-{name}", receive_own_messages=False)
+            return can.Bus(
+                interface="virtual", channel=f"uds-{tag}-{name}", receive_own_messages=False
+            )
 
         self.tcu_buses = {"vehicle": bus("vehicle"), "plant": bus("plant")}
         self.tester_bus = bus("vehicle")

@@ -1,0 +1,343 @@
+"""UDS in a scenario: timeline requests, the parsing of UDS entries, and the run-time session.
+
+A timeline entry with ``uds:`` sends a request at its ``at_s`` (see scenarios/README.md,
+"Diagnostics"): ``raw`` (``hex: "19 02 FF"``), ``read_dtcs`` (``mask``), ``count_dtcs``,
+``supported_dtcs``, ``read_snapshot`` / ``read_extended`` (``dtc``, ``record``), ``clear``
+(``group``), ``read_did`` / ``write_did`` (``did``, ``value``), ``session`` (``session:
+default|extended|programming``), ``reset``, ``tester_present`` (``on: true|false``); any of
+them with ``functional: true`` (sent to the functional id) and a ``label`` for
+``uds_response`` checks.
+
+:class:`UdsSession` runs on the bench: it owns the :class:`~hil.uds.tester.UdsTester`, takes the
+diagnostics frames the bench receives, sends through the bench (so every request is logged in
+the BLF and counted), fires the timeline's requests, and polls for the UDS checks
+(:mod:`hil.scenario.uds_checks`) while their windows are open.  Everything runs on the bench's
+step and the bench's time, in virtual and in real time alike.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from hil.tcu.dtc import UDS_NUMBERS, Dtc, dtc_by_number, iso_text
+from hil.uds import requests as rq
+from hil.uds.addressing import UdsAddressing
+from hil.uds.description import DIDS, DidDefinition, find_did
+from hil.uds.tester import Exchange, UdsTester
+
+from .measurements import Measurement
+from .source import Node
+from .uds_checks import UdsCheck, UdsCheckState
+
+__all__ = [
+    "UDS_ACTION_KEYS",
+    "UDS_KINDS",
+    "UdsAction",
+    "UdsSession",
+    "dtc_number",
+    "dtc_text",
+    "parse_did",
+    "parse_uds_action",
+]
+
+UDS_KINDS = (
+    "raw",
+    "read_dtcs",
+    "count_dtcs",
+    "supported_dtcs",
+    "read_snapshot",
+    "read_extended",
+    "clear",
+    "read_did",
+    "write_did",
+    "session",
+    "reset",
+    "tester_present",
+)
+UDS_ACTION_KEYS = (
+    "at_s",
+    "uds",
+    "note",
+    "label",
+    "functional",
+    "hex",
+    "mask",
+    "dtc",
+    "record",
+    "group",
+    "did",
+    "value",
+    "session",
+    "on",
+    "suppress",
+)
+_PARAMS: dict[str, tuple[str, ...]] = {
+    "raw": ("hex",),
+    "read_dtcs": ("mask",),
+    "count_dtcs": ("mask",),
+    "supported_dtcs": (),
+    "read_snapshot": ("dtc", "record"),
+    "read_extended": ("dtc", "record"),
+    "clear": ("group",),
+    "read_did": ("did",),
+    "write_did": ("did", "value"),
+    "session": ("session", "suppress"),
+    "reset": ("suppress",),
+    "tester_present": ("on",),
+}
+DEFAULT_MASK = 0x2F
+"""testFailed | testFailedThisOperationCycle | pendingDTC | confirmedDTC |
+testFailedSinceLastClear: every DTC that failed, none that merely was not tested."""
+_NS = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class UdsAction:
+    """One timeline request (``request`` empty for tester present on/off)."""
+
+    at_ns: int
+    kind: str
+    request: bytes
+    label: str
+    functional: bool = False
+    tester_present: bool | None = None
+
+
+# ------------------------------------------------------------------ parsing helpers
+def dtc_number(node: Node) -> int:
+    """A DTC: a reference-TCU name (``CLUTCH1_PRESSURE_LOW``) or a 3-byte number."""
+    value = node.value
+    if isinstance(value, str):
+        if value in Dtc.__members__:
+            return UDS_NUMBERS[Dtc[value]]
+        try:
+            number = int(value, 16) if not value.lower().startswith("0x") else int(value, 0)
+        except ValueError:
+            node.fail(
+                f"{value!r} is not a DTC name of the reference TCU nor a 3-byte DTC number "
+                "(e.g. 0x074692)"
+            )
+    else:
+        number = node.integer(minimum=0)
+    if not 0 < number <= 0xFFFFFF:
+        node.fail(f"a DTC number has 3 bytes (0x000001-0xFFFFFF), got 0x{number:X}")
+    return number
+
+
+def dtc_text(number: int) -> str:
+    """``P0746-92 CLUTCH1_PRESSURE_LOW`` (the name when the reference TCU has the code)."""
+    code = dtc_by_number(number)
+    text = f"{iso_text(number)} (0x{number:06X})"
+    return f"{text} {code.name}" if code is not None else text
+
+
+def parse_did(node: Node) -> tuple[int, DidDefinition | None]:
+    """A DID: a name of the description (``gear``) or a number (``0x0102``, ``"F195"``)."""
+    value = node.value
+    if isinstance(value, bool):
+        node.fail(f"expected a DID (a name or a 2-byte hex number), got {value!r}")
+    if isinstance(value, int):
+        number = value
+    elif isinstance(value, str):
+        definition = find_did(value)
+        if definition is not None:
+            return definition.did, definition
+        text = value.lower().removeprefix("0x")
+        try:
+            number = int(text, 16)
+        except ValueError:
+            names = ", ".join(d.name for d in DIDS)
+            node.fail(f"DID {value!r} is not hex and not a DID name (known: {names})")
+    else:
+        node.fail(f"expected a DID (a name or a 2-byte hex number), got {value!r}")
+    if not 0 <= number <= 0xFFFF:
+        node.fail(f"a DID has 2 bytes (0x0000-0xFFFF), got 0x{number:X}")
+    return number, find_did(number)
+
+
+def _mask(node: Node) -> int:
+    try:
+        return rq.status_mask(node.plain())
+    except ValueError as exc:
+        node.fail(str(exc))
+
+
+def _byte(node: Node, what: str) -> int:
+    value = node.value
+    if isinstance(value, str):
+        try:
+            value = int(value, 0)
+        except ValueError:
+            node.fail(f"{what}: expected a byte such as 0x01, got {value!r}")
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 0xFF:
+        node.fail(f"{what}: expected a byte (0-255), got {value!r}")
+    return value
+
+
+def parse_uds_action(m: dict[str, Node], entry: Node, at_ns: int) -> UdsAction:
+    """One ``uds:`` timeline entry (its mapping ``m``) sent at ``at_ns``."""
+    kind = m["uds"].choice(UDS_KINDS, "UDS request name")
+    allowed = set(_PARAMS[kind]) | {"at_s", "uds", "note", "label", "functional"}
+    for key, child in m.items():
+        if key not in allowed:
+            child.fail_key(key, sorted(allowed))
+    functional = m["functional"].boolean() if "functional" in m else False
+    suppress = m["suppress"].boolean() if "suppress" in m else False
+
+    def need(key: str) -> Node:
+        if key not in m:
+            entry.fail(f"uds: {kind} needs '{key}:'")
+        return m[key]
+
+    request = b""
+    tester_present: bool | None = None
+    if kind == "raw":
+        try:
+            request = rq.parse_hex(need("hex").string())
+        except ValueError as exc:
+            m["hex"].fail(str(exc))
+    elif kind in ("read_dtcs", "count_dtcs"):
+        mask = _mask(m["mask"]) if "mask" in m else DEFAULT_MASK
+        request = rq.read_dtcs(mask) if kind == "read_dtcs" else rq.read_dtc_count(mask)
+    elif kind == "supported_dtcs":
+        request = rq.read_supported_dtcs()
+    elif kind in ("read_snapshot", "read_extended"):
+        number = dtc_number(need("dtc"))
+        record = _byte(m["record"], "record") if "record" in m else 0xFF
+        build = rq.read_dtc_snapshot if kind == "read_snapshot" else rq.read_dtc_extended
+        request = build(number, record)
+    elif kind == "clear":
+        group = 0xFFFFFF
+        if "group" in m:
+            group = m["group"].integer(minimum=0, maximum=0xFFFFFF)
+        request = rq.clear_dtcs(group)
+    elif kind == "read_did":
+        node = need("did")
+        dids = (
+            [parse_did(n)[0] for n in node.sequence()]
+            if isinstance(node.value, list)
+            else [parse_did(node)[0]]
+        )
+        if not 1 <= len(dids) <= 8:
+            node.fail("read_did takes 1 to 8 DIDs")
+        request = bytes((0x22,)) + b"".join(d.to_bytes(2, "big") for d in dids)
+    elif kind == "write_did":
+        did, definition = parse_did(need("did"))
+        value_node = need("value")
+        if definition is None or definition.text_length:
+            m["did"].fail(
+                f"write_did needs a numeric DID of the description (0x{did:04X} is not one); "
+                "use 'uds: raw' for others"
+            )
+        value = value_node.number()
+        request = rq.write_did(did, value, definition.codec())
+    elif kind == "session":
+        session_node = need("session")
+        if isinstance(session_node.value, int) and not isinstance(session_node.value, bool):
+            session = _byte(session_node, "session")
+        else:
+            session = rq.SESSIONS[session_node.choice(tuple(rq.SESSIONS))]
+        request = rq.session_control(session, suppress=suppress)
+    elif kind == "reset":
+        request = rq.ecu_reset(0x01, suppress=suppress)
+    elif kind == "tester_present":
+        tester_present = need("on").boolean()
+    label = m["label"].string() if "label" in m else ""
+    return UdsAction(at_ns, kind, request, label, functional, tester_present)
+
+
+# ------------------------------------------------------------------ the run
+class UdsSession:
+    """The bench's tester for one run: timeline requests, check polls, records."""
+
+    def __init__(
+        self,
+        addressing: UdsAddressing,
+        actions: tuple[UdsAction, ...],
+        checks: tuple[UdsCheck, ...],
+        send: Callable[[Any], None],
+        now_ns: Callable[[], int],
+    ) -> None:
+        self.addressing = addressing
+        self.tester = UdsTester(addressing, send, now_ns)
+        self.state = UdsCheckState(checks)
+        self.tester.listeners.append(self.state.on_exchange)
+        self._actions = sorted(actions, key=lambda a: a.at_ns)
+        self._next = 0
+        self._dtc_poll_ns = 0
+        self._did_poll_ns: dict[str, int] = {}
+        self._polls: set[int] = set()
+        """Exchanges (by id) the session sent for its checks."""
+
+    def on_frame(self, msg: Any, t_ns: int) -> None:
+        self.tester.on_frame(msg, t_ns)
+
+    def step(self, t_ns: int) -> None:
+        actions = self._actions
+        while self._next < len(actions) and actions[self._next].at_ns <= t_ns:
+            action = actions[self._next]
+            self._next += 1
+            if action.tester_present is not None:
+                self.tester.set_tester_present(action.tester_present)
+            else:
+                self.tester.submit(action.request, label=action.label, functional=action.functional)
+        self._poll(t_ns)
+        self.tester.step()
+
+    def _poll(self, t_ns: int) -> None:
+        state = self.state
+        tester = self.tester
+        dtc_checks = state.open_dtc_checks(t_ns)
+        if dtc_checks and t_ns >= self._dtc_poll_ns and tester.idle:
+            mask = 0
+            for c in dtc_checks:
+                mask |= c.status
+            self._dtc_poll_ns = t_ns + min(c.poll_ns for c in dtc_checks)
+            self._polls.add(id(tester.submit(rq.read_dtcs(mask), label="")))
+        for number in state.snapshots_wanted():
+            self._polls.add(id(tester.submit(rq.read_dtc_snapshot(number, 0xFF), label="")))
+        for c in state.open_did_checks(t_ns):
+            if t_ns >= self._did_poll_ns.get(c.name, 0) and tester.idle:
+                self._did_poll_ns[c.name] = t_ns + c.poll_ns
+                request = bytes((0x22,)) + c.did.to_bytes(2, "big")
+                self._polls.add(id(tester.submit(request, label="")))
+
+    # ------------------------------------------------------------------ results
+    @property
+    def exchanges(self) -> list[Exchange]:
+        return list(self.tester.exchanges)
+
+    def results(self) -> dict[str, Measurement]:
+        return self.state.results()
+
+    def dtcs_read(self) -> list[dict[str, Any]]:
+        """Every DTC any 0x19 0x02 read reported, with its first and last status (summary)."""
+        seen: dict[int, dict[str, Any]] = {}
+        for report in self.state.reports:
+            for number, status in report.statuses.items():
+                entry = seen.setdefault(
+                    number,
+                    {
+                        "dtc": f"0x{number:06X}",
+                        "code": iso_text(number),
+                        "name": (code.name if (code := dtc_by_number(number)) else None),
+                        "first_read_s": round(report.time_ns / _NS, 6),
+                        "first_status": f"0x{status:02X}",
+                    },
+                )
+                entry["last_read_s"] = round(report.time_ns / _NS, 6)
+                entry["last_status"] = f"0x{status:02X}"
+                entry["last_status_bits"] = rq.status_names(status)
+        return [seen[n] for n in sorted(seen)]
+
+    def summary(self) -> dict[str, Any]:
+        exchanges = self.tester.exchanges
+        return {
+            "addressing": self.addressing.describe(),
+            "exchanges": len(exchanges),
+            "negative": sum(1 for e in exchanges if e.outcome == "negative"),
+            "timeouts": sum(1 for e in exchanges if e.outcome in ("timeout", "error")),
+            "dtcs_read": self.dtcs_read(),
+        }
