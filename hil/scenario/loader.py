@@ -805,7 +805,9 @@ class _Parser:
                            *_WINDOW_KEYS))  # fmt: skip
             if "after" in m:
                 m["after"].fail("UDS checks take from_s/to_s, after_fault/during_fault, not after:")
-            number = dtc_number(m["uds_dtc"])
+            number = 0 if m["uds_dtc"].value == "any" else dtc_number(m["uds_dtc"])
+            if number == 0 and "snapshot" in m:
+                m["snapshot"].fail("a snapshot needs one DTC, not 'any'")
             status = 0x08
             if "status" in m:
                 try:

@@ -29,7 +29,7 @@ from hil.uds.tester import Exchange, UdsTester
 
 from .measurements import Measurement
 from .source import Node
-from .uds_checks import UdsCheck, UdsCheckState
+from .uds_checks import ANY_DTC, UdsCheck, UdsCheckState, dtc_label
 
 __all__ = [
     "UDS_ACTION_KEYS",
@@ -127,10 +127,8 @@ def dtc_number(node: Node) -> int:
 
 
 def dtc_text(number: int) -> str:
-    """``P0746-92 CLUTCH1_PRESSURE_LOW`` (the name when the reference TCU has the code)."""
-    code = dtc_by_number(number)
-    text = f"{iso_text(number)} (0x{number:06X})"
-    return f"{text} {code.name}" if code is not None else text
+    """How reports name a DTC (``any`` for every DTC)."""
+    return "any DTC" if number == ANY_DTC else dtc_label(number)
 
 
 def parse_did(node: Node) -> tuple[int, DidDefinition | None]:

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 from udsoncan import DidCodec, Response, services
 
+from hil.tcu.dtc import dtc_by_number, iso_text
 from hil.uds.description import did_config
 from hil.uds.requests import status_names
 from hil.uds.tester import Exchange, nrc_name
@@ -43,6 +44,8 @@ __all__ = [
 ]
 
 _NS = 1_000_000_000
+ANY_DTC = 0
+"""``uds_dtc: any``: every DTC the TCU reports."""
 
 
 @dataclass(frozen=True)
@@ -124,6 +127,13 @@ def _status_text(status: int) -> str:
     return f"0x{status:02X} ({', '.join(names) if names else 'no bit set'})"
 
 
+def dtc_label(number: int) -> str:
+    """``P0746-92 (0x074692) CLUTCH1_PRESSURE_LOW`` (the name when the reference TCU has it)."""
+    code = dtc_by_number(number)
+    text = f"{iso_text(number)} (0x{number:06X})"
+    return f"{text} {code.name}" if code is not None else text
+
+
 def _window(start_ns: int, end_ns: int) -> str:
     start, end = format_number(round(start_ns / _NS, 6)), format_number(round(end_ns / _NS, 6))
     return f"[{start}, {end}] s"
@@ -144,6 +154,8 @@ class _DtcTally:
     snapshot_values: dict[str, float] | None = None
     snapshot_error: str = ""
     snapshot_asked: bool = False
+    hit_dtc: int | None = None
+    """With ``uds_dtc: any``: the DTC that was reported."""
 
 
 @dataclass
@@ -206,7 +218,13 @@ class UdsCheckState:
             if not c.reported and c.status & report.mask != c.status:
                 continue
             tally.reads += 1
-            status = report.statuses.get(c.dtc)
+            if c.dtc == ANY_DTC:  # the first DTC with every bit asked, else any reported one
+                hits = [(n, s) for n, s in report.statuses.items() if s & c.status == c.status]
+                if hits:
+                    tally.hit_dtc = hits[0][0]
+                status = hits[0][1] if hits else next(iter(report.statuses.values()), None)
+            else:
+                status = report.statuses.get(c.dtc)
             if status is None:
                 continue
             tally.last_status, tally.last_status_ns = status, t
@@ -297,10 +315,13 @@ class UdsCheckState:
         if not c.reported:
             passed = t.first_hit_ns is None
             limit = f"{c.dtc_text} not reported with {wanted} in {window}"
+            which = c.dtc_text
+            if c.dtc == ANY_DTC and t.hit_dtc is not None:
+                which = dtc_label(t.hit_dtc)
             detail = (
                 f"{t.reads} reads"
                 if passed
-                else f"{c.dtc_text} reported with status {_status_text(t.hit_status or 0)} "
+                else f"{which} reported with status {_status_text(t.hit_status or 0)} "
                 f"at {_s(t.first_hit_ns)}"
             )
             return Measurement(c.name, "", 0.0 if passed else 1.0, limit, passed, detail)

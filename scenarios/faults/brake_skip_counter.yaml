@@ -26,3 +26,19 @@ checks:
   - name: healed after the fault
     always: tcu_active_dtc == 0
     from_s: 8.0
+  - name: UDS BRAKE_MSG_LOST failed and confirmed, with its snapshot
+    uds_dtc: BRAKE_MSG_LOST
+    status: [testFailed, confirmedDTC]
+    after_fault: counter jumps
+    within_ms: 300
+    poll_ms: 20
+    snapshot: {vehicle_speed: [20, 40], gear.actual: [2, 2], engine_speed: [1500, 2600]}
+  - name: UDS BRAKE_MSG_LOST healed, still stored
+    uds_dtc: BRAKE_MSG_LOST
+    status: testFailed
+    reported: false
+    from_s: 7.5
+  - name: UDS BRAKE_MSG_LOST stays confirmed after healing
+    uds_dtc: BRAKE_MSG_LOST
+    status: [confirmedDTC, testFailedSinceLastClear]
+    from_s: 7.5

@@ -30,3 +30,8 @@ checks:
   - name: still driving
     metric: final_speed_kmh
     at_least: 30
+  - name: UDS CLUTCH1_OVERTEMP failed and confirmed, with its snapshot
+    uds_dtc: CLUTCH1_OVERTEMP
+    status: [testFailed, confirmedDTC]
+    after_fault: clutch 1 overheats
+    snapshot: {gear.actual: [2, 4], clutch_temperatures.clutch1: [300, 320], clutch_temperatures.clutch2: [60, 150]}

@@ -32,3 +32,8 @@ checks:
   - name: clutch 2 cool enough
     metric: clutch2_peak_temp_c
     at_most: 250
+  - name: UDS CLUTCH2_SLIP failed and confirmed, with its snapshot
+    uds_dtc: CLUTCH2_SLIP
+    status: [testFailed, confirmedDTC]
+    from_s: 0.0
+    snapshot: {gear.actual: [2, 2], engine_speed: [3500, 5200], vehicle_speed: [15, 45]}

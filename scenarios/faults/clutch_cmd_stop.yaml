@@ -63,3 +63,9 @@ checks:
     at_most: 4600
   - name: no tie-up while the commands return
     never: clutch1_locked and clutch2_locked and shaft1_gear != 0 and shaft2_gear != 0
+  - name: UDS CLUTCH1_PRESSURE_LOW failed and confirmed, with its snapshot
+    uds_dtc: CLUTCH1_PRESSURE_LOW
+    status: [testFailed, confirmedDTC]
+    after_fault: clutch commands lost
+    within_ms: 2000
+    snapshot: {gear.actual: [3, 3], vehicle_speed: [30, 45]}

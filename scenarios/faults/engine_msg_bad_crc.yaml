@@ -26,3 +26,19 @@ checks:
     during_fault: ENG_1 CRC wrong
     skip_ms: 200
     equals: 0
+  - name: UDS ENGINE_MSG_LOST failed and confirmed, with its snapshot
+    uds_dtc: ENGINE_MSG_LOST
+    status: [testFailed, confirmedDTC]
+    after_fault: ENG_1 CRC wrong
+    within_ms: 300
+    poll_ms: 20
+    snapshot: {vehicle_speed: [15, 30], gear.actual: [2, 2], engine_speed: [1000, 2500]}
+  - name: UDS ENGINE_MSG_LOST healed, still stored
+    uds_dtc: ENGINE_MSG_LOST
+    status: testFailed
+    reported: false
+    from_s: 7.5
+  - name: UDS ENGINE_MSG_LOST stays confirmed after healing
+    uds_dtc: ENGINE_MSG_LOST
+    status: [confirmedDTC, testFailedSinceLastClear]
+    from_s: 7.5

@@ -26,3 +26,8 @@ checks:
     at_most: 0.6
   - name: no clutch tie-up
     never: clutch1_locked and clutch2_locked and shaft1_gear != 0 and shaft2_gear != 0
+  - name: UDS no DTC pending or confirmed
+    uds_dtc: any
+    status: pendingDTC
+    reported: false
+    from_s: 0.5

@@ -25,3 +25,8 @@ checks:
     at_most: 7
   - metric: max_shift_duration_s
     at_most: 0.6
+  - name: UDS ENGINE_TORQUE_MSG_LOST failed and confirmed, with its snapshot
+    uds_dtc: ENGINE_TORQUE_MSG_LOST
+    status: [testFailed, confirmedDTC]
+    after_fault: ENG_2 lossy
+    snapshot: {gear.actual: [1, 2], vehicle_speed: [0, 20]}

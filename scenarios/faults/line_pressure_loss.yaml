@@ -27,3 +27,9 @@ checks:
     equals: 0
   - name: no clutch tie-up
     never: clutch1_locked and clutch2_locked and shaft1_gear != 0 and shaft2_gear != 0
+  - name: UDS LINE_PRESSURE_LOW failed and confirmed, with its snapshot
+    uds_dtc: LINE_PRESSURE_LOW
+    status: [testFailed, confirmedDTC]
+    after_fault: line pressure lost
+    within_ms: 1100
+    snapshot: {vehicle_speed: [25, 40], gear.actual: [2, 3], engine_speed: [1500, 3000]}

@@ -25,3 +25,8 @@ checks:
     at_most: 7
   - metric: max_shift_duration_s
     at_most: 0.6
+  - name: UDS no DTC pending or confirmed
+    uds_dtc: any
+    status: pendingDTC
+    reported: false
+    from_s: 0.5

@@ -28,3 +28,19 @@ checks:
     equals: 0
   - name: no clutch tie-up
     never: clutch1_locked and clutch2_locked and shaft1_gear != 0 and shaft2_gear != 0
+  - name: UDS RAIL_POSITION_MSG_LOST failed and confirmed, with its snapshot
+    uds_dtc: RAIL_POSITION_MSG_LOST
+    status: [testFailed, confirmedDTC]
+    after_fault: rail frames frozen
+    within_ms: 200
+    poll_ms: 20
+    snapshot: {vehicle_speed: [15, 30], gear.actual: [2, 2]}
+  - name: UDS RAIL_POSITION_MSG_LOST healed, still stored
+    uds_dtc: RAIL_POSITION_MSG_LOST
+    status: testFailed
+    reported: false
+    from_s: 6.5
+  - name: UDS RAIL_POSITION_MSG_LOST stays confirmed after healing
+    uds_dtc: RAIL_POSITION_MSG_LOST
+    status: [confirmedDTC, testFailedSinceLastClear]
+    from_s: 6.5

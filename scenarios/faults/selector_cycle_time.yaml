@@ -26,3 +26,19 @@ checks:
     during_fault: selector slow
   - name: degraded, not limp home
     never: tcu_limp_home == 1
+  - name: UDS SELECTOR_MSG_LOST failed and confirmed, with its snapshot
+    uds_dtc: SELECTOR_MSG_LOST
+    status: [testFailed, confirmedDTC]
+    after_fault: selector slow
+    within_ms: 300
+    poll_ms: 20
+    snapshot: {vehicle_speed: [20, 40], gear.actual: [2, 2]}
+  - name: UDS SELECTOR_MSG_LOST healed, still stored
+    uds_dtc: SELECTOR_MSG_LOST
+    status: testFailed
+    reported: false
+    from_s: 7.5
+  - name: UDS SELECTOR_MSG_LOST stays confirmed after healing
+    uds_dtc: SELECTOR_MSG_LOST
+    status: [confirmedDTC, testFailedSinceLastClear]
+    from_s: 7.5

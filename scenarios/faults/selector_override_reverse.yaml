@@ -30,3 +30,8 @@ checks:
     stat: min
     from_s: 5.0
     at_least: 15
+  - name: UDS no DTC pending or confirmed
+    uds_dtc: any
+    status: pendingDTC
+    reported: false
+    from_s: 0.5

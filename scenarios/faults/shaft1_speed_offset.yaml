@@ -32,3 +32,9 @@ checks:
   - name: still driving
     metric: final_speed_kmh
     at_least: 30
+  - name: UDS SHAFT1_SPEED_IMPLAUSIBLE failed and confirmed, with its snapshot
+    uds_dtc: SHAFT1_SPEED_IMPLAUSIBLE
+    status: [testFailed, confirmedDTC]
+    after_fault: shaft 1 reads high
+    within_ms: 1100
+    snapshot: {vehicle_speed: [20, 40], gear.actual: [2, 2], engine_speed: [1500, 2800]}

@@ -30,3 +30,19 @@ checks:
   - name: shifting resumes afterwards
     metric: gear_4_time_s
     in_range: [5.5, 9]
+  - name: UDS SHAFT_SPEED_MSG_LOST failed and confirmed, with its snapshot
+    uds_dtc: SHAFT_SPEED_MSG_LOST
+    status: [testFailed, confirmedDTC]
+    after_fault: counter frozen
+    within_ms: 200
+    poll_ms: 20
+    snapshot: {vehicle_speed: [20, 40], gear.actual: [2, 2]}
+  - name: UDS SHAFT_SPEED_MSG_LOST healed, still stored
+    uds_dtc: SHAFT_SPEED_MSG_LOST
+    status: testFailed
+    reported: false
+    from_s: 7.0
+  - name: UDS SHAFT_SPEED_MSG_LOST stays confirmed after healing
+    uds_dtc: SHAFT_SPEED_MSG_LOST
+    status: [confirmedDTC, testFailedSinceLastClear]
+    from_s: 7.0

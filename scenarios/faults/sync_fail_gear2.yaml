@@ -27,3 +27,9 @@ checks:
     at_most: 8
   - name: no clutch tie-up
     never: clutch1_locked and clutch2_locked and shaft1_gear != 0 and shaft2_gear != 0
+  - name: UDS SYNC_RAIL3_FAILED failed and confirmed, with its snapshot
+    uds_dtc: SYNC_RAIL3_FAILED
+    status: [testFailed, confirmedDTC]
+    from_s: 0.0
+    to_s: 4.2
+    snapshot: {gear.actual: [1, 1], vehicle_speed: [0, 15]}

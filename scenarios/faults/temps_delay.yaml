@@ -28,3 +28,18 @@ checks:
   - name: healed at the end
     always: tcu_active_dtc == 0
     from_s: 10.0
+  - name: UDS TEMPERATURE_MSG_LOST failed and confirmed, with its snapshot
+    uds_dtc: TEMPERATURE_MSG_LOST
+    status: [testFailed, confirmedDTC]
+    after_fault: temps late
+    within_ms: 800
+    snapshot: {vehicle_speed: [15, 35], gear.actual: [2, 2]}
+  - name: UDS TEMPERATURE_MSG_LOST healed, still stored
+    uds_dtc: TEMPERATURE_MSG_LOST
+    status: testFailed
+    reported: false
+    from_s: 8.0
+  - name: UDS TEMPERATURE_MSG_LOST stays confirmed after healing
+    uds_dtc: TEMPERATURE_MSG_LOST
+    status: [confirmedDTC, testFailedSinceLastClear]
+    from_s: 8.0

@@ -39,3 +39,9 @@ checks:
     during_fault: vehicle bus-off
     skip_ms: 50
     equals: 0
+  - name: UDS ENGINE_MSG_LOST failed and confirmed, with its snapshot
+    uds_dtc: ENGINE_MSG_LOST
+    status: [testFailed, confirmedDTC]
+    from_s: 6.0
+    within_ms: 1000
+    snapshot: {vehicle_speed: [25, 45], gear.actual: [3, 3]}

@@ -42,3 +42,9 @@ checks:
   - name: still accelerating
     metric: final_speed_kmh
     at_least: 50
+  - name: UDS VEHICLE_SPEED_IMPLAUSIBLE failed and confirmed, with its snapshot
+    uds_dtc: VEHICLE_SPEED_IMPLAUSIBLE
+    status: [testFailed, confirmedDTC]
+    after_fault: vehicle speed frozen
+    within_ms: 2100
+    snapshot: {gear.actual: [1, 2], vehicle_speed: [5, 20]}

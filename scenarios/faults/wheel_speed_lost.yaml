@@ -29,3 +29,19 @@ checks:
   - name: still accelerating
     metric: final_speed_kmh
     at_least: 50
+  - name: UDS WHEEL_SPEED_MSG_LOST failed and confirmed, with its snapshot
+    uds_dtc: WHEEL_SPEED_MSG_LOST
+    status: [testFailed, confirmedDTC]
+    after_fault: wheel speeds lost
+    within_ms: 300
+    poll_ms: 20
+    snapshot: {vehicle_speed: [25, 45], gear.actual: [3, 3], engine_speed: [1200, 2200]}
+  - name: UDS WHEEL_SPEED_MSG_LOST healed, still stored
+    uds_dtc: WHEEL_SPEED_MSG_LOST
+    status: testFailed
+    reported: false
+    from_s: 9.0
+  - name: UDS WHEEL_SPEED_MSG_LOST stays confirmed after healing
+    uds_dtc: WHEEL_SPEED_MSG_LOST
+    status: [confirmedDTC, testFailedSinceLastClear]
+    from_s: 9.0

@@ -31,3 +31,9 @@ checks:
     equals: 0
   - name: the ESP vehicle speed is not blamed (it agrees with the output speed)
     never: tcu_active_dtc == 0x0204
+  - name: UDS OUTPUT_SPEED_IMPLAUSIBLE failed and confirmed, with its snapshot
+    uds_dtc: OUTPUT_SPEED_IMPLAUSIBLE
+    status: [testFailed, confirmedDTC]
+    after_fault: wheel speeds stuck
+    within_ms: 2600
+    snapshot: {vehicle_speed: [20, 40], gear.actual: [2, 2]}
