@@ -15,7 +15,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Literal, cast
 
-from udsoncan import Response
+from udsoncan import DidCodec, Response
 
 from hil.can.channels import BusSpec, parse_bus_spec
 from hil.errors import BusSpecError, ScenarioError
@@ -840,7 +840,7 @@ class _Parser:
             scale = m["scale"].number() if "scale" in m else 1.0
             offset = m["offset"].number() if "offset" in m else 0.0
             unit = str(m["unit"].value) if "unit" in m else ""
-            codec = FieldCodec((Field("value", fmt, scale, offset, unit),))
+            codec: DidCodec = FieldCodec((Field("value", fmt, scale, offset, unit),))
             field_name = "value"
         else:
             if definition is None or definition.text_length:

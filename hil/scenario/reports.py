@@ -252,14 +252,14 @@ def _write_events(result: RunResult, path: Path) -> None:
     rows: list[tuple[int, int, tuple[str, ...]]] = []
     for i, e in enumerate(result.events):
         reason = getattr(e.reason, "value", e.reason)
-        row = (f"{e.time_ns / 1e9:.6f}", e.bus, e.message, str(int(e.valid)), str(reason))
-        rows.append((e.time_ns, i, (*row, "", "", "", "")))
+        event = (f"{e.time_ns / 1e9:.6f}", e.bus, e.message, str(int(e.valid)), str(reason))
+        rows.append((e.time_ns, i, (*event, "", "", "", "")))
     bus = result.scenario.diagnostics.bus if result.scenario.diagnostics else ""
     for i, x in enumerate(result.uds_exchanges):
         t = x.sent_ns if x.sent_ns is not None else x.queued_ns
         ok = x.outcome in ("positive", "suppressed")
         responses = " | ".join(p.hex(" ").upper() for _, p in x.responses)
-        row = (
+        row: tuple[str, ...] = (
             f"{t / 1e9:.6f}",
             bus,
             "UDS" + (f" {x.label}" if x.label else ""),

@@ -4,7 +4,7 @@ A timeline entry with ``uds:`` sends a request at its ``at_s`` (see scenarios/RE
 "Diagnostics"): ``raw`` (``hex: "19 02 FF"``), ``read_dtcs`` (``mask``), ``count_dtcs``,
 ``supported_dtcs``, ``read_snapshot`` / ``read_extended`` (``dtc``, ``record``), ``clear``
 (``group``), ``read_did`` / ``write_did`` (``did``, ``value``), ``session`` (``session:
-default|extended|programming``), ``reset``, ``tester_present`` (``on: true|false``); any of
+default|extended|programming``), ``reset``, ``tester_present`` (``enabled: true|false``); any of
 them with ``functional: true`` (sent to the functional id) and a ``label`` for
 ``uds_response`` checks.
 
@@ -70,7 +70,7 @@ UDS_ACTION_KEYS = (
     "did",
     "value",
     "session",
-    "on",
+    "enabled",
     "suppress",
 )
 _PARAMS: dict[str, tuple[str, ...]] = {
@@ -85,7 +85,7 @@ _PARAMS: dict[str, tuple[str, ...]] = {
     "write_did": ("did", "value"),
     "session": ("session", "suppress"),
     "reset": ("suppress",),
-    "tester_present": ("on",),
+    "tester_present": ("enabled",),
 }
 DEFAULT_MASK = 0x2F
 """testFailed | testFailedThisOperationCycle | pendingDTC | confirmedDTC |
@@ -241,7 +241,7 @@ def parse_uds_action(m: dict[str, Node], entry: Node, at_ns: int) -> UdsAction:
     elif kind == "reset":
         request = rq.ecu_reset(0x01, suppress=suppress)
     elif kind == "tester_present":
-        tester_present = need("on").boolean()
+        tester_present = need("enabled").boolean()
     label = m["label"].string() if "label" in m else ""
     return UdsAction(at_ns, kind, request, label, functional, tester_present)
 
@@ -266,8 +266,6 @@ class UdsSession:
         self._next = 0
         self._dtc_poll_ns = 0
         self._did_poll_ns: dict[str, int] = {}
-        self._polls: set[int] = set()
-        """Exchanges (by id) the session sent for its checks."""
 
     def on_frame(self, msg: Any, t_ns: int) -> None:
         self.tester.on_frame(msg, t_ns)
@@ -290,17 +288,16 @@ class UdsSession:
         dtc_checks = state.open_dtc_checks(t_ns)
         if dtc_checks and t_ns >= self._dtc_poll_ns and tester.idle:
             mask = 0
-            for c in dtc_checks:
-                mask |= c.status
+            for dtc_check in dtc_checks:
+                mask |= dtc_check.status
             self._dtc_poll_ns = t_ns + min(c.poll_ns for c in dtc_checks)
-            self._polls.add(id(tester.submit(rq.read_dtcs(mask), label="")))
+            tester.submit(rq.read_dtcs(mask))
         for number in state.snapshots_wanted():
-            self._polls.add(id(tester.submit(rq.read_dtc_snapshot(number, 0xFF), label="")))
-        for c in state.open_did_checks(t_ns):
-            if t_ns >= self._did_poll_ns.get(c.name, 0) and tester.idle:
-                self._did_poll_ns[c.name] = t_ns + c.poll_ns
-                request = bytes((0x22,)) + c.did.to_bytes(2, "big")
-                self._polls.add(id(tester.submit(request, label="")))
+            tester.submit(rq.read_dtc_snapshot(number, 0xFF))
+        for did_check in state.open_did_checks(t_ns):
+            if t_ns >= self._did_poll_ns.get(did_check.name, 0) and tester.idle:
+                self._did_poll_ns[did_check.name] = t_ns + did_check.poll_ns
+                tester.submit(bytes((0x22,)) + did_check.did.to_bytes(2, "big"))
 
     # ------------------------------------------------------------------ results
     @property

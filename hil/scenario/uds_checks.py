@@ -247,7 +247,9 @@ class UdsCheckState:
             try:
                 response = Response.from_payload(exchange.final)
                 services.ReadDTCInformation.interpret_response(
-                    response, 0x04, didconfig=did_config()
+                    response,
+                    0x04,
+                    didconfig=dict(did_config()),  # type: ignore[arg-type]
                 )
                 data = response.service_data
                 assert data is not None

@@ -138,7 +138,7 @@ def clear_dtcs(group: int = 0xFFFFFF) -> bytes:
 
 
 def read_did(dids: Iterable[int], didconfig: Mapping[int, DidCodec | str] | None = None) -> bytes:
-    config = dict(didconfig) if didconfig is not None else {d: "B" for d in dids}
+    config: dict[Any, Any] = dict(didconfig) if didconfig is not None else {d: "B" for d in dids}
     return _payload(services.ReadDataByIdentifier.make_request(list(dids), config))
 
 

@@ -111,7 +111,7 @@ def test_without_an_ignition_input_the_cycle_starts_at_power_up(buses, cal, tmp_
     """A TCU map without the optional ignition input: on from the first poll, and with no
     inputs at all the start-up timeout gives the safe state."""
     text = (Path(__file__).resolve().parents[2] / "hil/tcu/default_tcu_map.yaml").read_text()
-    lines = [line for line in text.splitlines() if "IGNITION" not in line and "Terminal15" not in line]
+    lines = [ln for ln in text.splitlines() if "IGNITION" not in ln and "Terminal15" not in ln]
     tcu_map = tmp_path / "no_ignition.yaml"
     tcu_map.write_text("\n".join(lines) + "\n")
     node = _node(buses, cal, tcu_map)
