@@ -23,6 +23,7 @@ from enum import IntEnum
 
 __all__ = [
     "DTC_TABLE",
+    "dtc_table_markdown",
     "LATCHED",
     "UDS_NUMBERS",
     "WARNING_LAMP",
@@ -172,3 +173,50 @@ DTC_TABLE: tuple[tuple[str, int, int, str, bool, bool], ...] = tuple(
      code in WARNING_LAMP)
     for code in Dtc
 )  # fmt: skip
+
+
+#: What each code means, in a few words (README's table).
+WHAT: dict[Dtc, str] = {
+    Dtc.ENGINE_MSG_LOST: "ENG_1 (engine speed, torque, pedal) missing or invalid",
+    Dtc.ENGINE_TORQUE_MSG_LOST: "ENG_2 (demand, full-load, drag torque) missing or invalid",
+    Dtc.SELECTOR_MSG_LOST: "SELECTOR missing or invalid",
+    Dtc.WHEEL_SPEED_MSG_LOST: "ESP_WHEELS missing or invalid",
+    Dtc.BRAKE_MSG_LOST: "ESP_BRAKE missing or invalid",
+    Dtc.SHAFT_SPEED_MSG_LOST: "MECH_SPEEDS (shaft and output speeds) missing or invalid",
+    Dtc.CLUTCH_PRESSURE_MSG_LOST: "MECH_CLUTCH missing or invalid",
+    Dtc.RAIL_POSITION_MSG_LOST: "MECH_RAILS missing or invalid",
+    Dtc.TEMPERATURE_MSG_LOST: "MECH_TEMPS missing or invalid",
+    Dtc.OUTPUT_SPEED_IMPLAUSIBLE: "output speed outside the four wheel speeds",
+    Dtc.SHAFT1_SPEED_IMPLAUSIBLE: "shaft 1 speed against output speed x engaged ratio",
+    Dtc.SHAFT2_SPEED_IMPLAUSIBLE: "shaft 2 speed against output speed x engaged ratio",
+    Dtc.VEHICLE_SPEED_IMPLAUSIBLE: "ESP vehicle speed against wheel and output speeds",
+    Dtc.CLUTCH1_PRESSURE_LOW: "clutch 1 does not reach its commanded pressure",
+    Dtc.CLUTCH2_PRESSURE_LOW: "clutch 2 does not reach its commanded pressure",
+    Dtc.CLUTCH1_SLIP: "clutch 1 slips although commanded locked",
+    Dtc.CLUTCH2_SLIP: "clutch 2 slips although commanded locked",
+    Dtc.LINE_PRESSURE_LOW: "line pressure below its minimum",
+    Dtc.CLUTCH1_OVERTEMP: "clutch 1 above its temperature limit",
+    Dtc.CLUTCH2_OVERTEMP: "clutch 2 above its temperature limit",
+    Dtc.SYNC_RAIL1_FAILED: "rail 1 (gears 1/3) does not engage after the retries",
+    Dtc.SYNC_RAIL2_FAILED: "rail 2 (gears 5/R) does not engage after the retries",
+    Dtc.SYNC_RAIL3_FAILED: "rail 3 (gears 2/4) does not engage after the retries",
+    Dtc.SYNC_RAIL4_FAILED: "rail 4 (gear 6) does not engage after the retries",
+    Dtc.ENGINE_INTERVENTION_IGNORED: "engine torque does not follow the intervention request",
+    Dtc.NO_INPUTS_AT_START: "essential messages never valid after ignition on",
+}
+assert set(WHAT) == set(Dtc), "every DTC needs a description"
+
+
+def dtc_table_markdown() -> str:
+    """README's DTC table (the test keeps README equal to it)."""
+    lines = [
+        "| DTC | UDS number | TCU_STATUS code | name | what | latched | lamp |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, code, number, text, latched, lamp in DTC_TABLE:
+        what = WHAT[Dtc[name]]
+        lines.append(
+            f"| {text} | 0x{number:06X} | 0x{code:04X} | `{name}` | {what} | "
+            f"{'yes' if latched else ''} | {'yes' if lamp else ''} |"
+        )
+    return "\n".join(lines) + "\n"

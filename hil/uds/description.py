@@ -46,6 +46,7 @@ __all__ = [
     "FieldCodec",
     "did_config",
     "find_did",
+    "did_table_markdown",
 ]
 
 
@@ -188,3 +189,23 @@ def find_did(key: int | str) -> DidDefinition | None:
 def did_config() -> dict[int, DidCodec]:
     """udsoncan's ``didconfig`` for every DID of the description."""
     return {d.did: d.codec() for d in DIDS}
+
+
+def did_table_markdown() -> str:
+    """README's DID table (the test keeps README equal to it)."""
+    lines = ["| DID | name | layout | access |", "|---|---|---|---|"]
+    for d in DIDS:
+        if d.text_length:
+            layout = f"{d.text_length} ASCII characters"
+        else:
+            parts = []
+            for f in d.fields:
+                unit = f" {f.unit}" if f.unit else ""
+                scale = f"{f.scale:g}{unit}" if f.scale != 1.0 or unit else "code"
+                parts.append(f"{f.name}: {f.fmt} x {scale}")
+            layout = "; ".join(parts)
+        access = "read; write in the extended session" if d.writable else "read"
+        if d.writable and d.minimum is not None and d.maximum is not None:
+            access += f" ({d.minimum:g}-{d.maximum:g})"
+        lines.append(f"| 0x{d.did:04X} | `{d.name}` | {layout} ({d.description}) | {access} |")
+    return "\n".join(lines) + "\n"
