@@ -23,13 +23,13 @@ from enum import IntEnum
 
 __all__ = [
     "DTC_TABLE",
-    "dtc_table_markdown",
     "LATCHED",
     "UDS_NUMBERS",
     "WARNING_LAMP",
     "Dtc",
     "describe",
     "dtc_by_number",
+    "dtc_table_markdown",
     "iso_text",
 ]
 

@@ -45,8 +45,8 @@ __all__ = [
     "Field",
     "FieldCodec",
     "did_config",
-    "find_did",
     "did_table_markdown",
+    "find_did",
 ]
 
 
