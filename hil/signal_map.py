@@ -197,10 +197,7 @@ def _load(map_path: Path, say: Callable[[str], None]) -> SignalMap:
     ctx = _Context(map_path)
     unknown = sorted(set(raw) - {"version", "e2e", "buses", "reserved_names", "diagnostics"})
     if unknown:
-        ctx.fail(
-            unknown[0],
-            "unknown key (expected version, extends, e2e, reserved_names, buses, diagnostics)",
-        )
+        ctx.fail(unknown[0], "unknown key (expected version, extends, e2e, reserved_names, buses)")
     version = raw.get("version", 1)
     if version != 1:
         ctx.fail("version", f"unsupported map version {version!r} (expected 1)")

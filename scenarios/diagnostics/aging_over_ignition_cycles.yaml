@@ -7,7 +7,6 @@ description: >
   3 s, 5 s, 7 s and 9 s: pendingDTC clears at the end of the first cycle without the fault,
   confirmedDTC stays until the third such cycle ends (9 s), then the DTC is erased.
 duration_s: 11
-tags: [diagnostics]
 timeline:
   - {at_s: 3.0, ignition: off}
   - {at_s: 3.5, ignition: on}

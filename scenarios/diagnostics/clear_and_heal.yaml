@@ -8,7 +8,6 @@ description: >
   stored; ClearDiagnosticInformation (0x14 FFFFFF) at 7 s must be answered within P2/P2* and
   leave no DTC stored.
 duration_s: 10
-tags: [diagnostics]
 timeline:
   - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
   - {at_s: 0.8, brake_pressure_bar: 0}

@@ -6,7 +6,6 @@ description: >
   One ENG_1 frame with a bad CRC (invalid for about 30 ms) and a 200 ms shaft-1 speed offset
   set nothing; ENG_1 with a bad CRC for 300 ms sets ENGINE_MSG_LOST.
 duration_s: 10
-tags: [diagnostics]
 timeline:
   - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
   - {at_s: 0.8, brake_pressure_bar: 0}

@@ -6,7 +6,6 @@ description: >
   Launch to about 70 km/h, kickdown, brake to a stop, P.  No DTC may be pending, confirmed or
   failed since the start, the DTC count DID stays 0 and the gear DID follows the drive.
 duration_s: 20
-tags: [diagnostics]
 timeline:
   - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
   - {at_s: 0.8, brake_pressure_bar: 0}

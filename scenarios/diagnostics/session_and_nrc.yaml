@@ -7,7 +7,6 @@ description: >
   while driving, each checked for its positive or negative response (NRC 0x11, 0x12, 0x13,
   0x22, 0x31, 0x7F) and the slow ones (0x2E, 0x14) for P2 and P2* around their 0x78.
 duration_s: 16
-tags: [diagnostics]
 timeline:
   - {at_s: 0.5, uds: write_did, did: creep_torque, value: 35, label: write in default session}
   - {at_s: 1.0, uds: session, session: extended, label: extended session}

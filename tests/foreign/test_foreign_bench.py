@@ -52,8 +52,13 @@ def bench(request: pytest.FixtureRequest) -> Iterator[Bench]:
         yield b
 
 
+#: Quantities the default matrix has and the foreign example leaves out: terminal 15 (the
+#: IGNITION message); a TCU map without it runs its operation cycle from power-up.
+OPTIONAL = {"ignition"}
+
+
 def _bindings(m: SignalMap) -> tuple[set[str], set[str], set[str]]:
-    sent = {q for bus in m.buses.values() for msg in bus.send for _, q in msg.signals}
+    sent = {q for bus in m.buses.values() for msg in bus.send for _, q in msg.signals} - OPTIONAL
     inputs = {s.input for b in m.buses.values() for r in b.receive for s in r.signals if s.input}
     return sent, inputs, set(m.observed_names())
 
@@ -154,7 +159,7 @@ def test_sensor_frames_decode_as_the_default_dbc_does() -> None:
     default, foreign = decoded["same-default"], decoded["same-foreign"]
     common = set(default) & set(foreign)
     quantities = {q for q, _ in common}
-    assert quantities == {q for q, _ in default}  # every quantity compared
+    assert quantities == {q for q, _ in default} - OPTIONAL  # every quantity compared
     assert len(common) > 1000
     moving = set()
     for key in sorted(common):
@@ -180,6 +185,6 @@ def test_foreign_tcu_map_binds_every_controller_field(foreign_map: SignalMap) ->
     def fields(tables: dict[str, dict[str, dict[str, str]]]) -> set[str]:
         return {f for msgs in tables.values() for sigs in msgs.values() for f in sigs.values()}
 
-    assert fields(spec.receive) == fields(default.receive)
+    assert fields(spec.receive) == fields(default.receive) - OPTIONAL
     assert fields(spec.send) == fields(default.send)
-    assert all(bound.group_sources.values())
+    assert all(v for g, v in bound.group_sources.items() if g not in OPTIONAL)
