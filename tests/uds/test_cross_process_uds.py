@@ -62,9 +62,9 @@ def test_bench_and_udsoncan_client_read_and_clear_dtcs_of_hil_tcu(
         assert summary["frames"]["vehicle"]["rejected"] == 0
 
         channel, port = specs["vehicle"].split(":", 1)[1].split(",port=")
+        script = str(Path(__file__).parent / "udsoncan_client.py")
         client = subprocess.run(
-            netns.command([sys.executable, str(Path(__file__).parent / "udsoncan_client.py"),
-                           channel, port]),  # fmt: skip
+            netns.command([sys.executable, script, channel, port]),
             capture_output=True,
             text=True,
             timeout=60,

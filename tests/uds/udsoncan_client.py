@@ -67,7 +67,9 @@ def main(channel: str, port: int) -> int:
             client.clear_dtc(0xFFFFFF)
             after = client.get_dtc_by_status_mask(0x2F).service_data.dtcs
             out["after_clear"] = len(after)
-            supported = client.read_dtc_information(ReadDTCInformation.Subfunction.reportSupportedDTCs)
+            supported = client.read_dtc_information(
+                ReadDTCInformation.Subfunction.reportSupportedDTCs
+            )
             out["supported"] = len(supported.service_data.dtcs)
             client.change_session(0x01)
     finally:
