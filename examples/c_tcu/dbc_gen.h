@@ -122,6 +122,16 @@ typedef struct {
 #define SIG_TCU_DISPLAY_DisplayGear DBC_SIGNAL(0u, 4u, 0, 1.0, 0.0)
 #define SIG_TCU_DISPLAY_DisplayMode DBC_SIGNAL(4u, 4u, 0, 1.0, 0.0)
 
+#define IGNITION_ID 0x3C0u
+#define IGNITION_BUS DBC_BUS_VEHICLE
+#define IGNITION_DLC 4u
+#define IGNITION_CYCLE_MS 100u
+#define IGNITION_DATA_ID 5056u
+#define IGNITION_E2E 1
+#define SIG_IGNITION_IGNITION_CRC DBC_SIGNAL(0u, 8u, 0, 1.0, 0.0)
+#define SIG_IGNITION_IGNITION_Counter DBC_SIGNAL(8u, 4u, 0, 1.0, 0.0)
+#define SIG_IGNITION_Terminal15 DBC_SIGNAL(12u, 1u, 0, 1.0, 0.0)
+
 /* ---- bus plant: plant_io.dbc */
 
 #define TCU_CLUTCH_CMD_ID 0x280u

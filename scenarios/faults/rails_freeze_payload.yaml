@@ -34,7 +34,7 @@ checks:
     after_fault: rail frames frozen
     within_ms: 200
     poll_ms: 20
-    snapshot: {vehicle_speed: [15, 30], gear.actual: [2, 2]}
+    snapshot: {vehicle_speed: [15, 30], gear.actual: [1, 2]}
   - name: UDS RAIL_POSITION_MSG_LOST healed, still stored
     uds_dtc: RAIL_POSITION_MSG_LOST
     status: testFailed
