@@ -474,6 +474,13 @@ class _Parser:
 
     def _ignition(self, node: Node) -> float:
         """``ignition: on|off`` (or true/false): terminal 15, sent in the IGNITION message."""
+        assert self.map is not None
+        sent = {q for b in self.map.buses.values() for m in b.send for _, q in m.signals}
+        if "ignition" not in sent:
+            node.fail(
+                f"the signal map {self.map.path.name} sends no terminal 15 (no signal carries "
+                "the 'ignition' quantity), so the ignition cannot be switched"
+            )
         if isinstance(node.value, bool):
             return 1.0 if node.value else 0.0
         return 1.0 if node.choice(("on", "off")) == "on" else 0.0

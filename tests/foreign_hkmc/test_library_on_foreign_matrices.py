@@ -22,11 +22,27 @@ from tests.foreign_hkmc.conftest import LIBRARY, MATRICES
 ROOT = Path(__file__).parents[2]
 
 
+def _switches_ignition(path: Path) -> bool:
+    import yaml
+
+    timeline = yaml.safe_load(path.read_text()).get("timeline") or []
+    return any("ignition" in entry for entry in timeline)
+
+
+def _sends_ignition(signal_map: Path) -> bool:
+    from hil.signal_map import load_signal_map
+
+    smap = load_signal_map(signal_map, warn=lambda text: None)
+    return any(q == "ignition" for b in smap.buses.values() for m in b.send for _, q in m.signals)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("matrix", sorted(MATRICES))
 @pytest.mark.parametrize("path", LIBRARY, ids=[p.stem for p in LIBRARY])
 def test_library_scenario_passes_on_the_matrix(matrix: str, path: Path, tmp_path: Path) -> None:
     signal_map, tcu_map = MATRICES[matrix]
+    if _switches_ignition(path) and not _sends_ignition(signal_map):
+        pytest.skip("the scenario switches terminal 15, and the matrix has no ignition message")
     scenario = load_scenario(path, signal_map=signal_map, tcu_map=tcu_map)
     assert scenario.signal_map == signal_map and scenario.tcu.tcu_map == str(tcu_map)
     result = run_scenario(scenario, tmp_path / "run")

@@ -215,3 +215,17 @@ checks:
     assert not result.passed
     log = list(can.BLFReader(tmp_path / "run" / "can.blf"))
     assert [m.arbitration_id for m in log if m.arbitration_id in (0x7E0, 0x7E1)] == [0x7E0]
+
+
+def test_switching_the_ignition_needs_a_map_that_sends_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "bad.yaml"
+    path.write_text(
+        "scenario: bad\nduration_s: 2\nsignal_map: "
+        f"{ROOT / 'dbc' / 'foreign' / 'mqb_map.yaml'}\n"
+        "timeline:\n  - {at_s: 1.0, ignition: off}\n"
+    )
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "sends no terminal 15" in err[0], err
