@@ -108,7 +108,7 @@ def test_the_tcu_map_leaves_optional_fields_out_and_groups_brake_over_two_messag
     left_out = (OPTIONAL_INPUTS | OPTIONAL_OUTPUTS) - placed
     assert left_out == {
         "engine_torque_drag_nm", "driving_direction", "display_gear", "display_mode",
-        "shift_active", "selector_actual",
+        "shift_active", "selector_actual", "ignition",  # no terminal 15: cycle from power-up
     }
     assert bound.group_sources["brake"] == (("vehicle", 0x394), ("vehicle", 0x4F1))
 
