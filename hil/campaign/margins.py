@@ -60,7 +60,8 @@ def check_margin(check: Check, measurement: Measurement) -> float | None:
     if value is None or value != value:
         return None
     if not isinstance(check, ConditionCheck):
-        return validator_margin(check.validator, value)
+        validator = getattr(check, "validator", None)  # UDS DTC/response checks have none
+        return validator_margin(validator, value) if validator is not None else None
     if check.mode == "always":
         return value - 1.0
     if check.mode == "never":
