@@ -113,7 +113,7 @@ def test_killed_tcu_gives_safe_state_and_a_restart_resumes(
     # depends on the wall clock here (a stalled bench step sees it late), so the exact 30-31 ms
     # is asserted in virtual time (tests/bench/test_bench.py), not here
     log = list(can.BLFReader(out / "can.blf"))
-    epoch = min(m.timestamp for m in log if not m.is_rx) - 0.001  # first frames at t = 1 ms
+    epoch = min(m.timestamp for m in log if not m.is_rx)  # IGNITION off at t = 0
     last = max(
         m.timestamp - epoch
         for m in log
