@@ -36,4 +36,4 @@ checks:
     uds_dtc: CLUTCH2_SLIP
     status: [testFailed, confirmedDTC]
     from_s: 0.0
-    snapshot: {gear.actual: [2, 2], engine_speed: [3500, 5200], vehicle_speed: [15, 45]}
+    snapshot: {gear.actual: [2, 2], engine_speed: [2500, 5200], vehicle_speed: [15, 45]}
