@@ -109,6 +109,17 @@ class _OutputGuard:
         return getattr(self._stream, name)
 
 
+_MAX_ERROR_CHARS = 1000
+
+
+def _error_line(text: str) -> str:
+    """One line, only printable characters (a control sequence from a file never reaches the
+    terminal), at most ``_MAX_ERROR_CHARS`` long."""
+    text = " ".join(text.split())
+    text = "".join(c if c.isprintable() else c.encode("unicode_escape").decode() for c in text)
+    return text if len(text) <= _MAX_ERROR_CHARS else text[: _MAX_ERROR_CHARS - 1] + "…"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command; the exit code is the command's verdict and nothing else (never the
     state of the pipe the output goes to)."""
@@ -141,8 +152,7 @@ def _main(argv: Sequence[str] | None) -> int:
     except HilError as exc:
         if debug:
             raise
-        message = " ".join(str(exc).split())
-        print(f"error: {message}", file=sys.stderr)
+        print(f"error: {_error_line(str(exc))}", file=sys.stderr)
         return _EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

@@ -14,18 +14,49 @@ from typing import Any
 import yaml
 
 from hil.errors import ConfigError
+from hil.input_files import excerpt, read_input_text
 
 __all__ = ["load_config_yaml"]
 
 
+MAX_DEPTH = 64
+"""Deepest nesting of mappings and lists in a configuration file."""
+
+
 class _StrictLoader(yaml.SafeLoader):
-    """Safe loader that refuses a key given twice in one mapping."""
+    """Safe loader that refuses a key given twice in one mapping, aliases (a few lines of them
+    expand to gigabytes) and nesting deeper than :data:`MAX_DEPTH` (PyYAML composes
+    recursively: a few hundred levels overflow the stack)."""
+
+    _depth = 0
+
+    def compose_node(self, parent: yaml.Node | None, index: int) -> yaml.Node | None:
+        if self.check_event(yaml.AliasEvent):
+            raise yaml.composer.ComposerError(
+                problem="YAML aliases (*name) are not supported; write the value out",
+                problem_mark=self.peek_event().start_mark,
+            )
+        if self._depth >= MAX_DEPTH:
+            raise yaml.composer.ComposerError(
+                problem=f"nested deeper than {MAX_DEPTH} levels",
+                problem_mark=self.peek_event().start_mark,
+            )
+        self._depth += 1
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
 
 def _mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
     seen: dict[Any, int] = {}
     for key_node, _ in node.value:
         key = loader.construct_object(key_node, deep=deep)
+        if not isinstance(key, (str, int, float, bool)) and key is not None:
+            raise yaml.constructor.ConstructorError(
+                problem="a key must be a plain value (a name or a number), not a list or mapping",
+                problem_mark=key_node.start_mark,
+            )
         if key in seen:
             raise yaml.constructor.ConstructorError(
                 problem=f"key {key!r} appears twice (first on line {seen[key] + 1})",
@@ -41,18 +72,23 @@ _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _m
 
 def load_config_yaml(path: Path, error: type[ConfigError] = ConfigError, what: str = "file") -> Any:
     """The data of YAML file ``path``; ``error`` with one line ``"<path>: ..."`` on any problem."""
+    text = read_input_text(path, what=what, error=error)
     try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise error(f"{path}: not UTF-8 text ({exc.reason})") from None
-    except OSError as exc:
-        raise error(f"{path}: cannot read {what}: {exc.strerror or exc}") from None
-    try:
-        return yaml.load(text, Loader=_StrictLoader)
+        data = yaml.load(text, Loader=_StrictLoader)
+    except yaml.reader.ReaderError as exc:  # a NUL or another character YAML does not allow
+        at = text.count("\n", 0, exc.position) + 1
+        raise error(f"{path}: line {at}: a character YAML does not allow") from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = f"line {mark.line + 1}: " if mark is not None else ""
-        problem = exc.problem or exc.context or "malformed YAML"
+        problem = excerpt(exc.problem or exc.context or "malformed YAML", 120)
         raise error(f"{path}: {line}invalid YAML: {problem}") from None
     except yaml.YAMLError as exc:
-        raise error(f"{path}: invalid YAML: {str(exc).splitlines()[0]}") from None
+        raise error(f"{path}: invalid YAML: {excerpt(str(exc).splitlines()[0], 120)}") from None
+    except RecursionError:
+        raise error(f"{path}: nested too deeply") from None
+    except ValueError:  # an integer of thousands of digits (Python's conversion limit)
+        raise error(f"{path}: a number too long to read") from None
+    if isinstance(data, str):  # the whole file one string: not a file of this kind; never
+        raise error(f"{path}: not a YAML {what} (the file is a single string)")  # quote it
+    return data

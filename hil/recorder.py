@@ -19,6 +19,7 @@ tests check it.  (Losing power is another matter: no ``fsync`` is done.)
 
 from __future__ import annotations
 
+import contextlib
 import struct
 from collections.abc import Sequence
 from pathlib import Path
@@ -37,6 +38,8 @@ from can.io.blf import (
     TIME_ONE_NANS,
     BLFWriter,
 )
+
+from hil.interrupts import deferred
 
 __all__ = ["VIRTUAL_EPOCH_S", "CanRecorder"]
 
@@ -160,7 +163,8 @@ class CanRecorder:
             writer.object_count += 1
             writer._buffer_size += _CAN_OBJECT_SIZE
             if writer._buffer_size >= writer.max_container_size:
-                writer._flush()
+                with deferred():  # a signal mid-container would drop the container's frames
+                    writer._flush()
         if is_rx:
             self._rx[channel] += 1
         else:
@@ -204,10 +208,12 @@ class CanRecorder:
         """Write every buffered frame to the file now (one BLF log container)."""
         if self._closed:
             return
-        # BLFWriter has no public flush; _flush() writes its buffer as one container.
-        self._writer._flush()
-        self._rewrite_header()
-        self._file.flush()
+        # BLFWriter has no public flush; _flush() writes its buffer as one container.  A signal
+        # in between would drop the container or leave the header's counts and size wrong.
+        with deferred():
+            self._writer._flush()
+            self._rewrite_header()
+            self._file.flush()
         self._oldest_unflushed_ns = None
 
     def _rewrite_header(self) -> None:
@@ -222,7 +228,13 @@ class CanRecorder:
         if self._closed:
             return
         self._closed = True
-        self._writer.stop()  # writes the last container and the final header, closes the file
+        with deferred():
+            try:
+                self._writer.stop()  # the last container and the final header; closes the file
+            finally:
+                if not self._file.closed:  # stop() failed (a full disk): never leak the file
+                    with contextlib.suppress(OSError):
+                        self._file.close()
 
     @property
     def counts(self) -> dict[str, dict[str, int]]:

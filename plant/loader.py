@@ -12,6 +12,8 @@ user can fix it without a traceback.  The rules for each value live in the field
 from __future__ import annotations
 
 import math
+import os
+import stat
 from dataclasses import MISSING, fields, is_dataclass
 from importlib import resources
 from pathlib import Path
@@ -71,9 +73,46 @@ def vehicle_path(name_or_path: str | Path) -> Path:
             raise PlantConfigError(f"{text}: no such shipped vehicle (known: {known})")
         return Path(str(shipped))
     path = Path(text)
-    if not path.is_file():
-        raise PlantConfigError(f"{path}: vehicle file not found")
+    try:
+        found, exists = path.is_file(), path.exists()
+    except (OSError, ValueError) as exc:  # a name too long for the OS, a NUL in the path
+        raise PlantConfigError(f"{text[:80]}: cannot use as a vehicle file: {exc}") from None
+    if not found:
+        what = "is not a regular file" if exists else "vehicle file not found"
+        raise PlantConfigError(f"{path}: {what}")
     return path
+
+
+MAX_VEHICLE_BYTES = 1 << 20
+"""The largest vehicle file read (a real one is a few KiB)."""
+
+
+def _read_vehicle_text(path: Path) -> str:
+    """The file's text: a regular file only (a FIFO would block, /dev/zero never ends), at most
+    :data:`MAX_VEHICLE_BYTES`, and no more than its own size (a /proc file reads as empty)."""
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0)
+    try:
+        fd = os.open(path, flags)
+    except OSError as exc:
+        raise PlantConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise PlantConfigError(f"{path}: not a regular file")
+        if info.st_size > MAX_VEHICLE_BYTES:
+            raise PlantConfigError(
+                f"{path}: {info.st_size:,} bytes; a vehicle file is at most "
+                f"{MAX_VEHICLE_BYTES:,} bytes"
+            )
+        data = os.read(fd, info.st_size) if info.st_size else b""
+    except OSError as exc:
+        raise PlantConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    finally:
+        os.close(fd)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise PlantConfigError(f"{path}: not UTF-8 text ({exc.reason})") from None
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
@@ -84,6 +123,10 @@ def _unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode) -> dict[An
     seen: set[Any] = set()
     for key_node, _ in node.value:
         key = loader.construct_object(key_node)
+        if not isinstance(key, (str, int, float, bool)) and key is not None:
+            raise yaml.constructor.ConstructorError(
+                problem="a key must be a plain value", problem_mark=key_node.start_mark
+            )
         if key in seen:
             raise yaml.constructor.ConstructorError(
                 problem=f"key {key!r} appears twice", problem_mark=key_node.start_mark
@@ -99,8 +142,13 @@ _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
 def load_vehicle(name_or_path: str | Path) -> VehicleParams:
     """Load, validate and freeze one vehicle file; raises :class:`PlantConfigError` if bad."""
     path = vehicle_path(name_or_path)
+    text = _read_vehicle_text(path)
     try:
-        data = yaml.load(path.read_text(encoding="utf-8"), Loader=_UniqueKeyLoader)
+        data = yaml.load(text, Loader=_UniqueKeyLoader)
+    except RecursionError:
+        raise PlantConfigError(f"{path}: invalid YAML: nested too deeply") from None
+    except ValueError:  # an integer of thousands of digits
+        raise PlantConfigError(f"{path}: invalid YAML: a number too long to read") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""

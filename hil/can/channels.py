@@ -9,9 +9,12 @@ given (a ``~/.canrc`` never changes a bench's bitrate behind its back).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import socket
+import struct
+import sys
 from collections import deque
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
@@ -24,8 +27,10 @@ from can.interfaces.virtual import VirtualBus
 from hil.errors import BusSpecError
 
 __all__ = [
+    "LOOPBACK_OPTION",
     "BusSpec",
     "check_distinct_channels",
+    "confine_to_loopback",
     "default_bus_specs",
     "echoes_own_frames",
     "enlarge_receive_buffer",
@@ -33,6 +38,7 @@ __all__ = [
     "open_bus",
     "parse_bus_spec",
     "parse_bus_specs",
+    "scenario_bus_problem",
     "waiting_probe",
 ]
 
@@ -208,13 +214,102 @@ def open_bus(spec: BusSpec, *, bitrate: int | None = None) -> can.BusABC:
         kwargs.setdefault("bitrate", bitrate)
     if spec.interface == "virtual":
         kwargs["receive_own_messages"] = False
+    loopback = True
+    if spec.interface == "udp_multicast":
+        loopback = kwargs.pop(LOOPBACK_OPTION, True)
+        if not isinstance(loopback, bool):
+            raise BusSpecError(f"{where}: {LOOPBACK_OPTION}= must be true or false")
     try:
         bus = can.Bus(channel=spec.channel, interface=spec.interface, ignore_config=True, **kwargs)
     except Exception as exc:  # drivers raise anything from OSError to ImportError or TypeError
         raise BusSpecError(f"{where}: {_one_line(exc)}") from None
     if spec.interface == "udp_multicast":
+        if loopback:
+            try:
+                confine_to_loopback(bus, spec.channel)
+            except OSError as exc:
+                bus.shutdown()
+                raise BusSpecError(
+                    f"{where}: cannot keep the channel on the loopback interface "
+                    f"({exc.strerror or exc}); {LOOPBACK_OPTION}=false opens it to the network"
+                ) from None
         enlarge_receive_buffer(bus)
     return bus
+
+
+LOOPBACK_OPTION = "loopback"
+"""The udp_multicast bus option (ours, not python-can's) that says whether the channel stays on
+this machine's loopback interface: true by default; ``loopback=false`` on the command line
+opens it to the network, as python-can alone does."""
+
+_IP_MULTICAST_ALL = getattr(socket, "IP_MULTICAST_ALL", 49)  # Linux; absent from some Pythons
+
+
+def confine_to_loopback(bus: can.BusABC, group: str) -> None:
+    """Keep a python-can udp_multicast bus on the loopback interface, in both directions.
+
+    python-can binds ``("", port)`` and joins the group on the default interface, so any host
+    on the LAN can send it frames (multicast, or plain unicast to the port) and its frames go
+    out on the LAN.  On the bus's own socket (through a duplicate of its descriptor, so only
+    public python-can API is used): bind it to the device ``lo`` (Linux ``SO_BINDTODEVICE``:
+    only datagrams that arrive on loopback are received, whoever sent them to the port), move
+    the group membership from the default interface to loopback, send through loopback, and
+    receive only groups this socket joined.  Raises ``OSError`` if the system refuses.
+    """
+    fd = bus.fileno()
+    ipv6 = ":" in group
+    family = socket.AF_INET6 if ipv6 else socket.AF_INET
+    with socket.socket(family, socket.SOCK_DGRAM, fileno=os.dup(fd)) as sock:
+        bind_to_device = getattr(socket, "SO_BINDTODEVICE", None)
+        if bind_to_device is not None:
+            sock.setsockopt(socket.SOL_SOCKET, bind_to_device, b"lo")
+        packed = socket.inet_pton(family, group)
+        if ipv6:
+            lo = socket.if_nametoindex("lo")
+            with contextlib.suppress(OSError):
+                sock.setsockopt(
+                    socket.IPPROTO_IPV6, socket.IPV6_LEAVE_GROUP, packed + struct.pack("@I", 0)
+                )
+            sock.setsockopt(
+                socket.IPPROTO_IPV6, socket.IPV6_JOIN_GROUP, packed + struct.pack("@I", lo)
+            )
+            sock.setsockopt(socket.IPPROTO_IPV6, socket.IPV6_MULTICAST_IF, struct.pack("@I", lo))
+        else:
+            loopback = socket.inet_aton("127.0.0.1")
+            with contextlib.suppress(OSError):  # python-can's join on the default interface
+                sock.setsockopt(
+                    socket.IPPROTO_IP,
+                    socket.IP_DROP_MEMBERSHIP,
+                    packed + struct.pack("@I", socket.INADDR_ANY),
+                )
+            sock.setsockopt(socket.IPPROTO_IP, socket.IP_ADD_MEMBERSHIP, packed + loopback)
+            sock.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_IF, loopback)
+            if sys.platform.startswith("linux"):
+                sock.setsockopt(socket.IPPROTO_IP, _IP_MULTICAST_ALL, 0)
+
+
+def scenario_bus_problem(spec: BusSpec) -> str | None:
+    """Why a bus spec written in a *scenario file* is not allowed, or None.
+
+    A scenario is data from anywhere; the buses it may name are the ones that stay on this
+    machine: ``virtual``, ``socketcan`` (vcan or the machine's own CAN hardware) and
+    ``udp_multicast`` kept on loopback with hop limit 1.  Anything else (a socketcand server on
+    another host, a multicast TTL of 255, a vendor driver) must come from the command line
+    (``--bus``), which is the user's own choice and not limited.
+    """
+    if spec.interface in ("virtual", "socketcan"):
+        return None
+    if spec.interface == "udp_multicast":
+        options = dict(spec.options)
+        if options.get("hop_limit", 1) != 1:
+            return "udp_multicast in a scenario must keep hop_limit=1 (the frames stay here)"
+        if options.get(LOOPBACK_OPTION, True) is not True:
+            return f"udp_multicast in a scenario must stay on loopback ({LOOPBACK_OPTION}=true)"
+        return None
+    return (
+        f"interface {spec.interface!r} may reach beyond this machine; a scenario may name only "
+        "virtual, socketcan or udp_multicast buses (give any other with --bus)"
+    )
 
 
 #: Socket receive buffer asked for on socket-based buses: a saturated 1 Mbit/s bus (≈ 9,000

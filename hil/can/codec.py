@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 import re
+import string
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -48,6 +49,7 @@ from hil.can.e2e import (
     get_profile,
 )
 from hil.errors import DbcError
+from hil.input_files import excerpt, read_input_bytes
 
 __all__ = [
     "RESERVED_NAMES",
@@ -674,14 +676,18 @@ class BusDatabase:
             get_profile(e2e.profile) if e2e.profile != NO_PROFILE else None
         except KeyError as exc:
             raise DbcError(f"{path}: {exc.args[0]}") from None
+        # cantools' load_file would read a FIFO forever and quote any file in its errors:
+        # the text is read under the input limits (regular file, size cap), as cantools reads
+        # it (cp1252), and errors quote at most a short excerpt of a DBC-looking file
+        text = read_input_bytes(path, what="DBC", error=DbcError, missing="file not found").decode(
+            "cp1252", "replace"
+        )
         try:
-            db = cantools.database.load_file(str(path), database_format="dbc", strict=False)
-        except FileNotFoundError:
-            raise DbcError(f"{path}: file not found") from None
-        except OSError as exc:
-            raise DbcError(f"{path}: cannot read the file ({exc.strerror or exc})") from None
+            db = cantools.database.load_string(text, database_format="dbc", strict=False)
+        except RecursionError:
+            raise DbcError(f"{path}: nested too deeply to parse") from None
         except Exception as exc:  # cantools raises several types; condense them to one line
-            raise DbcError(f"{path}: {_condense(exc)}") from None
+            raise DbcError(f"{path}: {_condense(exc, text)}") from None
         if not isinstance(db, cantools.database.can.Database):
             raise DbcError(f"{path}: not a CAN database")
 
@@ -775,14 +781,26 @@ class BusDatabase:
             raise DbcError(f"{self.path}: message {message} has no signal {signal!r}") from None
 
 
-def _condense(exc: Exception) -> str:
-    """cantools' messages look like 'DBC: "Invalid syntax at line 3, ..."': keep the inside."""
+_SYNTAX = re.compile(r'(Invalid syntax at line \d+, column \d+): "(.*)"\Z', re.S)
+_DBC_MARKS = ("VERSION", "BO_ ", "BU_", "NS_")
+
+
+def _condense(exc: Exception, source: str = "") -> str:
+    """cantools' messages look like 'DBC: "Invalid syntax at line 3, ...: "<the line>""': keep
+    the inside, and of the line only a few characters around the error; a file that does not
+    look like a DBC at all (``dbc: /etc/shadow``) is not quoted."""
     text = " ".join(str(exc).split()) or type(exc).__name__
     if text.startswith('DBC: "') and text.endswith('"'):
         text = text[len('DBC: "') : -1]
-    if text.endswith('>>!<<"'):
-        text += " (unexpected end of file)"
-    return text
+    match = _SYNTAX.match(text)
+    if match is None:
+        return excerpt(text, 200)
+    where, line = match.groups()
+    if not any(mark in source[:4096] for mark in _DBC_MARKS):
+        return f"not a DBC file ({where[0].lower()}{where[1:]})"
+    before, _, after = line.partition(">>!<<")
+    snippet = f'"{excerpt(before[-12:], 12)}>>!<<{excerpt(after[:12], 12)}"'
+    return f"{where}: {snippet}" + ("" if after else " (unexpected end of file)")
 
 
 def _attribute(db: Any, attributes: Mapping[str, Any], name: str) -> Any:
@@ -828,10 +846,24 @@ def _initial_raws(db: Any, msg: CantoolsMessage) -> dict[str, int]:
 def _find_signal(msg: CantoolsMessage, patterns: Iterable[str]) -> str | None:
     names = {sig.name for sig in msg.signals}
     for pattern in patterns:
-        name = pattern.format(message=msg.name)
+        name = _signal_name(pattern, msg.name)
         if name in names:
             return name
     return None
+
+
+def _signal_name(pattern: str, message: str) -> str:
+    """``pattern`` with each ``{message}`` replaced: only that plain field is allowed (no
+    ``{message.attr}``, no ``{message:>9999999999}``, which str.format would obey)."""
+    out = []
+    for literal, field_name, spec, conversion in string.Formatter().parse(pattern):
+        out.append(literal)
+        if field_name is None:
+            continue
+        if field_name != "message" or spec or conversion:
+            raise ValueError(f"field {{{excerpt(field_name + (':' + spec if spec else ''))}}}")
+        out.append(message)
+    return "".join(out)
 
 
 def _resolve_e2e(

@@ -24,6 +24,8 @@ import operator
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
+from hil.input_files import excerpt
+
 __all__ = ["Expression", "ExpressionError", "Getter", "parse_expression"]
 
 Getter = Callable[[], float]
@@ -80,14 +82,38 @@ def parse_expression(text: str, known: Callable[[str], bool]) -> Expression:
     """
     if not isinstance(text, str) or not text.strip():
         raise ExpressionError("the condition is empty")
+    if len(text) > MAX_EXPRESSION_CHARS:
+        raise ExpressionError(
+            f"the condition is {len(text)} characters long; the limit is {MAX_EXPRESSION_CHARS}"
+        )
     try:
         module = ast.parse(text.strip(), mode="eval")
-    except SyntaxError as exc:
-        col = f" at column {exc.offset}" if exc.offset else ""
-        raise ExpressionError(f"cannot parse condition {text.strip()!r}{col}") from None
+    except (SyntaxError, ValueError, UnicodeError, RecursionError, MemoryError) as exc:
+        # ValueError: a NUL; UnicodeError: a lone surrogate; the others: absurd nesting
+        offset = getattr(exc, "offset", None)
+        col = f" at column {offset}" if offset else ""
+        raise ExpressionError(f"cannot parse condition {excerpt(text.strip())!r}{col}") from None
+    if _depth(module.body) > MAX_EXPRESSION_DEPTH:
+        raise ExpressionError(f"the condition is nested deeper than {MAX_EXPRESSION_DEPTH} levels")
     names: list[str] = []
     _check(module.body, known, names)
     return Expression(text=text.strip(), tree=module.body, names=tuple(dict.fromkeys(names)))
+
+
+MAX_EXPRESSION_CHARS = 2000
+MAX_EXPRESSION_DEPTH = 50
+"""Limits of a condition: checking and binding walk the tree recursively."""
+
+
+def _depth(root: ast.AST) -> int:
+    """How deeply ``root`` nests (iteratively: no recursion on a hostile tree)."""
+    deepest, stack = 0, [(root, 1)]
+    while stack:
+        node, depth = stack.pop()
+        deepest = max(deepest, depth)
+        if depth <= MAX_EXPRESSION_DEPTH:
+            stack.extend((child, depth + 1) for child in ast.iter_child_nodes(node))
+    return deepest
 
 
 def _name_of(node: ast.expr) -> str | None:

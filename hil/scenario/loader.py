@@ -17,7 +17,7 @@ from typing import Any, Literal, cast
 
 from udsoncan import DidCodec, Response
 
-from hil.can.channels import BusSpec, parse_bus_spec
+from hil.can.channels import BusSpec, parse_bus_spec, scenario_bus_problem
 from hil.errors import BusSpecError, ScenarioError
 from hil.faults import (
     ACTUATOR_FAULT_KINDS,
@@ -60,7 +60,7 @@ from .model import (
     Trigger,
 )
 from .signals import SignalNames
-from .source import Node, load_yaml_file, load_yaml_text
+from .source import Node, excerpt, load_yaml_text, read_scenario_text
 from .uds_actions import UdsAction, dtc_number, dtc_text, parse_did, parse_uds_action
 from .uds_checks import SnapshotLimit, UdsDidCheck, UdsDtcCheck, UdsResponseCheck
 
@@ -190,10 +190,11 @@ def load_scenario(
     broken signal map, calibration or bus spec) with one line naming the file and the problem.
     """
     path = Path(path)
-    parser = _Parser(path, load_yaml_file(path))
+    text = read_scenario_text(path)  # read once: the run folder's copy is what was loaded
+    parser = _Parser(path, load_yaml_text(text, str(path)))
     parser.map_override = Path(signal_map) if signal_map is not None else None
     parser.tcu_map_override = str(tcu_map) if tcu_map is not None else None
-    return parser.parse(tcu=tcu, buses=buses, seed=seed)
+    return replace(parser.parse(tcu=tcu, buses=buses, seed=seed), source=text)
 
 
 def load_scenario_text(text: str, path: Path | str = "<scenario>") -> Scenario:
@@ -231,13 +232,14 @@ class _Parser:
         buses: Sequence[BusSpec] = (),
         seed: int | None = None,
     ) -> Scenario:
-        top = self.root.mapping(TOP_KEYS)
-        if "scenario" not in top:
+        if "scenario" not in self.root.mapping():  # before naming unknown keys: another kind
             self.root.fail("missing 'scenario: NAME' (the top-level key that makes a scenario)")
+        top = self.root.mapping(TOP_KEYS)
         name = top["scenario"].string()
-        if not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*", name):
+        if not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.\-]{0,99}", name):
             top["scenario"].fail(
-                f"scenario name {name!r} must be a word (letters, digits, '_', '-', '.')"
+                f"scenario name {excerpt(name)!r} must be a word of at most 100 characters "
+                "(letters, digits, '_', '-', '.')"
             )
         duration_node = self._require(top, "duration_s", self.root)
         duration_s = duration_node.number(positive=True, maximum=_MAX_DURATION_S)
@@ -253,6 +255,8 @@ class _Parser:
             if "trace_ms" in top
             else max(10.0, step_ms)
         )
+        if "trace_ms" in top and round(trace_ms * 1_000_000) % step_ns:
+            top["trace_ms"].fail(f"must be a whole number of steps ({step_ms:g} ms)")
         description = top["description"].string() if "description" in top else ""
         file_seed = top["seed"].integer(minimum=0, maximum=2**32 - 1) if "seed" in top else 0
         vehicle = self._vehicle(top["vehicle"]) if "vehicle" in top else "paper_dsg"
@@ -309,8 +313,13 @@ class _Parser:
     def _relative(self, node: Node) -> Path:
         p = Path(node.string())
         resolved = p if p.is_absolute() else (self.path.parent / p)
-        if not resolved.is_file():
-            node.fail(f"file {str(resolved)!r} not found")
+        try:
+            found = resolved.is_file()
+        except (OSError, ValueError) as exc:  # a name too long for the OS, a NUL in the path
+            node.fail(f"file {excerpt(str(resolved))!r}: {getattr(exc, 'strerror', None) or exc}")
+        if not found:
+            what = "is not a regular file" if resolved.exists() else "not found"
+            node.fail(f"file {excerpt(str(resolved))!r} {what}")
         return resolved
 
     def _vehicle(self, node: Node) -> str:
@@ -392,6 +401,9 @@ class _Parser:
                     specs[bus] = parse_bus_spec(f"{bus}={spec_node.string()}")
                 except BusSpecError as exc:
                     spec_node.fail(str(exc))
+                problem = scenario_bus_problem(specs[bus])  # a scenario stays on this machine
+                if problem is not None:
+                    spec_node.fail(problem)
         for spec in overrides:
             if spec.name not in self.map.buses:
                 raise BusSpecError(

@@ -181,6 +181,9 @@ class Scenario:
     xfail: str = ""
     """A known failure and its reason (e.g. a TCU bug): pytest reports the item as a strict
     xfail; ``hil run`` still gives the true verdict."""
+    source: str = field(default="", repr=False, compare=False)
+    """The scenario file's text as it was loaded (the run folder's ``scenario.yaml``), so an
+    edit or a deletion during the run cannot change what the record says was run."""
 
     @property
     def duration_s(self) -> float:

@@ -45,7 +45,10 @@ def write_reports(result: RunResult, folder: Path, *, plots: bool = True) -> lis
     write_summary(result, folder / SUMMARY_JSON)
     write_junit(result, folder / JUNIT_XML)
     _write_events(result, folder / EVENTS_CSV)
-    shutil.copyfile(result.scenario.path, folder / SCENARIO_COPY)
+    if result.scenario.source:  # the text loaded at the start, not the file as it is now
+        (folder / SCENARIO_COPY).write_text(result.scenario.source, encoding="utf-8")
+    else:
+        shutil.copyfile(result.scenario.path, folder / SCENARIO_COPY)
     files = [SUMMARY_JSON, JUNIT_XML, EVENTS_CSV, SCENARIO_COPY, "can.blf", TRACE_CSV]
     if plots:
         from .plots import plot_run

@@ -20,6 +20,7 @@ disconnect, garbage) ends the run there: the folder is kept, ``timing.aborted`` 
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import os
 import shutil
@@ -36,7 +37,9 @@ from hil.bench import Bench, BenchConfig
 from hil.can.channels import open_bus
 from hil.can.supervision import SupervisionEvent
 from hil.clock import RealTimeClock, VirtualClock
-from hil.errors import ConfigError, TcuError
+from hil.errors import ConfigError, MapError, TcuError
+from hil.interrupts import deferred, discard_pending, take_pending
+from hil.interrupts import pending as interrupts_pending
 from hil.recorder import VIRTUAL_EPOCH_S, CanRecorder
 from hil.signal_map import SignalMap, cross_check, load_signal_map
 from hil.uds.tester import Exchange
@@ -259,41 +262,117 @@ def run_scenario(scenario: Scenario, out_dir: Path, options: RunOptions | None =
     """
     options = options if options is not None else RunOptions()
     out_dir = Path(out_dir)
-    if out_dir.exists():
-        raise ConfigError(f"{out_dir}: the output folder already exists; choose another --out")
+    _check_out_dir(out_dir)
     signal_map = load_signal_map(scenario.signal_map)
     calibration = None
     if scenario.tcu.kind == "reference":
         from hil.tcu.calibration import load_calibration
 
+        missing = [b for b in ("vehicle", "plant") if b not in signal_map.buses]
+        if missing:
+            raise MapError(
+                f"{signal_map.path}: the reference TCU needs the buses 'vehicle' and 'plant'; "
+                f"the signal map has no {' and no '.join(repr(b) for b in missing)}"
+            )
         calibration = load_calibration(scenario.tcu.calibration)
     created = [d for d in (out_dir.parent, *out_dir.parent.parents) if not d.exists()]
+    lock: int | None = None
     try:
         out_dir.parent.mkdir(parents=True, exist_ok=True)
+        lock = _lock_out_dir(out_dir)
+        _check_out_dir(out_dir)  # again, now that no other run can take it
         work = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.tmp-", dir=out_dir.parent))
     except OSError as exc:
+        _unlock(out_dir, lock)
         raise ConfigError(
             f"{out_dir}: cannot create the run folder ({exc.strerror or exc})"
         ) from None
-    try:
-        result = _run_in(scenario, signal_map, calibration, work, options)
-        if result.timing.get("mode") == "realtime":
-            # achieved cycle times and bus load: exact by construction in virtual time
-            _add_bus_timing(result, signal_map, work / CAN_LOG)
-        from .reports import write_reports
-
-        result.files = write_reports(result, work, plots=options.plots)
-        os.replace(work, out_dir)
-        result.folder = out_dir
-        return result
     except BaseException:
-        shutil.rmtree(work, ignore_errors=True)
-        for folder in created:  # innermost first: parents this run made, if still empty
-            try:
-                folder.rmdir()
-            except OSError:
-                break
+        _unlock(out_dir, lock)
         raise
+    try:
+        # From here a Ctrl-C or SIGTERM stops the run between two steps (never inside one)
+        # and is then absorbed: the folder of what was run is written and renamed into place
+        # in full, whether the run ended or was interrupted.
+        with deferred():
+            result = _run_in(scenario, signal_map, calibration, work, options)
+            if result.timing.get("mode") == "realtime":
+                # achieved cycle times and bus load: exact by construction in virtual time
+                _add_bus_timing(result, signal_map, work / CAN_LOG)
+            from .reports import write_reports
+
+            result.files = write_reports(result, work, plots=options.plots)
+            os.replace(work, out_dir)
+            result.folder = out_dir
+            discard_pending()
+        return result
+    except OSError as exc:  # a full disk, a folder removed under the run: nothing half-kept
+        _remove_partial(work, created)
+        raise ConfigError(
+            f"{out_dir}: cannot write the run folder ({exc.strerror or exc}); nothing was kept"
+        ) from None
+    except BaseException:
+        _remove_partial(work, created)
+        raise
+    finally:
+        _unlock(out_dir, lock)
+
+
+def _check_out_dir(out_dir: Path) -> None:
+    try:
+        link, exists = out_dir.is_symlink(), out_dir.exists()
+    except OSError as exc:  # a name too long for the OS
+        raise ConfigError(
+            f"{out_dir}: cannot create the run folder ({exc.strerror or exc})"
+        ) from None
+    if link and not exists:
+        raise ConfigError(
+            f"{out_dir}: is a symbolic link to nothing; the run folder must be a new path"
+        )
+    if exists or link:
+        raise ConfigError(f"{out_dir}: the output folder already exists; choose another --out")
+
+
+def _lock_path(out_dir: Path) -> Path:
+    return out_dir.parent / f".{out_dir.name}.lock"
+
+
+def _lock_out_dir(out_dir: Path) -> int:
+    """Take ``.<name>.lock`` beside the run folder (``flock``: released by the kernel if the
+    process dies, so a killed run never blocks the next); a second run into the same ``--out``
+    is refused at its start instead of losing its work at the end."""
+    path = _lock_path(out_dir)
+    fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o644)
+    try:
+        import fcntl
+
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        raise ConfigError(
+            f"{out_dir}: another run is writing this folder now (lock {path.name}); "
+            "choose another --out"
+        ) from None
+    except ImportError:  # no flock (Windows): the check for an existing folder remains
+        pass
+    return fd
+
+
+def _unlock(out_dir: Path, fd: int | None) -> None:
+    if fd is None:
+        return
+    with contextlib.suppress(OSError):
+        _lock_path(out_dir).unlink()
+    os.close(fd)
+
+
+def _remove_partial(work: Path, created: list[Path]) -> None:
+    shutil.rmtree(work, ignore_errors=True)
+    for folder in created:  # innermost first: parents this run made, if still empty
+        try:
+            folder.rmdir()
+        except OSError:
+            break
 
 
 def _run_in(
@@ -427,7 +506,7 @@ def _run_in(
         interrupted = False
         aborted: str | None = None
         try:
-            bench.run(scenario.duration_ns, should_stop=stop)
+            bench.run(scenario.duration_ns, should_stop=stop)  # stop() takes a pending signal
         except KeyboardInterrupt:
             # Ctrl-C or SIGTERM (the CLI turns it into KeyboardInterrupt): keep what was
             # recorded, closed cleanly, and say so, rather than throw a long real-time run away.
@@ -494,15 +573,30 @@ def _run_in(
             diagnostics=uds.summary() if uds is not None else None,
         )
     finally:
-        if trace is not None:
-            trace.close()
-        for bus in tcu_buses.values():
-            bus.shutdown()
-        if lockstep is not None:
-            lockstep.close(f"end of scenario {scenario.name}")
-        if bench is not None:
-            bench.close()
-        recorder.close()
+        # Every one of these runs, whatever the others raise (a full disk fails the trace and
+        # the log): buses are always shut down and files closed; the first error is raised.
+        _close_all(
+            ([trace.close] if trace is not None else [])
+            + [bus.shutdown for bus in tcu_buses.values()]
+            + (
+                [lambda: lockstep.close(f"end of scenario {scenario.name}")]
+                if lockstep is not None
+                else []
+            )
+            + ([bench.close] if bench is not None else [])
+            + [recorder.close]
+        )
+
+
+def _close_all(closers: list[Callable[[], object]]) -> None:
+    first: BaseException | None = None
+    for close in closers:
+        try:
+            close()
+        except BaseException as exc:
+            first = first or exc
+    if first is not None:
+        raise first
 
 
 def _uds_session(scenario: Scenario, bench: Bench) -> UdsSession | None:
@@ -658,6 +752,8 @@ def _stopper(
     bench = startup.bench
 
     def should_stop() -> bool:
+        if interrupts_pending():  # Ctrl-C / SIGTERM, taken between two steps
+            take_pending()
         state["steps"] += 1
         if state["steps"] % 10:
             return False

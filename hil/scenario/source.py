@@ -21,10 +21,18 @@ from typing import NoReturn
 import yaml
 
 from hil.errors import ScenarioError
+from hil.input_files import excerpt, read_input_text
 
-__all__ = ["Node", "load_yaml_file", "load_yaml_text"]
+__all__ = ["Node", "excerpt", "load_yaml_file", "load_yaml_text", "read_scenario_text"]
 
 Scalar = str | int | float | bool | None
+
+MAX_DEPTH = 64
+"""Deepest nesting of mappings and lists in a scenario."""
+MAX_NUMBER = 1e15
+MIN_NUMBER = 1e-15
+"""Every number in a scenario is 0 or between these in magnitude: ``1e300`` seconds or Hz
+would overflow the integer nanoseconds they become, ``1e-300`` a period derived from them."""
 _PLAIN_TAGS = frozenset({"tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"})
 
 
@@ -69,7 +77,7 @@ class Node:
         line = self.key_line if self.key_line is not None else self.line
         raise ScenarioError(
             f"{self.file}: line {line}: {parent + ': ' if parent else ''}unknown key "
-            f"{key!r}{suggestion}; expected one of {', '.join(sorted(allowed))}"
+            f"{excerpt(key)!r}{suggestion}; expected one of {', '.join(sorted(allowed))}"
         )
 
     # ------------------------------------------------------------------ scalars
@@ -148,16 +156,16 @@ class Node:
 
 
 def load_yaml_file(path: Path) -> Node:
-    """Read and compose ``path``; any problem is a one-line :class:`ScenarioError`."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError(f"{path}: line 1: no such file") from None
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(f"{path}: line 1: not UTF-8 text ({exc.reason})") from None
-    except OSError as exc:
-        raise ScenarioError(f"{path}: line 1: cannot read: {exc.strerror or exc}") from None
-    return load_yaml_text(text, str(path))
+    """Read and compose ``path``; any problem is a one-line :class:`ScenarioError`.
+
+    Only a regular file of at most :data:`~hil.input_files.MAX_INPUT_BYTES` is read (see
+    :mod:`hil.input_files`)."""
+    return load_yaml_text(read_scenario_text(path), str(path))
+
+
+def read_scenario_text(path: Path) -> str:
+    """The text of scenario file ``path``, read under the input limits."""
+    return read_input_text(path, what="scenario", error=ScenarioError)
 
 
 class _AliasError(yaml.MarkedYAMLError):
@@ -165,7 +173,10 @@ class _AliasError(yaml.MarkedYAMLError):
 
 
 class _ScenarioYamlLoader(yaml.SafeLoader):
-    """PyYAML's safe loader, refusing aliases where they are written."""
+    """PyYAML's safe loader, refusing aliases where they are written and nesting deeper than
+    :data:`MAX_DEPTH` (PyYAML composes recursively: a few hundred levels overflow the stack)."""
+
+    _depth = 0
 
     def compose_node(self, parent: yaml.Node | None, index: int) -> yaml.Node | None:
         if self.check_event(yaml.AliasEvent):
@@ -174,12 +185,24 @@ class _ScenarioYamlLoader(yaml.SafeLoader):
                 problem="YAML aliases (*name) are not supported in scenarios; write the value out",
                 problem_mark=event.start_mark,
             )
-        return super().compose_node(parent, index)
+        if self._depth >= MAX_DEPTH:
+            raise _AliasError(
+                problem=f"nested deeper than {MAX_DEPTH} levels",
+                problem_mark=self.peek_event().start_mark,
+            )
+        self._depth += 1
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
 
 def load_yaml_text(text: str, file: str) -> Node:
     """Compose YAML ``text`` (named ``file`` in errors) into a :class:`Node` tree."""
-    loader = _ScenarioYamlLoader(text)
+    try:
+        loader = _ScenarioYamlLoader(text)
+    except yaml.reader.ReaderError as exc:  # checked up front: NUL and other control bytes
+        raise _reader_error(exc, text, file) from None
     try:
         documents: list[yaml.Node] = []
         while loader.check_node():
@@ -194,8 +217,12 @@ def load_yaml_text(text: str, file: str) -> Node:
         line = mark.line + 1 if mark is not None else 1
         problem = exc.problem or exc.context or "malformed YAML"
         raise ScenarioError(f"{file}: line {line}: invalid YAML: {problem}") from None
+    except yaml.reader.ReaderError as exc:
+        raise _reader_error(exc, text, file) from None
     except yaml.YAMLError as exc:
-        raise ScenarioError(f"{file}: line 1: invalid YAML: {exc}") from None
+        raise ScenarioError(f"{file}: line 1: invalid YAML: {excerpt(str(exc))}") from None
+    except RecursionError:  # a safety net behind MAX_DEPTH
+        raise ScenarioError(f"{file}: line 1: nested too deeply") from None
     finally:
         loader.dispose()
     if not documents:
@@ -263,13 +290,29 @@ class _Converter:
                 f"{self.file}: line {node.start_mark.line + 1}: "
                 f"{path + ': ' if path else ''}{problem} (scenarios allow plain YAML values only)"
             ) from None
+        except ValueError:  # an integer of thousands of digits (Python's conversion limit)
+            self._out_of_range(node, path)
         if not isinstance(value, (str, int, float, bool)) and value is not None:
             raise ScenarioError(
                 f"{self.file}: line {node.start_mark.line + 1}: "
-                f"{path + ': ' if path else ''}unsupported value {node.value!r} "
+                f"{path + ': ' if path else ''}unsupported value {excerpt(node.value)!r} "
                 "(use numbers, strings, true/false, lists and mappings)"
             )
+        if isinstance(value, int) and not isinstance(value, bool):
+            if not -MAX_NUMBER <= value <= MAX_NUMBER:
+                self._out_of_range(node, path)
+        elif isinstance(value, float) and math.isfinite(value):
+            magnitude = abs(value)
+            if magnitude > MAX_NUMBER or 0.0 < magnitude < MIN_NUMBER:
+                self._out_of_range(node, path)
         return value
+
+    def _out_of_range(self, node: yaml.Node, path: str) -> NoReturn:
+        raise ScenarioError(
+            f"{self.file}: line {node.start_mark.line + 1}: {path + ': ' if path else ''}"
+            f"the number {excerpt(str(node.value))} is out of range (a scenario's numbers lie "
+            f"between {MIN_NUMBER:g} and {MAX_NUMBER:g} in magnitude, or are 0)"
+        )
 
 
 def _describe(node: Node) -> str:
@@ -283,8 +326,16 @@ def _describe(node: Node) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, str):
-        return repr(v)
+        if not node.path:  # the whole document is one string: not a file the user wrote as
+            return "a string (is this a YAML file of the right kind?)"  # one; never quote it
+        return repr(excerpt(v))
     return _fmt(float(v)) if isinstance(v, float) else str(v)
+
+
+def _reader_error(exc: yaml.reader.ReaderError, text: str, file: str) -> ScenarioError:
+    line = text.count("\n", 0, exc.position) + 1
+    what = f"#x{exc.character:04x}" if isinstance(exc.character, int) else "byte"
+    return ScenarioError(f"{file}: line {line}: the character {what} is not allowed in YAML")
 
 
 def _fmt(x: float) -> str:

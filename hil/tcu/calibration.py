@@ -17,8 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from hil.config_yaml import load_config_yaml
 from hil.errors import ConfigError
 
 __all__ = [
@@ -397,18 +396,12 @@ def _resolve(name_or_path: str | Path) -> Path:
 def load_calibration(name_or_path: str | Path = "paper_dsg") -> TcuCalibration:
     """Load a calibration by bare name (shipped in ``hil/tcu/calibrations/``) or by path."""
     path = _resolve(name_or_path)
-    if not path.is_file():
+    if not path.exists():
         shipped = ", ".join(sorted(p.stem for p in CALIBRATIONS_DIR.glob("*.yaml")))
         raise ConfigError(f"{path}: calibration file not found (shipped: {shipped})")
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{path}: cannot read calibration: {exc}") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = f" line {mark.line + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or "invalid YAML"
-        raise ConfigError(f"{path}:{line} {problem}") from None
+    # strict YAML as for every configuration file: a key given twice is an error, not the
+    # last one silently winning; regular files under the size limit only
+    data = load_config_yaml(path, ConfigError, "calibration")
     try:
         cal = _build(TcuCalibration, data, "")
         _check(cal)
