@@ -72,7 +72,9 @@ _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _m
 
 def load_config_yaml(path: Path, error: type[ConfigError] = ConfigError, what: str = "file") -> Any:
     """The data of YAML file ``path``; ``error`` with one line ``"<path>: ..."`` on any problem."""
-    text = read_input_text(path, what=what, error=error)
+    text = read_input_text(
+        path, what=what, error=error, missing=f"cannot read {what}: no such file"
+    )
     try:
         data = yaml.load(text, Loader=_StrictLoader)
     except yaml.reader.ReaderError as exc:  # a NUL or another character YAML does not allow

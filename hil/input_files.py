@@ -95,9 +95,10 @@ def read_input_text(
     error: type[ConfigError] = ConfigError,
     encoding: str = "utf-8",
     limit: int = MAX_INPUT_BYTES,
+    missing: str = "no such file",
 ) -> str:
     """:func:`read_input_bytes` decoded; text that is not ``encoding`` is ``error``."""
-    data = read_input_bytes(path, what=what, error=error, limit=limit)
+    data = read_input_bytes(path, what=what, error=error, limit=limit, missing=missing)
     try:
         return data.decode(encoding)
     except UnicodeDecodeError as exc:

@@ -307,11 +307,15 @@ def run_scenario(scenario: Scenario, out_dir: Path, options: RunOptions | None =
             discard_pending()
         return result
     except OSError as exc:  # a full disk, a folder removed under the run: nothing half-kept
+        _unlock(out_dir, lock)
+        lock = None
         _remove_partial(work, created)
         raise ConfigError(
             f"{out_dir}: cannot write the run folder ({exc.strerror or exc}); nothing was kept"
         ) from None
     except BaseException:
+        _unlock(out_dir, lock)
+        lock = None
         _remove_partial(work, created)
         raise
     finally:

@@ -208,8 +208,8 @@ def test_a_full_file_system_is_one_error_and_everything_is_shut_down(
     monkeypatch.setattr(virtual.VirtualBus, "shutdown", counted)
     fds = len(os.listdir("/proc/self/fd"))
     assert _run(LAUNCH, full_disk / "run") == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "No space left on device" in err[0], err
+    err = [line for line in capsys.readouterr().err.splitlines() if "simulated" not in line]
+    assert len(err) == 1 and "No space left on device" in err[0], err  # (progress lines aside)
     assert list(full_disk.iterdir()) == []  # nothing half-kept
     assert len(shutdowns) == 4  # the bench's two buses and the TCU's two
     assert len(os.listdir("/proc/self/fd")) == fds  # log and trace files closed
