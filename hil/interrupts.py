@@ -22,16 +22,26 @@ from contextlib import contextmanager
 from types import FrameType
 from typing import Any
 
-__all__ = ["deferred", "discard_pending", "pending", "take_pending"]
+__all__ = ["at_once", "deferred", "discard_pending", "pending", "take_pending"]
 
 _SIGNALS = (signal.SIGINT, signal.SIGTERM)
 _pending: list[int] = []
 _previous: dict[int, Any] = {}
 _depth = 0
+_at_once = [False]
 
 
 def _note(signum: int, frame: FrameType | None) -> None:
+    if _at_once[0]:  # nothing worth keeping yet (a run still starting): stop right here
+        raise KeyboardInterrupt
     _pending.append(signum)
+
+
+def at_once(enabled: bool) -> None:
+    """Inside :func:`deferred`, let signals raise ``KeyboardInterrupt`` at once (``True``) or
+    hold them again (``False``): a run that is still starting up (waiting minutes for an
+    external TCU to connect) has nothing to protect and must stop when asked."""
+    _at_once[0] = enabled
 
 
 @contextmanager
@@ -50,6 +60,7 @@ def deferred() -> Iterator[None]:
     finally:
         _depth -= 1
         if _depth == 0:
+            _at_once[0] = False
             for sig in _SIGNALS:
                 signal.signal(sig, _previous.pop(sig))
     if _depth == 0 and _pending:  # reached only when the block ended without an exception

@@ -38,7 +38,7 @@ from hil.can.channels import open_bus
 from hil.can.supervision import SupervisionEvent
 from hil.clock import RealTimeClock, VirtualClock
 from hil.errors import ConfigError, MapError, TcuError
-from hil.interrupts import deferred, discard_pending, take_pending
+from hil.interrupts import at_once, deferred, discard_pending, take_pending
 from hil.interrupts import pending as interrupts_pending
 from hil.recorder import VIRTUAL_EPOCH_S, CanRecorder
 from hil.signal_map import SignalMap, cross_check, load_signal_map
@@ -422,6 +422,7 @@ def _run_in(
     lockstep: Any = None
     tcu_buses: dict[str, Any] = {}
     trace: TraceWriter | None = None
+    at_once(True)  # until the first step: a signal stops the start-up (nothing to keep yet)
     try:
         bench = Bench(
             config, clock, faults=scenario.faults, recorder=recorder, signal_map=signal_map
@@ -509,6 +510,7 @@ def _run_in(
         stop = _stopper(startup, options.progress, scenario.duration_ns, wall0)
         interrupted = False
         aborted: str | None = None
+        at_once(False)  # from the first step on, a signal is taken between two steps
         try:
             bench.run(scenario.duration_ns, should_stop=stop)  # stop() takes a pending signal
         except KeyboardInterrupt:
@@ -577,6 +579,7 @@ def _run_in(
             diagnostics=uds.summary() if uds is not None else None,
         )
     finally:
+        at_once(False)  # closing is never cut short
         # Every one of these runs, whatever the others raise (a full disk fails the trace and
         # the log): buses are always shut down and files closed; the first error is raised.
         _close_all(

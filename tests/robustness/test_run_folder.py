@@ -213,3 +213,21 @@ def test_a_full_file_system_is_one_error_and_everything_is_shut_down(
     assert list(full_disk.iterdir()) == []  # nothing half-kept
     assert len(shutdowns) == 4  # the bench's two buses and the TCU's two
     assert len(os.listdir("/proc/self/fd")) == fds  # log and trace files closed
+
+
+def test_ctrl_c_while_starting_up_stops_at_once_and_leaves_nothing(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Before the first step there is nothing to keep: a signal (a user tired of waiting for
+    an external TCU to connect) stops the run there and then."""
+    from hil.tcu import node
+
+    init = node.TcuNode.__init__
+
+    def interrupted_init(self: node.TcuNode, *args: object, **kwargs: object) -> None:
+        _sigint()
+        init(self, *args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(node.TcuNode, "__init__", interrupted_init)
+    assert _run(LAUNCH, tmp_path / "run") == 130
+    assert list(tmp_path.iterdir()) == []
