@@ -301,6 +301,9 @@ def scenario_bus_problem(spec: BusSpec) -> str | None:
         return None
     if spec.interface == "udp_multicast":
         options = dict(spec.options)
+        port = options.get("port", 43113)
+        if isinstance(port, bool) or not isinstance(port, int) or not 1 <= port <= 65535:
+            return f"udp_multicast port {port!r} is not a port number (1-65535)"
         if options.get("hop_limit", 1) != 1:
             return "udp_multicast in a scenario must keep hop_limit=1 (the frames stay here)"
         if options.get(LOOPBACK_OPTION, True) is not True:

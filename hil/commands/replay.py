@@ -103,8 +103,8 @@ def _options(args: argparse.Namespace) -> ReplayOptions:
             channel_map = parse_channel_map(args.channel_map)
         except ValueError as exc:
             raise ConfigError(f"--channel-map {args.channel_map!r}: {exc}") from None
-    if not (args.scale > 0 and math.isfinite(args.scale)):
-        raise ConfigError(f"--scale {args.scale!r}: must be a finite number > 0")
+    if not (1e-6 <= args.scale <= 1e6):  # 1e300 would overflow the integer ns it scales
+        raise ConfigError(f"--scale {args.scale!r}: must be a number from 1e-6 to 1e6")
     if not math.isfinite(args.offset) or abs(args.offset) > 1e6:
         raise ConfigError(f"--offset {args.offset!r}: must be a finite number of seconds")
     return ReplayOptions(

@@ -115,8 +115,10 @@ def _bus_specs(texts: list[str]) -> dict[str, BusSpec]:
 
 def run(args: argparse.Namespace) -> int:
     """Open the buses, run the TCU until stopped, shut the buses down; exit code 0."""
-    if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
-        raise ConfigError(f"--duration {args.duration}: must be a positive number of seconds")
+    if args.duration is not None and not (0 < args.duration <= 1e9):  # 1e300 s: no int ns
+        raise ConfigError(
+            f"--duration {args.duration}: must be a positive number of seconds (at most 1e9)"
+        )
     calibration = load_calibration(args.calibration)
     named = read_tcu_map(args.tcu_map).dbc_paths  # a TCU map may name its DBCs (dbc: per bus)
     dbcs = {

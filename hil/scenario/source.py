@@ -27,6 +27,10 @@ __all__ = ["Node", "excerpt", "load_yaml_file", "load_yaml_text", "read_scenario
 
 Scalar = str | int | float | bool | None
 
+MAX_SCENARIO_BYTES = 4 * 1024 * 1024
+"""The largest scenario file read: about 120,000 timeline entries, loaded in seconds and a few
+hundred MB (loading is linear in the file's size; a longer drive belongs in several files or a
+campaign)."""
 MAX_DEPTH = 64
 """Deepest nesting of mappings and lists in a scenario."""
 MAX_NUMBER = 1e15
@@ -165,7 +169,7 @@ def load_yaml_file(path: Path) -> Node:
 
 def read_scenario_text(path: Path) -> str:
     """The text of scenario file ``path``, read under the input limits."""
-    return read_input_text(path, what="scenario", error=ScenarioError)
+    return read_input_text(path, what="scenario", error=ScenarioError, limit=MAX_SCENARIO_BYTES)
 
 
 class _AliasError(yaml.MarkedYAMLError):

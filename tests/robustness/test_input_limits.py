@@ -225,3 +225,79 @@ def test_a_hostile_signal_map_is_one_error(text: str, tmp_path: Path) -> None:
     with pytest.raises(ConfigError) as info:
         load_signal_map(path)
     assert str(path) in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        (
+            [
+                "tcu",
+                "--bus",
+                "vehicle=virtual:a",
+                "--bus",
+                "plant=virtual:b",
+                "--duration",
+                "1e300",
+            ],
+            "--duration 1e+300",
+        ),
+        (
+            [
+                "replay",
+                "LOG",
+                "--bus",
+                "vehicle=virtual:a",
+                "--bus",
+                "plant=virtual:b",
+                "--scale",
+                "1e300",
+            ],
+            "--scale 1e+300",
+        ),
+        (
+            [
+                "replay",
+                "LOG",
+                "--bus",
+                "vehicle=virtual:a",
+                "--bus",
+                "plant=virtual:b",
+                "--scale",
+                "1e-300",
+            ],
+            "--scale 1e-300",
+        ),
+    ],
+)
+def test_huge_and_tiny_command_line_numbers_are_refused(
+    argv: list[str], expected: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from hil.recorder import CanRecorder
+
+    log = tmp_path / "x.blf"
+    CanRecorder(log, ["vehicle", "plant"], start_epoch_s=0).close()
+    assert main([str(log) if a == "LOG" else a for a in argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and expected in err[0], err
+
+
+def test_a_port_out_of_range_names_the_scenario_line(
+    write_scenario: Callable[..., Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = write_scenario(HEAD + "buses:\n  plant: udp_multicast:239.74.163.3,port=99999\n")
+    line = _run_error(path, tmp_path, capsys)
+    assert f"{path}: line 6: buses.plant" in line and "99999" in line
+
+
+def test_a_scenario_file_is_at_most_4_mib(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from hil.scenario.source import MAX_SCENARIO_BYTES
+
+    path = tmp_path / "s.yaml"
+    with path.open("wb") as f:
+        f.write(HEAD.encode())
+        f.truncate(MAX_SCENARIO_BYTES + 1)
+    line = _run_error(path, tmp_path, capsys)
+    assert "the limit is 4,194,304 bytes" in line
