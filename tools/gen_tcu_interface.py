@@ -1219,16 +1219,120 @@ def render_dtc_table(ctx: Context) -> str:
     docs = _member_docs(Path(dtc_module.__file__), "Dtc")
     rows = []
     for code in dtc_module.Dtc:
+        number = dtc_module.UDS_NUMBERS[code]
         rows.append(
             (
+                f"0x{number:06X}",
+                dtc_module.iso_text(number),
                 f"0x{int(code):04X}",
                 f"`{code.name}`",
                 docs.get(code.name, ""),
                 ", ".join(REACTIONS.get(code, ())) or "—",
                 "latched" if code in dtc_module.LATCHED else "heals",
+                "yes" if code in dtc_module.WARNING_LAMP else "",
             )
         )
-    return table(("code", "name", "meaning", "reaction", "latched"), rows)
+    return table(
+        (
+            "UDS DTC",
+            "SAE",
+            "ActiveDtc",
+            "name",
+            "meaning",
+            "reaction",
+            "within the cycle",
+            "warning lamp",
+        ),
+        rows,
+    )
+
+
+def render_uds_addressing(ctx: Context) -> str:
+    from hil.uds.addressing import DEFAULT_ADDRESSING
+
+    a = ctx.map.diagnostics or DEFAULT_ADDRESSING
+    width = 8 if a.extended_id else 3
+    return table(
+        ("bus", "ids", "physical request", "response", "functional request", "padding", "DLC"),
+        (
+            (
+                f"`{a.bus}`",
+                "29-bit" if a.extended_id else "11-bit",
+                f"0x{a.request_id:0{width}X}",
+                f"0x{a.response_id:0{width}X}",
+                f"0x{a.functional_id:0{width}X}",
+                f"0x{a.padding:02X}" if a.padding is not None else "none",
+                a.dlc,
+            ),
+        ),
+    )
+
+
+def render_uds_services(ctx: Context) -> str:
+    """The service list of the reference TCU's UDS server, from its module docstring."""
+    from hil.tcu import uds_server
+
+    doc = uds_server.__doc__ or ""
+    marker = "Services (NRC in brackets where a request is refused):"
+    if marker not in doc:
+        raise GenerationError("hil/tcu/uds_server.py: its docstring has no service list")
+    body = doc.split(marker, 1)[1].strip()
+    items = []
+    for chunk in re.split(r"\n\* ", "\n" + body):
+        text = " ".join(chunk.split())
+        if text:
+            items.append("- " + text.removeprefix("* ").replace("``", "`"))
+    return "\n".join(items) + "\n"
+
+
+def render_uds_dids(ctx: Context) -> str:
+    from hil.uds.description import DIDS, SNAPSHOT_DIDS
+
+    rows = []
+    for d in DIDS:
+        if d.text_length:
+            layout = f"{d.text_length} ASCII characters"
+        else:
+            layout = ", ".join(
+                f"{f.name} {f.fmt}"
+                + (f" × {num(f.scale, 6)}" if f.scale != 1.0 else "")
+                + (f" + {num(f.offset, 6)}" if f.offset else "")
+                + (f" {f.unit}" if f.unit else "")
+                for f in d.fields
+            )
+        access = "0x22" + (", 0x2E in the extended session" if d.writable else "")
+        if d.writable and d.minimum is not None and d.maximum is not None:
+            access += f" ({num(d.minimum)} .. {num(d.maximum)})"
+        rows.append(
+            (
+                f"0x{d.did:04X}",
+                f"`{d.name}`",
+                layout,
+                access,
+                "yes" if d.did in SNAPSHOT_DIDS else "",
+                d.description,
+            )
+        )
+    return table(("DID", "name", "layout (big-endian)", "services", "in snapshot", "meaning"), rows)
+
+
+_DIAG_KEYS: tuple[tuple[str, str], ...] = (
+    ("enable_delay_ms", "monitoring starts this long after ignition on"),
+    ("comm_fault_ms", "a message must be invalid this long to set its DTC"),
+    ("heal_ms", "a communication DTC heals after its message has been valid this long"),
+    ("confirm_cycles", "operation cycles with a failure until confirmedDTC"),
+    ("aging_cycles", "ignition cycles without a failure that erase a confirmed DTC"),
+    ("p2_ms", "P2server_max"),
+    ("p2_star_ms", "P2*server_max (after 0x78 responsePending)"),
+    ("s3_ms", "the extended session ends without a request for this long"),
+    ("nv_write_ms", "EEPROM write of 0x14 and 0x2E: answered with 0x78 first"),
+)
+
+
+def render_uds_timing(ctx: Context) -> str:
+    diag = ctx.calibration["diagnostics"]
+    rows = [(f"`diagnostics.{key}`", num(float(diag[key])), meaning) for key, meaning in _DIAG_KEYS]
+    return table(("calibration key", "value", "meaning"), rows)
 
 
 def render_smoke_test(ctx: Context) -> str:
@@ -1251,6 +1355,10 @@ RENDERERS: Mapping[str, Callable[[Context], str]] = {
     "shift-phases": render_shift_phases,
     "e2e-example": render_e2e_example,
     "dtc-table": render_dtc_table,
+    "uds-addressing": render_uds_addressing,
+    "uds-services": render_uds_services,
+    "uds-dids": render_uds_dids,
+    "uds-timing": render_uds_timing,
     "smoke-test": render_smoke_test,
 }
 
