@@ -14,34 +14,10 @@ from typing import Any
 
 import can
 
-from hil.can.frame import Frame
-
-from .client import CanFrame, LockstepClient
+from .client import LockstepClient
+from .messages import to_can_message
 
 __all__ = ["LockstepBus", "LockstepClock"]
-
-_NS = 1_000_000_000
-
-
-def _message(frame: CanFrame) -> can.Message:
-    ts = frame.timestamp_ns / _NS
-    if frame.remote or frame.error or frame.brs or frame.esi:
-        return can.Message(
-            arbitration_id=frame.can_id,
-            data=frame.data,
-            is_extended_id=frame.extended,
-            is_fd=frame.fd,
-            bitrate_switch=frame.brs,
-            error_state_indicator=frame.esi,
-            is_remote_frame=frame.remote,
-            is_error_frame=frame.error,
-            dlc=frame.dlc if frame.remote else None,
-            timestamp=ts,
-            check=False,
-        )
-    return Frame.data_frame(
-        frame.can_id, frame.data, is_extended_id=frame.extended, is_fd=frame.fd, timestamp=ts
-    )
 
 
 class LockstepBus(can.BusABC):
@@ -63,7 +39,7 @@ class LockstepBus(can.BusABC):
         frame = self._client.recv(self._bus)
         if frame is None:
             return None, False
-        msg = _message(frame)
+        msg = to_can_message(frame)
         msg.channel = self._bus
         return msg, False
 

@@ -26,7 +26,6 @@ from pathlib import Path
 import can
 
 from hil.can.channels import BusSpec, open_bus, waiting_probe
-from hil.can.frame import Frame
 from hil.errors import ConfigError, TcuError
 
 from .client import (
@@ -38,7 +37,6 @@ from .client import (
     F_REMOTE,
     PROTOCOL_VERSION,
     Bye,
-    CanFrame,
     Done,
     ErrorCode,
     ErrorMessage,
@@ -53,6 +51,7 @@ from .client import (
     parse_address,
     read_message,
 )
+from .messages import to_can_message
 
 __all__ = ["LockstepAbort", "LockstepListener", "LockstepNode", "open_lockstep"]
 
@@ -170,27 +169,6 @@ def _flags(msg: can.Message) -> int:
         | (F_ESI if msg.error_state_indicator else 0)
         | (F_REMOTE if msg.is_remote_frame else 0)
         | (F_ERROR if msg.is_error_frame else 0)
-    )
-
-
-def _to_message(frame: CanFrame) -> can.Message:
-    ts = frame.timestamp_ns / _NS
-    if frame.flags & ~(F_EXTENDED | F_FD):
-        return can.Message(
-            arbitration_id=frame.can_id,
-            data=frame.data,
-            is_extended_id=frame.extended,
-            is_fd=frame.fd,
-            bitrate_switch=frame.brs,
-            error_state_indicator=frame.esi,
-            is_remote_frame=frame.remote,
-            is_error_frame=frame.error,
-            dlc=frame.dlc if frame.remote else None,
-            timestamp=ts,
-            check=False,
-        )
-    return Frame.data_frame(
-        frame.can_id, frame.data, is_extended_id=frame.extended, is_fd=frame.fd, timestamp=ts
     )
 
 
@@ -320,7 +298,7 @@ class LockstepNode:
                     ErrorCode.FRAME,
                 )
             self._seq += 1
-            heapq.heappush(held, (frame.timestamp_ns, self._seq, frame.bus, _to_message(frame)))
+            heapq.heappush(held, (frame.timestamp_ns, self._seq, frame.bus, to_can_message(frame)))
         self.frames_from_tcu += len(done.frames)
         if held and held[0][0] <= now_ns:
             self._release(now_ns)
