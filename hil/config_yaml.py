@@ -16,28 +16,33 @@ import yaml
 from hil.errors import ConfigError
 from hil.input_files import excerpt, read_input_text
 
-__all__ = ["load_config_yaml"]
+__all__ = ["MAX_DEPTH", "GuardedSafeLoader", "YamlShapeError", "load_config_yaml"]
 
 
 MAX_DEPTH = 64
 """Deepest nesting of mappings and lists in a configuration file."""
 
 
-class _StrictLoader(yaml.SafeLoader):
-    """Safe loader that refuses a key given twice in one mapping, aliases (a few lines of them
-    expand to gigabytes) and nesting deeper than :data:`MAX_DEPTH` (PyYAML composes
-    recursively: a few hundred levels overflow the stack)."""
+class YamlShapeError(yaml.MarkedYAMLError):
+    """A YAML construct the bench's inputs refuse (an alias, nesting too deep), at its mark."""
 
+
+class GuardedSafeLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, refusing aliases (a few lines of them expand to gigabytes) where
+    they are written and nesting deeper than :data:`MAX_DEPTH` (PyYAML composes recursively: a
+    few hundred levels overflow the stack).  Every input file of the bench is read through a
+    subclass of it (configuration here, scenarios in :mod:`hil.scenario.source`)."""
+
+    alias_problem = "YAML aliases (*name) are not supported; write the value out"
     _depth = 0
 
     def compose_node(self, parent: yaml.Node | None, index: int) -> yaml.Node | None:
         if self.check_event(yaml.AliasEvent):
-            raise yaml.composer.ComposerError(
-                problem="YAML aliases (*name) are not supported; write the value out",
-                problem_mark=self.peek_event().start_mark,
+            raise YamlShapeError(
+                problem=self.alias_problem, problem_mark=self.peek_event().start_mark
             )
         if self._depth >= MAX_DEPTH:
-            raise yaml.composer.ComposerError(
+            raise YamlShapeError(
                 problem=f"nested deeper than {MAX_DEPTH} levels",
                 problem_mark=self.peek_event().start_mark,
             )
@@ -46,6 +51,10 @@ class _StrictLoader(yaml.SafeLoader):
             return super().compose_node(parent, index)
         finally:
             self._depth -= 1
+
+
+class _StrictLoader(GuardedSafeLoader):
+    """The guarded loader that also refuses a key given twice in one mapping."""
 
 
 def _mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:

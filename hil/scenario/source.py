@@ -20,6 +20,7 @@ from typing import NoReturn
 
 import yaml
 
+from hil.config_yaml import GuardedSafeLoader, YamlShapeError
 from hil.errors import ScenarioError
 from hil.input_files import excerpt, read_input_text
 
@@ -28,11 +29,10 @@ __all__ = ["Node", "excerpt", "load_yaml_file", "load_yaml_text", "read_scenario
 Scalar = str | int | float | bool | None
 
 MAX_SCENARIO_BYTES = 4 * 1024 * 1024
-"""The largest scenario file read: about 120,000 timeline entries, loaded in seconds and a few
-hundred MB (loading is linear in the file's size; a longer drive belongs in several files or a
-campaign)."""
-MAX_DEPTH = 64
-"""Deepest nesting of mappings and lists in a scenario."""
+"""The largest scenario file read: about 120,000 timeline entries.  Loading is linear in the
+file's size but not lean (40,000 entries, 1.3 MB: about 11 s and 210 MB on the development
+machine), so the cap is what bounds time and memory; a longer drive belongs in several files or
+a campaign."""
 MAX_NUMBER = 1e15
 MIN_NUMBER = 1e-15
 """Every number in a scenario is 0 or between these in magnitude: ``1e300`` seconds or Hz
@@ -172,33 +172,11 @@ def read_scenario_text(path: Path) -> str:
     return read_input_text(path, what="scenario", error=ScenarioError, limit=MAX_SCENARIO_BYTES)
 
 
-class _AliasError(yaml.MarkedYAMLError):
-    """An alias (``*name``) where scenarios allow none; carries the alias's own position."""
+class _ScenarioYamlLoader(GuardedSafeLoader):
+    """The guarded loader (no aliases, nesting at most :data:`hil.config_yaml.MAX_DEPTH`), worded
+    for scenarios."""
 
-
-class _ScenarioYamlLoader(yaml.SafeLoader):
-    """PyYAML's safe loader, refusing aliases where they are written and nesting deeper than
-    :data:`MAX_DEPTH` (PyYAML composes recursively: a few hundred levels overflow the stack)."""
-
-    _depth = 0
-
-    def compose_node(self, parent: yaml.Node | None, index: int) -> yaml.Node | None:
-        if self.check_event(yaml.AliasEvent):
-            event = self.peek_event()
-            raise _AliasError(
-                problem="YAML aliases (*name) are not supported in scenarios; write the value out",
-                problem_mark=event.start_mark,
-            )
-        if self._depth >= MAX_DEPTH:
-            raise _AliasError(
-                problem=f"nested deeper than {MAX_DEPTH} levels",
-                problem_mark=self.peek_event().start_mark,
-            )
-        self._depth += 1
-        try:
-            return super().compose_node(parent, index)
-        finally:
-            self._depth -= 1
+    alias_problem = "YAML aliases (*name) are not supported in scenarios; write the value out"
 
 
 def load_yaml_text(text: str, file: str) -> Node:
@@ -213,7 +191,7 @@ def load_yaml_text(text: str, file: str) -> Node:
             node = loader.get_node()
             if node is not None:
                 documents.append(node)
-    except _AliasError as exc:
+    except YamlShapeError as exc:
         line = exc.problem_mark.line + 1 if exc.problem_mark is not None else 1
         raise ScenarioError(f"{file}: line {line}: {exc.problem}") from None
     except yaml.MarkedYAMLError as exc:
