@@ -86,6 +86,20 @@ class _Link(isotp.TransportLayerLogic):
         if not isinstance(self.timer_tx_stmin, ClockTimer):
             self.timer_tx_stmin = ClockTimer(0, self._now_ns)
 
+    def idle(self) -> bool:
+        """Nothing to send, receive or time: a :meth:`process` now would do nothing.
+
+        The TCU steps its links every cycle for a tester that talks perhaps once a minute;
+        can-isotp's ``process()`` costs tens of microseconds even when idle, so an idle link is
+        not processed (its timers run only while a transfer is under way, so none is missed).
+        """
+        return (
+            self.tx_queue.empty()
+            and self.tx_state == self.TxState.IDLE
+            and self.rx_state == self.RxState.IDLE
+            and self.rx_queue.empty()
+        )
+
     # can-isotp 2.0 makes a new Timer each time it starts these two: make ours instead
     def _start_rx_fc_timer(self) -> None:
         self.timer_rx_fc = ClockTimer(
@@ -232,9 +246,15 @@ class IsoTpLink:
 
     def step(self) -> list[tuple[bytes, bool]]:
         """Run the ISO-TP state machines once; the PDUs completed, as (payload, functional)."""
-        self._physical.process()
-        self._functional.process()
         out: list[tuple[bytes, bool]] = []
+        physical_idle = not self._rx_physical and self._physical.idle()
+        functional_idle = not self._rx_functional and self._functional.idle()
+        if physical_idle and functional_idle:
+            return out
+        if not physical_idle:
+            self._physical.process()
+        if not functional_idle:
+            self._functional.process()
         while (pdu := self._functional.recv()) is not None:
             out.append((bytes(pdu), True))
         while (pdu := self._physical.recv()) is not None:
