@@ -225,12 +225,13 @@ class TcuNode:
             waiting = self._waiting[name]
             errors = 0
             uds = self.uds if name == self._uds_bus else None
+            uds_ids = uds.rx_ids if uds is not None else frozenset()
             while waiting is None or waiting():
                 try:
                     msg = bus.recv(0)
                     if msg is None:
                         break
-                    if uds is not None and uds.feed(msg):
+                    if msg.arbitration_id in uds_ids and uds is not None and uds.feed(msg):
                         self.diagnostic_frames += 1
                         continue
                     accepted = receiver.accept(msg, now_ns)

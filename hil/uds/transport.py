@@ -165,6 +165,7 @@ class IsoTpLink:
             "rate_limit_enable": False,
         }
         self.errors: list[str] = []
+        self._rx_ids = self.rx_ids
         self._rx_physical: deque[isotp.CanMessage] = deque()
         self._rx_functional: deque[isotp.CanMessage] = deque()
         self._physical = _Link(
@@ -202,6 +203,8 @@ class IsoTpLink:
 
     def feed(self, msg: can.Message) -> bool:
         """Hand in a received frame; False (and ignored) if it is not for this endpoint."""
+        if msg.arbitration_id not in self._rx_ids:  # most frames on a shared bus: not ours
+            return False
         if msg.is_error_frame or msg.is_remote_frame:
             return False
         if msg.is_extended_id != self.addressing.extended_id:
@@ -217,10 +220,8 @@ class IsoTpLink:
         if self.role == "server" and msg.arbitration_id == a.functional_id:
             self._rx_functional.append(frame)
             return True
-        if msg.arbitration_id in self.rx_ids:
-            self._rx_physical.append(frame)
-            return True
-        return False
+        self._rx_physical.append(frame)
+        return True
 
     def _rx_physical_fn(self, timeout: float = 0.0) -> isotp.CanMessage | None:
         return self._rx_physical.popleft() if self._rx_physical else None
