@@ -114,6 +114,10 @@ class _TxState:
     """Enum signals: the bench's code -> the DBC's value (by value-table name)."""
 
 
+_TX_ORDER = operator.attrgetter("next_ns", "codec.frame_id")
+"""The transmit list's order: next due first, then by id (the order frames of a tick leave in)."""
+
+
 class _Observer:
     """A step observer and when it is next due (mutable: updated in place every call)."""
 
@@ -227,7 +231,7 @@ class Bench:
         elif config.tx_phase != "aligned":
             self.close()
             raise ConfigError(f"tx_phase {config.tx_phase!r}: expected 'aligned' or 'spread'")
-        self._tx.sort(key=lambda s: (s.next_ns, s.codec.frame_id))
+        self._tx.sort(key=_TX_ORDER)
 
         self._silenced: frozenset[str] = frozenset()
         self._timeline = FaultTimeline(tuple(self._resolve_fault(f) for f in faults))
@@ -633,7 +637,7 @@ class Bench:
             n += 1
         for state in tx[:n]:
             self._send_one(state, sensors, t_ns)
-        tx.sort(key=lambda s: (s.next_ns, s.codec.frame_id))
+        tx.sort(key=_TX_ORDER)
 
     def _send_one(self, state: _TxState, sensors: Sensors, t_ns: int) -> None:
         codec = state.codec
