@@ -57,7 +57,7 @@ class TcuSpec:
     with a foreign DBC, where the TCU's messages have other names."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class InputChange:
     """One timeline change of one plant input: a step (``ramp_ns`` 0) or a linear ramp.
 

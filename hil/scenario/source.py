@@ -1,26 +1,30 @@
 """Safe YAML with line numbers: every value remembers where it was written.
 
 A scenario author who mistypes a key deserves ``scenario.yaml: line 17: timeline[3]: unknown key
-'pedel_pct'``, not a traceback.  PyYAML's composer already knows each node's line; this module
-turns its node tree into :class:`Node` values (plain data plus file, line and a dotted path) and
-offers the small set of typed accessors the scenario parser needs.  Only the safe constructor
-resolves scalars, so a scenario can never construct Python objects; aliases are refused (they add
-nothing a scenario needs and open the door to exponential documents); duplicate keys, which
-PyYAML silently collapses, are an error.
+'pedel_pct'``, not a traceback.  This module composes PyYAML's event stream (from libyaml when
+PyYAML has it, else from its pure-Python parser) straight into :class:`Node` values (plain data
+plus file, line and a dotted path) and offers the small set of typed accessors the scenario
+parser needs.  Only the safe constructor resolves scalars, so a scenario can never construct
+Python objects; aliases are refused (they add nothing a scenario needs and open the door to
+exponential documents); nesting is limited, without recursion, so a file nested a million deep
+is one error line; duplicate keys, which PyYAML silently collapses, are an error.
+
+Loading is one pass over the events with a few small objects per value (no PyYAML node tree,
+no per-value path string), so time and memory grow linearly and leanly with the file:
+``benchmarks/bench_scenario_load.py`` measures it beside bare ``yaml.load``.
 """
 
 from __future__ import annotations
 
 import difflib
 import math
-from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, replace
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn, cast
 
 import yaml
 
-from hil.config_yaml import GuardedSafeLoader, YamlShapeError
+from hil.config_yaml import MAX_DEPTH
 from hil.errors import ScenarioError
 from hil.input_files import excerpt, read_input_text
 
@@ -29,10 +33,12 @@ __all__ = ["Node", "excerpt", "load_yaml_file", "load_yaml_text", "read_scenario
 Scalar = str | int | float | bool | None
 
 MAX_SCENARIO_BYTES = 4 * 1024 * 1024
-"""The largest scenario file read: about 120,000 timeline entries.  Loading is linear in the
-file's size but not lean (40,000 entries, 1.3 MB: about 11 s and 210 MB on the development
-machine), so the cap is what bounds time and memory; a longer drive belongs in several files or
-a campaign."""
+"""The largest scenario file read: about 110,000 timeline entries, which load in about 2.5 s
+of CPU and 80 MB at the peak on the development machine (``python
+benchmarks/bench_scenario_load.py --fill-cap``; 40,000 entries, 1.5 MB: about 1 s and 30 MB,
+half the time and a quarter of the memory of bare ``yaml.load`` with libyaml on the same text).
+The cap keeps a file from anywhere within that; a longer drive belongs in several files or a
+campaign."""
 MAX_NUMBER = 1e15
 MIN_NUMBER = 1e-15
 """Every number in a scenario is 0 or between these in magnitude: ``1e300`` seconds or Hz
@@ -40,16 +46,51 @@ would overflow the integer nanoseconds they become, ``1e-300`` a period derived 
 _PLAIN_TAGS = frozenset({"tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"})
 
 
-@dataclass(frozen=True)
-class Node:
-    """One YAML value: ``value`` is a scalar, ``dict[str, Node]`` or ``list[Node]``."""
+class _Place:
+    """Where a mapping or list sits: the place of its own container and its key there (the
+    file's place: no container, the file name as key).  One per collection, shared by all its
+    values, so no value carries a path string of its own."""
 
-    value: object
-    file: str
-    line: int
-    path: str
-    key_line: int | None = None
-    """For a mapping value: the line of its key (where 'unknown key' errors point)."""
+    __slots__ = ("key", "up")
+
+    def __init__(self, up: _Place | None, key: str | int | None) -> None:
+        self.up = up
+        self.key = key
+
+
+class Node:
+    """One YAML value: ``value`` is a scalar, ``dict[str, Node]`` or ``list[Node]``.
+
+    Lean on purpose, a scenario may hold a few hundred thousand of them: slots, and the file
+    and the dotted path (``timeline[3].at_s``) are found when an error needs them, by walking
+    up the places of the enclosing collections.  Not to be changed once loaded."""
+
+    __slots__ = ("_at", "_key", "key_line", "line", "value")
+
+    def __init__(
+        self,
+        value: object,
+        line: int,
+        at: _Place,
+        key: str | int | None = None,
+        key_line: int | None = None,
+    ) -> None:
+        self.value = value
+        self.line = line
+        """The line the value starts on (1-based)."""
+        self.key_line = key_line
+        """For a mapping value: the line of its key (where 'unknown key' errors point)."""
+        self._at = at
+        self._key = key
+
+    @property
+    def file(self) -> str:
+        return _file_of(self._at)
+
+    @property
+    def path(self) -> str:
+        """The value's dotted path from the top of the document (``""`` for the top)."""
+        return _path(self._at, self._key)
 
     # ------------------------------------------------------------------ errors
     def fail(self, problem: str) -> NoReturn:
@@ -172,28 +213,28 @@ def read_scenario_text(path: Path) -> str:
     return read_input_text(path, what="scenario", error=ScenarioError, limit=MAX_SCENARIO_BYTES)
 
 
-class _ScenarioYamlLoader(GuardedSafeLoader):
-    """The guarded loader (no aliases, nesting at most :data:`hil.config_yaml.MAX_DEPTH`), worded
-    for scenarios."""
+def load_yaml_text(text: str, file: str, *, libyaml: bool = True) -> Node:
+    """Compose YAML ``text`` (named ``file`` in errors) into a :class:`Node` tree.
 
-    alias_problem = "YAML aliases (*name) are not supported in scenarios; write the value out"
-
-
-def load_yaml_text(text: str, file: str) -> Node:
-    """Compose YAML ``text`` (named ``file`` in errors) into a :class:`Node` tree."""
+    The events come from libyaml (PyYAML's C parser) when it is installed and ``libyaml`` is
+    true, else from PyYAML's pure-Python parser; one composer (:class:`_Composer`) turns either
+    stream into the tree and holds the guards, so both paths accept the same files and refuse
+    them with the same lines.  Whatever libyaml itself refuses is parsed again by the pure
+    parser, which decides: it accepts what libyaml does not (a lone-surrogate escape such as
+    ``"\\udc80"``) and words the syntax errors the bench has always printed."""
+    bad = _NON_PRINTABLE.search(text)  # what PyYAML's reader refuses, checked once for both
+    if bad is not None:
+        line = text.count("\n", 0, bad.start()) + 1
+        raise ScenarioError(
+            f"{file}: line {line}: the character #x{ord(bad.group()):04x} is not allowed in YAML"
+        )
+    if libyaml and _LIBYAML is not None:
+        try:
+            return _Composer(file).compose(yaml.parse(text, Loader=_LIBYAML))
+        except (yaml.YAMLError, ValueError):  # libyaml's refusal: the pure parser decides
+            pass
     try:
-        loader = _ScenarioYamlLoader(text)
-    except yaml.reader.ReaderError as exc:  # checked up front: NUL and other control bytes
-        raise _reader_error(exc, text, file) from None
-    try:
-        documents: list[yaml.Node] = []
-        while loader.check_node():
-            node = loader.get_node()
-            if node is not None:
-                documents.append(node)
-    except YamlShapeError as exc:
-        line = exc.problem_mark.line + 1 if exc.problem_mark is not None else 1
-        raise ScenarioError(f"{file}: line {line}: {exc.problem}") from None
+        return _Composer(file).compose(yaml.parse(text, Loader=yaml.SafeLoader))
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else 1
@@ -203,98 +244,272 @@ def load_yaml_text(text: str, file: str) -> Node:
         raise _reader_error(exc, text, file) from None
     except yaml.YAMLError as exc:
         raise ScenarioError(f"{file}: line 1: invalid YAML: {excerpt(str(exc))}") from None
-    except RecursionError:  # a safety net behind MAX_DEPTH
-        raise ScenarioError(f"{file}: line 1: nested too deeply") from None
-    finally:
-        loader.dispose()
-    if not documents:
-        raise ScenarioError(f"{file}: line 1: the file is empty")
-    if len(documents) > 1:
-        line = documents[1].start_mark.line + 1
-        raise ScenarioError(f"{file}: line {line}: one scenario per file (found a second '---')")
-    return _Converter(file).convert(documents[0], "")
 
 
-class _Converter:
-    """Node tree -> :class:`Node` values, scalars through PyYAML's safe constructor only."""
+ALIAS_PROBLEM = "YAML aliases (*name) are not supported in scenarios; write the value out"
+_LIBYAML: type[yaml.CSafeLoader] | None = getattr(yaml, "CSafeLoader", None)
+_NON_PRINTABLE = yaml.reader.Reader.NON_PRINTABLE
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+_SCALAR_EVENT = yaml.ScalarEvent
+_MAPPING_START = yaml.MappingStartEvent
+_SEQUENCE_START = yaml.SequenceStartEvent
+_ALIAS_EVENT = yaml.AliasEvent
+_COLLECTION_END = (yaml.MappingEndEvent, yaml.SequenceEndEvent)
+_SAFE = yaml.constructor.SafeConstructor
+_PLAIN_SCALARS: dict[str, Any] = {
+    f"tag:yaml.org,2002:{name}": getattr(_SAFE, f"construct_yaml_{name}")
+    for name in ("null", "bool", "int", "float", "str")
+}
+"""The safe constructor's own functions for the scalars a scenario holds, called directly
+(what ``construct_object`` would call for these tags, without its bookkeeping per value)."""
+
+
+class _Open:
+    """A mapping or list being filled while its events arrive."""
+
+    __slots__ = ("is_mapping", "items", "key", "key_line", "place")
+
+    def __init__(self, items: dict[str, Node] | list[Node], place: _Place) -> None:
+        self.items = items
+        self.is_mapping = isinstance(items, dict)
+        self.place = place
+        self.key: str | None = None
+        """In a mapping: the key whose value comes next (None: a key comes next)."""
+        self.key_line = 0
+
+
+class _Composer:
+    """PyYAML events -> :class:`Node` tree, in one pass and without recursion.
+
+    It keeps PyYAML's composer's rules and the bench's guards, in the order the recursive
+    composer and the former tree converter applied them:
+
+    * in the order the events come, anywhere in the file: an alias refused where it is
+      written, a value nested deeper than :data:`~hil.config_yaml.MAX_DEPTH` refused (one
+      line, however deep the file goes on: nothing here recurses), an anchor defined twice in a
+      document refused (PyYAML's "second occurrence");
+    * then an empty file, then a second document;
+    * then the first problem of the document's values: a tag (other than plain mapping/list),
+      a merge key, a key that is not a name, a key given twice, a scalar the safe constructor
+      does not make into a string, number, boolean or null, a number out of range.  Once one
+      is found nothing more is built, but the events are still read to the end for the
+      problems that come before it.
+    """
 
     def __init__(self, file: str) -> None:
         self.file = file
-        self.constructor = yaml.constructor.SafeConstructor()
+        self.top = _Place(None, file)
+        self.resolver = yaml.resolver.Resolver()
+        self.constructor = _SAFE()
+        self.scratch = yaml.ScalarNode("", "")
+        """The one node handed to the constructor functions of :data:`_PLAIN_SCALARS`."""
+        self.names: dict[tuple[str, str | None, bool], str] = {}
+        """The keys met so far, by their event's text, tag and plainness: each checked and
+        kept once (a timeline repeats ``at_s`` in every entry)."""
+        self.root: Node | None = None
 
-    def convert(self, node: yaml.Node, path: str) -> Node:
-        line = node.start_mark.line + 1
-        if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)) and node.tag not in _PLAIN_TAGS:
+    def compose(self, events: Iterable[Any]) -> Node:
+        """The document of ``events`` (PyYAML event objects, from either parser)."""
+        file = self.file
+        stack: list[_Open | None] = []  # the open collections (None: not built)
+        anchors: dict[str, int] = {}
+        documents = 0
+        second_line = 0
+        last_line = 0
+        problem: ScenarioError | None = None
+        for event in events:
+            kind = event.__class__
+            if kind in _COLLECTION_END:
+                stack.pop()
+                continue
+            if (
+                kind is not _SCALAR_EVENT
+                and kind is not _MAPPING_START
+                and kind is not _SEQUENCE_START
+                and kind is not _ALIAS_EVENT
+            ):
+                if kind is yaml.DocumentStartEvent:
+                    documents += 1
+                elif kind is yaml.DocumentEndEvent:
+                    anchors = {}  # an anchor is known within its document
+                continue
+            line = event.start_mark.line + 1
+            if line == last_line:  # one int per line, shared by the values written on it
+                line = last_line
+            last_line = line
+            if kind is _ALIAS_EVENT:
+                raise ScenarioError(f"{file}: line {line}: {ALIAS_PROBLEM}")
+            if len(stack) >= MAX_DEPTH:
+                raise ScenarioError(f"{file}: line {line}: nested deeper than {MAX_DEPTH} levels")
+            anchor = event.anchor
+            if anchor is not None:
+                if anchor in anchors:
+                    raise ScenarioError(f"{file}: line {line}: invalid YAML: second occurrence")
+                anchors[anchor] = line
+            opened: _Open | None = None
+            if documents == 1 and problem is None:
+                try:
+                    opened = self._add(event, line, stack[-1] if stack else None)
+                except ScenarioError as exc:
+                    problem = exc
+            elif documents > 1 and not second_line:
+                second_line = line
+            if kind is not _SCALAR_EVENT:
+                stack.append(opened)
+        if documents == 0:
+            raise ScenarioError(f"{file}: line 1: the file is empty")
+        if second_line:
             raise ScenarioError(
-                f"{self.file}: line {line}: {path + ': ' if path else ''}the tag {node.tag!r} "
-                "is not allowed (scenarios allow plain YAML values only)"
+                f"{file}: line {second_line}: one scenario per file (found a second '---')"
             )
-        if isinstance(node, yaml.MappingNode):
-            out: dict[str, Node] = {}
-            for key_node, value_node in node.value:
-                if key_node.tag == "tag:yaml.org,2002:merge":
-                    raise ScenarioError(
-                        f"{self.file}: line {key_node.start_mark.line + 1}: merge keys (<<) are "
-                        "not supported in scenarios"
-                    )
-                key = self._scalar(key_node, path)
-                if not isinstance(key, str):
-                    raise ScenarioError(
-                        f"{self.file}: line {key_node.start_mark.line + 1}: "
-                        f"{path + ': ' if path else ''}keys must be names, got {key!r}"
-                    )
-                if key in out:
-                    raise ScenarioError(
-                        f"{self.file}: line {key_node.start_mark.line + 1}: "
-                        f"{path + ': ' if path else ''}duplicate key {key!r} "
-                        f"(first given on line {out[key].line})"
-                    )
-                child_path = f"{path}.{key}" if path else key
-                child = self.convert(value_node, child_path)
-                out[key] = replace(child, key_line=key_node.start_mark.line + 1)
-            return Node(out, self.file, line, path)
-        if isinstance(node, yaml.SequenceNode):
-            items = [self.convert(v, f"{path}[{i}]") for i, v in enumerate(node.value)]
-            return Node(items, self.file, line, path)
-        return Node(self._scalar(node, path), self.file, line, path)
+        if problem is not None:
+            raise problem
+        assert self.root is not None
+        return self.root
 
-    def _scalar(self, node: yaml.Node, path: str) -> Scalar:
-        if not isinstance(node, yaml.ScalarNode):
+    def _add(self, event: Any, line: int, into: _Open | None) -> _Open | None:
+        """Build the value that ``event`` starts inside ``into`` (None: the document); the
+        new collection to fill, if it starts one."""
+        key: str | int | None = None
+        key_line: int | None = None
+        if into is None:
+            at = self.top
+        elif not into.is_mapping:
+            at, key = into.place, len(into.items)
+        elif into.key is None:
+            self._key(event, line, into)
+            return None
+        else:
+            at, key, key_line = into.place, into.key, into.key_line
+            into.key = None
+        opened: _Open | None = None
+        if event.__class__ is _SCALAR_EVENT:
+            node = Node(self._scalar(event, line, at, key), line, at, key, key_line)
+        else:
+            tag = event.tag
+            if tag is not None and tag != "!" and tag not in _PLAIN_TAGS:
+                raise ScenarioError(
+                    f"{self.file}: line {line}: {_prefix(at, key)}the tag {tag!r} "
+                    "is not allowed (scenarios allow plain YAML values only)"
+                )
+            items: dict[str, Node] | list[Node] = {} if event.__class__ is _MAPPING_START else []
+            node = Node(items, line, at, key, key_line)
+            opened = _Open(items, _Place(at, key))
+        if into is None:
+            self.root = node
+        elif isinstance(key, str):
+            cast(dict[str, Node], into.items)[key] = node
+        else:
+            cast(list[Node], into.items).append(node)
+        return opened
+
+    def _key(self, event: Any, line: int, mapping: _Open) -> None:
+        """Take ``event`` as the next key of ``mapping``: a name, not given before."""
+        scalar = event.__class__ is _SCALAR_EVENT
+        seen = (event.value, event.tag, event.implicit[0]) if scalar else None
+        key = self.names.get(seen) if seen is not None else None
+        if key is None:  # a key not met before in this file: the full checks
+            key = self._new_key(event, line, mapping)
+            if seen is not None:
+                self.names[seen] = key
+        items = cast(dict[str, Node], mapping.items)
+        if key in items:
             raise ScenarioError(
-                f"{self.file}: line {node.start_mark.line + 1}: "
-                f"{path + ': ' if path else ''}expected a plain value here"
+                f"{self.file}: line {line}: {_prefix(mapping.place.up, mapping.place.key)}"
+                f"duplicate key {key!r} (first given on line {items[key].line})"
             )
+        mapping.key = key
+        mapping.key_line = line
+
+    def _new_key(self, event: Any, line: int, mapping: _Open) -> str:
+        up, at_key = mapping.place.up, mapping.place.key  # a key's errors name the mapping
+        assert up is not None
+        tag = event.tag
+        scalar = event.__class__ is _SCALAR_EVENT
+        if scalar and (tag is None or tag == "!"):
+            tag = self.resolver.resolve(yaml.ScalarNode, event.value, event.implicit)
+        if tag == _MERGE_TAG:
+            raise ScenarioError(
+                f"{self.file}: line {line}: merge keys (<<) are not supported in scenarios"
+            )
+        if not scalar:
+            raise ScenarioError(
+                f"{self.file}: line {line}: {_prefix(up, at_key)}expected a plain value here"
+            )
+        key = self._scalar(event, line, up, at_key)
+        if not isinstance(key, str):
+            raise ScenarioError(
+                f"{self.file}: line {line}: {_prefix(up, at_key)}keys must be names, got {key!r}"
+            )
+        return key
+
+    def _scalar(self, event: Any, line: int, at: _Place, key: str | int | None) -> Scalar:
+        """The value of scalar ``event`` (at ``key`` in the collection at ``at``) through the
+        safe constructor only, as a string, number, boolean or null in range."""
+        text = event.value
+        tag = event.tag
+        if tag is None or tag == "!":
+            tag = self.resolver.resolve(yaml.ScalarNode, text, event.implicit)
+        construct = _PLAIN_SCALARS.get(tag)
         try:
-            value = self.constructor.construct_object(node, deep=True)
+            if construct is not None:
+                self.scratch.value = text
+                value = construct(self.constructor, self.scratch)
+            else:  # any other tag: the constructor's own dispatch (and its refusal)
+                node = yaml.ScalarNode(tag, text, event.start_mark, event.end_mark, event.style)
+                value = self.constructor.construct_object(node, deep=True)
         except yaml.constructor.ConstructorError as exc:
             problem = (exc.problem or "unsupported value").split("\n")[0]
             raise ScenarioError(
-                f"{self.file}: line {node.start_mark.line + 1}: "
-                f"{path + ': ' if path else ''}{problem} (scenarios allow plain YAML values only)"
+                f"{self.file}: line {line}: {_prefix(at, key)}{problem} "
+                "(scenarios allow plain YAML values only)"
             ) from None
         except ValueError:  # an integer of thousands of digits (Python's conversion limit)
-            self._out_of_range(node, path)
+            self._out_of_range(text, line, at, key)
         if not isinstance(value, (str, int, float, bool)) and value is not None:
             raise ScenarioError(
-                f"{self.file}: line {node.start_mark.line + 1}: "
-                f"{path + ': ' if path else ''}unsupported value {excerpt(node.value)!r} "
-                "(use numbers, strings, true/false, lists and mappings)"
+                f"{self.file}: line {line}: {_prefix(at, key)}unsupported value "
+                f"{excerpt(text)!r} (use numbers, strings, true/false, lists and mappings)"
             )
         if isinstance(value, int) and not isinstance(value, bool):
             if not -MAX_NUMBER <= value <= MAX_NUMBER:
-                self._out_of_range(node, path)
+                self._out_of_range(text, line, at, key)
         elif isinstance(value, float) and math.isfinite(value):
             magnitude = abs(value)
             if magnitude > MAX_NUMBER or 0.0 < magnitude < MIN_NUMBER:
-                self._out_of_range(node, path)
+                self._out_of_range(text, line, at, key)
         return value
 
-    def _out_of_range(self, node: yaml.Node, path: str) -> NoReturn:
+    def _out_of_range(self, text: str, line: int, at: _Place, key: str | int | None) -> NoReturn:
         raise ScenarioError(
-            f"{self.file}: line {node.start_mark.line + 1}: {path + ': ' if path else ''}"
-            f"the number {excerpt(str(node.value))} is out of range (a scenario's numbers lie "
-            f"between {MIN_NUMBER:g} and {MAX_NUMBER:g} in magnitude, or are 0)"
+            f"{self.file}: line {line}: {_prefix(at, key)}the number {excerpt(text)} is out of "
+            f"range (a scenario's numbers lie between {MIN_NUMBER:g} and {MAX_NUMBER:g} in "
+            "magnitude, or are 0)"
         )
+
+
+def _file_of(at: _Place) -> str:
+    while at.up is not None:
+        at = at.up
+    return str(at.key)
+
+
+def _path(at: _Place | None, key: str | int | None) -> str:
+    """The dotted path of the value at ``key`` in the collection at ``at``."""
+    keys: list[str | int] = []
+    while at is not None and at.up is not None:
+        if key is not None:
+            keys.append(key)
+        key, at = at.key, at.up
+    path = ""
+    for k in reversed(keys):
+        path = f"{path}[{k}]" if isinstance(k, int) else (f"{path}.{k}" if path else k)
+    return path
+
+
+def _prefix(at: _Place | None, key: str | int | None) -> str:
+    path = _path(at, key)
+    return f"{path}: " if path else ""
 
 
 def _describe(node: Node) -> str:
