@@ -10,14 +10,16 @@ given (a ``~/.canrc`` never changes a bench's bitrate behind its back).
 from __future__ import annotations
 
 import contextlib
+import logging
 import os
 import re
 import socket
 import struct
 import sys
+import traceback
 from collections import deque
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import can
@@ -55,6 +57,9 @@ class BusSpec:
     interface: str
     channel: str
     options: tuple[tuple[str, object], ...] = ()
+    origin: str = field(default="", compare=False)
+    """Where the spec was written, for the error when the bus cannot be opened: a scenario's
+    ``FILE: line N: buses.NAME``, or the option (``--bus NAME``); empty when the bench made it."""
 
     def __str__(self) -> str:
         return format_bus_spec(self)
@@ -135,6 +140,7 @@ def parse_bus_specs(
     specs: dict[str, BusSpec] = {}
     for text in texts:
         spec = parse_bus_spec(text)
+        spec = replace(spec, origin=f"--bus {spec.name}")
         if allowed is not None and spec.name not in allowed:
             raise BusSpecError(
                 f"bus spec {text!r}: unknown bus {spec.name!r} (expected {', '.join(allowed)})"
@@ -203,10 +209,16 @@ def open_bus(spec: BusSpec, *, bitrate: int | None = None) -> can.BusABC:
     """Open ``spec`` as a python-can bus; ``bitrate`` (the DBC's) unless the spec sets one.
 
     A virtual bus never receives its own frames.  Any failure (unknown interface, missing
-    driver, channel that does not exist, bad argument) raises :class:`BusSpecError`
-    ``"bus 'NAME' (INTERFACE:CHANNEL): <reason>"``.
+    driver, channel that does not exist, bad argument) raises :class:`BusSpecError`, one line
+    naming where the spec was written (its :attr:`~BusSpec.origin`):
+    ``"FILE: line N: buses.NAME: cannot open INTERFACE:CHANNEL: <reason>"`` for a scenario's
+    bus, ``"--bus NAME: cannot open INTERFACE:CHANNEL: <reason>"`` for the command line's, and
+    ``"bus 'NAME' (INTERFACE:CHANNEL): <reason>"`` for a spec with no origin.
     """
-    where = f"bus {spec.name!r} ({spec.interface}:{spec.channel})"
+    if spec.origin:
+        where = f"{spec.origin}: cannot open {spec.interface}:{spec.channel}"
+    else:
+        where = f"bus {spec.name!r} ({spec.interface}:{spec.channel})"
     if spec.interface not in can.interfaces.VALID_INTERFACES:
         raise BusSpecError(f"{where}: unknown interface ({_known_interfaces()})")
     kwargs: dict[str, Any] = spec.kwargs()
@@ -222,7 +234,9 @@ def open_bus(spec: BusSpec, *, bitrate: int | None = None) -> can.BusABC:
     try:
         bus = can.Bus(channel=spec.channel, interface=spec.interface, ignore_config=True, **kwargs)
     except Exception as exc:  # drivers raise anything from OSError to ImportError or TypeError
-        raise BusSpecError(f"{where}: {_one_line(exc)}") from None
+        reason = _one_line(exc)
+        _discard_half_made_bus(exc)
+        raise BusSpecError(f"{where}: {reason}") from None
     if spec.interface == "udp_multicast":
         if loopback:
             try:
@@ -348,6 +362,30 @@ def enlarge_receive_buffer(bus: can.BusABC, size: int = RECEIVE_BUFFER_BYTES) ->
             except OSError:
                 continue
         return int(sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF))
+
+
+def _not_shut_down_warning(record: logging.LogRecord) -> bool:
+    return "was not properly shut down" not in record.getMessage()
+
+
+def _discard_half_made_bus(exc: BaseException) -> None:
+    """Free, now and quietly, the bus object whose ``__init__`` raised ``exc``.
+
+    python-can's ``BusABC.__del__`` warns "<Bus> was not properly shut down" about it, a second
+    line under the one error line, whenever the traceback holding it happens to be collected.
+    Clearing the frames of ``exc`` and of the exceptions chained to it frees it here, with that
+    one warning filtered out (``__del__`` still shuts down what was opened)."""
+    bus_log = logging.getLogger("can.bus")
+    bus_log.addFilter(_not_shut_down_warning)
+    try:
+        seen: set[int] = set()
+        chained: BaseException | None = exc
+        while chained is not None and id(chained) not in seen:
+            seen.add(id(chained))
+            traceback.clear_frames(chained.__traceback__)
+            chained = chained.__cause__ or chained.__context__
+    finally:
+        bus_log.removeFilter(_not_shut_down_warning)
 
 
 def _one_line(exc: BaseException) -> str:

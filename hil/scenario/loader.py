@@ -404,6 +404,8 @@ class _Parser:
                 problem = scenario_bus_problem(specs[bus])  # a scenario stays on this machine
                 if problem is not None:
                     spec_node.fail(problem)
+                origin = f"{spec_node.file}: line {spec_node.line}: {spec_node.path}"
+                specs[bus] = replace(specs[bus], origin=origin)  # named if it fails to open
         for spec in overrides:
             if spec.name not in self.map.buses:
                 raise BusSpecError(
