@@ -33,12 +33,11 @@ __all__ = ["Node", "excerpt", "load_yaml_file", "load_yaml_text", "read_scenario
 Scalar = str | int | float | bool | None
 
 MAX_SCENARIO_BYTES = 4 * 1024 * 1024
-"""The largest scenario file read: about 110,000 timeline entries, which load in about 2.5 s
-of CPU and 80 MB at the peak on the development machine (``python
-benchmarks/bench_scenario_load.py --fill-cap``; 40,000 entries, 1.5 MB: about 1 s and 30 MB,
-half the time and a quarter of the memory of bare ``yaml.load`` with libyaml on the same text).
-The cap keeps a file from anywhere within that; a longer drive belongs in several files or a
-campaign."""
+"""The largest scenario file read: about 110,000 timeline entries, which load in about 3.6 s
+of CPU and 82 MB at the peak on the (shared) development machine, half the time and 0.3x the
+memory of bare ``yaml.load`` with libyaml on the same text (``python
+benchmarks/bench_scenario_load.py --fill-cap``).  Loading is linear, so the cap is what bounds
+the cost of a file from anywhere; a longer drive belongs in several files or a campaign."""
 MAX_NUMBER = 1e15
 MIN_NUMBER = 1e-15
 """Every number in a scenario is 0 or between these in magnitude: ``1e300`` seconds or Hz
