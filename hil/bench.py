@@ -35,6 +35,7 @@ from hil.can.channels import (
     waiting_probe,
 )
 from hil.can.codec import MessageCodec, frame_key
+from hil.can.event_log import SEND_FAILED, EventLog
 from hil.can.frame import Frame
 from hil.can.supervision import BusReceiver, SupervisionEvent
 from hil.clock import Clock, TimingStats
@@ -171,7 +172,9 @@ class Bench:
         self.map = signal_map if signal_map is not None else load_signal_map(config.signal_map)
         self.inputs = PlantInputs()
         self.observed: dict[str, float] = {n: math.nan for n in self.map.observed_names()}
-        self.events: list[SupervisionEvent] = []
+        self.event_log = EventLog()
+        """Every supervision event (and refused send) counted, the latest kept, the full list
+        handed to the log's sinks (the runner streams it into the run folder)."""
         self.recorder = recorder
         self.timing = TimingStats(step_ns=config.step_ns)
         self.counts: dict[str, ChannelCounts] = {name: ChannelCounts() for name in self.map.buses}
@@ -463,6 +466,12 @@ class Bench:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    @property
+    def events(self) -> list[SupervisionEvent]:
+        """The most recent supervision events, oldest first (at most
+        :data:`~hil.can.event_log.EVENT_WINDOW`; ``event_log`` counts them all)."""
+        return list(self.event_log.recent)
+
     def frame_counts(self) -> dict[str, dict[str, int]]:
         return {name: c.as_dict() for name, c in self.counts.items()}
 
@@ -477,7 +486,7 @@ class Bench:
             events = receiver.poll(t_ns)
             if events:
                 for event in events:
-                    self.events.append(event)
+                    self.event_log.add(event)
                     if not event.valid:
                         self._apply_safe(name, event)
 
@@ -710,13 +719,13 @@ class Bench:
         except can.CanError as exc:
             # A real channel can refuse a frame (bus-off, full queue): count it, keep the bench up.
             self.counts[bus].dropped_by_fault += 1
-            self.events.append(
+            self.event_log.add(
                 SupervisionEvent(
                     time_ns=t_ns,
                     bus=bus,
                     message=f"0x{frame_id:X}",
                     valid=False,
-                    reason=f"send failed: {exc}",
+                    reason=f"{SEND_FAILED}: {exc}",
                 )
             )
             return

@@ -164,7 +164,7 @@ class ScenarioFailed(Exception):
     """A scenario ran and at least one check failed."""
 
     def __init__(self, result: Any) -> None:
-        unexpected = len(result.unexpected_periods)
+        unexpected = result.unexpected_count
         super().__init__(
             f"{len(result.failed_checks)} check(s) failed"
             + (f", {unexpected} undeclared invalid TCU message period(s)" if unexpected else "")

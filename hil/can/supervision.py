@@ -21,7 +21,9 @@ Rules (``RxReason`` values in brackets):
 * a message without E2E is checked for DLC and timeout only; a message without a cycle time
   never times out.
 
-Each change of validity is recorded as a :class:`SupervisionEvent` with its time.
+Each change of validity is a :class:`SupervisionEvent` with its time, handed to a sink as it
+happens; nothing here keeps the history (a noisy sender makes thousands a second: the bench's
+:class:`~hil.can.event_log.EventLog` counts them and streams the full list to the run folder).
 """
 
 from __future__ import annotations
@@ -85,8 +87,8 @@ EventSink = Callable[[SupervisionEvent], None]
 class MessageSupervisor:
     """Validity of one received message (rules in the module docstring).
 
-    ``valid`` is False until the first good frame.  Events go to ``events`` (this message's
-    history) and to ``sink`` when given.
+    ``valid`` is False until the first good frame.  Each validity change goes to ``sink`` when
+    given (and is returned by :meth:`poll` for a timeout); none is kept here.
     """
 
     def __init__(
@@ -111,7 +113,6 @@ class MessageSupervisor:
         self.accepted = 0
         self.lost_frames = 0
         self.rejected: dict[str, int] = {}
-        self.events: list[SupervisionEvent] = []
         self._sink = sink
         self._e2e = codec.e2e
         self._modulo = codec.e2e.counter_modulo if codec.e2e is not None else 0
@@ -202,7 +203,6 @@ class MessageSupervisor:
 
     def _emit(self, now_ns: int, valid: bool, reason: RxReason) -> SupervisionEvent:
         event = SupervisionEvent(now_ns, self.bus_name, self.codec.name, valid, reason.value)
-        self.events.append(event)
         if self._sink is not None:
             self._sink(event)
         return event
@@ -221,8 +221,9 @@ class BusReceiver:
     Every frame given to :meth:`accept` is counted once, as accepted or as rejected with a
     :class:`RxReason`, in total and per message (``counts``).  Accepted means the frame passed
     its checks; whether its message is *valid* (see the recovery rule) is :meth:`is_valid`.
-    Validity events are kept in ``events`` and handed out once by :meth:`poll` /
-    :meth:`pending_events`.
+    Validity events are handed out once by :meth:`poll` / :meth:`pending_events` and then
+    forgotten (only ``event_count`` remains): memory holds only the events since the last
+    poll (the bench polls every step).
     """
 
     def __init__(
@@ -235,7 +236,8 @@ class BusReceiver:
     ) -> None:
         self.bus_name = bus_name
         self.db = db
-        self.events: list[SupervisionEvent] = []
+        self.event_count = 0
+        """Validity events ever emitted by this bus's supervisors."""
         self._pending: list[SupervisionEvent] = []
         self._supervisors: dict[int, MessageSupervisor] = {}
         for frame_id in rx_ids:
@@ -257,7 +259,7 @@ class BusReceiver:
         return f"BusReceiver({self.bus_name!r}, {len(self._supervisors)} messages)"
 
     def _emit(self, event: SupervisionEvent) -> None:
-        self.events.append(event)
+        self.event_count += 1
         self._pending.append(event)
 
     def _reject(self, reason: RxReason) -> None:

@@ -10,13 +10,20 @@ the same scenario and seed give the same ``metrics`` bytes; wall-clock figures l
 from __future__ import annotations
 
 import csv
+import heapq
 import json
 import math
 import re
 import shutil
 import xml.etree.ElementTree as ET
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
+
+from hil.can.event_log import EventLog
+from hil.can.event_spool import read_spool
+from hil.can.supervision import SupervisionEvent
+from hil.uds.tester import Exchange
 
 from .measurements import Measurement, format_number
 from .runner import (
@@ -34,6 +41,7 @@ __all__ = [
     "summary_text",
     "supervision_lines",
     "value_text",
+    "write_events_csv",
     "write_junit",
     "write_reports",
     "write_summary",
@@ -203,20 +211,25 @@ def _junit_supervision(suite: ET.Element, result: RunResult) -> None:
     )
     unexpected = result.unexpected_periods
     if unexpected:
+        more = result.unexpected_count - len(unexpected)
+        more_text = f" (+{more} more, not listed)" if more else ""
         failure = ET.SubElement(
             case,
             "failure",
             message="TCU messages invalid at the bench, not declared: "
-            + "; ".join(p.text() for p in unexpected),
+            + "; ".join(p.text() for p in unexpected)
+            + more_text,
             type="SupervisionFailed",
         )
-        failure.text = "\n".join(p.text() for p in unexpected)
+        failure.text = "\n".join(p.text() for p in unexpected) + more_text
     if result.invalid_periods:
         out = ET.SubElement(case, "system-out")
         out.text = "\n".join(
             p.text() + (f" expected: {p.expected_by}" if p.expected else " NOT DECLARED")
             for p in result.invalid_periods
         )
+        if result.periods_not_listed:
+            out.text += f"\n(+{result.periods_not_listed} more invalid periods, not listed)"
 
 
 def supervision_lines(result: RunResult, *, max_periods: int = 5) -> list[str]:
@@ -226,14 +239,16 @@ def supervision_lines(result: RunResult, *, max_periods: int = 5) -> list[str]:
         return []
     unexpected = result.unexpected_periods
     expected = [p for p in periods if p.expected]
+    n_unexpected = result.unexpected_count
+    n_expected = len(periods) + result.periods_not_listed - n_unexpected
     lines = []
     if unexpected:
         shown = ", ".join(p.text() for p in unexpected[:max_periods])
-        more = f" (+{len(unexpected) - max_periods} more)" if len(unexpected) > max_periods else ""
+        more = f" (+{n_unexpected - max_periods} more)" if n_unexpected > max_periods else ""
         lines.append(f"  FAIL  supervision: TCU messages invalid, not declared: {shown}{more}")
     if expected:
         shown = ", ".join(f"{p.text()} [{p.expected_by}]" for p in expected[:max_periods])
-        more = f" (+{len(expected) - max_periods} more)" if len(expected) > max_periods else ""
+        more = f" (+{n_expected - max_periods} more)" if n_expected > max_periods else ""
         lines.append(f"  supervision: expected invalid periods: {shown}{more}")
     return lines
 
@@ -248,50 +263,98 @@ def _xml_text(text: str) -> str:
     return _NOT_XML.sub(lambda m: f"\\u{ord(m.group()):04x}", text)
 
 
+EVENTS_COLUMNS = (
+    "time_s",
+    "bus",
+    "message",
+    "valid",
+    "reason",
+    "request",
+    "response",
+    "latency_ms",
+    "final_latency_ms",
+)
+
+
 def _write_events(result: RunResult, path: Path) -> None:
+    """events.csv of ``result``: from the run's spool (every event, streamed), or from
+    ``result.events`` for a result without one."""
+    bus = result.scenario.diagnostics.bus if result.scenario.diagnostics else ""
+    if result.events_spool is not None:
+        log = result.event_log
+        write_events_csv(
+            path,
+            read_spool(result.events_spool),
+            result.uds_exchanges,
+            bus,
+            ordered=log.ordered if log is not None else False,
+        )
+    else:
+        write_events_csv(path, result.events, result.uds_exchanges, bus, ordered=False)
+
+
+def write_events_csv(
+    path: Path,
+    events: Iterable[SupervisionEvent],
+    exchanges: Sequence[Exchange],
+    diagnostics_bus: str,
+    *,
+    ordered: bool,
+) -> None:
     """Supervision events, and every UDS exchange (``message`` UDS, ``valid`` 1 for a positive
     or suppressed response, ``reason`` the outcome, then the request, the responses and the
-    latencies), in time order."""
-    rows: list[tuple[int, int, tuple[str, ...]]] = []
-    for i, e in enumerate(result.events):
-        reason = getattr(e.reason, "value", e.reason)
-        event = (f"{e.time_ns / 1e9:.6f}", e.bus, e.message, str(int(e.valid)), str(reason))
-        rows.append((e.time_ns, i, (*event, "", "", "", "")))
-    bus = result.scenario.diagnostics.bus if result.scenario.diagnostics else ""
-    for i, x in enumerate(result.uds_exchanges):
-        t = x.sent_ns if x.sent_ns is not None else x.queued_ns
-        ok = x.outcome in ("positive", "suppressed")
-        responses = " | ".join(p.hex(" ").upper() for _, p in x.responses)
-        row: tuple[str, ...] = (
-            f"{t / 1e9:.6f}",
-            bus,
-            "UDS" + (f" {x.label}" if x.label else ""),
-            str(int(ok)),
-            x.describe(),
-            x.request.hex(" ").upper(),
-            responses,
-            "" if x.latency_ms is None else f"{x.latency_ms:.3f}",
-            "" if x.final_latency_ms is None else f"{x.final_latency_ms:.3f}",
-        )
-        rows.append((t, len(result.events) + i, row))
-    rows.sort(key=lambda r: (r[0], r[1]))
+    latencies), in time order (events before exchanges at the same time, each kind in its own
+    order).
+
+    ``ordered``: the events come in non-decreasing time (the bench's do), so they are streamed
+    through in constant memory; otherwise they are read into memory and sorted."""
+    uds = sorted(
+        (_exchange_row(x, diagnostics_bus, i) for i, x in enumerate(exchanges)),
+        key=lambda r: (r[0], r[1]),
+    )
+    supervision: Iterable[tuple[int, int, tuple[str, ...]]] = _event_rows(events)
+    if not ordered:
+        supervision = sorted(supervision, key=lambda r: (r[0], r[1]))
     with path.open("w", newline="", encoding="utf-8") as f:
         writer = csv.writer(f, lineterminator="\n")
-        writer.writerow(
-            (
-                "time_s",
-                "bus",
-                "message",
-                "valid",
-                "reason",
-                "request",
-                "response",
-                "latency_ms",
-                "final_latency_ms",
-            )
-        )
-        for _, _, row in rows:
+        writer.writerow(EVENTS_COLUMNS)
+        for _, _, row in heapq.merge(supervision, uds, key=lambda r: (r[0], r[1])):
             writer.writerow(row)
+
+
+def _event_rows(events: Iterable[SupervisionEvent]) -> Iterator[tuple[int, int, tuple[str, ...]]]:
+    """(time, sort index, row) of each event; the index keeps events before exchanges."""
+    for i, e in enumerate(events):
+        reason = getattr(e.reason, "value", e.reason)
+        row = (f"{e.time_ns / 1e9:.6f}", e.bus, e.message, str(int(e.valid)), str(reason))
+        yield e.time_ns, -(1 << 62) + i, (*row, "", "", "", "")
+
+
+def _exchange_row(x: Exchange, bus: str, i: int) -> tuple[int, int, tuple[str, ...]]:
+    t = x.sent_ns if x.sent_ns is not None else x.queued_ns
+    ok = x.outcome in ("positive", "suppressed")
+    responses = " | ".join(p.hex(" ").upper() for _, p in x.responses)
+    row: tuple[str, ...] = (
+        f"{t / 1e9:.6f}",
+        bus,
+        "UDS" + (f" {x.label}" if x.label else ""),
+        str(int(ok)),
+        x.describe(),
+        x.request.hex(" ").upper(),
+        responses,
+        "" if x.latency_ms is None else f"{x.latency_ms:.3f}",
+        "" if x.final_latency_ms is None else f"{x.final_latency_ms:.3f}",
+    )
+    return t, i, row
+
+
+def _event_log(result: RunResult) -> EventLog:
+    """The run's event counts (counted from ``result.events`` for a result without a log)."""
+    if result.event_log is not None:
+        return result.event_log
+    log = EventLog(window=0)
+    log.extend(result.events)
+    return log
 
 
 def value_text(m: Measurement) -> str:
@@ -348,11 +411,12 @@ def format_result(result: RunResult, *, max_events: int = 5) -> str:
     if loads:
         lines.append("  bus load: " + ", ".join(loads))
     lines += supervision_lines(result, max_periods=max_events)
-    failed_sends = [e for e in result.events if not e.valid and e.reason.startswith("send failed")]
-    if failed_sends:
+    refused, first = _event_log(result).failed_sends()
+    if first is not None:
+        (_, _, _, reason), count = first
         lines.append(
-            f"  frames the channel refused: {len(failed_sends)} (first at "
-            f"{failed_sends[0].time_ns / 1e9:.3f} s: {failed_sends[0].reason})"
+            f"  frames the channel refused: {refused} (first at "
+            f"{count.first_ns / 1e9:.3f} s: {reason})"
         )
     lines.append(
         f"  checks ({len(result.checks) - len(result.failed_checks)}/{len(result.checks)} passed):"

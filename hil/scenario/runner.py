@@ -35,6 +35,8 @@ import can
 
 from hil.bench import Bench, BenchConfig
 from hil.can.channels import open_bus
+from hil.can.event_log import EventLog
+from hil.can.event_spool import EventSpool
 from hil.can.supervision import SupervisionEvent
 from hil.clock import RealTimeClock, VirtualClock
 from hil.errors import ConfigError, MapError, TcuError
@@ -53,7 +55,7 @@ from .timeline import TimelinePlayer
 from .trace import TraceWriter
 from .uds_actions import UdsSession
 from .uds_checks import UdsDidCheck, UdsDtcCheck, UdsResponseCheck
-from .validity import InvalidPeriod, MessageTiming, declare, invalid_periods
+from .validity import InvalidPeriod, MessageTiming, PeriodTracker
 
 __all__ = [
     "CAN_LOG",
@@ -71,6 +73,9 @@ CAN_LOG = "can.blf"
 TRACE_CSV = "trace.csv"
 JUNIT_XML = "junit.xml"
 EVENTS_CSV = "events.csv"
+EVENTS_SPOOL = ".events.spool"
+"""Where the run streams its supervision events inside the staging folder (becomes events.csv;
+never in a finished run folder)."""
 SCENARIO_COPY = "scenario.yaml"
 
 _NS = 1_000_000_000
@@ -155,8 +160,22 @@ class RunResult:
     timing: dict[str, Any]
     frames: dict[str, Any]
     events: list[SupervisionEvent] = field(default_factory=list)
+    """Supervision events: from a run, the most recent ones (at most
+    :data:`~hil.can.event_log.EVENT_WINDOW`; the full list is in the run folder's events.csv);
+    a result built by hand may list them all here (with no ``events_spool``)."""
+    event_log: EventLog | None = None
+    """Every event counted by (bus, message, valid, reason); None: count ``events``."""
+    events_spool: Path | None = None
+    """The file holding every event, in order, while the run folder is written
+    (:mod:`hil.can.event_spool`): events.csv is written from it, then it is removed and this
+    is None.  None from the start: ``events`` is the full list."""
     invalid_periods: list[InvalidPeriod] = field(default_factory=list)
-    """Every invalid period of a message received from the TCU; an undeclared one fails."""
+    """The invalid periods of messages received from the TCU (an undeclared one fails): all of
+    them, or the earliest of each kind when ``invalid_period_count`` says there were more."""
+    invalid_period_count: int | None = None
+    """How many invalid periods the run had (None: as many as listed)."""
+    unexpected_period_count: int | None = None
+    """How many of them no declaration covers (None: as many as listed)."""
     buses: dict[str, str] = field(default_factory=dict)
     """The bus specs the run used, by bus name (``NAME=INTERFACE:CHANNEL[,k=v]``)."""
     folder: Path | None = None
@@ -186,6 +205,11 @@ class RunResult:
             "supervision": {
                 "passed": self.supervision_passed,
                 "invalid_periods": [p.as_record() for p in self.invalid_periods],
+                **(
+                    {"invalid_periods_not_listed": self.periods_not_listed}
+                    if self.periods_not_listed
+                    else {}
+                ),
             },
             "seed": self.scenario.seed,
             "tcu": tcu_record(self.scenario),
@@ -198,11 +222,27 @@ class RunResult:
 
     @property
     def supervision_passed(self) -> bool:
-        return all(p.expected for p in self.invalid_periods)
+        """No undeclared invalid period (the earliest undeclared ones are always listed)."""
+        return self.unexpected_count == 0
 
     @property
     def unexpected_periods(self) -> list[InvalidPeriod]:
+        """The undeclared periods listed (``unexpected_count`` counts them all)."""
         return [p for p in self.invalid_periods if not p.expected]
+
+    @property
+    def unexpected_count(self) -> int:
+        """How many invalid periods no declaration covers, listed or not."""
+        if self.unexpected_period_count is not None:
+            return self.unexpected_period_count
+        return sum(1 for p in self.invalid_periods if not p.expected)
+
+    @property
+    def periods_not_listed(self) -> int:
+        """How many invalid periods ``invalid_periods`` leaves out (0: it lists them all)."""
+        if self.invalid_period_count is None:
+            return 0
+        return self.invalid_period_count - len(self.invalid_periods)
 
     @property
     def failed_checks(self) -> list[Measurement]:
@@ -302,6 +342,8 @@ def run_scenario(scenario: Scenario, out_dir: Path, options: RunOptions | None =
             from .reports import write_reports
 
             result.files = write_reports(result, work, plots=options.plots)
+            (work / EVENTS_SPOOL).unlink(missing_ok=True)  # now in events.csv
+            result.events_spool = None
             os.replace(work, out_dir)
             result.folder = out_dir
             discard_pending()
@@ -419,6 +461,7 @@ def _run_in(
     )
     recorder = CanRecorder(work / CAN_LOG, list(signal_map.buses), start_epoch_s=epoch)
     bench: Bench | None = None
+    spool: EventSpool | None = None
     lockstep: Any = None
     tcu_buses: dict[str, Any] = {}
     trace: TraceWriter | None = None
@@ -427,6 +470,16 @@ def _run_in(
         bench = Bench(
             config, clock, faults=scenario.faults, recorder=recorder, signal_map=signal_map
         )
+        # every event streamed to the staging folder and folded into the verdict as it comes
+        spool = EventSpool(work / EVENTS_SPOOL)
+        bench.event_log.add_sink(spool)
+        period_tracker = PeriodTracker(
+            _message_timings(signal_map, bench),
+            scenario.faults,
+            scenario.allow,
+            startup_ns=int(scenario.tcu.startup_timeout_s * _NS),
+        )
+        bench.event_log.add_sink(period_tracker)
         if calibration is not None:
             from hil.tcu.node import TcuNode
 
@@ -533,7 +586,7 @@ def _run_in(
             # frames came but were refused (bad CRC, wrong counter): a failed run to look at,
             # not a TCU that is not there
             measurements.insert(0, startup.rejected_check())
-            bench.events.extend(startup.rejected_events())
+            bench.event_log.extend(startup.rejected_events())
         sim_s = bench.now_ns / _NS
         timing: dict[str, Any] = {
             "mode": "realtime" if realtime else "virtual",
@@ -559,21 +612,25 @@ def _run_in(
                 "frames_from_tcu": lockstep.frames_from_tcu,
                 "tcu_wall_time_s": round(lockstep.wall_wait_s, 3),
             }
-        periods = _supervision_periods(scenario, signal_map, bench)
+        supervision = period_tracker.finish(bench.now_ns)
         return RunResult(
             scenario=scenario,
             passed=not interrupted
             and aborted is None
             and all(m.passed for m in measurements)
-            and all(p.expected for p in periods),
-            invalid_periods=periods,
+            and supervision.unexpected == 0,
+            invalid_periods=supervision.periods,
+            invalid_period_count=supervision.total,
+            unexpected_period_count=supervision.unexpected,
             interrupted=interrupted,
             aborted=aborted,
             metrics=metrics.results(),
             checks=measurements,
             timing=timing,
             frames=bench.frame_counts(),
-            events=list(bench.events),
+            events=bench.events,
+            event_log=bench.event_log,
+            events_spool=spool.path,
             buses={name: str(spec) for name, spec in bench.bus_specs.items()},
             uds_exchanges=uds.exchanges if uds is not None else [],
             diagnostics=uds.summary() if uds is not None else None,
@@ -590,6 +647,7 @@ def _run_in(
                 if lockstep is not None
                 else []
             )
+            + ([spool.close] if spool is not None else [])
             + ([bench.close] if bench is not None else [])
             + [recorder.close]
         )
@@ -624,11 +682,9 @@ def _uds_session(scenario: Scenario, bench: Bench) -> UdsSession | None:
     return session
 
 
-def _supervision_periods(
-    scenario: Scenario, signal_map: SignalMap, bench: Bench
-) -> list[InvalidPeriod]:
-    """Every invalid period of a message the bench receives, declared or not."""
-    messages = [
+def _message_timings(signal_map: SignalMap, bench: Bench) -> list[MessageTiming]:
+    """What the verdict needs of each message the bench receives."""
+    return [
         MessageTiming(
             bus,
             rm.codec.name,
@@ -638,14 +694,6 @@ def _supervision_periods(
         for bus, bus_map in signal_map.buses.items()
         for rm in bus_map.receive
     ]
-    end_ns = bench.now_ns
-    periods = invalid_periods(
-        bench.events,
-        messages,
-        startup_ns=int(scenario.tcu.startup_timeout_s * _NS),
-        end_ns=end_ns,
-    )
-    return declare(periods, messages, scenario.faults, scenario.allow, end_ns)
 
 
 def _add_bus_timing(result: RunResult, signal_map: SignalMap, log: Path) -> None:

@@ -1,12 +1,13 @@
 """Supervision in the verdict: every invalid period of a message the bench receives from the TCU.
 
 The bench's supervision (:mod:`hil.can.supervision`) records each change of a received
-message's validity.  This module turns that event list into *invalid periods* (message, start,
+message's validity.  This module turns those events into *invalid periods* (message, start,
 end, reason) and decides for each whether the scenario declared it: a CAN fault on that message
 (or a bus-wide fault on its bus), or an ``allow:`` entry.  An undeclared period fails the run
 (DESIGN.md "verdict"), because while a TCU command is invalid the bench applies the hardware's
 safe reaction (open clutches, held forks): a run that only passes because nobody looked is not
-a pass.  Pure logic: events and declarations in, periods out.
+a pass.  Pure logic: events and declarations in, periods out, one event at a time (the run's
+events are never all in memory: see :mod:`hil.can.event_log`).
 
 Rules (documented in scenarios/README.md, "Supervision"):
 
@@ -18,12 +19,15 @@ Rules (documented in scenarios/README.md, "Supervision"):
 * a CAN fault covers a period that starts inside the fault's window and ends no later than the
   window's end plus the message's *recovery allowance* (its timeout plus three cycles: the
   receiver needs two good frames after the fault, see :mod:`hil.can.supervision`);
-* an ``allow:`` entry covers a period that lies inside its window, as written.
+* an ``allow:`` entry covers a period that lies inside its window, as written;
+* every period counts in the verdict; summary.json lists the earliest
+  :data:`MAX_LISTED_PERIODS` declared and as many undeclared ones (all of them unless a run has
+  more) and says how many it left out (``invalid_periods_not_listed``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from hil.can.supervision import SupervisionEvent
@@ -33,10 +37,11 @@ from .model import Allowance
 
 __all__ = [
     "BUS_WIDE_FAULTS",
+    "MAX_LISTED_PERIODS",
     "InvalidPeriod",
     "MessageTiming",
-    "declare",
-    "invalid_periods",
+    "PeriodSummary",
+    "PeriodTracker",
 ]
 
 _NS = 1_000_000_000
@@ -94,54 +99,119 @@ class InvalidPeriod:
         }
 
 
-def invalid_periods(
-    events: Iterable[SupervisionEvent],
-    messages: Sequence[MessageTiming],
-    *,
-    startup_ns: int,
-    end_ns: int,
-) -> list[InvalidPeriod]:
-    """The invalid periods of ``messages`` in ``events`` (sorted by start, then message)."""
-    wanted = {(m.bus, m.message) for m in messages}
-    open_since: dict[tuple[str, str], tuple[int, str]] = {}
-    first_valid: dict[tuple[str, str], int] = {}
-    periods: list[InvalidPeriod] = []
-    for e in events:
-        key = (e.bus, e.message)
-        if key not in wanted:
-            continue  # a send failure, or a message the bench does not supervise
-        if e.valid:
-            first_valid.setdefault(key, e.time_ns)
-            started = open_since.pop(key, None)
+MAX_LISTED_PERIODS = 500
+"""Invalid periods listed per kind (declared, not declared): the earliest ones by start."""
+
+
+@dataclass(frozen=True)
+class PeriodSummary:
+    """The verdict's view of a run's supervision: the periods listed and how many there were."""
+
+    periods: list[InvalidPeriod]
+    """The earliest :data:`MAX_LISTED_PERIODS` declared and the earliest as many undeclared
+    periods (all of them, in most runs), sorted by start, then bus, then message."""
+    total: int
+    unexpected: int
+    """Periods no declaration covers (each fails the run)."""
+
+    @property
+    def not_listed(self) -> int:
+        return self.total - len(self.periods)
+
+
+class PeriodTracker:
+    """Invalid periods folded from the events as they happen, declared as they close.
+
+    An event sink (:class:`~hil.can.event_log.EventLog`): memory holds one open period per
+    message and at most ``2 x listed`` finished ones per kind, whatever the number of events; a
+    period is declared when it closes (a closed period's cover depends on nothing later), an
+    open one at :meth:`finish`.  With fewer than ``listed`` periods of each kind the list is
+    exactly every period; beyond, the counts stay exact.
+    """
+
+    def __init__(
+        self,
+        messages: Sequence[MessageTiming],
+        faults: Sequence[Fault],
+        allow: Sequence[Allowance],
+        *,
+        startup_ns: int,
+        listed: int = MAX_LISTED_PERIODS,
+    ) -> None:
+        if listed < 1:
+            raise ValueError("listed must be at least 1")
+        self.messages = tuple(messages)
+        self.faults = tuple(faults)
+        self.allow = tuple(allow)
+        self.startup_ns = startup_ns
+        self.listed = listed
+        self._timing: Mapping[tuple[str, str], MessageTiming] = {
+            (m.bus, m.message): m for m in self.messages
+        }
+        self._open_since: dict[tuple[str, str], tuple[int, str]] = {}
+        self._first_valid: dict[tuple[str, str], int] = {}
+        self._kept: dict[bool, list[tuple[tuple[int, str, str, int], InvalidPeriod]]] = {
+            True: [],
+            False: [],
+        }
+        self._seq = 0
+        self._total = 0
+        self._unexpected = 0
+        self._finished = False
+
+    def __call__(self, event: SupervisionEvent) -> None:
+        """Take one event (the sink interface): open or close its message's period."""
+        key = (event.bus, event.message)
+        if key not in self._timing:
+            return  # a send failure, or a message the bench does not supervise
+        if event.valid:
+            self._first_valid.setdefault(key, event.time_ns)
+            started = self._open_since.pop(key, None)
             if started is not None:
-                periods.append(InvalidPeriod(e.bus, e.message, started[0], e.time_ns, started[1]))
-        elif key not in open_since:
-            open_since[key] = (e.time_ns, str(getattr(e.reason, "value", e.reason)))
-    for (bus, message), (start, reason) in open_since.items():
-        periods.append(InvalidPeriod(bus, message, start, None, reason))
-    if end_ns > startup_ns:
-        for m in messages:
-            first = first_valid.get((m.bus, m.message))
-            if first is None or first > startup_ns:
-                periods.append(InvalidPeriod(m.bus, m.message, startup_ns, first, MISSING))
-    periods.sort(key=lambda p: (p.start_ns, p.bus, p.message))
-    return periods
+                self._keep(
+                    InvalidPeriod(event.bus, event.message, started[0], event.time_ns, started[1]),
+                    event.time_ns,
+                )
+        elif key not in self._open_since:
+            reason = str(getattr(event.reason, "value", event.reason))
+            self._open_since[key] = (event.time_ns, reason)
 
+    def finish(self, end_ns: int) -> PeriodSummary:
+        """Close the run at ``end_ns``: the periods still open and the start-up ``missing``
+        ones are added; the summary of them all."""
+        if self._finished:
+            raise ValueError("the period tracker is already finished")
+        self._finished = True
+        for (bus, message), (start, reason) in self._open_since.items():
+            self._keep(InvalidPeriod(bus, message, start, None, reason), end_ns)
+        self._open_since = {}
+        if end_ns > self.startup_ns:
+            for m in self.messages:
+                first = self._first_valid.get((m.bus, m.message))
+                if first is None or first > self.startup_ns:
+                    period = InvalidPeriod(m.bus, m.message, self.startup_ns, first, MISSING)
+                    self._keep(period, end_ns)
+        listed = []
+        for kept in self._kept.values():
+            kept.sort(key=lambda item: item[0])
+            listed += kept[: self.listed]
+        listed.sort(key=lambda item: item[0])
+        return PeriodSummary([p for _, p in listed], self._total, self._unexpected)
 
-def declare(
-    periods: Iterable[InvalidPeriod],
-    messages: Sequence[MessageTiming],
-    faults: Sequence[Fault],
-    allow: Sequence[Allowance],
-    end_ns: int,
-) -> list[InvalidPeriod]:
-    """``periods`` with ``expected_by`` filled in where a fault or an allow entry covers them."""
-    timing: Mapping[tuple[str, str], MessageTiming] = {(m.bus, m.message): m for m in messages}
-    out = []
-    for p in periods:
-        by = _covering(p, timing[(p.bus, p.message)], faults, allow, end_ns)
-        out.append(p if not by else InvalidPeriod(**{**p.__dict__, "expected_by": by}))
-    return out
+    def _keep(self, period: InvalidPeriod, end_ns: int) -> None:
+        timing = self._timing[(period.bus, period.message)]
+        by = _covering(period, timing, self.faults, self.allow, end_ns)
+        if by:
+            period = InvalidPeriod(**{**period.__dict__, "expected_by": by})
+        else:
+            self._unexpected += 1
+        self._total += 1
+        kept = self._kept[bool(by)]
+        kept.append(((period.start_ns, period.bus, period.message, self._seq), period))
+        self._seq += 1
+        if len(kept) > 2 * self.listed:  # keep the earliest: amortised, bounded
+            kept.sort(key=lambda item: item[0])
+            del kept[self.listed :]
 
 
 def _covering(

@@ -109,7 +109,7 @@ def test_fuzz_default_bus(vehicle_db: BusDatabase, plant_db: BusDatabase) -> Non
         receiver = fuzz(db, seed, n)
         seen |= set(check_counts(receiver, n))
         accepted += receiver.accepted
-        assert receiver.events  # validity did change along the way
+        assert receiver.event_count  # validity did change along the way
     expected = {r.value for r in RxReason} - {
         "ok",
         "timeout",

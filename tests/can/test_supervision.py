@@ -40,13 +40,14 @@ class Sender:
 
 
 def test_invalid_until_first_good_frame(codec: MessageCodec) -> None:
-    sup = MessageSupervisor(codec, "plant")
+    events: list[SupervisionEvent] = []
+    sup = MessageSupervisor(codec, "plant", sink=events.append)
     assert not sup.valid
     assert sup.poll(10**12) is None  # never received: nothing to time out
     t, p = Sender(codec).next()
     assert sup.on_frame(t, p) is RxReason.OK
     assert sup.valid
-    assert sup.events == [SupervisionEvent(t, "plant", codec.name, True, "ok")]
+    assert events == [SupervisionEvent(t, "plant", codec.name, True, "ok")]
 
 
 def test_counter_sequence_with_wrap_is_accepted(codec: MessageCodec) -> None:
@@ -77,7 +78,8 @@ def test_one_lost_frame_is_tolerated_and_counted(codec: MessageCodec) -> None:
 def test_each_corruption_is_rejected_and_invalidates(
     codec: MessageCodec, corrupt: str, reason: RxReason
 ) -> None:
-    sup, tx = MessageSupervisor(codec, "plant"), Sender(codec)
+    events: list[SupervisionEvent] = []
+    sup, tx = MessageSupervisor(codec, "plant", sink=events.append), Sender(codec)
     for _ in range(3):
         sup.on_frame(*tx.next())
     t = tx.t
@@ -96,12 +98,13 @@ def test_each_corruption_is_rejected_and_invalidates(
         payload = codec.encode({}, 15)
     assert sup.on_frame(t, payload) is reason
     assert not sup.valid
-    assert sup.events[-1] == SupervisionEvent(t, "plant", codec.name, False, reason.value)
+    assert events[-1] == SupervisionEvent(t, "plant", codec.name, False, reason.value)
     assert sup.rejected == {reason.value: 1}
 
 
 def test_valid_again_only_after_two_consecutive_good_frames(codec: MessageCodec) -> None:
-    sup, tx = MessageSupervisor(codec), Sender(codec)
+    events: list[SupervisionEvent] = []
+    sup, tx = MessageSupervisor(codec, sink=events.append), Sender(codec)
     sup.on_frame(*tx.next())
     sup.on_frame(tx.t, codec.encode({}, tx.counter, corrupt_crc=True))
     assert not sup.valid
@@ -113,12 +116,12 @@ def test_valid_again_only_after_two_consecutive_good_frames(codec: MessageCodec)
     t, p = tx.next()
     sup.on_frame(t, p)
     assert sup.valid
-    assert [(e.valid, e.reason) for e in sup.events] == [
+    assert [(e.valid, e.reason) for e in events] == [
         (True, "ok"),
         (False, "bad_crc"),
         (True, "ok"),
     ]
-    assert sup.events[-1].time_ns == t
+    assert events[-1].time_ns == t
 
 
 def test_counter_jump_resynchronises(codec: MessageCodec) -> None:
@@ -144,12 +147,13 @@ def test_timeout_is_factor_times_cycle(plant_db: BusDatabase) -> None:
 
 
 def test_after_timeout_any_counter_then_two_good_frames(codec: MessageCodec) -> None:
-    sup, tx = MessageSupervisor(codec), Sender(codec)
+    events: list[SupervisionEvent] = []
+    sup, tx = MessageSupervisor(codec, sink=events.append), Sender(codec)
     sup.on_frame(*tx.next())
     tx.t += 100 * cycle_ns(codec)
     t, p = tx.next(skip=7)
     assert sup.on_frame(t, p) is RxReason.OK  # the timeout is noticed on the frame itself
-    assert [e.reason for e in sup.events] == ["ok", "timeout"]
+    assert [e.reason for e in events] == ["ok", "timeout"]
     assert not sup.valid
     sup.on_frame(*tx.next())
     assert sup.valid
@@ -223,7 +227,7 @@ def test_receiver_rejections_are_counted_by_reason(
     per_message = counts["messages"][codec.name]  # type: ignore[index]
     assert per_message["accepted"] == 1
     # only the FD mismatch and the counter repeat were data frames of the message: invalidating
-    assert [e.reason for e in receiver.events] == ["ok", "fd_mismatch"]
+    assert [e.reason for e in receiver.pending_events()] == ["ok", "fd_mismatch"]
 
 
 def test_events_are_handed_out_once(receiver: BusReceiver, codec: MessageCodec) -> None:
@@ -235,7 +239,7 @@ def test_events_are_handed_out_once(receiver: BusReceiver, codec: MessageCodec) 
     events = receiver.poll(timeout + 1)
     assert [(e.message, e.valid, e.reason) for e in events] == [(codec.name, False, "timeout")]
     assert receiver.poll(timeout + 2) == []
-    assert len(receiver.events) == 2  # the history keeps everything
+    assert receiver.event_count == 2  # counted; none kept once handed out
 
 
 def test_receiver_rejects_unknown_rx_id(plant_db: BusDatabase) -> None:
