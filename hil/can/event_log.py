@@ -48,7 +48,8 @@ class EventLog:
     list by time, like events.csv, may then stream it instead of sorting it).
     """
 
-    def __init__(self, *, window: int = EVENT_WINDOW, sinks: Iterable[EventSink] = ()) -> None:
+    def __init__(self, *, window: int | None = None, sinks: Iterable[EventSink] = ()) -> None:
+        window = EVENT_WINDOW if window is None else window  # None: the documented default
         if window < 0:
             raise ValueError("window must not be negative")
         self.window = window

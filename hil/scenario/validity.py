@@ -136,8 +136,9 @@ class PeriodTracker:
         allow: Sequence[Allowance],
         *,
         startup_ns: int,
-        listed: int = MAX_LISTED_PERIODS,
+        listed: int | None = None,
     ) -> None:
+        listed = MAX_LISTED_PERIODS if listed is None else listed  # None: the documented default
         if listed < 1:
             raise ValueError("listed must be at least 1")
         self.messages = tuple(messages)
