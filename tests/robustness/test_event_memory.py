@@ -172,3 +172,5 @@ def test_a_run_keeps_only_the_latest_events_and_writes_them_all(
         "invalid_periods_not_listed": 2,
     }
     assert summary["passed"] is full_summary["passed"] is True
+    junit = (tmp_path / "small" / "junit.xml").read_text(encoding="utf-8")
+    assert "(+2 more invalid periods, not listed)" in junit
