@@ -20,8 +20,6 @@ acts on the wheel node through that gear.
 
 from __future__ import annotations
 
-import math
-
 from plant.hydraulics import PressureActuator
 
 __all__ = ["GearboxBranch"]
@@ -34,8 +32,6 @@ class GearboxBranch:
         "a",
         "actuator",
         "cap",
-        "cap_factor",
-        "cap_pressure_bar",
         "cone_max",
         "d",
         "drag",
@@ -80,10 +76,7 @@ class GearboxBranch:
         """Most torque the synchroniser cone can pull with (N·m)."""
         self.dt_s = dt_s
         self.cap = 0.0
-        """Clutch torque capacity this step (N·m)."""
-        self.cap_pressure_bar = math.nan
-        self.cap_factor = math.nan
-        """Pressure and fault factor ``cap`` was computed for."""
+        """Clutch torque capacity this step (N·m), from the actuator (:mod:`plant.hydraulics`)."""
         self.locked = False
         self.d = 1.0
         """Direction of slip to use while the slip is exactly zero (the way it last broke away)."""
@@ -116,17 +109,6 @@ class GearboxBranch:
         """Heat the clutch took this step: slip work plus the snap of locking (J)."""
         self.slip_j = 0.0
         """Heat the clutch took since the start (J)."""
-
-    def set_capacity(
-        self, pressure_bar: float, factor: float, kiss_bar: float, gain_nm_per_bar: float
-    ) -> None:
-        """Torque capacity at clutch pressure ``pressure_bar``: ``gain·(p - p_kiss)`` (see
-        :func:`plant.hydraulics.clutch_capacity`), scaled by the actuator fault ``factor``."""
-        p = pressure_bar
-        self.cap_pressure_bar = p
-        self.cap_factor = factor
-        cap = (p - kiss_bar) * gain_nm_per_bar * factor if p > kiss_bar else 0.0
-        self.cap = cap if not cap < 0.0 else 0.0
 
     def slip(self, we: float, ww: float) -> float:
         """Clutch slip speed: engine minus the shaft (geared to the wheels or free)."""

@@ -8,11 +8,12 @@ the tyre (capacity: the adhesion limit) and the ground (brakes + rolling resista
 clutches, and the wheel node, which adds up what the branches deliver.
 
 With locked elements merged the bodies form a chain ``road - body - wheel - engine - free
-shafts``.  :meth:`Driveline.solve` goes up the chain (inertia and torque of each locked subtree:
-:meth:`_engine_node`, :meth:`_wheel_node`) and back down (accelerations and the torque each
-locked element must carry: :meth:`_descend`).  A locked element that would need more than its
-capacity unlocks, the worst first (:meth:`_overloaded`), and the chain is solved again; so is it
-when the power through a mesh turns round (``η`` <-> ``1/η``, at most twice).
+shafts``.  :meth:`Driveline.solve` goes up the chain (the inertias of the locked subtrees,
+recomputed only when the structure changes: :meth:`_structure`; their torques: :meth:`_pass`)
+and back down (accelerations and the torque each locked element must carry, the rest of
+:meth:`_pass`).  A locked element that would need more than its capacity unlocks, the worst
+first (:meth:`_settle`), and the chain is solved again; so is it when the power through a mesh
+turns round (``η`` <-> ``1/η``, at most twice).
 
 :meth:`integrate` then advances the speeds (semi-implicit Euler; locked bodies follow their
 constraint exactly), and :meth:`lock_crossings` locks each slipping element whose slip crossed
@@ -39,8 +40,9 @@ class Driveline:
     """Speeds, lock states and the per-step torques and accelerations of the whole chain."""
 
     __slots__ = (
+        "_coned",
+        "_dragged",
         "_idle_gear",
-        "_loaded",
         "_pairs",
         "_stale",
         "a_b",
@@ -105,7 +107,10 @@ class Driveline:
         self.events = 0
         """Count of discrete changes (locks, gears, cones, mesh directions), for observers."""
         self._idle_gear: GearboxBranch | None = None
-        self._loaded: tuple[GearboxBranch, ...] = branches
+        self._dragged: tuple[GearboxBranch, ...] = ()
+        """Free shafts without a cone: their explicit torque is the bearing drag alone."""
+        self._coned: tuple[GearboxBranch, ...] = ()
+        """Shafts whose synchroniser cone is pressed."""
         self._stale = True
         self.events += 1
 
@@ -114,9 +119,12 @@ class Driveline:
         """Torques and accelerations for this step under engine torque ``te``."""
         if self._stale:
             self._structure()
+        cs = self.cs
+        for b in self._dragged:
+            b.tau = -cs * b.w  # a free shaft's bearing drag (GearboxBranch.explicit_torque)
         tau_w0 = 0.0
         ww = self.ww
-        for b in self._loaded:
+        for b in self._coned:
             tau_w0 += b.explicit_torque(ww)
         self.tau_cones = tau_w0
         if self._idle_gear is not None:
@@ -124,15 +132,16 @@ class Driveline:
         if not self.lk:
             self.tk = 0.0
         flips = 0
-        for _ in range(_MAX_PASSES):
+        passes = _MAX_PASSES
+        while passes:
             if self._stale:
                 self._structure()
-            t_e, t_w = self._ascend(te, tau_w0)
-            self._descend(t_e, t_w, road)
+            self._pass(te, tau_w0, road)
             changed = self._settle(road, flips < 2)
             if changed == 0:
                 break
             flips += changed - 1  # 1: an element unlocked, 2: a mesh turned round
+            passes -= 1
 
     def invalidate(self) -> None:
         """A lock, a gear, a cone or a mesh direction changed: the chain's structure (which
@@ -149,11 +158,15 @@ class Driveline:
         j_e = self.je
         j_w = self.jw
         geared = idle_gear = None
-        loaded = []
+        dragged = []
+        coned = []
         for b in self.branches:
             n = b.n
-            if n == 0.0 or b.nc != 0.0:
-                loaded.append(b)
+            if b.nc != 0.0:
+                coned.append(b)
+            elif n == 0.0:
+                dragged.append(b)
+                b.tc = 0.0
             else:
                 b.tau = b.tc = 0.0
             if n != 0.0:
@@ -172,13 +185,17 @@ class Driveline:
         self.j_w = j_w
         self.geared = geared
         self._idle_gear = idle_gear
-        self._loaded = tuple(loaded)
+        self._dragged = tuple(dragged)
+        self._coned = tuple(coned)
         self._stale = False
 
-    def _ascend(self, te: float, tau_w0: float) -> tuple[float, float]:
-        """Up the chain: torque on the engine node and on the wheel node; the torque of each
+    def _pass(self, te: float, tau_w0: float, road: Road) -> None:
+        """One solve of the chain as it is locked now.
+
+        Up the chain: the torque on the engine node and on the wheel node, the torque of each
         slipping clutch (capacity in the direction of the slip plus viscous drag) and the net
-        torque of a slipping free shaft (``b.ts``)."""
+        torque of a slipping free shaft (``b.ts``).  Down the chain: body, wheel, engine and
+        shaft accelerations, and the torques that the locked elements carry."""
         t_e = te
         t_w = tau_w0
         we = self.we
@@ -201,18 +218,15 @@ class Driveline:
         geared = self.geared
         if geared is not None:
             t_w += geared.e * geared.n * t_e
-        return t_e, t_w
-
-    def _descend(self, t_e: float, t_w: float, road: Road) -> None:
-        """Down the chain: body, wheel, engine and shaft accelerations, and the torques that the
-        locked elements carry."""
+        # down: the body against the road, the wheel against the body (tyre), the engine
         wb = self.wb
         j_w = self.j_w
-        if self.lt:
+        lt = self.lt
+        if lt:
             j_b = self.jb + j_w
             t_b = road.tau_b + t_w
         else:
-            s = self.ww - wb
+            s = ww - wb
             cap_t = road.cap_t
             ft = cap_t if s > 0.0 else -cap_t if s < 0.0 else self.dt_dir * cap_t
             self.ft = ft
@@ -228,13 +242,12 @@ class Driveline:
             self.fk = fk
             a_b = (t_b - fk) / j_b
         self.a_b = a_b
-        if self.lt:
+        if lt:
             a_w = a_b
             self.tt = t_w - j_w * a_w
         else:
             a_w = t_w / j_w
         self.a_w = a_w
-        geared = self.geared
         if geared is not None:
             a_e = geared.n * a_w
             geared.t = t_e - self.j_e * a_e
@@ -242,8 +255,9 @@ class Driveline:
             a_e = t_e / self.j_e
         self.a_e = a_e
         for b in self.branches:
-            if b.n != 0.0:
-                b.a = b.n * a_w
+            n = b.n
+            if n != 0.0:
+                b.a = n * a_w
             elif b.locked:
                 b.a = a_e
                 b.t = b.j * a_e - b.tau
@@ -258,17 +272,21 @@ class Driveline:
         which: GearboxBranch | str | None = None
         for b in self.branches:
             if b.locked:
-                x = abs(b.t) / (b.cap + 1e-9)
+                t = b.t
+                x = (t if t >= 0.0 else -t) / (b.cap + 1e-9)
                 if x > worst:
                     worst = x
                     which = b
         if self.lt:
-            x = abs(self.tt) / (road.cap_t + 1e-9)
+            t = self.tt
+            x = (t if t >= 0.0 else -t) / (road.cap_t + 1e-9)
             if x > worst:
                 worst = x
                 which = "tyre"
-        if self.lk and abs(self.tk) / (road.cap_k + 1e-9) > worst:
-            which = "ground"
+        if self.lk:
+            t = self.tk
+            if (t if t >= 0.0 else -t) / (road.cap_k + 1e-9) > worst:
+                which = "ground"
         if which is not None:
             self._unlock(which)
             return 1
@@ -336,23 +354,32 @@ class Driveline:
             n = b.n
             if n != 0.0:
                 w = b.w = n * ww_new
-            elif b.locked:
-                w = b.w = we_new
+                wm = 0.5 * (w0 + w)
+                mesh += (1.0 - b.e) * b.m * wm
+                b.q = 0.0 if b.locked else b.t * (wem - n * wwm) * dt
             else:
-                w = b.w = w0 + b.a * dt
-            wm = 0.5 * (w0 + w)
-            b.q = 0.0 if b.locked else b.t * (wem - (n * wwm if n != 0.0 else wm)) * dt
-            mesh += (1.0 - b.e) * b.m * wm
+                w = b.w = we_new if b.locked else w0 + b.a * dt
+                wm = 0.5 * (w0 + w)
+                drag += w0 * wm
+                b.q = 0.0 if b.locked else b.t * (wem - wm) * dt
             if b.nc != 0.0:
                 pressing = True
-            cones += b.tc * (wm - b.nc * wwm)
-            if n == 0.0:
-                drag += w0 * wm
+                cones += b.tc * (wm - b.nc * wwm)
         books.mesh += mesh * dt
         if pressing:
             books.sync -= cones * dt
         books.drag += self.cs * drag * dt
-        books.book_road(road, self.lt, self.lk, self.ft, self.fk, wwm, wbm, dt)
+        # the road's share: tyre slip, then the ground's torque split into rolling and brakes
+        if not self.lt:
+            books.tyre += self.ft * (wwm - wbm) * dt
+        if not self.lk:
+            fk = self.fk
+            kin_k = road.kin_k
+            r = road.r
+            books.roll += fk * wbm * dt * (road.roll_f * r / kin_k if kin_k > 0.0 else 1.0)
+            books.brake += fk * wbm * dt * (road.brake_f * r / kin_k if kin_k > 0.0 else 0.0)
+        books.aero += road.aero_t * wbm * dt
+        books.pot += road.grav_t * wbm * dt
 
     def kinetic_energy_j(self) -> float:
         """Kinetic energy of all bodies (J)."""

@@ -49,6 +49,7 @@ class Engine:
         "_load_u",
         "_pedal",
         "_resume_rpm",
+        "_rises",
         "_rows",
         "_speeds",
         "_stall_rpm",
@@ -67,6 +68,7 @@ class Engine:
         self.map = TorqueMap(params)
         self._speeds = self.map.speeds
         self._rows = self.map.rows
+        self._rises = self.map.rises
         self._inv_ds = self.map.inv_dspeed
         self._last_i = self.map.last_speed
         lag = params.torque_lag_s
@@ -106,13 +108,13 @@ class Engine:
         else:
             t = (n_rpm - self._speeds[i]) * self._inv_ds[i]
         r0 = self._rows[i]
-        r1 = self._rows[i + 1]
+        rise = self._rises[i]
         j = self._load_j
-        a = r0[j] + t * (r1[j] - r0[j])
-        b = r0[j + 1] + t * (r1[j + 1] - r0[j + 1])
+        a = r0[j] + t * rise[j]
+        b = r0[j + 1] + t * rise[j + 1]
         demand = a + self._load_u * (b - a)
-        drag = r0[0] + t * (r1[0] - r0[0])
-        full = r0[-1] + t * (r1[-1] - r0[-1])
+        drag = r0[0] + t * rise[0]
+        full = r0[-1] + t * rise[-1]
         self.demand_nm = demand
         self.drag_nm = drag
         self.full_nm = full

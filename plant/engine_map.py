@@ -4,8 +4,9 @@ The paper's Table 2 starts at 5 % load; a 0 % column holding the drag (motoring)
 in front of it, so pedal 0 gives drag and 0-5 % blends drag into the table.  Speed and load are
 clamped at the table's edges (below 750 rpm the 750 rpm row holds).  Lookups are bilinear.
 
-The plant's hot path reads :attr:`TorqueMap.rows` and friends directly; :meth:`TorqueMap.torque`
-is the readable version of the same arithmetic, used by tests and tools.
+The plant's hot path reads :attr:`TorqueMap.rows`, the rises between them (:attr:`TorqueMap.rises`)
+and friends directly; :meth:`TorqueMap.torque` is the readable version of the same arithmetic,
+used by tests and tools.
 """
 
 from __future__ import annotations
@@ -20,7 +21,16 @@ __all__ = ["TorqueMap"]
 class TorqueMap:
     """Bilinear torque map with a drag column at 0 % load."""
 
-    __slots__ = ("inv_dload", "inv_dspeed", "last_load", "last_speed", "loads", "rows", "speeds")
+    __slots__ = (
+        "inv_dload",
+        "inv_dspeed",
+        "last_load",
+        "last_speed",
+        "loads",
+        "rises",
+        "rows",
+        "speeds",
+    )
 
     def __init__(self, engine: EngineParams) -> None:
         tm = engine.torque_map
@@ -30,6 +40,11 @@ class TorqueMap:
             [drag_torque(engine, n), *(float(t) for t in row)]
             for n, row in zip(tm.speed_rpm, tm.torque_nm, strict=True)
         ]
+        self.rises: list[list[float]] = [
+            [b - a for a, b in zip(r0, r1, strict=True)]
+            for r0, r1 in zip(self.rows, self.rows[1:], strict=False)
+        ]
+        """Per speed cell, each column's rise to the next row (``rows[i + 1] - rows[i]``)."""
         self.inv_dspeed: list[float] = [
             1.0 / (self.speeds[i + 1] - self.speeds[i]) for i in range(len(self.speeds) - 1)
         ]

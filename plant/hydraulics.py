@@ -7,10 +7,11 @@
   time constant ``lag_s``.  A stuck valve holds the present pressure whatever arrives; the line
   pressure caps it from above.
 * Torque capacity of a wet clutch: ``gain · max(0, p - p_kiss)``, scaled by an actuator fault
-  (:func:`clutch_capacity`).
+  (:func:`clutch_capacity`); each actuator computes the capacity of the clutch it presses
+  whenever it moves.
 
 A settled actuator (the same command for longer than the dead time, the lag at its fixed point,
-below the line pressure) is skipped: its update would change nothing.
+below the line pressure, the same fault factor) is skipped: its update would change nothing.
 """
 
 from __future__ import annotations
@@ -32,9 +33,29 @@ _RAD_S_PER_RPM = math.pi / 30.0
 class PressureActuator:
     """One clutch's pressure path from command to clutch piston, on plain floats."""
 
-    __slots__ = ("_alpha", "_buf", "_command", "_idx", "_n", "_repeats", "_settled", "pressure_bar")
+    __slots__ = (
+        "_alpha",
+        "_buf",
+        "_command",
+        "_factor",
+        "_gain",
+        "_idx",
+        "_kiss",
+        "_n",
+        "_repeats",
+        "_settled",
+        "capacity_nm",
+        "pressure_bar",
+    )
 
-    def __init__(self, dead_time_s: float, lag_s: float, dt_s: float) -> None:
+    def __init__(
+        self,
+        dead_time_s: float,
+        lag_s: float,
+        dt_s: float,
+        kiss_bar: float = 0.0,
+        gain_nm_per_bar: float = 0.0,
+    ) -> None:
         self._n = round(dead_time_s / dt_s)
         self._buf = [0.0] * self._n
         self._idx = 0
@@ -46,6 +67,13 @@ class PressureActuator:
         of zeros)."""
         self._settled = False
         """The last update changed nothing and would change nothing again for ``_command``."""
+        self._kiss = kiss_bar
+        self._gain = gain_nm_per_bar
+        self.capacity_nm = 0.0
+        """Torque capacity of the clutch this actuator presses (N·m): :func:`clutch_capacity`
+        at ``pressure_bar``, times the fault factor."""
+        self._factor = math.nan
+        """Fault factor ``capacity_nm`` was computed with."""
 
     def hold(self, pressure_bar: float) -> None:
         """Start at a steady ``pressure_bar``, as if it had been commanded for a long time."""
@@ -55,11 +83,14 @@ class PressureActuator:
         self._repeats = self._n
         self._settled = False
 
-    def update(self, command_bar: float, line_bar: float, stuck: bool) -> float:
-        """Advance one step; return the clutch pressure (bar)."""
+    def update(
+        self, command_bar: float, line_bar: float, stuck: bool, factor: float = 1.0
+    ) -> float:
+        """Advance one step; return the clutch pressure (bar).  ``factor`` scales the capacity
+        (an actuator fault)."""
         p = self.pressure_bar
         if command_bar == self._command:
-            if self._settled and not stuck and p <= line_bar:
+            if self._settled and not stuck and p <= line_bar and factor == self._factor:
                 return p  # every buffered command is this one and the lag is at rest
         else:
             self._command = command_bar
@@ -86,6 +117,10 @@ class PressureActuator:
             settled = False
         self._settled = settled
         self.pressure_bar = p
+        self._factor = factor
+        kiss = self._kiss
+        cap = (p - kiss) * self._gain * factor if p > kiss else 0.0
+        self.capacity_nm = cap if not cap < 0.0 else 0.0
         return p
 
 
@@ -95,15 +130,13 @@ def clutch_capacity(pressure_bar: float, kiss_bar: float, gain_nm_per_bar: float
 
 
 class Hydraulics:
-    """The pump, both clutch actuators, and the capacities they give (set on the branches)."""
+    """The pump and both clutch actuators; sets each clutch's capacity on its branch."""
 
-    __slots__ = ("_branches", "_gain", "_inv_full_speed", "_kiss", "_nominal_bar", "line_bar")
+    __slots__ = ("_branches", "_inv_full_speed", "_nominal_bar", "line_bar")
 
     def __init__(self, cl: ClutchParams, branches: tuple[GearboxBranch, GearboxBranch]) -> None:
         self._nominal_bar = cl.line_pressure_bar
         self._inv_full_speed = 1.0 / (cl.pump_full_speed_rpm * _RAD_S_PER_RPM)
-        self._kiss = cl.kiss_pressure_bar
-        self._gain = cl.torque_gain_nm_per_bar
         self._branches = branches
         self.line_bar = cl.line_pressure_bar
 
@@ -117,12 +150,19 @@ class Hydraulics:
         line = self._nominal_bar * faults.line_pressure_factor * pump
         self.line_bar = line
         b1, b2 = self._branches
-        p1 = b1.actuator.update(inputs.clutch1_pressure_cmd_bar, line, faults.clutch1_stuck)
-        p2 = b2.actuator.update(inputs.clutch2_pressure_cmd_bar, line, faults.clutch2_stuck)
-        f1 = faults.clutch1_capacity_factor
-        f2 = faults.clutch2_capacity_factor
-        # a capacity changes only with its pressure or its fault factor
-        if p1 != b1.cap_pressure_bar or f1 != b1.cap_factor:
-            b1.set_capacity(p1, f1, self._kiss, self._gain)
-        if p2 != b2.cap_pressure_bar or f2 != b2.cap_factor:
-            b2.set_capacity(p2, f2, self._kiss, self._gain)
+        a1 = b1.actuator
+        a2 = b2.actuator
+        a1.update(
+            inputs.clutch1_pressure_cmd_bar,
+            line,
+            faults.clutch1_stuck,
+            faults.clutch1_capacity_factor,
+        )
+        a2.update(
+            inputs.clutch2_pressure_cmd_bar,
+            line,
+            faults.clutch2_stuck,
+            faults.clutch2_capacity_factor,
+        )
+        b1.cap = a1.capacity_nm
+        b2.cap = a2.capacity_nm

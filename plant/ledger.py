@@ -3,16 +3,14 @@
 Each step books work and losses with the step's mid speeds ``(w_start + w_end) / 2``, which
 makes the discrete balance exact for the plant's integrator:
 engine work = Δ kinetic + Δ potential + all losses.  The snaps (an element locking, dogs going
-in) book the kinetic energy they destroy to their element.
+in) book the kinetic energy they destroy to their element.  The driveline books each step
+(:meth:`plant.driveline.Driveline.integrate`) into :class:`EnergyBooks`; the plant reports them
+as an :class:`EnergyLedger`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:
-    from plant.road import Road
 
 __all__ = ["EnergyBooks", "EnergyLedger"]
 
@@ -92,26 +90,3 @@ class EnergyBooks:
         self.brake = 0.0
         self.aero = 0.0
         self.stop = 0.0
-
-    def book_road(
-        self,
-        road: Road,
-        tyre_locked: bool,
-        ground_locked: bool,
-        tyre_nm: float,
-        ground_nm: float,
-        wwm: float,
-        wbm: float,
-        dt: float,
-    ) -> None:
-        """Book tyre slip, rolling, brakes, air and grade for a step with mid speeds ``wwm``
-        (wheel) and ``wbm`` (body); the ground's torque splits into rolling and brakes."""
-        if not tyre_locked:
-            self.tyre += tyre_nm * (wwm - wbm) * dt
-        if not ground_locked:
-            kin_k = road.kin_k
-            r = road.r
-            self.roll += ground_nm * wbm * dt * (road.roll_f * r / kin_k if kin_k > 0.0 else 1.0)
-            self.brake += ground_nm * wbm * dt * (road.brake_f * r / kin_k if kin_k > 0.0 else 0.0)
-        self.aero += road.aero_t * wbm * dt
-        self.pot += road.grav_t * wbm * dt

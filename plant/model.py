@@ -30,7 +30,7 @@ engine work = Δ kinetic + Δ potential + all losses (see :class:`EnergyLedger`)
 One step, in the order :meth:`Plant.step` runs it, each piece in its own module:
 
 1. hydraulics (:mod:`plant.hydraulics`): line pressure from the pump, each clutch's pressure
-   through dead time and lag, its torque capacity (:meth:`GearboxBranch.set_capacity`);
+   through dead time and lag, its torque capacity;
 2. engine (:mod:`plant.engine`): the paper's torque map (Table 2), intervention, idle governor;
 3. road (:mod:`plant.road`): grade, adhesion, brakes, rolling and air resistance (paper 2.3);
 4. shift rails and synchronisers (:mod:`plant.rails`, :mod:`plant.synchro`), gears in and out;
@@ -107,7 +107,13 @@ class Plant:
         self._branches = (
             GearboxBranch(
                 1,
-                PressureActuator(cl.dead_time_s, cl.lag_s, self.dt_s),
+                PressureActuator(
+                    cl.dead_time_s,
+                    cl.lag_s,
+                    self.dt_s,
+                    cl.kiss_pressure_bar,
+                    cl.torque_gain_nm_per_bar,
+                ),
                 gb.shaft1_inertia_kgm2,
                 cl.drag_nm_per_rad_s,
                 gb.shaft_drag_nm_per_rad_s,
@@ -116,7 +122,13 @@ class Plant:
             ),
             GearboxBranch(
                 2,
-                PressureActuator(cl.dead_time_s, cl.lag_s, self.dt_s),
+                PressureActuator(
+                    cl.dead_time_s,
+                    cl.lag_s,
+                    self.dt_s,
+                    cl.kiss_pressure_bar,
+                    cl.torque_gain_nm_per_bar,
+                ),
                 gb.shaft2_inertia_kgm2,
                 cl.drag_nm_per_rad_s,
                 gb.shaft_drag_nm_per_rad_s,
@@ -156,7 +168,7 @@ class Plant:
         self._sensor_tick = -1
         self._inputs = PlantInputs()
         self._truth_events = -1
-        self._update_truth(0.0, 0.0, 0.0, 0.0, 0.0)
+        self._update_truth(0.0, 0.0, 0.0)
 
     # ------------------------------------------------------------------ public API
     @property
@@ -215,7 +227,7 @@ class Plant:
             dl.invalidate()
         self._books = EnergyBooks()
         self._kin_start = dl.kinetic_energy_j()
-        self._update_truth(0.0, 0.0, 0.0, 0.0, wb * self._r)
+        self._update_truth(0.0, 0.0, wb * self._r)
 
     def kinetic_energy_j(self) -> float:
         """Kinetic energy of all bodies (J)."""
@@ -245,10 +257,9 @@ class Plant:
     # ------------------------------------------------------------------ one step
     def step(self, inputs: PlantInputs) -> None:
         """Advance the plant by one ``dt_s`` under ``inputs`` (the order: module docstring)."""
-        dt = self.dt_s
-        faults = self.faults
         dl = self._driveline
         road = self._road
+        faults = self.faults
         self._inputs = inputs
         self._hydraulics.update(dl.we, inputs, faults)
         te = self._engine.update(
@@ -257,15 +268,14 @@ class Plant:
             inputs.engine_intervention,
             inputs.engine_torque_request_nm,
         )
-        v_start = dl.wb * self._r
         road.update(inputs, dl.wb)
         if self._rails.busy(inputs):
             self._shift(inputs)
         dl.solve(te, road)
         books = self._books
+        dt = self.dt_s
         dl.integrate(dt, te, road, books)
-        self._accel = dl.a_b * self._r
-        tyre_t = dl.tt if dl.lt else dl.ft
+        tyre_t = dl.tt if dl.lt else dl.ft  # before a tyre that grips again locks
         dl.lock_crossings(books, road.brake_f > 0.0)
         b1, b2 = self._branches
         b1.slip_j += b1.q
@@ -273,7 +283,7 @@ class Plant:
         heat1 = b1.q + faults.clutch1_heat_w * dt
         self._thermal.update(heat1, b2.q + faults.clutch2_heat_w * dt, dt)
         self._tick += 1
-        self._update_truth(te, tyre_t, dl.tk, road.brake_f, v_start)
+        self._update_truth(te, tyre_t, dl.wb0 * self._r)
 
     # ------------------------------------------------------------------ helpers
     def _shift(self, inputs: PlantInputs) -> None:
@@ -315,23 +325,24 @@ class Plant:
         tr.rail3_position_mm = pos[2]
         tr.rail4_position_mm = pos[3]
 
-    def _update_truth(
-        self, te: float, tyre_t: float, ground_t: float, brake_f: float, v_start: float
-    ) -> None:
+    def _update_truth(self, te: float, tyre_t: float, v_start: float) -> None:
+        """The truth record after a step: engine torque ``te``, tyre torque ``tyre_t``, speed at
+        the step's start ``v_start``; the rest is read from the components."""
         dl = self._driveline
         if dl.events != self._truth_events:
             self._update_state_truth()
         tr = self.truth
-        road = self._road
         b1, b2 = self._branches
         r = self._r
         we = dl.we
         ww = dl.ww
+        wb = dl.wb
         dt = self.dt_s
         tr.time_s = self._tick * dt
-        v = dl.wb * r
+        v = wb * r
         tr.vehicle_speed_mps = v
-        tr.vehicle_accel_mps2 = self._accel
+        accel = self._accel = dl.a_b * r
+        tr.vehicle_accel_mps2 = accel
         tr.distance_m += 0.5 * (v + v_start) * dt
         tr.engine_speed_rpm = we * RPM_PER_RAD_S
         tr.engine_torque_nm = te
@@ -339,16 +350,22 @@ class Plant:
         tr.shaft2_speed_rpm = b2.w * RPM_PER_RAD_S
         # the gear carrying the drive: a clutch "transmits" while it is locked or has
         # capacity; of two, the one carrying more torque
-        closed1 = b1.gear != 0 and (b1.locked or b1.cap > 1.0)
-        closed2 = b2.gear != 0 and (b2.locked or b2.cap > 1.0)
+        g1 = b1.gear
+        g2 = b2.gear
+        t1 = b1.t
+        t2 = b2.t
+        cap1 = b1.cap
+        cap2 = b2.cap
+        closed1 = g1 != 0 and (b1.locked or cap1 > 1.0)
+        closed2 = g2 != 0 and (b2.locked or cap2 > 1.0)
         if closed1 and closed2:
-            tr.gear = b1.gear if abs(b1.t) >= abs(b2.t) else b2.gear
+            tr.gear = g1 if abs(t1) >= abs(t2) else g2
         else:
-            tr.gear = b1.gear if closed1 else b2.gear if closed2 else 0
-        tr.clutch1_torque_nm = b1.t
-        tr.clutch2_torque_nm = b2.t
-        tr.clutch1_capacity_nm = b1.cap
-        tr.clutch2_capacity_nm = b2.cap
+            tr.gear = g1 if closed1 else g2 if closed2 else 0
+        tr.clutch1_torque_nm = t1
+        tr.clutch2_torque_nm = t2
+        tr.clutch1_capacity_nm = cap1
+        tr.clutch2_capacity_nm = cap2
         n1 = b1.n
         n2 = b2.n
         tr.clutch1_slip_rpm = (we - (n1 * ww if n1 != 0.0 else b1.w)) * RPM_PER_RAD_S
@@ -360,15 +377,17 @@ class Plant:
         th = self._thermal
         tr.clutch1_temp_c = th.clutch1_c
         tr.clutch2_temp_c = th.clutch2_c
-        tr.synchro_torque_nm = dl.tau_cones
-        tr.wheel_torque_nm = b1.e * n1 * b1.m + b2.e * n2 * b2.m + dl.tau_cones
+        cones = dl.tau_cones
+        tr.synchro_torque_nm = cones
+        tr.wheel_torque_nm = b1.e * n1 * b1.m + b2.e * n2 * b2.m + cones
         tr.tractive_force_n = tyre_t / r
-        vs = dl.wb
-        sign = 1.0 if vs > 0.0 else -1.0 if vs < 0.0 else 0.0
+        sign = 1.0 if wb > 0.0 else -1.0 if wb < 0.0 else 0.0
+        road = self._road
+        brake_f = road.brake_f
         tr.resistance_force_n = sign * road.roll_f + (road.aero_t + road.grav_t) / r
         if dl.lk:
             # standstill: the road holds what the car pushes, rolling resistance first
-            held = ground_t / r
+            held = dl.tk / r
             brake = abs(held) - road.static_roll_n
             tr.brake_force_n = math.copysign(min(max(brake, 0.0), brake_f), held)
         else:

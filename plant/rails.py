@@ -38,6 +38,7 @@ class ShiftRails:
         "_release_nm",
         "_sync_mm",
         "_sync_thr",
+        "any_pressing",
         "cone_ratio",
         "engaged_mm",
         "pos",
@@ -57,22 +58,19 @@ class ShiftRails:
         """Fork positions (mm), rails 1-4."""
         self.pressing = [False, False, False, False]
         """Rails whose fork presses a synchroniser cone."""
+        self.any_pressing = False
         self.cone_ratio = [0.0, 0.0]
         """Per shaft: ratio of the gear whose cone is pressed (0: none)."""
 
     def busy(self, inputs: PlantInputs) -> bool:
         """True when a fork has somewhere to go or a cone is pressed (else the step is a no-op)."""
         pos = self.pos
-        pressing = self.pressing
         return (
-            inputs.rail1_target_mm != pos[0]
+            self.any_pressing
+            or inputs.rail1_target_mm != pos[0]
             or inputs.rail2_target_mm != pos[1]
             or inputs.rail3_target_mm != pos[2]
             or inputs.rail4_target_mm != pos[3]
-            or pressing[0]
-            or pressing[1]
-            or pressing[2]
-            or pressing[3]
         )
 
     def step(
@@ -124,6 +122,7 @@ class ShiftRails:
             if pressing:
                 cones[shaft] = self._ratios[gear_t]
         self.cone_ratio = cones
+        self.any_pressing = cones[0] != 0.0 or cones[1] != 0.0
 
     def _interlock_limit(self, rail: int) -> float:
         """How far the fork may travel: the neutral band while the shaft's other rail is out."""

@@ -27,6 +27,8 @@ class Road:
     """Forces between car and road for this step (recomputed by :meth:`update`)."""
 
     __slots__ = (
+        "_adhesion",
+        "_brake_bar",
         "_brake_gain",
         "_f0",
         "_f1",
@@ -62,6 +64,9 @@ class Road:
         self._mu_default = body.adhesion
         self._brake_gain = brakes.force_per_bar_n
         self._grade = math.nan
+        self._adhesion: float | None = math.nan
+        self._brake_bar = math.nan
+        """Grade, adhesion and brake pressure the contact terms were computed for."""
         self.sin = 0.0
         self.cos = 1.0
         self.normal = self._mass_g
@@ -95,11 +100,31 @@ class Road:
 
     def update(self, inputs: PlantInputs, wb: float) -> None:
         """Forces for a step starting at body speed ``wb`` (rad/s at the wheel)."""
+        if (
+            inputs.grade_pct != self._grade
+            or inputs.adhesion != self._adhesion
+            or inputs.brake_pressure_bar != self._brake_bar
+        ):
+            self._set_contact(inputs)
+        r = self.r
+        v = wb * r
+        speed_kmh = (v if v >= 0.0 else -v) * 3.6
+        roll_f = (self._f0 + (self._f1 + self._f2 * speed_kmh) * speed_kmh) * self.normal
+        self.roll_f = roll_f
+        self.kin_k = (roll_f + self.brake_f) * r
+        aero_t = self._k_air * v * (v if v >= 0.0 else -v) * r
+        self.aero_t = aero_t
+        self.tau_b = -self.grav_t - aero_t
+
+    def _set_contact(self, inputs: PlantInputs) -> None:
+        """What the grade, the adhesion and the brakes set (recomputed when one changes): the
+        tyre's capacity, the brake force after the ABS cap, the ground's capacity at rest."""
         if inputs.grade_pct != self._grade:
             self.set_grade(inputs.grade_pct)
+        adhesion = self._adhesion = inputs.adhesion
+        self._brake_bar = inputs.brake_pressure_bar
         r = self.r
         normal = self.normal
-        adhesion = inputs.adhesion
         mu = self._mu_default if adhesion is None else adhesion
         self.cap_t = mu * self._mu_coef * normal * r
         brake_f = self._brake_gain * inputs.brake_pressure_bar
@@ -109,14 +134,6 @@ class Road:
         elif brake_f < 0.0:
             brake_f = 0.0
         self.brake_f = brake_f
-        v = wb * r
-        speed_kmh = (v if v >= 0.0 else -v) * 3.6
-        roll_f = (self._f0 + (self._f1 + self._f2 * speed_kmh) * speed_kmh) * normal
-        self.roll_f = roll_f
-        self.kin_k = (roll_f + brake_f) * r
         static_n = self._f0 * normal
         self.static_roll_n = static_n
         self.cap_k = (static_n + brake_f) * r
-        aero_t = self._k_air * v * (v if v >= 0.0 else -v) * r
-        self.aero_t = aero_t
-        self.tau_b = -self.grav_t - aero_t
