@@ -37,6 +37,10 @@ class Engine:
 
     __slots__ = (
         "_a_lag",
+        "_cell_base",
+        "_cell_hi",
+        "_cell_inv",
+        "_cell_lo",
         "_cut_rpm",
         "_floor_rpm",
         "_idle_rpm",
@@ -49,7 +53,9 @@ class Engine:
         "_load_u",
         "_pedal",
         "_resume_rpm",
+        "_rise",
         "_rises",
+        "_row",
         "_rows",
         "_speeds",
         "_stall_rpm",
@@ -69,6 +75,11 @@ class Engine:
         self._speeds = self.map.speeds
         self._rows = self.map.rows
         self._rises = self.map.rises
+        self._cell_lo = self._cell_hi = self._cell_base = self._cell_inv = math.nan
+        """The speed cell of the last lookup (bounds NaN: none kept): bounds, the speed its
+        fraction counts from, the inverse of its width; its row and rises."""
+        self._row = self._rows[0]
+        self._rise = self._rises[0]
         self._inv_ds = self.map.inv_dspeed
         self._last_i = self.map.last_speed
         lag = params.torque_lag_s
@@ -98,17 +109,12 @@ class Engine:
         if pedal_pct != self._pedal:
             self._pedal = pedal_pct
             self._load_j, self._load_u = self.map.load_cell(pedal_pct * 0.01)
-        i = bisect_right(self._speeds, n_rpm) - 1
-        if i < 0:
-            i = 0
-            t = 0.0
-        elif i > self._last_i:
-            i = self._last_i
-            t = 1.0
+        if self._cell_lo <= n_rpm < self._cell_hi:
+            t = (n_rpm - self._cell_base) * self._cell_inv  # still in the last step's speed cell
         else:
-            t = (n_rpm - self._speeds[i]) * self._inv_ds[i]
-        r0 = self._rows[i]
-        rise = self._rises[i]
+            t = self._enter_cell(n_rpm)
+        r0 = self._row
+        rise = self._rise
         j = self._load_j
         a = r0[j] + t * rise[j]
         b = r0[j + 1] + t * rise[j + 1]
@@ -166,3 +172,31 @@ class Engine:
             self.running = False
         self.torque_nm = torque
         return torque
+
+    def _enter_cell(self, n_rpm: float) -> float:
+        """Find the map's speed cell for ``n_rpm`` (clamped at the table's edges); return the
+        fraction across it.  The cell is kept for the next steps (the speed moves little per
+        step): an inner one, or the low edge, where the fraction stays 0 (``(n - 0) · 0``); above
+        the table it is looked up every step."""
+        i = bisect_right(self._speeds, n_rpm) - 1
+        if i < 0:
+            i = 0
+            t = 0.0
+            self._cell_lo = -math.inf
+            self._cell_hi = self._speeds[0]
+            self._cell_base = 0.0
+            self._cell_inv = 0.0
+        elif i > self._last_i:
+            i = self._last_i
+            t = 1.0
+            self._cell_lo = self._cell_hi = math.nan
+        else:
+            lo = self._speeds[i]
+            inv = self._inv_ds[i]
+            t = (n_rpm - lo) * inv
+            self._cell_lo = self._cell_base = lo
+            self._cell_hi = self._speeds[i + 1]
+            self._cell_inv = inv
+        self._row = self._rows[i]
+        self._rise = self._rises[i]
+        return t

@@ -36,14 +36,12 @@ class PressureActuator:
     __slots__ = (
         "_alpha",
         "_buf",
-        "_command",
         "_factor",
         "_gain",
         "_idx",
         "_kiss",
         "_n",
-        "_repeats",
-        "_settled",
+        "_rest_bar",
         "capacity_nm",
         "pressure_bar",
     )
@@ -61,12 +59,9 @@ class PressureActuator:
         self._idx = 0
         self._alpha = 1.0 - math.exp(-dt_s / lag_s) if lag_s > 0.0 else 1.0
         self.pressure_bar = 0.0
-        self._command = 0.0
-        self._repeats = self._n
-        """How many of the latest commands in a row equal ``_command`` (the buffer starts full
-        of zeros)."""
-        self._settled = False
-        """The last update changed nothing and would change nothing again for ``_command``."""
+        self._rest_bar = math.nan
+        """The command this actuator is at rest for (NaN: moving): every buffered command is
+        it and the lag sits at its fixed point, so an update with it would change nothing."""
         self._kiss = kiss_bar
         self._gain = gain_nm_per_bar
         self.capacity_nm = 0.0
@@ -79,9 +74,7 @@ class PressureActuator:
         """Start at a steady ``pressure_bar``, as if it had been commanded for a long time."""
         self.pressure_bar = pressure_bar
         self._buf[:] = [pressure_bar] * self._n
-        self._command = pressure_bar
-        self._repeats = self._n
-        self._settled = False
+        self._rest_bar = math.nan
 
     def update(
         self, command_bar: float, line_bar: float, stuck: bool, factor: float = 1.0
@@ -89,33 +82,28 @@ class PressureActuator:
         """Advance one step; return the clutch pressure (bar).  ``factor`` scales the capacity
         (an actuator fault)."""
         p = self.pressure_bar
-        if command_bar == self._command:
-            if self._settled and not stuck and p <= line_bar and factor == self._factor:
-                return p  # every buffered command is this one and the lag is at rest
-        else:
-            self._command = command_bar
-            self._repeats = 0
-        uniform = self._repeats >= self._n
-        if self._n:
+        if command_bar == self._rest_bar and factor == self._factor and not stuck and p <= line_bar:
+            return p  # at rest: this update would change nothing
+        n = self._n
+        if n:
             idx = self._idx
             delayed = self._buf[idx]
             self._buf[idx] = command_bar
             idx += 1
-            self._idx = 0 if idx == self._n else idx
+            self._idx = 0 if idx == n else idx
         else:
             delayed = command_bar
-        self._repeats += 1
-        settled = False
+        rest = math.nan
         if not stuck:
-            if delayed < 0.0:
-                delayed = 0.0
-            new = p + self._alpha * (delayed - p)
-            settled = uniform and new == p
+            target = 0.0 if delayed < 0.0 else delayed
+            new = p + self._alpha * (target - p)
+            if new == p and delayed == command_bar and self._buf.count(command_bar) == n:
+                rest = command_bar  # the lag at its fixed point on this command, all buffered
             p = new
         if p > line_bar:
             p = line_bar
-            settled = False
-        self._settled = settled
+            rest = math.nan
+        self._rest_bar = rest
         self.pressure_bar = p
         self._factor = factor
         kiss = self._kiss
