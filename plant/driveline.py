@@ -323,15 +323,19 @@ class Driveline:
             self.events += 1
 
     # ------------------------------------------------------------------ integration
-    def integrate(self, dt: float, te: float, road: Road, books: EnergyBooks) -> None:
+    def integrate(self, dt: float, te: float, road: Road, books: EnergyBooks) -> bool:
         """Advance all speeds by ``dt`` (semi-implicit Euler; locked bodies follow their
         constraint) and book the step's energy with the mid speeds, exact for this integrator.
-        Sets each branch's slip heat ``q`` for the step."""
-        self.we0 = we = self.we
-        self.ww0 = ww = self.ww
-        self.wb0 = wb = self.wb
-        wb_new = wb + self.a_b * dt if not self.lk else 0.0
-        ww_new = wb_new if self.lt else ww + self.a_w * dt
+        Sets each branch's slip heat ``q`` for the step.  Returns whether the slip of a
+        slipping element (ground, tyre, a clutch with capacity) crossed zero: only then has
+        :meth:`lock_crossings` anything to lock."""
+        we = self.we
+        ww = self.ww
+        wb = self.wb
+        lk = self.lk
+        lt = self.lt
+        wb_new = wb + self.a_b * dt if not lk else 0.0
+        ww_new = wb_new if lt else ww + self.a_w * dt
         geared = self.geared
         if geared is not None:
             we_new = geared.n * ww_new
@@ -343,6 +347,10 @@ class Driveline:
         self.we = we_new
         self.ww = ww_new
         self.wb = wb_new
+        crossed = not lk and (wb if wb != 0.0 else self.dk) * wb_new <= 0.0
+        if not lt and not crossed:
+            s = ww - wb
+            crossed = (s if s != 0.0 else self.dt_dir) * (ww_new - wb_new) <= 0.0
         wem = 0.5 * (we + we_new)
         wwm = 0.5 * (ww + ww_new)
         wbm = 0.5 * (wb + wb_new)
@@ -350,21 +358,33 @@ class Driveline:
         mesh = cones = drag = 0.0
         pressing = False
         for b in self.branches:
-            w0 = b.w0 = b.w
+            w0 = b.w
             n = b.n
             if n != 0.0:
                 w = b.w = n * ww_new
                 wm = 0.5 * (w0 + w)
                 mesh += (1.0 - b.e) * b.m * wm
-                b.q = 0.0 if b.locked else b.t * (wem - n * wwm) * dt
             else:
                 w = b.w = we_new if b.locked else w0 + b.a * dt
                 wm = 0.5 * (w0 + w)
                 drag += w0 * wm
-                b.q = 0.0 if b.locked else b.t * (wem - wm) * dt
+            if b.locked:
+                b.q = 0.0
+            else:
+                b.q = b.t * (wem - (n * wwm if n != 0.0 else wm)) * dt
+                b.w0 = w0
+                if b.cap > 0.0 and not crossed:
+                    s = we - (n * ww if n != 0.0 else w0)
+                    crossed = (s if s != 0.0 else b.d) * (
+                        we_new - (n * ww_new if n != 0.0 else w)
+                    ) <= 0.0
             if b.nc != 0.0:
                 pressing = True
                 cones += b.tc * (wm - b.nc * wwm)
+        if crossed:
+            self.we0 = we
+            self.ww0 = ww
+            self.wb0 = wb
         books.mesh += mesh * dt
         if pressing:
             books.sync -= cones * dt
@@ -380,6 +400,7 @@ class Driveline:
             books.brake += fk * wbm * dt * (road.brake_f * r / kin_k if kin_k > 0.0 else 0.0)
         books.aero += road.aero_t * wbm * dt
         books.pot += road.grav_t * wbm * dt
+        return crossed
 
     def kinetic_energy_j(self) -> float:
         """Kinetic energy of all bodies (J)."""
@@ -395,7 +416,8 @@ class Driveline:
     # ------------------------------------------------------------------ locking
     def lock_crossings(self, books: EnergyBooks, braking: bool) -> None:
         """Lock each slipping element whose slip crossed zero within the step just integrated
-        (ground, tyre, then the clutches), booking the snap's energy to it."""
+        (ground, tyre, then the clutches), booking the snap's energy to it.  Called when
+        :meth:`integrate` says a slip crossed zero (it keeps the step's start speeds then)."""
         if not self.lk and (self.wb0 if self.wb0 != 0.0 else self.dk) * self.wb <= 0.0:
             lost = self._snap_ground()
             if braking:

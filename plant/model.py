@@ -268,22 +268,23 @@ class Plant:
             inputs.engine_intervention,
             inputs.engine_torque_request_nm,
         )
+        v_start = dl.wb * self._r
         road.update(inputs, dl.wb)
         if self._rails.busy(inputs):
             self._shift(inputs)
         dl.solve(te, road)
         books = self._books
         dt = self.dt_s
-        dl.integrate(dt, te, road, books)
-        tyre_t = dl.tt if dl.lt else dl.ft  # before a tyre that grips again locks
-        dl.lock_crossings(books, road.brake_f > 0.0)
+        tyre_t = dl.tt if dl.lt else dl.ft  # the tyre's torque in this step's solve
+        if dl.integrate(dt, te, road, books):
+            dl.lock_crossings(books, road.brake_f > 0.0)
         b1, b2 = self._branches
         b1.slip_j += b1.q
         b2.slip_j += b2.q
         heat1 = b1.q + faults.clutch1_heat_w * dt
         self._thermal.update(heat1, b2.q + faults.clutch2_heat_w * dt, dt)
         self._tick += 1
-        self._update_truth(te, tyre_t, dl.wb0 * self._r)
+        self._update_truth(te, tyre_t, v_start)
 
     # ------------------------------------------------------------------ helpers
     def _shift(self, inputs: PlantInputs) -> None:
