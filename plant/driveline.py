@@ -43,7 +43,10 @@ class Driveline:
         "_coned",
         "_dragged",
         "_idle_gear",
+        "_locked",
+        "_meshed",
         "_pairs",
+        "_pushing",
         "_stale",
         "a_b",
         "a_e",
@@ -111,6 +114,13 @@ class Driveline:
         """Free shafts without a cone: their explicit torque is the bearing drag alone."""
         self._coned: tuple[GearboxBranch, ...] = ()
         """Shafts whose synchroniser cone is pressed."""
+        self._pushing: tuple[GearboxBranch, ...] = ()
+        """Branches that put a torque on a node of their own (all but a clutch locked on an
+        engaged gear, which is part of the wheel node's subtree)."""
+        self._locked: tuple[GearboxBranch, ...] = ()
+        """Branches whose clutch is locked."""
+        self._meshed: tuple[GearboxBranch, ...] = ()
+        """Branches with a gear engaged."""
         self._stale = True
         self.events += 1
 
@@ -169,6 +179,8 @@ class Driveline:
                 b.tc = 0.0
             else:
                 b.tau = b.tc = 0.0
+            if n == 0.0:
+                b.m = 0.0  # no gear, no mesh torque
             if n != 0.0:
                 j_w += b.e * n * n * b.j
                 if b.locked:
@@ -187,6 +199,10 @@ class Driveline:
         self._idle_gear = idle_gear
         self._dragged = tuple(dragged)
         self._coned = tuple(coned)
+        branches = self.branches
+        self._pushing = tuple(b for b in branches if not (b.locked and b.n != 0.0))
+        self._locked = tuple(b for b in branches if b.locked)
+        self._meshed = tuple(b for b in branches if b.n != 0.0)
         self._stale = False
 
     def _pass(self, te: float, tau_w0: float, road: Road) -> None:
@@ -200,11 +216,10 @@ class Driveline:
         t_w = tau_w0
         we = self.we
         ww = self.ww
-        for b in self.branches:
+        for b in self._pushing:
             n = b.n
-            if b.locked:
-                if n == 0.0:
-                    t_e += b.tau
+            if b.locked:  # a free shaft locked to the engine: its torque acts on the crank
+                t_e += b.tau
                 continue
             s = we - (n * ww if n != 0.0 else b.w)
             cap = b.cap
@@ -270,13 +285,12 @@ class Driveline:
         it (0).  Sets each engaged gear's mesh torque ``b.m``."""
         worst = 1.0
         which: GearboxBranch | str | None = None
-        for b in self.branches:
-            if b.locked:
-                t = b.t
-                x = (t if t >= 0.0 else -t) / (b.cap + 1e-9)
-                if x > worst:
-                    worst = x
-                    which = b
+        for b in self._locked:
+            t = b.t
+            x = (t if t >= 0.0 else -t) / (b.cap + 1e-9)
+            if x > worst:
+                worst = x
+                which = b
         if self.lt:
             t = self.tt
             x = (t if t >= 0.0 else -t) / (road.cap_t + 1e-9)
@@ -290,19 +304,16 @@ class Driveline:
         if which is not None:
             self._unlock(which)
             return 1
-        for b in self.branches:
-            if b.n != 0.0:
-                m = b.m = b.t - b.j * b.a
-                w = b.w
-                # η while the shaft drives the wheels (power m·w >= 0), 1/η while driven back
-                want = b.eta if m * (w if w != 0.0 else b.a) >= 0.0 else 1.0 / b.eta
-                if want != b.e and may_turn:
-                    b.e = want
-                    self._stale = True
-                    self.events += 1
-                    return 2
-            else:
-                b.m = 0.0
+        for b in self._meshed:  # (a free shaft's mesh torque is 0: see _structure)
+            m = b.m = b.t - b.j * b.a
+            w = b.w
+            # η while the shaft drives the wheels (power m·w >= 0), 1/η while driven back
+            want = b.eta if m * (w if w != 0.0 else b.a) >= 0.0 else 1.0 / b.eta
+            if want != b.e and may_turn:
+                b.e = want
+                self._stale = True
+                self.events += 1
+                return 2
         return 0
 
     def _unlock(self, element: GearboxBranch | str) -> None:

@@ -28,6 +28,8 @@ if TYPE_CHECKING:
 __all__ = ["Hydraulics", "PressureActuator", "clutch_capacity"]
 
 _RAD_S_PER_RPM = math.pi / 30.0
+_MOVING = math.nan
+"""An actuator's rest command while it moves (no command compares equal to it)."""
 
 
 class PressureActuator:
@@ -59,7 +61,7 @@ class PressureActuator:
         self._idx = 0
         self._alpha = 1.0 - math.exp(-dt_s / lag_s) if lag_s > 0.0 else 1.0
         self.pressure_bar = 0.0
-        self._rest_bar = math.nan
+        self._rest_bar = _MOVING
         """The command this actuator is at rest for (NaN: moving): every buffered command is
         it and the lag sits at its fixed point, so an update with it would change nothing."""
         self._kiss = kiss_bar
@@ -74,16 +76,21 @@ class PressureActuator:
         """Start at a steady ``pressure_bar``, as if it had been commanded for a long time."""
         self.pressure_bar = pressure_bar
         self._buf[:] = [pressure_bar] * self._n
-        self._rest_bar = math.nan
+        self._rest_bar = _MOVING
 
     def update(
         self, command_bar: float, line_bar: float, stuck: bool, factor: float = 1.0
     ) -> float:
         """Advance one step; return the clutch pressure (bar).  ``factor`` scales the capacity
         (an actuator fault)."""
+        self.advance(command_bar, line_bar, stuck, factor)
+        return self.pressure_bar
+
+    def advance(self, command_bar: float, line_bar: float, stuck: bool, factor: float) -> float:
+        """Advance one step; return the torque capacity of the clutch (N·m)."""
         p = self.pressure_bar
         if command_bar == self._rest_bar and factor == self._factor and not stuck and p <= line_bar:
-            return p  # at rest: this update would change nothing
+            return self.capacity_nm  # at rest: this update would change nothing
         n = self._n
         if n:
             idx = self._idx
@@ -93,7 +100,7 @@ class PressureActuator:
             self._idx = 0 if idx == n else idx
         else:
             delayed = command_bar
-        rest = math.nan
+        rest = _MOVING
         if not stuck:
             target = 0.0 if delayed < 0.0 else delayed
             new = p + self._alpha * (target - p)
@@ -102,14 +109,18 @@ class PressureActuator:
             p = new
         if p > line_bar:
             p = line_bar
-            rest = math.nan
+            rest = _MOVING
         self._rest_bar = rest
         self.pressure_bar = p
         self._factor = factor
         kiss = self._kiss
-        cap = (p - kiss) * self._gain * factor if p > kiss else 0.0
-        self.capacity_nm = cap if not cap < 0.0 else 0.0
-        return p
+        if p > kiss:
+            cap = (p - kiss) * self._gain * factor
+            cap = cap if not cap < 0.0 else 0.0
+        else:
+            cap = 0.0
+        self.capacity_nm = cap
+        return cap
 
 
 def clutch_capacity(pressure_bar: float, kiss_bar: float, gain_nm_per_bar: float) -> float:
@@ -138,19 +149,15 @@ class Hydraulics:
         line = self._nominal_bar * faults.line_pressure_factor * pump
         self.line_bar = line
         b1, b2 = self._branches
-        a1 = b1.actuator
-        a2 = b2.actuator
-        a1.update(
+        b1.cap = b1.actuator.advance(
             inputs.clutch1_pressure_cmd_bar,
             line,
             faults.clutch1_stuck,
             faults.clutch1_capacity_factor,
         )
-        a2.update(
+        b2.cap = b2.actuator.advance(
             inputs.clutch2_pressure_cmd_bar,
             line,
             faults.clutch2_stuck,
             faults.clutch2_capacity_factor,
         )
-        b1.cap = a1.capacity_nm
-        b2.cap = a2.capacity_nm
