@@ -147,7 +147,7 @@ class Driveline:
             if self._stale:
                 self._structure()
             self._pass(te, tau_w0, road)
-            changed = self._settle(road, flips < 2)
+            changed = self._settle(road, flips)
             if changed == 0:
                 break
             flips += changed - 1  # 1: an element unlocked, 2: a mesh turned round
@@ -279,10 +279,11 @@ class Driveline:
             else:
                 b.a = b.ts / b.j
 
-    def _settle(self, road: Road, may_turn: bool) -> int:
+    def _settle(self, road: Road, flips: int) -> int:
         """Check the solution: unlock the locked element most over its capacity (return 1), or
-        turn round the first mesh whose power flow reversed (2, only ``may_turn``), or accept
-        it (0).  Sets each engaged gear's mesh torque ``b.m``."""
+        turn round the first mesh whose power flow reversed (2; only after fewer than two
+        ``flips`` in this step), or accept it (0).  Sets each engaged gear's mesh torque
+        ``b.m``."""
         worst = 1.0
         which: GearboxBranch | str | None = None
         for b in self._locked:
@@ -309,7 +310,7 @@ class Driveline:
             w = b.w
             # η while the shaft drives the wheels (power m·w >= 0), 1/η while driven back
             want = b.eta if m * (w if w != 0.0 else b.a) >= 0.0 else 1.0 / b.eta
-            if want != b.e and may_turn:
+            if want != b.e and flips < 2:
                 b.e = want
                 self._stale = True
                 self.events += 1
@@ -358,10 +359,14 @@ class Driveline:
         self.we = we_new
         self.ww = ww_new
         self.wb = wb_new
-        crossed = not lk and (wb if wb != 0.0 else self.dk) * wb_new <= 0.0
-        if not lt and not crossed:
+        # (comparisons written as conditions, which the interpreter specialises)
+        crossed = False
+        if not lk and (wb if wb != 0.0 else self.dk) * wb_new <= 0.0:
+            crossed = True
+        elif not lt:
             s = ww - wb
-            crossed = (s if s != 0.0 else self.dt_dir) * (ww_new - wb_new) <= 0.0
+            if (s if s != 0.0 else self.dt_dir) * (ww_new - wb_new) <= 0.0:
+                crossed = True
         wem = 0.5 * (we + we_new)
         wwm = 0.5 * (ww + ww_new)
         wbm = 0.5 * (wb + wb_new)
@@ -386,9 +391,8 @@ class Driveline:
                 b.w0 = w0
                 if b.cap > 0.0 and not crossed:
                     s = we - (n * ww if n != 0.0 else w0)
-                    crossed = (s if s != 0.0 else b.d) * (
-                        we_new - (n * ww_new if n != 0.0 else w)
-                    ) <= 0.0
+                    if (s if s != 0.0 else b.d) * (we_new - (n * ww_new if n != 0.0 else w)) <= 0.0:
+                        crossed = True
             if b.nc != 0.0:
                 pressing = True
                 cones += b.tc * (wm - b.nc * wwm)
@@ -404,11 +408,11 @@ class Driveline:
         if not self.lt:
             books.tyre += self.ft * (wwm - wbm) * dt
         if not self.lk:
-            fk = self.fk
+            work = self.fk * wbm * dt
             kin_k = road.kin_k
             r = road.r
-            books.roll += fk * wbm * dt * (road.roll_f * r / kin_k if kin_k > 0.0 else 1.0)
-            books.brake += fk * wbm * dt * (road.brake_f * r / kin_k if kin_k > 0.0 else 0.0)
+            books.roll += work * (road.roll_f * r / kin_k if kin_k > 0.0 else 1.0)
+            books.brake += work * (road.brake_f * r / kin_k if kin_k > 0.0 else 0.0)
         books.aero += road.aero_t * wbm * dt
         books.pot += road.grav_t * wbm * dt
         return crossed

@@ -357,12 +357,14 @@ class Plant:
         t2 = b2.t
         cap1 = b1.cap
         cap2 = b2.cap
-        closed1 = g1 != 0 and (b1.locked or cap1 > 1.0)
-        closed2 = g2 != 0 and (b2.locked or cap2 > 1.0)
-        if closed1 and closed2:
-            tr.gear = g1 if abs(t1) >= abs(t2) else g2
-        else:
-            tr.gear = g1 if closed1 else g2 if closed2 else 0
+        gear = 0
+        if g1 != 0 and (b1.locked or cap1 > 1.0):
+            gear = g1
+            if g2 != 0 and (b2.locked or cap2 > 1.0) and not abs(t1) >= abs(t2):
+                gear = g2
+        elif g2 != 0 and (b2.locked or cap2 > 1.0):
+            gear = g2
+        tr.gear = gear
         tr.clutch1_torque_nm = t1
         tr.clutch2_torque_nm = t2
         tr.clutch1_capacity_nm = cap1

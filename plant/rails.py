@@ -65,13 +65,17 @@ class ShiftRails:
     def busy(self, inputs: PlantInputs) -> bool:
         """True when a fork has somewhere to go or a cone is pressed (else the step is a no-op)."""
         pos = self.pos
-        return (
+        # a condition rather than a returned expression: the interpreter specialises the float
+        # comparisons of a condition (this runs every step)
+        if (  # noqa: SIM103
             self.any_pressing
             or inputs.rail1_target_mm != pos[0]
             or inputs.rail2_target_mm != pos[1]
             or inputs.rail3_target_mm != pos[2]
             or inputs.rail4_target_mm != pos[3]
-        )
+        ):
+            return True
+        return False
 
     def step(
         self,
