@@ -19,6 +19,9 @@ if TYPE_CHECKING:
 __all__ = ["fill_sensors", "quantise"]
 
 _RPM = 30.0 / 3.141592653589793
+_SNAP = 1.5 * 2.0**52
+"""``(x + _SNAP) - _SNAP`` is ``x`` rounded to the nearest integer, ties to even: exactly what
+``round(x)`` gives for ``|x| < 2**51`` (the float unit does the rounding), without a call."""
 
 
 def quantise(value: float, resolution: float) -> float:
@@ -29,8 +32,10 @@ def quantise(value: float, resolution: float) -> float:
 def fill_sensors(plant: Plant, out: Sensors) -> None:
     """Write the plant's present sensor readings into ``out``.
 
-    Each reading is quantised (:func:`quantise`), written out as ``round(value / res) * res``
-    because this runs at every message cycle (a call per reading costs more than the rounding).
+    Each reading is quantised like :func:`quantise` does it, written out as
+    ``((value / res + _SNAP) - _SNAP) * res``, which equals ``round(value / res) * res`` for every
+    reading a car can have (``|value / res| < 2**51``) and costs no call: this runs at every
+    message cycle.  (A NaN or infinite value stays NaN or infinite where ``round`` would raise.)
     """
     res = plant.params.sensors
     eng = plant._engine
@@ -40,29 +45,29 @@ def fill_sensors(plant: Plant, out: Sensors) -> None:
     r = plant._r
     rpm = res.speed_rpm
     nm = res.torque_nm
-    out.engine_speed_rpm = round((dl.we * _RPM) / rpm) * rpm
-    out.engine_torque_nm = round(eng.torque_nm / nm) * nm
-    out.engine_torque_demand_nm = round(eng.demand_nm / nm) * nm
-    out.engine_torque_max_nm = round(eng.full_nm / nm) * nm
-    out.engine_torque_drag_nm = round(eng.drag_nm / nm) * nm
+    out.engine_speed_rpm = (((dl.we * _RPM) / rpm + _SNAP) - _SNAP) * rpm
+    out.engine_torque_nm = ((eng.torque_nm / nm + _SNAP) - _SNAP) * nm
+    out.engine_torque_demand_nm = ((eng.demand_nm / nm + _SNAP) - _SNAP) * nm
+    out.engine_torque_max_nm = ((eng.full_nm / nm + _SNAP) - _SNAP) * nm
+    out.engine_torque_drag_nm = ((eng.drag_nm / nm + _SNAP) - _SNAP) * nm
     out.engine_intervention_active = eng.intervention_active
     out.engine_running = 1 if eng.running else 0
     deg = res.coolant_temp_c
-    out.coolant_temp_c = round(plant.params.engine.coolant_temp_c / deg) * deg
+    out.coolant_temp_c = ((plant.params.engine.coolant_temp_c / deg + _SNAP) - _SNAP) * deg
     pct = res.pedal_pct
-    out.pedal_pct = round(inputs.pedal_pct / pct) * pct
+    out.pedal_pct = ((inputs.pedal_pct / pct + _SNAP) - _SNAP) * pct
     out.selector_lever = inputs.selector
     out.paddle_up = inputs.paddle_up
     out.paddle_down = inputs.paddle_down
     out.ignition = inputs.ignition
 
-    out.shaft1_speed_rpm = round((abs(b1.w) * _RPM) / rpm) * rpm
-    out.shaft2_speed_rpm = round((abs(b2.w) * _RPM) / rpm) * rpm
-    out.output_speed_rpm = round((dl.ww * _RPM) / rpm) * rpm
+    out.shaft1_speed_rpm = (((abs(b1.w) * _RPM) / rpm + _SNAP) - _SNAP) * rpm
+    out.shaft2_speed_rpm = (((abs(b2.w) * _RPM) / rpm + _SNAP) - _SNAP) * rpm
+    out.output_speed_rpm = (((dl.ww * _RPM) / rpm + _SNAP) - _SNAP) * rpm
 
     wheel = res.wheel_speed_kmh
-    driven = round((abs(dl.ww) * r * 3.6) / wheel) * wheel
-    rolling = round((abs(dl.wb) * r * 3.6) / wheel) * wheel
+    driven = (((abs(dl.ww) * r * 3.6) / wheel + _SNAP) - _SNAP) * wheel
+    rolling = (((abs(dl.wb) * r * 3.6) / wheel + _SNAP) - _SNAP) * wheel
     if plant.params.body.driven_axle == "front":
         out.wheel_speed_fl_kmh = out.wheel_speed_fr_kmh = driven
         out.wheel_speed_rl_kmh = out.wheel_speed_rr_kmh = rolling
@@ -71,32 +76,34 @@ def fill_sensors(plant: Plant, out: Sensors) -> None:
         out.wheel_speed_rl_kmh = out.wheel_speed_rr_kmh = driven
     v = dl.wb * r
     speed_kmh = abs(v) * 3.6
-    out.vehicle_speed_kmh = round(speed_kmh / res.vehicle_speed_kmh) * res.vehicle_speed_kmh
+    out.vehicle_speed_kmh = (
+        (speed_kmh / res.vehicle_speed_kmh + _SNAP) - _SNAP
+    ) * res.vehicle_speed_kmh
     if speed_kmh < res.standstill_kmh:
         out.driving_direction = 0
     else:
         out.driving_direction = 1 if v > 0.0 else 2
     gravity = plant.params.body.gravity_mps2
     accel = plant._accel + gravity * plant._road.sin
-    out.longitudinal_accel_mps2 = round(accel / res.accel_mps2) * res.accel_mps2
+    out.longitudinal_accel_mps2 = ((accel / res.accel_mps2 + _SNAP) - _SNAP) * res.accel_mps2
     bar = res.brake_pressure_bar
-    out.brake_pressure_bar = round(inputs.brake_pressure_bar / bar) * bar
+    out.brake_pressure_bar = ((inputs.brake_pressure_bar / bar + _SNAP) - _SNAP) * bar
     out.brake_pedal_pressed = (
         1 if inputs.brake_pressure_bar >= plant.params.brakes.pedal_switch_bar else 0
     )
 
     bar = res.pressure_bar
-    out.clutch1_pressure_bar = round(b1.actuator.pressure_bar / bar) * bar
-    out.clutch2_pressure_bar = round(b2.actuator.pressure_bar / bar) * bar
-    out.line_pressure_bar = round(plant._hydraulics.line_bar / bar) * bar
+    out.clutch1_pressure_bar = ((b1.actuator.pressure_bar / bar + _SNAP) - _SNAP) * bar
+    out.clutch2_pressure_bar = ((b2.actuator.pressure_bar / bar + _SNAP) - _SNAP) * bar
+    out.line_pressure_bar = ((plant._hydraulics.line_bar / bar + _SNAP) - _SNAP) * bar
     mm = res.position_mm
     pos = plant._rails.pos
-    out.rail1_position_mm = round(pos[0] / mm) * mm
-    out.rail2_position_mm = round(pos[1] / mm) * mm
-    out.rail3_position_mm = round(pos[2] / mm) * mm
-    out.rail4_position_mm = round(pos[3] / mm) * mm
+    out.rail1_position_mm = ((pos[0] / mm + _SNAP) - _SNAP) * mm
+    out.rail2_position_mm = ((pos[1] / mm + _SNAP) - _SNAP) * mm
+    out.rail3_position_mm = ((pos[2] / mm + _SNAP) - _SNAP) * mm
+    out.rail4_position_mm = ((pos[3] / mm + _SNAP) - _SNAP) * mm
     deg = res.temperature_c
     th = plant._thermal
-    out.oil_temp_c = round(th.oil_c / deg) * deg
-    out.clutch1_temp_c = round(th.clutch1_c / deg) * deg
-    out.clutch2_temp_c = round(th.clutch2_c / deg) * deg
+    out.oil_temp_c = ((th.oil_c / deg + _SNAP) - _SNAP) * deg
+    out.clutch1_temp_c = ((th.clutch1_c / deg + _SNAP) - _SNAP) * deg
+    out.clutch2_temp_c = ((th.clutch2_c / deg + _SNAP) - _SNAP) * deg

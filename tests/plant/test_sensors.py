@@ -77,3 +77,16 @@ def test_every_sensor_field_is_filled(paper: VehicleParams) -> None:
     assert fresh.selector_lever == 3
     assert fresh.brake_pressure_bar == pytest.approx(12.3)
     assert fresh.brake_pedal_pressed == 1
+
+
+def test_the_readings_round_like_quantise_does() -> None:
+    """fill_sensors rounds with the float unit (``(x + _SNAP) - _SNAP``) rather than a call to
+    ``round``: the same integer for every ``|x| < 2**51``, halves to even included."""
+    from plant.sensing import _SNAP
+
+    values = [k / 8.0 for k in range(-40_000, 40_000)]  # every half, quarter and eighth
+    values += [2.0**e + f for e in range(0, 51) for f in (-0.5, 0.5, 0.49999999, 1.5)]
+    values += [-v for v in values] + [0.0, -0.0, 2.0**51 - 1.5]
+    for x in values:
+        assert (x + _SNAP) - _SNAP == round(x), x
+    assert quantise(750.13, 0.25) == ((750.13 / 0.25 + _SNAP) - _SNAP) * 0.25
