@@ -85,13 +85,32 @@ def bench_variants(campaign_file: Path, variants: int, worker_counts: list[int])
         for i, values in enumerate(points):
             task = build_task(campaign, i, values)
             scenario = write_documents(task, folder / "variants" / task.label)
-            _timed([*hil, "run", str(scenario), "--out", str(folder / "runs" / task.label),
-                    "--no-plots"])
+            _timed(
+                [
+                    *hil,
+                    "run",
+                    str(scenario),
+                    "--out",
+                    str(folder / "runs" / task.label),
+                    "--no-plots",
+                ]
+            )
         rows.append(("sequential hil run", time.perf_counter() - start, None))
         for n in worker_counts:
-            wall, running = _timed([*hil, "campaign", str(campaign_file), "--budget", str(variants),
-                              "--workers", str(n), "--out", str(folder / f"campaign-{n}"),
-                              "--no-progress"])
+            wall, running = _timed(
+                [
+                    *hil,
+                    "campaign",
+                    str(campaign_file),
+                    "--budget",
+                    str(variants),
+                    "--workers",
+                    str(n),
+                    "--out",
+                    str(folder / f"campaign-{n}"),
+                    "--no-progress",
+                ]
+            )
             rows.append((f"hil campaign --workers {n}", wall, running))
     load1 = os.getloadavg()
     print(
@@ -116,7 +135,9 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=1)
     parser.add_argument("--variants", type=int, default=8, help="variants of part 1")
     parser.add_argument(
-        "--campaign", type=Path, default=ROOT / "campaigns" / "hill_start.yaml",
+        "--campaign",
+        type=Path,
+        default=ROOT / "campaigns" / "hill_start.yaml",
         help="the campaign of part 1 (a design; cut to --variants by --budget)",
     )
     parser.add_argument("--skip-library", action="store_true", help="part 1 only")

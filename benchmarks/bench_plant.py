@@ -4,9 +4,13 @@ Run ``python benchmarks/bench_plant.py`` (``--repeats N``, ``--seconds S``, ``--
 The peer is the plant package at ``REV`` (default: the last commit with the one-function step),
 extracted with ``git archive`` into a temporary folder; both run as worker subprocesses of this
 script, alternately, one per repeat, so they see the same machine.  Each worker also steps every
-case once untimed and prints a digest of every truth field after every step and of the energy
-ledger: equal digests mean the two plants agree bit for bit (on every truth field and sensor
-reading both define the same way; the script names the ones it leaves out).  Three cases:
+case once untimed and prints a digest of each truth field and sensor reading over every step
+and one of the final energy ledger: equal digests mean the two plants agree bit for bit on that
+field; a line says ``bit-identical`` or names the fields that differ (only fields both plants
+define the same way are compared; the script names the ones it leaves out: since 89e2d53 the
+interface gained ``synchro_torque_nm`` and ``ignition`` and ``wheel_torque_nm`` includes the
+synchronisers).  ``--baseline`` may be any revision: the plant before a change is the reference
+that checks a refactoring bit for bit on every field.  Three cases:
 
 * idle: standstill, engine idling, neutral (the cheapest path);
 * cruise: 100 km/h in 4th, clutch locked, constant pedal;
@@ -25,12 +29,12 @@ import hashlib
 import json
 import os
 import statistics
-import struct
 import subprocess
 import sys
 import tarfile
 import tempfile
 import time
+from array import array
 from dataclasses import astuple
 from io import BytesIO
 from pathlib import Path
@@ -91,12 +95,12 @@ def _run(
     case: str,
     seconds: float,
     report: bool = False,
-    hasher: Any = None,
+    digests: dict[str, str] | None = None,
     fields: tuple[tuple[str, ...], tuple[str, ...]] = ((), ()),
 ) -> float:
-    """CPU seconds (of this thread) for ``seconds`` of simulated time; with ``hasher`` (a
-    hashlib object), feed it the truth and sensor ``fields`` after every step and the final
-    energy ledger."""
+    """CPU seconds (of this thread) for ``seconds`` of simulated time; with ``digests`` (a
+    dict to fill), a digest of each truth and sensor field in ``fields`` over every step and
+    of the final energy ledger."""
     plant = Plant(load_vehicle("paper_dsg"), dt_s=DT_S)
     inputs = PlantInputs()
     events: list[tuple[int, str, float]] = []
@@ -110,6 +114,7 @@ def _run(
     steps = round(seconds / DT_S)
     step = plant.step
     sensors = plant.sensors
+    columns = [array("d") for _ in (*fields[0], *fields[1])]
     nxt = 0
     next_at = events[0][0] if events else steps + 1
     start = time.thread_time()
@@ -122,11 +127,12 @@ def _run(
         step(inputs)
         if k % SENSOR_EVERY == 0:
             sensors()
-        if hasher is not None:
+        if digests is not None:
             truth, readings = plant.truth, plant.sensors()
             values = [getattr(truth, f) for f in fields[0]]
             values += [getattr(readings, f) for f in fields[1]]
-            hasher.update(struct.pack(f"{len(values)}d", *values))
+            for column, value in zip(columns, values, strict=True):
+                column.append(value)
     elapsed = time.thread_time() - start
     if report and case == "launch":
         t = plant.truth
@@ -134,26 +140,30 @@ def _run(
             f"  (launch check: {t.vehicle_speed_mps * 3.6:.1f} km/h in gear {t.gear} "
             f"after {plant.time_s:.0f} s)"
         )
-    if hasher is not None:
-        hasher.update(repr(astuple(plant.energy_ledger())).encode())
+    if digests is not None:
+        for name, column in zip((*fields[0], *fields[1]), columns, strict=True):
+            digests[name] = hashlib.sha256(column.tobytes()).hexdigest()[:16]
+        digests["energy ledger"] = hashlib.sha256(
+            repr(astuple(plant.energy_ledger())).encode()
+        ).hexdigest()[:16]
     return elapsed
 
 
 def _worker(seconds: float, digest: str | None) -> None:
     """One repeat of every case, or (``digest``: JSON of the truth and sensor field names to
-    hash) their digests, or (``digest`` "?") the names of the fields this plant has."""
+    hash) their per-field digests, or (``digest`` "?") the names of the fields this plant has."""
     from plant.interface import Sensors, Truth, field_names
 
     if digest == "?":
         print(json.dumps([field_names(Truth), field_names(Sensors)]))
         return
-    out: dict[str, float | str] = {}
+    out: dict[str, Any] = {}
     for case in CASES:
         if digest is not None:
             names = json.loads(digest)
-            hasher = hashlib.sha256()
-            _run(case, seconds, hasher=hasher, fields=(tuple(names[0]), tuple(names[1])))
-            out[case] = hasher.hexdigest()[:16]
+            digests: dict[str, str] = {}
+            _run(case, seconds, digests=digests, fields=(tuple(names[0]), tuple(names[1])))
+            out[case] = digests
         else:
             out[case] = _run(case, seconds)
     print(json.dumps(out))
@@ -241,8 +251,10 @@ def main() -> None:
         line = "  ".join(f"{name}: {us:6.2f} CPU us/step" for name, us in per_step.items())
         if len(per_step) == 2:
             new, old = per_step.values()
-            same = digests["this tree"][case] == digests[f"peer {args.baseline}"][case]
-            line += f"  ratio {new / old:4.2f}x  {'bit-identical' if same else 'DIFFERENT'}"
+            ours, theirs = digests["this tree"][case], digests[f"peer {args.baseline}"][case]
+            differ = [name for name in ours if ours[name] != theirs[name]]
+            same = f"bit-identical ({len(ours)} digests)" if not differ else "DIFFERENT in "
+            line += f"  ratio {new / old:4.2f}x  {same}{', '.join(differ)}"
         print(f"{case:>7}: {line}")
 
 

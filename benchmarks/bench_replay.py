@@ -107,9 +107,7 @@ def replay_hil(log: ReplayLog, tag: str) -> dict[str, float]:
     figures = _figures(devs)
     figures["reported_p50_us"] = p50 / 1000
     figures["reported_p99_us"] = p99 / 1000
-    figures["within_reported_p99"] = sum(
-        1 for d in devs if abs(d) <= p99 + ON_TIME_NS
-    ) / len(devs)
+    figures["within_reported_p99"] = sum(1 for d in devs if abs(d) <= p99 + ON_TIME_NS) / len(devs)
     return figures
 
 
