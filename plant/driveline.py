@@ -359,8 +359,7 @@ class Driveline:
         self.we = we_new
         self.ww = ww_new
         self.wb = wb_new
-        # (comparisons written as conditions, which the interpreter specialises)
-        crossed = False
+        crossed = False  # (set in conditions, which the interpreter specialises)
         if not lk and (wb if wb != 0.0 else self.dk) * wb_new <= 0.0:
             crossed = True
         elif not lt:
@@ -396,10 +395,8 @@ class Driveline:
             if b.nc != 0.0:
                 pressing = True
                 cones += b.tc * (wm - b.nc * wwm)
-        if crossed:
-            self.we0 = we
-            self.ww0 = ww
-            self.wb0 = wb
+        if crossed:  # lock_crossings will need the step's start
+            self.we0, self.ww0, self.wb0 = we, ww, wb
         books.mesh += mesh * dt
         if pressing:
             books.sync -= cones * dt

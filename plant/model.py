@@ -304,9 +304,10 @@ class Plant:
                 b.nc = cone
                 dl.invalidate()  # a cone pressed or released: explicit torques change
             gear = rails.engaged_gear(b.index)
-            ratio = self._gear_ratio[gear] if gear else 0.0
-            eta = self._gear_eta[gear] if gear else 1.0
-            self._books.sync += dl.engage(b, gear, ratio, eta)  # invalidates if it changes
+            if gear != b.gear:  # dogs in or out: the structure changes (engage invalidates)
+                ratio = self._gear_ratio[gear] if gear else 0.0
+                eta = self._gear_eta[gear] if gear else 1.0
+                self._books.sync += dl.engage(b, gear, ratio, eta)
         self._update_state_truth()  # the forks moved
 
     def _update_state_truth(self) -> None:
