@@ -299,11 +299,10 @@ class Plant:
             self.faults.sync_fail_rails,
         )
         dl = self._driveline
-        for b, cone in zip(self._branches, rails.cone_ratio, strict=True):
+        for b, cone, gear in zip(self._branches, rails.cone_ratio, rails.gears, strict=True):
             if cone != b.nc:
                 b.nc = cone
                 dl.invalidate()  # a cone pressed or released: explicit torques change
-            gear = rails.engaged_gear(b.index)
             if gear != b.gear:  # dogs in or out: the structure changes (engage invalidates)
                 ratio = self._gear_ratio[gear] if gear else 0.0
                 eta = self._gear_eta[gear] if gear else 1.0

@@ -41,6 +41,7 @@ class ShiftRails:
         "any_pressing",
         "cone_ratio",
         "engaged_mm",
+        "gears",
         "pos",
         "pressing",
     )
@@ -61,6 +62,8 @@ class ShiftRails:
         self.any_pressing = False
         self.cone_ratio = [0.0, 0.0]
         """Per shaft: ratio of the gear whose cone is pressed (0: none)."""
+        self.gears = [0, 0]
+        """Per shaft: the gear its forks hold engaged after the last step (0: neutral)."""
 
     def busy(self, inputs: PlantInputs) -> bool:
         """True when a fork has somewhere to go or a cone is pressed (else the step is a no-op)."""
@@ -85,7 +88,8 @@ class ShiftRails:
         ww: float,
         failing: frozenset[int],
     ) -> None:
-        """Move the forks one step (speeds in rad/s, mesh torques of the last step)."""
+        """Move the forks one step (speeds in rad/s, mesh torques of the last step); then
+        :attr:`cone_ratio`, :attr:`pressing` and :attr:`gears` say where they are."""
         targets = (
             inputs.rail1_target_mm,
             inputs.rail2_target_mm,
@@ -93,63 +97,62 @@ class ShiftRails:
             inputs.rail4_target_mm,
         )
         pos = self.pos
+        pressing = self.pressing
+        ratios = self._ratios
+        engaged = self.engaged_mm
+        band = self._band_mm
         cones = [0.0, 0.0]
         for rail in range(4):
             target = targets[rail]
             here = pos[rail]
-            if target == here and not self.pressing[rail]:
+            if target == here and not pressing[rail]:
                 continue
-            shaft = 0 if rail < 2 else 1
+            shaft = rail >> 1
             neg_gear, pos_gear = RAIL_GEARS[rail]
             gear_t = pos_gear if target > 0.0 else neg_gear if target < 0.0 else 0
+            # the blocker: holds at the sync point while the shaft is off the gear's speed
             blocked = False
             if gear_t != 0:
                 if (rail + 1) in failing:
                     blocked = True
                 else:
-                    dw = shaft_speeds[shaft] - self._ratios[gear_t] * ww
-                    blocked = (dw if dw >= 0.0 else -dw) > self._sync_thr
+                    dw = shaft_speeds[shaft] - ratios[gear_t] * ww
+                    if (dw if dw >= 0.0 else -dw) > self._sync_thr:
+                        blocked = True
+            # the interlock: out of the neutral band only while the shaft's other rail is in it
+            other = pos[rail ^ 1]
+            limit = band if (other > band or other < -band) else _NO_LIMIT
+            # the dogs: those of a gear engaged here that carry too much cannot be pulled out
+            held = False
+            if here >= engaged or here <= -engaged:
+                mesh = mesh_torques[shaft]
+                gear_here = pos_gear if here > 0.0 else neg_gear
+                if gear_here != 0 and (mesh if mesh >= 0.0 else -mesh) > self._release_nm:
+                    held = True
             new = advance_fork(
                 here,
                 target,
                 self._fork_step,
                 sync_mm=self._sync_mm,
-                engaged_mm=self.engaged_mm,
+                engaged_mm=engaged,
                 end_mm=self._end_mm,
-                limit_mm=self._interlock_limit(rail),
+                limit_mm=limit,
                 blocked=blocked,
-                held_in=self._held_in(rail, here, mesh_torques[shaft]),
+                held_in=held,
             )
             pos[rail] = new
-            pressing = gear_t != 0 and cone_pressing(new, target, self._sync_mm, self.engaged_mm)
-            self.pressing[rail] = pressing
-            if pressing:
-                cones[shaft] = self._ratios[gear_t]
+            if gear_t != 0 and cone_pressing(new, target, self._sync_mm, engaged):
+                pressing[rail] = True
+                cones[shaft] = ratios[gear_t]
+            else:
+                pressing[rail] = False
         self.cone_ratio = cones
         self.any_pressing = cones[0] != 0.0 or cones[1] != 0.0
-
-    def _interlock_limit(self, rail: int) -> float:
-        """How far the fork may travel: the neutral band while the shaft's other rail is out."""
-        other = self.pos[rail ^ 1]
-        band = self._band_mm
-        return band if (other > band or other < -band) else _NO_LIMIT
-
-    def _held_in(self, rail: int, here: float, mesh_nm: float) -> bool:
-        """True when the fork sits on an engaged gear whose dogs carry too much to come out."""
-        neg_gear, pos_gear = RAIL_GEARS[rail]
-        gear_here = pos_gear if here > 0.0 else neg_gear
-        engaged = self.engaged_mm
-        if gear_here == 0 or not (here >= engaged or here <= -engaged):
-            return False
-        return (mesh_nm if mesh_nm >= 0.0 else -mesh_nm) > self._release_nm
-
-    def engaged_gear(self, shaft: int) -> int:
-        """Gear engaged on shaft 1 or 2 (rails 1-2 or 3-4), 0 in neutral."""
-        engaged = self.engaged_mm
-        for rail in (0, 1) if shaft == 1 else (2, 3):
-            x = self.pos[rail]
+        gears = [0, 0]
+        for rail in (3, 2, 1, 0):  # of a shaft's two rails, the first one engaged counts
+            x = pos[rail]
             if x >= engaged:
-                return RAIL_GEARS[rail][1]
-            if x <= -engaged:
-                return RAIL_GEARS[rail][0]
-        return 0
+                gears[rail >> 1] = RAIL_GEARS[rail][1]
+            elif x <= -engaged:
+                gears[rail >> 1] = RAIL_GEARS[rail][0]
+        self.gears = gears
