@@ -11,30 +11,43 @@ processes run at once:
 * the receiver: joins all four groups and keeps every frame's kernel receive timestamp
   (``SO_TIMESTAMPNS``, which python-can's udp_multicast uses).
 
-The bench runs in several variants in turn, to weigh each lever (``--variants``):
+The bench runs in several variants in turn, to weigh each lever (``--variants``; the default
+is ``naps,at-tick,at-tick+slice,at-tick+fifo``):
 
 * ``after-step``: frames due at t sent after the step's work (``tx_at_tick=False``, what
-  ``hil run --realtime`` did before), staggered first sends (``tx_phase="spread"``);
-* ``at-tick``: frames due at t sent first, from the previous step's state, then the step
-  (``tx_at_tick=True``, what ``hil run --realtime`` does now);
-* ``at-tick+fifo``: the same under ``SCHED_FIFO`` priority 50 with locked memory
-  (``--rt-priority 50 --mlock``);
+  ``hil run --realtime`` did first), staggered first sends (``tx_phase="spread"``), the clock
+  waiting with naps;
+* ``naps``: frames due at t sent first, from the previous step's state, then the step
+  (``tx_at_tick=True``), the clock waiting as it did until 2026-12-16 (``wait="naps"``: sleep
+  to 300 µs before the deadline, ``sleep(0)`` naps to 100 µs before it, spin the rest);
+* ``at-tick``: what ``hil run --realtime`` does now: frames at the tick and the adaptive wait
+  (one sleep to a learnt margin before the deadline, then a short spin; see
+  :class:`hil.clock.RealTimeClock`);
+* ``at-tick+slice``: and a 100 µs fair-scheduler slice (``--rt-slice 100``: no privilege);
+* ``at-tick+fifo``: under ``SCHED_FIFO`` priority 50 with locked memory
+  (``--rt-priority 50 --mlock``: needs the privilege);
 * ``at-tick+fifo+cpu1``: and pinned to CPU 1 (``--cpus 1``).
 
 The bench process runs ``hil run`` through ``--role bench``, which only forces the runner's
-``BenchConfig`` fields of the variant.  ``--compete`` adds one CPU-bound process (a Python busy
-loop) beside the three for the whole of each repeat.
+``BenchConfig`` fields and ``RealTimeClock`` arguments of the variant.
+
+The issue's two conditions are made by the benchmark itself (``--conditions``, both by
+default): ``idle`` adds nothing; ``compete`` starts one CPU-bound process (a Python busy loop,
+outside the namespace, normal priority) beside the three for the whole of each run.  Repeats
+interleave conditions and variants, and each run prints the load average before it, so the
+bench and its peer always share the same minute of the machine.
 
 For each (bus, id) the receiver's timestamps are fitted to an absolute grid ``t0 + k * T``
 (T by least squares over k, t0 by the median residual so stalls do not drag it), and a frame is
 on time when it is within 100 µs of its grid point; a frame never received counts as late.  The
 share of on-time frames is computed the same way for the bench and the peer over the same time
-window, per repeat; the table gives medians over repeats, the bench's own step lateness
-(p50/p99 from its summary) and the bench process's CPU use (user + sys over wall).
+window, per repeat; a table per condition gives medians over repeats, the bench's own step
+lateness (p50/p99 from its summary) and the bench process's CPU use (user + sys over wall, for
+the whole process and for the run loop alone).
 
     python benchmarks/bench_realtime.py [--scenario scenarios/launch_and_shift.yaml]
-                                        [--repeats 3] [--variants at-tick,after-step,...]
-                                        [--compete]
+                                        [--repeats 3] [--variants naps,at-tick,...]
+                                        [--conditions idle,compete]
 
 Needs root (``ip netns``).  Targets (issue 17): bench share >= peer share - 0.03, bench p50
 lateness <= 20 µs, bench CPU <= half a core.
@@ -173,19 +186,20 @@ def _schedule() -> tuple[dict[str, list[list[int]]], dict[str, dict[int, int]]]:
     return schedule, periods
 
 
-#: Variant name -> (BenchConfig fields forced on the runner's bench, extra ``hil run`` options).
-VARIANTS: dict[str, tuple[dict[str, Any], list[str]]] = {
-    "after-step": ({"tx_phase": "spread", "tx_at_tick": False}, []),
-    "at-tick": ({"tx_phase": "spread", "tx_at_tick": True}, []),
-    "at-tick+fifo": (
-        {"tx_phase": "spread", "tx_at_tick": True},
-        ["--rt-priority", "50", "--mlock"],
-    ),
-    "at-tick+fifo+cpu1": (
-        {"tx_phase": "spread", "tx_at_tick": True},
-        ["--rt-priority", "50", "--mlock", "--cpus", "1"],
-    ),
+AT_TICK = {"tx_phase": "spread", "tx_at_tick": True}
+
+#: Variant name -> (BenchConfig fields forced on the runner's bench, RealTimeClock arguments
+#: forced on the runner's clocks, extra ``hil run`` options).
+VARIANTS: dict[str, tuple[dict[str, Any], dict[str, Any], list[str]]] = {
+    "after-step": ({"tx_phase": "spread", "tx_at_tick": False}, {"wait": "naps"}, []),
+    "naps": (AT_TICK, {"wait": "naps"}, []),
+    "at-tick": (AT_TICK, {}, []),
+    "at-tick+slice": (AT_TICK, {}, ["--rt-slice", "100"]),
+    "at-tick+fifo": (AT_TICK, {}, ["--rt-priority", "50", "--mlock"]),
+    "at-tick+fifo+cpu1": (AT_TICK, {}, ["--rt-priority", "50", "--mlock", "--cpus", "1"]),
 }
+DEFAULT_VARIANTS = ("naps", "at-tick", "at-tick+slice", "at-tick+fifo")
+CONDITIONS = ("idle", "compete")
 
 
 def role_compete(seconds: float) -> None:
@@ -203,13 +217,18 @@ def role_bench(variant: str, argv: list[str]) -> int:
     import hil.scenario.runner
     from hil.bench import BenchConfig
     from hil.cli import main as hil_main
+    from hil.clock import RealTimeClock
 
-    forced = VARIANTS[variant][0]
+    forced, clock_args, _ = VARIANTS[variant]
 
     def shim(**fields: Any) -> BenchConfig:
         return BenchConfig(**{**fields, **forced})
 
+    def clock_shim(**kwargs: Any) -> RealTimeClock:
+        return RealTimeClock(**{**kwargs, **clock_args})
+
     hil.scenario.runner.BenchConfig = shim  # type: ignore[misc,assignment]
+    hil.scenario.runner.RealTimeClock = clock_shim  # type: ignore[misc,assignment]
     run = hil.bench.Bench.run
 
     def timed_run(self: hil.bench.Bench, *a: Any, **k: Any) -> None:
@@ -288,7 +307,7 @@ def one_repeat(
         assert competitor.stdout is not None and competitor.stdout.readline().strip() == "ready"
     out = work / f"run-{index}"
     argv = [*me, "--role", "bench", "--variant", variant, "--"]
-    argv += ["run", str(scenario), "--realtime", "--out", str(out), *VARIANTS[variant][1]]
+    argv += ["run", str(scenario), "--realtime", "--out", str(out), *VARIANTS[variant][2]]
     for name, spec in bench_specs.items():
         argv += ["--bus", f"{name}={spec}"]
     wall0 = time.perf_counter()
@@ -303,7 +322,7 @@ def one_repeat(
     errors = bench.stderr.read().decode() if bench.stderr else ""
     loop_cpu = [float(line.split()[1]) for line in errors.splitlines() if line.startswith("LOOP_")]
     refused = [line for line in errors.splitlines() if "refused" in line]
-    if refused and index < len(VARIANTS):
+    if refused:
         print(f"  {variant}: {'; '.join(refused)}", flush=True)
     peer.wait()
     receiver.wait()
@@ -331,10 +350,16 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument(
         "--variants",
-        default=",".join(VARIANTS),
-        help=f"comma-separated, of {', '.join(VARIANTS)}",
+        default=",".join(DEFAULT_VARIANTS),
+        help=f"comma-separated, of {', '.join(VARIANTS)} (default {','.join(DEFAULT_VARIANTS)})",
     )
-    parser.add_argument("--compete", action="store_true", help="add a CPU-bound process")
+    parser.add_argument(
+        "--conditions",
+        default=",".join(CONDITIONS),
+        help="comma-separated, of idle (nothing added) and compete (one CPU-bound process "
+        "started by the benchmark for the whole of each run); default both",
+    )
+    parser.add_argument("--compete", action="store_true", help="same as --conditions compete")
     parser.add_argument("--variant", choices=tuple(VARIANTS), help=argparse.SUPPRESS)
     parser.add_argument(
         "--role", choices=("receiver", "peer", "bench", "compete"), help=argparse.SUPPRESS
@@ -360,34 +385,68 @@ def main() -> None:
     unknown = [v for v in phases if v not in VARIANTS]
     if unknown:
         raise SystemExit(f"--variants: no variant {unknown[0]!r} (have {', '.join(VARIANTS)})")
+    conditions = ("compete",) if args.compete else tuple(c for c in args.conditions.split(",") if c)
+    if not conditions or any(c not in CONDITIONS for c in conditions):
+        raise SystemExit(f"--conditions: of {', '.join(CONDITIONS)}")
 
     from tests.netns import network_namespace
 
-    rows: dict[str, list[dict[str, float]]] = {phase: [] for phase in phases}
+    rows: dict[tuple[str, str], list[dict[str, float]]] = {
+        (c, p): [] for c in conditions for p in phases
+    }
+    loads: dict[str, list[float]] = {c: [] for c in conditions}
     load0 = os.getloadavg()
+    print(
+        f"load average {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f} at the start (2 cores); "
+        f"{args.repeats} repeats of {', '.join(phases)} in turn, under {', '.join(conditions)}",
+        flush=True,
+    )
+    index = 0
     with network_namespace() as ns, tempfile.TemporaryDirectory() as tmp:
         if isinstance(ns, str):
             raise SystemExit(f"cannot run: {ns}")
-        for i in range(args.repeats * len(phases)):
-            phase = phases[i % len(phases)]
-            row = one_repeat(ns, args.scenario, Path(tmp), i, phase, args.compete)
-            rows[phase].append(row)
-            print(
-                f"repeat {i // len(phases) + 1} {phase:>7s}: bench {row['bench']:.1%} "
-                f"peer {row['peer']:.1%} on time, "
-                f"lateness p50 {row['p50_us']:.0f} us p99 {row['p99_us']:.0f} us, "
-                f"CPU {row['cpu_share']:.2f} core, window {row['window_s']:.1f} s",
-                flush=True,
-            )
+        for repeat in range(args.repeats):
+            for condition in conditions:
+                for phase in phases:
+                    load = os.getloadavg()[0]
+                    loads[condition].append(load)
+                    row = one_repeat(
+                        ns, args.scenario, Path(tmp), index, phase, condition == "compete"
+                    )
+                    index += 1
+                    rows[(condition, phase)].append(row)
+                    print(
+                        f"repeat {repeat + 1} {condition:>7s} {phase:>13s} (load {load:.2f}): "
+                        f"bench {row['bench']:.1%} peer {row['peer']:.1%} on time, "
+                        f"lateness p50 {row['p50_us']:.0f} us p99 {row['p99_us']:.0f} us, "
+                        f"CPU {row['loop_cpu_share']:.2f} core in the loop, "
+                        f"window {row['window_s']:.1f} s",
+                        flush=True,
+                    )
     load1 = os.getloadavg()
 
-    def med(phase: str, key: str) -> float:
-        return statistics.median(float(r[key]) for r in rows[phase])
+    for condition in conditions:
+        report(args, condition, phases, rows, loads[condition], load1[0])
 
+
+def report(
+    args: argparse.Namespace,
+    condition: str,
+    phases: tuple[str, ...],
+    rows: dict[tuple[str, str], list[dict[str, float]]],
+    loads: list[float],
+    load_end: float,
+) -> None:
+    """One table per condition: medians over repeats, each variant beside its peer."""
+
+    def med(phase: str, key: str) -> float:
+        return statistics.median(float(r[key]) for r in rows[(condition, phase)])
+
+    what = "with one competing CPU-bound process" if condition == "compete" else "at idle"
     print(
-        f"\nreal-time benchmark: {args.scenario.name}, 1 ms step, udp_multicast in a netns, "
-        f"median of {args.repeats}; load average {load0[0]:.2f} before, {load1[0]:.2f} after "
-        f"(2 cores){'; with one competing CPU-bound process' if args.compete else ''}"
+        f"\nreal-time benchmark {what}: {args.scenario.name}, 1 ms step, udp_multicast in a "
+        f"netns, median of {args.repeats}; load average (1 min) before each run "
+        f"{min(loads):.2f}-{max(loads):.2f}, {load_end:.2f} at the end (2 cores)"
     )
     head = "".join(f"{p:>19s}{'send_periodic':>15s}" for p in phases)
     print(f"{'':44s}{head}")
@@ -408,10 +467,13 @@ def main() -> None:
     line("bench CPU use (cores, whole process)", "cpu_share", ".2f")
     line("bench CPU use (cores, during the run loop)", "loop_cpu_share", ".2f")
     for p in phases:
-        ok = med(p, "bench") >= med(p, "peer") - 0.03 and med(p, "p50_us") <= 20
-        ok = ok and med(p, "loop_cpu_share") <= 0.5
-        print(f"targets with {p} (share >= peer - 3 points, p50 <= 20 us, CPU <= 0.5): ", end="")
-        print("met" if ok else "NOT met")
+        share, peer = med(p, "bench"), med(p, "peer")
+        p50, cpu = med(p, "p50_us"), med(p, "loop_cpu_share")
+        ok = share >= peer - 0.03 and p50 <= 20 and cpu <= 0.5
+        print(
+            f"targets {what} with {p} (share >= peer - 3 points: {share:.1%} vs {peer:.1%}; "
+            f"p50 <= 20 us: {p50:.0f}; CPU <= 0.5: {cpu:.2f}): {'met' if ok else 'NOT met'}"
+        )
 
 
 if __name__ == "__main__":

@@ -25,6 +25,7 @@ __all__ = [
     "TimingStats",
     "VirtualClock",
     "apply_process_priority",
+    "set_fair_slice",
     "set_timer_slack",
 ]
 
@@ -74,22 +75,36 @@ class VirtualClock:
 class RealTimeClock:
     """Monotonic time (``time.perf_counter_ns``) with t = 0 at construction.
 
-    :meth:`wait_until` sleeps until ``spin_margin_ns`` before the deadline, then yields in
-    short naps (``sleep(0)``, which releases the GIL for other threads) until ``spin_guard_ns``
-    before it, and busy-waits the rest without a system call.  So it never sleeps past a
-    deadline as long as the OS wakes it up within the margin, and it spins on the CPU only for
-    the last stretch.  Measured on a loaded 2-core Linux VM: ``time.sleep``'s overshoot is
-    p50 ≈ 85 µs, p99 ≈ 250 µs with Linux's default 50 µs timer slack (p50 ≈ 40 µs, p99 ≈ 200 µs
-    with 1 µs), and a ``sleep(0)`` is no free yield but a nap of ≈ 80 µs (≈ 25 µs, p99 ≈ 45 µs
-    with 1 µs of slack), so spinning with ``sleep(0)`` up to the deadline made the median step
-    ≈ 35 µs late.  Hence the guard, and ``timer_slack_ns``: on Linux the constructing thread's
-    timer slack is set to it (the thread that waits; None leaves it alone).  The defaults
-    (300 µs margin, 100 µs guard) keep a bare 1 ms loop at ≈ 0.3 core with a median lateness
-    of 0; a larger margin buys regularity against stalls with CPU.  ``clock_ns`` and ``sleep``
-    are injectable for tests.
+    How :meth:`wait_until` waits is ``wait``:
+
+    * ``"adaptive"`` (the default): one sleep (``time.sleep``, an absolute
+      ``clock_nanosleep`` on Linux) to ``spin`` before the deadline, then a busy-wait without a
+      system call for the rest.  ``spin`` follows the OS's wake-up overshoot: after each sleep
+      it moves up by 9 µs when the sleep woke later than ``spin`` would have covered and down
+      by 1 µs otherwise, so it settles near the overshoot's 90th percentile, between 0 and
+      ``spin_margin_ns`` (starting at ``spin_guard_ns``).  On a quiet machine with 1 µs of
+      timer slack that is a few tens of µs of spinning per wait; where the machine is loaded it
+      spins longer, but never more than the margin.
+    * ``"naps"`` (what the bench did before 2026-12-16): sleep until ``spin_margin_ns`` before
+      the deadline, then yield in short naps (``sleep(0)``) until ``spin_guard_ns`` before it,
+      and busy-wait the rest.
+
+    Why adaptive: a process that spins is no sleeper to the Linux scheduler.  Measured on a
+    loaded 2-core VM (``benchmarks/bench_realtime.py``): the naps' 300 µs of yielding and
+    spinning per 1 ms step made the bench use ≈ 0.3 core more than its work, and under
+    contention the fair scheduler (EEVDF) then let a CPU-bound competitor run first when the
+    bench woke, while python-can's ``send_periodic`` (threads that only sleep to absolute
+    times) kept its schedule.  ``time.sleep``'s overshoot there is p50 ≈ 85 µs, p99 ≈ 250 µs
+    with Linux's default 50 µs timer slack (p50 ≈ 40 µs, p99 ≈ 200 µs with 1 µs), hence
+    ``timer_slack_ns``: on Linux the constructing thread's timer slack is set to it (the thread
+    that waits; None leaves it alone).  ``clock_ns`` and ``sleep`` are injectable for tests.
     """
 
     is_virtual = False
+    #: How far ``spin`` moves after a sleep (adaptive): up when the sleep overshot it, down
+    #: when not; the 9:1 ratio puts it near the overshoot's 90th percentile.
+    SPIN_UP_NS = 9_000
+    SPIN_DOWN_NS = 1_000
 
     def __init__(
         self,
@@ -97,13 +112,19 @@ class RealTimeClock:
         spin_margin_ns: int = 300_000,
         spin_guard_ns: int = 100_000,
         timer_slack_ns: int | None = 1_000,
+        wait: str = "adaptive",
         clock_ns: Callable[[], int] = time.perf_counter_ns,
         sleep: Callable[[float], object] = time.sleep,
     ) -> None:
         if spin_margin_ns < 0 or spin_guard_ns < 0:
             raise ValueError("spin_margin_ns and spin_guard_ns must be >= 0")
+        if wait not in ("adaptive", "naps"):
+            raise ValueError(f"wait {wait!r}: must be 'adaptive' or 'naps'")
         self.spin_margin_ns = spin_margin_ns
         self.spin_guard_ns = min(spin_guard_ns, spin_margin_ns)
+        self.wait = wait
+        self.spin_ns = self.spin_guard_ns
+        """Adaptive: how long before a deadline the sleep ends (the busy-wait that follows)."""
         self._clock_ns = clock_ns
         self._sleep = sleep
         if timer_slack_ns is not None and sleep is time.sleep:
@@ -112,7 +133,7 @@ class RealTimeClock:
 
     def __repr__(self) -> str:
         return (
-            f"RealTimeClock(spin_margin_ns={self.spin_margin_ns}, "
+            f"RealTimeClock(wait={self.wait!r}, spin_margin_ns={self.spin_margin_ns}, "
             f"spin_guard_ns={self.spin_guard_ns})"
         )
 
@@ -120,6 +141,24 @@ class RealTimeClock:
         return self._clock_ns() - self._t0
 
     def wait_until(self, deadline_ns: int) -> int:
+        if self.wait == "naps":
+            return self._wait_with_naps(deadline_ns)
+        clock_ns, t0 = self._clock_ns, self._t0
+        now = clock_ns() - t0
+        spin = self.spin_ns
+        wake = deadline_ns - spin
+        if now < wake:
+            self._sleep((wake - now) / 1e9)
+            now = clock_ns() - t0
+            if now > wake + spin:  # it would have been late even without the busy-wait
+                self.spin_ns = min(self.spin_margin_ns, spin + self.SPIN_UP_NS)
+            else:
+                self.spin_ns = max(0, spin - self.SPIN_DOWN_NS)
+        while now < deadline_ns:
+            now = clock_ns() - t0
+        return now - deadline_ns
+
+    def _wait_with_naps(self, deadline_ns: int) -> int:
         clock_ns, t0 = self._clock_ns, self._t0
         now = clock_ns() - t0
         remaining = deadline_ns - now
@@ -151,6 +190,46 @@ def set_timer_slack(slack_ns: int) -> bool:
         return bool(libc.prctl(_PR_SET_TIMERSLACK, int(slack_ns), 0, 0, 0) == 0)
     except (OSError, AttributeError):
         return False
+
+
+_SYS_SCHED_SETATTR = {"x86_64": 314, "aarch64": 274, "arm64": 274}
+
+
+def set_fair_slice(slice_ns: int) -> str | None:
+    """Ask Linux's fair scheduler (EEVDF, kernel 6.12 and later) for a time slice of
+    ``slice_ns`` for the calling thread (``sched_setattr`` with ``SCHED_OTHER`` and
+    ``sched_runtime``; the kernel clamps it to 0.1-100 ms).  A task with a short slice gets an
+    early virtual deadline, so when it wakes it preempts a CPU-bound task running there
+    instead of waiting for that task's slice (3 ms by default) to end.  No privilege needed.
+    None when done, else why not (one short phrase)."""
+    import platform
+
+    number = _SYS_SCHED_SETATTR.get(platform.machine())
+    if not sys.platform.startswith("linux") or number is None:
+        return "not Linux on x86_64/aarch64"
+    try:
+        import ctypes
+
+        class SchedAttr(ctypes.Structure):
+            _fields_ = [
+                ("size", ctypes.c_uint32),
+                ("sched_policy", ctypes.c_uint32),
+                ("sched_flags", ctypes.c_uint64),
+                ("sched_nice", ctypes.c_int32),
+                ("sched_priority", ctypes.c_uint32),
+                ("sched_runtime", ctypes.c_uint64),
+                ("sched_deadline", ctypes.c_uint64),
+                ("sched_period", ctypes.c_uint64),
+            ]
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        attr = SchedAttr(size=ctypes.sizeof(SchedAttr), sched_policy=0, sched_runtime=slice_ns)
+        attr.sched_nice = os.getpriority(os.PRIO_PROCESS, 0)  # keep the nice value
+        if libc.syscall(number, 0, ctypes.byref(attr), 0) == 0:
+            return None
+        return os.strerror(ctypes.get_errno())
+    except (OSError, AttributeError) as exc:
+        return _why(exc)
 
 
 class TimingStats:
@@ -246,22 +325,31 @@ class ProcessPriority:
     ``lock_memory``: ``mlockall`` (current and future pages), so no page fault stalls a step;
     ``cpus``: pin the process to these CPUs (``sched_setaffinity``).  Each needs the right
     privilege (root or ``CAP_SYS_NICE`` / ``CAP_IPC_LOCK``, an RLIMIT_RTPRIO / RLIMIT_MEMLOCK
-    that allows it); :func:`apply_process_priority` says in one line what was refused.
+    that allows it); ``slice_us``: a fair-scheduler time slice (:func:`set_fair_slice`, no
+    privilege).  :func:`apply_process_priority` says in one line what was refused.
     """
 
     fifo_priority: int | None = None
     lock_memory: bool = False
     cpus: tuple[int, ...] | None = None
+    slice_us: int | None = None
 
     def __post_init__(self) -> None:
         if self.fifo_priority is not None and not 1 <= self.fifo_priority <= 99:
             raise ValueError(f"SCHED_FIFO priority {self.fifo_priority}: must be 1-99")
         if self.cpus is not None and (not self.cpus or min(self.cpus) < 0):
             raise ValueError(f"CPUs {self.cpus}: must be CPU numbers >= 0")
+        if self.slice_us is not None and not 100 <= self.slice_us <= 100_000:
+            raise ValueError(f"time slice {self.slice_us} µs: must be 100-100000")
 
     @property
     def any(self) -> bool:
-        return self.fifo_priority is not None or self.lock_memory or self.cpus is not None
+        return (
+            self.fifo_priority is not None
+            or self.lock_memory
+            or self.cpus is not None
+            or self.slice_us is not None
+        )
 
 
 _MCL_CURRENT = 1
@@ -280,6 +368,15 @@ def apply_process_priority(priority: ProcessPriority) -> list[str]:
             lines.append(f"realtime: CPU affinity {priority.cpus} refused ({_why(exc)})")
     if priority.lock_memory:
         lines.append(_mlockall())
+    if priority.slice_us is not None:
+        refused = set_fair_slice(priority.slice_us * 1_000)
+        if refused is None:
+            lines.append(f"realtime: fair-scheduler time slice {priority.slice_us} µs")
+        else:
+            lines.append(
+                f"realtime: fair-scheduler time slice {priority.slice_us} µs refused ({refused}); "
+                "running with the default slice"
+            )
     if priority.fifo_priority is not None:
         try:
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority.fifo_priority))

@@ -26,6 +26,8 @@ BUSES = ["--bus", "vehicle=virtual:cli-a", "--bus", "plant=virtual:cli-b"]
             "bus 'vehicle' given twice",
         ),
         (["run", str(ROOT / "no_such.yaml")], "no such file"),
+        (["run", SCENARIO, "--rt-slice", "100"], "apply to real time: add --realtime"),
+        (["run", SCENARIO, "--realtime", "--rt-slice", "5"], "must be 100-100000"),
         (["replay", str(ROOT / "no_such.blf"), *BUSES], "no_such.blf"),
     ],
 )

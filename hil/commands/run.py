@@ -105,6 +105,14 @@ def add_subparser(subparsers: Any) -> None:
         metavar="LIST",
         help="with --realtime: pin the process to these CPUs, e.g. 1 or 0,1",
     )
+    parser.add_argument(
+        "--rt-slice",
+        type=int,
+        metavar="US",
+        help="with --realtime: ask Linux's fair scheduler (EEVDF, kernel 6.12+) for a US µs "
+        "time slice (100-100000), so a waking bench preempts CPU-bound processes sooner; no "
+        "privilege needed",
+    )
     parser.add_argument("--seed", type=int, metavar="N", help="override the scenario's seed")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.set_defaults(func=run)
@@ -181,7 +189,8 @@ def _say_listening(address: str) -> None:
 
 
 def _process_priority(args: argparse.Namespace) -> ProcessPriority:
-    """``--rt-priority``, ``--mlock`` and ``--cpus`` as a checked ProcessPriority."""
+    """``--rt-priority``, ``--mlock``, ``--cpus`` and ``--rt-slice`` as a checked
+    ProcessPriority."""
     from hil.clock import ProcessPriority
     from hil.errors import ConfigError
 
@@ -192,11 +201,13 @@ def _process_priority(args: argparse.Namespace) -> ProcessPriority:
         except ValueError:
             raise ConfigError(f"--cpus {args.cpus}: expected CPU numbers like 1 or 0,1") from None
     try:
-        priority = ProcessPriority(args.rt_priority, args.mlock, cpus)
+        priority = ProcessPriority(args.rt_priority, args.mlock, cpus, args.rt_slice)
     except ValueError as exc:
-        raise ConfigError(f"--rt-priority/--cpus: {exc}") from None
+        raise ConfigError(f"--rt-priority/--cpus/--rt-slice: {exc}") from None
     if priority.any and not args.realtime:
-        raise ConfigError("--rt-priority, --mlock and --cpus apply to real time: add --realtime")
+        raise ConfigError(
+            "--rt-priority, --mlock, --cpus and --rt-slice apply to real time: add --realtime"
+        )
     return priority
 
 

@@ -1,5 +1,6 @@
-"""Virtual clock determinism, the real-time clock's sleep-then-spin waiting (on a fake clock),
-and TimingStats percentiles against numpy on the same data."""
+"""Virtual clock determinism, the real-time clock's two ways of waiting (adaptive sleep-then-spin
+and the older naps, on a fake clock), TimingStats percentiles against numpy on the same data,
+and the process priority requests."""
 
 from __future__ import annotations
 
@@ -59,9 +60,11 @@ class FakeTime:
             self.t += int(seconds * 1e9) + self.oversleep_ns
 
 
-def test_real_time_clock_sleeps_to_margin_then_spins() -> None:
+def test_real_time_clock_naps_sleeps_to_margin_then_spins() -> None:
     fake = FakeTime(oversleep_ns=300_000)  # the OS wakes us 0.3 ms late
-    clock = RealTimeClock(spin_margin_ns=1_500_000, clock_ns=fake.clock_ns, sleep=fake.sleep)
+    clock = RealTimeClock(
+        spin_margin_ns=1_500_000, wait="naps", clock_ns=fake.clock_ns, sleep=fake.sleep
+    )
     start = clock.now_ns()
     deadline = start + 10 * MS
     lateness = clock.wait_until(deadline)
@@ -75,11 +78,59 @@ def test_real_time_clock_sleeps_to_margin_then_spins() -> None:
     assert clock.now_ns() >= deadline
 
 
-def test_real_time_clock_short_wait_only_spins() -> None:
+def test_real_time_clock_naps_short_wait_only_spins() -> None:
     fake = FakeTime()
-    clock = RealTimeClock(spin_margin_ns=1_500_000, clock_ns=fake.clock_ns, sleep=fake.sleep)
+    clock = RealTimeClock(
+        spin_margin_ns=1_500_000, wait="naps", clock_ns=fake.clock_ns, sleep=fake.sleep
+    )
     clock.wait_until(clock.now_ns() + 1 * MS)
     assert all(s == 0 for s in fake.sleeps)
+
+
+def run_steps(clock: RealTimeClock, steps: int) -> list[int]:
+    """Lateness of ``steps`` 1 ms waits on an absolute grid."""
+    deadline = clock.now_ns()
+    late = []
+    for _ in range(steps):
+        deadline += MS
+        late.append(clock.wait_until(deadline))
+    return late
+
+
+def test_adaptive_wait_learns_how_late_the_os_wakes() -> None:
+    """The OS wakes every sleep 0.3 ms late: the sleep ends earlier and earlier until the
+    busy-wait covers the overshoot, then every step is on time (no naps, one sleep each)."""
+    fake = FakeTime(oversleep_ns=300_000)
+    clock = RealTimeClock(spin_margin_ns=500_000, clock_ns=fake.clock_ns, sleep=fake.sleep)
+    assert clock.spin_ns == 100_000  # starts at the guard
+    late = run_steps(clock, 200)
+    assert late[0] > 150_000  # 0.3 ms overshoot, 0.1 ms of spin
+    assert all(x <= fake.tick_ns for x in late[-100:])
+    assert 300_000 <= clock.spin_ns <= 300_000 + RealTimeClock.SPIN_UP_NS
+    assert all(s > 0 for s in fake.sleeps) and len(fake.sleeps) == 200
+    # the last sleeps end one spin before the deadline
+    assert fake.sleeps[-1] * 1e9 <= MS - 300_000
+
+
+def test_adaptive_wait_spins_less_when_the_os_wakes_on_time() -> None:
+    fake = FakeTime(oversleep_ns=0)
+    clock = RealTimeClock(clock_ns=fake.clock_ns, sleep=fake.sleep)
+    late = run_steps(clock, 150)
+    assert clock.spin_ns == 0  # 1 µs less per punctual wake-up, down to 0
+    assert all(x <= fake.tick_ns for x in late)
+    assert fake.sleeps[-1] * 1e9 >= MS - 5 * fake.tick_ns  # it sleeps (nearly) to the deadline
+
+
+def test_adaptive_wait_never_spins_more_than_the_margin() -> None:
+    fake = FakeTime(oversleep_ns=5 * MS)  # a stalled machine
+    clock = RealTimeClock(spin_margin_ns=200_000, clock_ns=fake.clock_ns, sleep=fake.sleep)
+    run_steps(clock, 100)
+    assert clock.spin_ns == 200_000
+
+
+def test_real_time_clock_rejects_an_unknown_way_of_waiting() -> None:
+    with pytest.raises(ValueError, match="adaptive"):
+        RealTimeClock(wait="spin")
 
 
 def test_real_time_clock_reports_lateness_when_called_late() -> None:
@@ -175,4 +226,34 @@ def test_process_priority_checks_its_values() -> None:
         ProcessPriority(fifo_priority=0)
     with pytest.raises(ValueError, match="CPU"):
         ProcessPriority(cpus=())
+    with pytest.raises(ValueError, match="100-100000"):
+        ProcessPriority(slice_us=50)
     assert not ProcessPriority().any
+    assert ProcessPriority(slice_us=100).any
+
+
+def test_fair_slice_needs_no_privilege() -> None:
+    """An unprivileged process gets its fair-scheduler slice (where the kernel shows it)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import ctypes, os, platform\n"  # everything imported before root is dropped
+        "from hil.clock import ProcessPriority, apply_process_priority\n"
+        "if os.geteuid() == 0:\n"
+        "    os.setgid(65534); os.setuid(65534)\n"
+        "print('\\n'.join(apply_process_priority(ProcessPriority(slice_us=250))))\n"
+        "try:\n"
+        "    print([l.split()[-1] for l in open('/proc/self/sched') if 'se.slice' in l])\n"
+        "except OSError:\n"
+        "    print([])\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True
+    )
+    lines = done.stdout.splitlines()
+    if not sys.platform.startswith("linux"):
+        assert lines[0].startswith("realtime: fair-scheduler time slice 250 µs refused (")
+        return
+    assert lines[0] == "realtime: fair-scheduler time slice 250 µs"
+    assert lines[1] in ("[]", "['250000']")  # se.slice exists from Linux 6.6 on

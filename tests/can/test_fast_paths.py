@@ -213,7 +213,11 @@ class _FakeTime:
 def test_real_time_clock_naps_until_the_guard_then_spins_without_calls() -> None:
     fake = _FakeTime()
     clock = RealTimeClock(
-        spin_margin_ns=400_000, spin_guard_ns=150_000, clock_ns=fake.clock_ns, sleep=fake.sleep
+        spin_margin_ns=400_000,
+        spin_guard_ns=150_000,
+        wait="naps",
+        clock_ns=fake.clock_ns,
+        sleep=fake.sleep,
     )
     deadline = clock.now_ns() + 1 * MS
     lateness = clock.wait_until(deadline)
