@@ -82,9 +82,11 @@ class RealTimeClock:
       system call for the rest.  ``spin`` follows the OS's wake-up overshoot: after each sleep
       it moves up by 9 µs when the sleep woke later than ``spin`` would have covered and down
       by 1 µs otherwise, so it settles near the overshoot's 90th percentile, between 0 and
-      ``spin_margin_ns`` (starting at ``spin_guard_ns``).  On a quiet machine with 1 µs of
-      timer slack that is a few tens of µs of spinning per wait; where the machine is loaded it
-      spins longer, but never more than the margin.
+      ``spin_margin_ns`` (starting at ``spin_guard_ns``).  An overshoot beyond the margin is a
+      stall (the process was preempted), which no spin within the margin would have covered:
+      it leaves ``spin`` alone, so a loaded machine does not make the bench spin more (and so
+      lose more of the CPU to the scheduler's fairness).  On a quiet machine with 1 µs of timer
+      slack that is a few tens of µs of spinning per wait.
     * ``"naps"`` (what the bench did before 2026-12-16): sleep until ``spin_margin_ns`` before
       the deadline, then yield in short naps (``sleep(0)``) until ``spin_guard_ns`` before it,
       and busy-wait the rest.
@@ -150,7 +152,10 @@ class RealTimeClock:
         if now < wake:
             self._sleep((wake - now) / 1e9)
             now = clock_ns() - t0
-            if now > wake + spin:  # it would have been late even without the busy-wait
+            overshoot = now - wake
+            if overshoot > self.spin_margin_ns:
+                pass  # a stall (preempted, not timer slack): no spin within the margin helps
+            elif overshoot > spin:  # late: a longer busy-wait would have covered it
                 self.spin_ns = min(self.spin_margin_ns, spin + self.SPIN_UP_NS)
             else:
                 self.spin_ns = max(0, spin - self.SPIN_DOWN_NS)

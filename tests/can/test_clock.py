@@ -122,10 +122,25 @@ def test_adaptive_wait_spins_less_when_the_os_wakes_on_time() -> None:
 
 
 def test_adaptive_wait_never_spins_more_than_the_margin() -> None:
-    fake = FakeTime(oversleep_ns=5 * MS)  # a stalled machine
-    clock = RealTimeClock(spin_margin_ns=200_000, clock_ns=fake.clock_ns, sleep=fake.sleep)
+    fake = FakeTime(oversleep_ns=190_000)
+    clock = RealTimeClock(spin_margin_ns=150_000, clock_ns=fake.clock_ns, sleep=fake.sleep)
     run_steps(clock, 100)
-    assert clock.spin_ns == 200_000
+    assert clock.spin_ns == 100_000  # overshoots beyond the margin are stalls: left alone
+    fake.oversleep_ns = 140_000
+    late = run_steps(clock, 100)
+    assert 140_000 <= clock.spin_ns <= 150_000  # within it: up to cover it, no further
+    assert all(x <= fake.tick_ns for x in late[-50:])
+
+
+def test_adaptive_wait_is_not_taught_by_stalls() -> None:
+    """A preempted sleep (5 ms late) says nothing about timer slack: the spin stays short."""
+    fake = FakeTime(oversleep_ns=0)
+    clock = RealTimeClock(clock_ns=fake.clock_ns, sleep=fake.sleep)
+    run_steps(clock, 150)
+    assert clock.spin_ns == 0
+    fake.oversleep_ns = 5 * MS
+    run_steps(clock, 20)
+    assert clock.spin_ns == 0
 
 
 def test_real_time_clock_rejects_an_unknown_way_of_waiting() -> None:
