@@ -104,38 +104,27 @@ class Plant:
         self._r = body.wheel_radius_m
         self._engine = Engine(params.engine, self.dt_s)
         self._road = Road(body, params.brakes)
-        self._branches = (
-            GearboxBranch(
-                1,
-                PressureActuator(
-                    cl.dead_time_s,
-                    cl.lag_s,
-                    self.dt_s,
-                    cl.kiss_pressure_bar,
-                    cl.torque_gain_nm_per_bar,
-                ),
-                gb.shaft1_inertia_kgm2,
+
+        def branch(shaft: int, inertia_kgm2: float) -> GearboxBranch:
+            """One clutch and its shaft: both built the same way from the vehicle's numbers."""
+            actuator = PressureActuator(
+                cl.dead_time_s,
+                cl.lag_s,
+                self.dt_s,
+                cl.kiss_pressure_bar,
+                cl.torque_gain_nm_per_bar,
+            )
+            return GearboxBranch(
+                shaft,
+                actuator,
+                inertia_kgm2,
                 cl.drag_nm_per_rad_s,
                 gb.shaft_drag_nm_per_rad_s,
                 params.synchronisers.cone_torque_nm,
                 self.dt_s,
-            ),
-            GearboxBranch(
-                2,
-                PressureActuator(
-                    cl.dead_time_s,
-                    cl.lag_s,
-                    self.dt_s,
-                    cl.kiss_pressure_bar,
-                    cl.torque_gain_nm_per_bar,
-                ),
-                gb.shaft2_inertia_kgm2,
-                cl.drag_nm_per_rad_s,
-                gb.shaft_drag_nm_per_rad_s,
-                params.synchronisers.cone_torque_nm,
-                self.dt_s,
-            ),
-        )
+            )
+
+        self._branches = (branch(1, gb.shaft1_inertia_kgm2), branch(2, gb.shaft2_inertia_kgm2))
         self._hydraulics = Hydraulics(cl, self._branches)
         jb = body.rotating_mass_factor * body.mass_kg * self._r**2
         self._driveline = Driveline(
