@@ -14,7 +14,6 @@ import copy
 import math
 import re
 import tempfile
-from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal, cast
 
@@ -23,7 +22,7 @@ import yaml
 from hil.errors import ConfigError, HilError, ScenarioError
 from hil.scenario.loader import load_scenario
 from hil.scenario.metrics import METRICS, metric_info
-from hil.scenario.source import Node, load_yaml_file, load_yaml_text
+from hil.scenario.source import Node, load_yaml_file, load_yaml_text, require
 from plant import PlantConfigError, load_vehicle
 from plant.loader import vehicle_path
 
@@ -91,7 +90,7 @@ class _Parser:
             )
         description = top["description"].string().strip() if "description" in top else ""
         seed = top["seed"].integer(minimum=0, maximum=2**32 - 1) if "seed" in top else 0
-        base_node = self._require(top, "base", self.root)
+        base_node = require(top, "base", self.root)
         base = self._file(base_node)
         scenario = load_scenario(base)  # the base itself must be a valid scenario
         base_data = _absolute_paths(load_yaml_file(base).plain(), base.parent)
@@ -104,7 +103,7 @@ class _Parser:
                 if path.document != "scenario":
                     value.fail(f"'set' writes the scenario only, not {path.document}: files")
                 self._apply(value, base_data, path, value.plain())
-        params_node = self._require(top, "parameters", self.root)
+        params_node = require(top, "parameters", self.root)
         parameters = tuple(
             self._parameter(key, node) for key, node in params_node.mapping().items()
         )
@@ -141,11 +140,6 @@ class _Parser:
         return campaign
 
     # ------------------------------------------------------------------ helpers
-    def _require(self, mapping: Mapping[str, Node], key: str, owner: Node) -> Node:
-        if key not in mapping:
-            owner.fail(f"missing required key {key!r}")
-        return mapping[key]
-
     def _file(self, node: Node) -> Path:
         p = Path(node.string())
         resolved = (p if p.is_absolute() else self.path.parent / p).resolve()
@@ -184,7 +178,7 @@ class _Parser:
         if name in metric_columns() or name in ("variant", "status", "passed", "seed", "error"):
             node.fail(f"parameter name {name!r} is taken by a results.csv column; choose another")
         m = node.mapping(_PARAM_KEYS)
-        path_node = self._require(m, "path", node)
+        path_node = require(m, "path", node)
         raw_paths = path_node.sequence() if isinstance(path_node.value, list) else [path_node]
         if not raw_paths:
             path_node.fail("give at least one path")
@@ -235,8 +229,8 @@ class _Parser:
         kind, value = next(iter(m.items()))
         if kind == "normal":
             w = value.mapping(("mean", "sd"))
-            mean = self._require(w, "mean", value).number()
-            sd = self._require(w, "sd", value).number(positive=True)
+            mean = require(w, "mean", value).number()
+            sd = require(w, "sd", value).number(positive=True)
             return Distribution("normal", mean, sd)
         lo, hi = self._pair(value)
         if kind == "loguniform" and lo <= 0:
@@ -304,7 +298,7 @@ class _Parser:
             )
         goal = _SEARCH_GOALS[goals[0]]
         target = self._target(m[goals[0]], goal, checks)
-        budget_node = self._require(m, "budget", node)
+        budget_node = require(m, "budget", node)
         budget = budget_node.integer(minimum=5, maximum=_MAX_VARIANTS)
         if self.budget is not None:
             if self.budget < 5:

@@ -60,7 +60,7 @@ from .model import (
     Trigger,
 )
 from .signals import SignalNames
-from .source import Node, excerpt, load_yaml_text, read_scenario_text
+from .source import Node, excerpt, load_yaml_text, read_scenario_text, require
 from .uds_actions import UdsAction, dtc_number, dtc_text, parse_did, parse_uds_action
 from .uds_checks import SnapshotLimit, UdsDidCheck, UdsDtcCheck, UdsResponseCheck
 
@@ -241,7 +241,7 @@ class _Parser:
                 f"scenario name {excerpt(name)!r} must be a word of at most 100 characters "
                 "(letters, digits, '_', '-', '.')"
             )
-        duration_node = self._require(top, "duration_s", self.root)
+        duration_node = require(top, "duration_s", self.root)
         duration_s = duration_node.number(positive=True, maximum=_MAX_DURATION_S)
         step_ms = top["step_ms"].number(minimum=0.1, maximum=10.0) if "step_ms" in top else 1.0
         step_ns = round(step_ms * 1_000_000)
@@ -304,11 +304,6 @@ class _Parser:
             uds_actions=tuple(self.uds_actions),
             diagnostics=diagnostics,
         )
-
-    def _require(self, mapping: dict[str, Node], key: str, owner: Node) -> Node:
-        if key not in mapping:
-            owner.fail(f"missing required key {key!r}")
-        return mapping[key]
 
     def _relative(self, node: Node) -> Path:
         p = Path(node.string())
@@ -432,7 +427,7 @@ class _Parser:
         for entry in node.sequence():
             raw = entry.mapping()
             m = raw if "uds" in raw else entry.mapping(_TIMELINE_KEYS)
-            at_ns = self._time(self._require(m, "at_s", entry), end_ok=False)
+            at_ns = self._time(require(m, "at_s", entry), end_ok=False)
             if at_ns < last_at:
                 m["at_s"].fail(
                     f"the timeline must be in time order ({at_ns / _NS:g} s comes after "
@@ -547,7 +542,7 @@ class _Parser:
         for entry in node.sequence():
             m = entry.mapping(("message", "bus", "from_s", "to_s", "reason"))
             bus = m["bus"].choice(tuple(self.map.buses)) if "bus" in m else None
-            msg_node = self._require(m, "message", entry)
+            msg_node = require(m, "message", entry)
             name = msg_node.string()
             where = [
                 b for b, bm in self.map.buses.items() if name in {r.codec.name for r in bm.receive}
@@ -558,7 +553,7 @@ class _Parser:
                     f"allow: {name!r} is not a message the bench receives from the TCU"
                     f" (those are: {known})"
                 )
-            start = self._time(self._require(m, "from_s", entry), end_ok=False)
+            start = self._time(require(m, "from_s", entry), end_ok=False)
             end = self._time(m["to_s"]) if "to_s" in m else None
             if end is not None and end <= start:
                 m["to_s"].fail("must be after from_s")
@@ -593,8 +588,8 @@ class _Parser:
         required, optional = params[kind]
         entry.mapping((family, *_FAULT_COMMON, *required, *optional))
         for key in required:
-            self._require(m, key, entry)
-        start_ns = self._time(self._require(m, "start_s", entry), end_ok=False)
+            require(m, key, entry)
+        start_ns = self._time(require(m, "start_s", entry), end_ok=False)
         end_ns: int | None = None
         if "duration_s" in m:
             end_ns = start_ns + _to_ns(m["duration_s"].number(positive=True))
@@ -1046,11 +1041,11 @@ class _Parser:
             return Equals(node.number())
         if key == "within":
             w = node.mapping(("target", "tolerance"))
-            target = self._require(w, "target", node).number()
-            return WithinTolerance(target, self._require(w, "tolerance", node).number(minimum=0.0))
+            target = require(w, "target", node).number()
+            return WithinTolerance(target, require(w, "tolerance", node).number(minimum=0.0))
         w = node.mapping(("target", "percent"))
-        target = self._require(w, "target", node).number()
-        return WithinPercent(target, self._require(w, "percent", node).number(positive=True))
+        target = require(w, "target", node).number()
+        return WithinPercent(target, require(w, "percent", node).number(positive=True))
 
     def _window(
         self, m: dict[str, Node], entry: Node, mode: str

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import difflib
 import math
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any, NoReturn, cast
 
@@ -28,7 +28,7 @@ from hil.config_yaml import MAX_DEPTH
 from hil.errors import ScenarioError
 from hil.input_files import excerpt, read_input_text
 
-__all__ = ["Node", "excerpt", "load_yaml_file", "load_yaml_text", "read_scenario_text"]
+__all__ = ["Node", "excerpt", "load_yaml_file", "load_yaml_text", "read_scenario_text", "require"]
 
 Scalar = str | int | float | bool | None
 
@@ -197,6 +197,13 @@ class Node:
 
     def items(self) -> Iterator[tuple[str, Node]]:
         return iter(self.mapping().items())
+
+
+def require(mapping: Mapping[str, Node], key: str, owner: Node) -> Node:
+    """``mapping[key]``; a missing key fails at ``owner`` (the mapping's node) with its line."""
+    if key not in mapping:
+        owner.fail(f"missing required key {key!r}")
+    return mapping[key]
 
 
 def load_yaml_file(path: Path) -> Node:
