@@ -177,6 +177,16 @@ class UdsServer:
             self.session = DEFAULT_SESSION
         return None
 
+    @property
+    def waiting(self) -> bool:
+        """Time matters to the server: a slow request or an action after a response is
+        outstanding, or a non-default session runs towards its S3 timeout."""
+        return (
+            self._pending is not None
+            or self._after_response is not None
+            or self.session != DEFAULT_SESSION
+        )
+
     def after_response(self) -> None:
         """Call once the last response left the link (the reset waits for it)."""
         action, self._after_response = self._after_response, None
@@ -382,7 +392,10 @@ class UdsEndpoint:
         return taken
 
     def step(self) -> None:
-        """Complete requests, answer them, send what is due."""
+        """Complete requests, answer them, send what is due.  An idle link and a server that
+        waits for nothing: no tester is talking, and nothing is done."""
+        if self.link.idle and not self.server.waiting:
+            return
         now = self._now_ns()
         for payload, functional in self.link.step():
             response = self.server.handle(payload, now, functional=functional)

@@ -165,7 +165,19 @@ class IsoTpLink:
             "rate_limit_enable": False,
         }
         self.errors: list[str] = []
-        self._rx_ids = self.rx_ids
+        a = addressing
+        tester = role == "tester"
+        self.rx_ids: frozenset[int] = frozenset(
+            {a.response_id} if tester else {a.request_id, a.functional_id}
+        )
+        """The CAN ids this endpoint takes in."""
+        self.tx_ids: frozenset[int] = frozenset(
+            {a.request_id, a.functional_id} if tester else {a.response_id}
+        )
+        self._idle = True
+        """Nothing fed, queued or under way since a :meth:`step` found both stacks idle: the
+        next step has nothing to do (a link waits for a tester that talks perhaps once a
+        minute)."""
         self._rx_physical: deque[isotp.CanMessage] = deque()
         self._rx_functional: deque[isotp.CanMessage] = deque()
         self._physical = _Link(
@@ -186,24 +198,9 @@ class IsoTpLink:
         )
 
     # ------------------------------------------------------------------ frames in and out
-    @property
-    def rx_ids(self) -> frozenset[int]:
-        """The CAN ids this endpoint takes in."""
-        a = self.addressing
-        if self.role == "tester":
-            return frozenset({a.response_id})
-        return frozenset({a.request_id, a.functional_id})
-
-    @property
-    def tx_ids(self) -> frozenset[int]:
-        a = self.addressing
-        if self.role == "tester":
-            return frozenset({a.request_id, a.functional_id})
-        return frozenset({a.response_id})
-
     def feed(self, msg: can.Message) -> bool:
         """Hand in a received frame; False (and ignored) if it is not for this endpoint."""
-        if msg.arbitration_id not in self._rx_ids:  # most frames on a shared bus: not ours
+        if msg.arbitration_id not in self.rx_ids:  # most frames on a shared bus: not ours
             return False
         if msg.is_error_frame or msg.is_remote_frame:
             return False
@@ -216,8 +213,8 @@ class IsoTpLink:
             extended_id=msg.is_extended_id,
             is_fd=msg.is_fd,
         )
-        a = self.addressing
-        if self.role == "server" and msg.arbitration_id == a.functional_id:
+        self._idle = False
+        if self.role == "server" and msg.arbitration_id == self.addressing.functional_id:
             self._rx_functional.append(frame)
             return True
         self._rx_physical.append(frame)
@@ -244,14 +241,21 @@ class IsoTpLink:
             self._functional.send(payload)
         else:
             self._physical.send(payload)
+        self._idle = False
+
+    @property
+    def idle(self) -> bool:
+        """Nothing to send, receive or time: :meth:`step` would do nothing, :attr:`busy` is
+        False."""
+        return self._idle
 
     def step(self) -> list[tuple[bytes, bool]]:
         """Run the ISO-TP state machines once; the PDUs completed, as (payload, functional)."""
         out: list[tuple[bytes, bool]] = []
+        if self._idle:
+            return out
         physical_idle = not self._rx_physical and self._physical.idle()
         functional_idle = not self._rx_functional and self._functional.idle()
-        if physical_idle and functional_idle:
-            return out
         if not physical_idle:
             self._physical.process()
         if not functional_idle:
@@ -260,11 +264,19 @@ class IsoTpLink:
             out.append((bytes(pdu), True))
         while (pdu := self._physical.recv()) is not None:
             out.append((bytes(pdu), False))
+        self._idle = (
+            not self._rx_physical
+            and not self._rx_functional
+            and self._physical.idle()
+            and self._functional.idle()
+        )
         return out
 
     @property
     def busy(self) -> bool:
         """A PDU is being sent or received."""
+        if self._idle:
+            return False
         return (
             self._physical.transmitting()
             or self._functional.transmitting()
@@ -276,3 +288,4 @@ class IsoTpLink:
         self._functional.reset()
         self._rx_physical.clear()
         self._rx_functional.clear()
+        self._idle = False  # the next step finds out
