@@ -62,6 +62,12 @@ class GearboxCal:
         ratio = self.ratios[key] * self.final_drives[key]
         return -ratio if gear == REVERSE else ratio
 
+    def overall_ratios(self) -> dict[int, float]:
+        """:meth:`overall_ratio` of every gear, 0.0 for neutral (0): a table built once."""
+        ratios = {gear: self.overall_ratio(gear) for gear in (1, 2, 3, 4, 5, 6, REVERSE)}
+        ratios[0] = 0.0
+        return ratios
+
 
 @dataclass(frozen=True)
 class EngineCal:

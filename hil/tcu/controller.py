@@ -66,14 +66,20 @@ class TcuController:
         self.schedule = ShiftSchedule(cal)
         self.engage = EngageController(cal)
         self.sequencer = ShiftSequencer(cal, self.clutch)
-        self.diagnostics = Diagnostics(cal, memory)
+        self.diagnostics = Diagnostics(cal, memory, snapshot=self.snapshot)
         self.traction = TractionLimiter(cal)
         self.rails = {1: ShaftRails(1, cal), 2: ShaftRails(2, cal)}
         self.out = TcuOutputs()
         gb = cal.gearbox
-        self._ratio = {g: gb.overall_ratio(g) for g in (1, 2, 3, 4, 5, 6, REVERSE)}
-        self._ratio[0] = 0.0
+        self._ratio = gb.overall_ratios()
         self._kmh_per_rpm = 2.0 * 3.141592653589793 / 60.0 * gb.wheel_radius_m * 3.6
+        self._mode_handlers = {
+            Mode.NEUTRAL: self._neutral,
+            Mode.ENGAGE: self._engaged_slipping,
+            Mode.DRIVE: self._drive,
+            Mode.SHIFT: self._shift,
+        }
+        """The handler of each running mode, built once (Init and Safe have none)."""
         self.mode = Mode.INIT
         self.ignition_on = True
         """False after terminal 15 went off: the strategy stays in Init (clutches open, forks
@@ -200,43 +206,38 @@ class TcuController:
         self._dt = dt
         self._now = now_ns
         self._read_inputs(inp, dt)
-        diag = self.diagnostics
-        failed_rail = None
-        for shaft in (1, 2):
-            rails = self.rails[shaft]
-            if rails.failed_rail is not None:
-                failed_rail = rails.failed_rail
-                rails.failed_rail = None
+        failed_rail = self._take_failed_rail()
         out = self.out
-        locked = (
-            self.mode == Mode.DRIVE and shaft_of_gear(self.gear) == 1,
-            self.mode == Mode.DRIVE and shaft_of_gear(self.gear) == 2,
-        )
         self._inp = inp
         if not self.ignition_on:
             self.mode = Mode.INIT
             self._set_open()
             self._write_outputs(inp)
             return out
-        diag.update(
+        rails = self.rails
+        self.diagnostics.update(
             inp,
             now_ns,
             dt,
-            pressure_cmd=(out.clutch1_pressure_cmd_bar, out.clutch2_pressure_cmd_bar),
-            locked=locked,
-            engaged=(self.rails[1].engaged_gear, self.rails[2].engaged_gear),
-            overall_ratio=(
-                self._ratio[self.rails[1].engaged_gear],
-                self._ratio[self.rails[2].engaged_gear],
-            ),
-            intervention=out.engine_intervention,
-            request_nm=out.engine_torque_request_nm,
+            commands=out,  # last cycle's: this cycle's are written below
+            locked_shaft=shaft_of_gear(self.gear) if self.mode == Mode.DRIVE else 0,
+            engaged=(rails[1].engaged_gear, rails[2].engaged_gear),
             failed_rail=failed_rail,
-            snapshot=self.snapshot,
         )
         self._update_mode(inp)
         self._write_outputs(inp)
         return out
+
+    def _take_failed_rail(self) -> int | None:
+        """The rail whose synchroniser gave up since the last cycle (shaft 2's if both did),
+        for the diagnostics; each shaft forgets its report."""
+        failed_rail = None
+        for shaft in (1, 2):
+            rails = self.rails[shaft]
+            if rails.failed_rail is not None:
+                failed_rail = rails.failed_rail
+                rails.failed_rail = None
+        return failed_rail
 
     def _read_inputs(self, inp: TcuInputs, dt: float) -> None:
         if inp.rails_valid:
@@ -327,13 +328,7 @@ class TcuController:
             self.traction.update(self._wheel_slip, self._te, self._td, self._dt)
         else:
             self.traction.reset()
-        handler = {
-            Mode.NEUTRAL: self._neutral,
-            Mode.ENGAGE: self._engaged_slipping,
-            Mode.DRIVE: self._drive,
-            Mode.SHIFT: self._shift,
-        }[self.mode]
-        handler(inp)
+        self._mode_handlers[self.mode](inp)
 
     def _to_neutral(self) -> None:
         self.mode = Mode.NEUTRAL

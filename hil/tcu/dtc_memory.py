@@ -34,7 +34,7 @@ newest); ``count`` the codes stored (failed since the last clear and not aged ou
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Collection, Iterable, Mapping
 from dataclasses import dataclass, field
 
 from udsoncan import Dtc as UdsDtc
@@ -101,6 +101,10 @@ class DtcMemory:
         self._order: list[Dtc] = []
         """Codes in the order they were first stored since the last clear."""
         self._count = 0
+        self._awaiting_pass: set[Dtc] = set(self.records)
+        """Codes a passed result would change (test failed now, or not completed this cycle or
+        since the last clear; every code at 0x50).  Kept with each change of a status, so a pass
+        of a healthy monitor, every cycle, is one set lookup."""
         self.cycles = 0
         """Operation cycles started."""
         self.clears = 0
@@ -132,18 +136,15 @@ class DtcMemory:
             st.confirmed = True
         st.warning_indicator_requested = code in WARNING_LAMP
         rec.aging = 0
+        self._awaiting_pass.add(code)
         if rec.first_failed_ns is None:
             rec.first_failed_ns = now_ns
             rec.snapshot = dict(snapshot()) if snapshot is not None else None
 
     def passed(self, code: Dtc) -> None:
-        st = self.records[code].status
-        if not (
-            st.test_failed
-            or st.test_not_completed_this_operation_cycle
-            or st.test_not_completed_since_last_clear
-        ):
+        if code not in self._awaiting_pass:
             return  # the common case, every cycle of every healthy monitor: nothing changes
+        st = self.records[code].status
         if st.test_failed and code in LATCHED:
             return
         if st.test_failed:
@@ -152,6 +153,7 @@ class DtcMemory:
         st.warning_indicator_requested = False
         st.test_not_completed_since_last_clear = False
         st.test_not_completed_this_operation_cycle = False
+        self._awaiting_pass.discard(code)
 
     # the names the monitors used before the status model (a raise is a failed test result)
     def raise_(self, code: Dtc, now_ns: int, snapshot: SnapshotFn | None = None) -> None:
@@ -177,6 +179,7 @@ class DtcMemory:
                     if rec.code in self._order:
                         self._order.remove(rec.code)
                     rec.status.test_not_completed_since_last_clear = False
+                    self._awaiting_pass.add(rec.code)  # not completed this cycle (0x40)
 
     def start_cycle(self) -> None:
         """Ignition on: a new operation cycle."""
@@ -188,6 +191,7 @@ class DtcMemory:
             st.test_failed_this_operation_cycle = False
             st.test_not_completed_this_operation_cycle = True
             st.warning_indicator_requested = False
+        self._awaiting_pass.update(self.records)
 
     def clear(self) -> None:
         """ClearDiagnosticInformation: every code as after a clear (0x50)."""
@@ -197,10 +201,17 @@ class DtcMemory:
         self._count = 0
         for rec in self.records.values():
             rec.erase()
+        self._awaiting_pass.update(self.records)
 
     # ------------------------------------------------------------------ queries
     def is_active(self, code: Dtc) -> bool:
         return self.records[code].status.test_failed
+
+    def settled(self, codes: Collection[Dtc]) -> bool:
+        """True if a passed result of any of ``codes`` would change nothing (none failed, each
+        tested this cycle and since the last clear): a monitor that has passed them may skip
+        reporting the same result again."""
+        return self._awaiting_pass.isdisjoint(codes)
 
     @property
     def active_dtc(self) -> int:

@@ -15,7 +15,7 @@ from hil.tcu.calibration import TcuCalibration
 from hil.tcu.diagnostics import Diagnostics
 from hil.tcu.dtc import Dtc
 from hil.tcu.gearbox import REVERSE, shaft_of_gear
-from hil.tcu.values import INPUT_GROUPS, TcuInputs, TcuState
+from hil.tcu.values import INPUT_GROUPS, TcuInputs, TcuOutputs, TcuState
 from plant.interface import PlantInputs
 from tests.tcu.harness import DirectLoop
 from tests.tcu.metrics import shift_metrics
@@ -43,17 +43,15 @@ def test_shaft_speeds_plausible_while_reversing(cal: TcuCalibration) -> None:
     inp.clutch1_pressure_bar = 3.0  # as commanded: clutch 1 locked in reverse
     inp.engine_speed_rpm = inp.shaft1_speed_rpm
     inp.oil_temp_c = inp.clutch1_temp_c = inp.clutch2_temp_c = 80.0
+    commands = TcuOutputs(clutch1_pressure_cmd_bar=3.0)  # clutch 1 locked, 2 open, no intervention
     for i in range(100):  # 1 s, well past the debounce
         diag.update(
             inp,
             i * 10_000_000,
             0.01,
-            pressure_cmd=(3.0, 0.0),
-            locked=(True, False),
+            commands=commands,
+            locked_shaft=1,
             engaged=(REVERSE, 2),
-            overall_ratio=(ratio_r, ratio_2),
-            intervention=0,
-            request_nm=0.0,
             failed_rail=None,
         )
     assert diag.memory.stored == []
@@ -64,12 +62,9 @@ def test_shaft_speeds_plausible_while_reversing(cal: TcuCalibration) -> None:
             inp,
             i * 10_000_000,
             0.01,
-            pressure_cmd=(3.0, 0.0),
-            locked=(True, False),
+            commands=commands,
+            locked_shaft=1,
             engaged=(REVERSE, 2),
-            overall_ratio=(ratio_r, ratio_2),
-            intervention=0,
-            request_nm=0.0,
             failed_rail=None,
         )
     assert diag.memory.stored == [Dtc.SHAFT2_SPEED_IMPLAUSIBLE]
