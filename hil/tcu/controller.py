@@ -55,6 +55,16 @@ class Mode:
     SAFE = "safe"
 
 
+_DRIVE_LEVERS = frozenset({_D, _S})
+"""Lever positions asking for forward drive (the paddles shift in these)."""
+_CARRYING_MODES = frozenset({Mode.ENGAGE, Mode.DRIVE, Mode.SHIFT})
+"""Modes in which a clutch carries the drive, or is taking it up."""
+_SLIPPING_MODES = frozenset({Mode.ENGAGE, Mode.SHIFT})
+"""Modes that slip a clutch on purpose (a launch, a shift)."""
+_BEFORE_INERTIA = frozenset({Phase.FILL, Phase.TORQUE, Phase.RELEASE})
+"""Shift phases before the engine speed moves towards the new gear."""
+
+
 class TcuController:
     """``step(inputs, now_ns) -> outputs`` at a 10 ms cycle (see the module docstring)."""
 
@@ -169,7 +179,7 @@ class TcuController:
         if lever == _R:
             moving_forward = self._out_rpm * self._kmh_per_rpm > self.cal.schedule.reverse_max_kmh
             return "N" if moving_forward else "R"
-        if lever in (_D, _S):
+        if lever in _DRIVE_LEVERS:
             moving_back = -self._out_rpm * self._kmh_per_rpm > self.cal.schedule.reverse_max_kmh
             return "N" if moving_back else "D"
         return "N"
@@ -298,7 +308,7 @@ class TcuController:
             self._paddle_up, self._paddle_down = up, down
         else:
             self._edge_up = self._edge_down = False
-        if (self._edge_up or self._edge_down) and self._lever in (_D, _S):
+        if (self._edge_up or self._edge_down) and self._lever in _DRIVE_LEVERS:
             self.manual = True
             self._manual_until_ns = self._now + int(self.cal.schedule.manual_timeout_s * 1e9)
         elif self.manual and self._lever == _D and self._now > self._manual_until_ns:
@@ -324,7 +334,7 @@ class TcuController:
             return
         if self.mode == Mode.SAFE:
             self._to_neutral()
-        if self.mode in (Mode.ENGAGE, Mode.DRIVE, Mode.SHIFT) and inp.engine_valid:
+        if self.mode in _CARRYING_MODES and inp.engine_valid:
             self.traction.update(self._wheel_slip, self._te, self._td, self._dt)
         else:
             self.traction.reset()
@@ -451,8 +461,8 @@ class TcuController:
             self._to_neutral()
             return
         shaft_rpm = self.shaft_speed(shaft, inp)
-        lowest = gear == REVERSE or gear == self._best_forward(1)
         if abs(shaft_rpm) < self.cal.engine.stall_guard_rpm:
+            lowest = gear == REVERSE or gear == self._best_forward(1)
             if lowest and inp.engine_valid:
                 self.mode = Mode.ENGAGE
                 self.engage.start(self._n_e)
@@ -538,7 +548,7 @@ class TcuController:
             self._to_neutral()
             return
         if not inp.engine_valid or not inp.shaft_speeds_valid:
-            before_inertia = seq.phase in (Phase.FILL, Phase.TORQUE, Phase.RELEASE)
+            before_inertia = seq.phase in _BEFORE_INERTIA
             self.gear = (
                 seq.from_gear if before_inertia and seq.to_gear > seq.from_gear else seq.to_gear
             )
@@ -597,7 +607,7 @@ class TcuController:
         limit request (proportional to the excess speed, never above the driver's torque) keeps
         a driver on the pedal from holding the unloaded engine on its fuel cut, as after a
         hydraulics fault that opened the clutches at speed."""
-        if not inp.engine_valid or self.mode in (Mode.ENGAGE, Mode.SHIFT):
+        if not inp.engine_valid or self.mode in _SLIPPING_MODES:
             return  # a launch or a shift slips the clutches on purpose
         if self._torque[1] > 0.0 or self._torque[2] > 0.0:
             # commanded closed, yet the engine runs away from both shafts: the drive is lost
@@ -617,22 +627,22 @@ class TcuController:
         out.engine_intervention = 1
         out.engine_torque_request_nm = request if request > 0.0 else 0.0
 
+    def _clutch_command(self, shaft: int) -> float:
+        """The pressure command of ``shaft``'s clutch for this cycle's torque (pre-filled unless
+        its synchroniser works or the TCU is safe); counts how long the clutch has been open."""
+        torque = self._torque[shaft]
+        moving = self.rails[shaft].busy() or (self.mode == Mode.SAFE)
+        pressure = self.clutch.pressure_for(torque, self._prefill[shaft] and not moving)
+        if torque <= 0.0:
+            self._clutch_open_s[shaft] += self._dt
+        else:
+            self._clutch_open_s[shaft] = 0.0
+        return pressure
+
     def _write_outputs(self, inp: TcuInputs) -> None:
         out = self.out
-        clutch = self.clutch
-        for shaft in (1, 2):
-            rails = self.rails[shaft]
-            moving = rails.busy() or (self.mode == Mode.SAFE)
-            torque = self._torque[shaft]
-            pressure = clutch.pressure_for(torque, self._prefill[shaft] and not moving)
-            if torque <= 0.0:
-                self._clutch_open_s[shaft] += self._dt
-            else:
-                self._clutch_open_s[shaft] = 0.0
-            if shaft == 1:
-                out.clutch1_pressure_cmd_bar = pressure
-            else:
-                out.clutch2_pressure_cmd_bar = pressure
+        out.clutch1_pressure_cmd_bar = self._clutch_command(1)
+        out.clutch2_pressure_cmd_bar = self._clutch_command(2)
         if self.mode != Mode.SAFE and self.mode != Mode.INIT:
             t1, t2 = self.rails[1].targets, self.rails[2].targets
             out.rail1_target_mm = t1[0]
@@ -664,12 +674,12 @@ class TcuController:
         out.limp_home = 1 if state >= TcuState.LIMP_HOME else 0
         out.active_dtc = diag.memory.active_dtc
         out.dtc_count = diag.memory.count
-        carrying = self.gear if mode in (Mode.ENGAGE, Mode.DRIVE, Mode.SHIFT) else 0
+        carrying = self.gear if mode in _CARRYING_MODES else 0
         out.gear_actual = status_gear_code(carrying)
         out.gear_target = status_gear_code(self.target_gear)
         out.shift_active = 1 if mode == Mode.SHIFT else 0
         lever = self._lever
-        selector = _M if self.manual and lever in (_D, _S) else lever
+        selector = _M if self.manual and lever in _DRIVE_LEVERS else lever
         out.selector_actual = selector
         out.display_mode = selector
         if lever == _P:

@@ -25,6 +25,10 @@ class ShaftRails:
         rails = cal.rails
         self.shaft = shaft
         self.rail_ids: tuple[int, int] = RAILS_OF_SHAFT[shaft]
+        self._rail_gears = tuple(
+            (rail, gear_of_rail(rail, -1), gear_of_rail(rail, 1)) for rail in self.rail_ids
+        )
+        """(rail, gear at negative travel, gear at positive travel, 0 none) of each rail."""
         self._engaged_mm = rails.engaged_mm
         self._threshold = rails.engaged_threshold_mm
         self._band = rails.neutral_band_mm
@@ -52,12 +56,12 @@ class ShaftRails:
         """Update and return the engaged gear from the fork positions."""
         thr = self._threshold
         gear = 0
-        for rail in self.rail_ids:
+        for rail, negative_gear, positive_gear in self._rail_gears:
             pos = positions[rail]
             if pos <= -thr:
-                gear = gear_of_rail(rail, -1)
+                gear = negative_gear
             elif pos >= thr:
-                gear = gear_of_rail(rail, 1) or gear
+                gear = positive_gear or gear
         self.engaged_gear = gear
         return gear
 

@@ -53,6 +53,12 @@ class Phase:
     DONE = "done"
 
 
+_NOT_RUNNING = frozenset({Phase.IDLE, Phase.DONE})
+"""Phases with no shift under way."""
+_ENDING = frozenset({Phase.LOCK, Phase.DONE})
+"""Phases a timed-out shift no longer needs to be cut short to."""
+
+
 def _lerp(a: float, b: float, y: float) -> float:
     if y >= 1.0:
         return b
@@ -100,7 +106,7 @@ class ShiftSequencer:
 
     @property
     def active(self) -> bool:
-        return self.phase not in (Phase.IDLE, Phase.DONE)
+        return self.phase not in _NOT_RUNNING
 
     def start(
         self,
@@ -196,7 +202,7 @@ class ShiftSequencer:
         self._phase_t += dt_s
         t = self._phase_t
         phase = self.phase
-        if self.elapsed_s * 1000.0 > s.timeout_ms and phase not in (Phase.LOCK, Phase.DONE):
+        if self.elapsed_s * 1000.0 > s.timeout_ms and phase not in _ENDING:
             self.timed_out = True
             self._enter(Phase.LOCK, engine_rpm, on_rpm)
             phase = Phase.LOCK
