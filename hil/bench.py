@@ -22,7 +22,7 @@ from collections import deque
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol
+from typing import Protocol, cast
 
 import can
 
@@ -35,6 +35,7 @@ from hil.can.channels import (
     waiting_probe,
 )
 from hil.can.codec import MessageCodec, frame_key
+from hil.can.codegen import Packer, Unpacker
 from hil.can.event_log import SEND_FAILED, EventLog
 from hil.can.frame import Frame
 from hil.can.supervision import BusReceiver, SupervisionEvent
@@ -113,6 +114,34 @@ class _TxState:
     mux_index: int = 0
     enums: tuple[tuple[str, Mapping[float, float]], ...] = ()
     """Enum signals: the bench's code -> the DBC's value (by value-table name)."""
+    pack: Packer | None = None
+    """The payload from the values of ``names`` then ``extra_names`` (generated for exactly
+    these signals: :meth:`MessageCodec.packer`); bound once the faults are known."""
+    extra_names: tuple[str, ...] = ()
+    """Signals sent only when a fault or the multiplexer sets them (otherwise their start
+    value): the mux selector, the signals a fault of the scenario overrides."""
+    positions: Mapping[str, int] = field(default_factory=dict)
+    """Signal -> its position in the packed values."""
+    enum_positions: tuple[tuple[int, Mapping[float, float]], ...] = ()
+    extra_values: tuple[None, ...] = ()
+
+    def bind(self, faults: Iterable[Fault]) -> None:
+        """Bind the packer for the map's signals and whatever ``faults`` may override."""
+        extra = [] if self.mux_selector is None else [self.mux_selector]
+        for f in faults:
+            if (
+                isinstance(f, CanFault)
+                and (f.bus, f.message) == (self.bus, self.codec.name)
+                and f.signal is not None
+                and f.signal in self.codec.layouts  # any other name: nothing to send
+            ):
+                extra.append(f.signal)
+        self.extra_names = tuple(n for n in dict.fromkeys(extra) if n not in self.names)
+        order = (*self.names, *self.extra_names)
+        self.positions = {name: i for i, name in enumerate(order)}
+        self.enum_positions = tuple((self.positions[name], table) for name, table in self.enums)
+        self.pack = self.codec.packer(order)
+        self.extra_values = (None,) * len(self.extra_names)
 
 
 _TX_ORDER = operator.attrgetter("next_ns", "codec.frame_id")
@@ -199,6 +228,8 @@ class Bench:
         self.buses: dict[str, can.BusABC] = {}
         self.receivers: dict[str, BusReceiver] = {}
         self._rx_maps: dict[tuple[str, int], ReceiveMessage] = {}
+        self._rx_plans: dict[tuple[str, int], tuple[ReceiveMessage, Unpacker]] = {}
+        """Per received message: its map entry and the decoder of exactly its signals."""
         self._tx: list[_TxState] = []
         for name in self.map.buses:
             self.bus_specs[name] = (
@@ -215,6 +246,8 @@ class Bench:
                 self.receivers[name] = BusReceiver(name, bus_map.db, rx_ids)
                 for rm in bus_map.receive:
                     self._rx_maps[(name, rm.codec.key)] = rm
+                    unpack = rm.codec.unpacker(tuple(s.signal for s in rm.signals))
+                    self._rx_plans[(name, rm.codec.key)] = (rm, unpack)
                 for sm in bus_map.send:
                     self._tx.append(self._make_tx(name, sm))
         except BaseException:
@@ -243,6 +276,8 @@ class Bench:
         except BaseException:
             self.close()  # the buses are open by now: never leave them behind
             raise
+        for state in self._tx:
+            state.bind(self._timeline.faults)
         self._next_fault_instant = 0
         self._sensor_faults: list[SensorFault] = []
         self._rx_faults: dict[tuple[str, int], list[CanFault]] = {}
@@ -566,20 +601,20 @@ class Bench:
     ) -> None:
         """Supervise, decode and apply one received frame (already counted and logged)."""
         try:
-            result = receiver.accept(msg, t_ns)
+            codec = receiver.check(msg, t_ns)
         except Exception:  # an unchecked frame no decoder expects
             receiver.count_malformed()
-            result = None
-        if result is None:
+            codec = None
+        if codec is None:
             counts.rejected += 1  # an invalidating reject reaches _receive as an event
             return
-        codec, values = result
-        rm = self._rx_maps.get((bus, codec.key))
-        if rm is None or not receiver.is_valid(codec.key):
+        plan = self._rx_plans.get((bus, codec.key))
+        if plan is None or not receiver.is_valid(codec.key):
             return
+        rm, unpack = plan
         inputs = self.inputs
-        for s in rm.signals:
-            value = values.get(s.signal, math.nan)
+        for s, decoded in zip(rm.signals, unpack(msg.data), strict=True):
+            value = math.nan if decoded is None else decoded  # None: not on this mux page
             if s.enum is not None:
                 value = s.enum.get(value, math.nan)
             if s.observe is not None:
@@ -651,9 +686,11 @@ class Bench:
     def _send_one(self, state: _TxState, sensors: Sensors, t_ns: int) -> None:
         codec = state.codec
         cycle = state.cycle_ns
-        values = dict(zip(state.names, state.getter(sensors), strict=True))
+        # the map's signals, then the extra ones at their start value (None) unless set below
+        values: list[float | None] = [*state.getter(sensors), *state.extra_values]
+        positions = state.positions
         if state.mux_selector is not None:  # one page per cycle, in turn
-            values[state.mux_selector] = state.mux_pages[state.mux_index]
+            values[positions[state.mux_selector]] = state.mux_pages[state.mux_index]
             state.mux_index = (state.mux_index + 1) % len(state.mux_pages)
         counter = state.counter
         corrupt = False
@@ -669,8 +706,8 @@ class Bench:
                 drop = drop or self._rng.random() < f.probability
             elif kind == "cycle_time":
                 cycle = int(f.cycle_ms * 1_000_000)
-            elif kind == "override_signal" and f.signal is not None:
-                values[f.signal] = f.value
+            elif kind == "override_signal" and f.signal is not None and f.signal in positions:
+                values[positions[f.signal]] = f.value
             elif kind == "bad_crc":
                 corrupt = True
             elif kind == "freeze_counter":
@@ -681,13 +718,14 @@ class Bench:
                 payload = state.last_payload
             elif kind == "delay":
                 delay_ns = int(f.delay_ms * 1_000_000)
-        for name, table in state.enums:  # after overrides: a fault speaks the bench's codes
-            values[name] = table.get(values[name], math.nan)
+        for i, table in state.enum_positions:  # after overrides: a fault speaks the bench's codes
+            values[i] = table.get(cast(float, values[i]), math.nan)  # a map signal: never None
         state.next_ns += cycle
         if state.next_ns <= t_ns:  # a cycle change or a stall: never send bursts to catch up
             state.next_ns = t_ns + cycle
         if payload is None:
-            payload = codec.encode(values, counter, corrupt_crc=corrupt)
+            assert state.pack is not None  # bound in __init__
+            payload = state.pack(values, counter, corrupt)
             modulo = codec.e2e.counter_modulo if codec.e2e is not None else 16
             state.counter = (counter + step) % modulo
             state.last_payload = payload

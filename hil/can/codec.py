@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 import re
 import string
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -40,6 +40,7 @@ import cantools.database
 from cantools.database.can import Message as CantoolsMessage
 from cantools.database.can import Signal as CantoolsSignal
 
+from hil.can.codegen import Packer, Unpacker, bind_packer, bind_unpacker, named_or_bound
 from hil.can.e2e import (
     NO_PROFILE,
     CrcFunction,
@@ -90,15 +91,6 @@ _CRC_LOOKING = re.compile(r"(crc|chks|checksum|chksm|pruefsumme|prüfsumme)", re
 _COUNTER_LOOKING = re.compile(
     r"(counter|cntr|_cnt|alive|rolling|_bz$|^bz_|zaehler|zähler)", re.IGNORECASE
 )
-
-
-def _named_or(r: float, named: frozenset[int], bound: int) -> int:
-    """``r`` itself when it is (to rounding) a raw value the value table names outside the
-    signal's range (an SNA sent on purpose), else the saturation ``bound``."""
-    if r != r or r in (math.inf, -math.inf):
-        return bound
-    n = round(r)
-    return n if n in named and abs(r - n) < 1e-6 else bound
 
 
 def frame_key(frame_id: int, is_extended: bool) -> int:
@@ -174,9 +166,9 @@ class SignalLayout:
         if self.is_float:
             return r
         if r >= self.raw_hi:
-            return _named_or(r, self.named_outside, self.raw_hi)
+            return named_or_bound(r, self.named_outside, self.raw_hi)
         if r <= self.raw_lo:
-            return _named_or(r, self.named_outside, self.raw_lo)
+            return named_or_bound(r, self.named_outside, self.raw_lo)
         return round(r)
 
     def to_physical(self, raw: float) -> float:
@@ -300,6 +292,26 @@ class MessageCodec:
         """The payload byte that holds the CRC, None for an unprotected or counter-only one."""
         return self.e2e.crc_byte if self.e2e is not None and not self.e2e.counter_only else None
 
+    @property
+    def inverted(self) -> tuple[tuple[str, str], ...]:
+        """(signal, the signal it is the bitwise inverse of) pairs, from the map."""
+        return self._inversions
+
+    @property
+    def crc_function(self) -> CrcFunction | None:
+        """The bound CRC of the message's E2E profile (None: unprotected or counter-only)."""
+        return self._crc
+
+    def packer(self, names: Sequence[str], *, nonfinite_as_error: bool = False) -> Packer:
+        """A generated encoder of ``names`` in that order (:func:`hil.can.codegen.bind_packer`):
+        what :meth:`encode` gives, for a caller that sends the same signals every frame."""
+        return bind_packer(self, names, nonfinite_as_error=nonfinite_as_error)
+
+    def unpacker(self, names: Sequence[str]) -> Unpacker:
+        """A generated decoder of ``names`` in that order
+        (:func:`hil.can.codegen.bind_unpacker`): what :meth:`decode` gives for them."""
+        return bind_unpacker(self, names)
+
     def next_counter(self, counter: int) -> int:
         """The alive counter that follows ``counter`` (0..modulo-1 wrapping)."""
         modulo = self.e2e.counter_modulo if self.e2e is not None else 16
@@ -336,9 +348,9 @@ class MessageCodec:
             else:
                 r = (v - offset) / scale
                 if r >= hi:
-                    raw = hi if named is None else _named_or(r, named, hi)
+                    raw = hi if named is None else named_or_bound(r, named, hi)
                 elif r <= lo:
-                    raw = lo if named is None else _named_or(r, named, lo)
+                    raw = lo if named is None else named_or_bound(r, named, lo)
                 else:
                     raw = round(r)
             acc |= (raw & mask) << shift
@@ -353,9 +365,9 @@ class MessageCodec:
                 else:
                     r = (v - offset) / scale
                     if r >= hi:
-                        raw = hi if named is None else _named_or(r, named, hi)
+                        raw = hi if named is None else named_or_bound(r, named, hi)
                     elif r <= lo:
-                        raw = lo if named is None else _named_or(r, named, lo)
+                        raw = lo if named is None else named_or_bound(r, named, lo)
                     else:
                         raw = round(r)
                 big |= (raw & mask) << shift

@@ -273,6 +273,13 @@ class BusReceiver:
 
     def accept(self, msg: can.Message, now_ns: int) -> tuple[MessageCodec, dict[str, float]] | None:
         """Check ``msg`` received at ``now_ns``: its codec and decoded values, None if rejected."""
+        codec = self.check(msg, now_ns)
+        return None if codec is None else (codec, codec.decode(msg.data))
+
+    def check(self, msg: can.Message, now_ns: int) -> MessageCodec | None:
+        """Check ``msg`` received at ``now_ns`` as :meth:`accept` does: its codec if accepted
+        (its payload then has the message's length and decodes), None if rejected.  For a
+        caller that decodes only the signals it uses (:meth:`MessageCodec.unpacker`)."""
         self.received += 1
         if msg.is_error_frame:
             self._reject(RxReason.ERROR_FRAME)
@@ -300,11 +307,10 @@ class BusReceiver:
             self._reject(sup.reject(now_ns, RxReason.FD_MISMATCH))
             return None
         data = msg.data
-        values = None
         if codec.uses_cantools and len(data) == codec.length:
             # Only the cantools path (multiplexed messages) can fail on a full-length payload.
             try:
-                values = codec.decode(data)
+                codec.decode(data)
             except ValueError:
                 self._reject(sup.reject(now_ns, RxReason.UNDECODABLE))
                 return None
@@ -316,7 +322,7 @@ class BusReceiver:
         timeout = sup.timeout_ns
         if timeout is not None and now_ns + timeout < self._next_timeout_ns:
             self._next_timeout_ns = now_ns + timeout  # times out after, not at, this instant
-        return codec, values if values is not None else codec.decode(data)
+        return codec
 
     def poll(self, now_ns: int) -> list[SupervisionEvent]:
         """Apply timeouts at ``now_ns``; every event not yet handed out, oldest first.

@@ -26,8 +26,9 @@ answers on 0x7E9 in the same 10 ms cycle.
 from __future__ import annotations
 
 import math
+import operator
 import threading
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import can
@@ -55,9 +56,12 @@ forever must not hang the cycle)."""
 
 
 class _TxMessage:
-    """One message the TCU sends: its codec, fields, schedule and alive counter."""
+    """One message the TCU sends: its codec, where its values come from, its schedule and
+    alive counter.  ``outputs(controller_outputs)`` gives the fields in signal order and
+    ``pack`` (generated for exactly these signals) turns them into the payload; an infinite
+    output is sent as the signal's Error value."""
 
-    __slots__ = ("bus", "codec", "counter", "cycle_ns", "due_ns", "enums", "pairs", "values")
+    __slots__ = ("bus", "codec", "counter", "cycle_ns", "due_ns", "enums", "outputs", "pack")
 
     def __init__(
         self,
@@ -68,9 +72,11 @@ class _TxMessage:
     ) -> None:
         self.bus = bus
         self.codec = codec
-        self.pairs = pairs
-        self.enums = enums
-        self.values: dict[str, float] = {}
+        signals = tuple(signal for signal, _ in pairs)
+        self.outputs = _fields_getter(tuple(field for _, field in pairs))
+        self.pack = codec.packer(signals, nonfinite_as_error=True)
+        self.enums = _positions(signals, enums)
+        """(position in ``signals``, value table) of the signals sent as enum codes."""
         if not codec.cycle_time_ms:
             raise MapError(
                 f"message {codec.name}: the DBC gives no cycle time (GenMsgCycleTime) for a "
@@ -79,6 +85,59 @@ class _TxMessage:
         self.cycle_ns = round(codec.cycle_time_ms * 1_000_000)
         self.due_ns: int | None = None
         self.counter = 0
+
+
+class _RxMessage:
+    """One message the TCU reads: the decoder of exactly the signals it uses, and where each
+    value goes."""
+
+    __slots__ = ("enums", "fields", "unpack")
+
+    def __init__(
+        self,
+        codec: MessageCodec,
+        pairs: tuple[tuple[str, str], ...],
+        enums: tuple[tuple[str, Mapping[float, float]], ...] = (),
+    ) -> None:
+        signals = tuple(signal for signal, _ in pairs)
+        self.unpack = codec.unpacker(signals)
+        self.fields = tuple(field for _, field in pairs)
+        self.enums = _positions(signals, enums)
+
+    def apply(self, values: Sequence[float | None], inputs: TcuInputs) -> bool:
+        """Set the inputs from one frame's ``values``; True if one of them is NaN (the sender
+        says Init or Error: that input keeps its value and its group is not valid)."""
+        if self.enums:
+            values = list(values)
+            for position, table in self.enums:
+                value = values[position]
+                if value is not None:
+                    values[position] = table.get(value, math.nan)
+        has_nan = False
+        for field, value in zip(self.fields, values, strict=True):
+            if value is None:  # a multiplexed signal not on the page received
+                continue
+            if value != value:
+                has_nan = True
+            else:
+                setattr(inputs, field, value)
+        return has_nan
+
+
+def _positions(
+    signals: tuple[str, ...], enums: tuple[tuple[str, Mapping[float, float]], ...]
+) -> tuple[tuple[int, Mapping[float, float]], ...]:
+    """(position, value table) of every occurrence in ``signals`` of a signal with a table."""
+    tables = dict(enums)
+    return tuple((i, tables[s]) for i, s in enumerate(signals) if s in tables)
+
+
+def _fields_getter(fields: tuple[str, ...]) -> Callable[[object], Sequence[float]]:
+    """A function giving the named attributes of an object as a tuple (one C call)."""
+    if len(fields) == 1:  # attrgetter of one name gives the value itself, not a tuple
+        single = operator.attrgetter(fields[0])
+        return lambda obj: (single(obj),)
+    return operator.attrgetter(*fields)
 
 
 class TcuNode:
@@ -127,17 +186,12 @@ class TcuNode:
                 spec.diagnostics, server, self._send_diagnostic, lambda: self._now_ns
             )
         rx_ids: dict[str, list[int]] = {name: [] for name in BUS_NAMES}
-        self._rx_pairs: dict[str, dict[int, tuple[tuple[str, str], ...]]] = {
-            name: {} for name in BUS_NAMES
-        }
-        self._rx_enums: dict[str, dict[int, tuple[tuple[str, Mapping[float, float]], ...]]] = {
-            name: {} for name in BUS_NAMES
-        }
+        self._rx_plans: dict[str, dict[int, _RxMessage]] = {name: {} for name in BUS_NAMES}
         for message in self.signal_map.receive:
             rx_ids[message.bus].append(message.frame_id)
-            self._rx_pairs[message.bus][message.frame_id] = message.signals
-            if message.enums:
-                self._rx_enums[message.bus][message.frame_id] = message.enums
+            codec = self._dbs[message.bus].codecs[message.frame_id]
+            plan = _RxMessage(codec, message.signals, message.enums)
+            self._rx_plans[message.bus][codec.key] = plan
         self.receivers = {
             name: BusReceiver(name, self._dbs[name], rx_ids[name]) for name in BUS_NAMES
         }
@@ -220,8 +274,7 @@ class TcuNode:
         for name in BUS_NAMES:
             bus = self._buses[name]
             receiver = self.receivers[name]
-            pairs_by_id = self._rx_pairs[name]
-            enums_by_id = self._rx_enums[name]
+            plans = self._rx_plans[name]
             waiting = self._waiting[name]
             errors = 0
             uds = self.uds if name == self._uds_bus else None
@@ -234,7 +287,7 @@ class TcuNode:
                     if msg.arbitration_id in uds_ids and uds is not None and uds.feed(msg):
                         self.diagnostic_frames += 1
                         continue
-                    accepted = receiver.accept(msg, now_ns)
+                    codec = receiver.check(msg, now_ns)
                 except Exception:  # a datagram the driver cannot unpack, a
                     # frame no decoder expects: counted as rejected, and the TCU goes on
                     receiver.count_malformed()
@@ -242,23 +295,10 @@ class TcuNode:
                     if errors >= _MAX_RECEIVE_ERRORS:  # a channel that fails on every call
                         break
                     continue
-                if accepted is None:
+                if codec is None:
                     continue
-                codec, values = accepted
-                if enums_by_id:
-                    for signal, table in enums_by_id.get(codec.key, ()):
-                        if signal in values:
-                            values[signal] = table.get(values[signal], math.nan)
-                has_nan = False
-                for signal, field in pairs_by_id[codec.key]:
-                    value = values.get(signal)
-                    if value is None:  # a multiplexed signal not on the page received
-                        continue
-                    if value != value:
-                        has_nan = True
-                    else:
-                        setattr(inputs, field, value)
-                nan_flags[(name, codec.key)] = has_nan
+                plan = plans[codec.key]
+                nan_flags[(name, codec.key)] = plan.apply(plan.unpack(msg.data), inputs)
             receiver.poll(now_ns)
 
     def _update_validity(self) -> None:
@@ -347,14 +387,13 @@ class TcuNode:
             if now_ns < tx.due_ns:
                 next_send = min(next_send, tx.due_ns)
                 continue
-            values = tx.values
-            for signal, field in tx.pairs:
-                value = float(getattr(outputs, field))
-                values[signal] = value if not math.isinf(value) else math.nan
-            for signal, table in tx.enums:
-                values[signal] = table.get(values[signal], math.nan)
+            values: Sequence[float] = tx.outputs(outputs)
+            if tx.enums:
+                values = list(values)
+                for position, table in tx.enums:
+                    values[position] = table.get(values[position], math.nan)
             codec = tx.codec
-            data = codec.encode(values, tx.counter)
+            data = tx.pack(values, tx.counter)
             tx.counter = codec.next_counter(tx.counter)
             tx.due_ns += tx.cycle_ns
             if tx.due_ns <= now_ns:
