@@ -59,9 +59,33 @@ _ECHO_LOOKAHEAD = 16
 
 
 class Node(Protocol):
-    """Anything that runs on the bench's clock in the same process (the reference TCU)."""
+    """Anything that runs on the bench's clock in the same process (the reference TCU).
+
+    A node may also have an attribute ``next_poll_ns``: the bench time before which a poll
+    would do nothing (the reference TCU's next cycle or send); the bench then skips the polls
+    before it.  A node without one is polled after every step.
+    """
 
     def poll(self, now_ns: int) -> None: ...
+
+
+class _ScheduledNode(Protocol):
+    next_poll_ns: int
+
+    def poll(self, now_ns: int) -> None: ...
+
+
+class _EveryStep:
+    """A node without a schedule of its own: polled after every step."""
+
+    __slots__ = ("next_poll_ns", "node")
+
+    def __init__(self, node: Node) -> None:
+        self.node = node
+        self.next_poll_ns = 0
+
+    def poll(self, now_ns: int) -> None:
+        self.node.poll(now_ns)
 
 
 StepObserver = Callable[["Bench", int], None]
@@ -208,7 +232,8 @@ class Bench:
         self.timing = TimingStats(step_ns=config.step_ns)
         self.counts: dict[str, ChannelCounts] = {name: ChannelCounts() for name in self.map.buses}
         self._rng = random.Random(config.seed)
-        self._nodes: list[Node] = []
+        self._nodes: list[_ScheduledNode] = []
+        """Nodes with a ``next_poll_ns`` (the others wrapped in :class:`_EveryStep`)."""
         self._observers: list[_Observer] = []
         self._delayed: list[tuple[int, int, str, bytes, int, bool]] = []
         self._delay_seq = 0
@@ -386,8 +411,10 @@ class Bench:
 
     # ---------------------------------------------------------------- public API
     def add_node(self, node: Node) -> None:
-        """Run ``node.poll(now_ns)`` after every bench step (an in-process TCU)."""
-        self._nodes.append(node)
+        """Run ``node.poll(now_ns)`` after every bench step (an in-process TCU), or only from
+        its ``next_poll_ns`` on when it has one (see :class:`Node`)."""
+        scheduled = hasattr(node, "next_poll_ns")
+        self._nodes.append(cast(_ScheduledNode, node) if scheduled else _EveryStep(node))
 
     def add_observer(self, every_ns: int, fn: StepObserver) -> None:
         """Call ``fn(bench, now_ns)`` every ``every_ns`` of bench time, after the step."""
@@ -480,7 +507,8 @@ class Bench:
         if self._delayed:
             self._send_delayed(t_ns)
         for node in self._nodes:
-            node.poll(t_ns)
+            if t_ns >= node.next_poll_ns:
+                node.poll(t_ns)
         if self.recorder is not None:
             self.recorder.flush_due(t_ns)
         for observer in self._observers:

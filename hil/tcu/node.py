@@ -208,6 +208,8 @@ class TcuNode:
         self._next_cycle_ns: int | None = None
         self._next_send_ns = 0
         """No message is due before this: most polls return without looking at any."""
+        self.next_poll_ns = 0
+        """A poll before this does nothing (the next cycle or send): the bench skips those."""
         self.sent: dict[str, int] = {name: 0 for name in BUS_NAMES}
         self.send_errors: dict[str, int] = {name: 0 for name in BUS_NAMES}
         self.cycles = 0
@@ -267,6 +269,7 @@ class TcuNode:
                 self._next_cycle_ns = now_ns + CYCLE_NS
         if now_ns >= self._next_send_ns:
             self._send_due(now_ns)
+        self.next_poll_ns = min(self._next_cycle_ns, self._next_send_ns)
 
     def _receive(self, now_ns: int) -> None:
         inputs = self.inputs

@@ -57,7 +57,7 @@ class BenchRun:
 class TcuOnBench:
     """A bench in virtual time with the reference TCU polled every plant step."""
 
-    def __init__(self, tag: str, cal: TcuCalibration) -> None:
+    def __init__(self, tag: str, cal: TcuCalibration, *, add_node: bool = True) -> None:
         self.bench = Bench(BenchConfig(run_tag=tag), VirtualClock())
         self.buses = {
             name: can.Bus(
@@ -73,7 +73,8 @@ class TcuOnBench:
             plant_dbc=dbc_dir() / "plant_io.dbc",
             calibration=cal,
         )
-        self.bench.add_node(self.node)
+        if add_node:
+            self.bench.add_node(self.node)
 
     def close(self) -> None:
         for bus in self.buses.values():
