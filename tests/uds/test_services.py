@@ -4,6 +4,8 @@ tester (can-isotp + udsoncan codecs) on a virtual bus in virtual time."""
 from __future__ import annotations
 
 import struct
+from collections.abc import Callable
+from typing import Any
 
 import pytest
 from udsoncan import Response, services
@@ -326,3 +328,34 @@ def test_status_byte_layout_matches_udsoncan(rig: Rig) -> None:
     # testFailed, testFailedThisOperationCycle, pending, confirmed, testFailedSinceLastClear
     assert status == 0x01 | 0x02 | 0x04 | 0x08 | 0x20
     assert struct.pack("B", status) == rq.dtc_status(status).get_byte()
+
+
+# ------------------------------------------------------------------ idle server
+def test_an_idle_server_does_no_iso_tp_work_per_cycle(
+    rig: Rig, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """No tester talking, nothing outstanding, default session: the endpoint's step returns at
+    once, without even asking can-isotp's stacks whether they are idle; the next request wakes
+    it (the link knows it was fed)."""
+    assert rig.ask(rq.session_control(0x01)).outcome == "positive"
+    rig.run_ms(20)
+    uds = rig.node.uds
+    assert uds is not None and uds.link.idle and not uds.server.waiting
+    calls: list[str] = []
+
+    def counted(name: str, original: Callable[..., Any]) -> Callable[..., Any]:
+        def call(*args: Any, **kwargs: Any) -> Any:
+            calls.append(name)
+            return original(*args, **kwargs)
+
+        return call
+
+    for stack in (uds.link._physical, uds.link._functional):
+        for method in ("idle", "process", "transmitting"):
+            monkeypatch.setattr(stack, method, counted(method, getattr(stack, method)))
+    rig.run_ms(100)  # ten TCU cycles
+    assert calls == []
+    assert rig.ask(rq.read_did([0x0101])).outcome == "positive"
+    assert "process" in calls and uds.link.idle
+    assert rig.ask(rq.session_control(0x03)).outcome == "positive"
+    assert uds.server.waiting  # the S3 timeout runs: the server is stepped
