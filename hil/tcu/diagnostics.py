@@ -103,24 +103,38 @@ _MESSAGE_CODES = frozenset((*_GROUP_CODES, Dtc.NO_INPUTS_AT_START))
 """The codes the message monitors pass when every message is valid."""
 
 
-class _Debounce:
-    """True once a condition has held for ``hold_ns``; a leaky integrator when ``leak`` > 0
-    (violations spread over several short episodes still add up)."""
+class _DebouncedTest:
+    """One debounced monitor and its code: failed once the condition has held for ``hold_ms``
+    (a leaky integrator when ``leak`` > 0: violations spread over several short episodes still
+    add up), passed in a cycle the test ran and the condition did not hold, nothing while it
+    holds but is not yet debounced.  The code, the memory and the snapshot are bound once."""
 
-    __slots__ = ("_acc", "_hold", "_leak")
+    __slots__ = ("_acc", "_hold", "_leak", "_memory", "_snapshot", "code")
 
-    def __init__(self, hold_ms: float, leak: float = 0.0) -> None:
+    def __init__(
+        self,
+        code: Dtc,
+        hold_ms: float,
+        memory: DtcMemory,
+        snapshot: SnapshotFn | None,
+        leak: float = 0.0,
+    ) -> None:
+        self.code = code
         self._hold = hold_ms / 1000.0
         self._leak = leak
         self._acc = 0.0
+        self._memory = memory
+        self._snapshot = snapshot
 
     @property
     def quiet(self) -> bool:
-        """Nothing counted and no failure reported: an update with the condition false changes
+        """Nothing counted and no failure reported: a run with the condition false changes
         nothing."""
         return self._acc == 0.0 and self._hold > 0.0
 
-    def update(self, condition: bool, dt_s: float) -> bool:
+    def run(self, condition: bool, dt_s: float, now_ns: int, tested: bool = True) -> None:
+        """Count ``condition`` for ``dt_s`` and report the result (a pass only if ``tested``:
+        some tests run only while their object is commanded)."""
         if condition:
             self._acc += dt_s
         elif self._leak > 0.0:
@@ -129,7 +143,10 @@ class _Debounce:
                 self._acc = 0.0
         else:
             self._acc = 0.0
-        return self._acc >= self._hold
+        if self._acc >= self._hold:
+            self._memory.fail(self.code, now_ns, self._snapshot)
+        elif tested and not condition:
+            self._memory.passed(self.code)
 
 
 class Diagnostics:
@@ -138,8 +155,9 @@ class Diagnostics:
     What runs per cycle is only what can change: the message monitors stop once every message
     has been valid for the heal time and passed (until a flag drops or the memory wants a pass
     again), the intervention monitor waits while no intervention is asked for, the wheel-speed
-    band is computed once for the two speed monitors, and the constraints are the plain
-    defaults while no code is active or qualifying.
+    band is computed once for the two speed monitors, each debounced test is bound to its code
+    and the memory at construction, and the constraints are the plain defaults while no code
+    is active or qualifying.
     """
 
     def __init__(
@@ -178,13 +196,26 @@ class Diagnostics:
         self._all_seen = False
         self._start_ns: int | None = None
         self._first_inputs_ns = int(cal.timeouts.first_inputs_ms * 1e6)
-        self._out_speed = _Debounce(d.speed_fault_ms)
-        self._vehicle_speed = _Debounce(d.speed_fault_ms)
-        self._shaft = {1: _Debounce(d.speed_fault_ms), 2: _Debounce(d.speed_fault_ms)}
-        self._pressure = {1: _Debounce(d.pressure_fault_ms), 2: _Debounce(d.pressure_fault_ms)}
-        self._slip = {1: _Debounce(d.slip_fault_ms), 2: _Debounce(d.slip_fault_ms)}
-        self._line = _Debounce(d.line_pressure_fault_ms)
-        self._intervention = _Debounce(d.intervention_fault_ms, leak=0.25)
+
+        def test(code: Dtc, hold_ms: float, leak: float = 0.0) -> _DebouncedTest:
+            return _DebouncedTest(code, hold_ms, self.memory, snapshot, leak)
+
+        self._out_speed = test(Dtc.OUTPUT_SPEED_IMPLAUSIBLE, d.speed_fault_ms)
+        self._vehicle_speed = test(Dtc.VEHICLE_SPEED_IMPLAUSIBLE, d.speed_fault_ms)
+        self._shaft = {
+            1: test(Dtc.SHAFT1_SPEED_IMPLAUSIBLE, d.speed_fault_ms),
+            2: test(Dtc.SHAFT2_SPEED_IMPLAUSIBLE, d.speed_fault_ms),
+        }
+        self._pressure = {
+            1: test(Dtc.CLUTCH1_PRESSURE_LOW, d.pressure_fault_ms),
+            2: test(Dtc.CLUTCH2_PRESSURE_LOW, d.pressure_fault_ms),
+        }
+        self._slip = {
+            1: test(Dtc.CLUTCH1_SLIP, d.slip_fault_ms),
+            2: test(Dtc.CLUTCH2_SLIP, d.slip_fault_ms),
+        }
+        self._line = test(Dtc.LINE_PRESSURE_LOW, d.line_pressure_fault_ms)
+        self._intervention = test(Dtc.ENGINE_INTERVENTION_IGNORED, d.intervention_fault_ms, 0.25)
         self._intervention_since: float = 0.0
         self._last_intervention = 0
         self._kmh_per_rpm = 2.0 * 3.141592653589793 / 60.0 * cal.gearbox.wheel_radius_m * 3.6
@@ -238,7 +269,7 @@ class Diagnostics:
             self._check_pressure(1, inp.clutch1_pressure_bar, cmd1, dt_s)
             self._check_pressure(2, inp.clutch2_pressure_bar, cmd2, dt_s)
             line_low = inp.line_pressure_bar < self._d.line_pressure_min_bar
-            self._judge(self._line.update(line_low, dt_s), line_low, Dtc.LINE_PRESSURE_LOW)
+            self._line.run(line_low, dt_s, now_ns)
         if inp.engine_valid and inp.shaft_speeds_valid:
             engine_rpm = inp.engine_speed_rpm
             self._check_slip(1, engine_rpm, inp.shaft1_speed_rpm, locked_shaft == 1, dt_s)
@@ -315,8 +346,7 @@ class Diagnostics:
         if shafts_valid and wheels_valid:
             outside = v_out > hi + tol or v_out < lo - tol
             output_suspect = output_suspect or outside
-            failed = self._out_speed.update(outside, dt_s)
-            self._judge(failed, outside, Dtc.OUTPUT_SPEED_IMPLAUSIBLE)
+            self._out_speed.run(outside, dt_s, self._now_ns)
         # the ESP's vehicle speed (computed from the wheel speeds) against the wheel-speed range
         # and the output speed: implausible only when it disagrees with every reference there
         # is, so a wrong wheel speed or output speed is not blamed on the ESP
@@ -328,8 +358,7 @@ class Diagnostics:
                 out_tol = max(d.speed_tolerance_kmh, d.speed_tolerance_fraction * v_out)
                 off_output = abs(v_esp - v_out) > out_tol
             disagrees = (off_wheels or not wheels_valid) and (off_output or not shafts_valid)
-            failed = self._vehicle_speed.update(disagrees, dt_s)
-            self._judge(failed, disagrees, Dtc.VEHICLE_SPEED_IMPLAUSIBLE)
+            self._vehicle_speed.run(disagrees, dt_s, self._now_ns)
         return output_suspect
 
     def _check_shaft(
@@ -344,27 +373,21 @@ class Diagnostics:
             bad = abs(abs(measured_rpm) - expected) > tolerance
         else:
             bad = False
-        code = Dtc.SHAFT1_SPEED_IMPLAUSIBLE if shaft == 1 else Dtc.SHAFT2_SPEED_IMPLAUSIBLE
-        self._judge(self._shaft[shaft].update(bad, dt_s), bad, code)
+        self._shaft[shaft].run(bad, dt_s, self._now_ns)
 
     def _check_pressure(self, shaft: int, measured_bar: float, cmd_bar: float, dt_s: float) -> None:
         """One clutch reaching its commanded pressure (tested while commanded)."""
         d = self._d
         commanded = cmd_bar >= d.pressure_min_cmd_bar
         low = commanded and measured_bar < cmd_bar - d.pressure_tolerance_bar
-        failed = self._pressure[shaft].update(low, dt_s)
-        if failed or commanded:
-            code = Dtc.CLUTCH1_PRESSURE_LOW if shaft == 1 else Dtc.CLUTCH2_PRESSURE_LOW
-            self._judge(failed, low, code)
+        self._pressure[shaft].run(low, dt_s, self._now_ns, tested=commanded)
 
     def _check_slip(
         self, shaft: int, engine_rpm: float, shaft_rpm: float, locked: bool, dt_s: float
     ) -> None:
         """One clutch slipping although held locked (tested while held locked)."""
         slipping = locked and abs(engine_rpm - shaft_rpm) > self._d.slip_fault_rpm
-        failed = self._slip[shaft].update(slipping, dt_s)
-        if failed or locked:
-            self._judge(failed, slipping, Dtc.CLUTCH1_SLIP if shaft == 1 else Dtc.CLUTCH2_SLIP)
+        self._slip[shaft].run(slipping, dt_s, self._now_ns, tested=locked)
 
     def _check_temperature(self, code: Dtc, temp_c: float) -> None:
         """A clutch over temperature, healed 30 degC below the limit."""
@@ -390,7 +413,7 @@ class Diagnostics:
             self._intervention_since += dt_s
         d = self._d
         bad = False
-        evaluated = (
+        evaluated = bool(
             intervention
             and inp.engine_valid
             and self._intervention_since * 1000.0 >= d.intervention_grace_ms
@@ -403,11 +426,7 @@ class Diagnostics:
                 bad = te > request_nm + tol
             elif intervention == 2:
                 bad = te < request_nm - tol
-        failed = self._intervention.update(bad, dt_s)
-        if failed:
-            self.raise_(Dtc.ENGINE_INTERVENTION_IGNORED, self._now_ns)
-        elif evaluated and not bad:
-            self.heal(Dtc.ENGINE_INTERVENTION_IGNORED)
+        self._intervention.run(bad, dt_s, self._now_ns, tested=evaluated)
 
     # ------------------------------------------------------------------ results
     def raise_(self, code: Dtc, now_ns: int) -> None:
@@ -421,17 +440,9 @@ class Diagnostics:
     def is_active(self, code: Dtc) -> bool:
         return self.memory.is_active(code)
 
-    def _judge(self, failed: bool, condition: bool, code: Dtc) -> None:
-        """One debounced monitor's result: failed once debounced, passed when the condition
-        did not hold this cycle, nothing while it holds but is not yet debounced."""
-        if failed:
-            self.raise_(code, self._now_ns)
-        elif not condition:
-            self.heal(code)
-
     def restart_monitors(self) -> None:
         """Forget every debounce (after a clear: a persisting fault qualifies again)."""
-        fresh = Diagnostics(self._cal, self.memory)
+        fresh = Diagnostics(self._cal, self.memory, self._snapshot)
         for name in ("_out_speed", "_vehicle_speed", "_shaft", "_pressure", "_slip", "_line",
                      "_intervention", "_invalid_for", "_valid_for",
                      "_messages_settled"):  # fmt: skip

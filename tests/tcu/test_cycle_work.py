@@ -100,3 +100,18 @@ def test_restarted_monitors_heal_only_after_the_heal_time(cal: TcuCalibration) -
     assert engine.status.test_not_completed_since_last_clear
     _run(diag, inp, 1, cycle)
     assert not engine.status.test_not_completed_since_last_clear
+
+
+def test_restarted_monitors_still_take_the_snapshot(cal: TcuCalibration) -> None:
+    """The debounced tests are bound to the memory and the snapshot at construction: the ones
+    a clear restarts keep the snapshot."""
+    snapshot = {0x0101: b"\x03\x20"}
+    diag = Diagnostics(cal, snapshot=lambda: snapshot)
+    inp = _healthy_inputs()
+    cycle = _run(diag, inp, 200, 0)
+    diag.memory.clear()
+    diag.restart_monitors()
+    inp.line_pressure_bar = 0.0
+    _run(diag, inp, round(cal.diagnostics.line_pressure_fault_ms / 10) + 1, cycle)
+    record = diag.memory.records[Dtc.LINE_PRESSURE_LOW]
+    assert diag.memory.is_active(Dtc.LINE_PRESSURE_LOW) and record.snapshot == snapshot
