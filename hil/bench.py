@@ -48,7 +48,7 @@ from hil.uds.addressing import UdsAddressing
 from plant import Plant, PlantConfigError, load_vehicle
 from plant.interface import ActuatorFaults, PlantInputs, Sensors
 
-__all__ = ["Bench", "BenchConfig", "Node", "StepObserver"]
+__all__ = ["Bench", "BenchConfig", "Node", "StepObserver", "frames_per_step"]
 
 _NS = 1_000_000_000
 _MAX_RECEIVE_ERRORS = 64
@@ -56,6 +56,21 @@ _MAX_RECEIVE_ERRORS = 64
 _MAX_PENDING_ECHOES = 4096
 _ECHO_LOOKAHEAD = 16
 """How far past the oldest pending echo a frame is looked for (echoes lost in between)."""
+
+
+_SHORTEST_FRAME_BITS = 47
+"""A classic data frame with an 11-bit id, no data and no stuff bit, and its interframe space:
+the most frames a bus can carry in a given time."""
+_DEFAULT_BITRATE = 1_000_000
+"""For a DBC that gives no ``Baudrate``: the fastest classic CAN bus."""
+_ALL_WAITING = -1
+"""A drain limit no count reaches: take every frame waiting."""
+
+
+def frames_per_step(bitrate: int | None, step_ns: int) -> int:
+    """The most frames a bus at ``bitrate`` (None: 1 Mbit/s) can deliver within one step."""
+    bits = (bitrate or _DEFAULT_BITRATE) * step_ns / 1e9
+    return max(1, math.ceil(bits / _SHORTEST_FRAME_BITS))
 
 
 class Node(Protocol):
@@ -116,6 +131,12 @@ class BenchConfig:
     then compute the step (one step of latency, none of jitter: in real time a frame leaves at
     its tick instead of after the step's work); False: compute the step, then send the frames
     due at ``t`` with its state (virtual time: frames carry the state at their timestamp)."""
+    rx_at_bus_pace: bool = False
+    """Take from each channel per step at most the frames its bitrate can carry in one step
+    (:func:`frames_per_step`); the rest wait in the interface's queue for the next steps, as a
+    CAN controller would deliver them.  For real time: a transport that bunches frames (UDP
+    from a process that woke late) then cannot make one step do the work of many and overrun;
+    the bench still keeps up with a saturated bus.  False: every waiting frame, every step."""
 
 
 @dataclass
@@ -342,6 +363,9 @@ class Bench:
                 self._own_ids[name],
                 self._diag_ids[name],
                 waiting_probe(bus),
+                frames_per_step(self.map.buses[name].db.bitrate, self.config.step_ns)
+                if self.config.rx_at_bus_pace
+                else _ALL_WAITING,
             )
             for name, bus in self.buses.items()
         )
@@ -543,9 +567,9 @@ class Bench:
 
     # ---------------------------------------------------------------- receive side
     def _receive(self, t_ns: int) -> None:
-        for name, bus, receiver, counts, own_ids, diag_ids, waiting in self._rx_paths:
+        for name, bus, receiver, counts, own_ids, diag_ids, waiting, limit in self._rx_paths:
             if waiting is None or waiting():
-                self._drain(name, bus, receiver, counts, own_ids, diag_ids, t_ns)
+                self._drain(name, bus, receiver, counts, own_ids, diag_ids, t_ns, limit)
             events = receiver.poll(t_ns)
             if events:
                 for event in events:
@@ -562,10 +586,13 @@ class Bench:
         own_ids: frozenset[int],
         diag_ids: frozenset[int],
         t_ns: int,
+        limit: int = _ALL_WAITING,
     ) -> None:
+        """Take the frames waiting on ``bus`` (at most ``limit``; -1: all) and handle each."""
         silenced = name in self._silenced
         errors = 0
-        while True:
+        taken = 0
+        while taken != limit:
             try:
                 msg = bus.recv(0)
             except Exception:  # any driver: a datagram it cannot unpack, ...
@@ -578,6 +605,7 @@ class Bench:
                 continue
             if msg is None:
                 break
+            taken += 1
             if msg.arbitration_id in own_ids and not msg.is_error_frame:
                 echoes = self._echoes.get(name)
                 if echoes is not None and _take_echo(echoes, msg):

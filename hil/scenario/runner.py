@@ -458,6 +458,9 @@ def _run_in(
         # in real time, frames leave at their tick from the previous step's state, before the
         # step's work (benchmarks/bench_realtime.py weighs it); virtual time keeps them after
         tx_at_tick=realtime,
+        # in real time a step takes no more frames than the bus could have carried in it
+        # (bursts from a late sender are spread over the next steps instead of one overrun)
+        rx_at_bus_pace=realtime,
     )
     recorder = CanRecorder(work / CAN_LOG, list(signal_map.buses), start_epoch_s=epoch)
     bench: Bench | None = None
