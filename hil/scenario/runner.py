@@ -521,7 +521,7 @@ def _run_in(
         trace = TraceWriter(
             work / TRACE_CSV, [c.removeprefix("sensors.") for c in columns] + ["faults_active"]
         )
-        trace_getters = tuple(getters[c] for c in columns)
+        read_columns = names.row_reader(bench, columns)
         fault_windows = tuple(f.window for f in scenario.faults)
         player = TimelinePlayer(
             scenario.changes,
@@ -546,7 +546,7 @@ def _run_in(
         def on_trace(b: Bench, t_ns: int) -> None:
             if 0 < t_ns < trace_ns:  # the bench's first call comes after step 1; rows stay on
                 return  # multiples of trace_ms
-            row = [g() for g in trace_getters]
+            row = read_columns()
             row.append(sum(1 for w in fault_windows if w.active(t_ns)))
             assert trace is not None
             trace.write(t_ns, row)

@@ -16,7 +16,8 @@ codes: TCU gear 7 is reverse, Truth gear -1 is reverse.
 from __future__ import annotations
 
 import operator
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from functools import partial
 from typing import Any
 
@@ -24,7 +25,7 @@ from plant.interface import PlantInputs, Sensors, Truth, field_names
 
 from .expressions import Getter
 
-__all__ = ["DERIVED", "SignalNames"]
+__all__ = ["DERIVED", "RowReader", "SignalNames"]
 
 DERIVED: dict[str, str] = {
     "speed_kmh": "vehicle speed in km/h (Truth.vehicle_speed_mps x 3.6)",
@@ -74,6 +75,74 @@ class SignalNames:
             source, field = self.resolve(name)
             out[name] = _getter(bench, source, field)
         return out
+
+    def row_reader(self, bench: Any, names: Sequence[str]) -> RowReader:
+        """One reader of all of ``names`` live from ``bench``, giving their values in that
+        order (what :meth:`getters` gives one by one, at a fraction of the cost per row)."""
+        parts: list[Callable[[], tuple[Any, ...]]] = []
+        run: list[str] = []  # fields of one holder, next to each other in ``names``
+        run_source = ""
+        for name in names:
+            source, field = self.resolve(name)
+            if run and source != run_source:
+                parts.append(_run_reader(bench, run_source, run))
+                run = []
+            if source in _HOLDERS:
+                run_source = source
+                run.append(field)
+            else:
+                parts.append(_one_reader(_getter(bench, source, field)))
+        if run:
+            parts.append(_run_reader(bench, run_source, run))
+        return RowReader(tuple(parts))
+
+
+_HOLDERS = frozenset({"truth", "sensors", "inputs", "observed"})
+"""The sources whose fields live on one object (read many at once by :class:`RowReader`)."""
+
+
+@dataclass(frozen=True)
+class RowReader:
+    """Reads a row of signals in parts, each a tuple: a run of neighbouring fields of one
+    object (Truth, the sensors, the inputs, the observed values) with one C call of an
+    attribute or item getter, a computed signal (``speed_kmh``, ``valid.MESSAGE``) alone."""
+
+    parts: tuple[Callable[[], tuple[Any, ...]], ...]
+
+    def __call__(self) -> list[Any]:
+        row: list[Any] = []
+        for part in self.parts:
+            row.extend(part())
+        return row
+
+
+def _run_reader(bench: Any, source: str, fields: Sequence[str]) -> Callable[[], tuple[Any, ...]]:
+    """Reads ``fields`` of ``source``'s object at once, always as a tuple (a getter of one
+    name gives the value itself)."""
+    holder = _holder(bench, source)
+    make = operator.itemgetter if source == "observed" else operator.attrgetter
+    read = make(*fields)
+    if len(fields) == 1:
+        return lambda: (read(holder()),)
+    return lambda: read(holder())
+
+
+def _one_reader(get: Getter) -> Callable[[], tuple[Any, ...]]:
+    return lambda: (get(),)
+
+
+def _holder(bench: Any, source: str) -> Callable[[], Any]:
+    """The object holding ``source``'s fields now (the sensors are computed once a step)."""
+    plant = bench.plant
+    if source == "truth":
+        return partial(getattr, plant, "truth")
+    if source == "sensors":
+        sensors: Callable[[], Any] = plant.sensors
+        return sensors
+    if source == "inputs":
+        return partial(getattr, bench, "inputs")
+    observed: Mapping[str, float] = bench.observed
+    return lambda: observed
 
 
 def _getter(bench: Any, source: str, field: str) -> Getter:
