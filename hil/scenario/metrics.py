@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections import deque
 from dataclasses import dataclass
 from typing import Any
 
@@ -235,28 +236,47 @@ def _r(x: float | None) -> float | None:
     return round(x, 6) + 0.0  # + 0.0 turns -0.0 into 0.0
 
 
-class RunMetrics:
-    """Streaming metrics: feed :meth:`sample` every step, read :meth:`results` at the end.
+@dataclass(frozen=True)
+class _End:
+    """The last sample's state (what the run ended with), taken by :meth:`RunMetrics.finish`."""
 
-    Memory is constant in run length except for the list of shifts (a few per minute).
+    t: float
+    v: float
+    d: float
+    gear: int
+    energy: tuple[float, float]
+
+
+class RunMetrics:
+    """Streaming metrics: feed :meth:`sample` every step, :meth:`finish` once after the last,
+    then read :meth:`results`.
+
+    Memory is constant in run length except for the list of shifts (a few per minute).  A step
+    does only what must be done every step (extremes, the sliding mean, the filters); the
+    standing start is followed until its last crossing, a gear change or a new gear target is
+    handled when it happens, the jerk is worked out only while a shift or a cone needs it, and
+    what the run ended with is read once, from the last sample, by :meth:`finish`.
     """
 
     def __init__(self, step_s: float) -> None:
         self.step_s = step_s
         n = max(1, round(ACCEL_WINDOW_S / step_s))
-        self._speeds = [0.0] * n
-        self._speed_i = 0
-        self._speed_n = 0
+        self._speeds: deque[float] = deque(maxlen=n)
+        """The last ``n`` speeds (the sliding mean's window)."""
         self._accel_window_s = n * step_s
         tau = 1.0 / (2.0 * math.pi * JERK_CUTOFF_HZ)
         self._alpha_accel = step_s / (tau + step_s)
         self._alpha_torque = step_s / (TORQUE_LEVEL_TAU_S + step_s)
-        self._started = False
-        self._t = 0.0
-        self._v = 0.0
-        self._d = 0.0
+        self._last: Truth | None = None
+        """The truth of the latest sample (None: no sample yet)."""
+        self._end: _End | None = None
         self._accel_f = 0.0
         self._torque_f = 0.0
+        self._standing_start_open = True
+        """Until the 1000 m crossing: the launch and the crossings are looked for."""
+        self._prev = (0.0, 0.0, 0.0)
+        """(t, v, d) of the previous sample, while the standing start is open (crossings are
+        interpolated from it)."""
         self._launch_t: float | None = None
         self._launch_d = 0.0
         self.t_0_100: float | None = None
@@ -265,13 +285,16 @@ class RunMetrics:
         self.vmax = -math.inf
         self.peak_accel = -math.inf
         self.peak_decel = -math.inf
+        self._gear = 0
+        """The drive gear of the previous sample (a change is handled by :meth:`_on_gear`)."""
         self.max_gear = 0
-        self.final_gear = 0
         self.temp_peak = [-math.inf, -math.inf]
         self._energy_start: tuple[float, float] | None = None
-        self._energy_end = (0.0, 0.0)
         self.gear_first: dict[int, tuple[float, float]] = {}
         self.shifts: list[ShiftRecord] = []
+        self._target_seen = math.nan
+        """The TCU's gear target of the last sample that had one (a change is handled by
+        :meth:`_on_gear_target`)."""
         self._target: int | None = None
         self._active: ShiftRecord | None = None
         """The shift between request and settled (locked or not)."""
@@ -285,68 +308,29 @@ class RunMetrics:
     def sample(self, truth: Truth, pedal_pct: float, gear_target: float) -> None:
         """One step: ``truth`` after it, the driver's pedal and the TCU's gear target (NaN
         until the TCU's status is valid)."""
+        if self._last is None:
+            self._begin(truth)
+        self._last = truth
         t = truth.time_s
         v = truth.vehicle_speed_mps
-        d = truth.distance_m
-        accel = truth.vehicle_accel_mps2
-        wheel = truth.wheel_torque_nm
-        if not self._started:
-            self._started = True
-            self._t, self._v, self._d = t, v, d
-            self._accel_f = accel
-            self._torque_f = wheel
-            self._energy_start = (truth.clutch1_energy_j, truth.clutch2_energy_j)
-        # standing start
-        if self._launch_t is None:
-            if pedal_pct > LAUNCH_PEDAL_PCT and abs(v) < REST_MPS:
-                self._launch_t, self._launch_d = t, d
-        else:
-            launch_t = self._launch_t
-            if self.t_0_100 is None and v >= 100.0 / 3.6:
-                self.t_0_100 = _cross(self._t, self._v, t, v, 100.0 / 3.6) - launch_t
-            run = d - self._launch_d
-            if self.t_0_400 is None and run >= 400.0:
-                self.t_0_400 = _cross(self._t, self._d - self._launch_d, t, run, 400.0) - launch_t
-            if self.t_0_1000 is None and run >= 1000.0:
-                prev = self._d - self._launch_d
-                self.t_0_1000 = _cross(self._t, prev, t, run, 1000.0) - launch_t
+        if self._standing_start_open:
+            self._standing_start(t, v, truth.distance_m, pedal_pct)
         if v > self.vmax:
             self.vmax = v
-        # sliding-mean acceleration
-        speeds = self._speeds
-        i = self._speed_i
-        if self._speed_n == len(speeds):
-            a_mean = (v - speeds[i]) / self._accel_window_s
-            if a_mean > self.peak_accel:
-                self.peak_accel = a_mean
-            if -a_mean > self.peak_decel:
-                self.peak_decel = -a_mean
-        else:
-            self._speed_n += 1
-        speeds[i] = v
-        self._speed_i = i + 1 if i + 1 < len(speeds) else 0
-        # filters
+        self._sliding_mean(v)
         prev_accel_f = self._accel_f
-        self._accel_f = prev_accel_f + self._alpha_accel * (accel - prev_accel_f)
-        jerk = (self._accel_f - prev_accel_f) / self.step_s
+        self._accel_f = prev_accel_f + self._alpha_accel * (truth.vehicle_accel_mps2 - prev_accel_f)
+        wheel = truth.wheel_torque_nm
         self._torque_f += self._alpha_torque * (wheel - self._torque_f)
-        # gears and temperatures
-        gear = truth.gear
-        if gear > self.max_gear:
-            self.max_gear = gear
-        self.final_gear = gear
-        if gear > 0 and gear not in self.gear_first:
-            self.gear_first[gear] = (t, v * 3.6)
-        if truth.clutch1_temp_c > self.temp_peak[0]:
-            self.temp_peak[0] = truth.clutch1_temp_c
-        if truth.clutch2_temp_c > self.temp_peak[1]:
-            self.temp_peak[1] = truth.clutch2_temp_c
-        self._energy_end = (truth.clutch1_energy_j, truth.clutch2_energy_j)
-        # shifts
-        if gear_target == gear_target:  # not NaN
-            target = int(gear_target)
-            if target != self._target:
-                self._on_target(target, t, v, truth)
+        if truth.gear != self._gear:
+            self._on_gear(truth.gear, t, v)
+        temp_peak = self.temp_peak
+        if truth.clutch1_temp_c > temp_peak[0]:
+            temp_peak[0] = truth.clutch1_temp_c
+        if truth.clutch2_temp_c > temp_peak[1]:
+            temp_peak[1] = truth.clutch2_temp_c
+        if gear_target != self._target_seen and gear_target == gear_target:  # new, not NaN
+            self._on_gear_target(gear_target, t, v, truth)
         synchro = truth.synchro_torque_nm
         cone = synchro > SYNCHRO_ACTIVE_NM or synchro < -SYNCHRO_ACTIVE_NM
         if cone:
@@ -354,11 +338,63 @@ class RunMetrics:
             if abs(synchro) > self.synchro_peak:
                 self.synchro_peak = abs(synchro)
         shift = self._active
-        if shift is not None:
-            self._shift_sample(shift, t, truth, wheel, jerk)
-        elif cone and abs(jerk) > self.preselect_jerk:
-            self.preselect_jerk = abs(jerk)
-        self._t, self._v, self._d = t, v, d
+        if shift is not None or cone:
+            jerk = (self._accel_f - prev_accel_f) / self.step_s
+            if shift is not None:
+                self._shift_sample(shift, t, truth, wheel, jerk)
+            elif abs(jerk) > self.preselect_jerk:
+                self.preselect_jerk = abs(jerk)
+
+    def _begin(self, truth: Truth) -> None:
+        """The first sample: the filters and the standing start start from its values."""
+        self._prev = (truth.time_s, truth.vehicle_speed_mps, truth.distance_m)
+        self._accel_f = truth.vehicle_accel_mps2
+        self._torque_f = truth.wheel_torque_nm
+        self._energy_start = (truth.clutch1_energy_j, truth.clutch2_energy_j)
+
+    def _standing_start(self, t: float, v: float, d: float, pedal_pct: float) -> None:
+        """The launch, then the crossings of 100 km/h, 400 m and 1000 m, interpolated between
+        the previous sample and this one."""
+        launch_t = self._launch_t
+        if launch_t is None:
+            if pedal_pct > LAUNCH_PEDAL_PCT and abs(v) < REST_MPS:
+                self._launch_t, self._launch_d = t, d
+        else:
+            t0, v0, d0 = self._prev
+            if self.t_0_100 is None and v >= 100.0 / 3.6:
+                self.t_0_100 = _cross(t0, v0, t, v, 100.0 / 3.6) - launch_t
+            run = d - self._launch_d
+            if self.t_0_400 is None and run >= 400.0:
+                self.t_0_400 = _cross(t0, d0 - self._launch_d, t, run, 400.0) - launch_t
+            if self.t_0_1000 is None and run >= 1000.0:
+                self.t_0_1000 = _cross(t0, d0 - self._launch_d, t, run, 1000.0) - launch_t
+            if None not in (self.t_0_100, self.t_0_400, self.t_0_1000):
+                self._standing_start_open = False
+        self._prev = (t, v, d)
+
+    def _sliding_mean(self, v: float) -> None:
+        """The acceleration averaged over the window (Δv over it) and its extremes."""
+        speeds = self._speeds
+        if len(speeds) == speeds.maxlen:
+            a_mean = (v - speeds[0]) / self._accel_window_s
+            if a_mean > self.peak_accel:
+                self.peak_accel = a_mean
+            if -a_mean > self.peak_decel:
+                self.peak_decel = -a_mean
+        speeds.append(v)
+
+    def _on_gear(self, gear: int, t: float, v: float) -> None:
+        self._gear = gear
+        if gear > self.max_gear:
+            self.max_gear = gear
+        if gear > 0 and gear not in self.gear_first:
+            self.gear_first[gear] = (t, v * 3.6)
+
+    def _on_gear_target(self, gear_target: float, t: float, v: float, truth: Truth) -> None:
+        self._target_seen = gear_target
+        target = int(gear_target)
+        if target != self._target:
+            self._on_target(target, t, v, truth)
 
     def _shift_sample(
         self, shift: ShiftRecord, t: float, truth: Truth, wheel: float, jerk: float
@@ -424,16 +460,27 @@ class RunMetrics:
 
     # ------------------------------------------------------------------ results
     def finish(self) -> None:
-        """Close what is still open (call once after the last sample): a locked shift is
-        settled at the end of the run (``settled`` false), an unlocked one stays incomplete."""
+        """Close what is still open (call once after the last sample): take what the run
+        ended with from the last sample; a locked shift is settled at the end of the run
+        (``settled`` false), an unlocked one stays incomplete."""
+        last = self._last
+        if last is None:
+            return
+        end = self._end = _End(
+            last.time_s,
+            last.vehicle_speed_mps,
+            last.distance_m,
+            last.gear,
+            (last.clutch1_energy_j, last.clutch2_energy_j),
+        )
         active = self._active
         if active is not None and active.end_s is not None:
-            active.settled_s = self._t
+            active.settled_s = end.t
             active.settled = False
             active.post_level_nm = self._torque_f
             active.slip_energy_j = (
-                self._energy_end[0] - active.energy0[0],
-                self._energy_end[1] - active.energy0[1],
+                end.energy[0] - active.energy0[0],
+                end.energy[1] - active.energy0[1],
             )
         self._active = None
 
@@ -496,9 +543,9 @@ def _finite(x: float) -> float | None:
 
 
 def _energy(m: RunMetrics, i: int) -> float | None:
-    if m._energy_start is None:
+    if m._energy_start is None or m._end is None:
         return None
-    return (m._energy_end[i] - m._energy_start[i]) / 1000.0
+    return (m._end.energy[i] - m._energy_start[i]) / 1000.0
 
 
 _SCALARS: dict[str, Any] = {
@@ -507,15 +554,15 @@ _SCALARS: dict[str, Any] = {
     "t_0_1000_m_s": lambda m: m.t_0_1000,
     "launch_time_s": lambda m: m._launch_t,
     "vmax_kmh": lambda m: None if m.vmax == -math.inf else m.vmax * 3.6,
-    "final_speed_kmh": lambda m: m._v * 3.6 if m._started else None,
-    "distance_m": lambda m: m._d if m._started else None,
+    "final_speed_kmh": lambda m: m._end.v * 3.6 if m._end else None,
+    "distance_m": lambda m: m._end.d if m._end else None,
     "peak_accel_mps2": lambda m: _finite(m.peak_accel),
     "peak_decel_mps2": lambda m: None if m.peak_decel == -math.inf else max(0.0, m.peak_decel),
-    "max_gear": lambda m: float(m.max_gear) if m._started else None,
-    "final_gear": lambda m: float(m.final_gear) if m._started else None,
+    "max_gear": lambda m: float(m.max_gear) if m._end else None,
+    "final_gear": lambda m: float(m._end.gear) if m._end else None,
     "upshift_count": lambda m: float(sum(1 for s in m.shifts if s.to_gear > s.from_gear)),
     "downshift_count": lambda m: float(sum(1 for s in m.shifts if s.to_gear < s.from_gear)),
-    "max_synchro_torque_nm": lambda m: m.synchro_peak if m._started else None,
+    "max_synchro_torque_nm": lambda m: m.synchro_peak if m._end else None,
     "max_preselect_jerk_mps3": lambda m: m.preselect_jerk if m._synchro_seen else None,
     "clutch1_peak_temp_c": lambda m: _finite(m.temp_peak[0]),
     "clutch2_peak_temp_c": lambda m: _finite(m.temp_peak[1]),
