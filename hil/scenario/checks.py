@@ -10,6 +10,7 @@ once the run is over.  The result is a list of plain
 from __future__ import annotations
 
 import math
+from bisect import insort
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
@@ -41,7 +42,8 @@ def signals_read(checks: Sequence[Check]) -> set[str]:
 
 @dataclass
 class _Tally:
-    """Counters of one windowed check; the window is moved when its trigger fires."""
+    """Counters of one windowed check; the window is moved when its trigger fires.  A kind of
+    check (the subclasses) says what :meth:`sample` counts."""
 
     check: ConditionCheck | MeasureCheck
     fn: Callable[[], float]
@@ -54,8 +56,6 @@ class _Tally:
     trigger_early_ns: int | None = None
     """The trigger was already true when its search window opened (then it never fires)."""
     first_sample_ns: int | None = None
-    condition: bool = False
-    """Whether the bound expression is a condition whose value is exactly 0.0 or 1.0."""
     samples: int = 0
     true_samples: int = 0
     nan_samples: int = 0
@@ -67,90 +67,154 @@ class _Tally:
     first: float | None = None
     last: float | None = None
 
+    def sample(self, t_ns: int) -> None:
+        """One sample at ``t_ns`` (inside the window)."""
+        raise NotImplementedError
+
+
+class _BooleanCondition(_Tally):
+    """A condition whose bound expression gives exactly 0.0 or 1.0 (a comparison, and/or/not):
+    the common case."""
+
+    def sample(self, t_ns: int) -> None:
+        if self.fn() == 1.0:
+            self.true_samples += 1
+            if self.first_true_ns is None:
+                self.first_true_ns = t_ns
+        elif self.first_false_ns is None:
+            self.first_false_ns = t_ns
+        self.samples += 1
+
+
+class _Condition(_Tally):
+    """A condition on a bare value (``tcu_limp_home``): true when non-zero; NaN (an observed
+    signal not valid yet) counts as false."""
+
+    def sample(self, t_ns: int) -> None:
+        value = self.fn()
+        if value != value:
+            self.nan_samples += 1
+            value = 0.0
+        self.samples += 1
+        if value:
+            self.true_samples += 1
+            if self.first_true_ns is None:
+                self.first_true_ns = t_ns
+        elif self.first_false_ns is None:
+            self.first_false_ns = t_ns
+
+
+class _Measure(_Tally):
+    """A statistic of a value over the window; NaN samples are left out."""
+
+    def sample(self, t_ns: int) -> None:
+        value = self.fn()
+        if value != value:
+            self.nan_samples += 1
+            return
+        self.samples += 1
+        if value < self.minimum:
+            self.minimum = value
+        if value > self.maximum:
+            self.maximum = value
+        self.total += value
+        if self.first is None:
+            self.first = value
+        self.last = value
+
+
+def _tally(c: ConditionCheck | MeasureCheck, getters: Mapping[str, Getter]) -> _Tally:
+    kind: type[_Tally] = _Measure
+    if isinstance(c, ConditionCheck):
+        kind = _BooleanCondition if c.expression.is_boolean else _Condition
+    trigger = c.trigger.expression.bind(getters) if c.trigger is not None else None
+    return kind(c, c.expression.bind(getters), c.start_ns, c.end_ns, trigger)
+
 
 class CheckMonitor:
-    """Samples the windowed checks; :meth:`results` gives every check's measurement."""
+    """Samples the windowed checks; :meth:`results` gives every check's measurement.
+
+    A step costs only the checks whose window is open: windows are opened at their start and
+    closed after their end by a schedule (between two such instants a step compares one
+    number), and a triggered check only looks for its trigger while its search window is open,
+    then is scheduled like any other window once the trigger fires.
+    """
 
     def __init__(self, checks: Sequence[Check], getters: Mapping[str, Getter]) -> None:
         self.checks = tuple(checks)
         self._tallies: dict[str, _Tally] = {}
-        self._conditions: list[_Tally] = []
-        self._measures: list[_Tally] = []
         for c in self.checks:
-            if not isinstance(c, (ConditionCheck, MeasureCheck)):
-                continue  # metrics are read at the end; UDS checks (uds_checks.py) go by UDS
-            tally = _Tally(c, c.expression.bind(getters), c.start_ns, c.end_ns)
-            tally.condition = isinstance(c, ConditionCheck) and c.expression.is_boolean
-            if c.trigger is not None:
-                tally.trigger = c.trigger.expression.bind(getters)
-            (self._conditions if isinstance(c, ConditionCheck) else self._measures).append(tally)
-            self._tallies[c.name] = tally
-        self._open = [*self._conditions, *self._measures]
+            if isinstance(c, (ConditionCheck, MeasureCheck)):
+                # metrics are read at the end; UDS checks (uds_checks.py) go by UDS
+                self._tallies[c.name] = _tally(c, getters)
+        tallies = self._tallies.values()
+        self._searching = [t for t in tallies if t.trigger is not None]
+        """Triggered checks whose trigger has not fired (yet)."""
+        self._waiting = sorted(
+            (t for t in tallies if t.trigger is None), key=_start, reverse=True
+        )
+        """Windows not open yet, the earliest last."""
+        self._open: list[_Tally] = []
+        self._next_change_ns: float = self._waiting[-1].start_ns if self._waiting else math.inf
+        """When a window opens or closes next."""
 
     def sample(self, t_ns: int) -> None:
         """Evaluate every check whose window contains ``t_ns`` (call once per step)."""
+        if self._searching:
+            self._search(t_ns)
+        if t_ns >= self._next_change_ns:
+            self._move_windows(t_ns)
         for tally in self._open:
-            if tally.start_ns <= t_ns <= tally.end_ns:
-                if tally.trigger is not None and not self._armed(tally, t_ns):
-                    continue
-                if tally.first_sample_ns is None:
-                    tally.first_sample_ns = t_ns
-                if tally.condition:  # the common case, inline: a condition sample
-                    if tally.fn() == 1.0:
-                        tally.true_samples += 1
-                        if tally.first_true_ns is None:
-                            tally.first_true_ns = t_ns
-                    elif tally.first_false_ns is None:
-                        tally.first_false_ns = t_ns
-                    tally.samples += 1
-                else:
-                    self._sample_one(tally, t_ns)
+            tally.sample(t_ns)
 
-    def _armed(self, tally: _Tally, t_ns: int) -> bool:
-        """Whether a triggered check's window is open at ``t_ns`` (fires the trigger)."""
-        if tally.triggered_ns is None:
-            if tally.trigger is None or tally.trigger_early_ns is not None:
-                return False
-            if not tally.trigger():
-                tally.trigger_false_seen = True
-                return False
-            if not tally.trigger_false_seen:
-                # true from the first sample on: the event happened before the window, so the
-                # check would time nothing (kickdown's request came before its pedal trigger)
-                tally.trigger_early_ns = t_ns
-                return False
-            trigger = tally.check.trigger
-            assert trigger is not None
-            tally.triggered_ns = t_ns
-            tally.start_ns = t_ns + trigger.skip_ns
-            if trigger.within_ns is not None:
-                tally.end_ns = min(tally.end_ns, t_ns + trigger.within_ns)
-        return t_ns >= tally.start_ns
+    def _move_windows(self, t_ns: int) -> None:
+        """Close the windows that ended before ``t_ns``, open those that start by then."""
+        still_open = [t for t in self._open if t_ns <= t.end_ns]
+        waiting = self._waiting
+        while waiting and waiting[-1].start_ns <= t_ns:
+            tally = waiting.pop()
+            if t_ns <= tally.end_ns:  # else it started and ended between two samples
+                tally.first_sample_ns = t_ns
+                still_open.append(tally)
+        self._open = still_open
+        self._next_change_ns = min(
+            [t.end_ns + 1 for t in still_open] + [w.start_ns for w in waiting[-1:]],
+            default=math.inf,
+        )
 
-    def _sample_one(self, tally: _Tally, t_ns: int) -> None:
-        value = tally.fn()
-        if value != value:  # NaN: an observed signal not valid yet
-            tally.nan_samples += 1
-            if isinstance(tally.check, MeasureCheck):
-                return
-            value = 0.0
-        tally.samples += 1
-        if isinstance(tally.check, ConditionCheck):
-            if value:
-                tally.true_samples += 1
-                if tally.first_true_ns is None:
-                    tally.first_true_ns = t_ns
-            elif tally.first_false_ns is None:
-                tally.first_false_ns = t_ns
-            return
-        if value < tally.minimum:
-            tally.minimum = value
-        if value > tally.maximum:
-            tally.maximum = value
-        tally.total += value
-        if tally.first is None:
-            tally.first = value
-        tally.last = value
+    def _search(self, t_ns: int) -> None:
+        """Look for the triggers whose search window contains ``t_ns``; a trigger that fires
+        schedules its check's window."""
+        for tally in list(self._searching):
+            if t_ns < tally.start_ns:
+                continue  # its search window has not opened
+            if t_ns > tally.end_ns:
+                self._searching.remove(tally)  # the search window is over: it never fired
+            elif self._fires(tally, t_ns):
+                self._searching.remove(tally)
+                insort(self._waiting, tally, key=_later_first)
+                self._next_change_ns = min(self._next_change_ns, tally.start_ns)
+            elif tally.trigger_early_ns is not None:
+                self._searching.remove(tally)  # true when its search opened: it never fires
+
+    def _fires(self, tally: _Tally, t_ns: int) -> bool:
+        """Whether the trigger of ``tally`` fires at ``t_ns`` (then it moves the window)."""
+        assert tally.trigger is not None
+        if not tally.trigger():
+            tally.trigger_false_seen = True
+            return False
+        if not tally.trigger_false_seen:
+            # true from the first sample on: the event happened before the window, so the
+            # check would time nothing (kickdown's request came before its pedal trigger)
+            tally.trigger_early_ns = t_ns
+            return False
+        trigger = tally.check.trigger
+        assert trigger is not None
+        tally.triggered_ns = t_ns
+        tally.start_ns = t_ns + trigger.skip_ns
+        if trigger.within_ns is not None:
+            tally.end_ns = min(tally.end_ns, t_ns + trigger.within_ns)
+        return True
 
     # ------------------------------------------------------------------ results
     def results(
@@ -261,6 +325,14 @@ def _measure_result(c: MeasureCheck, t: _Tally) -> Measurement:
     }[c.stat]
     detail = f"{c.stat} of {c.expression.text} over {_window_of(c, t)}"
     return Measurement(c.name, c.unit, value, limit, c.validator.check(value), detail)
+
+
+def _start(tally: _Tally) -> int:
+    return tally.start_ns
+
+
+def _later_first(tally: _Tally) -> int:
+    return -tally.start_ns
 
 
 def _s(t_ns: int | None) -> str:

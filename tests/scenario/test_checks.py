@@ -6,6 +6,8 @@ import math
 from collections.abc import Callable
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from hil.scenario.checks import CheckMonitor
 from hil.scenario.loader import load_scenario_text
@@ -100,3 +102,90 @@ def test_a_measure_of_a_never_valid_signal_fails() -> None:
         {"tcu_gear_target": lambda t: math.nan},
     )
     assert not r["m"].passed and r["m"].value is None
+
+
+def _naive_sample(monitor: CheckMonitor, t_ns: int) -> None:
+    """The definition the schedule must match: every check looks at its window every step."""
+    for tally in monitor._tallies.values():
+        if not tally.start_ns <= t_ns <= tally.end_ns:
+            continue
+        searching = tally.trigger is not None and tally.triggered_ns is None
+        if searching and (tally.trigger_early_ns is not None or not monitor._fires(tally, t_ns)):
+            continue
+        if t_ns < tally.start_ns:
+            continue  # a trigger's skip
+        if tally.first_sample_ns is None:
+            tally.first_sample_ns = t_ns
+        tally.sample(t_ns)
+
+
+@st.composite
+def _check(draw: st.DrawFn) -> str:
+    """One windowed check in YAML: a condition or a statistic, a fixed or triggered window."""
+    kind = draw(
+        st.sampled_from(
+            [
+                "always: gear > 0",
+                "never: gear == 2",
+                "eventually: gear == 1",
+                "never: tcu_limp_home",
+                "measure: gear, stat: max, at_most: 5",
+                "measure: tcu_limp_home, stat: mean, at_least: 0",
+            ]
+        )
+    )
+    start = draw(st.integers(0, 20))
+    text = f"{kind}, from_s: {start / 10}"
+    within = draw(st.sampled_from([None, None, None, 1, 50, 1000]))
+    if within is None:
+        text += f", to_s: {(start + draw(st.integers(1, 20))) / 10}"
+    else:
+        text += f", within_ms: {within}"
+    trigger = draw(st.sampled_from([None, None, None, "tcu_limp_home == 1", "gear >= 2", "gear"]))
+    if trigger is not None:
+        text += f", after: {trigger}"
+        skip = draw(st.sampled_from([0, 1, 30, 300]))
+        if skip and within is None:
+            text += f", skip_ms: {skip}"
+    return text
+
+
+_RUN_MS = 4100
+"""The windows drawn end by 4 s."""
+_STEPS = st.lists(
+    st.tuples(st.integers(0, 4000), st.sampled_from([0.0, 1.0, 2.0, math.nan])), max_size=12
+)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(_check(), min_size=1, max_size=6), _STEPS, _STEPS)
+def test_scheduled_windows_sample_what_every_window_every_step_samples(
+    checks: list[str], gear_steps: list[tuple[int, float]], limp_steps: list[tuple[int, float]]
+) -> None:
+    def signal(steps: list[tuple[int, float]]) -> Callable[[], float]:
+        """A step function of the time: 0 until the first change, then each change's value."""
+        values = [0.0] * (_RUN_MS + 1)
+        for at_ms, value in sorted(steps, key=lambda s: s[0]):
+            values[at_ms:] = [value] * (_RUN_MS + 1 - at_ms)
+        return lambda: values[clock["ms"]]
+
+    text = f"scenario: t\nduration_s: {_RUN_MS / 1000}\nchecks:\n" + "".join(
+        f"  - {{name: c{i}, {c}}}\n" for i, c in enumerate(checks)
+    )
+    scenario = load_scenario_text(text)
+    clock = {"ms": 0}
+    getters = {"gear": signal(gear_steps), "tcu_limp_home": signal(limp_steps)}
+    scheduled = CheckMonitor(scenario.checks, getters)
+    naive = CheckMonitor(scenario.checks, getters)
+    for ms in range(1, _RUN_MS + 1):
+        clock["ms"] = ms
+        scheduled.sample(ms * MS)
+        _naive_sample(naive, ms * MS)
+    metrics = RunMetrics(0.001)
+    assert repr(scheduled.results(metrics)) == repr(naive.results(metrics))
+    for name, tally in scheduled._tallies.items():
+        assert _counters(tally) == _counters(naive._tallies[name]), name
+
+
+def _counters(tally: object) -> dict[str, object]:
+    return {k: repr(v) for k, v in vars(tally).items() if not callable(v)}
