@@ -26,7 +26,7 @@ import os
 import shutil
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -40,6 +40,7 @@ from hil.can.event_spool import EventSpool
 from hil.can.supervision import SupervisionEvent
 from hil.clock import RealTimeClock, VirtualClock
 from hil.errors import ConfigError, MapError, TcuError
+from hil.faults import Fault
 from hil.interrupts import at_once, deferred, discard_pending, take_pending
 from hil.interrupts import pending as interrupts_pending
 from hil.recorder import VIRTUAL_EPOCH_S, CanRecorder
@@ -522,7 +523,7 @@ def _run_in(
             work / TRACE_CSV, [c.removeprefix("sensors.") for c in columns] + ["faults_active"]
         )
         read_columns = names.row_reader(bench, columns)
-        fault_windows = tuple(f.window for f in scenario.faults)
+        faults_active = _fault_counter(scenario.faults)
         player = TimelinePlayer(
             scenario.changes,
             scenario.initial,
@@ -547,7 +548,7 @@ def _run_in(
             if 0 < t_ns < trace_ns:  # the bench's first call comes after step 1; rows stay on
                 return  # multiples of trace_ms
             row = read_columns()
-            row.append(sum(1 for w in fault_windows if w.active(t_ns)))
+            row.append(faults_active(t_ns))
             assert trace is not None
             trace.write(t_ns, row)
 
@@ -665,6 +666,15 @@ def _close_all(closers: list[Callable[[], object]]) -> None:
             first = first or exc
     if first is not None:
         raise first
+
+
+def _fault_counter(faults: Sequence[Fault]) -> Callable[[int], int]:
+    """The trace's ``faults_active``: how many of ``faults`` are active at a time (with no
+    faults, always 0: nothing to look at per row)."""
+    windows = tuple(f.window for f in faults)
+    if not windows:
+        return lambda t_ns: 0
+    return lambda t_ns: sum(1 for w in windows if w.active(t_ns))
 
 
 def _uds_session(scenario: Scenario, bench: Bench) -> UdsSession | None:

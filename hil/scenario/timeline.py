@@ -1,13 +1,14 @@
 """Play a scenario's driver and road timeline into the plant's inputs, step by step.
 
 :meth:`TimelinePlayer.apply` is called every bench step with the time the *next* step starts
-from; it does nothing between changes, and during a ramp it writes one float per ramping input.
-Ramps start from whatever the input held when the ramp began (so ``pedal_pct: 0, ramp_s: 0.5``
-releases the pedal from wherever it was).
+from; between changes it compares one number, and during a ramp it writes one float per ramping
+input.  Ramps start from whatever the input held when the ramp began (so ``pedal_pct: 0,
+ramp_s: 0.5`` releases the pedal from wherever it was).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -43,6 +44,9 @@ class TimelinePlayer:
         self._next = 0
         self._next_ns = self._changes[0].at_ns if self._changes else None
         self._ramps: list[_Ramp] = []
+        self._due_ns: float = 0
+        """From when :meth:`apply` has something to do: the next change, or every step while
+        a ramp runs (0), or never (inf)."""
 
     def start(self, inputs: object) -> None:
         """Set the t = 0 values (call once, before the first step)."""
@@ -51,11 +55,20 @@ class TimelinePlayer:
         self.apply(inputs, 0)
 
     def apply(self, inputs: object, t_ns: int) -> None:
-        """Bring ``inputs`` to their timeline values at ``t_ns``."""
+        """Bring ``inputs`` to their timeline values at ``t_ns`` (between changes, outside
+        ramps: one comparison)."""
+        if t_ns >= self._due_ns:
+            self._update(inputs, t_ns)
+
+    def _update(self, inputs: object, t_ns: int) -> None:
         if self._next_ns is not None and t_ns >= self._next_ns:
             self._fire(inputs, t_ns)
         if self._ramps:
             self._ramp(inputs, t_ns)
+        if self._ramps:
+            self._due_ns = 0
+        else:
+            self._due_ns = math.inf if self._next_ns is None else self._next_ns
 
     def _fire(self, inputs: object, t_ns: int) -> None:
         changes = self._changes
