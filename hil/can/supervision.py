@@ -128,7 +128,13 @@ class MessageSupervisor:
     # ------------------------------------------------------------------ frames
     def on_frame(self, now_ns: int, data: bytes | bytearray) -> RxReason:
         """Check one data frame of this message received at ``now_ns``; the verdict."""
-        if self.timeout_ns is not None and self.last_good_ns is not None and not self._timed_out:
+        last_good = self.last_good_ns
+        if (
+            last_good is not None
+            and self.timeout_ns is not None
+            and now_ns - last_good > self.timeout_ns  # the cheap test first: most frames are
+            and not self._timed_out  # on time, and then no call is made
+        ):
             self._check_timeout(now_ns)
         if len(data) != self._length:
             return self.reject(now_ns, RxReason.BAD_DLC)
