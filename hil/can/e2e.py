@@ -19,6 +19,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from typing import Any, NoReturn, Protocol
 
+from e2e.crc import calculate_crc8 as _c_crc8
+
 __all__ = [
     "DEFAULT_PROFILE",
     "E2E_KEYS",
@@ -37,6 +39,9 @@ __all__ = [
 ]
 
 Bytes = bytes | bytearray | memoryview
+_crc8: Callable[[Bytes, int, bool], int] = _c_crc8  # type: ignore[assignment]
+"""autosar-e2e's C ``Crc_CalculateCRC8`` (its stub says bytes; it reads any bytes-like object,
+which tests/can/test_e2e.py checks)."""
 #: A CRC bound to one message: (payload, counter) -> CRC byte.
 CrcFunction = Callable[[Bytes, int], int]
 
@@ -256,28 +261,23 @@ class Crc8SaeJ1850Profile:
 
     def bind(self, spec: E2EMessageSpec) -> CrcFunction:
         # The counter is inside the payload bytes already, so it needs no separate treatment.
-        table = _J1850_TABLE
+        # The CRC runs in autosar-e2e's C routine (AUTOSAR Crc_CalculateCRC8, continued from
+        # the data ID's CRC: start_value is the previous call's result); crc8_sae_j1850 above
+        # is the pure-Python reference the tests hold it to.
         data_id = spec.data_id
-        start = table[table[0xFF ^ (data_id & 0xFF)] ^ ((data_id >> 8) & 0xFF)]
+        after_id = _crc8(bytes([data_id & 0xFF, (data_id >> 8) & 0xFF]), 0xFF, True)
         skip = spec.crc_byte
 
         if skip == 0:
 
             def crc_first_byte(data: Bytes, counter: int) -> int:
-                crc = start
-                for byte in data[1:]:
-                    crc = table[crc ^ byte]
-                return crc ^ 0xFF
+                return _crc8(data[1:], after_id, False)
 
             return crc_first_byte
 
         def crc_any_byte(data: Bytes, counter: int) -> int:
-            crc = start
-            for byte in data[:skip]:
-                crc = table[crc ^ byte]
-            for byte in data[skip + 1 :]:
-                crc = table[crc ^ byte]
-            return crc ^ 0xFF
+            head = _crc8(data[:skip], after_id, False)
+            return _crc8(data[skip + 1 :], head, False)
 
         return crc_any_byte
 

@@ -262,3 +262,25 @@ def test_p02_refuses_a_counter_outside_its_fixed_place() -> None:
     spec = _spec("autosar_p02", data_id_list=tuple(range(16)), counter_bit=48)
     with pytest.raises(DbcError, match="counter signal CNT must be the low nibble of byte 1"):
         get_profile("autosar_p02").bind(spec)
+
+
+@pytest.mark.parametrize("crc_byte", range(8))
+def test_the_bound_j1850_crc_is_the_reference_at_every_crc_position(crc_byte: int) -> None:
+    """The bound CRC (autosar-e2e's C routine, continued from the data ID's CRC) against the
+    bitwise reference, for bytes, bytearray and memoryview payloads."""
+    rng = random.Random(crc_byte)
+    for _ in range(500):
+        data_id = rng.randrange(1 << 16)
+        spec = E2EMessageSpec(
+            crc_signal="Crc",
+            counter_signal="Counter",
+            data_id=data_id,
+            counter_modulo=15,
+            crc_byte=crc_byte,
+        )
+        crc = e2e.Crc8SaeJ1850Profile().bind(spec)
+        payload = rng.randbytes(8)
+        rest = payload[:crc_byte] + payload[crc_byte + 1 :]
+        expected = bitwise_crc8(bytes([data_id & 0xFF, data_id >> 8]) + rest)
+        for data in (payload, bytearray(payload), memoryview(payload)):
+            assert crc(data, 0) == expected
