@@ -569,7 +569,7 @@ class Bench:
     def _receive(self, t_ns: int) -> None:
         for name, bus, receiver, counts, own_ids, diag_ids, waiting, limit in self._rx_paths:
             if waiting is None or waiting():
-                self._drain(name, bus, receiver, counts, own_ids, diag_ids, t_ns, limit)
+                self._drain(name, bus, receiver, counts, own_ids, diag_ids, t_ns, limit, waiting)
             events = receiver.poll(t_ns)
             if events:
                 for event in events:
@@ -587,12 +587,14 @@ class Bench:
         diag_ids: frozenset[int],
         t_ns: int,
         limit: int = _ALL_WAITING,
+        waiting: Callable[[], int] | None = None,
     ) -> None:
-        """Take the frames waiting on ``bus`` (at most ``limit``; -1: all) and handle each."""
+        """Take the frames waiting on ``bus`` (at most ``limit``; -1: all) and handle each;
+        with a ``waiting`` probe, stop when it says the queue is empty (no empty ``recv``)."""
         silenced = name in self._silenced
         errors = 0
         taken = 0
-        while taken != limit:
+        while taken != limit and (waiting is None or waiting()):
             try:
                 msg = bus.recv(0)
             except Exception:  # any driver: a datagram it cannot unpack, ...
