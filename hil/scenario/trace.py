@@ -1,9 +1,11 @@
 """The run's signal trace: a CSV written row by row as the run goes (nothing kept in memory).
 
 One ``%``-format per row (10 significant digits, ``nan`` for unknown values) keeps the cost at
-a few microseconds for fifty columns; the time column is printed from the integer bench time,
-so two virtual runs give identical files.  The file is flushed every ``flush_interval_ns`` of
-bench time, so a crashed run still leaves its trace up to then (in the temporary folder).
+a few microseconds for fifty columns; it formats straight to bytes into a binary file (the
+same ASCII a text file would get, without a text layer encoding every row).  The time column
+is printed from the integer bench time, so two virtual runs give identical files.  The file is
+flushed every ``flush_interval_ns`` of bench time, so a crashed run still leaves its trace up to
+then (in the temporary folder).
 """
 
 from __future__ import annotations
@@ -26,11 +28,11 @@ class TraceWriter:
         self.path = Path(path)
         self.columns = tuple(columns)
         self.rows = 0
-        self._format = "%d.%09d," + ",".join(["%.10g"] * len(self.columns)) + "\n"
+        self._format = b"%d.%09d," + b",".join([b"%.10g"] * len(self.columns)) + b"\n"
         self._flush_interval_ns = flush_interval_ns
         self._next_flush_ns = flush_interval_ns
-        self._file = self.path.open("w", encoding="utf-8", newline="")
-        self._file.write(",".join(("time_s", *self.columns)) + "\n")
+        self._file = self.path.open("wb")
+        self._file.write((",".join(("time_s", *self.columns)) + "\n").encode("utf-8"))
 
     def write(self, t_ns: int, values: Sequence[float]) -> None:
         seconds, ns = divmod(t_ns, 1_000_000_000)

@@ -32,3 +32,14 @@ def test_rows_are_exact_in_time_and_readable_back(tmp_path: Path) -> None:
 def test_column_names_must_be_distinct(tmp_path: Path) -> None:
     with pytest.raises(ValueError):
         TraceWriter(tmp_path / "t.csv", ["a", "a"])
+
+
+def test_a_row_has_the_bytes_of_the_text_format(tmp_path: Path) -> None:
+    values = [-0.0, math.inf, -math.inf, True, 7, 2**53 + 1, 1e-300, 123456.78901234, -5e-7]
+    path = tmp_path / "t.csv"
+    with TraceWriter(path, [f"c{i}" for i in range(len(values))]) as trace:
+        trace.write(1_500_000_000, values)
+    row = path.read_bytes().splitlines()[1]
+    text = ",".join("%.10g" % v for v in values)  # noqa: UP031  # the old text writer
+    assert row == ("1.500000000," + text).encode()
+    assert row.split(b",")[1:5] == [b"-0", b"inf", b"-inf", b"1"]
