@@ -61,6 +61,11 @@ _AREAS = (
     ("hil/scenario/", "scenario runner, metrics, checks, trace"),
     ("can/", "python-can"),
     ("cantools/", "cantools"),
+    # stdlib modules that only python-can's virtual bus calls in the step loop: send copies
+    # each frame for every receiver (copy.deepcopy), delivery is a queue.Queue per endpoint
+    ("/copy.py", "python-can virtual bus: copy.deepcopy"),
+    ("/queue.py", "python-can virtual bus: queue.Queue"),
+    ("/threading.py", "python-can virtual bus: queue.Queue"),
 )
 
 
@@ -91,14 +96,20 @@ class _LoopTimer:
         hil.bench.Bench.run = self._original  # type: ignore[method-assign]
 
 
-def run_bench(scenario_path: Path) -> tuple[RunResult, _LoopTimer, list[Any]]:
+def run_bench(
+    scenario_path: Path, *, read_schedule: bool = True
+) -> tuple[RunResult, _LoopTimer, list[Any]]:
     """One scenario run as ``hil run`` does it (plots off): its result, its step loop's times,
-    and the periodic messages its CAN log shows."""
+    and the periodic messages its CAN log shows (read after the run, unless not wanted)."""
     scenario = load_scenario(scenario_path)
     with tempfile.TemporaryDirectory() as tmp, _LoopTimer() as loop:
         out = Path(tmp) / "run"
         result = run_scenario(scenario, out, RunOptions(plots=False))
-        schedule = restbus_peer.schedule_from_log(out / CAN_LOG, scenario.signal_map)
+        schedule = (
+            restbus_peer.schedule_from_log(out / CAN_LOG, scenario.signal_map)
+            if read_schedule
+            else []
+        )
     return result, loop, schedule
 
 
@@ -106,7 +117,7 @@ def profile_bench(scenario_path: Path, top: int) -> None:
     """cProfile one run; print own time by area and the top functions."""
     profiler = cProfile.Profile(time.thread_time)
     profiler.enable()
-    run_bench(scenario_path)
+    run_bench(scenario_path, read_schedule=False)  # the run only, not reading its log after
     profiler.disable()
     stats = pstats.Stats(profiler)
     by_area: dict[str, float] = defaultdict(float)
