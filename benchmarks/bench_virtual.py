@@ -55,6 +55,8 @@ _AREAS = (
     ("hil/bench.py", "bench (hil/bench.py)"),
     ("hil/can/supervision", "supervision"),
     ("hil/can/codec", "codec (hil/can/codec.py)"),
+    ("<pack of ", "codec: generated packers (hil/can/codegen.py)"),
+    ("<unpack of ", "codec: generated unpackers (hil/can/codegen.py)"),
     ("hil/can/e2e", "E2E"),
     ("hil/can/", "hil/can other"),
     ("hil/recorder", "recorder (BLF log)"),
