@@ -22,7 +22,7 @@ from collections import deque
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol, cast
+from typing import Protocol, cast, get_type_hints
 
 import can
 
@@ -64,6 +64,10 @@ the most frames a bus can carry in a given time."""
 _DEFAULT_BITRATE = 1_000_000
 """For a DBC that gives no ``Baudrate``: the fastest classic CAN bus."""
 _ALL_WAITING = -1
+#: Plant inputs declared ``int`` (codes: intervention type, lever, paddles, ignition).  A decoded
+#: CAN value is a float; the bench writes these as ints, as the scenario timeline does, so the
+#: plant gets the types it declares (the optional compiled plant checks them).
+_WHOLE_INPUTS = frozenset(name for name, t in get_type_hints(PlantInputs).items() if t is int)
 """A drain limit no count reaches: take every frame waiting."""
 
 
@@ -274,8 +278,11 @@ class Bench:
         self.buses: dict[str, can.BusABC] = {}
         self.receivers: dict[str, BusReceiver] = {}
         self._rx_maps: dict[tuple[str, int], ReceiveMessage] = {}
-        self._rx_plans: dict[tuple[str, int], tuple[ReceiveMessage, Unpacker]] = {}
-        """Per received message: its map entry and the decoder of exactly its signals."""
+        self._rx_plans: dict[
+            tuple[str, int], tuple[ReceiveMessage, Unpacker, tuple[tuple[ReceiveSignal, bool], ...]]
+        ] = {}
+        """Per received message: its map entry, the decoder of exactly its signals, and each
+        signal with whether its plant input is a whole number (``_WHOLE_INPUTS``)."""
         self._tx: list[_TxState] = []
         for name in self.map.buses:
             self.bus_specs[name] = (
@@ -293,7 +300,8 @@ class Bench:
                 for rm in bus_map.receive:
                     self._rx_maps[(name, rm.codec.key)] = rm
                     unpack = rm.codec.unpacker(tuple(s.signal for s in rm.signals))
-                    self._rx_plans[(name, rm.codec.key)] = (rm, unpack)
+                    targets = tuple((s, s.input in _WHOLE_INPUTS) for s in rm.signals)
+                    self._rx_plans[(name, rm.codec.key)] = (rm, unpack, targets)
                 for sm in bus_map.send:
                     self._tx.append(self._make_tx(name, sm))
         except BaseException:
@@ -669,9 +677,9 @@ class Bench:
         plan = self._rx_plans.get((bus, codec.key))
         if plan is None or not receiver.is_valid(codec.key):
             return
-        rm, unpack = plan
+        rm, unpack, targets = plan
         inputs = self.inputs
-        for s, decoded in zip(rm.signals, unpack(msg.data), strict=True):
+        for (s, whole), decoded in zip(targets, unpack(msg.data), strict=True):
             value = math.nan if decoded is None else decoded  # None: not on this mux page
             if s.enum is not None:
                 value = s.enum.get(value, math.nan)
@@ -679,6 +687,11 @@ class Bench:
                 self.observed[s.observe] = value
             elif value != value:  # NaN: the sender says Init/Error -> treat as invalid
                 self._apply_safe_signal(rm, s)
+            elif whole:  # a code: a fraction is no value of it -> treat as invalid
+                if float(value).is_integer():
+                    setattr(inputs, s.input, int(value))  # type: ignore[arg-type]
+                else:
+                    self._apply_safe_signal(rm, s)
             else:
                 setattr(inputs, s.input, value)  # type: ignore[arg-type]
 
@@ -697,9 +710,14 @@ class Bench:
         if s.input is None:
             return
         if s.safe_quantity is not None:
-            setattr(self.inputs, s.input, getattr(self.plant.sensors(), s.safe_quantity))
+            value = getattr(self.plant.sensors(), s.safe_quantity)
         elif s.safe_value is not None:
-            setattr(self.inputs, s.input, s.safe_value)
+            value = s.safe_value
+        else:
+            return
+        if s.input in _WHOLE_INPUTS:
+            value = round(value)  # the map's safe value for a code (a float from the file)
+        setattr(self.inputs, s.input, value)
 
     def _rx_fault(self, bus: str, msg: can.Message, t_ns: int) -> can.Message | None:
         key = frame_key(msg.arbitration_id, msg.is_extended_id)

@@ -21,5 +21,14 @@ __all__ = [
     "Truth",
     "VehicleParams",
     "available_vehicles",
+    "compiled",
     "load_vehicle",
 ]
+
+
+def compiled() -> bool:
+    """Whether this plant steps as compiled code (``tools/compile_plant.py``, on ``PYTHONPATH``)
+    or as the pure-Python reference."""
+    from plant import model
+
+    return not (model.__file__ or "").endswith(".py")

@@ -46,6 +46,7 @@ from hil.interrupts import pending as interrupts_pending
 from hil.recorder import VIRTUAL_EPOCH_S, CanRecorder
 from hil.signal_map import SignalMap, cross_check, load_signal_map
 from hil.uds.tester import Exchange
+from plant import compiled as plant_compiled
 
 from .checks import CheckMonitor, signals_read
 from .measurements import Measurement
@@ -598,6 +599,7 @@ def _run_in(
             "wall_time_s": round(wall, 3),
             "realtime_factor": round(sim_s / wall, 2) if wall > 0 else None,
             "steps": bench.steps,
+            "plant": "compiled" if plant_compiled() else "python",
         }
         if realtime:
             timing.update(bench.timing.as_dict())

@@ -248,3 +248,25 @@ def test_rx_faults_act_after_the_log_which_keeps_what_was_on_the_wire(tmp_path: 
     )
     assert set(logged_rx) <= set(sent_by_tcu)  # the good CRCs as sent, not the corrupted ones
     assert len(sent_by_tcu) - len(logged_rx) <= len(tcu.messages)
+
+
+def test_a_code_from_the_bus_reaches_the_plant_as_the_int_it_declares(bench: Bench) -> None:
+    """InterventionType decodes to a float; PlantInputs.engine_intervention is an int (the
+    compiled plant checks it), and a fraction, which no code is, counts as invalid."""
+    orders = commands()
+    orders["TCU_ENG_REQ"] = {"InterventionType": 2, "TorqueRequest": 150.0}
+    tcu = FakeTcu(bench, orders)
+    bench.add_node(tcu)
+    bench.run(100 * MS)
+    assert bench.inputs.engine_intervention == 2
+    assert type(bench.inputs.engine_intervention) is int
+    assert bench.inputs.engine_torque_request_nm == pytest.approx(150.0)
+    # the same frames, decoded as if the DBC scaled the code to a fraction: the safe value (0)
+    key = next(k for k, (rm, _, _) in bench._rx_plans.items() if rm.codec.name == "TCU_ENG_REQ")
+    rm, unpack, targets = bench._rx_plans[key]
+    bench._rx_plans[key] = (rm, lambda data: (1.5, *unpack(data)[1:]), targets)
+    bench.run(100 * MS)
+    tcu.close()
+    assert bench.inputs.engine_intervention == 0
+    assert type(bench.inputs.engine_intervention) is int
+    assert bench.inputs.engine_torque_request_nm == pytest.approx(150.0)
