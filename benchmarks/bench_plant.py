@@ -1,6 +1,7 @@
 """Plant speed beside its peer: this tree's plant and git's plant before the component split.
 
-Run ``python benchmarks/bench_plant.py`` (``--repeats N``, ``--seconds S``, ``--baseline REV``).
+Run ``python benchmarks/bench_plant.py`` (``--repeats N``, ``--seconds S``, ``--baseline REV``,
+``--compiled``).
 The peer is the plant package at ``REV`` (default: the last commit with the one-function step),
 extracted with ``git archive`` into a temporary folder; both run as worker subprocesses of this
 script, alternately, one per repeat, so they see the same machine.  Each worker also steps every
@@ -16,6 +17,10 @@ that checks a refactoring bit for bit on every field.  Three cases:
 * cruise: 100 km/h in 4th, clutch locked, constant pedal;
 * launch: full-throttle standing start with timed clutch-to-clutch upshifts 1-2-3-4-5-6
   (clutch slip, wheelspin, synchronisers, tie-up), the busiest path.
+
+With ``--compiled`` the optional compiled plant (``tools/compile_plant.py``, built into a
+temporary folder first) runs as a third tree: its time and its ratio to this tree's pure-Python
+plant, and whether its digests equal this tree's on every field.
 
 Sensors are read every 5 ms, as the bench does at its fastest message cycle.  Times are CPU
 time of the stepping thread (``time.thread_time``), so the ratio holds on a shared machine.
@@ -185,6 +190,22 @@ def _baseline_tree(rev: str, into: Path) -> Path | None:
     return into
 
 
+COMPILED = "compiled (mypyc)"
+
+
+def _compiled_tree(into: Path) -> Path | None:
+    """This tree's plant compiled into ``into``; None (with a line saying why) if it cannot be."""
+    done = subprocess.run(
+        [sys.executable, str(REPO / "tools" / "compile_plant.py"), "--out", str(into)],
+        capture_output=True,
+        text=True,
+    )
+    if done.returncode != 0:
+        print(f"compiled plant: not measured ({done.stderr.strip()})")
+        return None
+    return into
+
+
 def _spawn(pythonpath: Path, seconds: float, digest: str | None) -> Any:
     env = dict(os.environ, PYTHONPATH=str(pythonpath))
     cmd = [sys.executable, __file__, "--worker", "--seconds", str(seconds)]
@@ -222,6 +243,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per run")
     parser.add_argument("--baseline", default=BASELINE, help="git revision of the peer plant")
+    parser.add_argument("--compiled", action="store_true", help="also the compiled plant")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--digest", help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -235,9 +257,13 @@ def main() -> None:
     _run("launch", 20.0, report=True)
     with tempfile.TemporaryDirectory() as tmp:
         trees = {"this tree": REPO}
-        base = _baseline_tree(args.baseline, Path(tmp))
+        base = _baseline_tree(args.baseline, Path(tmp) / "baseline")
         if base is not None:
             trees[f"peer {args.baseline}"] = base
+        if args.compiled:
+            compiled = _compiled_tree(Path(tmp) / "compiled")
+            if compiled is not None:
+                trees[COMPILED] = compiled
         walls: dict[str, dict[str, list[float]]] = {name: {c: [] for c in CASES} for name in trees}
         fields = json.dumps(_common_fields(trees))
         digests = {name: _spawn(path, args.seconds, fields) for name, path in trees.items()}
@@ -248,13 +274,22 @@ def main() -> None:
     steps = args.seconds / DT_S
     for case in CASES:
         per_step = {name: statistics.median(w[case]) / steps * 1e6 for name, w in walls.items()}
-        line = "  ".join(f"{name}: {us:6.2f} CPU us/step" for name, us in per_step.items())
-        if len(per_step) == 2:
-            new, old = per_step.values()
-            ours, theirs = digests["this tree"][case], digests[f"peer {args.baseline}"][case]
-            differ = [name for name in ours if ours[name] != theirs[name]]
+        ours = digests["this tree"][case]
+        line = f"this tree: {per_step['this tree']:6.2f} CPU us/step"
+        for name in trees:
+            if name == "this tree":
+                continue
+            theirs = digests[name][case]
+            differ = [field for field in ours if ours[field] != theirs[field]]
             same = f"bit-identical ({len(ours)} digests)" if not differ else "DIFFERENT in "
-            line += f"  ratio {new / old:4.2f}x  {same}{', '.join(differ)}"
+            if name == COMPILED:  # its ratio to this tree's pure-Python plant
+                ratio = per_step[name] / per_step["this tree"]
+            else:  # this tree's ratio to the peer
+                ratio = per_step["this tree"] / per_step[name]
+            line += (
+                f"  {name}: {per_step[name]:6.2f} CPU us/step, ratio {ratio:4.2f}x, "
+                f"{same}{', '.join(differ)}"
+            )
         print(f"{case:>7}: {line}")
 
 

@@ -29,11 +29,13 @@ blocks, sampled every second: bounded means the last sample is not above the one
 first 10 % of the run by more than a few MB).
 
     python benchmarks/bench_throughput.py [--seconds 60] [--rate 9000] [--window sender|fixed]
-                                          [--rt-priority N] [--mlock] [--cpus LIST]
+                                          [--rt-priority N] [--mlock] [--cpus LIST] [--compiled]
 
 Needs root (``ip netns``).  Targets (issue 17): zero frames lost, bounded memory, and the pace
 holds: p99 step lateness <= 1 ms, <= 1 % of steps overrun.  ``--rt-priority N --mlock --cpus
-LIST`` give the bench process the options of ``hil run --realtime``.
+LIST`` give the bench process the options of ``hil run --realtime``; ``--compiled`` runs it
+with the optional compiled plant (``tools/compile_plant.py``, built into a temporary folder
+first); the line of bench process options says which plant ran.
 """
 
 from __future__ import annotations
@@ -139,6 +141,7 @@ def role_bench(specs: dict[str, str], seconds: float, work: Path, rt: dict[str, 
     ``seconds`` only bounds a run nobody stops.  Its figures as JSON."""
     import threading
 
+    import plant
     from hil.bench import Bench, BenchConfig
     from hil.can.channels import parse_bus_spec
     from hil.clock import ProcessPriority, RealTimeClock, apply_process_priority
@@ -210,6 +213,7 @@ def role_bench(specs: dict[str, str], seconds: float, work: Path, rt: dict[str, 
                 "kernel_drops": drops,
                 "unread": unread,
                 "stopped_when_told": told,
+                "plant": "compiled" if plant.compiled() else "python",
             }
         ),
         flush=True,
@@ -230,11 +234,15 @@ def main() -> None:
         help="sender (default): the bench stops 0.5 s after the sender is done; fixed: the "
         "bench runs SECONDS + 3 s whatever the sender does (the accounting before 2026-12-16)",
     )
+    parser.add_argument("--compiled", action="store_true", help="bench with the compiled plant")
+    parser.add_argument("--plant-path", type=Path, help=argparse.SUPPRESS)
     parser.add_argument("--rt", help=argparse.SUPPRESS)
     parser.add_argument("--role", choices=("sender", "bench"), help=argparse.SUPPRESS)
     parser.add_argument("--specs", help=argparse.SUPPRESS)
     parser.add_argument("--work", type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.plant_path is not None:  # the compiled plant's folder, before this checkout
+        sys.path.insert(0, str(args.plant_path))
     if args.role == "sender":
         role_sender(args.specs, args.seconds, args.rate)
         return
@@ -252,9 +260,20 @@ def main() -> None:
         if isinstance(ns, str):
             raise SystemExit(f"cannot run: {ns}")
         specs = ns.bus_specs(0)
+        plant_path: list[str] = []
+        if args.compiled:
+            built = subprocess.run(
+                [sys.executable, str(ROOT / "tools" / "compile_plant.py"), "--out", tmp + "/cp"],
+                capture_output=True,
+                text=True,
+            )
+            if built.returncode != 0:
+                raise SystemExit(f"cannot run: {built.stderr.strip()}")
+            plant_path = ["--plant-path", tmp + "/cp"]
         bench = subprocess.Popen(
             [
                 *ns.command([*me, "--role", "bench", "--specs", json.dumps(specs)]),
+                *plant_path,
                 "--seconds",
                 str(args.seconds + 3 if args.window == "fixed" else args.seconds + 60),
                 "--work",
@@ -303,7 +322,10 @@ def main() -> None:
         f"process (udp_multicast, netns); load average {load0[0]:.2f} before, {load1[0]:.2f} after"
     )
     options = [f"{k}={v}" for k, v in rt.items() if v]
-    print(f"  bench process options: {', '.join(options) if options else 'none'}")
+    print(
+        f"  bench process options: {', '.join(options) if options else 'none'}; "
+        f"plant: {got['plant']}"
+    )
     print(f"  frames sent by the flooding process    {sent:>10,}")
     print(f"  frames received by the bench           {got['received']:>10,}   lost {lost}")
     drops = got["kernel_drops"]

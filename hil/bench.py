@@ -64,11 +64,11 @@ the most frames a bus can carry in a given time."""
 _DEFAULT_BITRATE = 1_000_000
 """For a DBC that gives no ``Baudrate``: the fastest classic CAN bus."""
 _ALL_WAITING = -1
+"""A drain limit no count reaches: take every frame waiting."""
 #: Plant inputs declared ``int`` (codes: intervention type, lever, paddles, ignition).  A decoded
 #: CAN value is a float; the bench writes these as ints, as the scenario timeline does, so the
 #: plant gets the types it declares (the optional compiled plant checks them).
 _WHOLE_INPUTS = frozenset(name for name, t in get_type_hints(PlantInputs).items() if t is int)
-"""A drain limit no count reaches: take every frame waiting."""
 
 
 def frames_per_step(bitrate: int | None, step_ns: int) -> int:

@@ -92,7 +92,9 @@ class Plant:
         "truth",
     )
 
-    def __init__(self, params: VehicleParams, dt_s: float = 0.001) -> None:
+    def __init__(self, params: VehicleParams, dt_s: object = 0.001) -> None:
+        # dt_s is checked here, not by its annotation: a wrong type is a PlantConfigError in the
+        # pure and the compiled plant alike (mypyc would refuse a non-float before this line)
         if isinstance(dt_s, bool) or not isinstance(dt_s, (int, float)) or not 0.0 < dt_s <= 0.01:
             raise PlantConfigError(f"{params.source}: dt_s: must be in (0, 0.01] s, got {dt_s!r}")
         self.params = params
