@@ -7,18 +7,22 @@ supervised, decoded and logged to BLF, the trace CSV, the metrics and the checks
 peer (:mod:`restbus_peer`) moves the same periodic messages (read from the run's own CAN log:
 same buses, same ids, same senders, the DBC's cycles) over python-can virtual buses for the same
 simulated time at the same step, with cantools encoding and decoding every frame and nothing
-else to do.  One untimed run in this process gives the peer its schedule; then, alternately,
-``--repeats`` times: the bench in a fresh worker subprocess, the peer in this process, the plant
-alone (``bench_plant``'s launch), and the bench with the optional compiled plant
-(``tools/compile_plant.py``, built into a temporary folder first; everything else unchanged) in
-a fresh worker with that folder first on ``PYTHONPATH``.  Each worker says which plant ran and
-the figures are refused if it is not the one asked for.  ``--no-compiled`` leaves the compiled
-plant out; without mypyc or a C compiler a line says why it is not measured.
+else to do.  One untimed run in this process gives the peer its schedule (its CAN log, kept for the
+workers); then, alternately, ``--repeats`` times, each in a fresh worker subprocess started the
+same way: the bench, the peer, the plant alone (``bench_plant``'s launch), and the bench with the
+optional compiled plant (``tools/compile_plant.py``, built into a temporary folder first;
+everything else unchanged; that worker has the folder first on ``PYTHONPATH``).  Each bench
+worker says which plant ran and the figures are refused if it is not the one asked for.
+``--no-compiled`` leaves the compiled plant out; without mypyc or a C compiler a line says why
+it is not measured.
 
 Per-step cost is CPU time of the calling thread (``time.thread_time``) over the step loop
 (``Bench.run`` for the bench, the peer's loop for the peer), so the figure does not depend on
-how many other processes share the 2 cores; wall time is printed beside it.  The figure of merit
-is the ratio bench / peer (target: <= 1.2), for each plant.  A profile of one more bench run
+how many other processes share the 2 cores; wall time is printed beside it.  Every repeat
+prints its own figures and its ratio bench / peer (the two measured back to back, so a machine
+whose speed drifts during the benchmark moves both); the figure of merit is the median of those
+per-repeat ratios (target: <= 1.2), for each plant, printed with their range.  The table gives
+the median of each column.  A profile of one more bench run
 follows: CPU time by area of the code (cProfile, own time of each function attributed to its
 module) and the functions with the most own time; it is of the pure-Python plant (cProfile
 cannot see inside compiled functions).
@@ -34,6 +38,7 @@ import cProfile
 import json
 import os
 import pstats
+import shutil
 import statistics
 import subprocess
 import sys
@@ -108,21 +113,16 @@ class _LoopTimer:
         hil.bench.Bench.run = self._original  # type: ignore[method-assign]
 
 
-def run_bench(
-    scenario_path: Path, *, read_schedule: bool = True
-) -> tuple[RunResult, _LoopTimer, list[Any]]:
-    """One scenario run as ``hil run`` does it (plots off): its result, its step loop's times,
-    and the periodic messages its CAN log shows (read after the run, unless not wanted)."""
+def run_bench(scenario_path: Path, *, keep_log: Path | None = None) -> tuple[RunResult, _LoopTimer]:
+    """One scenario run as ``hil run`` does it (plots off): its result and its step loop's
+    times; its CAN log is copied to ``keep_log`` when one is given."""
     scenario = load_scenario(scenario_path)
     with tempfile.TemporaryDirectory() as tmp, _LoopTimer() as loop:
         out = Path(tmp) / "run"
         result = run_scenario(scenario, out, RunOptions(plots=False))
-        schedule = (
-            restbus_peer.schedule_from_log(out / CAN_LOG, scenario.signal_map)
-            if read_schedule
-            else []
-        )
-    return result, loop, schedule
+        if keep_log is not None:
+            shutil.copyfile(out / CAN_LOG, keep_log)
+    return result, loop
 
 
 def build_compiled_plant(into: Path) -> Path | None:
@@ -137,46 +137,51 @@ def build_compiled_plant(into: Path) -> Path | None:
     return out
 
 
-def run_worker(scenario_path: Path, plant_path: Path | None) -> dict[str, float]:
-    """One bench run in a fresh worker subprocess (the pure plant, or the compiled one from
-    ``plant_path``): its step loop's CPU and wall seconds.  The worker says which plant ran and
-    this checks it is the one asked for."""
+def run_worker(kind: str, args: list[str], plant_path: Path | None = None) -> dict[str, Any]:
+    """One timed run of ``kind`` ("bench", "peer" or "plant") in a fresh worker subprocess, the
+    compiled plant from ``plant_path`` first on its path if given; what it measured.  A bench
+    worker says which plant ran and this checks it is the one asked for."""
     paths = [str(ROOT)] if plant_path is None else [str(plant_path), str(ROOT)]
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(paths)}
     with tempfile.TemporaryDirectory() as cwd:  # no plant/ in the worker's folder
         done = subprocess.run(
-            [sys.executable, __file__, "--worker", "--scenario", str(scenario_path)],
+            [sys.executable, __file__, "--worker", kind, *args],
             env=env,
             cwd=cwd,
             check=True,
             capture_output=True,
             text=True,
         )
-    result: dict[str, float] = json.loads(done.stdout.strip().splitlines()[-1])
-    if result["compiled"] != (plant_path is not None):
+    result: dict[str, Any] = json.loads(done.stdout.strip().splitlines()[-1])
+    if kind == "bench" and result["compiled"] != (plant_path is not None):
         raise SystemExit(f"worker ran the {'compiled' if result['compiled'] else 'pure'} plant")
     return result
 
 
-def _worker(scenario_path: Path) -> None:
-    result, loop, _ = run_bench(scenario_path, read_schedule=False)
-    print(
-        json.dumps(
-            {
-                "cpu_s": loop.cpu_s,
-                "wall_s": loop.wall_s,
-                "passed": result.passed,
-                "compiled": plant.compiled(),
-            }
-        )
-    )
+def _worker(args: argparse.Namespace) -> None:
+    """The worker side of :func:`run_worker`: one run, its figures as a JSON line."""
+    if args.worker == "bench":
+        result, loop = run_bench(args.scenario)
+        figures = {
+            "cpu_s": loop.cpu_s,
+            "wall_s": loop.wall_s,
+            "passed": result.passed,
+            "compiled": plant.compiled(),
+        }
+    elif args.worker == "peer":
+        scenario = load_scenario(args.scenario)
+        schedule = restbus_peer.schedule_from_log(args.log, scenario.signal_map)
+        figures = restbus_peer.measure(schedule, args.sim_ns, scenario.step_ns)
+    else:
+        figures = {"cpu_s": bench_plant._run("launch", args.sim_ns / 1e9)}
+    print(json.dumps(figures))
 
 
 def profile_bench(scenario_path: Path, top: int) -> None:
     """cProfile one run; print own time by area and the top functions."""
     profiler = cProfile.Profile(time.thread_time)
     profiler.enable()
-    run_bench(scenario_path, read_schedule=False)  # the run only, not reading its log after
+    run_bench(scenario_path)
     profiler.disable()
     stats = pstats.Stats(profiler)
     by_area: dict[str, float] = defaultdict(float)
@@ -200,83 +205,87 @@ def main() -> None:
     parser.add_argument("--top", type=int, default=25, help="functions listed in the profile")
     parser.add_argument("--no-profile", action="store_true")
     parser.add_argument("--no-compiled", action="store_true", help="not the compiled plant")
-    parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--worker", choices=("bench", "peer", "plant"), help=argparse.SUPPRESS)
+    parser.add_argument("--log", type=Path, help=argparse.SUPPRESS)
+    parser.add_argument("--sim-ns", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
-        _worker(args.scenario)
+        _worker(args)
         return
     with tempfile.TemporaryDirectory() as tmp:
         compiled = None if args.no_compiled else build_compiled_plant(Path(tmp))
-        _measure(args, compiled)
+        _measure(args, compiled, Path(tmp))
 
 
-def _measure(args: argparse.Namespace, compiled: Path | None) -> None:
+def _measure(args: argparse.Namespace, compiled: Path | None, tmp: Path) -> None:
     """The alternating runs and the figures (``compiled``: the compiled plant's folder)."""
-
     load = os.getloadavg()
-    bench_cpu: list[float] = []
-    bench_wall: list[float] = []
-    peer_cpu: list[float] = []
-    peer_wall: list[float] = []
-    plant_cpu: list[float] = []
-    compiled_cpu: list[float] = []
-    compiled_wall: list[float] = []
-    peer: dict[str, float] = {}
     # one run here for the schedule, the frame counts and the verdict; the timed ones in workers
-    result, _, schedule = run_bench(args.scenario)
+    log = tmp / "schedule.blf"
+    result, _ = run_bench(args.scenario, keep_log=log)
+    schedule = restbus_peer.schedule_from_log(log, result.scenario.signal_map)
     sim_ns = round(float(result.timing["sim_time_s"]) * 1e9)
-    for _ in range(args.repeats):
-        pure = run_worker(args.scenario, None)
-        bench_cpu.append(pure["cpu_s"])
-        bench_wall.append(pure["wall_s"])
-        peer = restbus_peer.measure(schedule, sim_ns, result.scenario.step_ns)
-        peer_cpu.append(peer["cpu_s"])
-        peer_wall.append(peer["wall_s"])
-        plant_cpu.append(bench_plant._run("launch", sim_ns / 1e9))
-        if compiled is not None:
-            fast = run_worker(args.scenario, compiled)
-            compiled_cpu.append(fast["cpu_s"])
-            compiled_wall.append(fast["wall_s"])
     steps = int(result.timing["steps"])
-    counts = result.frames
-    sent = sum(c["sent"] for c in counts.values())
-    received = sum(c["received"] for c in counts.values())
     us = 1e6 / steps
-    cpu_b, cpu_p = statistics.median(bench_cpu), statistics.median(peer_cpu)
+    scenario_args = ["--scenario", str(args.scenario)]
+    peer_args = [*scenario_args, "--log", str(log), "--sim-ns", str(sim_ns)]
+    runs: dict[str, list[dict[str, Any]]] = defaultdict(list)
     print(
         f"virtual-time benchmark: {args.scenario.name}, {result.timing['sim_time_s']:g} s "
         f"simulated, {steps} steps, median of {args.repeats}, load average "
         f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (2 cores)"
     )
+    for repeat in range(1, args.repeats + 1):
+        runs["bench"].append(run_worker("bench", scenario_args))
+        runs["peer"].append(peer := run_worker("peer", peer_args))
+        runs["plant"].append(run_worker("plant", ["--sim-ns", str(sim_ns)]))
+        line = (
+            f"  repeat {repeat}: bench {runs['bench'][-1]['cpu_s'] * us:.1f}, "
+            f"peer {peer['cpu_s'] * us:.1f}, plant alone {runs['plant'][-1]['cpu_s'] * us:.1f}"
+        )
+        if compiled is not None:
+            runs["compiled"].append(run_worker("bench", scenario_args, compiled))
+            line += f", compiled {runs['compiled'][-1]['cpu_s'] * us:.1f}"
+        line += " CPU us/step: bench / peer " + " and ".join(
+            f"{runs[kind][-1]['cpu_s'] / peer['cpu_s']:.2f}x"
+            for kind in ("bench", "compiled")
+            if runs[kind]
+        )
+        print(line, f"(load {os.getloadavg()[0]:.2f})")
+    counts = result.frames
+    sent = sum(c["sent"] for c in counts.values())
+    received = sum(c["received"] for c in counts.values())
     print(
         f"  bench: {sent} frames sent, {received} received (all supervised, decoded, logged); "
         f"peer: {len(schedule)} periodic messages, {peer['sent']:.0f} sent, "
         f"{peer['received']:.0f} received and decoded"
     )
+
+    def median(kind: str, key: str) -> float:
+        return statistics.median(r[key] for r in runs[kind]) * us
+
     print(f"{'':44s}{'CPU us/step':>12s}{'wall us/step':>14s}")
-    rows = (
-        ("bench step loop (paper_table3, everything)", cpu_b, statistics.median(bench_wall)),
-        ("peer: bare python-can + cantools restbus", cpu_p, statistics.median(peer_wall)),
-        ("plant alone (bench_plant launch)", statistics.median(plant_cpu), NAN),
-    )
-    if compiled_cpu:
-        cpu_c = statistics.median(compiled_cpu)
-        rows += (("bench step loop, compiled plant", cpu_c, statistics.median(compiled_wall)),)
-    for label, cpu, wall in rows:
-        wall_text = f"{wall * us:14.1f}" if wall == wall else ""
-        print(f"{label:44s}{cpu * us:12.1f}{wall_text}")
-    ratio = cpu_b / cpu_p
-    verdict = "met" if ratio <= TARGET_RATIO else "NOT met"
-    print(
-        f"bench / peer (CPU per step): {ratio:.2f}x; target <= {TARGET_RATIO:g}x: {verdict}; "
-        f"checks passed: {result.passed}"
-    )
-    if compiled_cpu:
-        ratio = cpu_c / cpu_p
+    rows = [
+        ("bench step loop (paper_table3, everything)", "bench"),
+        ("peer: bare python-can + cantools restbus", "peer"),
+        ("plant alone (bench_plant launch)", "plant"),
+        ("bench step loop, compiled plant", "compiled"),
+    ]
+    for label, kind in rows:
+        if runs[kind]:
+            wall = f"{median(kind, 'wall_s'):14.1f}" if "wall_s" in runs[kind][0] else ""
+            print(f"{label:44s}{median(kind, 'cpu_s'):12.1f}{wall}")
+    for label, kind in (("bench", "bench"), ("bench with the compiled plant", "compiled")):
+        if not runs[kind]:
+            continue
+        ratios = [b["cpu_s"] / p["cpu_s"] for b, p in zip(runs[kind], runs["peer"], strict=True)]
+        ratio = statistics.median(ratios)
         verdict = "met" if ratio <= TARGET_RATIO else "NOT met"
+        passed = f"; checks passed: {result.passed}" if kind == "bench" else ""
         print(
-            f"bench with the compiled plant / peer (CPU per step): {ratio:.2f}x; "
-            f"target <= {TARGET_RATIO:g}x: {verdict}"
+            f"{label} / peer (CPU per step, median of the repeats' ratios): {ratio:.2f}x "
+            f"(range {min(ratios):.2f}-{max(ratios):.2f}); target <= {TARGET_RATIO:g}x: "
+            f"{verdict}{passed}"
         )
     if not args.no_profile:
         profile_bench(args.scenario, args.top)

@@ -1,5 +1,6 @@
 """Small parts alone: rail sequencing with retry, DTC memory, clutch characteristic, signal map,
-traction limiter (the controller's cost per cycle is benchmarks/bench_virtual.py --breakdown's)."""
+traction limiter (the reference TCU's share of a whole run is in the profile that
+benchmarks/bench_virtual.py prints)."""
 
 from __future__ import annotations
 
