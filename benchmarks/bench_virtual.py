@@ -20,9 +20,13 @@ Per-step cost is CPU time of the calling thread (``time.thread_time``) over the 
 (``Bench.run`` for the bench, the peer's loop for the peer), so the figure does not depend on
 how many other processes share the 2 cores; wall time is printed beside it.  Every repeat
 prints its own figures and its ratio bench / peer (the two measured back to back, so a machine
-whose speed drifts during the benchmark moves both); the figure of merit is the median of those
-per-repeat ratios (target: <= 1.2), for each plant, printed with their range.  The table gives
-the median of each column.  A profile of one more bench run
+whose speed drifts during the benchmark moves both), and the table gives the median and the
+fastest run of each column.  The figure of merit (target: <= 1.2), for each plant, is the ratio
+of the fastest bench run to the fastest peer run: on a shared machine interference (other
+tenants' cache and memory traffic, which no load average shows) only ever adds time, so each
+side's fastest run is the closest to its own cost (``timeit``'s reasoning); the median and the
+range of the per-repeat ratios are printed beside it to show the spread.  A profile of one more
+bench run
 follows: CPU time by area of the code (cProfile, own time of each function attributed to its
 module) and the functions with the most own time; it is of the pure-Python plant (cProfile
 cannot see inside compiled functions).
@@ -232,7 +236,7 @@ def _measure(args: argparse.Namespace, compiled: Path | None, tmp: Path) -> None
     runs: dict[str, list[dict[str, Any]]] = defaultdict(list)
     print(
         f"virtual-time benchmark: {args.scenario.name}, {result.timing['sim_time_s']:g} s "
-        f"simulated, {steps} steps, median of {args.repeats}, load average "
+        f"simulated, {steps} steps, {args.repeats} repeats, load average "
         f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (2 cores)"
     )
     for repeat in range(1, args.repeats + 1):
@@ -264,7 +268,10 @@ def _measure(args: argparse.Namespace, compiled: Path | None, tmp: Path) -> None
     def median(kind: str, key: str) -> float:
         return statistics.median(r[key] for r in runs[kind]) * us
 
-    print(f"{'':44s}{'CPU us/step':>12s}{'wall us/step':>14s}")
+    def fastest(kind: str) -> float:
+        return min(r["cpu_s"] for r in runs[kind]) * us
+
+    print(f"{'':44s}{'CPU us/step':>12s}{'fastest':>9s}{'wall us/step':>14s}")
     rows = [
         ("bench step loop (paper_table3, everything)", "bench"),
         ("peer: bare python-can + cantools restbus", "peer"),
@@ -274,18 +281,18 @@ def _measure(args: argparse.Namespace, compiled: Path | None, tmp: Path) -> None
     for label, kind in rows:
         if runs[kind]:
             wall = f"{median(kind, 'wall_s'):14.1f}" if "wall_s" in runs[kind][0] else ""
-            print(f"{label:44s}{median(kind, 'cpu_s'):12.1f}{wall}")
+            print(f"{label:44s}{median(kind, 'cpu_s'):12.1f}{fastest(kind):9.1f}{wall}")
     for label, kind in (("bench", "bench"), ("bench with the compiled plant", "compiled")):
         if not runs[kind]:
             continue
         ratios = [b["cpu_s"] / p["cpu_s"] for b, p in zip(runs[kind], runs["peer"], strict=True)]
-        ratio = statistics.median(ratios)
+        ratio = fastest(kind) / fastest("peer")
         verdict = "met" if ratio <= TARGET_RATIO else "NOT met"
         passed = f"; checks passed: {result.passed}" if kind == "bench" else ""
         print(
-            f"{label} / peer (CPU per step, median of the repeats' ratios): {ratio:.2f}x "
-            f"(range {min(ratios):.2f}-{max(ratios):.2f}); target <= {TARGET_RATIO:g}x: "
-            f"{verdict}{passed}"
+            f"{label} / peer (CPU per step, fastest run of each): {ratio:.2f}x; target <= "
+            f"{TARGET_RATIO:g}x: {verdict}{passed} (per-repeat ratios: median "
+            f"{statistics.median(ratios):.2f}x, range {min(ratios):.2f}-{max(ratios):.2f})"
         )
     if not args.no_profile:
         profile_bench(args.scenario, args.top)
