@@ -193,15 +193,16 @@ def _baseline_tree(rev: str, into: Path) -> Path | None:
 COMPILED = "compiled (mypyc)"
 
 
-def _compiled_tree(into: Path) -> Path | None:
-    """This tree's plant compiled into ``into``; None (with a line saying why) if it cannot be."""
+def compiled_plant(into: Path) -> Path | None:
+    """This tree's plant compiled into ``into`` by ``tools/compile_plant.py``; None, with a line
+    saying why, if it cannot be built (the benchmarks that measure the compiled plant share it)."""
     done = subprocess.run(
         [sys.executable, str(REPO / "tools" / "compile_plant.py"), "--out", str(into)],
         capture_output=True,
         text=True,
     )
     if done.returncode != 0:
-        print(f"compiled plant: not measured ({done.stderr.strip()})")
+        print(f"compiled plant: not measured ({done.stderr.strip() or done.stdout.strip()})")
         return None
     return into
 
@@ -261,7 +262,7 @@ def main() -> None:
         if base is not None:
             trees[f"peer {args.baseline}"] = base
         if args.compiled:
-            compiled = _compiled_tree(Path(tmp) / "compiled")
+            compiled = compiled_plant(Path(tmp) / "compiled")
             if compiled is not None:
                 trees[COMPILED] = compiled
         walls: dict[str, dict[str, list[float]]] = {name: {c: [] for c in CASES} for name in trees}

@@ -262,14 +262,14 @@ def main() -> None:
         specs = ns.bus_specs(0)
         plant_path: list[str] = []
         if args.compiled:
-            built = subprocess.run(
-                [sys.executable, str(ROOT / "tools" / "compile_plant.py"), "--out", tmp + "/cp"],
-                capture_output=True,
-                text=True,
-            )
-            if built.returncode != 0:
-                raise SystemExit(f"cannot run: {built.stderr.strip()}")
-            plant_path = ["--plant-path", tmp + "/cp"]
+            # imported here, not at the top: bench_plant imports the plant, and the bench role
+            # (this script again) must import it only once --plant-path is on sys.path
+            from bench_plant import compiled_plant
+
+            built = compiled_plant(Path(tmp) / "cp")
+            if built is None:
+                raise SystemExit("cannot run: the compiled plant could not be built")
+            plant_path = ["--plant-path", str(built)]
         bench = subprocess.Popen(
             [
                 *ns.command([*me, "--role", "bench", "--specs", json.dumps(specs)]),

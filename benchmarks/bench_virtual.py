@@ -63,7 +63,6 @@ from hil.scenario.loader import load_scenario
 from hil.scenario.runner import CAN_LOG, RunOptions, RunResult, run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
-COMPILE_PLANT = ROOT / "tools" / "compile_plant.py"
 TARGET_RATIO = 1.2
 NAN = float("nan")
 
@@ -127,18 +126,6 @@ def run_bench(scenario_path: Path, *, keep_log: Path | None = None) -> tuple[Run
         if keep_log is not None:
             shutil.copyfile(out / CAN_LOG, keep_log)
     return result, loop
-
-
-def build_compiled_plant(into: Path) -> Path | None:
-    """The compiled plant built into ``into`` (None, with a line saying why, if it cannot be)."""
-    out = into / "compiled-plant"
-    done = subprocess.run(
-        [sys.executable, str(COMPILE_PLANT), "--out", str(out)], capture_output=True, text=True
-    )
-    if done.returncode != 0:
-        print(f"compiled plant: not measured ({done.stderr.strip() or done.stdout.strip()})")
-        return None
-    return out
 
 
 def run_worker(kind: str, args: list[str], plant_path: Path | None = None) -> dict[str, Any]:
@@ -217,7 +204,7 @@ def main() -> None:
         _worker(args)
         return
     with tempfile.TemporaryDirectory() as tmp:
-        compiled = None if args.no_compiled else build_compiled_plant(Path(tmp))
+        compiled = None if args.no_compiled else bench_plant.compiled_plant(Path(tmp) / "cp")
         _measure(args, compiled, Path(tmp))
 
 
