@@ -23,7 +23,7 @@ from typing import Any
 
 from hil.tcu.dtc import UDS_NUMBERS, Dtc, dtc_by_number, iso_text
 from hil.uds import requests as rq
-from hil.uds.addressing import UdsAddressing
+from hil.uds.addressing import DEFAULT_ADDRESSING, UdsAddressing, functional_too_long
 from hil.uds.description import DIDS, DidDefinition, find_did
 from hil.uds.tester import Exchange, UdsTester
 
@@ -230,6 +230,10 @@ def parse_uds_action(m: dict[str, Node], entry: Node, at_ns: int) -> UdsAction:
                 "use 'uds: raw' for others"
             )
         value = value_node.number()
+        try:
+            definition.check_write(value)
+        except ValueError as exc:
+            value_node.fail(str(exc))
         request = rq.write_did(did, value, definition.codec())
     elif kind == "session":
         session_node = need("session")
@@ -242,6 +246,9 @@ def parse_uds_action(m: dict[str, Node], entry: Node, at_ns: int) -> UdsAction:
         request = rq.ecu_reset(0x01, suppress=suppress)
     elif kind == "tester_present":
         tester_present = need("enabled").boolean()
+    if functional and len(request) > DEFAULT_ADDRESSING.single_frame_max:
+        # the diagnostics' frame length is not a scenario's to change: the default's holds
+        (m["functional"]).fail(functional_too_long(len(request)))
     label = m["label"].string() if "label" in m else ""
     return UdsAction(at_ns, kind, request, label, functional, tester_present)
 
@@ -292,8 +299,7 @@ class UdsSession:
                 mask |= dtc_check.status
             self._dtc_poll_ns = t_ns + min(c.poll_ns for c in dtc_checks)
             tester.submit(rq.read_dtcs(mask))
-        for number in state.snapshots_wanted():
-            tester.submit(rq.read_dtc_snapshot(number, 0xFF))
+        state.ask_snapshots(tester.submit)
         for did_check in state.open_did_checks(t_ns):
             if t_ns >= self._did_poll_ns.get(did_check.name, 0) and tester.idle:
                 self._did_poll_ns[did_check.name] = t_ns + did_check.poll_ns

@@ -21,13 +21,14 @@ status seen.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from udsoncan import DidCodec, Response, services
 
 from hil.tcu.dtc import dtc_by_number, iso_text
 from hil.uds.description import did_config
-from hil.uds.requests import status_names
+from hil.uds.requests import read_dtc_snapshot, status_names
 from hil.uds.tester import Exchange, nrc_name
 
 from .measurements import Measurement, Validator, format_number
@@ -153,7 +154,9 @@ class _DtcTally:
     last_status_ns: int | None = None
     snapshot_values: dict[str, float] | None = None
     snapshot_error: str = ""
-    snapshot_asked: bool = False
+    snapshot_exchange: Exchange | None = None
+    """The snapshot read this check asked for: only its answer judges the snapshot (a later
+    read, after a clear say, answers another question)."""
     hit_dtc: int | None = None
     """With ``uds_dtc: any``: the DTC that was reported."""
 
@@ -188,14 +191,13 @@ class UdsCheckState:
     def open_did_checks(self, t_ns: int) -> list[UdsDidCheck]:
         return [t.check for t in self._did if t.check.start_ns <= t_ns <= t.check.end_ns]
 
-    def snapshots_wanted(self) -> list[int]:
-        """DTC numbers whose snapshot a check still needs (each asked once)."""
-        wanted = []
+    def ask_snapshots(self, submit: Callable[[bytes], Exchange]) -> None:
+        """Submit the snapshot read (0x19 0x04, every record) of each check that has seen its
+        DTC and still needs the snapshot; each check asks once and keeps its exchange."""
         for t in self._dtc:
-            if t.check.snapshot and t.first_hit_ns is not None and not t.snapshot_asked:
-                t.snapshot_asked = True
-                wanted.append(t.check.dtc)
-        return wanted
+            if t.check.snapshot and t.first_hit_ns is not None and t.snapshot_exchange is None:
+                number = t.hit_dtc if t.hit_dtc is not None else t.check.dtc
+                t.snapshot_exchange = submit(read_dtc_snapshot(number, 0xFF))
 
     # ------------------------------------------------------------------ exchanges
     def on_exchange(self, exchange: Exchange) -> None:
@@ -232,11 +234,7 @@ class UdsCheckState:
                 tally.first_hit_ns, tally.hit_status = t, status
 
     def _snapshot(self, exchange: Exchange) -> None:
-        req = exchange.request
-        if len(req) != 6 or req[:2] != bytes((0x19, 0x04)):
-            return
-        number = int.from_bytes(req[2:5], "big")
-        tallies = [t for t in self._dtc if t.check.dtc == number and t.check.snapshot]
+        tallies = [t for t in self._dtc if t.snapshot_exchange is exchange]
         if not tallies:
             return
         values: dict[str, float] = {}

@@ -12,7 +12,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Any
 
-__all__ = ["ADDRESSING_KEYS", "DEFAULT_ADDRESSING", "UdsAddressing", "parse_addressing"]
+__all__ = [
+    "ADDRESSING_KEYS",
+    "DEFAULT_ADDRESSING",
+    "UdsAddressing",
+    "functional_too_long",
+    "parse_addressing",
+]
 
 
 @dataclass(frozen=True)
@@ -37,11 +43,28 @@ class UdsAddressing:
         )
 
     @property
+    def single_frame_max(self) -> int:
+        """The longest PDU one ISO-TP single frame carries (7 bytes in 8-byte frames; CAN FD
+        frames spend a second byte on the length).  A functional request must fit: ISO
+        15765-2 has no flow control for functional addressing, so no segmented one."""
+        return self.dlc - 1 if self.dlc <= 8 else self.dlc - 2
+
+    @property
     def ids(self) -> frozenset[int]:
         return frozenset({self.request_id, self.response_id, self.functional_id})
 
 
 DEFAULT_ADDRESSING = UdsAddressing()
+
+
+def functional_too_long(length: int, addressing: UdsAddressing = DEFAULT_ADDRESSING) -> str:
+    """Why a functional request of ``length`` bytes cannot be sent (one line)."""
+    return (
+        f"a functional request must fit one single frame ({addressing.single_frame_max} bytes "
+        f"in {addressing.dlc}-byte frames; ISO 15765-2 allows no segmented functional request), "
+        f"this one has {length} bytes"
+    )
+
 
 ADDRESSING_KEYS = ("bus", "request_id", "response_id", "functional_id", "extended_id", "padding")
 

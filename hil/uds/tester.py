@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import can
 from udsoncan import Request, Response
 
-from .addressing import UdsAddressing
+from .addressing import UdsAddressing, functional_too_long
 from .transport import IsoTpLink
 
 __all__ = ["Exchange", "TesterTiming", "UdsTester", "nrc_name"]
@@ -137,6 +137,11 @@ def _is_pending(payload: bytes) -> bool:
     return len(payload) >= 3 and payload[0] == 0x7F and payload[2] == 0x78
 
 
+def _starts_pdu(data: bytes | bytearray) -> bool:
+    """An ISO-TP single frame (PCI 0x0_) or first frame (0x1_), normal addressing."""
+    return bool(data) and data[0] >> 4 in (0x0, 0x1)
+
+
 def _matches(request: bytes, response: bytes) -> bool:
     if not response or not request:
         return False
@@ -183,6 +188,8 @@ class UdsTester:
         """Queue ``request``; it goes out when the ones before it are done."""
         if not request:
             raise ValueError("an empty request")
+        if functional and len(request) > self.addressing.single_frame_max:
+            raise ValueError(functional_too_long(len(request), self.addressing))
         if _suppressed(request):
             expect = "nothing" if functional else "maybe_negative"
         else:
@@ -209,8 +216,12 @@ class UdsTester:
 
     # ------------------------------------------------------------------ time and frames
     def on_frame(self, msg: can.Message, t_ns: int | None = None) -> None:
-        """A received frame with the response id (the bench's receive path hands it in)."""
-        if self.link.feed(msg) and self._first_frame_ns is None:
+        """A received frame with the response id (the bench's receive path hands it in).
+
+        A response starts with its single or first frame: that frame's time is the
+        response's (P2 is measured to it).  The server's flow control for a segmented request
+        and the response's consecutive frames start nothing."""
+        if self.link.feed(msg) and self._first_frame_ns is None and _starts_pdu(msg.data):
             self._first_frame_ns = self._now_ns() if t_ns is None else t_ns
 
     def step(self) -> None:
@@ -254,6 +265,7 @@ class UdsTester:
 
     def _start(self, exchange: Exchange, now: int) -> None:
         self._current = exchange
+        self._first_frame_ns = None  # a response begun for an earlier exchange is not this one's
         exchange.outcome = "waiting"
         exchange.p2_ms, exchange.p2_star_ms = self.p2_ms, self.p2_star_ms
         self.link.send(exchange.request, functional=exchange.functional)
