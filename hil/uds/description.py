@@ -29,12 +29,14 @@ they were at the DTC's first failure.
 
 from __future__ import annotations
 
-import math
 import struct
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from udsoncan import AsciiCodec, DidCodec
+
+from hil.description.codec import LayoutCodec
+from hil.description.model import FieldKind, FieldLayout
 
 __all__ = [
     "DIDS",
@@ -46,6 +48,7 @@ __all__ = [
     "FieldCodec",
     "did_config",
     "did_table_markdown",
+    "field_layouts",
     "find_did",
 ]
 
@@ -66,45 +69,30 @@ class Field:
         return struct.calcsize(">" + self.fmt)
 
 
-class FieldCodec(DidCodec):
-    """A udsoncan DID codec for scaled integer fields: values in, bytes out and back.
+class FieldCodec(LayoutCodec):
+    """The udsoncan codec of a row of :class:`Field`: the TCU description's
+    :class:`~hil.description.codec.LayoutCodec` with the fields laid end to end.
 
     ``encode`` takes one physical value per field (or a mapping by field name), rounds to the
     resolution and saturates at the raw range; ``decode`` gives ``{field: physical value}``.
     """
 
     def __init__(self, fields: Sequence[Field]) -> None:
-        super().__init__()
-        self.fields = tuple(fields)
-        self._struct = struct.Struct(">" + "".join(f.fmt for f in self.fields))
-
-    def encode(self, *values: object) -> bytes:
-        if len(values) == 1 and isinstance(values[0], Mapping):
-            mapping = values[0]
-            values = tuple(mapping[f.name] for f in self.fields)
-        if len(values) != len(self.fields):
-            raise ValueError(f"expected {len(self.fields)} values, got {len(values)}")
-        raws = []
-        for f, value in zip(self.fields, values, strict=True):
-            number = float(value)  # type: ignore[arg-type]
-            raw = 0 if math.isnan(number) else round((number - f.offset) / f.scale)
-            lo, hi = _raw_range(f.fmt)
-            raws.append(min(max(raw, lo), hi))
-        return self._struct.pack(*raws)
-
-    def decode(self, did_payload: bytes) -> dict[str, float]:
-        raws = self._struct.unpack(bytes(did_payload))
-        return {f.name: raw * f.scale + f.offset for f, raw in zip(self.fields, raws, strict=True)}
-
-    def __len__(self) -> int:
-        return self._struct.size
+        super().__init__(field_layouts(fields))
 
 
-def _raw_range(fmt: str) -> tuple[int, int]:
-    bits = struct.calcsize(">" + fmt) * 8
-    if fmt.islower():
-        return -(1 << (bits - 1)), (1 << (bits - 1)) - 1
-    return 0, (1 << bits) - 1
+def field_layouts(fields: Sequence[Field]) -> tuple[FieldLayout, ...]:
+    """The description's layouts of ``fields``, laid end to end from bit 0."""
+    layouts = []
+    at = 0
+    for f in fields:
+        kind: FieldKind = "int" if f.fmt.islower() else "uint"
+        layouts.append(
+            FieldLayout(f.name, kind, f.fmt, bit_offset=at, scale=f.scale, offset=f.offset,
+                        unit=f.unit or None)
+        )  # fmt: skip
+        at += 8 * f.size
+    return tuple(layouts)
 
 
 @dataclass(frozen=True)
