@@ -41,6 +41,7 @@ from cantools.database.can import Message as CantoolsMessage
 from cantools.database.can import Signal as CantoolsSignal
 
 from hil.can.codegen import Packer, Unpacker, bind_packer, bind_unpacker, named_or_bound
+from hil.can.database_files import parse_database
 from hil.can.e2e import (
     NO_PROFILE,
     CrcFunction,
@@ -50,7 +51,7 @@ from hil.can.e2e import (
     get_profile,
 )
 from hil.errors import DbcError
-from hil.input_files import excerpt, read_input_bytes
+from hil.input_files import excerpt
 
 __all__ = [
     "RESERVED_NAMES",
@@ -204,6 +205,8 @@ class MessageCodec:
         self.key: int = frame_key(self.frame_id, self.is_extended)
         """This message's key in :attr:`BusDatabase.codecs` (see :func:`frame_key`)."""
         self.is_fd: bool = bool(message.is_fd)
+        self.is_container: bool = bool(message.is_container)
+        """An AUTOSAR container PDU: its payload is contained PDUs, each with a header."""
         self.length: int = int(message.length)
         self.cycle_time_ms: float | None = cycle_time_ms
         self.timeout_factor: int = timeout_factor
@@ -659,6 +662,10 @@ class BusDatabase:
         self.codecs = codecs
         self.bitrate = bitrate
         self._by_name = {c.name: c for c in codecs.values()}
+        self.format: str = "dbc"
+        """The file's format as cantools names it (``dbc``, ``arxml``, ``kcd``, ``sym``)."""
+        self.data_bitrate: int | None = None
+        """The CAN FD data-phase bitrate the database gives (None: none given)."""
 
     def __repr__(self) -> str:
         return f"BusDatabase({str(self.path)!r}, {len(self.codecs)} messages)"
@@ -688,20 +695,7 @@ class BusDatabase:
             get_profile(e2e.profile) if e2e.profile != NO_PROFILE else None
         except KeyError as exc:
             raise DbcError(f"{path}: {exc.args[0]}") from None
-        # cantools' load_file would read a FIFO forever and quote any file in its errors:
-        # the text is read under the input limits (regular file, size cap), as cantools reads
-        # it (cp1252), and errors quote at most a short excerpt of a DBC-looking file
-        text = read_input_bytes(path, what="DBC", error=DbcError, missing="file not found").decode(
-            "cp1252", "replace"
-        )
-        try:
-            db = cantools.database.load_string(text, database_format="dbc", strict=False)
-        except RecursionError:
-            raise DbcError(f"{path}: nested too deeply to parse") from None
-        except Exception as exc:  # cantools raises several types; condense them to one line
-            raise DbcError(f"{path}: {_condense(exc, text)}") from None
-        if not isinstance(db, cantools.database.can.Database):
-            raise DbcError(f"{path}: not a CAN database")
+        db, fmt = parse_database(path)
 
         codecs: dict[int, MessageCodec] = {}
         for msg in db.messages:
@@ -771,7 +765,12 @@ class BusDatabase:
             except DbcError as exc:  # a profile refusing the message's layout
                 raise DbcError(f"{where}: {exc}") from None
         bitrate = _attribute(db, db.dbc.attributes if db.dbc else {}, "Baudrate")
-        return cls(path, db, codecs, int(bitrate) if bitrate else None)
+        if not bitrate and db.buses:
+            bitrate = db.buses[0].baudrate
+        out = cls(path, db, codecs, int(bitrate) if bitrate else None)
+        out.format = fmt
+        out.data_bitrate = _data_bitrate(db)
+        return out
 
     def by_key(self, frame_id: int, is_extended: bool) -> MessageCodec | None:
         """The codec of a frame id of the given kind, None if the DBC has none."""
@@ -793,28 +792,6 @@ class BusDatabase:
             raise DbcError(f"{self.path}: message {message} has no signal {signal!r}") from None
 
 
-_SYNTAX = re.compile(r'(Invalid syntax at line \d+, column \d+): "(.*)"\Z', re.S)
-_DBC_MARKS = ("VERSION", "BO_ ", "BU_", "NS_")
-
-
-def _condense(exc: Exception, source: str = "") -> str:
-    """cantools' messages look like 'DBC: "Invalid syntax at line 3, ...: "<the line>""': keep
-    the inside, and of the line only a few characters around the error; a file that does not
-    look like a DBC at all (``dbc: /etc/shadow``) is not quoted."""
-    text = " ".join(str(exc).split()) or type(exc).__name__
-    if text.startswith('DBC: "') and text.endswith('"'):
-        text = text[len('DBC: "') : -1]
-    match = _SYNTAX.match(text)
-    if match is None:
-        return excerpt(text, 200)
-    where, line = match.groups()
-    if not any(mark in source[:4096] for mark in _DBC_MARKS):
-        return f"not a DBC file ({where[0].lower()}{where[1:]})"
-    before, _, after = line.partition(">>!<<")
-    snippet = f'"{excerpt(before[-12:], 12)}>>!<<{excerpt(after[:12], 12)}"'
-    return f"{where}: {snippet}" + ("" if after else " (unexpected end of file)")
-
-
 def _attribute(db: Any, attributes: Mapping[str, Any], name: str) -> Any:
     """An attribute's value, else its definition's default, else None."""
     if name in attributes:
@@ -822,6 +799,22 @@ def _attribute(db: Any, attributes: Mapping[str, Any], name: str) -> Any:
     definitions = db.dbc.attribute_definitions if db.dbc is not None else {}
     if name in definitions:
         return definitions[name].default_value
+    return None
+
+
+def _data_bitrate(db: Any) -> int | None:
+    """The FD data-phase bitrate: an ARXML cluster's, or a DBC's ``Baudrate_CANFD`` /
+    ``BaudrateFD`` attribute (None when the database gives none)."""
+    if db.buses and db.buses[0].fd_baudrate:
+        return int(db.buses[0].fd_baudrate)
+    attributes = db.dbc.attributes if db.dbc else {}
+    for name in ("Baudrate_CANFD", "BaudrateFD", "BaudRateFD"):
+        value = _attribute(db, attributes, name)
+        if value:
+            try:
+                return int(value)
+            except (TypeError, ValueError):
+                return None
     return None
 
 
