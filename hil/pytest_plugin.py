@@ -11,7 +11,10 @@ folders (directories holding a ``summary.json``) are never collected.
 Each item runs the scenario into a run folder under pytest's temporary directory, or under
 ``--hil-out DIR`` (``DIR/<scenario>``, replacing a previous run folder there); the folder is
 recorded as the item's ``run_folder`` user property (JUnit XML).  A failed item names each
-failed check with its value and limit; a bad scenario fails with its one-line error.
+failed check with its value and limit; a bad scenario fails with its one-line error.  A check
+that does not apply to the TCU under test (its description lacks what the check needs) is not
+counted: it is listed in a "not applicable" report section and as a user property; an item none
+of whose checks applies is skipped with the reasons; ``--hil-require-all-checks`` fails them.
 ``--hil-tcu`` and ``--hil-bus NAME=SPEC`` select the TCU and buses, so the same library runs
 against external firmware; ``--hil-signal-map MAP --hil-tcu-map MAP`` run it on another
 matrix; ``--hil-sil ADDR`` runs it against external firmware in lock-step (one TCU connection
@@ -83,6 +86,12 @@ def pytest_addoption(parser: pytest.Parser) -> None:
         help="the reference TCU's map for that matrix",
     )
     group.addoption("--hil-plots", action="store_true", help="draw the PNG plots of each run")
+    group.addoption(
+        "--hil-require-all-checks",
+        action="store_true",
+        help="fail a check that does not apply to the TCU under test (default: reported as not "
+        "applicable and not counted; a scenario none of whose checks applies is skipped)",
+    )
 
 
 @pytest.hookimpl(tryfirst=True)
@@ -197,6 +206,7 @@ class ScenarioItem(pytest.Item):
             realtime=bool(config.getoption("hil_realtime")),
             plots=bool(config.getoption("hil_plots")) or _html_wanted(config),
             sil=sil,
+            require_all_checks=bool(config.getoption("hil_require_all_checks")),
         )
         result = run_scenario(scenario, out, options)
         self.hil_result = result
@@ -207,6 +217,22 @@ class ScenarioItem(pytest.Item):
             raise TcuError(f"{result.aborted}; run folder kept: {out}")
         if not result.passed:
             raise ScenarioFailed(result)
+        self._not_applicable(result)
+
+    def _not_applicable(self, result: Any) -> None:
+        """A passed scenario's not-applicable checks: listed in the report (a section and a
+        user property per check); when no check applied, the item is skipped with the reasons
+        (nothing was judged, so it did not pass)."""
+        skipped = result.not_applicable_checks
+        if not skipped:
+            return
+        lines = [f"{m.name}: {m.detail}" for m in skipped]
+        for m in skipped:
+            self.user_properties.append((f"not_applicable: {m.name}", m.detail))
+        self.add_report_section("call", "not applicable", "\n".join(lines))
+        if len(skipped) == len(result.checks):
+            reasons = sorted({m.detail for m in skipped})
+            pytest.skip(f"not applicable: {'; '.join(reasons)}")
 
     def _out_dir(self) -> Path:
         root = self.config.getoption("hil_out")

@@ -151,6 +151,8 @@ def _checks_table(result: CampaignResult) -> str:
     for name in result.campaign.check_names:
         checks = [(o, o.check(name)) for o in ran]
         ok = sum(1 for _, ch in checks if ch is not None and ch.passed)
+        # a check that did not apply to the TCU is neither passed nor failed: out of the count
+        checks = [(o, ch) for o, ch in checks if ch is None or ch.passed is not None]
         margins = [
             (ch.margin, o.index) for o, ch in checks if ch is not None and ch.margin is not None
         ]
@@ -171,6 +173,12 @@ def _checks_table(result: CampaignResult) -> str:
     )
 
 
+def _check_cell(passed: bool | None, margin: float | None) -> str:
+    if passed is None:
+        return "<td title='not applicable to the TCU under test'>n/a</td>"
+    return f"<td class='{'cp' if passed else 'cf'}'>{_n(margin)}</td>"
+
+
 def _variants_table(result: CampaignResult) -> str:
     c = result.campaign
     head = "".join(f"<th>{_e(p)}</th>" for p in c.parameter_names)
@@ -184,7 +192,7 @@ def _variants_table(result: CampaignResult) -> str:
             if ch is None:
                 cells += "<td>–</td>"
             else:
-                cells += f"<td class='{'cp' if ch.passed else 'cf'}'>{_n(ch.margin)}</td>"
+                cells += _check_cell(ch.passed, ch.margin)
         note = f"<td class='l'>{_e(o.error)}</td>" if o.error else "<td></td>"
         rows.append(
             f"<tr><td>v{o.index:04d}</td><td class='{o.status}'>{o.status}</td>{cells}{note}</tr>"
@@ -370,7 +378,7 @@ def _worst_section(result: CampaignResult) -> str:
         values = result.values[index]
         folder = (result.out / "runs" / f"v{index:04d}").resolve()
         params = ", ".join(f"{k} = {_v(v)}" for k, v in values.items())
-        failed = [ch for ch in o.checks if not ch.passed]
+        failed = [ch for ch in o.checks if ch.passed is False]
         lines = (
             "".join(
                 f"<li><span class='fail'>FAIL</span> {_e(ch.name)}: {_n(ch.value)} "

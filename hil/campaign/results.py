@@ -3,7 +3,8 @@
 Columns (specified in docs/campaign-format.md): ``variant``, ``status``, ``passed``, ``seed``,
 one column per parameter, one per scalar metric (the catalog of
 :mod:`hil.scenario.metrics`), then per check ``value: NAME``, ``margin: NAME`` and
-``passed: NAME``, and ``error``.  Floats are written with ``repr`` (shortest text that reads
+``passed: NAME`` (``true``, ``false``, or ``n/a`` for a check that did not apply to the TCU
+under test), and ``error``.  Floats are written with ``repr`` (shortest text that reads
 back to the same float), so a resumed campaign rewrites exactly the bytes an uninterrupted one
 writes, and the file does not depend on the number of workers.
 """
@@ -24,6 +25,8 @@ __all__ = ["ResultsFile", "columns", "format_value", "read_results"]
 RESULTS_CSV = "results.csv"
 _FIXED = ("variant", "status", "passed", "seed")
 RESERVED = (*_FIXED, "error")
+NOT_APPLICABLE = "n/a"
+"""A check's ``passed: NAME`` cell when the check did not apply to the TCU under test."""
 
 
 def columns(campaign: Campaign) -> list[str]:
@@ -67,7 +70,7 @@ def row_of(campaign: Campaign, outcome: VariantOutcome, values: Mapping[str, Sca
     for c in outcome.checks:
         row[f"value: {c.name}"] = c.value
         row[f"margin: {c.name}"] = c.margin
-        row[f"passed: {c.name}"] = c.passed
+        row[f"passed: {c.name}"] = NOT_APPLICABLE if c.passed is None else c.passed
     return [format_value(row.get(col)) for col in columns(campaign)]
 
 
@@ -136,7 +139,7 @@ def _outcome(row: dict[str, str], campaign: Campaign, index: int) -> VariantOutc
     checks = tuple(
         CheckOutcome(
             name,
-            row[f"passed: {name}"] == "true",
+            _passed(row[f"passed: {name}"]),
             _float(row[f"value: {name}"]),
             _float(row[f"margin: {name}"]),
             "",
@@ -151,6 +154,10 @@ def _outcome(row: dict[str, str], campaign: Campaign, index: int) -> VariantOutc
         checks=checks,
         error=row.get("error", ""),
     )
+
+
+def _passed(text: str) -> bool | None:
+    return None if text == NOT_APPLICABLE else text == "true"
 
 
 def _float(text: str) -> float | None:

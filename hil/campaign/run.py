@@ -251,7 +251,7 @@ def rank_worst(campaign: Campaign, outcomes: Sequence[VariantOutcome]) -> list[i
     tight = max(campaign.check_names, key=lambda n: fails[n], default=None)
 
     def key(o: VariantOutcome) -> tuple[int, int, float, int]:
-        n_failed = sum(1 for c in o.checks if not c.passed)
+        n_failed = sum(1 for c in o.checks if c.passed is False)
         check = o.check(tight) if tight is not None else None
         margin = check.margin if check is not None and check.margin is not None else -1e300
         return (0 if o.status == "failed" else 1, -n_failed, margin, o.index)
@@ -261,4 +261,4 @@ def rank_worst(campaign: Campaign, outcomes: Sequence[VariantOutcome]) -> list[i
 
 def _failed(o: VariantOutcome, name: str) -> bool:
     c = o.check(name)
-    return c is not None and not c.passed
+    return c is not None and c.passed is False

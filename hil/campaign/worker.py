@@ -31,7 +31,8 @@ INPUT_FOLDER = "input"
 @dataclass(frozen=True)
 class CheckOutcome:
     name: str
-    passed: bool
+    passed: bool | None
+    """None: the check did not apply to the TCU (results.csv writes ``n/a``)."""
     value: float | None
     margin: float | None
     limit: str

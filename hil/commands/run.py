@@ -1,8 +1,10 @@
 """``hil run SCENARIO.yaml``: run one scenario and write its run folder.
 
-Exit codes: 0 every check passed, 1 a check failed, 2 bad input (the scenario, a bus spec, the
-signal map, a calibration, an external TCU that never answers): one ``error: ...`` line on
-stderr, no run folder.  ``--debug`` shows the traceback instead (handled by :mod:`hil.cli`).
+Exit codes: 0 every applicable check passed (a check that does not apply to the TCU under test
+is reported as such and not counted, unless ``--require-all-checks``), 1 a check failed, 2 bad
+input (the scenario, a bus spec, the signal map, a calibration, an external TCU that never
+answers): one ``error: ...`` line on stderr, no run folder.  ``--debug`` shows the traceback
+instead (handled by :mod:`hil.cli`).
 
 The run folder (default ``runs/<scenario>-<UTC timestamp>``) holds ``summary.json``,
 ``can.blf``, ``trace.csv``, ``junit.xml``, ``events.csv``, a copy of the scenario and the plots.
@@ -113,6 +115,12 @@ def add_subparser(subparsers: Any) -> None:
         "time slice (100-100000), so a waking bench preempts CPU-bound processes sooner; no "
         "privilege needed",
     )
+    parser.add_argument(
+        "--require-all-checks",
+        action="store_true",
+        help="fail a check that does not apply to the TCU under test (by default it is "
+        "reported as not applicable, with the declaration it lacks, and not counted)",
+    )
     parser.add_argument("--seed", type=int, metavar="N", help="override the scenario's seed")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.set_defaults(func=run)
@@ -164,6 +172,7 @@ def run(args: argparse.Namespace) -> int:
                 progress=progress,
                 sil=args.sil,
                 on_listening=_say_listening if args.sil is not None else None,
+                require_all_checks=args.require_all_checks,
             ),
         )
     finally:

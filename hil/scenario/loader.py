@@ -221,8 +221,6 @@ class _Parser:
         self.tcu_map_override: str | None = None
         self.fault_refs: dict[str, _FaultRef] = {}
         self.uds_actions: list[UdsAction] = []
-        self.uds_check_nodes: list[Node] = []
-        """Entries of checks that need a diagnostics address (for the error message)."""
 
     # ------------------------------------------------------------------ top level
     def parse(
@@ -436,7 +434,6 @@ class _Parser:
             last_at = at_ns
             if "uds" in m:
                 self.uds_actions.append(parse_uds_action(m, entry, at_ns))
-                self.uds_check_nodes.append(m["uds"])
                 continue
             ramp_ns = 0
             if "ramp_s" in m:
@@ -514,11 +511,8 @@ class _Parser:
         for label in labels:
             if labels.count(label) > 1:
                 raise ScenarioError(f"{self.path}: timeline: UDS label {label!r} is used twice")
-        if diagnostics is None and self.uds_check_nodes:
-            self.uds_check_nodes[0].fail(
-                "UDS needs a diagnostics address, and the signal map / scenario has none "
-                "(add 'diagnostics: {bus: ..., request_id: ..., response_id: ...}')"
-            )
+        # without a diagnostics address (diagnostics: none) the scenario still loads: its UDS
+        # checks are not applicable (hil.scenario.applicability), its UDS requests not sent
         for c in checks:
             if isinstance(c, UdsResponseCheck) and c.label not in labels:
                 raise ScenarioError(
@@ -779,7 +773,6 @@ class _Parser:
         kind = kinds[0]
         name = m["name"].string() if "name" in m else None
         if kind.startswith("uds_"):
-            self.uds_check_nodes.append(m[kind])
             return self._uds_check(kind, m, entry, name)
         if kind == "metric":
             entry.mapping(("metric", "name", "shifts", *_VALIDATOR_KEYS))

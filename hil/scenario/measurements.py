@@ -4,12 +4,18 @@ A check is a *measurement*: a name, a unit, a validator that states the limit, a
 run) a value.  Validators are frozen data, so a scenario's limits can be printed, compared and
 written to reports without running anything; :meth:`Validator.accepts` is the only logic.
 A missing value (a metric the run never reached, e.g. 100 km/h) never passes.
+
+A check that needs what the TCU under test does not declare (a DTC class its description lacks,
+UDS on a TCU without diagnostics) is *not applicable*: ``passed`` is None and ``detail`` names
+the missing declaration.  It is never counted as passed, and it does not fail the run unless
+the run requires every check (``--require-all-checks``, :meth:`Measurement.required`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Literal
 
 __all__ = [
     "AtLeast",
@@ -17,6 +23,7 @@ __all__ = [
     "Equals",
     "InRange",
     "Measurement",
+    "Status",
     "Validator",
     "WithinPercent",
     "WithinTolerance",
@@ -132,6 +139,11 @@ class WithinPercent(Validator):
         return _with_unit(f"{format_number(self.target)} ± {format_number(self.percent)} %", unit)
 
 
+Status = Literal["passed", "failed", "not_applicable"]
+
+NOT_APPLICABLE_LIMIT = "not applicable"
+
+
 @dataclass(frozen=True)
 class Measurement:
     """A declared measurement's result: what was measured against which limit."""
@@ -140,12 +152,54 @@ class Measurement:
     unit: str
     value: float | None
     limit: str
-    passed: bool
+    passed: bool | None
+    """True or False; None: the check does not apply to the TCU under test (``detail`` says
+    which declaration is missing)."""
     detail: str = ""
-    """Why it failed, or what was seen (for reports; not part of the verdict)."""
+    """Why it failed, what was seen, or why it does not apply (for reports)."""
+    required_reason: str = ""
+    """A not-applicable check turned into a failure by ``--require-all-checks``: its reason."""
+
+    @classmethod
+    def not_applicable(
+        cls, name: str, reason: str, limit: str = NOT_APPLICABLE_LIMIT
+    ) -> Measurement:
+        """The result of a check that was not run because ``reason`` (a missing declaration)."""
+        return cls(name, "", None, limit, None, reason)
+
+    @property
+    def status(self) -> Status:
+        if self.passed is None:
+            return "not_applicable"
+        return "passed" if self.passed else "failed"
+
+    @property
+    def failed(self) -> bool:
+        """Counts against the verdict (a not-applicable check does not)."""
+        return self.passed is False
+
+    @property
+    def reason(self) -> str | None:
+        """Why the check did not apply (also when ``--require-all-checks`` made that a
+        failure); None for a check that ran."""
+        if self.passed is None:
+            return self.detail
+        return self.required_reason or None
+
+    def required(self) -> Measurement:
+        """This result when every check must apply: a not-applicable check fails."""
+        if self.passed is not None:
+            return self
+        return replace(
+            self,
+            passed=False,
+            detail=f"not applicable, and every check is required: {self.detail}",
+            required_reason=self.detail,
+        )
 
     def as_record(self) -> dict[str, object]:
-        """The summary.json check entry: exactly ``name``, ``passed``, ``value``, ``limit``."""
+        """The summary.json check entry: ``name``, ``passed`` (null when not applicable),
+        ``value``, ``limit``, ``status`` and ``reason`` (why it did not apply, else null)."""
         value: float | None = self.value
         if value is not None and math.isnan(value):
             value = None
@@ -154,4 +208,6 @@ class Measurement:
             "passed": self.passed,
             "value": None if value is None else round(value, 6),
             "limit": self.limit,
+            "status": self.status,
+            "reason": self.reason,
         }

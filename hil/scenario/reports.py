@@ -36,6 +36,7 @@ from .runner import (
 )
 
 __all__ = [
+    "checks_count_text",
     "format_result",
     "html_extras",
     "summary_text",
@@ -107,7 +108,8 @@ def html_extras(result: RunResult) -> list[dict[str, Any]]:
     verdict = "PASSED" if result.passed else "FAILED"
     colour = "#1a7f37" if result.passed else "#cf222e"
     rows = "".join(
-        f"<tr><td>{'PASS' if m.passed else '<b>FAIL</b>'}</td><td>{html.escape(m.name)}</td>"
+        f"<tr><td>{_MARKS[m.status] if m.passed is not False else '<b>FAIL</b>'}</td>"
+        f"<td>{html.escape(m.name)}</td>"
         f"<td>{html.escape(value_text(m))}</td><td>{html.escape(m.limit)}</td>"
         f"<td>{html.escape(m.detail)}</td></tr>"
         for m in result.checks
@@ -164,6 +166,7 @@ def write_junit(result: RunResult, path: Path) -> None:
     s = result.scenario
     summary = result.summary()
     failures = len(result.failed_checks) + (0 if result.supervision_passed else 1)
+    skipped = len(result.not_applicable_checks)
     suites = ET.Element("testsuites")
     suite = ET.SubElement(
         suites,
@@ -172,7 +175,7 @@ def write_junit(result: RunResult, path: Path) -> None:
         tests=str(len(result.checks) + 1),
         failures=str(failures),
         errors="0",
-        skipped="0",
+        skipped=str(skipped),
         time=str(result.timing.get("wall_time_s", 0)),
     )
     props = ET.SubElement(suite, "properties")
@@ -192,7 +195,9 @@ def write_junit(result: RunResult, path: Path) -> None:
         case = ET.SubElement(
             suite, "testcase", classname=f"scenario.{s.name}", name=m.name, time="0"
         )
-        if not m.passed:
+        if m.passed is None:  # not applicable: a skip naming the missing declaration
+            ET.SubElement(case, "skipped", message=f"not applicable: {m.detail}")
+        elif not m.passed:
             failure = ET.SubElement(case, "failure", message=_check_line(m), type="CheckFailed")
             failure.text = m.detail or _check_line(m)
     _junit_supervision(suite, result)
@@ -357,6 +362,9 @@ def _event_log(result: RunResult) -> EventLog:
     return log
 
 
+_MARKS = {"passed": "PASS", "failed": "FAIL", "not_applicable": "N/A"}
+
+
 def value_text(m: Measurement) -> str:
     """A measurement's value for people: 4 decimals and the unit, or 'none'."""
     if m.value is None or (isinstance(m.value, float) and math.isnan(m.value)):
@@ -367,6 +375,14 @@ def value_text(m: Measurement) -> str:
 
 def _check_line(m: Measurement) -> str:
     return f"{m.name}: value {value_text(m)}, limit {m.limit}"
+
+
+def checks_count_text(result: RunResult) -> str:
+    """``checks (5/6 passed, 2 not applicable)``: passed out of the applicable ones."""
+    na = len(result.not_applicable_checks)
+    applicable = len(result.checks) - na
+    passed = sum(1 for c in result.checks if c.passed)
+    return f"checks ({passed}/{applicable} passed" + (f", {na} not applicable)" if na else ")")
 
 
 def format_result(result: RunResult, *, max_events: int = 5) -> str:
@@ -418,13 +434,14 @@ def format_result(result: RunResult, *, max_events: int = 5) -> str:
             f"  frames the channel refused: {refused} (first at "
             f"{count.first_ns / 1e9:.3f} s: {reason})"
         )
-    lines.append(
-        f"  checks ({len(result.checks) - len(result.failed_checks)}/{len(result.checks)} passed):"
-    )
+    lines.append("  " + checks_count_text(result) + ":")
     width = max((len(c.name) for c in result.checks), default=10)
     width = min(width, 48)
     for c in result.checks:
-        mark = "PASS" if c.passed else "FAIL"
+        mark = _MARKS[c.status]
+        if c.passed is None:
+            lines.append(f"    {mark}   {c.name:<{width}}  not applicable: {c.detail}")
+            continue
         line = f"    {mark}  {c.name:<{width}}  {value_text(c):>14}   {c.limit}"
         if not c.passed and c.detail:
             line += f"   ({c.detail})"

@@ -48,15 +48,15 @@ from hil.signal_map import SignalMap, cross_check, load_signal_map
 from hil.uds.tester import Exchange
 from plant import compiled as plant_compiled
 
+from .applicability import UDS_CHECK_TYPES, split_checks, with_not_applicable
 from .checks import CheckMonitor, signals_read
 from .measurements import Measurement
 from .metrics import RunMetrics
-from .model import Scenario
+from .model import Check, Scenario
 from .signals import SignalNames
 from .timeline import TimelinePlayer
 from .trace import TraceWriter
 from .uds_actions import UdsSession
-from .uds_checks import UdsDidCheck, UdsDtcCheck, UdsResponseCheck
 from .validity import InvalidPeriod, MessageTiming, PeriodTracker
 
 __all__ = [
@@ -81,7 +81,6 @@ never in a finished run folder)."""
 SCENARIO_COPY = "scenario.yaml"
 
 _NS = 1_000_000_000
-UDS_CHECK_TYPES = (UdsDtcCheck, UdsDidCheck, UdsResponseCheck)
 _RUN_COUNTER = itertools.count(1)
 
 # Trace columns (names in the scenario namespace); the observed TCU signals follow them.
@@ -149,6 +148,9 @@ class RunOptions:
     on_listening: Callable[[str], None] | None = None
     """Called with the bound address once the lock-step bench listens (a TCP port 0 becomes
     the port chosen)."""
+    require_all_checks: bool = False
+    """A check that does not apply to the TCU under test fails the run (``--require-all-checks``)
+    instead of being reported as not applicable."""
 
 
 @dataclass
@@ -248,7 +250,12 @@ class RunResult:
 
     @property
     def failed_checks(self) -> list[Measurement]:
-        return [m for m in self.checks if not m.passed]
+        """The checks that count against the verdict (not the not-applicable ones)."""
+        return [m for m in self.checks if m.failed]
+
+    @property
+    def not_applicable_checks(self) -> list[Measurement]:
+        return [m for m in self.checks if m.passed is None]
 
 
 def dct_hil_version() -> str:
@@ -514,10 +521,11 @@ def _run_in(
         # start-up like a car: terminal 15 off before scenario time 0, on from t = 0 (the
         # timeline's ignition, on unless it says otherwise), off again after the run
         bench.send_now("ignition", 0.0)
-        uds = _uds_session(scenario, bench)
+        applicability = split_checks(scenario)
+        uds = _uds_session(scenario, bench, applicability.checks)
         names = SignalNames(signal_map.observed_names(), signal_map.received_names())
         observed = tuple(sorted(signal_map.observed_names()))
-        wanted = signals_read(scenario.checks)
+        wanted = signals_read(applicability.checks)
         columns = (*TRACE_SIGNALS, *observed)
         getters = names.getters(bench, {*wanted, *columns})
         trace = TraceWriter(
@@ -532,7 +540,7 @@ def _run_in(
         )
         player.start(bench.inputs)
         metrics = RunMetrics(scenario.step_ns / _NS)
-        monitor = CheckMonitor(scenario.checks, getters)
+        monitor = CheckMonitor(applicability.checks, getters)
         truth = bench.plant.truth
         inputs = bench.inputs
         gear_target = getters.get("tcu_gear_target") if "tcu_gear_target" in observed else None
@@ -587,6 +595,11 @@ def _run_in(
             raise TcuError(startup.failed)
         metrics.finish()
         measurements = monitor.results(metrics, uds.results() if uds is not None else None)
+        measurements = with_not_applicable(
+            scenario.checks, measurements, applicability.not_applicable
+        )
+        if options.require_all_checks:
+            measurements = [m.required() for m in measurements]
         if startup.rejected is not None:
             # frames came but were refused (bad CRC, wrong counter): a failed run to look at,
             # not a TCU that is not there
@@ -623,7 +636,7 @@ def _run_in(
             scenario=scenario,
             passed=not interrupted
             and aborted is None
-            and all(m.passed for m in measurements)
+            and not any(m.failed for m in measurements)
             and supervision.unexpected == 0,
             invalid_periods=supervision.periods,
             invalid_period_count=supervision.total,
@@ -679,13 +692,13 @@ def _fault_counter(faults: Sequence[Fault]) -> Callable[[int], int]:
     return lambda t_ns: sum(1 for w in windows if w.active(t_ns))
 
 
-def _uds_session(scenario: Scenario, bench: Bench) -> UdsSession | None:
-    """The bench's UDS tester, when the scenario sends a request or checks through UDS."""
-    uds_checks = tuple(c for c in scenario.checks if isinstance(c, UDS_CHECK_TYPES))
-    if not scenario.uds_actions and not uds_checks:
-        return None
+def _uds_session(scenario: Scenario, bench: Bench, checks: Sequence[Check]) -> UdsSession | None:
+    """The bench's UDS tester, when the scenario sends a request or checks through UDS (and
+    the TCU serves UDS: without an address its UDS checks do not apply)."""
+    uds_checks = tuple(c for c in checks if isinstance(c, UDS_CHECK_TYPES))
     addressing = scenario.diagnostics
-    assert addressing is not None  # the loader refuses UDS without an address
+    if addressing is None or (not scenario.uds_actions and not uds_checks):
+        return None
     session = UdsSession(
         addressing,
         scenario.uds_actions,

@@ -38,5 +38,12 @@ def test_validators(validator, inside, outside, text) -> None:
 
 def test_record_has_exactly_the_contract_keys_and_no_nan() -> None:
     rec = Measurement("x", "s", math.nan, "<= 1 s", False).as_record()
-    assert rec == {"name": "x", "passed": False, "value": None, "limit": "<= 1 s"}
+    assert rec == {
+        "name": "x",
+        "passed": False,
+        "value": None,
+        "limit": "<= 1 s",
+        "status": "failed",
+        "reason": None,
+    }
     assert Measurement("y", "", 1.23456789, "", True).as_record()["value"] == 1.234568

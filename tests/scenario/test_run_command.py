@@ -115,7 +115,8 @@ def test_a_passing_run_writes_the_whole_folder(
         set(s) >= {"from", "to", "start_s", "duration_s", "speed_kmh"}
         for s in summary["metrics"]["shifts"]
     )
-    assert [set(c) for c in summary["checks"]] == [{"name", "passed", "value", "limit"}] * 2
+    keys = {"name", "passed", "value", "limit", "status", "reason"}
+    assert [set(c) for c in summary["checks"]] == [keys] * 2
     timing = summary["timing"]
     assert timing["mode"] == "virtual" and timing["sim_time_s"] == 3.0
     assert timing["wall_time_s"] > 0 and timing["realtime_factor"] > 1

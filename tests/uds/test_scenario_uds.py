@@ -170,12 +170,6 @@ def test_bad_uds_timeline_entries(
 
 
 BAD_CHECKS = [
-    ("diagnostics: none\n", "  - {uds_dtc: CLUTCH1_SLIP}\n", "UDS needs a diagnostics address"),
-    (
-        "diagnostics: none\n",
-        "  - {uds_did: gear, field: actual, equals: 1}\n",
-        "diagnostics address",
-    ),
     ("", "  - {uds_did: 0xQQ, equals: 1}\n", "is not hex"),
     ("", "  - {uds_did: 0xF1A0, equals: 1}\n", "say how to read it with 'format:'"),
     ("", "  - {uds_response: nothing, positive: true}\n", "no timeline UDS request labelled"),
