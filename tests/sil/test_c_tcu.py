@@ -1,5 +1,6 @@
 """The example TCU in C: built by make, its DBC header generated and current, and it drives
-launch_and_shift in lock-step through 1-2-3 with valid counters and CRCs."""
+the library's drive scenarios in lock-step (launch_and_shift through 1-2-3 with valid counters
+and CRCs, downshifts, kickdown, manual mode, reverse)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,8 @@ import importlib.util
 import subprocess
 from collections.abc import Callable
 from pathlib import Path
+
+import pytest
 
 from hil.scenario import RunOptions, load_scenario, run_scenario
 
@@ -49,8 +52,10 @@ def test_c_tcu_drives_launch_and_shift(
         "no clutch tie-up",
     ):
         assert by_name[name].passed, name
-    # the example's shift quality is short of the reference TCU's (hole and jerk limits)
-    assert {m.name for m in result.failed_checks} <= {"max_torque_hole_pct", "max_shift_jerk_mps3"}
+    # a shaped lock-up: the smoke test's shift-quality limits hold too (hole, surge, jerk)
+    assert [m.name for m in result.failed_checks] == []
+    for shift in result.metrics["shifts"]:
+        assert shift["torque_hole_pct"] < 10 and shift["peak_jerk_mps3"] < 15, shift
     assert by_name["dtc none"].passed
     # every frame the C TCU sent was valid: counters, CRCs, lengths, cycle times
     assert [p.text() for p in result.invalid_periods] == []
@@ -59,3 +64,34 @@ def test_c_tcu_drives_launch_and_shift(
         assert counts["received"] > 0
     assert result.timing["lockstep"]["tick_ms"] == 10.0
     assert result.timing["lockstep"]["steps"] == 1000
+
+
+@pytest.mark.parametrize(
+    ("name", "expected_shifts"),
+    [
+        ("brake_to_stop", None),
+        ("kickdown", None),
+        ("manual_up_down", [(1, 2), (2, 3), (3, 2)]),
+        ("reverse_and_park", []),
+        ("tip_in_tip_out", None),
+    ],
+)
+def test_c_tcu_passes_the_drive_scenarios(
+    name: str,
+    expected_shifts: list[tuple[int, int]] | None,
+    c_tcu: Path,
+    address: str,
+    start_process: Start,
+    tmp_path: Path,
+) -> None:
+    """Downshifts (power-off blipped, power-on), kickdown, manual mode, reverse: every check of
+    the scenario passes against the C TCU in lock-step."""
+    tcu = start_process([str(c_tcu), "--sil", address])
+    scenario = load_scenario(SCENARIOS / f"{name}.yaml", tcu="external")
+    result = run_scenario(scenario, tmp_path / "run", RunOptions(plots=False, sil=address))
+    _, err = tcu.communicate(timeout=60)
+    assert tcu.returncode == 0, err
+    assert result.aborted is None
+    assert [m.name for m in result.failed_checks] == []
+    if expected_shifts is not None:
+        assert [(s["from"], s["to"]) for s in result.metrics["shifts"]] == expected_shifts

@@ -1,0 +1,537 @@
+/* The example TCU's drivetrain control (see tcu_ctrl.h).
+ *
+ * Launch: the launch clutch holds the engine at a target speed that rises with the pedal (the
+ * clutch torque follows from the crank's dynamics, T_clutch = T_engine - J dw_ref/dt plus a
+ * speed correction); near the shaft's speed the slip is taken to zero along a smoothstep, so the
+ * engine's deceleration joins the shaft's with no step.
+ *
+ * Power-on upshift: fill; torque phase (the drive handed from the off-going to the on-coming
+ * clutch while a raise intervention lifts the engine torque by the ratio step, so the wheel
+ * torque does not fall); a hold of one actuator lag, so the off-going clutch is empty; inertia
+ * phase (the on-coming clutch carries the driver's torque plus a small pull, a limit
+ * intervention takes the rest of the engine's inertia torque away, and the slip falls at
+ * slip / tau + a small rate planned one actuator lag ahead, so the deceleration fades out
+ * before the lock: a shaped lock-up with no clunk); lock.  Power-off upshift: release, the
+ * engine falls by its drag (helped by the on-coming clutch), lock.  Power-off downshift:
+ * release, a raise intervention blips the engine to the lower gear's speed, lock.  Power-on
+ * downshift: the off-going clutch slips so the engine flares to the lower gear's speed, the
+ * torque phase hands over, lock.
+ */
+#include "tcu_ctrl.h"
+
+#include <math.h>
+#include <string.h>
+
+/* ---------------------------------------------------------------- the hardware */
+#define J_NM_PER_RPM_S (0.15 * 0.10471975511965977) /* crank + drum: Nm per rpm/s */
+#define KISS_BAR 0.8
+#define PREFILL_BAR 0.6
+#define NM_PER_BAR 60.0
+#define MAX_BAR 18.0
+#define RAIL_ENGAGED_MM 8.0
+#define WHEEL_R_M 0.3
+
+static const double RATIO[7] = {0, 3.462, 2.05, 1.3, 0.902, 0.914, 0.756};
+static const double FINAL[7] = {0, 4.059, 4.059, 4.059, 4.059, 3.136, 3.136};
+#define RATIO_R 3.99
+#define FINAL_R 3.136
+
+/* ---------------------------------------------------------------- the tuning */
+#define DT_NOMINAL 0.01
+#define LEAD_S 0.020        /* actuator lead: the clutch answers after ~10 ms + 30 ms lag */
+#define FILL_S 0.020
+#define TORQUE_S 0.090
+#define RELEASE_S 0.060
+#define LOCK_S 0.060
+#define SHIFT_TIMEOUT_S 1.5
+#define POWER_ON_NM 25.0
+#define KP_NM_PER_RPM 0.12
+#define TAU_S 0.030         /* shaped lock-up: slip rate = slip / tau + END_RATE */
+#define END_RATE_RPM_S 200.0
+#define REDUCTION_SHARE 0.7 /* of the driver's torque an intervention may take away */
+#define PULL_SHARE 0.3      /* clutch pull beyond the driver's torque */
+#define PULL_SLOPE_NM_S 500.0
+#define MAX_BLIP_NM 120.0
+#define OVERSHOOT_RPM 40.0
+#define LAUNCH_LOCK_S 0.200
+#define LAUNCH_LOCK_SLIP 250.0
+#define CREEP_NM 30.0
+#define CREEP_BRAKE_NM 8.0
+#define MANUAL_S 8.0
+#define DOWN_APPROACH_RPM_S 2000.0 /* fastest a downshift's flare is taken away */
+#define RELEASE_SLOPE_NM_S 1500.0 /* ~30 m/s3 in 2nd */
+
+enum kind { UP_ON, UP_OFF, DOWN_ON, DOWN_OFF };
+enum phase { P_FILL, P_TORQUE, P_INERTIA, P_RELEASE, P_LOCK };
+
+static double clamp(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
+static double lerp(double a, double b, double y) { return y >= 1.0 ? b : a + (b - a) * y; }
+static double towards(double v, double goal, double step) {
+    return v < goal - step ? v + step : (v > goal + step ? v - step : goal);
+}
+static double smooth(double x) { return x <= 0 ? 0 : (x >= 1 ? 1 : x * x * (3 - 2 * x)); }
+static double smooth_slope(double x) { return x <= 0 || x >= 1 ? 0 : 6 * x * (1 - x); }
+
+static int shaft_of(int gear) { return gear == GEAR_R || gear % 2 == 1 ? 0 : 1; }
+static double overall(int gear) {
+    return gear == GEAR_R ? RATIO_R * FINAL_R : RATIO[gear] * FINAL[gear];
+}
+/* rail 0: 1(-) 3(+), rail 1: 5(-) R(+), rail 2: 2(-) 4(+), rail 3: 6(-) */
+static void rail_of(int gear, int *rail, double *pos) {
+    switch (gear) {
+    case 1: *rail = 0; *pos = -RAIL_ENGAGED_MM; break;
+    case 3: *rail = 0; *pos = RAIL_ENGAGED_MM; break;
+    case 5: *rail = 1; *pos = -RAIL_ENGAGED_MM; break;
+    case GEAR_R: *rail = 1; *pos = RAIL_ENGAGED_MM; break;
+    case 2: *rail = 2; *pos = -RAIL_ENGAGED_MM; break;
+    case 4: *rail = 2; *pos = RAIL_ENGAGED_MM; break;
+    default: *rail = 3; *pos = -RAIL_ENGAGED_MM; break; /* 6 */
+    }
+}
+
+static int engaged(const ctrl_in *in, int gear) {
+    int rail;
+    double pos;
+    if (gear == 0) return 0;
+    rail_of(gear, &rail, &pos);
+    return fabs(in->rail_mm[rail] - pos) < 2.0;
+}
+
+static double wheel_rpm(const ctrl_in *in) { return in->vehicle_kmh / 3.6 / WHEEL_R_M * 9.549296585513721; }
+/* engine speed the car's speed would give in `gear` */
+static double rpm_in(const ctrl_in *in, int gear) { return wheel_rpm(in) * overall(gear); }
+
+static double lock_torque(const ctrl_in *in) {
+    double t = fabs(in->engine_nm), d = fabs(in->demand_nm);
+    return 1.3 * (d > t ? d : t) + 50.0;
+}
+
+/* Shift speeds from the engine: upshift where the next gear still pulls well, downshift where
+ * this one lugs; the gaps exceed the largest ratio step (1.69), so a shift never hunts. */
+static double upshift_rpm(double pedal) { return 1500.0 + 20.0 * clamp(pedal, 0, 100); }
+static double downshift_rpm(double pedal) { return 1000.0 + 6.0 * clamp(pedal, 0, 100); }
+
+void ctrl_init(tcu_ctrl *c) {
+    memset(c, 0, sizeof *c);
+    c->mode = M_INIT;
+}
+
+/* ---------------------------------------------------------------- launch */
+static double launch_target(double pedal) { return 1000.0 + 13.0 * clamp(pedal, 0, 100); }
+
+/* Clutch torque for the slipping launch clutch on `shaft`; sets c->locking / returns lock. */
+static double launch_torque(tcu_ctrl *c, const ctrl_in *in, int shaft, double dt, int *lock) {
+    double ne = in->engine_rpm, ns = in->shaft_rpm[shaft], slip = ne - ns;
+    double accel = c->shaft_accel[shaft];
+    *lock = 0;
+    if (in->pedal_pct < 2.0) { /* creep */
+        c->locking = 0;
+        c->n_ref = ne;
+        return in->brake ? CREEP_BRAKE_NM : CREEP_NM;
+    }
+    double target = launch_target(in->pedal_pct), ref_accel;
+    if (!c->locking && ns >= 900.0 && ns + LAUNCH_LOCK_SLIP >= target) {
+        c->locking = 1;
+        c->lock_t = 0.0;
+        c->slip0 = slip > 0 ? slip : 0;
+    }
+    if (c->locking) {
+        c->lock_t += dt;
+        double x = c->lock_t / LAUNCH_LOCK_S;
+        c->n_ref = ns + c->slip0 * (1.0 - smooth(x));
+        ref_accel = accel - c->slip0 * smooth_slope(x) / LAUNCH_LOCK_S;
+        if (x >= 0.5 && fabs(slip) < 40.0) *lock = 1;
+    } else {
+        double step = 6000.0 * dt;
+        if (c->n_ref < target - step) {
+            c->n_ref += step;
+            ref_accel = 6000.0;
+        } else if (c->n_ref > target + step) {
+            c->n_ref -= step;
+            ref_accel = -6000.0;
+        } else {
+            c->n_ref = target;
+            ref_accel = 0.0;
+        }
+    }
+    double t = in->engine_nm - J_NM_PER_RPM_S * ref_accel + KP_NM_PER_RPM * (ne - c->n_ref);
+    return clamp(t, 0.0, 400.0);
+}
+
+/* ---------------------------------------------------------------- shifts */
+static void enter(tcu_ctrl *c, int phase) {
+    int off = shaft_of(c->gear), on = shaft_of(c->to_gear);
+    c->phase = phase;
+    c->t_phase = 0.0;
+    c->off0 = c->torque[off];
+    c->on0 = c->torque[on];
+    c->req0 = c->request_nm;
+    c->have_prev = 0;
+}
+
+static void start_shift(tcu_ctrl *c, const ctrl_in *in, int to) {
+    int up = to > c->gear;
+    int on_power = (in->engine_nm > in->demand_nm ? in->engine_nm : in->demand_nm) > POWER_ON_NM;
+    c->to_gear = to;
+    c->mode = M_SHIFT;
+    c->t_shift = 0.0;
+    c->boost_nm = 0.0;
+    c->kind = up ? (on_power ? UP_ON : UP_OFF) : (on_power ? DOWN_ON : DOWN_OFF);
+    c->torque[shaft_of(c->gear)] = lock_torque(in);
+    enter(c, c->kind == UP_ON ? P_FILL : (c->kind == UP_OFF ? P_RELEASE : P_INERTIA));
+}
+
+/* The clutch torque beyond the engine's that makes the slip e (rpm, falling at -rate) fall at
+ * e / tau + END_RATE one actuator lag ahead (at most rate_max), trimmed by half the slip-rate
+ * error now. */
+static double approach(double e, double rate, double shaft_accel, double rate_max) {
+    double e_lead = e + rate * LEAD_S;
+    double w_lead = clamp((e_lead > 0 ? e_lead : 0) / TAU_S + END_RATE_RPM_S, 0, rate_max);
+    double w_now = clamp((e > 0 ? e : 0) / TAU_S + END_RATE_RPM_S, 0, rate_max);
+    return J_NM_PER_RPM_S * (w_lead - shaft_accel) + 0.5 * J_NM_PER_RPM_S * (rate + w_now);
+}
+
+static void inertia_up_on(tcu_ctrl *c, const ctrl_in *in, double dt, double e, double rate,
+                          double on_accel) {
+    double demand = in->demand_nm > 0 ? in->demand_nm : 0;
+    double red_max = demand * REDUCTION_SHARE, pull_cap = demand * PULL_SHARE;
+    double rate_max = (red_max + pull_cap) / J_NM_PER_RPM_S + on_accel;
+    if (rate_max < END_RATE_RPM_S) rate_max = END_RATE_RPM_S;
+    double decel = approach(e, rate, on_accel, rate_max);
+    double reduction = clamp(decel, 0, red_max);
+    double step = PULL_SLOPE_NM_S * dt;
+    c->pull_nm = towards(c->pull_nm, clamp(decel - reduction, -1e9, pull_cap), step);
+    /* the driver's torque as the engine delivers it: what the clutch carries once locked */
+    double delivered = in->engine_nm + c->red_prev_nm;
+    c->red_prev_nm = reduction;
+    c->base_nm = towards(c->base_nm, demand < delivered ? demand : delivered, step);
+    int on = shaft_of(c->to_gear), off = shaft_of(c->gear);
+    c->torque[off] = 0.0;
+    c->torque[on] = c->base_nm + c->pull_nm;
+    /* the engine lags the clutch: its share is planned two actuator lags ahead */
+    double e_far = e + 2.0 * rate * LEAD_S;
+    double w_far = clamp((e_far > 0 ? e_far : 0) / TAU_S + END_RATE_RPM_S, 0, rate_max);
+    double w_now = clamp((e > 0 ? e : 0) / TAU_S + END_RATE_RPM_S, 0, rate_max);
+    double d_far = J_NM_PER_RPM_S * (w_far - on_accel) + 0.5 * J_NM_PER_RPM_S * (rate + w_now);
+    if (d_far > decel) d_far = decel;
+    double plan = c->torque[on] - (d_far > 0 ? d_far : 0);
+    double ramp = c->t_phase / (3.0 * LEAD_S); /* from the torque phase's request, no step */
+    if (ramp < 1.0) {
+        double from = c->req0 > 0 ? c->req0 : c->torque[on];
+        plan = from + (plan - from) * ramp;
+    }
+    if (plan < demand - red_max) plan = demand - red_max;
+    c->intervention = plan > demand ? 2 : 1;
+    c->request_nm = plan > 0 ? plan : 0;
+}
+
+static void shift_step(tcu_ctrl *c, const ctrl_in *in, double dt) {
+    int off = shaft_of(c->gear), on = shaft_of(c->to_gear);
+    double te = in->engine_nm > 0 ? in->engine_nm : 0;
+    double demand = in->demand_nm;
+    double ne = in->engine_rpm, ns_on = in->shaft_rpm[on];
+    double on_accel = c->shaft_accel[on];
+    double e = ne - ns_on;
+    double rate = c->have_prev ? (e - c->e_prev) / dt : 0.0;
+    c->e_prev = e;
+    c->have_prev = 1;
+    c->t_phase += dt;
+    c->t_shift += dt;
+    double t = c->t_phase;
+    if (c->t_shift > SHIFT_TIMEOUT_S && c->phase != P_LOCK) {
+        enter(c, P_LOCK);
+        t = 0.0;
+    }
+    switch (c->phase) {
+    case P_FILL:
+        c->torque[on] = 2.0;
+        c->torque[off] = lerp(c->off0, te * 1.15 + 25.0, t / FILL_S);
+        if (t >= FILL_S) enter(c, P_TORQUE);
+        break;
+    case P_TORQUE:
+        if (c->kind == UP_ON) {
+            double f = clamp(t / TORQUE_S, 0, 1);
+            c->torque[on] = f * te;
+            c->torque[off] = (1.0 - f) * (te * 1.15 + 25.0);
+            /* the wheel torque would fall by the ratio step: lift the engine by it */
+            double full = demand * (overall(c->gear) / overall(c->to_gear) - 1.0);
+            if (full > in->max_nm - demand) full = in->max_nm - demand;
+            if (full > MAX_BLIP_NM) full = MAX_BLIP_NM;
+            double boost = full * clamp((t + LEAD_S) / TORQUE_S, 0, 1);
+            if (boost > 5.0) {
+                c->intervention = 2;
+                c->request_nm = demand + boost;
+            }
+            if (t >= TORQUE_S + LEAD_S) {
+                c->base_nm = c->torque[on];
+                c->pull_nm = 0.0;
+                c->red_prev_nm = 0.0;
+                enter(c, P_INERTIA);
+            }
+        } else { /* power-on downshift: hand the drive over at the new gear's speed */
+            double y = t / (0.8 * TORQUE_S);
+            if (y < 1.0) {
+                double n_ref = ns_on + OVERSHOOT_RPM * (1.0 - y);
+                double corr = KP_NM_PER_RPM * (ne - n_ref);
+                /* a flare beyond the overshoot is taken away along the shaped approach (a
+                   harder pull just before the lock would clunk) */
+                double shaped = approach(e, rate, on_accel, DOWN_APPROACH_RPM_S);
+                if (e > OVERSHOOT_RPM && shaped < corr) corr = shaped;
+                c->torque[on] = y * te + corr;
+                c->torque[off] = (1.0 - y) * te;
+                break;
+            }
+            /* handed over: the slip left goes along the shaped approach, then the lock */
+            c->torque[off] = 0.0;
+            if (e < 8.0 || t > 0.8 * TORQUE_S + 0.3) {
+                enter(c, P_LOCK);
+                break;
+            }
+            double goal = te + approach(e, rate, on_accel, DOWN_APPROACH_RPM_S);
+            c->torque[on] = towards(c->torque[on], goal, PULL_SLOPE_NM_S * dt);
+        }
+        break;
+    case P_RELEASE:
+        c->torque[off] = lerp(c->off0, 0.0, t / RELEASE_S);
+        c->torque[on] = 0.0;
+        if (t >= RELEASE_S) enter(c, P_INERTIA);
+        break;
+    case P_INERTIA:
+        if (c->kind == UP_ON) {
+            inertia_up_on(c, in, dt, e, rate, on_accel);
+            if ((e < 8.0 && t > 0.05) || t > 0.8) enter(c, P_LOCK);
+        } else if (c->kind == UP_OFF) {
+            /* the engine's drag pulls it down; the on-coming clutch helps along a smoothstep */
+            if (t <= dt) c->slip0 = e;
+            double span = c->slip0 > 0 ? c->slip0 : 0;
+            double t_ip = clamp(span * 0.15 / 1000.0, 0.12, 0.4);
+            double x = t / t_ip;
+            double n_ref = ns_on + span * (1.0 - smooth(x));
+            double a_ref = on_accel - span * smooth_slope(x) / t_ip;
+            c->torque[off] = 0.0;
+            c->torque[on] = in->engine_nm - J_NM_PER_RPM_S * a_ref + KP_NM_PER_RPM * (ne - n_ref);
+            if ((e < 30.0 && x > 0.3) || x > 1.5) enter(c, P_LOCK);
+        } else { /* downshifts: the engine up to the lower gear's (faster) shaft */
+            if (t <= dt) c->slip0 = e; /* negative */
+            double span = OVERSHOOT_RPM - c->slip0;
+            /* long enough that the flare (smoothstep peak: 1.5 x the mean) stays within the
+               torque the engine has for it: the driver's, or a blip's */
+            double avail = (demand > 0 ? demand : 0) * 0.8 + (c->kind == DOWN_ON ? 0.8 * MAX_BLIP_NM : 0);
+            if (avail < 60.0) avail = 60.0;
+            double t_ip = clamp(1.5 * J_NM_PER_RPM_S * span / avail, 0.12, 0.4);
+            double x = t / t_ip;
+            double n_ref = ns_on + c->slip0 + span * smooth(x);
+            double a_ref = on_accel + span * smooth_slope(x) / t_ip;
+            double err = KP_NM_PER_RPM * (ne - n_ref);
+            c->torque[on] = 0.0;
+            if (c->kind == DOWN_ON) {
+                /* the off-going clutch holds the engine back as it flares on the driver's torque */
+                double hold = in->engine_nm - J_NM_PER_RPM_S * a_ref + err;
+                /* released along a slope: an open step is a jolt at the wheels */
+                c->torque[off] = towards(c->torque[off] < lock_torque(in) ? c->torque[off] : lock_torque(in),
+                                         clamp(hold, 0, lock_torque(in)), RELEASE_SLOPE_NM_S * dt);
+                double need = J_NM_PER_RPM_S * a_ref + 20.0 - err;
+                if (need > demand) {
+                    c->intervention = 2;
+                    c->request_nm = need < demand + MAX_BLIP_NM ? need : demand + MAX_BLIP_NM;
+                } else {
+                    c->intervention = 0;
+                }
+                if (e >= 0.5 * OVERSHOOT_RPM || x > 1.5) {
+                    c->intervention = 0;
+                    c->request_nm = 0.0;
+                    enter(c, P_TORQUE);
+                }
+            } else {
+                double y = t / RELEASE_S;
+                c->torque[off] = lerp(c->off0, 0.0, y);
+                double blip = J_NM_PER_RPM_S * a_ref + c->torque[off] - err;
+                c->intervention = 2;
+                c->request_nm = clamp(blip, 0, MAX_BLIP_NM);
+                if ((e >= 0.5 * OVERSHOOT_RPM && y >= 1.0) || x > 1.5) enter(c, P_LOCK);
+            }
+        }
+        break;
+    case P_LOCK: {
+        double y = t / LOCK_S;
+        c->torque[off] = 0.0;
+        c->torque[on] = lerp(c->on0, lock_torque(in), y);
+        if (c->intervention)
+            c->request_nm = lerp(c->req0, c->intervention == 1 ? demand : 0.0, y);
+        if (y >= 1.0 && (fabs(e) < 60.0 || t > 0.3)) {
+            c->intervention = 0;
+            c->request_nm = 0.0;
+            c->gear = c->to_gear;
+            c->mode = M_DRIVE;
+        }
+        break;
+    }
+    }
+}
+
+/* ---------------------------------------------------------------- the cycle */
+static void rails(const tcu_ctrl *c, const ctrl_in *in, ctrl_out *out) {
+    for (int s = 0; s < 2; s++) {
+        int ra = s == 0 ? 0 : 2, rb = ra + 1;
+        int rail = -1;
+        double pos = 0.0;
+        if (c->want[s]) rail_of(c->want[s], &rail, &pos);
+        for (int r = ra; r <= rb; r++) {
+            int other = r == ra ? rb : ra;
+            if (r == rail && fabs(in->rail_mm[other]) < 1.0)
+                out->rail_mm[r] = pos;
+            else if (r != rail)
+                out->rail_mm[r] = 0.0;
+            else
+                out->rail_mm[r] = 0.0; /* interlock: the shaft's other rail first to neutral */
+        }
+    }
+}
+
+static int drive_lever(int lever) { return lever == LEVER_D || lever == LEVER_S; }
+
+void ctrl_step(tcu_ctrl *c, const ctrl_in *in, double dt, ctrl_out *out) {
+    if (dt <= 0) dt = DT_NOMINAL;
+    for (int s = 0; s < 2; s++) {
+        if (c->have_shaft) {
+            double a = (in->shaft_rpm[s] - c->shaft_prev[s]) / dt;
+            c->shaft_accel[s] += 0.4 * (a - c->shaft_accel[s]);
+        }
+        c->shaft_prev[s] = in->shaft_rpm[s];
+    }
+    c->have_shaft = 1;
+    int up_edge = in->paddle_up && !c->paddle_prev[0];
+    int down_edge = in->paddle_down && !c->paddle_prev[1];
+    c->paddle_prev[0] = in->paddle_up;
+    c->paddle_prev[1] = in->paddle_down;
+    if ((up_edge || down_edge) && drive_lever(in->lever)) {
+        c->manual = 1;
+        c->manual_left_s = MANUAL_S;
+    } else if (c->manual) {
+        c->manual_left_s -= dt;
+        if (c->manual_left_s <= 0 || !drive_lever(in->lever)) c->manual = c->manual_to = 0;
+    }
+    /* kickdown: armed when the pedal goes through 95 %, spent by the shift it asks for */
+    if (in->pedal_pct >= 95.0 && c->pedal_prev < 95.0) c->kick = 1;
+    if (in->pedal_pct < 90.0) c->kick = 0;
+    c->pedal_prev = in->pedal_pct;
+    int launch_gear = in->lever == LEVER_R ? GEAR_R : (drive_lever(in->lever) ? 1 : 0);
+    int pending = 0; /* a shift waits for its preselection */
+
+    switch (c->mode) {
+    case M_INIT:
+        c->torque[0] = c->torque[1] = 0.0;
+        if (in->lever != LEVER_UNKNOWN && in->engine_rpm > 500.0) c->mode = M_NEUTRAL;
+        break;
+    case M_NEUTRAL:
+        c->torque[0] = c->torque[1] = 0.0;
+        c->gear = 0;
+        if (launch_gear && fabs(in->vehicle_kmh) < 4.0) {
+            c->want[0] = launch_gear;
+            if (launch_gear == 1) c->want[1] = 2;
+            if (engaged(in, launch_gear)) {
+                c->gear = launch_gear;
+                c->mode = M_LAUNCH;
+                c->locking = 0;
+                c->n_ref = in->engine_rpm;
+            }
+        }
+        break;
+    case M_LAUNCH: {
+        int s = shaft_of(c->gear), lock;
+        if (launch_gear != c->gear) {
+            c->mode = M_NEUTRAL;
+            c->torque[0] = c->torque[1] = 0.0;
+            break;
+        }
+        c->torque[s] = launch_torque(c, in, s, dt, &lock);
+        c->torque[1 - s] = 0.0;
+        if (lock) c->mode = M_DRIVE;
+        break;
+    }
+    case M_DRIVE: {
+        int s = shaft_of(c->gear);
+        if (!launch_gear || (launch_gear == GEAR_R) != (c->gear == GEAR_R)) {
+            c->mode = M_NEUTRAL;
+            c->torque[0] = c->torque[1] = 0.0;
+            break;
+        }
+        /* towards the locked capacity without a step */
+        c->torque[s] = towards(c->torque[s], lock_torque(in), 4000.0 * dt);
+        c->torque[1 - s] = 0.0;
+        if ((c->gear == 1 || c->gear == GEAR_R) && in->engine_rpm < 900.0) {
+            c->mode = M_LAUNCH; /* down to idle: slip again (creep) */
+            c->locking = 0;
+            c->n_ref = in->engine_rpm;
+            break;
+        }
+        if (c->gear == GEAR_R) break;
+        double ne = in->engine_rpm, pedal = in->pedal_pct;
+        int to = 0;
+        if (c->manual) {
+            if (up_edge && c->gear < 6 && rpm_in(in, c->gear + 1) > 1100.0) c->manual_to = c->gear + 1;
+            if (down_edge && c->gear > 1 && rpm_in(in, c->gear - 1) < 4800.0) c->manual_to = c->gear - 1;
+            to = c->manual_to;
+            if (ne > 4800.0 && c->gear < 6) to = c->gear + 1;
+            if (ne < 1000.0 && c->gear > 1) to = c->gear - 1;
+        } else if (!in->limp) {
+            if (c->gear < 6 && ne > upshift_rpm(pedal)) to = c->gear + 1;
+            else if (c->gear > 1 && ne < downshift_rpm(pedal)) to = c->gear - 1;
+            else if (c->kick && c->gear > 1 && rpm_in(in, c->gear - 1) < 0.9 * upshift_rpm(pedal))
+                to = c->gear - 1; /* kickdown: below the gear's own upshift point, so no hunting */
+        }
+        int other = 1 - s;
+        if (to) {
+            c->want[other] = to;
+            if (engaged(in, to)) {
+                start_shift(c, in, to);
+                c->manual_to = 0;
+                c->kick = 0;
+            }
+            else pending = to;
+        } else {
+            /* preselect the gear the next shift will want */
+            double mid = c->manual ? (pedal > 30.0 ? 0.0 : 3000.0) : 0.5 * (upshift_rpm(pedal) + downshift_rpm(pedal));
+            int up = c->gear < 6 && (ne > mid || c->gear == 1);
+            int g = up ? c->gear + 1 : c->gear - 1;
+            if (g >= 1 && g <= 6 && rpm_in(in, g) < 5200.0) c->want[other] = g;
+        }
+        break;
+    }
+    case M_SHIFT:
+        shift_step(c, in, dt);
+        break;
+    }
+
+    /* clutch pressures: an open clutch pre-filled, or drained while its shaft's rails move */
+    for (int s = 0; s < 2; s++) {
+        double tq = c->torque[s];
+        if (tq > 0.0) {
+            out->clutch_bar[s] = clamp(KISS_BAR + tq / NM_PER_BAR, 0, MAX_BAR);
+        } else {
+            int moving = 0;
+            int ra = s == 0 ? 0 : 2;
+            int rail = -1;
+            double pos = 0;
+            if (c->want[s]) rail_of(c->want[s], &rail, &pos);
+            for (int r = ra; r <= ra + 1; r++) {
+                double goal = r == rail ? pos : 0.0;
+                if (fabs(in->rail_mm[r] - goal) > 1.0) moving = 1;
+            }
+            out->clutch_bar[s] = (moving || c->mode == M_NEUTRAL || c->mode == M_INIT) ? 0.0 : PREFILL_BAR;
+        }
+    }
+    rails(c, in, out);
+    out->intervention = c->intervention;
+    out->request_nm = c->intervention ? c->request_nm : 0.0;
+    int shifting = c->mode == M_SHIFT;
+    int actual = (c->mode == M_LAUNCH || c->mode == M_DRIVE || shifting) ? c->gear : 0;
+    int target = shifting ? c->to_gear : (pending ? pending : actual);
+    if (c->mode == M_NEUTRAL) target = launch_gear;
+    out->gear_actual = actual == GEAR_R ? 7 : actual;
+    out->gear_target = target == GEAR_R ? 7 : target;
+    out->shift_active = shifting;
+    out->selector = c->manual ? 5 : (in->lever == LEVER_UNKNOWN ? 2 : in->lever);
+    if (in->lever == LEVER_P) out->display_gear = 8;
+    else out->display_gear = out->gear_target;
+}
