@@ -29,6 +29,7 @@ they were at the DTC's first failure.
 
 from __future__ import annotations
 
+import math
 import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -93,6 +94,13 @@ def field_layouts(fields: Sequence[Field]) -> tuple[FieldLayout, ...]:
         )  # fmt: skip
         at += 8 * f.size
     return tuple(layouts)
+
+
+def _raw_range(fmt: str) -> tuple[int, int]:
+    bits = struct.calcsize(">" + fmt) * 8
+    if fmt.islower():
+        return -(1 << (bits - 1)), (1 << (bits - 1)) - 1
+    return 0, (1 << bits) - 1
 
 
 @dataclass(frozen=True)

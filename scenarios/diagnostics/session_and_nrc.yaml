@@ -12,7 +12,7 @@ timeline:
   - {at_s: 1.0, uds: session, session: extended, label: extended session}
   - {at_s: 1.1, uds: tester_present, enabled: true}
   - {at_s: 1.5, uds: write_did, did: creep_torque, value: 35, label: write creep torque}
-  - {at_s: 1.6, uds: write_did, did: creep_torque, value: 150, label: write out of range}
+  - {at_s: 1.6, uds: raw, hex: "2E 01 10 96", label: write out of range}   # 150 Nm: above 100
   - {at_s: 2.0, uds: raw, hex: "31 01 02 03", label: routine control}
   - {at_s: 2.2, uds: read_did, did: 0xABCD, label: unknown DID}
   - {at_s: 2.4, uds: raw, hex: "19 03", label: unsupported sub-function}
