@@ -40,7 +40,7 @@ import tarfile
 import tempfile
 import time
 from array import array
-from dataclasses import astuple
+from dataclasses import asdict
 from io import BytesIO
 from pathlib import Path
 from typing import Any
@@ -148,9 +148,11 @@ def _run(
     if digests is not None:
         for name, column in zip((*fields[0], *fields[1]), columns, strict=True):
             digests[name] = hashlib.sha256(column.tobytes()).hexdigest()[:16]
-        digests["energy ledger"] = hashlib.sha256(
-            repr(astuple(plant.energy_ledger())).encode()
-        ).hexdigest()[:16]
+        # the half-shaft accounts (a compliant driveline, since issue 28) count where they hold
+        # energy, so a rigid run compares with a peer that has no such accounts
+        ledger = asdict(plant.energy_ledger())
+        books = tuple(v for k, v in ledger.items() if v != 0.0 or not k.startswith("halfshaft_"))
+        digests["energy ledger"] = hashlib.sha256(repr(books).encode()).hexdigest()[:16]
     return elapsed
 
 

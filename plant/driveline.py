@@ -52,6 +52,7 @@ class Driveline:
         "a_e",
         "a_w",
         "branches",
+        "cc",
         "cs",
         "dk",
         "dt_dir",
@@ -64,10 +65,15 @@ class Driveline:
         "jb",
         "je",
         "jw",
+        "kc",
+        "kd",
+        "kdd",
         "lk",
         "lt",
         "tau_cones",
+        "th",
         "tk",
+        "tsat",
         "tt",
         "wb",
         "wb0",
@@ -84,6 +90,9 @@ class Driveline:
         jb: float,
         branches: tuple[GearboxBranch, GearboxBranch],
         shaft_drag_nm_per_rad_s: float,
+        halfshaft_k: float = 0.0,
+        halfshaft_c: float = 0.0,
+        dt: float = 0.0,
     ) -> None:
         self.je = je
         self.cs = shaft_drag_nm_per_rad_s
@@ -94,8 +103,21 @@ class Driveline:
         self._pairs = ((branches[0], branches[1]), (branches[1], branches[0]))
         self.we = self.ww = self.wb = 0.0
         self.we0 = self.ww0 = self.wb0 = 0.0
-        self.lt = True
-        """Tyre locked (rolling without slip)."""
+        self.kc = halfshaft_k
+        """Half-shaft stiffness (N·m/rad at the wheel); 0: the rigid driveline."""
+        self.cc = halfshaft_c
+        """Half-shaft damping (N·m·s/rad)."""
+        self.kd = 0.5 * halfshaft_k * dt + halfshaft_c
+        self.kdd = 0.5 * self.kd * dt
+        """The implicit midpoint's gains: torque ``kc·θ + kd·s + kdd·Δa`` (see
+        :meth:`_shaft_torque`)."""
+        self.th = 0.0
+        """Half-shaft twist (rad, wheel node ahead of the body)."""
+        self.tsat = False
+        """The half-shafts' torque is capped by adhesion (the tyres slip)."""
+        self.lt = halfshaft_k == 0.0
+        """Tyre locked (rolling without slip): the wheel node and the body are one body.
+        Always False on a compliant driveline, where the half-shafts couple the two."""
         self.lk = True
         """Ground locked (standstill)."""
         self.dt_dir = 1.0
@@ -243,7 +265,10 @@ class Driveline:
         else:
             s = ww - wb
             cap_t = road.cap_t
-            ft = cap_t if s > 0.0 else -cap_t if s < 0.0 else self.dt_dir * cap_t
+            if self.kc != 0.0:
+                ft = self._shaft_torque(s, t_w, road)
+            else:
+                ft = cap_t if s > 0.0 else -cap_t if s < 0.0 else self.dt_dir * cap_t
             self.ft = ft
             t_w -= ft
             t_b = road.tau_b + ft
@@ -278,6 +303,53 @@ class Driveline:
                 b.t = b.j * a_e - b.tau
             else:
                 b.a = b.ts / b.j
+
+    def _shaft_torque(self, s: float, t_w: float, road: Road) -> float:
+        """The half-shafts' torque over this step (wheel node -> body), capped by adhesion.
+
+        Implicit midpoint: ``T = kc·θm + cc·sm`` with the mid slip ``sm = s + Δa·dt/2`` and the
+        mid twist ``θm = θ + sm·dt/2``, where ``Δa = a_w - a_b`` follows from ``T`` itself
+        (``a_w = (t_w - T)/j_w``, ``a_b = (τ_b + T - f_k)/j_b``, 0 on the locked ground): one
+        linear equation.  The scheme is A-stable (a stiff shaft on the light wheel node at any
+        dt) and conserves the spring's energy, so the ledger books ``½·kc·θ²`` and
+        ``cc·sm²·dt`` exactly (:meth:`_book_shaft`)."""
+        kdd = self.kdd
+        t0 = self.kc * self.th + self.kd * s
+        j_w = self.j_w
+        if self.lk:
+            t = (t0 + kdd * t_w / j_w) / (1.0 + kdd / j_w)
+        else:
+            wb = self.wb
+            kin_k = road.kin_k
+            fk = kin_k if wb > 0.0 else -kin_k if wb < 0.0 else self.dk * kin_k
+            jb = self.jb
+            t = (t0 + kdd * (t_w / j_w - (road.tau_b - fk) / jb)) / (1.0 + kdd / j_w + kdd / jb)
+        cap_t = road.cap_t
+        sat = t > cap_t or t < -cap_t
+        if sat:
+            t = cap_t if t > 0.0 else -cap_t
+        if sat != self.tsat:
+            self.tsat = sat
+            self.events += 1
+        return t
+
+    def _book_shaft(self, sm: float, dt: float, books: EnergyBooks) -> None:
+        """Advance the twist by the step's mid slip ``sm`` and book the spring's energy and
+        the damper's loss; while adhesion caps the torque the spring sits at the cap's twist
+        and the tyres' slip takes the rest of the work ``T·sm·dt``."""
+        kc = self.kc
+        th = self.th
+        t = self.ft
+        if self.tsat:
+            th_new = t / kc
+        else:
+            th_new = th + sm * dt
+            books.damper += self.cc * sm * sm * dt
+        stored = 0.5 * kc * (th_new * th_new - th * th)
+        books.spring += stored
+        if self.tsat:
+            books.tyre += t * sm * dt - stored
+        self.th = th_new
 
     def _settle(self, road: Road, flips: int) -> int:
         """Check the solution: unlock the locked element most over its capacity (return 1), or
@@ -362,7 +434,7 @@ class Driveline:
         crossed = False  # (set in conditions, which the interpreter specialises)
         if not lk and (wb if wb != 0.0 else self.dk) * wb_new <= 0.0:
             crossed = True
-        elif not lt:
+        elif not lt and self.kc == 0.0:  # (a compliant driveline's tyre never snaps)
             s = ww - wb
             if (s if s != 0.0 else self.dt_dir) * (ww_new - wb_new) <= 0.0:
                 crossed = True
@@ -403,7 +475,10 @@ class Driveline:
         books.drag += self.cs * drag * dt
         # the road's share: tyre slip, then the ground's torque split into rolling and brakes
         if not self.lt:
-            books.tyre += self.ft * (wwm - wbm) * dt
+            if self.kc != 0.0:
+                self._book_shaft(wwm - wbm, dt, books)
+            else:
+                books.tyre += self.ft * (wwm - wbm) * dt
         if not self.lk:
             work = self.fk * wbm * dt
             kin_k = road.kin_k
@@ -436,7 +511,7 @@ class Driveline:
                 books.brake += lost
             else:
                 books.roll += lost
-        if not self.lt:
+        if not self.lt and self.kc == 0.0:
             s_old = self.ww0 - self.wb0
             if (s_old if s_old != 0.0 else self.dt_dir) * (self.ww - self.wb) <= 0.0:
                 books.tyre += self._snap_tyre()

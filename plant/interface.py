@@ -158,7 +158,10 @@ class Truth:
     clutch2_temp_c: float = 80.0
     wheel_torque_nm: float = 0.0
     """Torque the driveline puts on the wheels (the road sees it): both gear meshes plus the
-    synchronisers' reaction (``synchro_torque_nm``)."""
+    synchronisers' reaction (``synchro_torque_nm``); on a compliant driveline the torque the
+    half-shafts pass on (which shows the shuffle)."""
+    halfshaft_twist_rad: float = 0.0
+    """Twist of the half-shafts (final drive ahead of the wheels); 0 on a rigid driveline."""
     synchro_torque_nm: float = 0.0
     """The synchroniser cones' reaction on the wheels while a fork presses one (a preselection
     pulling a free shaft to its gear's speed pushes or drags the car)."""

@@ -18,12 +18,14 @@ __all__ = ["EnergyBooks", "EnergyLedger"]
 @dataclass(frozen=True)
 class EnergyLedger:
     """Energy booked since the start (J); the balance
-    ``engine_j = kinetic_j - kinetic_start_j + potential_j + losses_j`` closes to round-off.
+    ``engine_j = kinetic_j - kinetic_start_j + potential_j + halfshaft_spring_j + losses_j``
+    closes to round-off.
 
     ``engine_j`` is the crank work (negative while the engine drags), ``potential_j`` the work
     against gravity, the other terms each loss: clutch slip (incl. open-clutch drag), gear
-    mesh, synchroniser cones, free-shaft drag, tyre slip, rolling, brakes, air, and the rare
-    stop of an engine driven backwards."""
+    mesh, synchroniser cones, free-shaft drag, tyre slip, rolling, brakes, air, the rare
+    stop of an engine driven backwards, and (a compliant driveline) the half-shafts' damping;
+    the half-shafts' spring stores energy like the potential does."""
 
     engine_j: float
     kinetic_j: float
@@ -39,6 +41,10 @@ class EnergyLedger:
     brake_j: float
     aero_j: float
     stop_j: float
+    halfshaft_spring_j: float = 0.0
+    """Energy stored in the twisted half-shafts now (a compliant driveline; 0 when rigid)."""
+    halfshaft_damper_j: float = 0.0
+    """Loss in the half-shafts' damping (a compliant driveline)."""
 
     @property
     def losses_j(self) -> float:
@@ -53,13 +59,18 @@ class EnergyLedger:
             + self.brake_j
             + self.aero_j
             + self.stop_j
+            + self.halfshaft_damper_j
         )
 
     @property
     def residual_j(self) -> float:
         """What the balance fails to explain (should be round-off)."""
         return self.engine_j - (
-            self.kinetic_j - self.kinetic_start_j + self.potential_j + self.losses_j
+            self.kinetic_j
+            - self.kinetic_start_j
+            + self.potential_j
+            + self.halfshaft_spring_j
+            + self.losses_j
         )
 
 
@@ -69,11 +80,13 @@ class EnergyBooks:
     __slots__ = (
         "aero",
         "brake",
+        "damper",
         "drag",
         "engine",
         "mesh",
         "pot",
         "roll",
+        "spring",
         "stop",
         "sync",
         "tyre",
@@ -90,3 +103,5 @@ class EnergyBooks:
         self.brake = 0.0
         self.aero = 0.0
         self.stop = 0.0
+        self.spring = 0.0
+        self.damper = 0.0

@@ -286,6 +286,9 @@ def _cross_check(p: VehicleParams, source: str) -> None:
     s = p.synchronisers
     if not s.neutral_band_mm < s.sync_point_mm < s.engaged_mm < s.end_stop_mm:
         fail("synchronisers", "need neutral_band_mm < sync_point_mm < engaged_mm < end_stop_mm")
+    b = p.body
+    if b.halfshaft_damping_nm_s_per_rad is not None and b.halfshaft_stiffness_nm_per_rad is None:
+        fail("vehicle.halfshaft_damping_nm_s_per_rad", "needs halfshaft_stiffness_nm_per_rad")
     c = p.clutches
     if c.kiss_pressure_bar >= c.line_pressure_bar:
         fail("clutches.kiss_pressure_bar", "must be below line_pressure_bar")

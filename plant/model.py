@@ -135,6 +135,9 @@ class Plant:
             jb,
             self._branches,
             gb.shaft_drag_nm_per_rad_s,
+            body.halfshaft_stiffness_nm_per_rad or 0.0,
+            body.halfshaft_damping_nm_s_per_rad or 0.0,
+            self.dt_s,
         )
         self._gear_ratio = {g: params.overall_ratio(g) for g in _GEARS}
         self._gear_eta = {g: params.gear_efficiency(g) for g in _GEARS}
@@ -199,7 +202,7 @@ class Plant:
         wb = speed_kmh / 3.6 / self._r
         dl.wb = wb
         dl.ww = wb
-        dl.lt = True
+        dl.lt = dl.kc == 0.0  # (a compliant driveline starts untwisted)
         dl.lk = wb == 0.0
         dl.dk = 1.0 if wb >= 0.0 else -1.0
         if gear:
@@ -243,6 +246,8 @@ class Plant:
             brake_j=bk.brake,
             aero_j=bk.aero,
             stop_j=bk.stop,
+            halfshaft_spring_j=bk.spring,
+            halfshaft_damper_j=bk.damper,
         )
 
     # ------------------------------------------------------------------ one step
@@ -308,7 +313,7 @@ class Plant:
         b1, b2 = self._branches
         tr.clutch1_locked = 1 if b1.locked else 0
         tr.clutch2_locked = 1 if b2.locked else 0
-        tr.wheel_slip_limited = 0 if dl.lt else 1
+        tr.wheel_slip_limited = 0 if dl.lt or (dl.kc != 0.0 and not dl.tsat) else 1
         tr.shaft1_gear = b1.gear
         tr.shaft2_gear = b2.gear
         pos = self._rails.pos
@@ -373,7 +378,11 @@ class Plant:
         tr.clutch2_temp_c = th.clutch2_c
         cones = dl.tau_cones
         tr.synchro_torque_nm = cones
-        tr.wheel_torque_nm = b1.e * n1 * b1.m + b2.e * n2 * b2.m + cones
+        if dl.kc != 0.0:  # compliant: what the half-shafts pass on to the wheels
+            tr.wheel_torque_nm = dl.ft
+            tr.halfshaft_twist_rad = dl.th
+        else:
+            tr.wheel_torque_nm = b1.e * n1 * b1.m + b2.e * n2 * b2.m + cones
         tr.tractive_force_n = tyre_t / r
         sign = 1.0 if wb > 0.0 else -1.0 if wb < 0.0 else 0.0
         road = self._road

@@ -57,6 +57,16 @@ class BodyParams:
     """Output shaft, differential and half-shafts: the part of the driveline downstream of the
     gearbox that is not inside the rotating-mass factor (which holds the wheels)."""
     driven_axle: str = field(metadata={"kind": "str", "choices": ("front", "rear")})
+    halfshaft_stiffness_nm_per_rad: float | None = field(
+        default=None, metadata={"kind": "float", "check": "positive", "optional": True}
+    )
+    """Torsional stiffness between the final drive and the wheels (both half-shafts and the
+    tyres' carcass, at the wheel); None (the default) keeps the driveline rigid.  With a value
+    the wheel node and the car body are two bodies on a spring and damper: the shuffle mode."""
+    halfshaft_damping_nm_s_per_rad: float | None = field(
+        default=None, metadata={"kind": "float", "check": "nonneg", "optional": True}
+    )
+    """Viscous damping in parallel with the half-shaft spring (needs the stiffness)."""
 
 
 @dataclass(frozen=True, kw_only=True)

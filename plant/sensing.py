@@ -66,7 +66,10 @@ def fill_sensors(plant: Plant, out: Sensors) -> None:
     out.output_speed_rpm = (((dl.ww * _RPM) / rpm + _SNAP) - _SNAP) * rpm
 
     wheel = res.wheel_speed_kmh
-    driven = (((abs(dl.ww) * r * 3.6) / wheel + _SNAP) - _SNAP) * wheel
+    # the driven wheels turn with the final drive on a rigid driveline, with the car on a
+    # compliant one unless the tyres slip (the half-shafts' twist is between them)
+    hub = dl.ww if dl.kc == 0.0 or dl.tsat else dl.wb
+    driven = (((abs(hub) * r * 3.6) / wheel + _SNAP) - _SNAP) * wheel
     rolling = (((abs(dl.wb) * r * 3.6) / wheel + _SNAP) - _SNAP) * wheel
     if plant.params.body.driven_axle == "front":
         out.wheel_speed_fl_kmh = out.wheel_speed_fr_kmh = driven

@@ -27,6 +27,10 @@ vehicle:
   gravity_mps2: 9.81                 # paper: gravitational acceleration
   driven_wheel_inertia_kgm2: 0.2     # assumed: differential + half-shafts (wheels are in 1.02)
   driven_axle: front                 # assumed: transverse engine, front-wheel drive (Golf)
+  # torsional stiffness and damping between final drive and wheels (both half-shafts and the
+  # tyres' carcass, at the wheels); e.g. 15000 and 150: a 3.8 Hz shuffle in 1st, 5.7 Hz in 2nd
+  halfshaft_stiffness_nm_per_rad: null   # option (docs/plant-options.md): null = rigid, as the paper
+  halfshaft_damping_nm_s_per_rad: null   # option: null = no damping
 
 engine:
   inertia_kgm2: 0.15                 # T1 inertia momentum of engine
