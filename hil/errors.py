@@ -12,6 +12,7 @@ __all__ = [
     "BusSpecError",
     "ConfigError",
     "DbcError",
+    "DescriptionError",
     "HilError",
     "MapError",
     "ScenarioError",
@@ -41,6 +42,10 @@ class BusSpecError(ConfigError):
 
 class ScenarioError(ConfigError):
     """A scenario file is malformed; the message gives file, line and what is wrong."""
+
+
+class DescriptionError(ConfigError):
+    """A TCU description (or the PDX it names) is malformed: ``FILE: line N: key: problem``."""
 
 
 class TcuError(HilError):

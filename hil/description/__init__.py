@@ -11,6 +11,7 @@ description is a shipped data file, ``builtin:reference``).
 """
 
 from hil.description.codec import LayoutCodec
+from hil.description.loader import BUILTIN_DESCRIPTIONS, load_description, resolve_description
 from hil.description.model import Diagnostics, DidEntry, DtcEntry, FieldLayout, TcuDescription
 from hil.description.vocabulary import (
     CAPABILITIES,
@@ -21,6 +22,7 @@ from hil.description.vocabulary import (
 )
 
 __all__ = [
+    "BUILTIN_DESCRIPTIONS",
     "CAPABILITIES",
     "DID_NAMES",
     "FAULT_CLASSES",
@@ -32,4 +34,6 @@ __all__ = [
     "FieldLayout",
     "LayoutCodec",
     "TcuDescription",
+    "load_description",
+    "resolve_description",
 ]

@@ -4,8 +4,10 @@ What CANoe reads from a CDD/ODX file, as plain data: every data identifier with 
 and a udsoncan :class:`~udsoncan.DidCodec` for it, so the server encodes and the tester decodes
 with the same library code.  A numeric field is an unsigned or signed integer in big-endian
 order (``struct`` format ``B``, ``H``, ``h``) with a scale and an offset: physical = raw x scale
-+ offset.  Other TCUs are read by number (``did: 0xF1A0``, ``format: ">H"``, ``scale: 0.1`` in a
-scenario), so nothing here binds the bench to the reference TCU.
++ offset.  The codec is the TCU description's (:class:`hil.description.codec.LayoutCodec`), and
+the reference TCU's shipped description (``hil/tcu/tcu_description.yaml``, held to this table by
+a test) declares the same DIDs; other TCUs declare theirs in their own description, so nothing
+here binds the bench to the reference TCU.
 
 The DIDs (all readable with 0x22 in every session; 0x0110 writable with 0x2E in the extended
 session only):
