@@ -15,7 +15,11 @@ Value rules, the same on both paths:
   (:data:`RESERVED_NAMES` by default: ``Init``, ``Error``, ``Fehler``, ``SNA``, ``Invalid``,
   ``Not available`` ...; case, ``_`` and ``-`` ignored; a map may give its own list) and that are
   among the two highest raw values of the signal or outside its [min, max] (the DBC convention
-  "max = Error, max-1 = Init"; a value ``0 "Init"`` of a state enum is an ordinary state).
+  "max = Error, max-1 = Init"; a value ``0 "Init"`` of a state enum is an ordinary state).  On
+  a signed signal the two highest bit patterns (-2 and -1) count as highest too, and a value
+  table entry written as the unsigned pattern (``254 "Error"`` on an 8-bit signed signal) is
+  the value the bits decode to (-2).  A 1-bit signal has no reserved value (``0 "Invalid"``,
+  ``1 "Valid"`` are its two states).
   Decoding a reserved value gives ``nan``; encoding ``nan`` gives the reserved value whose name
   comes first in the list (``Error`` before ``Init``), else the start value;
 * out-of-range physical values saturate to the signal's [min, max] as a real sensor would, and
@@ -534,6 +538,7 @@ def _compile_signal(
     else:
         shift = sig.start
     bits = sig.length
+    sig_mask = (1 << bits) - 1
     if sig.is_signed:
         bit_lo, bit_hi = -(1 << (bits - 1)), (1 << (bits - 1)) - 1
     else:
@@ -547,19 +552,25 @@ def _compile_signal(
         a = round((float(sig.minimum) - offset) / scale)
         b = round((float(sig.maximum) - offset) / scale)
         lo, hi = max(bit_lo, min(a, b)), min(bit_hi, max(a, b))
-    choices: Mapping[Any, Any] = sig.choices or {}
+    # a signed signal's value table may name the unsigned bit pattern (254 for the -2 the
+    # bits decode to): each entry is taken as the value the bits decode to
+    choices = {
+        _as_bits_read(int(raw), bits, sig.is_signed): label
+        for raw, label in (sig.choices or {}).items()
+    }
     dbc_lo, dbc_hi = lo, hi
     named_outside = frozenset(
-        int(raw)
-        for raw in choices
-        if not dbc_lo <= int(raw) <= dbc_hi and bit_lo <= int(raw) <= bit_hi
+        r for r in choices if not dbc_lo <= r <= dbc_hi and bit_lo <= r <= bit_hi
+    ) | frozenset(  # the pattern as the table writes it is sent as that pattern too
+        int(raw) for raw in sig.choices or {} if sig.is_signed and bit_hi < int(raw) <= sig_mask
     )
     rank = {name: i for i, name in enumerate(reserved_names)}
     reserved_rank: dict[int, int] = {}
-    for raw, label in choices.items():
-        r = int(raw)
+    for r, label in choices.items():
         name = normalise_label(label)
-        if name in rank and (r >= bit_hi - 1 or r > hi or r < lo):
+        # a 1-bit signal has no spare value: both are states (0 "Invalid", 1 "Valid")
+        top = r >= bit_hi - 1 or (r & sig_mask) >= sig_mask - 1  # signed: also -2 and -1
+        if name in rank and bits > 1 and (top or r > hi or r < lo):
             reserved_rank[r] = rank[name]
     reserved = frozenset(reserved_rank)
     while hi in reserved and hi > lo:
@@ -586,6 +597,14 @@ def _compile_signal(
         reserved=reserved,
         named_outside=named_outside,
     )
+
+
+def _as_bits_read(raw: int, bits: int, signed: bool) -> int:
+    """A value-table raw value as a signal of ``bits`` bits reads it back: the unsigned
+    pattern of a negative value (0xFE on an 8-bit signed signal) is that value (-2)."""
+    if signed and (1 << (bits - 1)) <= raw < (1 << bits):
+        return raw - (1 << bits)
+    return raw
 
 
 def _occupied_bits(sig: CantoolsSignal, length: int) -> tuple[int, int] | None:
