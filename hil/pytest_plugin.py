@@ -17,8 +17,10 @@ counted: it is listed in a "not applicable" report section and as a user propert
 of whose checks applies is skipped with the reasons; ``--hil-require-all-checks`` fails them.
 ``--hil-tcu`` and ``--hil-bus NAME=SPEC`` select the TCU and buses, so the same library runs
 against external firmware; ``--hil-signal-map MAP --hil-tcu-map MAP`` run it on another
-matrix; ``--hil-sil ADDR`` runs it against external firmware in lock-step (one TCU connection
-per scenario: the firmware reconnects for each).  Nothing heavy is imported until a scenario is
+matrix; ``--hil-tcu-description FILE`` says what that TCU declares (docs/tcu-description.md;
+without one an external TCU is judged only on what the bench observes); ``--hil-sil ADDR`` runs
+it against external firmware in lock-step (one TCU connection per scenario: the firmware
+reconnects for each).  Nothing heavy is imported until a scenario is
 collected.
 
 With pytest-html, ``pytest scenarios/ --html FILE`` writes one self-contained report (the
@@ -84,6 +86,13 @@ def pytest_addoption(parser: pytest.Parser) -> None:
         default=None,
         metavar="MAP",
         help="the reference TCU's map for that matrix",
+    )
+    group.addoption(
+        "--hil-tcu-description",
+        default=None,
+        metavar="FILE",
+        help="what the TCU under test declares (docs/tcu-description.md), a file or "
+        "builtin:NAME; overrides each scenario's tcu.description",
     )
     group.addoption("--hil-plots", action="store_true", help="draw the PNG plots of each run")
     group.addoption(
@@ -200,7 +209,12 @@ class ScenarioItem(pytest.Item):
             buses=buses,
             signal_map=config.getoption("hil_signal_map"),
             tcu_map=config.getoption("hil_tcu_map"),
+            tcu_description=config.getoption("hil_tcu_description"),
         )
+        if scenario.tcu.kind != "reference" and scenario.tcu.description is None:
+            from hil.commands.run import NO_DESCRIPTION
+
+            self.add_report_section("setup", "tcu description", NO_DESCRIPTION)
         out = self._out_dir()
         options = RunOptions(
             realtime=bool(config.getoption("hil_realtime")),

@@ -22,7 +22,13 @@ from typing import TYPE_CHECKING, Any, TextIO
 if TYPE_CHECKING:
     from hil.clock import ProcessPriority
 
-__all__ = ["add_subparser", "run"]
+__all__ = ["NO_DESCRIPTION", "add_subparser", "run"]
+
+NO_DESCRIPTION = (
+    "hil run: no TCU description (--tcu-description): the TCU is judged only on what the "
+    "bench observes (vehicle behaviour, safe states, message validity)"
+)
+"""The one line an external TCU without a description gets at the start of its run."""
 
 
 def add_subparser(subparsers: Any) -> None:
@@ -92,6 +98,14 @@ def add_subparser(subparsers: Any) -> None:
         help="the reference TCU's map for that matrix (overrides the scenario's tcu.tcu_map)",
     )
     parser.add_argument(
+        "--tcu-description",
+        metavar="FILE",
+        help="what the TCU under test declares (docs/tcu-description.md: its DTCs by fault "
+        "class, DIDs, services, capabilities): a file or builtin:NAME; overrides the "
+        "scenario's tcu.description (default: builtin:reference for the reference TCU, none "
+        "for an external one)",
+    )
+    parser.add_argument(
         "--rt-priority",
         type=int,
         metavar="N",
@@ -154,7 +168,10 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         signal_map=args.signal_map,
         tcu_map=args.tcu_map,
+        tcu_description=args.tcu_description,
     )
+    if scenario.tcu.kind != "reference" and scenario.tcu.description is None:
+        print(NO_DESCRIPTION, file=sys.stderr, flush=True)
     out = args.out if args.out is not None else default_out_dir(scenario)
     progress = ProgressLine(sys.stderr, companion=sys.stdout)
     if priority.any:

@@ -229,14 +229,14 @@ class _Parser:
         dids = self.snapshot_layouts_from_odx(dids)
         snapshots = self.snapshots(d.get("snapshots"), dids)
         return Diagnostics(
-            services=MappingProxyType(services),
+            services=services,
             sessions=sessions,
             p2_ms=timing[0],
             p2_star_ms=timing[1],
             s3_ms=timing[2],
             dtcs=dtcs,
             dids=dids,
-            snapshots=MappingProxyType(snapshots),
+            snapshots=snapshots,
             aging_cycles=aging,
             status_availability_mask=mask,
         )

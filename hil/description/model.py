@@ -154,9 +154,12 @@ class DtcEntry:
 
 @dataclass(frozen=True)
 class Diagnostics:
-    """The TCU's UDS server as the library may use it."""
+    """The TCU's UDS server as the library may use it.
 
-    services: Mapping[int, frozenset[int]] = field(default_factory=lambda: MappingProxyType({}))
+    The mappings are plain dicts (a description travels to campaign workers by pickle): not
+    to be changed once loaded."""
+
+    services: Mapping[int, frozenset[int]] = field(default_factory=dict)
     """SID -> sub-functions served (empty set: a service without sub-functions, or any)."""
     sessions: frozenset[int] = frozenset({0x01})
     p2_ms: float = 50.0
@@ -164,7 +167,7 @@ class Diagnostics:
     s3_ms: float | None = 5000.0
     dtcs: tuple[DtcEntry, ...] = ()
     dids: tuple[DidEntry, ...] = ()
-    snapshots: Mapping[int, tuple[int, ...]] = field(default_factory=lambda: MappingProxyType({}))
+    snapshots: Mapping[int, tuple[int, ...]] = field(default_factory=dict)
     """Snapshot record number -> the DIDs it holds, in order."""
     aging_cycles: int | None = None
     """Operation cycles without failure that erase a confirmed DTC (None: not declared)."""

@@ -9,6 +9,7 @@ documented in ``scenarios/README.md``.
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -18,7 +19,8 @@ from typing import Any, Literal, cast
 from udsoncan import DidCodec, Response
 
 from hil.can.channels import BusSpec, parse_bus_spec, scenario_bus_problem
-from hil.errors import BusSpecError, ScenarioError
+from hil.description.model import TcuDescription
+from hil.errors import BusSpecError, DescriptionError, ScenarioError
 from hil.faults import (
     ACTUATOR_FAULT_KINDS,
     CAN_FAULT_KINDS,
@@ -181,10 +183,13 @@ def load_scenario(
     seed: int | None = None,
     signal_map: Path | str | None = None,
     tcu_map: Path | str | None = None,
+    tcu_description: Path | str | None = None,
 ) -> Scenario:
     """Load and validate ``path``; ``tcu``, ``buses``, ``seed`` override the file (CLI options),
     as do ``signal_map`` and ``tcu_map`` (``--signal-map/--tcu-map``: the scenario runs on
-    another matrix, its faults and ``valid.NAME`` resolved to that map's messages).
+    another matrix, its faults and ``valid.NAME`` resolved to that map's messages), and
+    ``tcu_description`` (``--tcu-description``: a path from the working folder or
+    ``builtin:NAME``) the scenario's ``tcu.description``.
 
     Raises :class:`~hil.errors.ScenarioError` (or another :class:`~hil.errors.ConfigError` for a
     broken signal map, calibration or bus spec) with one line naming the file and the problem.
@@ -194,6 +199,7 @@ def load_scenario(
     parser = _Parser(path, load_yaml_text(text, str(path)))
     parser.map_override = Path(signal_map) if signal_map is not None else None
     parser.tcu_map_override = str(tcu_map) if tcu_map is not None else None
+    parser.description_override = tcu_description
     return replace(parser.parse(tcu=tcu, buses=buses, seed=seed), source=text)
 
 
@@ -201,6 +207,14 @@ def load_scenario_text(text: str, path: Path | str = "<scenario>") -> Scenario:
     """Like :func:`load_scenario` from text (tests; relative paths resolve against cwd)."""
     path = Path(path)
     return _Parser(path, load_yaml_text(text, str(path))).parse()
+
+
+@functools.cache
+def _reference_description() -> TcuDescription:
+    """``builtin:reference``, read once per process (every reference-TCU scenario uses it)."""
+    from hil.description.loader import load_description
+
+    return load_description("builtin:reference")
 
 
 @dataclass(frozen=True)
@@ -219,6 +233,7 @@ class _Parser:
         self.map: SignalMap | None = None
         self.map_override: Path | None = None
         self.tcu_map_override: str | None = None
+        self.description_override: Path | str | None = None
         self.fault_refs: dict[str, _FaultRef] = {}
         self.uds_actions: list[UdsAction] = []
 
@@ -267,9 +282,12 @@ class _Parser:
         if tcu is not None:
             if tcu not in ("reference", "external"):
                 raise ScenarioError(f"--tcu must be 'reference' or 'external', not {tcu!r}")
+            if tcu != tcu_spec.kind:  # the file's description describes the file's TCU
+                tcu_spec = replace(tcu_spec, description=None)
             tcu_spec = replace(tcu_spec, kind=cast(Literal["reference", "external"], tcu))
         if self.tcu_map_override is not None:
             tcu_spec = replace(tcu_spec, tcu_map=self.tcu_map_override)
+        tcu_spec = replace(tcu_spec, description=self._description(tcu_spec))
         bus_specs = self._buses(top.get("buses"), buses)
         tags = tuple(t.string() for t in top["tags"].sequence()) if "tags" in top else ()
         xfail = top["xfail"].string() if "xfail" in top else ""
@@ -345,6 +363,7 @@ class _Parser:
                 "step_timeout_s",
                 "connect_timeout_s",
                 "tcu_map",
+                "description",
             )
         )
         kind = m["type"].choice(("reference", "external")) if "type" in m else "reference"
@@ -369,6 +388,9 @@ class _Parser:
         tcu_map: str | None = None
         if "tcu_map" in m:
             tcu_map = str(self._relative(m["tcu_map"]))
+        description = None
+        if "description" in m:
+            description = self._load_description(m["description"])
         return TcuSpec(
             kind=cast(Literal["reference", "external"], kind),
             calibration=calibration,
@@ -376,7 +398,32 @@ class _Parser:
             step_timeout_s=step_timeout,
             connect_timeout_s=connect_timeout,
             tcu_map=tcu_map,
+            description=description,
         )
+
+    def _load_description(self, node: Node) -> TcuDescription:
+        """``tcu.description``: ``builtin:NAME`` or a file next to the scenario."""
+        from hil.description.loader import BUILTIN, load_description
+
+        spec = node.string()
+        if not spec.startswith(BUILTIN):
+            spec = str(self._relative(node))
+        try:
+            return load_description(spec)
+        except DescriptionError as exc:
+            if spec.startswith(BUILTIN):
+                node.fail(str(exc))
+            raise
+
+    def _description(self, spec: TcuSpec) -> TcuDescription | None:
+        """The description the run judges by: the override, the file's, the reference's."""
+        from hil.description.loader import load_description
+
+        if self.description_override is not None:
+            return load_description(self.description_override)
+        if spec.description is not None:
+            return spec.description
+        return _reference_description() if spec.kind == "reference" else None
 
     def _check_calibration(self, node: Node, name: str) -> None:
         from hil.tcu.calibration import CALIBRATIONS_DIR

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Literal
 
 from hil.can.channels import BusSpec
+from hil.description.model import TcuDescription
 from hil.faults import Fault
 from hil.uds.addressing import UdsAddressing
 
@@ -55,6 +56,11 @@ class TcuSpec:
     tcu_map: str | None = None
     """The reference TCU's signal map (a path); None: hil/tcu/default_tcu_map.yaml.  Needed
     with a foreign DBC, where the TCU's messages have other names."""
+    description: TcuDescription | None = None
+    """What the TCU under test declares (docs/tcu-description.md), resolved when the scenario
+    is loaded: ``--tcu-description`` / ``--hil-tcu-description``, else the scenario's
+    ``tcu.description``, else ``builtin:reference`` for the reference TCU; None: an external
+    TCU that describes nothing (judged only on what the bench observes)."""
 
 
 @dataclass(frozen=True, slots=True)

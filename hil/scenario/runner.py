@@ -270,8 +270,10 @@ def dct_hil_version() -> str:
 
 def tcu_record(scenario: Scenario) -> dict[str, Any]:
     """What the bench knows of the TCU it ran against: type, name, version (None: unknown,
-    an external TCU's identity is read over UDS where a scenario asks for it)."""
+    an external TCU's identity is read over UDS where a scenario asks for it), and the TCU
+    description the verdict resolved names through (its file or ``builtin:NAME``; None: none)."""
     tcu = scenario.tcu
+    description = tcu.description.source if tcu.description is not None else None
     if tcu.kind == "reference":
         return {
             "type": "reference",
@@ -279,8 +281,9 @@ def tcu_record(scenario: Scenario) -> dict[str, Any]:
             "version": dct_hil_version(),
             "calibration": tcu.calibration,
             "tcu_map": tcu.tcu_map,
+            "description": description,
         }
-    return {"type": tcu.kind, "name": None, "version": None}
+    return {"type": tcu.kind, "name": None, "version": None, "description": description}
 
 
 def _sha256(path: Path) -> str | None:
