@@ -4,8 +4,8 @@ CC ?= cc
 CFLAGS ?= -std=c99 -O2 -Wall -Wextra -pedantic
 PYTHON ?= python3
 
-tcu: tcu.c tcu_ctrl.c tcu_ctrl.h sil_client.c sil_client.h dbc_gen.h
-	$(CC) $(CFLAGS) -o $@ tcu.c tcu_ctrl.c sil_client.c -lm
+tcu: tcu.c tcu_ctrl.c tcu_ctrl.h uds.c uds.h sil_client.c sil_client.h dbc_gen.h
+	$(CC) $(CFLAGS) -o $@ tcu.c tcu_ctrl.c uds.c sil_client.c -lm
 
 header:
 	$(PYTHON) gen_dbc_header.py

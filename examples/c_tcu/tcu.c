@@ -8,8 +8,17 @@
  * power-on downshifts, kickdown, manual mode on the paddles): tcu_ctrl.c, pure logic.  This
  * file is its I/O: every id, length, cycle time, E2E data id and signal scaling comes from
  * dbc_gen.h, generated from the DBCs by gen_dbc_header.py.  Frames carry the alive counter
- * (0..14) and CRC-8 SAE J1850 over the data id and payload; received frames with a bad CRC are
- * ignored.
+ * (0..14) and CRC-8 SAE J1850 over the data id and payload; a received frame with a wrong
+ * length, CRC or alive counter is not used.
+ *
+ * Diagnostics in its own numbering (uds.c: fault memory, UDS on ISO-TP at 0x7E1/0x7E9/0x7DF):
+ * per received message a "missing" DTC (U15xx-87: no frame for five cycles, at least 50 ms)
+ * and an "invalid" one (U15xx-81: frames, but none valid for as long); clutch pressure below
+ * its command, line pressure low, clutch over temperature (P17xx).  A fault heals 200 ms after
+ * it is gone; a missing or invalid input the strategy needs holds the gear.  Its DIDs are
+ * 0xFD10-0xFD15, 0xFD20 (creep torque, writable in the extended session) and 0xF189; the
+ * snapshot record 0x20 holds 0xFD10-0xFD13.  tcu_description.yaml says all of it in the
+ * bench's vocabulary.
  *
  * Options for fault tests: --mute MESSAGE@SECONDS stops sending one message from that virtual
  * time on; --hang-at SECONDS stops answering steps (the bench's watchdog must fire);
@@ -27,6 +36,7 @@
 #include "dbc_gen.h"
 #include "sil_client.h"
 #include "tcu_ctrl.h"
+#include "uds.h"
 
 #define TICK_NS 10000000ull
 
@@ -98,58 +108,330 @@ static void e2e_protect(uint8_t *payload, unsigned dlc, unsigned data_id, unsign
     payload[0] = e2e_crc(payload, dlc, data_id);
 }
 
+/* ------------------------------------------------------------------ the DTC catalogue */
+/* Its own numbering: network DTCs U15xx-87 (message missing) and U15xx-81 (invalid: CRC,
+ * counter, length) per received message, component DTCs P17xx with their failure types.  The
+ * 16-bit code TCU_STATUS.ActiveDtc shows is the number's low two bytes. */
+enum {
+    RX_ENG_1, RX_ENG_2, RX_SELECTOR, RX_ESP_WHEELS, RX_ESP_BRAKE,
+    RX_MECH_SPEEDS, RX_MECH_CLUTCH, RX_MECH_RAILS, RX_MECH_TEMPS, N_RX
+};
+enum {
+    D_CLUTCH1_PRESSURE = 2 * N_RX, D_CLUTCH2_PRESSURE, D_LINE_PRESSURE, D_CLUTCH1_TEMP,
+    D_CLUTCH2_TEMP, N_DTC
+};
+#define NET(hi, ftb) {0xD50000u | ((hi) << 8) | (ftb), (uint16_t)(((hi) << 8) | (ftb)), 0, 0}
+static const dtc_def DTCS[N_DTC] = {
+    NET(0x01, 0x87), NET(0x01, 0x81), /* ENG_1 */
+    NET(0x02, 0x87), NET(0x02, 0x81), /* ENG_2 */
+    NET(0x03, 0x87), NET(0x03, 0x81), /* SELECTOR */
+    NET(0x04, 0x87), NET(0x04, 0x81), /* ESP_WHEELS */
+    NET(0x05, 0x87), NET(0x05, 0x81), /* ESP_BRAKE */
+    NET(0x11, 0x87), NET(0x11, 0x81), /* MECH_SPEEDS */
+    NET(0x12, 0x87), NET(0x12, 0x81), /* MECH_CLUTCH */
+    NET(0x13, 0x87), NET(0x13, 0x81), /* MECH_RAILS */
+    NET(0x14, 0x87), NET(0x14, 0x81), /* MECH_TEMPS */
+    {0x17A192u, 0xA192u, 1, 0},       /* clutch 1 pressure below command */
+    {0x17A292u, 0xA292u, 1, 0},       /* clutch 2 pressure below command */
+    {0x17A392u, 0xA392u, 1, 0},       /* line pressure low */
+    {0x17B198u, 0xB198u, 0, 0},       /* clutch 1 over temperature */
+    {0x17B298u, 0xB298u, 0, 0},       /* clutch 2 over temperature */
+};
+
+/* monitor timing (s): the description's debounce_ms and heal_ms say the same */
+#define ENABLE_S 0.25          /* monitoring starts this long after ignition on */
+#define HEAL_S 0.2             /* a fault gone this long passes the test again */
+#define PRESSURE_DEBOUNCE_S 0.25
+#define LINE_DEBOUNCE_S 0.5
+#define TEMP_DEBOUNCE_S 0.1
+#define TEMP_LIMIT_C 300.0
+
+typedef struct {
+    double fault_since, ok_since; /* < 0: not */
+    int failed;
+} monitor;
+
+typedef struct {
+    double last_any, last_good; /* virtual time of the last frame, the last valid one */
+    int counter;                /* last alive counter, -1 none */
+} rx_watch;
+
 /* ------------------------------------------------------------------ the TCU's state */
 typedef struct {
     ctrl_in in;
     ctrl_out out;
     tcu_ctrl ctrl;
-    int inputs_seen;   /* bit per message (ENG_1, ENG_2, SELECTOR, MECH_SPEEDS, MECH_RAILS, ESP) */
+    double now_s;
+    rx_watch rx[N_RX];
+    monitor mon[N_DTC];
+    dtc_record records[N_DTC];
+    dtc_memory dtcs;
+    uds_server uds;
+    int ignition, ignition_seen;
+    double ignition_on_s;
+    double clutch_bar[2], line_bar, clutch_temp_c[2];
+    double creep_nm;           /* calibration DID 0xFD20 */
+    sil_client *client;
 } tcu_state;
+
+static const double RX_TIMEOUT_S[N_RX] = {
+    /* five cycles, at least 50 ms */
+    0.05, 0.1, 0.1, 0.05, 0.1, 0.05, 0.05, 0.05, 0.5,
+};
 
 /* ------------------------------------------------------------------ CAN in */
 static void set_if(double *field, double value) {
     if (!isnan(value)) *field = value;
 }
 
+/* A frame of one of our inputs: valid when its length, CRC and alive counter (one or two on
+ * from the last, 0..14) are right; an invalid frame's data are not used. */
+static int valid(tcu_state *t, int k, const sil_frame *f, unsigned dlc, unsigned data_id, int e2e) {
+    rx_watch *w = &t->rx[k];
+    const uint8_t *d = f->data;
+    int fresh = t->now_s - w->last_any > RX_TIMEOUT_S[k]; /* after a gap any counter goes */
+    w->last_any = t->now_s;
+    if (f->length != dlc) return 0;
+    if (e2e) {
+        if (d[0] != e2e_crc(d, dlc, data_id)) return 0;
+        int counter = d[1] & 0x0F, ok = 1;
+        if (w->counter >= 0 && !fresh) {
+            int delta = (counter - w->counter + 15) % 15;
+            ok = delta == 1 || delta == 2;
+        }
+        w->counter = counter;
+        if (!ok || counter > 14) return 0;
+    }
+    w->last_good = t->now_s;
+    return 1;
+}
+
 static void take(tcu_state *t, const sil_frame *f) {
     const uint8_t *d = f->data;
     ctrl_in *in = &t->in;
     if (f->flags & (SIL_REMOTE | SIL_ERROR_FRAME | SIL_EXTENDED)) return;
-#define CHECKED(MSG) \
-    (f->id == MSG##_ID && f->bus == MSG##_BUS && f->length == MSG##_DLC && \
-     (!MSG##_E2E || d[0] == e2e_crc(d, MSG##_DLC, MSG##_DATA_ID)))
-    if (CHECKED(ENG_1)) {
+#define IS(MSG) (f->id == MSG##_ID && f->bus == MSG##_BUS)
+#define OK(K, MSG) valid(t, K, f, MSG##_DLC, MSG##_DATA_ID, MSG##_E2E)
+    if (f->bus == DBC_BUS_VEHICLE && (f->id == UDS_REQUEST_ID || f->id == UDS_FUNCTIONAL_ID)) {
+        uds_frame(&t->uds, f->id, d, f->length, t->now_s);
+    } else if (IS(IGNITION)) {
+        if (f->length == IGNITION_DLC && d[0] == e2e_crc(d, IGNITION_DLC, IGNITION_DATA_ID)) {
+            int on = (int)raw_get(d, SIG_IGNITION_Terminal15);
+            if (t->ignition_seen && on != t->ignition) {
+                if (on) {
+                    dtc_start_cycle(&t->dtcs);
+                    t->ignition_on_s = t->now_s;
+                } else {
+                    dtc_end_cycle(&t->dtcs);
+                }
+            } else if (!t->ignition_seen && on) {
+                t->ignition_on_s = t->now_s;
+            }
+            t->ignition = on;
+            t->ignition_seen = 1;
+        }
+    } else if (IS(ENG_1)) {
+        if (!OK(RX_ENG_1, ENG_1)) return;
         set_if(&in->engine_rpm, sig_get(d, SIG_ENG_1_EngineSpeed));
         set_if(&in->engine_nm, sig_get(d, SIG_ENG_1_EngineTorqueActual));
         set_if(&in->pedal_pct, sig_get(d, SIG_ENG_1_AcceleratorPedal));
-        t->inputs_seen |= 1;
-    } else if (CHECKED(ENG_2)) {
+    } else if (IS(ENG_2)) {
+        if (!OK(RX_ENG_2, ENG_2)) return;
         set_if(&in->demand_nm, sig_get(d, SIG_ENG_2_EngineTorqueDemand));
         set_if(&in->max_nm, sig_get(d, SIG_ENG_2_EngineTorqueMax));
-        t->inputs_seen |= 2;
-    } else if (CHECKED(SELECTOR)) {
+    } else if (IS(SELECTOR)) {
+        if (!OK(RX_SELECTOR, SELECTOR)) return;
         unsigned lever = (unsigned)raw_get(d, SIG_SELECTOR_SelectorLever);
         if (lever <= LEVER_S) in->lever = (int)lever;
         in->paddle_up = (int)raw_get(d, SIG_SELECTOR_PaddleUp);
         in->paddle_down = (int)raw_get(d, SIG_SELECTOR_PaddleDown);
-        t->inputs_seen |= 4;
-    } else if (CHECKED(MECH_SPEEDS)) {
+    } else if (IS(ESP_WHEELS)) {
+        (void)OK(RX_ESP_WHEELS, ESP_WHEELS);
+    } else if (IS(ESP_BRAKE)) {
+        if (!OK(RX_ESP_BRAKE, ESP_BRAKE)) return;
+        in->brake = (int)raw_get(d, SIG_ESP_BRAKE_BrakePedalPressed);
+        set_if(&in->vehicle_kmh, sig_get(d, SIG_ESP_BRAKE_VehicleSpeed));
+    } else if (IS(MECH_SPEEDS)) {
+        if (!OK(RX_MECH_SPEEDS, MECH_SPEEDS)) return;
         set_if(&in->shaft_rpm[0], sig_get(d, SIG_MECH_SPEEDS_Shaft1Speed));
         set_if(&in->shaft_rpm[1], sig_get(d, SIG_MECH_SPEEDS_Shaft2Speed));
-        t->inputs_seen |= 8;
-    } else if (CHECKED(MECH_RAILS)) {
+    } else if (IS(MECH_CLUTCH)) {
+        if (!OK(RX_MECH_CLUTCH, MECH_CLUTCH)) return;
+        set_if(&t->clutch_bar[0], sig_get(d, SIG_MECH_CLUTCH_Clutch1Pressure));
+        set_if(&t->clutch_bar[1], sig_get(d, SIG_MECH_CLUTCH_Clutch2Pressure));
+        set_if(&t->line_bar, sig_get(d, SIG_MECH_CLUTCH_LinePressure));
+    } else if (IS(MECH_RAILS)) {
+        if (!OK(RX_MECH_RAILS, MECH_RAILS)) return;
         set_if(&in->rail_mm[0], sig_get(d, SIG_MECH_RAILS_Rail1Position));
         set_if(&in->rail_mm[1], sig_get(d, SIG_MECH_RAILS_Rail2Position));
         set_if(&in->rail_mm[2], sig_get(d, SIG_MECH_RAILS_Rail3Position));
         set_if(&in->rail_mm[3], sig_get(d, SIG_MECH_RAILS_Rail4Position));
-        t->inputs_seen |= 16;
-    } else if (CHECKED(ESP_BRAKE)) {
-        in->brake = (int)raw_get(d, SIG_ESP_BRAKE_BrakePedalPressed);
-        set_if(&in->vehicle_kmh, sig_get(d, SIG_ESP_BRAKE_VehicleSpeed));
-        t->inputs_seen |= 32;
+    } else if (IS(MECH_TEMPS)) {
+        if (!OK(RX_MECH_TEMPS, MECH_TEMPS)) return;
+        set_if(&t->clutch_temp_c[0], sig_get(d, SIG_MECH_TEMPS_Clutch1Temp));
+        set_if(&t->clutch_temp_c[1], sig_get(d, SIG_MECH_TEMPS_Clutch2Temp));
     }
-    /* anything else (other ids, diagnostics, our own matrix's other messages): not ours */
-#undef CHECKED
+    /* anything else (other ids, our own matrix's other messages): not ours */
+#undef IS
+#undef OK
+}
+
+/* ------------------------------------------------------------------ DIDs */
+#define DID_VEHICLE_SPEED 0xFD10u /* uint16, 0.01 km/h */
+#define DID_ENGINE_SPEED 0xFD11u  /* uint16, 1 rpm */
+#define DID_GEAR 0xFD12u          /* bits: actual (4), target (4); 0 N, 1-6, 7 R */
+#define DID_CLUTCH_TEMPS 0xFD13u  /* int16 clutch 1, int16 clutch 2, 0.1 degC */
+#define DID_KISS_POINTS 0xFD14u   /* uint8 clutch 1, uint8 clutch 2, 0.01 bar */
+#define DID_DTC_COUNT 0xFD15u     /* uint8 */
+#define DID_CREEP 0xFD20u         /* uint8, Nm, 0-80: calibration, writable (extended session) */
+#define DID_SW_VERSION 0xF189u    /* ascii, 10 */
+#define SW_VERSION "CTCU 1.1.0"
+
+static unsigned clampu(double v, double hi) { return v <= 0 ? 0u : (v >= hi ? (unsigned)hi : (unsigned)llround(v)); }
+
+static int read_did(void *ctx, uint16_t did, uint8_t *b, size_t cap) {
+    tcu_state *t = ctx;
+    if (cap < 16) return -1;
+    switch (did) {
+    case DID_VEHICLE_SPEED: {
+        unsigned v = clampu(t->in.vehicle_kmh * 100.0, 65535);
+        b[0] = (uint8_t)(v >> 8);
+        b[1] = (uint8_t)v;
+        return 2;
+    }
+    case DID_ENGINE_SPEED: {
+        unsigned v = clampu(t->in.engine_rpm, 65535);
+        b[0] = (uint8_t)(v >> 8);
+        b[1] = (uint8_t)v;
+        return 2;
+    }
+    case DID_GEAR:
+        b[0] = (uint8_t)(((t->out.gear_actual & 0x0F) << 4) | (t->out.gear_target & 0x0F));
+        return 1;
+    case DID_CLUTCH_TEMPS:
+        for (int i = 0; i < 2; i++) {
+            int v = (int)lround(t->clutch_temp_c[i] * 10.0);
+            b[2 * i] = (uint8_t)((unsigned)v >> 8);
+            b[2 * i + 1] = (uint8_t)v;
+        }
+        return 4;
+    case DID_KISS_POINTS:
+        b[0] = b[1] = 80; /* 0.80 bar */
+        return 2;
+    case DID_DTC_COUNT:
+        b[0] = (uint8_t)dtc_count(&t->dtcs);
+        return 1;
+    case DID_CREEP:
+        b[0] = (uint8_t)clampu(t->creep_nm, 255);
+        return 1;
+    case DID_SW_VERSION:
+        memcpy(b, SW_VERSION, 10);
+        return 10;
+    default:
+        return -1;
+    }
+}
+
+static int writable(void *ctx, uint16_t did) { (void)ctx; return did == DID_CREEP; }
+
+static int write_did(void *ctx, uint16_t did, const uint8_t *data, size_t len, int *known) {
+    tcu_state *t = ctx;
+    *known = did == DID_CREEP;
+    if (!*known) return 0x31;
+    if (len != 1) return 0x13;
+    if (data[0] > 80) return 0x31;
+    t->creep_nm = data[0];
+    t->ctrl.creep_nm = data[0];
+    return 0;
+}
+
+static double vehicle_kmh(void *ctx) { return ((tcu_state *)ctx)->in.vehicle_kmh; }
+
+static void reset(void *ctx) { /* a hard reset: the strategy restarts, the fault memory stays */
+    tcu_state *t = ctx;
+    ctrl_init(&t->ctrl);
+    t->ctrl.creep_nm = t->creep_nm;
+}
+
+static void uds_send(void *ctx, uint32_t id, const uint8_t *data8) {
+    tcu_state *t = ctx;
+    sil_send(t->client, DBC_BUS_VEHICLE, id, 0, data8, 8);
+}
+
+/* The snapshot record 0x20: vehicle speed, engine speed, gear, clutch temperatures. */
+static size_t snapshot(tcu_state *t, uint8_t *s) {
+    static const uint16_t dids[] = {DID_VEHICLE_SPEED, DID_ENGINE_SPEED, DID_GEAR, DID_CLUTCH_TEMPS};
+    size_t n = 0;
+    s[n++] = 4;
+    for (int i = 0; i < 4; i++) {
+        s[n++] = (uint8_t)(dids[i] >> 8);
+        s[n++] = (uint8_t)dids[i];
+        n += (size_t)read_did(t, dids[i], s + n, 16);
+    }
+    return n;
+}
+
+/* ------------------------------------------------------------------ monitors */
+static void judge(tcu_state *t, int i, int fault, double debounce_s) {
+    monitor *m = &t->mon[i];
+    double now = t->now_s;
+    if (fault) {
+        m->ok_since = -1;
+        if (m->fault_since < 0) m->fault_since = now;
+        if (!m->failed && now - m->fault_since + 1e-9 >= debounce_s) {
+            uint8_t s[SNAPSHOT_MAX];
+            size_t n = snapshot(t, s);
+            m->failed = 1;
+            dtc_fail(&t->dtcs, (size_t)i, s, n);
+        } else if (m->failed) {
+            dtc_fail(&t->dtcs, (size_t)i, NULL, 0);
+        }
+    } else {
+        m->fault_since = -1;
+        if (m->ok_since < 0) m->ok_since = now;
+        if (now - m->ok_since + 1e-9 >= (m->failed ? HEAL_S : 0.0)) {
+            m->failed = 0;
+            dtc_pass(&t->dtcs, (size_t)i);
+        }
+    }
+}
+
+static void monitors(tcu_state *t, const ctrl_out *o) {
+    double now = t->now_s;
+    if (!t->ignition || now - t->ignition_on_s < ENABLE_S) {
+        for (int i = 0; i < N_DTC; i++) t->mon[i].fault_since = t->mon[i].ok_since = -1;
+        for (int k = 0; k < N_RX; k++) t->rx[k].last_any = t->rx[k].last_good = now;
+        return;
+    }
+    for (int k = 0; k < N_RX; k++) {
+        double T = RX_TIMEOUT_S[k];
+        int lost = now - t->rx[k].last_any > T + 1e-9;
+        int bad = !lost && now - t->rx[k].last_good > T + 1e-9;
+        judge(t, 2 * k, lost, 0.0);
+        judge(t, 2 * k + 1, bad, 0.0);
+    }
+    int clutch_data = !t->mon[2 * RX_MECH_CLUTCH].failed && !t->mon[2 * RX_MECH_CLUTCH + 1].failed;
+    for (int c = 0; c < 2; c++) {
+        double cmd = o->clutch_bar[c];
+        judge(t, D_CLUTCH1_PRESSURE + c, clutch_data && cmd >= 2.0 && t->clutch_bar[c] < cmd - 1.5,
+              PRESSURE_DEBOUNCE_S);
+        int temps = !t->mon[2 * RX_MECH_TEMPS].failed && !t->mon[2 * RX_MECH_TEMPS + 1].failed;
+        judge(t, D_CLUTCH1_TEMP + c, temps && t->clutch_temp_c[c] > TEMP_LIMIT_C, TEMP_DEBOUNCE_S);
+    }
+    judge(t, D_LINE_PRESSURE, clutch_data && t->in.engine_rpm > 500 && t->line_bar < 8.0,
+          LINE_DEBOUNCE_S);
+}
+
+/* An input the strategy needs is invalid: hold the gear (no shift on stale data). */
+static int inputs_degraded(const tcu_state *t) {
+    static const int needed[] = {RX_ENG_1, RX_ENG_2, RX_SELECTOR, RX_ESP_BRAKE, RX_MECH_SPEEDS,
+                                 RX_MECH_RAILS};
+    for (size_t i = 0; i < sizeof needed / sizeof needed[0]; i++) {
+        int k = needed[i];
+        if (t->mon[2 * k].failed || t->mon[2 * k + 1].failed) return 1;
+        if (t->mon[2 * k].fault_since >= 0 || t->mon[2 * k + 1].fault_since >= 0) return 1;
+    }
+    return 0;
 }
 
 /* ------------------------------------------------------------------ CAN out */
@@ -181,10 +463,13 @@ static void fill(const tcu_state *t, const tx_message *m, uint8_t *d) {
         sig_set(d, SIG_TCU_STATUS_GearTarget, o->gear_target);
         sig_set(d, SIG_TCU_STATUS_SelectorActual, o->selector);
         sig_set(d, SIG_TCU_STATUS_ShiftActive, o->shift_active);
-        sig_set(d, SIG_TCU_STATUS_LimpHome, 0);
-        sig_set(d, SIG_TCU_STATUS_TcuState, t->ctrl.mode == M_INIT ? 0 : 1);
-        sig_set(d, SIG_TCU_STATUS_ActiveDtc, 0);
-        sig_set(d, SIG_TCU_STATUS_DtcCount, 0);
+        int active = dtc_active(&t->dtcs);
+        int limp = t->mon[D_CLUTCH1_PRESSURE].failed || t->mon[D_CLUTCH2_PRESSURE].failed ||
+                   t->mon[D_LINE_PRESSURE].failed;
+        sig_set(d, SIG_TCU_STATUS_LimpHome, limp);
+        sig_set(d, SIG_TCU_STATUS_TcuState, t->ctrl.mode == M_INIT ? 0 : (limp ? 3 : (active >= 0 ? 2 : 1)));
+        sig_set(d, SIG_TCU_STATUS_ActiveDtc, active >= 0 ? DTCS[active].status_code : 0);
+        sig_set(d, SIG_TCU_STATUS_DtcCount, dtc_count(&t->dtcs));
     } else if (m->id == TCU_DISPLAY_ID) {
         sig_set(d, SIG_TCU_DISPLAY_DisplayGear, o->display_gear);
         sig_set(d, SIG_TCU_DISPLAY_DisplayMode, o->selector);
@@ -255,10 +540,18 @@ int main(int argc, char **argv) {
         return 2;
     }
     fprintf(stderr, "tcu: lock-step with %s on %s\n", c.info[0] ? c.info : "a bench", addr);
-    tcu_state t;
+    static tcu_state t;
     memset(&t, 0, sizeof t);
     t.in.lever = LEVER_UNKNOWN;
+    t.client = &c;
+    t.creep_nm = 30.0;
     ctrl_init(&t.ctrl);
+    t.ctrl.creep_nm = t.creep_nm;
+    for (int k = 0; k < N_RX; k++) t.rx[k].counter = -1;
+    for (int i = 0; i < N_DTC; i++) t.mon[i].fault_since = t.mon[i].ok_since = -1;
+    dtc_init(&t.dtcs, DTCS, t.records, N_DTC);
+    uds_port port = {&t, read_did, write_did, writable, vehicle_kmh, reset, uds_send};
+    uds_init(&t.uds, &port, &t.dtcs);
     int r;
     while ((r = sil_next_step(&c)) == 1) {
         uint64_t now = sil_now_ns(&c);
@@ -267,10 +560,16 @@ int main(int argc, char **argv) {
             fprintf(stderr, "tcu: hanging at t = %.3f s as told\n", now / 1e9);
             for (;;) pause();
         }
+        t.now_s = (double)now / 1e9;
         sil_frame f;
         for (int bus = 0; bus < 2; bus++)
             while (sil_recv(&c, bus, &f)) take(&t, &f);
+        t.in.limp = inputs_degraded(&t);
         ctrl_step(&t.ctrl, &t.in, (double)TICK_NS / 1e9, &t.out);
+        if (t.mon[2 * RX_ENG_1].failed || t.mon[2 * RX_ENG_1 + 1].failed)
+            t.out.intervention = 0; /* the engine cannot be trusted with a request */
+        monitors(&t, &t.out);
+        uds_poll(&t.uds, t.now_s);
         if (send_due(&c, &t, tx, n_tx, now)) {
             fprintf(stderr, "tcu: %s\n", sil_error(&c));
             break;

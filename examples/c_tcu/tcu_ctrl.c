@@ -55,7 +55,6 @@ static const double FINAL[7] = {0, 4.059, 4.059, 4.059, 4.059, 3.136, 3.136};
 #define OVERSHOOT_RPM 40.0
 #define LAUNCH_LOCK_S 0.200
 #define LAUNCH_LOCK_SLIP 250.0
-#define CREEP_NM 30.0
 #define CREEP_BRAKE_NM 8.0
 #define MANUAL_S 8.0
 #define DOWN_APPROACH_RPM_S 2000.0 /* fastest a downshift's flare is taken away */
@@ -114,6 +113,7 @@ static double downshift_rpm(double pedal) { return 1000.0 + 6.0 * clamp(pedal, 0
 void ctrl_init(tcu_ctrl *c) {
     memset(c, 0, sizeof *c);
     c->mode = M_INIT;
+    c->creep_nm = 30.0;
 }
 
 /* ---------------------------------------------------------------- launch */
@@ -127,7 +127,7 @@ static double launch_torque(tcu_ctrl *c, const ctrl_in *in, int shaft, double dt
     if (in->pedal_pct < 2.0) { /* creep */
         c->locking = 0;
         c->n_ref = ne;
-        return in->brake ? CREEP_BRAKE_NM : CREEP_NM;
+        return in->brake ? CREEP_BRAKE_NM : c->creep_nm;
     }
     double target = launch_target(in->pedal_pct), ref_accel;
     if (!c->locking && ns >= 900.0 && ns + LAUNCH_LOCK_SLIP >= target) {

@@ -70,6 +70,7 @@ typedef struct {
     double slip0;
     double n_ref;
     int kind;
+    double creep_nm;     /* creep torque (a calibration a tester may write) */
 } tcu_ctrl;
 
 void ctrl_init(tcu_ctrl *c);
