@@ -44,13 +44,25 @@ __all__ = ["ScenarioFailed", "ScenarioFile", "ScenarioItem"]
 _TAG = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
 
+def _tcu_choice(text: str) -> str:
+    import argparse
+
+    if text in ("reference", "external") or (text.startswith("fmu:") and len(text) > 4):
+        return text
+    raise argparse.ArgumentTypeError(
+        f"invalid choice: {text!r} (choose reference, external or fmu:PATH.fmu)"
+    )
+
+
 def pytest_addoption(parser: pytest.Parser) -> None:
     group = parser.getgroup("dct-hil", "dct-hil scenario runs")
     group.addoption(
         "--hil-tcu",
-        choices=("reference", "external"),
+        type=_tcu_choice,
         default=None,
-        help="run scenarios against the reference TCU or external firmware (real time)",
+        metavar="{reference,external,fmu:PATH}",
+        help="run scenarios against the reference TCU, external firmware (real time) or a TCU "
+        "FMU (fmu:PATH.fmu, virtual time)",
     )
     group.addoption(
         "--hil-bus",

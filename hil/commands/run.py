@@ -59,9 +59,19 @@ def add_subparser(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--tcu",
-        choices=("reference", "external"),
-        help="override the scenario's TCU: the built-in reference TCU, or external firmware "
-        "on the buses (then the run is in real time)",
+        type=_tcu_choice,
+        metavar="{reference,external,fmu:PATH}",
+        help="override the scenario's TCU: the built-in reference TCU, external firmware "
+        "on the buses (then the run is in real time), or an FMU (fmu:PATH.fmu: FMI 3.0 with "
+        "an FMI-LS-BUS CAN terminal named after each bus, in virtual time; docs/fmi.md)",
+    )
+    parser.add_argument(
+        "--fmu",
+        action="append",
+        default=[],
+        metavar="BUS=PATH.fmu",
+        help="put an FMI 3.0 co-simulation FMU with an FMI-LS-BUS CAN terminal on bus BUS as "
+        "a node (repeatable; virtual time; the bench is its bus simulation, docs/fmi.md)",
     )
     parser.add_argument(
         "--bus",
@@ -161,9 +171,13 @@ def run(args: argparse.Namespace) -> int:
         if tcu == "reference":
             raise ConfigError("--sil runs an external TCU: it cannot be used with --tcu reference")
         tcu = "external"
+    from hil.fmi.nodes import parse_fmu_option
+
+    fmu_nodes = [parse_fmu_option(text) for text in args.fmu]
     scenario = load_scenario(
         args.scenario,
         tcu=tcu,
+        fmu_nodes=fmu_nodes,
         buses=buses,
         seed=args.seed,
         signal_map=args.signal_map,
@@ -208,6 +222,15 @@ def run(args: argparse.Namespace) -> int:
         print(f"error: {result.aborted}; run folder kept: {result.folder}", file=sys.stderr)
         return 2
     return 0 if result.passed else 1
+
+
+def _tcu_choice(text: str) -> str:
+    """``--tcu``: reference, external or fmu:PATH."""
+    if text in ("reference", "external") or (text.startswith("fmu:") and len(text) > 4):
+        return text
+    raise argparse.ArgumentTypeError(
+        f"invalid choice: {text!r} (choose reference, external or fmu:PATH.fmu)"
+    )
 
 
 def _say_listening(address: str) -> None:

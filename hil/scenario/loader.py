@@ -31,6 +31,7 @@ from hil.faults import (
     SensorFault,
     Window,
 )
+from hil.fmi.nodes import FmuNodeSpec
 from hil.signal_map import SignalMap, load_signal_map
 from hil.uds.addressing import UdsAddressing, parse_addressing
 from hil.uds.description import DIDS, SNAPSHOT_DIDS, Field, FieldCodec, find_did
@@ -91,6 +92,7 @@ TOP_KEYS = (
     "tags",
     "xfail",
     "diagnostics",
+    "fmus",
 )
 # Timeline inputs: key -> (plant input field, minimum, maximum).  Selector and paddle are discrete.
 _CONTINUOUS: dict[str, tuple[str, float, float]] = {
@@ -184,6 +186,7 @@ def load_scenario(
     signal_map: Path | str | None = None,
     tcu_map: Path | str | None = None,
     tcu_description: Path | str | None = None,
+    fmu_nodes: Sequence[FmuNodeSpec] = (),
 ) -> Scenario:
     """Load and validate ``path``; ``tcu``, ``buses``, ``seed`` override the file (CLI options),
     as do ``signal_map`` and ``tcu_map`` (``--signal-map/--tcu-map``: the scenario runs on
@@ -200,7 +203,7 @@ def load_scenario(
     parser.map_override = Path(signal_map) if signal_map is not None else None
     parser.tcu_map_override = str(tcu_map) if tcu_map is not None else None
     parser.description_override = tcu_description
-    return replace(parser.parse(tcu=tcu, buses=buses, seed=seed), source=text)
+    return replace(parser.parse(tcu=tcu, buses=buses, seed=seed, fmu_nodes=fmu_nodes), source=text)
 
 
 def load_scenario_text(text: str, path: Path | str = "<scenario>") -> Scenario:
@@ -244,6 +247,7 @@ class _Parser:
         tcu: str | None = None,
         buses: Sequence[BusSpec] = (),
         seed: int | None = None,
+        fmu_nodes: Sequence[FmuNodeSpec] = (),
     ) -> Scenario:
         if "scenario" not in self.root.mapping():  # before naming unknown keys: another kind
             self.root.fail("missing 'scenario: NAME' (the top-level key that makes a scenario)")
@@ -279,9 +283,14 @@ class _Parser:
         self.map = load_signal_map(signal_map)
         self.names = SignalNames(self.map.observed_names(), self.map.received_names())
         tcu_spec = self._tcu(top.get("tcu"))
-        if tcu is not None:
+        if tcu is not None and tcu.startswith("fmu:"):
+            own = tcu_spec.description if tcu_spec.kind == "fmu" else None
+            tcu_spec = replace(tcu_spec, kind="fmu", fmu=tcu.removeprefix("fmu:"), description=own)
+        elif tcu is not None:
             if tcu not in ("reference", "external"):
-                raise ScenarioError(f"--tcu must be 'reference' or 'external', not {tcu!r}")
+                raise ScenarioError(
+                    f"--tcu must be 'reference', 'external' or 'fmu:PATH', not {tcu!r}"
+                )
             if tcu != tcu_spec.kind:  # the file's description describes the file's TCU
                 tcu_spec = replace(tcu_spec, description=None)
             tcu_spec = replace(tcu_spec, kind=cast(Literal["reference", "external"], tcu))
@@ -289,6 +298,7 @@ class _Parser:
             tcu_spec = replace(tcu_spec, tcu_map=self.tcu_map_override)
         tcu_spec = replace(tcu_spec, description=self._description(tcu_spec))
         bus_specs = self._buses(top.get("buses"), buses)
+        fmus = self._fmus(top.get("fmus"), fmu_nodes)
         tags = tuple(t.string() for t in top["tags"].sequence()) if "tags" in top else ()
         xfail = top["xfail"].string() if "xfail" in top else ""
         initial = self._road(top.get("road"))
@@ -310,6 +320,7 @@ class _Parser:
             signal_map=signal_map,
             tcu=tcu_spec,
             buses=bus_specs,
+            fmus=fmus,
             initial=initial,
             changes=changes,
             faults=faults,
@@ -364,9 +375,10 @@ class _Parser:
                 "connect_timeout_s",
                 "tcu_map",
                 "description",
+                "fmu",
             )
         )
-        kind = m["type"].choice(("reference", "external")) if "type" in m else "reference"
+        kind = m["type"].choice(("reference", "external", "fmu")) if "type" in m else "reference"
         calibration = "paper_dsg"
         if "calibration" in m:
             calibration = m["calibration"].string()
@@ -391,8 +403,14 @@ class _Parser:
         description = None
         if "description" in m:
             description = self._load_description(m["description"])
+        fmu: str | None = None
+        if kind == "fmu":
+            fmu = str(self._relative(require(m, "fmu", node)))
+        elif "fmu" in m:
+            m["fmu"].fail("fmu: names the TCU's FMU; it needs type: fmu")
         return TcuSpec(
-            kind=cast(Literal["reference", "external"], kind),
+            kind=cast(Literal["reference", "external", "fmu"], kind),
+            fmu=fmu,
             calibration=calibration,
             startup_timeout_s=timeout,
             step_timeout_s=step_timeout,
@@ -424,6 +442,21 @@ class _Parser:
         if spec.description is not None:
             return spec.description
         return _reference_description() if spec.kind == "reference" else None
+
+    def _fmus(self, node: Node | None, extra: Sequence[FmuNodeSpec]) -> tuple[FmuNodeSpec, ...]:
+        """``fmus:``, a list of ``{bus: NAME, fmu: PATH[, step_ms: MS][, terminal: NAME]}``
+        (paths relative to the scenario), then the ``--fmu`` options."""
+        assert self.map is not None
+        specs: list[FmuNodeSpec] = []
+        for entry in node.sequence() if node is not None else ():
+            m = entry.mapping(("bus", "fmu", "step_ms", "terminal"))
+            bus_node = require(m, "bus", entry)
+            bus = bus_node.choice(tuple(self.map.buses))
+            path = self._relative(require(m, "fmu", entry))
+            step_ms = m["step_ms"].number(minimum=0.1, maximum=1000.0) if "step_ms" in m else None
+            terminal = m["terminal"].string() if "terminal" in m else None
+            specs.append(FmuNodeSpec(bus=bus, path=path, step_ms=step_ms, terminal=terminal))
+        return (*specs, *extra)
 
     def _check_calibration(self, node: Node, name: str) -> None:
         from hil.tcu.calibration import CALIBRATIONS_DIR

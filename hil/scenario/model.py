@@ -14,6 +14,7 @@ from typing import Literal
 from hil.can.channels import BusSpec
 from hil.description.model import TcuDescription
 from hil.faults import Fault
+from hil.fmi.nodes import FmuNodeSpec
 from hil.uds.addressing import UdsAddressing
 
 from .expressions import Expression
@@ -37,7 +38,7 @@ __all__ = [
 #: Selector lever positions as the SELECTOR message codes them.
 SELECTOR_CODES: dict[str, int] = {"P": 0, "R": 1, "N": 2, "D": 3, "S": 4}
 
-TcuKind = Literal["reference", "external"]
+TcuKind = Literal["reference", "external", "fmu"]
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,8 @@ class TcuSpec:
     is loaded: ``--tcu-description`` / ``--hil-tcu-description``, else the scenario's
     ``tcu.description``, else ``builtin:reference`` for the reference TCU; None: an external
     TCU that describes nothing (judged only on what the bench observes)."""
+    fmu: str | None = None
+    """``kind: fmu``: the TCU's FMU (FMI 3.0 with an FMI-LS-BUS CAN terminal per bus)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -172,6 +175,8 @@ class Scenario:
     signal_map: Path | None = None
     tcu: TcuSpec = field(default_factory=TcuSpec)
     buses: tuple[BusSpec, ...] = ()
+    fmus: tuple[FmuNodeSpec, ...] = ()
+    """FMI-LS-BUS nodes on the buses (``fmus:`` and ``--fmu BUS=PATH``; docs/fmi.md)."""
     initial: tuple[tuple[str, float], ...] = ()
     """Plant inputs at t = 0 (selector P, road from ``road:``), as (field, value)."""
     changes: tuple[InputChange, ...] = ()

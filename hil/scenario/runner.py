@@ -283,6 +283,14 @@ def tcu_record(scenario: Scenario) -> dict[str, Any]:
             "tcu_map": tcu.tcu_map,
             "description": description,
         }
+    if tcu.kind == "fmu":
+        return {
+            "type": "fmu",
+            "name": None,
+            "version": None,
+            "fmu": Path(tcu.fmu or "").name,
+            "description": description,
+        }
     return {"type": tcu.kind, "name": None, "version": None, "description": description}
 
 
@@ -478,6 +486,7 @@ def _run_in(
     bench: Bench | None = None
     spool: EventSpool | None = None
     lockstep: Any = None
+    fmu_nodes: Any = None
     tcu_buses: dict[str, Any] = {}
     trace: TraceWriter | None = None
     at_once(True)  # until the first step: a signal stops the start-up (nothing to keep yet)
@@ -521,6 +530,7 @@ def _run_in(
                 on_listening=options.on_listening,
             )
             bench.add_node(lockstep)
+        fmu_nodes = _fmu_nodes(scenario, bench, realtime)
         # start-up like a car: terminal 15 off before scenario time 0, on from t = 0 (the
         # timeline's ignition, on unless it says otherwise), off again after the run
         bench.send_now("ignition", 0.0)
@@ -587,9 +597,10 @@ def _run_in(
             # recorded, closed cleanly, and say so, rather than throw a long real-time run away.
             interrupted = True
         except TcuError as exc:
+            from hil.fmi.slave import FmuAbort
             from hil.sil.server import LockstepAbort
 
-            if not isinstance(exc, LockstepAbort):
+            if not isinstance(exc, (LockstepAbort, FmuAbort)):
                 raise
             aborted = str(exc)  # the run up to the failure is kept, marked as aborted
         bench.send_now("ignition", 0.0)
@@ -634,6 +645,8 @@ def _run_in(
                 "frames_from_tcu": lockstep.frames_from_tcu,
                 "tcu_wall_time_s": round(lockstep.wall_wait_s, 3),
             }
+        if fmu_nodes is not None:
+            timing["fmu"] = fmu_nodes.summary()
         supervision = period_tracker.finish(bench.now_ns)
         return RunResult(
             scenario=scenario,
@@ -669,10 +682,44 @@ def _run_in(
                 if lockstep is not None
                 else []
             )
+            + ([fmu_nodes.close] if fmu_nodes is not None else [])
             + ([spool.close] if spool is not None else [])
             + ([bench.close] if bench is not None else [])
             + [recorder.close]
         )
+
+
+def _fmu_nodes(scenario: Scenario, bench: Bench, realtime: bool) -> Any:
+    """The run's FMU nodes (``fmus:``/``--fmu`` and a TCU of kind fmu) on the bench, or None."""
+    if not scenario.fmus and scenario.tcu.kind != "fmu":
+        return None
+    from hil.faults import CanFault
+    from hil.fmi.nodes import FmuNodes
+
+    if realtime:
+        raise ConfigError("FMUs run in virtual time: --fmu and --tcu fmu: cannot use --realtime")
+    wired = [s for s in bench.bus_specs.values() if s.interface != "virtual"]
+    if wired:
+        raise ConfigError(
+            f"FMUs run on the bench's own virtual buses; bus spec {wired[0]} cannot be used "
+            "with them"
+        )
+    silences = [f for f in scenario.faults if isinstance(f, CanFault) and f.kind == "silence"]
+
+    def silenced(bus: str, t_ns: int) -> bool:
+        return any(f.bus == bus and f.window.active(t_ns) for f in silences)
+
+    nodes = FmuNodes(bench.bus_specs, step_ns=scenario.step_ns, silenced=silenced)
+    try:
+        if scenario.tcu.kind == "fmu":
+            assert scenario.tcu.fmu is not None
+            bench.add_node(nodes.add_tcu(Path(scenario.tcu.fmu)))
+        for spec in scenario.fmus:
+            bench.add_node(nodes.add_node(spec))
+    except BaseException:
+        nodes.close()
+        raise
+    return nodes
 
 
 def _close_all(closers: list[Callable[[], object]]) -> None:
