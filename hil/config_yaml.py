@@ -2,8 +2,9 @@
 
 PyYAML's ``safe_load`` lets a repeated key silently replace the first one, which in a signal map
 means a signal quietly bound twice with the last binding winning.  Configuration files are read
-here instead: safe YAML only, duplicate keys refused, and every problem one line naming the file
-and the line.
+here instead: safe YAML only, duplicate keys refused, numbers held to the input files' range
+(:mod:`plant.input_numbers`: finite, 0 or 1e-15..1e15 in magnitude), and every problem one
+line naming the file and the line.
 """
 
 from __future__ import annotations
@@ -15,8 +16,14 @@ import yaml
 
 from hil.errors import ConfigError
 from hil.input_files import excerpt, read_input_text
+from plant.input_numbers import NumberRangeError, bound_numbers
 
-__all__ = ["MAX_DEPTH", "GuardedSafeLoader", "YamlShapeError", "load_config_yaml"]
+__all__ = [
+    "MAX_DEPTH",
+    "GuardedSafeLoader",
+    "YamlShapeError",
+    "load_config_yaml",
+]
 
 
 MAX_DEPTH = 64
@@ -80,6 +87,9 @@ def _mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) 
 _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping)
 
 
+bound_numbers(_StrictLoader)
+
+
 def load_config_yaml(path: Path, error: type[ConfigError] = ConfigError, what: str = "file") -> Any:
     """The data of YAML file ``path``; ``error`` with one line ``"<path>: ..."`` on any problem."""
     text = read_input_text(
@@ -90,6 +100,10 @@ def load_config_yaml(path: Path, error: type[ConfigError] = ConfigError, what: s
     except yaml.reader.ReaderError as exc:  # a NUL or another character YAML does not allow
         at = text.count("\n", 0, exc.position) + 1
         raise error(f"{path}: line {at}: a character YAML does not allow") from None
+    except NumberRangeError as exc:
+        mark = exc.problem_mark
+        line = f"line {mark.line + 1}: " if mark is not None else ""
+        raise error(f"{path}: {line}{exc.problem}") from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = f"line {mark.line + 1}: " if mark is not None else ""

@@ -28,6 +28,7 @@ import can
 
 from hil.clock import Clock, TimingStats
 from hil.errors import ConfigError
+from plant.input_numbers import number_problem
 
 __all__ = [
     "DEFAULT_CHANNEL_MAP",
@@ -143,6 +144,10 @@ def read_log(path: Path | str, options: ReplayOptions = ReplayOptions()) -> Repl
     log = ReplayLog(path=path, frames=[], read=len(messages))
     if not messages:
         raise LogFileError(f"{path}: the CAN log holds no frames")
+    for index, msg in enumerate(messages):  # a NaN or 1e300 s timestamp cannot become ns
+        problem = number_problem(msg.timestamp)
+        if problem is not None:
+            raise LogFileError(f"{path}: frame {index + 1}: timestamp: {problem}")
     t0_us = round(messages[0].timestamp * 1_000_000)
     scale, offset_ns = options.time_scale, round(options.offset_s * _NS)
     only, channels = options.only, options.channel_map

@@ -22,6 +22,7 @@ from typing import Any
 import yaml
 
 from plant.errors import PlantConfigError
+from plant.input_numbers import NumberRangeError, bound_numbers, number_problem
 from plant.params import (
     BodyParams,
     BrakeParams,
@@ -137,6 +138,7 @@ def _unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode) -> dict[An
 
 
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _unique_mapping)
+bound_numbers(_UniqueKeyLoader)
 
 
 def load_vehicle(name_or_path: str | Path) -> VehicleParams:
@@ -145,6 +147,10 @@ def load_vehicle(name_or_path: str | Path) -> VehicleParams:
     text = _read_vehicle_text(path)
     try:
         data = yaml.load(text, Loader=_UniqueKeyLoader)
+    except NumberRangeError as exc:
+        mark = exc.problem_mark
+        where = f"line {mark.line + 1}: " if mark is not None else ""
+        raise PlantConfigError(f"{path}: {where}{exc.problem}") from None
     except RecursionError:
         raise PlantConfigError(f"{path}: invalid YAML: nested too deeply") from None
     except ValueError:  # an integer of thousands of digits
@@ -230,6 +236,9 @@ def _build(cls: type, data: Any, where: str, source: str) -> Any:
 def _number(raw: Any, key: str, source: str, meta: Any) -> float:
     if isinstance(raw, bool) or not isinstance(raw, (int, float)):
         raise PlantConfigError(f"{source}: {key}: expected a number, got {raw!r}")
+    problem = number_problem(raw)  # parse_vehicle takes data from elsewhere too (campaigns)
+    if problem is not None:
+        raise PlantConfigError(f"{source}: {key}: {problem}")
     value = float(raw)
     if not math.isfinite(value):
         raise PlantConfigError(f"{source}: {key}: expected a finite number, got {raw!r}")

@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 import re
 import string
+import sys
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -56,6 +57,7 @@ from hil.can.e2e import (
 )
 from hil.errors import DbcError
 from hil.input_files import excerpt
+from plant.input_numbers import MAX_NUMBER, number_problem
 
 __all__ = [
     "RESERVED_NAMES",
@@ -90,6 +92,7 @@ RESERVED_NAMES: tuple[str, ...] = (
     "not initialized",
 )
 _EXTENDED_KEY = 1 << 31
+_FLOAT32_MAX = 3.4028234663852886e38
 # (name, shift, mask, offset, scale, raw_lo, raw_hi, init_raw, nan_raw, named raws outside)
 _EncodeEntry = tuple[str, int, int, float, float, int, int, int, int, "frozenset[int] | None"]
 _CRC_LOOKING = re.compile(r"(crc|chks|checksum|chksm|pruefsumme|prüfsumme)", re.IGNORECASE)
@@ -638,15 +641,42 @@ def _bit_set(sig: CantoolsSignal, length: int) -> set[int] | None:
     return out
 
 
+def _number_problems(sig: CantoolsSignal) -> list[str]:
+    """The input files' number rule (:mod:`plant.input_numbers`) on a signal's scale, offset,
+    minimum and maximum, where the codec compiles them into raw integers (a scale of 1e-320
+    makes every raw bound infinite; a range of 1e300, or of 400 digits, no float holds).  The
+    range may reach as far as the signal's bits do (a 64-bit signal's maximum 2**64 - 1, an
+    IEEE single's 3.4e38)."""
+    out = []
+    for what in ("scale", "offset"):
+        problem = number_problem(getattr(sig, what))
+        if problem is not None:
+            out.append(f"signal {sig.name}: {what}: {problem}")
+    if out:
+        return out
+    if sig.is_float:  # IEEE single or double: as far as the format goes
+        top = _FLOAT32_MAX if sig.length == 32 else sys.float_info.max
+    else:
+        top = float(2**sig.length)
+    reach = min(top * abs(float(sig.scale)) + abs(float(sig.offset)), sys.float_info.max)
+    for what in ("minimum", "maximum"):
+        problem = number_problem(getattr(sig, what), limit=max(MAX_NUMBER, reach))
+        if problem is not None:
+            out.append(f"signal {sig.name}: {what}: {problem}")
+    return out
+
+
 def message_problems(msg: CantoolsMessage) -> list[str]:
     """What a DBC message gets wrong for the bench: overlapping signals, a signal past the
-    message's length, a scale of 0 (cantools accepts them with ``strict=False``)."""
+    message's length, a scale of 0, numbers out of the input files' range (cantools accepts
+    them with ``strict=False``)."""
     problems: list[str] = []
     length = int(msg.length)
     seen: list[tuple[CantoolsSignal, set[int]]] = []
     for sig in msg.signals:
         if not sig.scale:
             problems.append(f"signal {sig.name} has scale 0")
+        problems += _number_problems(sig)
         bits = _bit_set(sig, length)
         if bits is None:
             problems.append(f"signal {sig.name} ends past the message's {length} bytes")

@@ -27,8 +27,18 @@ import yaml
 from hil.config_yaml import MAX_DEPTH
 from hil.errors import ScenarioError
 from hil.input_files import excerpt, read_input_text
+from plant.input_numbers import MAX_NUMBER, MIN_NUMBER, RANGE_TEXT, number_problem
 
-__all__ = ["Node", "excerpt", "load_yaml_file", "load_yaml_text", "read_scenario_text", "require"]
+__all__ = [
+    "MAX_NUMBER",
+    "MIN_NUMBER",
+    "Node",
+    "excerpt",
+    "load_yaml_file",
+    "load_yaml_text",
+    "read_scenario_text",
+    "require",
+]
 
 Scalar = str | int | float | bool | None
 
@@ -38,10 +48,10 @@ of CPU and 82 MB at the peak on the (shared) development machine, half the time 
 memory of bare ``yaml.load`` with libyaml on the same text (``python
 benchmarks/bench_scenario_load.py --fill-cap``).  Loading is linear, so the cap is what bounds
 the cost of a file from anywhere; a longer drive belongs in several files or a campaign."""
-MAX_NUMBER = 1e15
-MIN_NUMBER = 1e-15
-"""Every number in a scenario is 0 or between these in magnitude: ``1e300`` seconds or Hz
-would overflow the integer nanoseconds they become, ``1e-300`` a period derived from them."""
+# Every number in a scenario is 0 or between MIN_NUMBER and MAX_NUMBER in magnitude: ``1e300``
+# seconds or Hz would overflow the integer nanoseconds they become, ``1e-300`` a period derived
+# from them.  The rule is every input file's (plant.input_numbers); here it applies to each
+# scalar as it is read, so the error names its line.
 _PLAIN_TAGS = frozenset({"tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"})
 
 
@@ -477,20 +487,15 @@ class _Composer:
                 f"{self.file}: line {line}: {_prefix(at, key)}unsupported value "
                 f"{excerpt(text)!r} (use numbers, strings, true/false, lists and mappings)"
             )
-        if isinstance(value, int) and not isinstance(value, bool):
-            if not -MAX_NUMBER <= value <= MAX_NUMBER:
-                self._out_of_range(text, line, at, key)
-        elif isinstance(value, float) and math.isfinite(value):
-            magnitude = abs(value)
-            if magnitude > MAX_NUMBER or 0.0 < magnitude < MIN_NUMBER:
-                self._out_of_range(text, line, at, key)
+        finite = isinstance(value, int) or (isinstance(value, float) and math.isfinite(value))
+        if finite and number_problem(value) is not None:  # NaN, inf: number() refuses them
+            self._out_of_range(text, line, at, key)
         return value
 
     def _out_of_range(self, text: str, line: int, at: _Place, key: str | int | None) -> NoReturn:
         raise ScenarioError(
             f"{self.file}: line {line}: {_prefix(at, key)}the number {excerpt(text)} is out of "
-            f"range (a scenario's numbers lie between {MIN_NUMBER:g} and {MAX_NUMBER:g} in "
-            "magnitude, or are 0)"
+            f"range ({RANGE_TEXT})"
         )
 
 

@@ -86,7 +86,7 @@ def test_default_map_binds_every_bus_both_ways() -> None:
         (
             "{input: clutch1_pressure_cmd_bar, safe: 0.0}",
             "{input: clutch1_pressure_cmd_bar, safe: .nan}",
-            "must be a finite number",
+            "nan is not a finite number",  # refused where the YAML is read, with its line
         ),
         (
             "        Shaft2Speed: shaft2_speed_rpm\n",

@@ -56,7 +56,7 @@ def _broken(tmp_path: Path, edit) -> Path:  # type: ignore[no-untyped-def]
         ),
         (
             lambda d: d["shift"].update(fill_ms=math.inf),
-            r"shift\.fill_ms: expected a finite number",
+            r"line \d+: inf is not a finite number",  # refused where YAML reads it
         ),
         (lambda d: d["rails"].update(extra=1), r"rails\.extra: unknown key"),
         (lambda d: d["gearbox"]["ratios"].pop("R"), r"gearbox\.ratios\.R: missing"),
