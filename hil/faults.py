@@ -72,6 +72,23 @@ class CanFault:
     frame_id: int = 0
     rate_hz: float = 0.0
     label: str = ""
+    named: str | None = None
+    """The message as the scenario names it (a library name such as ``ENG_1`` landed on
+    ``message`` of another matrix; None: the same as ``message``)."""
+    named_signal: str | None = None
+    """``override_signal``: the signal as the scenario names it (None: the same as ``signal``)."""
+
+    def landing(self) -> dict[str, str | None]:
+        """Where the fault's names landed on the run's matrix (summary.json ``faults``)."""
+        return {
+            "label": self.label,
+            "kind": self.kind,
+            "bus": self.bus,
+            "named": self.named or self.message,
+            "message": self.message,
+            "named_signal": self.named_signal or self.signal,
+            "signal": self.signal,
+        }
 
 
 @dataclass(frozen=True)

@@ -722,6 +722,10 @@ class _Parser:
             kw["signal"], kw["value"] = self._override(
                 m["signal"], m["value"], bus, message, str(m["message"].value)
             )
+            if kw["signal"] != m["signal"].value:
+                kw["named_signal"] = str(m["signal"].value)
+        if message is not None and message != m["message"].value:
+            kw["named"] = str(m["message"].value)  # a library name, landed on this matrix
         return CanFault(kind=kind, bus=bus, window=window, message=message, label=label, **kw)
 
     def _message(self, node: Node, bus: str | None, given: str | None = None) -> tuple[str, str]:

@@ -23,6 +23,7 @@ from typing import Any
 from hil.can.event_log import EventLog
 from hil.can.event_spool import read_spool
 from hil.can.supervision import SupervisionEvent
+from hil.faults import CanFault
 from hil.uds.tester import Exchange
 
 from .measurements import Measurement, format_number
@@ -285,6 +286,7 @@ def _write_events(result: RunResult, path: Path) -> None:
     """events.csv of ``result``: from the run's spool (every event, streamed), or from
     ``result.events`` for a result without one."""
     bus = result.scenario.diagnostics.bus if result.scenario.diagnostics else ""
+    faults = can_faults(result.scenario.faults)
     if result.events_spool is not None:
         log = result.event_log
         write_events_csv(
@@ -293,9 +295,17 @@ def _write_events(result: RunResult, path: Path) -> None:
             result.uds_exchanges,
             bus,
             ordered=log.ordered if log is not None else False,
+            faults=faults,
         )
     else:
-        write_events_csv(path, result.events, result.uds_exchanges, bus, ordered=False)
+        write_events_csv(
+            path, result.events, result.uds_exchanges, bus, ordered=False, faults=faults
+        )
+
+
+def can_faults(faults: Iterable[object]) -> tuple[CanFault, ...]:
+    """The scenario's CAN faults (the ones that name a message or a bus), in scenario order."""
+    return tuple(f for f in faults if isinstance(f, CanFault))
 
 
 def write_events_csv(
@@ -305,11 +315,14 @@ def write_events_csv(
     diagnostics_bus: str,
     *,
     ordered: bool,
+    faults: Sequence[CanFault] = (),
 ) -> None:
-    """Supervision events, and every UDS exchange (``message`` UDS, ``valid`` 1 for a positive
+    """Supervision events, every UDS exchange (``message`` UDS, ``valid`` 1 for a positive
     or suppressed response, ``reason`` the outcome, then the request, the responses and the
-    latencies), in time order (events before exchanges at the same time, each kind in its own
-    order).
+    latencies), and the start and end of every CAN fault (``message`` the run's matrix's
+    message, ``valid`` empty, ``reason`` ``fault start: KIND [LABEL]; scenario ENG_1, matrix
+    Motor_20``: where a library name landed), in time order (faults, then events, then
+    exchanges at the same time, each kind in its own order).
 
     ``ordered``: the events come in non-decreasing time (the bench's do), so they are streamed
     through in constant memory; otherwise they are read into memory and sorted."""
@@ -320,11 +333,37 @@ def write_events_csv(
     supervision: Iterable[tuple[int, int, tuple[str, ...]]] = _event_rows(events)
     if not ordered:
         supervision = sorted(supervision, key=lambda r: (r[0], r[1]))
+    fault_rows = sorted(_fault_rows(faults), key=lambda r: (r[0], r[1]))
     with path.open("w", newline="", encoding="utf-8") as f:
         writer = csv.writer(f, lineterminator="\n")
         writer.writerow(EVENTS_COLUMNS)
-        for _, _, row in heapq.merge(supervision, uds, key=lambda r: (r[0], r[1])):
+        for _, _, row in heapq.merge(fault_rows, supervision, uds, key=lambda r: (r[0], r[1])):
             writer.writerow(row)
+
+
+def _fault_rows(faults: Sequence[CanFault]) -> Iterator[tuple[int, int, tuple[str, ...]]]:
+    """(time, sort index, row) of each CAN fault's start and end (before events at a time)."""
+    for i, fault in enumerate(faults):
+        what = fault.kind + (f" [{fault.label}]" if fault.label else "")
+        named, landed = fault.named or fault.message, fault.message
+        if fault.signal is not None:
+            named = f"{named}.{fault.named_signal or fault.signal}"
+            landed = f"{landed}.{fault.signal}"
+        where = f"; scenario {named}, matrix {landed}" if landed is not None else ""
+        message = fault.message or ""
+        start = (f"{fault.window.start_ns / 1e9:.6f}", fault.bus, message, "")
+        yield (
+            fault.window.start_ns,
+            -(1 << 63) + 2 * i,
+            (*start, f"fault start: {what}{where}", "", "", "", ""),
+        )
+        if fault.window.end_ns is not None:
+            end = (f"{fault.window.end_ns / 1e9:.6f}", fault.bus, message, "")
+            yield (
+                fault.window.end_ns,
+                -(1 << 63) + 2 * i + 1,
+                (*end, f"fault end: {what}", "", "", "", ""),
+            )
 
 
 def _event_rows(events: Iterable[SupervisionEvent]) -> Iterator[tuple[int, int, tuple[str, ...]]]:

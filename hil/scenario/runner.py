@@ -40,7 +40,7 @@ from hil.can.event_spool import EventSpool
 from hil.can.supervision import SupervisionEvent
 from hil.clock import RealTimeClock, VirtualClock
 from hil.errors import ConfigError, MapError, TcuError
-from hil.faults import Fault
+from hil.faults import CanFault, Fault
 from hil.interrupts import at_once, deferred, discard_pending, take_pending
 from hil.interrupts import pending as interrupts_pending
 from hil.recorder import VIRTUAL_EPOCH_S, CanRecorder
@@ -221,6 +221,7 @@ class RunResult:
             "scenario_sha256": _sha256(self.scenario.path),
             "dct_hil_version": dct_hil_version(),
             "buses": dict(self.buses),
+            "faults": [f.landing() for f in self.scenario.faults if isinstance(f, CanFault)],
             **({"diagnostics": self.diagnostics} if self.diagnostics is not None else {}),
         }
 

@@ -177,7 +177,17 @@ OPTIONAL_INPUTS: frozenset[str] = frozenset(
     }
 )
 #: Outputs a car's matrix may have no signal for; the reference TCU then simply does not send
-#: them (display gear and mode, DTC count, shift-active flag, selector echo).
+#: them (display gear and mode, DTC count, shift-active flag, selector echo, and its own state
+#: and DTC codes, which a production status message rarely carries: its TCU description then
+#: leaves ``tcu_state``/``active_dtc`` out of ``status_fields`` and checks on them do not apply).
 OPTIONAL_OUTPUTS: frozenset[str] = frozenset(
-    {"display_gear", "display_mode", "dtc_count", "shift_active", "selector_actual"}
+    {
+        "display_gear",
+        "display_mode",
+        "dtc_count",
+        "shift_active",
+        "selector_actual",
+        "tcu_state",
+        "active_dtc",
+    }
 )
