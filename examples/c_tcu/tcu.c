@@ -464,10 +464,9 @@ static void fill(const tcu_state *t, const tx_message *m, uint8_t *d) {
         sig_set(d, SIG_TCU_STATUS_SelectorActual, o->selector);
         sig_set(d, SIG_TCU_STATUS_ShiftActive, o->shift_active);
         int active = dtc_active(&t->dtcs);
-        int limp = t->mon[D_CLUTCH1_PRESSURE].failed || t->mon[D_CLUTCH2_PRESSURE].failed ||
-                   t->mon[D_LINE_PRESSURE].failed;
-        sig_set(d, SIG_TCU_STATUS_LimpHome, limp);
-        sig_set(d, SIG_TCU_STATUS_TcuState, t->ctrl.mode == M_INIT ? 0 : (limp ? 3 : (active >= 0 ? 2 : 1)));
+        /* no limp-home strategy: an active DTC is Degraded (it holds the gear, or goes on) */
+        sig_set(d, SIG_TCU_STATUS_LimpHome, 0);
+        sig_set(d, SIG_TCU_STATUS_TcuState, t->ctrl.mode == M_INIT ? 0 : (active >= 0 ? 2 : 1));
         sig_set(d, SIG_TCU_STATUS_ActiveDtc, active >= 0 ? DTCS[active].status_code : 0);
         sig_set(d, SIG_TCU_STATUS_DtcCount, dtc_count(&t->dtcs));
     } else if (m->id == TCU_DISPLAY_ID) {
