@@ -1,0 +1,99 @@
+"""The C example TCU as an FMI 3.0 + FMI-LS-BUS FMU (``make -C examples/c_tcu fmu``): it passes
+launch_and_shift with a can.blf byte-identical to the same firmware in lock-step over the
+socket protocol, and reruns are byte-identical."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from hil.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+C_TCU = ROOT / "examples" / "c_tcu"
+LAUNCH = str(ROOT / "scenarios" / "launch_and_shift.yaml")
+
+
+@pytest.fixture(scope="module")
+def tcu_builds() -> tuple[Path, Path]:
+    """``make -C examples/c_tcu tcu fmu``: the lock-step binary and the FMU."""
+    if shutil.which("make") is None or shutil.which("cc") is None:
+        pytest.skip("no make/cc on this machine")
+    pytest.importorskip("fmpy")
+    built = subprocess.run(
+        ["make", "-s", "-C", str(C_TCU), "tcu", "fmu", f"PYTHON={sys.executable}"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert built.returncode == 0, built.stderr
+    return C_TCU / "tcu", C_TCU / "tcu.fmu"
+
+
+def test_the_fmu_is_valid_for_fmpy(tcu_builds: tuple[Path, Path]) -> None:
+    from fmpy.validation import validate_fmu
+
+    _, fmu = tcu_builds
+    assert validate_fmu(str(fmu)) == []
+    with zipfile.ZipFile(fmu) as zf:
+        assert "binaries/x86_64-linux/tcu.so" in zf.namelist()
+
+
+def test_launch_and_shift_as_an_fmu_is_byte_identical_to_lock_step(
+    tcu_builds: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    binary, fmu = tcu_builds
+    a, b, ls = tmp_path / "fmu_a", tmp_path / "fmu_b", tmp_path / "lockstep"
+    assert main(["run", LAUNCH, "--tcu", f"fmu:{fmu}", "--out", str(a), "--no-plots"]) == 0
+    assert main(["run", LAUNCH, "--tcu", f"fmu:{fmu}", "--out", str(b), "--no-plots"]) == 0
+    sock = Path(tempfile.mkdtemp(prefix="fmi-", dir="/tmp")) / "tcu.sock"
+    tcu = subprocess.Popen(
+        [str(binary), "--sil", f"unix:{sock}"], stderr=subprocess.PIPE, text=True
+    )
+    try:
+        argv = ["run", LAUNCH, "--tcu", "external", "--sil", f"unix:{sock}"]
+        assert main([*argv, "--out", str(ls), "--no-plots"]) == 0
+        _, err = tcu.communicate(timeout=60)
+    finally:
+        if tcu.poll() is None:
+            tcu.kill()
+            tcu.communicate()
+        shutil.rmtree(sock.parent, ignore_errors=True)
+    assert tcu.returncode == 0, err
+    capsys.readouterr()
+    assert (a / "can.blf").read_bytes() == (ls / "can.blf").read_bytes()
+    assert (a / "can.blf").read_bytes() == (b / "can.blf").read_bytes()
+    assert (a / "trace.csv").read_bytes() == (ls / "trace.csv").read_bytes()
+    summary = json.loads((a / "summary.json").read_text())
+    assert summary["passed"] is True
+    assert summary["tcu"]["type"] == "fmu" and summary["tcu"]["fmu"] == "tcu.fmu"
+    (node,) = summary["timing"]["fmu"]
+    assert node["role"] == "tcu" and node["communication_step_ms"] == 10.0
+    assert node["communication_points"] == 1000
+    assert [t["terminal"] for t in node["terminals"]] == ["vehicle", "plant"]
+    assert [s["from"] for s in summary["metrics"]["shifts"]] == [1, 2]
+
+
+def test_a_tcu_fmu_whose_terminals_match_no_bus(
+    tcu_builds: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _, fmu = tcu_builds
+    bad = tmp_path / "renamed.fmu"
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(bad, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            if item.filename.endswith("terminalsAndIcons.xml"):
+                data = data.replace(b'name="plant"', b'name="io"')
+            dst.writestr(item, data)
+    out = tmp_path / "run"
+    assert main(["run", LAUNCH, "--tcu", f"fmu:{bad}", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("error: ") and "Bus Terminal 'io' matches no bus" in err[-1]
+    assert "renamed.fmu" in err[-1] and not out.exists()
