@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import math
 import re
-import string
 import sys
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -53,10 +52,10 @@ from hil.can.e2e import (
     E2EConfig,
     E2EMessageSpec,
     E2EProfile,
+    expand_pattern,
     get_profile,
 )
 from hil.errors import DbcError
-from hil.input_files import excerpt
 from plant.input_numbers import MAX_NUMBER, number_problem
 
 __all__ = [
@@ -900,24 +899,10 @@ def _initial_raws(db: Any, msg: CantoolsMessage) -> dict[str, int]:
 def _find_signal(msg: CantoolsMessage, patterns: Iterable[str]) -> str | None:
     names = {sig.name for sig in msg.signals}
     for pattern in patterns:
-        name = _signal_name(pattern, msg.name)
+        name = expand_pattern(pattern, msg.name)
         if name in names:
             return name
     return None
-
-
-def _signal_name(pattern: str, message: str) -> str:
-    """``pattern`` with each ``{message}`` replaced: only that plain field is allowed (no
-    ``{message.attr}``, no ``{message:>9999999999}``, which str.format would obey)."""
-    out = []
-    for literal, field_name, spec, conversion in string.Formatter().parse(pattern):
-        out.append(literal)
-        if field_name is None:
-            continue
-        if field_name != "message" or spec or conversion:
-            raise ValueError(f"field {{{excerpt(field_name + (':' + spec if spec else ''))}}}")
-        out.append(message)
-    return "".join(out)
 
 
 def _resolve_e2e(

@@ -15,6 +15,7 @@ without touching the codec or the supervision: both only call ``compute`` and ``
 
 from __future__ import annotations
 
+import string
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from typing import Any, NoReturn, Protocol
@@ -31,6 +32,7 @@ __all__ = [
     "E2EMessageSpec",
     "E2EProfile",
     "crc8_sae_j1850",
+    "expand_pattern",
     "get_profile",
     "known_profiles",
     "make_crc8_table",
@@ -129,6 +131,34 @@ class E2EConfig:
         return replace(self, **dict(overrides)) if overrides else self
 
 
+def expand_pattern(pattern: str, message: str) -> str:
+    """``pattern`` with each ``{message}`` replaced by ``message``: the one expander of E2E
+    signal name patterns (the map's check and the codec's lookup both use it).
+
+    Only the plain field ``{message}`` is known (``{{`` and ``}}`` are literal braces).
+    ``str.format`` would obey anything else -- ``{message.nope}`` raises AttributeError,
+    ``{message:10000000000}`` asks for 10 GB -- so anything else is a ValueError naming the
+    field.
+    """
+    out = []
+    try:
+        parts = list(string.Formatter().parse(pattern))
+    except ValueError as exc:  # a single '{' or '}'
+        raise ValueError(str(exc)) from None
+    for literal, field_name, spec, conversion in parts:
+        out.append(literal)
+        if field_name is None:
+            continue
+        if field_name != "message" or spec or conversion:
+            shown = (
+                field_name + (f"!{conversion}" if conversion else "") + (f":{spec}" if spec else "")
+            )
+            shown = shown if len(shown) <= 40 else shown[:40] + "..."
+            raise ValueError(f"unknown field {{{shown}}}")
+        out.append(message)
+    return "".join(out)
+
+
 def parse_e2e_block(
     raw: Any, where: str, fail: Callable[[str, str], NoReturn], *, message_level: bool
 ) -> dict[str, Any]:
@@ -155,9 +185,13 @@ def parse_e2e_block(
                 fail(entry, "must be a signal name pattern or a list of them")
             for pattern in items:
                 try:
-                    pattern.format(message="M")
-                except (KeyError, IndexError, ValueError):
-                    fail(entry, f"pattern {pattern!r} is not valid (the only field is {{message}})")
+                    expand_pattern(pattern, "M")
+                except ValueError as exc:
+                    shown = pattern if len(pattern) <= 60 else pattern[:60] + "..."
+                    fail(
+                        entry,
+                        f"pattern {shown!r} is not valid: {exc} (the only field is {{message}})",
+                    )
             out[key] = items[0] if len(items) == 1 else tuple(items)
         elif key in ("profile", "data_id_attribute", "data_id_list_attribute"):
             if not isinstance(value, str) or not value:
