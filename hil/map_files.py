@@ -1,7 +1,8 @@
 """Reading map files (bench signal maps, TCU maps): ``builtin:`` names and ``extends:``.
 
 * ``builtin:NAME`` names a file the bench ships: a DBC or map in ``dbc/`` (``builtin:plant_io.dbc``,
-  ``builtin:default_map.yaml``) or the reference TCU's map (``builtin:default_tcu_map.yaml``).
+  ``builtin:default_map.yaml``, ``builtin:foreign/mqb_vehicle.dbc``) or the reference TCU's map
+  (``builtin:default_tcu_map.yaml``), and nothing else: no path out of those folders.
 * ``extends: FILE`` makes a map start from another one: each bus the extending map lists
   replaces that bus of the base as a whole; the buses it does not list are inherited; ``e2e`` is
   merged key by key; any other top-level key of the extending map wins.  Relative paths (a bus's
@@ -19,20 +20,51 @@ from hil.config_yaml import load_config_yaml
 from hil.errors import ConfigError
 from hil.resources import dbc_dir
 
-__all__ = ["BUILTIN", "read_map_tree", "resolve_file"]
+__all__ = ["BUILTIN", "builtin_path", "read_map_tree", "resolve_file", "shipped_files"]
 
 BUILTIN = "builtin:"
 _TCU_DIR = Path(__file__).resolve().parent / "tcu"
 
 
+_SHIPPED_SUFFIXES = (".dbc", ".arxml", ".kcd", ".sym", ".yaml", ".yml")
+
+
+def shipped_files() -> dict[str, Path]:
+    """Every name ``builtin:`` accepts, with its file: the DBCs and maps of ``dbc/``
+    (subfolders as ``foreign/mqb_vehicle.dbc``) and the reference TCU's maps."""
+    dbc = dbc_dir()
+    files = {
+        p.relative_to(dbc).as_posix(): p
+        for p in sorted(dbc.rglob("*"))
+        if p.is_file() and p.suffix.lower() in _SHIPPED_SUFFIXES
+    }
+    for p in sorted(_TCU_DIR.glob("*_tcu_map.yaml")):
+        files.setdefault(p.name, p)
+    return files
+
+
+def builtin_path(bare: str) -> Path:
+    """The shipped file ``builtin:bare`` names; ValueError (one line) for anything else.
+
+    Only what ships (:func:`shipped_files`), looked up by name: never a path that climbs out
+    (``builtin:../../x.dbc``) or an absolute one (``builtin:/etc/x.dbc``), both of which
+    ``folder / bare`` would follow."""
+    files = shipped_files()
+    if bare in files:
+        return files[bare]
+    shown = bare if len(bare) <= 60 else bare[:60] + "..."
+    parts = bare.replace("\\", "/").split("/")
+    climbs = bare.startswith(("/", "\\")) or ".." in parts or ":" in bare
+    why = "builtin: names a shipped file, not a path" if climbs else "no such shipped file"
+    known = ", ".join(n for n in files if "/" not in n)
+    raise ValueError(f"builtin:{shown}: {why} (shipped: {known}, and those of dbc/'s folders)")
+
+
 def resolve_file(name: str, relative_to: Path) -> Path:
-    """``builtin:NAME`` -> the shipped file; otherwise ``name`` relative to ``relative_to``."""
+    """``builtin:NAME`` -> the shipped file (ValueError when nothing ships by that name);
+    otherwise ``name`` relative to ``relative_to``."""
     if name.startswith(BUILTIN):
-        bare = name[len(BUILTIN) :]
-        for folder in (dbc_dir(), _TCU_DIR):
-            if (folder / bare).is_file():
-                return folder / bare
-        return dbc_dir() / bare  # reported as missing by whoever opens it
+        return builtin_path(name[len(BUILTIN) :])
     return (relative_to.parent / name).resolve()
 
 
@@ -49,15 +81,21 @@ def read_map_tree(
         raise error(f"{path}: a {what} must be a YAML mapping with 'buses'")
     buses = data.get("buses")
     if isinstance(buses, dict):
-        for bus in buses.values():
+        for bus_name, bus in buses.items():
             if isinstance(bus, dict) and isinstance(bus.get("dbc"), str) and bus["dbc"]:
-                bus["dbc"] = str(resolve_file(bus["dbc"], path))
+                try:
+                    bus["dbc"] = str(resolve_file(bus["dbc"], path))
+                except ValueError as exc:
+                    raise error(f"{path}: buses.{bus_name}.dbc: {exc}") from None
     base_name = data.pop("extends", None)
     if base_name is None:
         return data
     if not isinstance(base_name, str) or not base_name:
         raise error(f"{path}: extends: must name another {what} (a path or builtin:NAME)")
-    base_path = resolve_file(base_name, path)
+    try:
+        base_path = resolve_file(base_name, path)
+    except ValueError as exc:
+        raise error(f"{path}: extends: {exc}") from None
     if not base_path.is_file():
         raise error(f"{path}: extends: {base_name!r} not found ({base_path})")
     base = read_map_tree(base_path, error, what, (*_seen, path.resolve()))

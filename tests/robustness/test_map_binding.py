@@ -78,3 +78,48 @@ def test_literal_braces_and_message_expand() -> None:
     assert expand_pattern("{message}_CRC", "ENG_1") == "ENG_1_CRC"
     assert expand_pattern("{{x}}{message}{message}", "M") == "{x}MM"
     assert expand_pattern("CHECKSUM", "M") == "CHECKSUM"
+
+
+def _climbing(tmp_path: Path, name: str) -> str:
+    """A real file outside the shipped folders, named by a path that climbs out of dbc/."""
+    import os
+
+    from hil.resources import dbc_dir
+
+    source = ROOT / "dbc" / ("vehicle.dbc" if name.endswith(".dbc") else "default_map.yaml")
+    (tmp_path / name).write_bytes(source.read_bytes())
+    return os.path.relpath(tmp_path / name, dbc_dir())
+
+
+@pytest.mark.parametrize("form", ["climbing", "absolute"])
+@pytest.mark.parametrize("where", ["dbc", "extends"])
+def test_builtin_names_only_what_ships(
+    form: str, where: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    target = "outside.dbc" if where == "dbc" else "outside.yaml"
+    name = _climbing(tmp_path, target) if form == "climbing" else str(tmp_path / target)
+    if form == "absolute":
+        _climbing(tmp_path, target)
+    assert (tmp_path / target).is_file()  # the file is there: only the name is refused
+    if where == "dbc":
+        text = _builtin(SIGNAL_MAP).replace("dbc: builtin:vehicle.dbc", f'dbc: "builtin:{name}"', 1)
+        entry = "buses.vehicle.dbc: "
+    else:
+        text = f'extends: "builtin:{name}"\n'
+        entry = "extends: "
+    err = _refused(tmp_path, capsys, signal_map=text)
+    assert err.startswith(f"error: {tmp_path / 'map.yaml'}: {entry}builtin:"), err
+    assert "builtin: names a shipped file, not a path" in err
+
+
+def test_builtin_names_a_shipped_file_in_a_subfolder(tmp_path: Path) -> None:
+    from hil.map_files import builtin_path, shipped_files
+    from hil.resources import dbc_dir
+
+    assert builtin_path("foreign/mqb_vehicle.dbc") == dbc_dir() / "foreign" / "mqb_vehicle.dbc"
+    assert builtin_path("default_tcu_map.yaml").name == "default_tcu_map.yaml"
+    assert all(not n.startswith("/") and ".." not in n.split("/") for n in shipped_files())
+    with pytest.raises(ValueError, match="no such shipped file"):
+        builtin_path("nope.dbc")
+    with pytest.raises(ValueError, match="not a path"):
+        builtin_path("foreign/../vehicle.dbc")
