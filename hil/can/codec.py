@@ -52,10 +52,12 @@ from hil.can.e2e import (
     E2EConfig,
     E2EMessageSpec,
     E2EProfile,
+    crc_of,
     expand_pattern,
     get_profile,
 )
 from hil.errors import DbcError
+from hil.input_files import excerpt
 from plant.input_numbers import MAX_NUMBER, number_problem
 
 __all__ = [
@@ -282,6 +284,12 @@ class MessageCodec:
             self._counter_mask = counter.mask
             self._counter_init = counter.init_raw
             self._crc_shift = 8 * e2e.crc_byte
+        fixed = getattr(self._profile, "fixed_bits", None) if e2e is not None else None
+        self._fixed_mask: int
+        self._fixed_bits: int
+        self._fixed_mask, self._fixed_bits = fixed(e2e) if fixed is not None else (0, 0)
+        """Header fields the profile fixes (length, data ID), in the little-endian integer."""
+        self._crc_invert = (1 << e2e.crc_bits) - 1 if e2e is not None else 0xFF
         for dst, _src in self._inversions:
             lay = self.layouts[dst]
             entry = (dst, lay.shift, lay.mask, 0.0, 1.0, 0, lay.mask, 0, 0, None)
@@ -305,6 +313,12 @@ class MessageCodec:
     def inverted(self) -> tuple[tuple[str, str], ...]:
         """(signal, the signal it is the bitwise inverse of) pairs, from the map."""
         return self._inversions
+
+    @property
+    def fixed_header(self) -> tuple[int, int, int]:
+        """(mask, bits, CRC inversion mask): the header fields the E2E profile fixes, in the
+        little-endian payload integer, and what ``corrupt_crc`` XORs into the CRC."""
+        return self._fixed_mask, self._fixed_bits, self._crc_invert
 
     @property
     def crc_function(self) -> CrcFunction | None:
@@ -396,9 +410,11 @@ class MessageCodec:
             acc |= int.from_bytes(big.to_bytes(self.length, "big"), "little")
         if self._crc is None:  # counter-only
             return acc.to_bytes(self.length, "little")
+        if self._fixed_mask:
+            acc = (acc & ~self._fixed_mask) | self._fixed_bits
         crc = self._crc(acc.to_bytes(self.length, "little"), counter)
         if corrupt_crc:
-            crc ^= 0xFF
+            crc ^= self._crc_invert
         return (acc | (crc << self._crc_shift)).to_bytes(self.length, "little")
 
     def _with_inversions(self, values: Mapping[str, float]) -> dict[str, float]:
@@ -443,12 +459,13 @@ class MessageCodec:
         if e2e is None or self._crc is None:
             return payload
         assert counter is not None
-        crc = self._crc(payload, counter)
+        acc = int.from_bytes(payload, "little")
+        if self._fixed_mask:
+            acc = (acc & ~self._fixed_mask) | self._fixed_bits
+        crc = self._crc(acc.to_bytes(self.length, "little"), counter)
         if corrupt_crc:
-            crc ^= 0xFF
-        out = bytearray(payload)
-        out[e2e.crc_byte] = crc
-        return bytes(out)
+            crc ^= self._crc_invert
+        return (acc | (crc << self._crc_shift)).to_bytes(self.length, "little")
 
     # ------------------------------------------------------------------ decode
     def decode(self, data: bytes | bytearray) -> dict[str, float]:
@@ -522,7 +539,14 @@ class MessageCodec:
         counter = (x >> self._counter_shift) & self._counter_mask
         if self._crc is None:  # counter-only
             return True, counter
-        return self._crc(data, counter) == data[e2e.crc_byte], counter
+        if e2e.crc_bits == 8:
+            return self._crc(data, counter) == data[e2e.crc_byte], counter
+        if (
+            self._fixed_mask
+            and int.from_bytes(data, "little") & self._fixed_mask != self._fixed_bits
+        ):
+            return False, counter  # a wrong length or data ID field
+        return self._crc(data, counter) == crc_of(e2e, data), counter
 
 
 def _compile_signal(
@@ -779,8 +803,16 @@ class BusDatabase:
                 )
                 continue
             config = settings.e2e if settings.e2e is not None else e2e
-            spec = _resolve_e2e(path, db, msg, config)
-            if spec is None and config.profile != NO_PROFILE:
+            try:
+                spec = _checked(where, _resolve_e2e(path, db, msg, config))
+            except DbcError as exc:
+                if messages is not None or database_e2e(msg) is None:
+                    raise
+                # the bench's own database, no map: an ARXML protection the bench cannot
+                # apply to this layout leaves the message unprotected, said once
+                say(f"{exc}; the message is sent and received unprotected")
+                spec = None
+            if spec is None and config.profile != NO_PROFILE and database_e2e(msg) is None:
                 looking = [
                     sig.name
                     for sig in msg.signals
@@ -905,13 +937,79 @@ def _find_signal(msg: CantoolsMessage, patterns: Iterable[str]) -> str | None:
     return None
 
 
+#: An ARXML E2E category (as cantools reads it: ``Profile5``, ``PROFILE_05``, ``P05``) -> the
+#: bench's profile of that number.
+_ARXML_PROFILES = {
+    1: "autosar_p01",
+    2: "autosar_p02",
+    4: "autosar_p04",
+    5: "autosar_p05",
+    6: "autosar_p06",
+    7: "autosar_p07",
+    11: "autosar_p11",
+}
+
+
+def database_e2e(msg: CantoolsMessage) -> tuple[str, tuple[int, ...]] | None:
+    """(category, data IDs) of the E2E protection the database (an ARXML) gives ``msg``, None
+    when it gives none."""
+    props = msg.autosar.e2e if msg.autosar is not None else None
+    if props is None or not props.category:
+        return None
+    return str(props.category), tuple(int(i) for i in (props.data_ids or ()))
+
+
+def _database_profile(where: str, category: str) -> str:
+    number = re.search(r"(\d+)\s*$", category)
+    name = _ARXML_PROFILES.get(int(number.group(1))) if number else None
+    if name is None:
+        raise DbcError(
+            f"{where}: E2E category {excerpt(category)!r} of the database is not supported "
+            f"(supported: profiles {', '.join(str(n) for n in _ARXML_PROFILES)}; set e2e for "
+            "the message in the map)"
+        )
+    return name
+
+
+def _looking(msg: CantoolsMessage, pattern: re.Pattern[str]) -> str | None:
+    for sig in msg.signals:
+        if pattern.search(sig.name) and not sig.multiplexer_ids:
+            return sig.name
+    return None
+
+
+def _checked(where: str, spec: E2EMessageSpec | None) -> E2EMessageSpec | None:
+    """``spec`` once its profile has accepted the message's layout (bound it)."""
+    if spec is None or spec.counter_only:
+        return spec
+    profile = get_profile(spec.profile)
+    try:
+        profile.bind(spec)
+    except DbcError as exc:
+        raise DbcError(f"{where}: {exc}") from None
+    return spec
+
+
 def _resolve_e2e(
     path: Path, db: Any, msg: CantoolsMessage, config: E2EConfig
 ) -> E2EMessageSpec | None:
     """The protection of one mapped message: None when the map switches it off or the message
-    has no counter signal; counter-only when it has a counter and no CRC signal."""
+    has no counter signal; counter-only when it has a counter and no CRC signal.
+
+    Where the database gives the message an E2E protection (an ARXML's profile and data IDs)
+    and the map does not set a profile, the database's profile and data IDs are used, and the
+    CRC and counter signals are the map's patterns if it sets them, else the message's
+    signals that look like a CRC and a counter (their position is then checked by the
+    profile)."""
     if config.profile == NO_PROFILE:
         return None
+    where = f"{path}: message {msg.name}"
+    from_database = database_e2e(msg)
+    profile_name = config.profile
+    data_ids: tuple[int, ...] = ()
+    if from_database is not None and not config.is_set("profile"):
+        profile_name = _database_profile(where, from_database[0])
+        data_ids = from_database[1]
     try:
         crc_name = _find_signal(msg, config.crc_patterns)
         counter_name = _find_signal(msg, config.counter_patterns)
@@ -920,13 +1018,24 @@ def _resolve_e2e(
             f"{path}: E2E signal name patterns {config.crc_signal!r} / {config.counter_signal!r} "
             f"are not valid (use the field {{message}}): {exc}"
         ) from None
+    if profile_name != config.profile:  # the database's profile
+        if crc_name is None and not config.is_set("crc_signal"):
+            crc_name = _looking(msg, _CRC_LOOKING)
+        if counter_name is None and not config.is_set("counter_signal"):
+            counter_name = _looking(msg, _COUNTER_LOOKING)
+        if crc_name is None or counter_name is None:
+            raise DbcError(
+                f"{where}: the database protects it with "
+                f"{from_database[0] if from_database else ''} but no CRC and counter signal "
+                "were found (set e2e.crc_signal and "
+                "e2e.counter_signal for the message in the map)"
+            )
     if counter_name is None:
         return None
     try:
-        profile = get_profile(config.profile)
+        profile = get_profile(profile_name)
     except KeyError as exc:
-        raise DbcError(f"{path}: message {msg.name}: {exc.args[0]}") from None
-    where = f"{path}: message {msg.name}"
+        raise DbcError(f"{where}: {exc.args[0]}") from None
     counter = msg.get_signal_by_name(counter_name)
     if counter.is_signed or counter.is_float:
         raise DbcError(f"{where}: signal {counter_name}: an alive counter must be unsigned")
@@ -948,10 +1057,12 @@ def _resolve_e2e(
         aligned = crc.start % 8 == 7
     else:
         aligned = crc.start % 8 == 0
-    if crc.length != 8 or not aligned or crc.is_signed or crc.is_float:
+    crc_bits = int(getattr(profile, "crc_bits", 8))
+    if crc.length != crc_bits or not aligned or crc.is_signed or crc.is_float:
         raise DbcError(
-            f"{where}: signal {crc_name}: a CRC signal must be an unsigned 8-bit signal on a "
-            f"byte boundary (it is {crc.length} bits at start bit {crc.start})"
+            f"{where}: signal {crc_name}: a CRC signal must be an unsigned {crc_bits}-bit signal "
+            f"on a byte boundary (it is {crc.length} bits at start bit {crc.start}"
+            + f"; E2E profile {profile.name} has a {crc_bits}-bit CRC)"
         )
     if counter.length < profile.counter_bits:
         raise DbcError(
@@ -963,6 +1074,8 @@ def _resolve_e2e(
             f"{where}: signals {crc_name}, {counter_name}: CRC and counter must not be multiplexed"
         )
     data_id_list: tuple[int, ...] = config.data_id_list
+    if not data_id_list and profile.name == "autosar_p02" and len(data_ids) == 16:
+        data_id_list = data_ids
     if not data_id_list:
         listed = _attribute(db, _message_attributes(msg), config.data_id_list_attribute)
         if listed not in (None, ""):
@@ -975,7 +1088,11 @@ def _resolve_e2e(
                     f"{where}: {config.data_id_list_attribute} must be 16 hex bytes, one per "
                     f"alive counter value (it is {listed!r})"
                 )
+    if any(not 0 <= b <= 0xFF for b in data_id_list):
+        raise DbcError(f"{where}: the DataIDList must be 16 bytes 0..255")
     data_id: Any = config.data_id
+    if data_id is None and data_ids and profile.name != "autosar_p02":
+        data_id = data_ids[0]
     if data_id is None:
         data_id = _attribute(db, _message_attributes(msg), config.data_id_attribute)
     if data_id is None:
@@ -990,8 +1107,12 @@ def _resolve_e2e(
         data_id = int(data_id)
     except (TypeError, ValueError):
         data_id = -1
-    if not 0 <= data_id <= 0xFFFF:
-        raise DbcError(f"{where}: {config.data_id_attribute} must be an integer 0..65535")
+    id_bits = int(getattr(profile, "data_id_bits", 16))
+    if not 0 <= data_id < 1 << id_bits:
+        raise DbcError(
+            f"{where}: the data ID ({config.data_id_attribute}) must be an integer "
+            f"0..{(1 << id_bits) - 1}"
+        )
     modulo = profile.counter_modulo
     if getattr(profile, "counter_from_signal", False) and counter.length != profile.counter_bits:
         modulo = (1 << counter.length) - 1
@@ -1005,4 +1126,8 @@ def _resolve_e2e(
         data_id_list=data_id_list,
         counter_bit=counter_bit,
         counter_bits=counter.length,
+        crc_bits=crc.length,
+        crc_big_endian=crc.byte_order == "big_endian",
+        counter_big_endian=counter.byte_order == "big_endian",
+        length=int(msg.length),
     )

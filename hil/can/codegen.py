@@ -130,9 +130,12 @@ def _generated_packer(codec: MessageCodec, names: tuple[str, ...], nonfinite: bo
         body.append(f"return acc.to_bytes({length}, 'little')")
     else:
         constants["_crc"] = crc
+        fixed_mask, fixed_bits, invert = codec.fixed_header
+        if fixed_mask:  # header fields the profile fixes (length, data ID)
+            body.append(f"acc = (acc & {~fixed_mask}) | {fixed_bits}")
         body += [
             f"crc = _crc(acc.to_bytes({length}, 'little'), counter)",
-            "if corrupt_crc: crc ^= 0xFF",
+            f"if corrupt_crc: crc ^= {invert}",
             f"return (acc | (crc << {8 * e2e.crc_byte})).to_bytes({length}, 'little')",  # type: ignore[union-attr]
         ]
     source = "def pack(values, counter, corrupt_crc=False):\n" + _indent(body)

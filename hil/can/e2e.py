@@ -32,6 +32,7 @@ __all__ = [
     "E2EMessageSpec",
     "E2EProfile",
     "crc8_sae_j1850",
+    "crc_of",
     "expand_pattern",
     "get_profile",
     "known_profiles",
@@ -115,6 +116,13 @@ class E2EConfig:
     data_id_list_attribute: str = "DataIDList"
     data_id: int | None = None
     data_id_list: tuple[int, ...] = ()
+    explicit: frozenset[str] = frozenset()
+    """The keys a map's ``e2e:`` block set (through :meth:`merged`): where the database gives
+    E2E settings of its own (an ARXML's profile and data IDs), the map's explicit ones win."""
+
+    def is_set(self, key: str) -> bool:
+        """Whether ``key`` was given by a map or differs from the default configuration."""
+        return key in self.explicit or getattr(self, key) != getattr(_DEFAULT_CONFIG, key)
 
     @property
     def crc_patterns(self) -> tuple[str, ...]:
@@ -128,7 +136,12 @@ class E2EConfig:
 
     def merged(self, overrides: Mapping[str, Any]) -> E2EConfig:
         """This configuration with the keys of ``overrides`` (already checked) replaced."""
-        return replace(self, **dict(overrides)) if overrides else self
+        if not overrides:
+            return self
+        return replace(self, **dict(overrides), explicit=self.explicit | frozenset(overrides))
+
+
+_DEFAULT_CONFIG = E2EConfig()
 
 
 def expand_pattern(pattern: str, message: str) -> str:
@@ -206,8 +219,12 @@ def parse_e2e_block(
         elif key == "data_id":
             if not message_level:
                 fail(entry, "a data ID belongs to one message: give it in the message's e2e block")
-            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 0xFFFF:
-                fail(entry, f"must be an integer 0..65535, not {value!r}")
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int)
+                or not 0 <= value <= 0xFFFFFFFF
+            ):
+                fail(entry, f"must be an integer 0..4294967295, not {value!r}")
             out[key] = value
         elif key == "data_id_list":
             if not message_level:
@@ -245,6 +262,13 @@ class E2EMessageSpec:
     """Position of the counter's LSB in the payload, as a little-endian bit index (byte * 8 +
     bit); profiles with a fixed layout (AUTOSAR P01/P02) check it."""
     counter_bits: int = 4
+    crc_bits: int = 8
+    """Width of the CRC signal (8, 16, 32 or 64 bits, whole bytes from ``crc_byte`` on)."""
+    crc_big_endian: bool = False
+    """The CRC signal's byte order (AUTOSAR P04, P06 and P07 send theirs big-endian)."""
+    counter_big_endian: bool = False
+    length: int = 0
+    """The message's payload length in bytes (profiles with a length field write it)."""
 
     @property
     def counter_only(self) -> bool:
@@ -252,7 +276,13 @@ class E2EMessageSpec:
 
 
 class E2EProfile(Protocol):
-    """What a protection scheme provides; registered under :attr:`name`."""
+    """What a protection scheme provides; registered under :attr:`name`.
+
+    A profile may also have ``crc_bits`` (the CRC signal's width, 8 when absent),
+    ``data_id_bits`` (16 when absent) and ``fixed_bits(spec) -> (mask, bits)``: header fields
+    the profile fixes (AUTOSAR P04's length and data ID), as a mask and their bits in the
+    little-endian payload integer; the codec writes them before the CRC is computed.
+    """
 
     name: str
     #: Number of alive-counter values in use (the counter wraps from modulo-1 to 0).
@@ -261,16 +291,19 @@ class E2EProfile(Protocol):
     counter_bits: int
 
     def compute(self, spec: E2EMessageSpec, data: Bytes, counter: int) -> int:
-        """The CRC byte for payload ``data`` (whose CRC byte is ignored) sent with ``counter``."""
+        """The CRC for payload ``data`` (whose CRC bytes are ignored) sent with ``counter``:
+        the CRC's bytes as they stand in the payload, read as a little-endian integer (for an
+        8-bit CRC, the CRC byte)."""
         ...
 
     def check(self, spec: E2EMessageSpec, data: Bytes, counter: int) -> bool:
-        """Whether the CRC byte of ``data`` is right for its payload and ``counter``."""
+        """Whether the CRC of ``data`` is right for its payload and ``counter``."""
         ...
 
     def bind(self, spec: E2EMessageSpec) -> CrcFunction:
         """``compute`` for one message, with whatever can be precomputed done once (the codec
-        calls it per frame)."""
+        calls it per frame); :class:`~hil.errors.DbcError` when the message's layout does not
+        fit the profile."""
         ...
 
 
@@ -316,6 +349,12 @@ class Crc8SaeJ1850Profile:
         return crc_any_byte
 
 
+def crc_of(spec: E2EMessageSpec, data: Bytes) -> int:
+    """The CRC a payload carries, as :meth:`E2EProfile.compute` gives it."""
+    start = spec.crc_byte
+    return int.from_bytes(bytes(data[start : start + spec.crc_bits // 8]), "little")
+
+
 _PROFILES: dict[str, E2EProfile] = {}
 
 DEFAULT_PROFILE: E2EProfile = Crc8SaeJ1850Profile()
@@ -345,4 +384,5 @@ register_profile(DEFAULT_PROFILE)
 
 # Further profiles register themselves when imported (kept last: they import this module).
 import hil.can.profiles_autosar  # noqa: E402
+import hil.can.profiles_autosar_header  # noqa: E402
 import hil.can.profiles_vw  # noqa: E402,F401

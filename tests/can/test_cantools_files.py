@@ -14,7 +14,8 @@ from pathlib import Path
 import cantools
 import pytest
 
-from hil.can.codec import BusDatabase, MessageCodec
+from hil.can.codec import BusDatabase, MessageCodec, MessageSettings
+from hil.can.e2e import E2EConfig
 from hil.errors import DbcError
 from tests.can.support import FILES
 
@@ -171,3 +172,21 @@ def test_arxml_cycle_times_units_and_value_tables_reach_the_codec() -> None:
     signal1 = db.cantools_signal("Message1", "signal1")
     assert signal1.unit == "m"
     assert dict(db.cantools_signal("Message2", "signal4").choices or {}) == {1: "one", 2: "two"}
+
+
+def test_an_arxml_e2e_profile_the_layout_cannot_take_is_refused_for_a_mapped_message() -> None:
+    """cantools' Message1 is 'Profile2' with a 16-bit counter in byte 0: P02 cannot protect
+    it.  Mapped, that is one line naming the message; unmapped (the database alone), the
+    message loads unprotected and a warning says so."""
+    path = CANTOOLS / "arxml" / "system-4.2.arxml"
+    with pytest.raises(DbcError) as info:
+        BusDatabase.load(path, messages={"Message1": MessageSettings()})
+    text = str(info.value)
+    assert "\n" not in text and "message Message1" in text and "autosar_p02" in text, text
+    said: list[str] = []
+    db = BusDatabase.load(path, warn=said.append)
+    assert db.by_name("Message1").e2e is None
+    assert any("Message1" in line and "unprotected" in line for line in said), said
+    off = E2EConfig(profile="none")  # the map's own setting wins: none switches it off
+    db = BusDatabase.load(path, messages={"Message1": MessageSettings(e2e=off)})
+    assert db.by_name("Message1").e2e is None
