@@ -359,12 +359,12 @@ class _Parser:
                 extra = f" (did you mean {hint!r}?)" if hint else ""
                 m["odx"].fail(f"the PDX variant has no DTC {short!r}{extra}")
             number = layer.dtc_by_name[short]
-            return number, layer.dtcs[number], m["odx"]
+            return number, layer.dtc_texts[number], m["odx"]
         node = _require(m, "number", item)
         number = node.integer(minimum=0x000001, maximum=0xFFFFFE)
         if self.odx is not None and self.odx.dtcs and number not in self.odx.dtcs:
             node.fail(f"the PDX variant has no DTC 0x{number:06X}")
-        name = self.odx.dtcs.get(number) if self.odx is not None else None
+        name = self.odx.dtc_texts.get(number) if self.odx is not None else None
         return number, name, node
 
     def _need_odx(self, node: Node) -> OdxLayer:

@@ -51,10 +51,31 @@ from hil.uds.addressing import UdsAddressing
 from hil.uds.description import SNAPSHOT_RECORD, find_did
 from hil.uds.transport import IsoTpLink
 
-__all__ = ["EcuPort", "ServerTiming", "UdsEndpoint", "UdsServer", "software_version"]
+__all__ = [
+    "SERVED",
+    "SESSIONS",
+    "EcuPort",
+    "ServerTiming",
+    "UdsEndpoint",
+    "UdsServer",
+    "software_version",
+]
 
 DEFAULT_SESSION = 0x01
 EXTENDED_SESSION = 0x03
+SESSIONS = frozenset({DEFAULT_SESSION, EXTENDED_SESSION})
+SERVED: dict[int, frozenset[int]] = {
+    0x10: SESSIONS,
+    0x11: frozenset({0x01}),
+    0x14: frozenset(),
+    0x19: frozenset({0x01, 0x02, 0x04, 0x06, 0x0A}),
+    0x22: frozenset(),
+    0x2E: frozenset(),
+    0x3E: frozenset({0x00}),
+}
+"""Service -> the sub-functions served (empty: a service without sub-functions), as the module
+docstring lists them; the reference's TCU description and PDX are held to it (and it to the
+server's answers) by tests/description."""
 _MAX_DIDS = 8
 _RESET_MAX_KMH = 2.0
 _NO_FUNCTIONAL_NRC = frozenset({0x11, 0x12, 0x31, 0x7E, 0x7F})
@@ -219,7 +240,7 @@ class UdsServer:
         if len(req) != 2:
             raise _Refused(0x13)
         session, suppress = req[1] & 0x7F, bool(req[1] & 0x80)
-        if session not in (DEFAULT_SESSION, EXTENDED_SESSION):
+        if session not in SESSIONS:
             raise _Refused(0x12)
         self.session = session
         if suppress:
@@ -239,7 +260,7 @@ class UdsServer:
         if len(req) != 2:
             raise _Refused(0x13)
         kind, suppress = req[1] & 0x7F, bool(req[1] & 0x80)
-        if kind != 0x01:
+        if kind not in SERVED[0x11]:
             raise _Refused(0x12)
         if self.port.vehicle_speed_kmh() > _RESET_MAX_KMH:
             raise _Refused(0x22)
