@@ -26,7 +26,7 @@ import os
 import shutil
 import tempfile
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -216,7 +216,7 @@ class RunResult:
                 ),
             },
             "seed": self.scenario.seed,
-            "tcu": tcu_record(self.scenario),
+            "tcu": tcu_record(self.scenario, lockstep=self.timing.get("lockstep")),
             "scenario_path": str(self.scenario.path),
             "scenario_sha256": _sha256(self.scenario.path),
             "dct_hil_version": dct_hil_version(),
@@ -269,9 +269,10 @@ def dct_hil_version() -> str:
         return "unknown"
 
 
-def tcu_record(scenario: Scenario) -> dict[str, Any]:
+def tcu_record(scenario: Scenario, lockstep: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """What the bench knows of the TCU it ran against: type, name, version (None: unknown,
-    an external TCU's identity is read over UDS where a scenario asks for it), and the TCU
+    an external TCU's identity is read over UDS where a scenario asks for it; a lock-step TCU
+    is named by its HELLO, ``lockstep`` being summary.json's ``timing.lockstep``), and the TCU
     description the verdict resolved names through (its file or ``builtin:NAME``; None: none)."""
     tcu = scenario.tcu
     description = tcu.description.source if tcu.description is not None else None
@@ -292,7 +293,8 @@ def tcu_record(scenario: Scenario) -> dict[str, Any]:
             "fmu": Path(tcu.fmu or "").name,
             "description": description,
         }
-    return {"type": tcu.kind, "name": None, "version": None, "description": description}
+    name = lockstep.get("tcu") if lockstep is not None else None
+    return {"type": tcu.kind, "name": name, "version": None, "description": description}
 
 
 def _sha256(path: Path) -> str | None:
@@ -535,6 +537,10 @@ def _run_in(
         # start-up like a car: terminal 15 off before scenario time 0, on from t = 0 (the
         # timeline's ignition, on unless it says otherwise), off again after the run
         bench.send_now("ignition", 0.0)
+        if lockstep is not None:
+            # the external TCU gets that frame stamped t = 0, as the log has it (its first poll
+            # is at the first plant step, which would stamp it with the first "on" frame)
+            lockstep.poll(bench.now_ns)
         applicability = split_checks(scenario)
         uds = _uds_session(scenario, bench, applicability.checks)
         names = SignalNames(signal_map.observed_names(), signal_map.received_names())
