@@ -116,3 +116,46 @@ def test_pytest_option(tmp_path: Path) -> None:
     assert f"{folder / 'bad.yaml'}: line 3: capabilities[0]: 'upshifts' is not a capability" in (
         bad.out
     )
+
+
+BAD_DESCRIPTIONS = [
+    ("capabilities: [upshift]", "capabilities: [upshiftt]",
+     "line 3: capabilities[0]: 'upshiftt' is not a capability"),
+    ("diagnostics: none",
+     "diagnostics:\n  services: {ReadDTCInfo: [0x02]}",
+     "line 5: diagnostics.services: unknown key 'ReadDTCInfo'"),
+    ("diagnostics: none",
+     "diagnostics:\n  services: {ReadDTCInformation: [0x02]}\n  dtcs:\n"
+     "    - {number: 0xD51234, class: ENGINE_MSG_GONE}",
+     "line 7: diagnostics.dtcs[0].class: 'ENGINE_MSG_GONE' is not a fault class"),
+    ("diagnostics: none",
+     "diagnostics:\n  services: {ReadDTCInformation: [0x02]}\n  dtcs:\n"
+     "    - {number: 0xD51234, class: ENGINE_MSG_LOST}\n"
+     "    - {number: 0xD51234, class: ENGINE_TORQUE_MSG_LOST}",
+     "line 8: diagnostics.dtcs[1].number: DTC 0xD51234 given twice (first on line 7)"),
+    ("diagnostics: none",
+     "diagnostics:\n  services: {ReadDataByIdentifier: []}\n  dids:\n"
+     "    - {name: speed, did: 0x2010, fields: [{name: v, type: uint8}]}",
+     "line 7: diagnostics.dids[0].name: 'speed' is not a DID name of the library"),
+    ("diagnostics: none",
+     "diagnostics:\n  services: {ReadDataByIdentifier: []}\n  dids:\n"
+     "    - {name: vehicle_speed, did: 0x2010,\n"
+     "       fields: [{name: v, type: uint8, scale: 0.5, max: 200}]}",
+     "line 8: diagnostics.dids[0].fields[0].max: 200 does not fit a uint8 with scale 0.5"),
+    ("diagnostics: none", "diagnostics: {odx: {pdx: nothing.pdx, variant: X}}",
+     "line 4: diagnostics.odx.pdx: no PDX file"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("old", "new", "expected"), BAD_DESCRIPTIONS)
+def test_each_bad_description_is_exit_2_one_line_nothing_written(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], old: str, new: str, expected: str
+) -> None:
+    assert old in ACME
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(ACME.replace(old, new), encoding="utf-8")
+    out = tmp_path / "run"
+    assert main(["run", str(COAST), "--out", str(out), "--tcu-description", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: {bad}: {expected}"), err
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml"]
