@@ -9,7 +9,7 @@ gives (``values: {D: Fahrstufe_D}``).  Pure data and logic: no DBC, no I/O.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 __all__ = [
     "ENUMS",
@@ -18,6 +18,7 @@ __all__ = [
     "EnumBindingError",
     "bind_enum",
     "enum_kind",
+    "label_lookup",
 ]
 
 #: Kind -> {canonical name: code}.
@@ -116,6 +117,30 @@ def _norm(label: object) -> str:
     return " ".join(str(label).replace("_", " ").replace("-", " ").lower().split())
 
 
+def label_lookup(choices: Mapping[int, object]) -> Callable[[object], int | None]:
+    """Name -> raw value of a value table (compared normalised), None for a name it lacks.
+
+    A name the table gives to two raw values cannot be resolved: looking it up raises
+    :class:`EnumBindingError` naming both (production tables repeat ``Reserved`` freely, so
+    only a name actually looked up is refused)."""
+    raws: dict[str, list[int]] = {}
+    for raw, label in choices.items():
+        raws.setdefault(_norm(label), []).append(int(raw))
+
+    def lookup(name: object) -> int | None:
+        found = raws.get(_norm(name))
+        if found is None:
+            return None
+        if len(found) > 1:
+            raise EnumBindingError(
+                f"the value table names {str(name)!r} more than once (raw "
+                f"{', '.join(str(r) for r in found)}): which one is meant cannot be told"
+            )
+        return found[0]
+
+    return lookup
+
+
 def bind_enum(
     kind: str, choices: Mapping[int, object], explicit: Mapping[str, str] | None = None
 ) -> dict[int, int] | None:
@@ -127,7 +152,7 @@ def bind_enum(
     or a table that names none of the kind's states.
     """
     table = ENUMS[kind]
-    by_label: dict[str, int] = {_norm(label): int(raw) for raw, label in choices.items()}
+    lookup = label_lookup(choices)
     out: dict[int, int] = {}
     for canonical, dbc_name in (explicit or {}).items():
         code = {_norm(k): v for k, v in table.items()}.get(_norm(canonical))
@@ -135,7 +160,12 @@ def bind_enum(
             raise EnumBindingError(
                 f"{canonical!r} is not a {kind} state (states: {', '.join(table)})"
             )
-        raw = by_label.get(_norm(dbc_name))
+        if not choices:
+            raise EnumBindingError(
+                f"values: pairs {canonical!r} with {dbc_name!r}, but the signal has no value "
+                "table (its codes are sent as they are)"
+            )
+        raw = lookup(dbc_name)
         if raw is None:
             raise EnumBindingError(
                 f"the value table has no name {dbc_name!r} (it has "
@@ -149,7 +179,7 @@ def bind_enum(
         if code in out:
             continue
         for spelling in (canonical, *aliases.get(canonical, ())):
-            raw = by_label.get(_norm(spelling))
+            raw = lookup(spelling)
             if raw is not None:
                 out[code] = raw
                 break

@@ -31,7 +31,7 @@ from hil.can.codec import (
     physical_raw,
 )
 from hil.can.e2e import E2EConfig, parse_e2e_block
-from hil.enums import EnumBindingError, bind_enum, enum_kind
+from hil.enums import EnumBindingError, bind_enum, enum_kind, label_lookup
 from hil.errors import DbcError, MapError
 from hil.map_files import read_map_tree
 from hil.quantities import quantity, units_compatible
@@ -426,15 +426,23 @@ def _send_extras(
         if "constant" in spec:
             value = spec["constant"]
             if isinstance(value, str):
-                named = {normalise_label(v): int(r) for r, v in (sig.choices or {}).items()}
-                if normalise_label(value) not in named:
+                try:
+                    raw = label_lookup(sig.choices or {})(value)
+                except EnumBindingError as exc:
+                    ctx.fail(f"{sentry}.constant", f"{message}.{signal}: {exc}", db.path)
+                if raw is None:
                     ctx.fail(
                         f"{sentry}.constant",
-                        f"the value table of {message}.{signal} has no name {value!r}",
+                        f"{message}.{signal} has no value table"
+                        if not sig.choices
+                        else f"the value table of {message}.{signal} has no name {value!r}",
                         db.path,
                     )
-                start[str(signal)] = named[normalise_label(value)]
+                start[str(signal)] = raw
             elif isinstance(value, (int, float)) and not isinstance(value, bool):
+                problem = _constant_problem(sig, float(value))
+                if problem:
+                    ctx.fail(f"{sentry}.constant", f"{message}.{signal}: {problem}", db.path)
                 start[str(signal)] = physical_raw(sig, value)
             else:
                 ctx.fail(f"{sentry}.constant", "must be a number or a value-table name")
@@ -446,6 +454,28 @@ def _send_extras(
                 )
             inverted[str(signal)] = source
     return start, inverted
+
+
+def _constant_problem(sig: Any, value: float) -> str:
+    """Why physical ``value`` cannot be sent exactly on ``sig`` ('' if it can): outside the
+    DBC's [min, max], past the signal's bits, or between two steps of its resolution (a raw
+    value would be masked or rounded into another one without a word)."""
+    raw = (value - float(sig.offset)) / float(sig.scale)
+    bits = int(sig.length)
+    lo_raw, hi_raw = (
+        (-(1 << (bits - 1)), (1 << (bits - 1)) - 1) if sig.is_signed else (0, (1 << bits) - 1)
+    )
+    lo = sig.minimum if sig.minimum is not None else -math.inf
+    hi = sig.maximum if sig.maximum is not None else math.inf
+    if not lo - 1e-9 <= value <= hi + 1e-9:
+        return f"constant {value:g} is outside the signal's range [{lo:g}, {hi:g}]"
+    if sig.is_float:
+        return ""
+    if not lo_raw <= round(raw) <= hi_raw:
+        return f"constant {value:g} needs raw {round(raw)}, past the signal's {bits} bits"
+    if abs(raw - round(raw)) > 1e-6:
+        return f"constant {value:g} is not a step of the signal's resolution {float(sig.scale):g}"
+    return ""
 
 
 def _cantools_message(ctx: _Context, entry: str, db: BusDatabase, message: str) -> Any:

@@ -28,6 +28,7 @@ from hil.can.e2e import E2EConfig, parse_e2e_block
 from hil.enums import ENUMS, EnumBindingError, bind_enum, enum_kind
 from hil.errors import DbcError, MapError
 from hil.map_files import read_map_tree
+from hil.tcu.dtc import Dtc
 from hil.tcu.values import (
     INPUT_GROUPS,
     OPTIONAL_INPUTS,
@@ -380,6 +381,8 @@ def bind_tcu_map(spec: TcuMapSpec, dbs: Mapping[str, BusDatabase]) -> TcuSignalM
                     )
                     if bound is not None:
                         enums.append(bound)
+                    else:
+                        _check_range(path, f"{where}.{signal}", db, codec, signal, fld)
                     if kind == "receive":
                         group_sources = sources[_GROUP_OF_FIELD[fld]]
                         if (bus, codec.key) not in group_sources:
@@ -403,6 +406,46 @@ def bind_tcu_map(spec: TcuMapSpec, dbs: Mapping[str, BusDatabase]) -> TcuSignalM
         send=tuple(send),
         group_sources={g: tuple(v) for g, v in sources.items()},
     )
+
+
+def field_range(name: str) -> tuple[float, float] | None:
+    """The values a controller status field takes, for the range check at bind time: an
+    enumeration's codes (on a signal without a value table), a flag's 0/1, a DTC code's span
+    and count.  None for a physical quantity: its range is the plant's, which the TCU does
+    not know (the bench's map checks those signals against the plant's quantities)."""
+    enum = enum_kind(name)
+    if enum is not None:
+        return 0.0, float(max(ENUMS[enum].values()))
+    if name == "active_dtc":
+        return 0.0, float(max(Dtc))
+    if name == "dtc_count":
+        return 0.0, float(len(Dtc))
+    if name in ("shift_active", "limp_home"):
+        return 0.0, 1.0
+    return None
+
+
+def _check_range(
+    path: Path, where: str, db: BusDatabase, codec: MessageCodec, signal: str, name: str
+) -> None:
+    """A status field onto a signal too small for it is refused (a 16-bit DTC code on a 1-bit
+    signal would saturate on every frame)."""
+    span = field_range(name)
+    if span is None:
+        return
+    lo, hi = span
+    lay = codec.layouts[signal]
+    ends = (lay.raw_lo * lay.scale + lay.offset, lay.raw_hi * lay.scale + lay.offset)
+    if lay.is_float:
+        return
+    held_lo, held_hi = min(ends), max(ends)
+    tol = abs(lay.scale) / 2 + 1e-9
+    if lo < held_lo - tol or hi > held_hi + tol:
+        raise _fail(
+            path,
+            f"{where}: {db.path.name} {codec.name}.{signal} holds [{held_lo:g}, {held_hi:g}] "
+            f"({lay.length} bits), which cannot carry {name} (it takes [{lo:g}, {hi:g}])",
+        )
 
 
 def _codec(db: BusDatabase, message: str, path: Path, where: str) -> MessageCodec:

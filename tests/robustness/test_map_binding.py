@@ -123,3 +123,151 @@ def test_builtin_names_a_shipped_file_in_a_subfolder(tmp_path: Path) -> None:
         builtin_path("nope.dbc")
     with pytest.raises(ValueError, match="not a path"):
         builtin_path("foreign/../vehicle.dbc")
+
+
+VEHICLE_DBC = (ROOT / "dbc" / "vehicle.dbc").read_text(encoding="cp1252")
+SELECTOR_VAL = 'VAL_ 288 SelectorLever 0 "P" 1 "R" 2 "N" 3 "D" 4 "S" 14 "Init" 15 "Error" ;'
+
+
+def _map_on(tmp_path: Path, dbc_text: str, edit: tuple[str, str] | None = None) -> Path:
+    """A copy of the default map whose vehicle bus reads ``dbc_text`` (written beside it)."""
+    (tmp_path / "vehicle.dbc").write_text(dbc_text, encoding="cp1252")
+    text = SIGNAL_MAP.replace("dbc: plant_io.dbc", "dbc: builtin:plant_io.dbc")
+    if edit is not None:
+        assert edit[0] in text
+        text = text.replace(edit[0], edit[1], 1)
+    (tmp_path / "map.yaml").write_text(text)
+    return tmp_path / "map.yaml"
+
+
+def _run_refused(argv: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> str:
+    out = tmp_path / "out"
+    code = main([*argv, "--out", str(out), "--no-plots"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2, err
+    assert len(err) == 1 and err[0].startswith("error: "), err
+    assert not out.exists()
+    return err[0]
+
+
+def test_a_selector_state_the_matrix_cannot_carry_is_bad_input(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The DBC names no S: ``selector: S`` would go out as the Error raw value (15)."""
+    assert SELECTOR_VAL in VEHICLE_DBC
+    dbc = VEHICLE_DBC.replace(SELECTOR_VAL, SELECTOR_VAL.replace(' 4 "S"', ""))
+    smap = _map_on(tmp_path, dbc)
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(
+        "scenario: sport\nduration_s: 1\ntimeline:\n  - {at_s: 0.0, selector: D}\n"
+        "  - {at_s: 0.5, selector: S}\n"
+    )
+    err = _run_refused(["run", str(scenario), "--signal-map", str(smap)], tmp_path, capsys)
+    assert f"{scenario}: line 5: timeline[1].selector: selector S: " in err, err
+    assert "SELECTOR.SelectorLever" in err and "values: {S: DBC_NAME}" in err
+    # D is there: the same scenario without S runs
+    scenario.write_text(scenario.read_text().replace("selector: S", "selector: N"))
+    assert main(
+        [
+            "run",
+            str(scenario),
+            "--signal-map",
+            str(smap),
+            "--out",
+            str(tmp_path / "ok"),
+            "--no-plots",
+        ]
+    ) in (0, 1)
+
+
+def test_a_name_the_value_table_gives_twice_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    dbc = VEHICLE_DBC.replace(SELECTOR_VAL, SELECTOR_VAL.replace('4 "S"', '4 "S" 8 "D"'))
+    smap = _map_on(tmp_path, dbc)
+    err = _run_refused(["run", str(SCENARIO), "--signal-map", str(smap)], tmp_path, capsys)
+    assert f"{smap}: buses.vehicle.send.SELECTOR.SelectorLever: " in err, err
+    assert "names 'D' more than once (raw 3, 8)" in err
+
+
+def test_values_on_a_signal_without_a_value_table_say_so(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    dbc = VEHICLE_DBC.replace(SELECTOR_VAL + "\n", "")
+    smap = _map_on(
+        tmp_path,
+        dbc,
+        (
+            "SelectorLever: selector_lever",
+            "SelectorLever: {quantity: selector_lever, values: {P: 0, R: 1, N: 2, D: 8}}",
+        ),
+    )
+    err = _run_refused(["run", str(SCENARIO), "--signal-map", str(smap)], tmp_path, capsys)
+    assert "SelectorLever.values: " in err and "the signal has no value table" in err, err
+    assert "(it has )" not in err
+
+
+SPARE = ' SG_ Terminal15 : 12|1@1+ (1,0) [0|1] "" TCU\n'
+
+
+@pytest.mark.parametrize(
+    ("constant", "expected"),
+    [
+        ("99", "constant 99 is outside the signal's range [0, 9]"),
+        ("12", "constant 12 is outside the signal's range [0, 9]"),
+        ("-1", "constant -1 is outside the signal's range [0, 9]"),
+        ("2.5", "constant 2.5 is not a step of the signal's resolution 1"),
+        ("Nope", "the value table of IGNITION.Spare has no name 'Nope'"),
+    ],
+)
+def test_a_constant_the_signal_cannot_carry_is_refused(
+    constant: str, expected: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert SPARE in VEHICLE_DBC
+    dbc = VEHICLE_DBC.replace(SPARE, SPARE + ' SG_ Spare : 16|4@1+ (1,0) [0|9] "" TCU\n')
+    dbc += 'VAL_ 960 Spare 0 "Off" 1 "On" 15 "SNA" ;\n'
+    smap = _map_on(
+        tmp_path,
+        dbc,
+        (
+            "        Terminal15: ignition\n",
+            f"        Terminal15: ignition\n        Spare: {{constant: {constant}}}\n",
+        ),
+    )
+    err = _run_refused(["run", str(SCENARIO), "--signal-map", str(smap)], tmp_path, capsys)
+    assert f"{smap}: buses.vehicle.send.IGNITION.Spare.constant: " in err, err
+    assert expected in err, err
+
+
+@pytest.mark.parametrize(("constant", "raw"), [("7", 7), ("SNA", 15), ("\"On\"", 1)])
+def test_a_constant_in_range_or_named_is_sent_exactly(
+    constant: str, raw: int, tmp_path: Path
+) -> None:
+    from hil.signal_map import load_signal_map
+
+    dbc = VEHICLE_DBC.replace(SPARE, SPARE + ' SG_ Spare : 16|4@1+ (1,0) [0|9] "" TCU\n')
+    dbc += 'VAL_ 960 Spare 0 "Off" 1 "On" 15 "SNA" ;\n'
+    smap = _map_on(
+        tmp_path,
+        dbc,
+        (
+            "        Terminal15: ignition\n",
+            f"        Terminal15: ignition\n        Spare: {{constant: {constant}}}\n",
+        ),
+    )
+    codec = load_signal_map(smap, warn=lambda text: None).buses["vehicle"].db.by_name("IGNITION")
+    payload = codec.encode({"Terminal15": 1.0}, 0)
+    assert (payload[2] & 0x0F) == raw
+
+
+def test_a_tcu_status_field_onto_a_signal_too_small_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The TCU's 16-bit DTC code onto a 1-bit signal would saturate on every frame."""
+    old = ' SG_ ActiveDtc : 32|16@1+ (1,0) [0|65535] "" BENCH\n'
+    assert old in VEHICLE_DBC
+    dbc = VEHICLE_DBC.replace(old, ' SG_ ActiveDtc : 32|1@1+ (1,0) [0|1] "" BENCH\n')
+    smap = _map_on(tmp_path, dbc)
+    err = _run_refused(["run", str(SCENARIO), "--signal-map", str(smap)], tmp_path, capsys)
+    assert "buses.vehicle.send.TCU_STATUS.ActiveDtc: " in err, err
+    assert "holds [0, 1] (1 bits), which cannot carry active_dtc (it takes [0, 1537])" in err
