@@ -427,10 +427,10 @@ def _send_extras(
             value = spec["constant"]
             if isinstance(value, str):
                 try:
-                    raw = label_lookup(sig.choices or {})(value)
+                    named_raw = label_lookup(sig.choices or {})(value)
                 except EnumBindingError as exc:
                     ctx.fail(f"{sentry}.constant", f"{message}.{signal}: {exc}", db.path)
-                if raw is None:
+                if named_raw is None:
                     ctx.fail(
                         f"{sentry}.constant",
                         f"{message}.{signal} has no value table"
@@ -438,7 +438,7 @@ def _send_extras(
                         else f"the value table of {message}.{signal} has no name {value!r}",
                         db.path,
                     )
-                start[str(signal)] = raw
+                start[str(signal)] = named_raw
             elif isinstance(value, (int, float)) and not isinstance(value, bool):
                 problem = _constant_problem(sig, float(value))
                 if problem:
