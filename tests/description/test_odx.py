@@ -163,3 +163,116 @@ def test_the_pdx_fills_what_the_yaml_leaves_out(tmp_path: Path) -> None:
     assert d.snapshot_dids(SNAPSHOT_RECORD) == SNAPSHOT_DIDS
     speed = d.did(0x0100)
     assert speed is not None and speed.fields[0].scale == pytest.approx(0.01)
+
+
+def _bit_field_pdx(path: Path) -> None:
+    """A PDX whose DID 0x2011 packs two 4-bit fields in a byte, then a signed byte."""
+    from odxtools import write_pdx_file
+    from odxtools.compumethods.compucategory import CompuCategory
+    from odxtools.compumethods.compuinternaltophys import CompuInternalToPhys
+    from odxtools.compumethods.compurationalcoeffs import CompuRationalCoeffs
+    from odxtools.compumethods.compuscale import CompuScale
+    from odxtools.compumethods.identicalcompumethod import IdenticalCompuMethod
+    from odxtools.compumethods.linearcompumethod import LinearCompuMethod
+    from odxtools.database import Database
+    from odxtools.dataobjectproperty import DataObjectProperty
+    from odxtools.diagdatadictionaryspec import DiagDataDictionarySpec
+    from odxtools.diaglayercontainer import DiagLayerContainer
+    from odxtools.diaglayers.diaglayertype import DiagLayerType
+    from odxtools.diaglayers.ecuvariant import EcuVariant
+    from odxtools.diaglayers.ecuvariantraw import EcuVariantRaw
+    from odxtools.diagservice import DiagService
+    from odxtools.nameditemlist import NamedItemList
+    from odxtools.odxlink import DocType, OdxDocFragment, OdxLinkId, OdxLinkRef
+    from odxtools.odxtypes import DataType
+    from odxtools.parameters.valueparameter import ValueParameter
+    from odxtools.physicaltype import PhysicalType
+    from odxtools.request import Request
+    from odxtools.response import Response, ResponseType
+    from odxtools.standardlengthtype import StandardLengthType
+
+    tool = _tool()
+    frags = [OdxDocFragment("ACME", DocType.CONTAINER)]
+    u32, i32 = DataType.A_UINT32, DataType.A_INT32
+    nibble = DataObjectProperty(
+        odx_id=OdxLinkId("ACME.DOP.nibble", frags), short_name="nibble",
+        diag_coded_type=StandardLengthType(base_data_type=u32, bit_length=4),
+        physical_type=PhysicalType(base_data_type=u32),
+        compu_method=IdenticalCompuMethod(category=CompuCategory.IDENTICAL, internal_type=u32,
+                                          physical_type=u32),
+    )  # fmt: skip
+    temp = DataObjectProperty(
+        odx_id=OdxLinkId("ACME.DOP.temp", frags), short_name="temp",
+        diag_coded_type=StandardLengthType(base_data_type=i32, bit_length=8),
+        physical_type=PhysicalType(base_data_type=DataType.A_FLOAT64),
+        compu_method=LinearCompuMethod(
+            category=CompuCategory.LINEAR, internal_type=i32, physical_type=DataType.A_FLOAT64,
+            compu_internal_to_phys=CompuInternalToPhys(compu_scales=[CompuScale(
+                compu_rational_coeffs=CompuRationalCoeffs(
+                    value_type=DataType.A_FLOAT64, numerators=[-80.0, 1.0], denominators=[2.0]),
+                domain_type=i32, range_type=DataType.A_FLOAT64)]),
+        ),
+    )  # fmt: skip
+    ref = OdxLinkRef.from_id
+    request = Request(
+        odx_id=OdxLinkId("ACME.RQ.gear", frags), short_name="RQ_gear",
+        parameters=NamedItemList(
+            [tool._const("SID", 0x22, 8, 0), tool._const("DID", 0x2011, 16, 1)]
+        ),
+    )  # fmt: skip
+    response = Response(
+        odx_id=OdxLinkId("ACME.PR.gear", frags), short_name="PR_gear",
+        response_type=ResponseType.POSITIVE,
+        parameters=NamedItemList([
+            tool._const("SID", 0x62, 8, 0), tool._const("DID", 0x2011, 16, 1),
+            ValueParameter(short_name="actual", byte_position=3, bit_position=4,
+                           dop_ref=ref(nibble.odx_id)),
+            ValueParameter(short_name="target", byte_position=3, bit_position=0,
+                           dop_ref=ref(nibble.odx_id)),
+            ValueParameter(short_name="temp", byte_position=4, dop_ref=ref(temp.odx_id)),
+        ]),
+    )  # fmt: skip
+    service = DiagService(
+        odx_id=OdxLinkId("ACME.DS.gear", frags), short_name="GearRead",
+        request_ref=ref(request.odx_id), pos_response_refs=[ref(response.odx_id)],
+    )  # fmt: skip
+    variant = EcuVariant(diag_layer_raw=EcuVariantRaw(
+        variant_type=DiagLayerType.ECU_VARIANT, odx_id=OdxLinkId("ACME.V1", frags),
+        short_name="ACME_V1",
+        diag_data_dictionary_spec=DiagDataDictionarySpec(
+            data_object_props=NamedItemList([nibble, temp])),
+        diag_comms_raw=[service], requests=NamedItemList([request]),
+        positive_responses=NamedItemList([response]),
+    ))  # fmt: skip
+    database = Database()
+    database.short_name = "acme"
+    database._diag_layer_containers = NamedItemList([DiagLayerContainer(
+        odx_id=OdxLinkId("DLC.ACME", frags), short_name="ACME",
+        ecu_variants=NamedItemList([variant]))])  # fmt: skip
+    database.refresh()
+    write_pdx_file(str(path), database)
+
+
+def test_bit_fields_and_linear_computations_from_odx(tmp_path: Path) -> None:
+    _bit_field_pdx(tmp_path / "acme.pdx")
+    path = _description(
+        tmp_path, "{pdx: acme.pdx, variant: ACME_V1}",
+        "  dids:\n    - {name: gear, odx: GearRead}\n",
+    )  # fmt: skip
+    d = load_description(path)
+    gear = d.did("gear")
+    assert gear is not None and gear.did == 0x2011 and gear.size == 2
+    assert [(f.name, f.kind, f.bit_offset, f.bits) for f in gear.fields] == [
+        ("actual", "bits", 0, 4), ("target", "bits", 4, 4), ("temp", "int", 8, 8)
+    ]  # fmt: skip
+    assert d.serves(0x22) and d.diagnostics is not None and d.diagnostics.sessions == {0x01}
+    decoded = gear.codec().decode(bytes([0x35, 0xF6]))  # raw -10: (-80 - 10) / 2
+    assert decoded == {"actual": 3.0, "target": 5.0, "temp": -45.0}
+    # odxtools decodes the same response to the same values
+    import odxtools
+
+    database = odxtools.load_pdx_file(str(tmp_path / "acme.pdx"))  # kept: odxtools links weakly
+    service = database.ecu_variants["ACME_V1"].services["GearRead"]
+    theirs = service.positive_responses[0].decode(bytes([0x62, 0x20, 0x11, 0x35, 0xF6]))
+    values = {k: float(theirs[k]) for k in ("actual", "target", "temp")}  # type: ignore[arg-type,index]
+    assert values == decoded
