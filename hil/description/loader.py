@@ -328,6 +328,7 @@ class _Parser:
         if node is None or node.value is None:
             return ()
         seen: dict[int, Node] = {}
+        codes: dict[int, Node] = {}
         out: list[DtcEntry] = []
         for item in node.sequence():
             m = item.mapping(_DTC_KEYS)
@@ -341,6 +342,11 @@ class _Parser:
             status = None
             if "status_code" in m and m["status_code"].value is not None:
                 status = m["status_code"].integer(minimum=1, maximum=0xFFFFFFFF)
+                first = codes.setdefault(status, m["status_code"])
+                if first is not m["status_code"]:
+                    m["status_code"].fail(
+                        f"status code 0x{status:X} given twice (first on line {first.line})"
+                    )
             b = self.behaviour(m, defaults)
             out.append(
                 DtcEntry(number, fault_class, name, b.debounce_ms, b.confirmation, b.heal_ms,

@@ -210,6 +210,13 @@ def _replace(old: str, new: str) -> str:
             "line 28: diagnostics.dids[1].fields: the library reads gear.actual: give it a "
             "numeric field 'actual'",
         ),
+        (
+            _replace("CLUTCH1_PRESSURE_LOW, latched: true, status_code: 0x31",
+                     "CLUTCH1_PRESSURE_LOW, latched: true, status_code: 0x31}\n"
+                     "    - {number: 0x074693, class: CLUTCH2_PRESSURE_LOW, status_code: 0x31"),
+            "line 21: diagnostics.dtcs[3].status_code: status code 0x31 given twice (first on "
+            "line 20)",
+        ),
         (_replace("tcu_description: 1", "tcu_description: 2"),
          "line 1: tcu_description: format version 2 is not supported (expected 1)"),
         (_replace("aging_cycles: 40", "aging_cycle: 40"),
