@@ -39,6 +39,7 @@ if str(ROOT) not in sys.path:  # run as a script from a checkout: use this check
 
 from hil.can.codec import BusDatabase, MessageCodec  # noqa: E402
 from hil.recorder import VIRTUAL_EPOCH_S  # noqa: E402
+from hil.scenario.metrics import metric_info  # noqa: E402
 from hil.signal_map import ReceiveMessage, SignalMap, load_signal_map  # noqa: E402
 from plant.interface import RAIL_GEARS  # noqa: E402
 
@@ -1339,6 +1340,42 @@ def render_smoke_test(ctx: Context) -> str:
     return "```yaml\n" + ctx.sources.smoke_test.read_text(encoding="utf-8") + "```\n"
 
 
+_LIMITS = (("equals", "="), ("at_most", "≤"), ("at_least", "≥"))
+
+
+def _smoke_condition(check: Mapping[str, Any]) -> str:
+    """What one check of the smoke test asks, in words, from its YAML keys."""
+    window = ""
+    if "from_s" in check or "to_s" in check:
+        window = f" from {num(check.get('from_s', 0))} s" if "from_s" in check else ""
+        window += f" to {num(check['to_s'])} s" if "to_s" in check else ""
+    if "metric" in check:
+        info = metric_info(check["metric"])
+        unit = f" {info.unit}" if info is not None and info.unit else ""
+        what = f"`{check['metric']}`" + (
+            f" of the {check['shifts']} shifts" if "shifts" in check else ""
+        )
+        limits = [f"{sign} {num(check[key])}{unit}" for key, sign in _LIMITS if key in check]
+        return f"{what} {' and '.join(limits)}{window}"
+    if "always" in check:
+        return f"always `{check['always']}`{window}"
+    if "never" in check:
+        return f"never `{check['never']}`{window}"
+    if "dtc" in check:
+        return f"`dtc: {check['dtc']}`: no DTC becomes active{window}"
+    raise GenerationError(f"{SMOKE_TEST}: a check the ICD cannot put in words: {dict(check)}")
+
+
+def render_smoke_checks(ctx: Context) -> str:
+    """The smoke test's checks as the shipped file has them (limits included), one per row."""
+    data = yaml.safe_load(ctx.sources.smoke_test.read_text(encoding="utf-8"))
+    rows = []
+    for check in data["checks"]:
+        name = check.get("name") or check.get("metric") or f"dtc {check.get('dtc')}"
+        rows.append((name, _smoke_condition(check)))
+    return table(("check", "passes when"), rows)
+
+
 RENDERERS: Mapping[str, Callable[[Context], str]] = {
     "buses": render_buses,
     "messages": render_messages,
@@ -1360,6 +1397,7 @@ RENDERERS: Mapping[str, Callable[[Context], str]] = {
     "uds-dids": render_uds_dids,
     "uds-timing": render_uds_timing,
     "smoke-test": render_smoke_test,
+    "smoke-checks": render_smoke_checks,
 }
 
 

@@ -37,8 +37,9 @@ def add_subparser(subparsers: Any) -> None:
         help="run one scenario and write its run folder",
         description=(
             "Run a scenario (YAML: driver timeline, road, faults, checks) against the reference "
-            "TCU in virtual time, or against external firmware in real time, and write the run "
-            "folder: summary.json, can.blf (all frames), trace.csv, junit.xml, events.csv and "
+            "TCU in virtual time, or against external firmware (in lock-step virtual time with "
+            "--sil, else in real time on the buses), or an FMU, and write the run folder: "
+            "summary.json, can.blf (all frames), trace.csv, junit.xml, events.csv and "
             "PNG plots.  Exit 0 when every check passed, 1 when a check failed, 2 on bad input."
         ),
         epilog=(
@@ -62,7 +63,8 @@ def add_subparser(subparsers: Any) -> None:
         type=_tcu_choice,
         metavar="{reference,external,fmu:PATH}",
         help="override the scenario's TCU: the built-in reference TCU, external firmware "
-        "on the buses (then the run is in real time), or an FMU (fmu:PATH.fmu: FMI 3.0 with "
+        "(with --sil ADDR in lock-step, in virtual time; else on the buses, in real time), or "
+        "an FMU (fmu:PATH.fmu: FMI 3.0 with "
         "an FMI-LS-BUS CAN terminal named after each bus, in virtual time; docs/fmi.md)",
     )
     parser.add_argument(

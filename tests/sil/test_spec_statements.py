@@ -7,6 +7,7 @@ taken over when it is a leftover socket and refused when it is a regular file or
 from __future__ import annotations
 
 import json
+import re
 import socket
 import threading
 from collections.abc import Callable, Iterator
@@ -21,6 +22,7 @@ from hil.sil.server import LockstepListener
 
 Thread = Callable[[Callable[[], object]], threading.Thread]
 IGNITION = 0x3C0
+SPEC = Path(__file__).resolve().parents[2] / "docs" / "lockstep-protocol.md"
 
 
 @pytest.fixture
@@ -99,6 +101,21 @@ def test_step_zero_and_the_last_step(
     summary = json.loads((out / "summary.json").read_text())
     assert summary["tcu"]["name"] == "spec probe" == summary["timing"]["lockstep"]["tcu"]
     assert summary["timing"]["lockstep"]["steps"] == len(steps)
+    # the spec's table of timing.lockstep is the whole of it
+    assert set(summary["timing"]["lockstep"]) == _documented_lockstep_keys()
+
+
+def _documented_lockstep_keys() -> set[str]:
+    text = SPEC.read_text(encoding="utf-8").split("## 9. What the run folder says", 1)[1]
+    return set(re.findall(r"^\| `(\w+)` \|", text, flags=re.M))
+
+
+def test_hil_run_help_says_lockstep_is_virtual_time(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "external firmware (with --sil ADDR in lock-step, in virtual time; else on the" in text
+    assert "then the run is in real time" not in text
 
 
 def test_a_bye_ends_the_run_with_exit_2_and_the_folder_kept(
