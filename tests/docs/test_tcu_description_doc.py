@@ -23,3 +23,15 @@ def test_vocabulary_tables_are_current() -> None:
     text = tool.DOC.read_text(encoding="utf-8")
     assert "<!-- BEGIN GENERATED FAULT_CLASSES -->" in text
     assert tool.render(text) == text, "run python tools/gen_tcu_description_doc.py"
+
+
+def test_the_example_description_loads(tmp_path: Path) -> None:
+    from hil.description import load_description
+
+    text = (ROOT / "docs" / "tcu-description.md").read_text(encoding="utf-8")
+    example = text.split("```yaml\n", 1)[1].split("```", 1)[0]
+    path = tmp_path / "acme.yaml"
+    path.write_text(example, encoding="utf-8")
+    d = load_description(path)
+    assert d.name == "acme_dct7" and len(d.dtcs_for("ENGINE_MSG_LOST")) == 2
+    assert d.did("calibration") is not None and d.snapshot_dids(0x20) is not None
