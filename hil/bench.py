@@ -22,7 +22,7 @@ from collections import deque
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol, cast, get_type_hints
+from typing import Any, Protocol, cast, get_type_hints
 
 import can
 
@@ -240,13 +240,17 @@ class Bench:
         faults: Sequence[Fault] = (),
         recorder: CanRecorder | None = None,
         signal_map: SignalMap | None = None,
+        plant: Any = None,
     ) -> None:
         self.config = config
         self.clock = clock
-        try:
-            self.plant = Plant(load_vehicle(config.vehicle), dt_s=config.step_ns / _NS)
-        except PlantConfigError as exc:
-            raise ConfigError(str(exc)) from None
+        if plant is not None:  # another plant with the same interface (a plant FMU: hil.fmi)
+            self.plant = plant
+        else:
+            try:
+                self.plant = Plant(load_vehicle(config.vehicle), dt_s=config.step_ns / _NS)
+            except PlantConfigError as exc:
+                raise ConfigError(str(exc)) from None
         self.map = signal_map if signal_map is not None else load_signal_map(config.signal_map)
         self.inputs = PlantInputs()
         self.observed: dict[str, float] = {n: math.nan for n in self.map.observed_names()}

@@ -68,6 +68,19 @@ def add_subparser(subparsers: Any) -> None:
         "an FMI-LS-BUS CAN terminal named after each bus, in virtual time; docs/fmi.md)",
     )
     parser.add_argument(
+        "--plant-fmu",
+        type=Path,
+        metavar="PATH.fmu",
+        help="replace the built-in plant by a co-simulation FMU (FMI 2.0 or 3.0; one written "
+        "by hil export-fmu needs no map; docs/fmi.md)",
+    )
+    parser.add_argument(
+        "--plant-map",
+        type=Path,
+        metavar="MAP",
+        help="with --plant-fmu: the YAML map binding the plant interface to its variables",
+    )
+    parser.add_argument(
         "--fmu",
         action="append",
         default=[],
@@ -169,6 +182,8 @@ def run(args: argparse.Namespace) -> int:
     priority = _process_priority(args)
     buses = list(parse_bus_specs(args.bus).values())
     tcu = args.tcu
+    if args.plant_map is not None and args.plant_fmu is None:
+        raise ConfigError("--plant-map binds a plant FMU: use it with --plant-fmu")
     if args.sil is not None:
         if tcu == "reference":
             raise ConfigError("--sil runs an external TCU: it cannot be used with --tcu reference")
@@ -204,6 +219,8 @@ def run(args: argparse.Namespace) -> int:
                 plots=not args.no_plots,
                 progress=progress,
                 sil=args.sil,
+                plant_fmu=args.plant_fmu,
+                plant_map=args.plant_map,
                 on_listening=_say_listening if args.sil is not None else None,
                 require_all_checks=args.require_all_checks,
             ),

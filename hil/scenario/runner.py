@@ -148,6 +148,10 @@ class RunOptions:
     on_listening: Callable[[str], None] | None = None
     """Called with the bound address once the lock-step bench listens (a TCP port 0 becomes
     the port chosen)."""
+    plant_fmu: Path | None = None
+    """A plant FMU in place of the built-in plant (``--plant-fmu``, docs/fmi.md)."""
+    plant_map: Path | None = None
+    """Its plant FMU map (``--plant-map``); None: the names ``hil export-fmu`` writes."""
     require_all_checks: bool = False
     """A check that does not apply to the TCU under test fails the run (``--require-all-checks``)
     instead of being reported as not applicable."""
@@ -490,12 +494,22 @@ def _run_in(
     spool: EventSpool | None = None
     lockstep: Any = None
     fmu_nodes: Any = None
+    plant_fmu: Any = None
     tcu_buses: dict[str, Any] = {}
     trace: TraceWriter | None = None
     at_once(True)  # until the first step: a signal stops the start-up (nothing to keep yet)
     try:
+        if options.plant_fmu is not None:
+            from hil.fmi.plant import FmuPlant
+
+            plant_fmu = FmuPlant.open(options.plant_fmu, options.plant_map, scenario.step_ns)
         bench = Bench(
-            config, clock, faults=scenario.faults, recorder=recorder, signal_map=signal_map
+            config,
+            clock,
+            faults=scenario.faults,
+            recorder=recorder,
+            signal_map=signal_map,
+            plant=plant_fmu,
         )
         # every event streamed to the staging folder and folded into the verdict as it comes
         spool = EventSpool(work / EVENTS_SPOOL)
@@ -633,7 +647,7 @@ def _run_in(
             "wall_time_s": round(wall, 3),
             "realtime_factor": round(sim_s / wall, 2) if wall > 0 else None,
             "steps": bench.steps,
-            "plant": "compiled" if plant_compiled() else "python",
+            "plant": "fmu" if plant_fmu else "compiled" if plant_compiled() else "python",
         }
         if realtime:
             timing.update(bench.timing.as_dict())
@@ -654,6 +668,8 @@ def _run_in(
             }
         if fmu_nodes is not None:
             timing["fmu"] = fmu_nodes.summary()
+        if plant_fmu is not None:
+            timing["plant_fmu"] = plant_fmu.summary()
         supervision = period_tracker.finish(bench.now_ns)
         return RunResult(
             scenario=scenario,
@@ -690,6 +706,7 @@ def _run_in(
                 else []
             )
             + ([fmu_nodes.close] if fmu_nodes is not None else [])
+            + ([plant_fmu.close] if plant_fmu is not None else [])
             + ([spool.close] if spool is not None else [])
             + ([bench.close] if bench is not None else [])
             + [recorder.close]
