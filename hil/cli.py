@@ -37,6 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     from hil.commands import campaign as campaign_command
+    from hil.commands import describe as describe_command
     from hil.commands import export_fmu as export_fmu_command
     from hil.commands import replay as replay_command
     from hil.commands import run as run_command
@@ -47,6 +48,7 @@ def build_parser() -> argparse.ArgumentParser:
     replay_command.add_subparser(subparsers)
     campaign_command.add_subparser(subparsers)
     export_fmu_command.add_subparser(subparsers)
+    describe_command.add_subparser(subparsers)
     return parser
 
 
