@@ -38,8 +38,9 @@ class GuardedSafeLoader(yaml.SafeLoader):
     """PyYAML's safe loader, refusing aliases (a few lines of them expand to gigabytes) where
     they are written and nesting deeper than :data:`MAX_DEPTH` (PyYAML composes recursively: a
     few hundred levels overflow the stack).  Configuration files are read through a subclass
-    of it here; scenarios and campaigns through :mod:`hil.scenario.source`, which holds the same
-    guards (this :data:`MAX_DEPTH`) on the event stream, without recursion and on libyaml."""
+    of it here; scenarios, campaigns and TCU descriptions through :mod:`hil.yaml_source`, which
+    holds the same guards (this :data:`MAX_DEPTH`) on the event stream, without recursion and on
+    libyaml."""
 
     alias_problem = "YAML aliases (*name) are not supported; write the value out"
     _depth = 0

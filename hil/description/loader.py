@@ -3,9 +3,9 @@
 Strict on purpose: a description is what the verdict trusts about the TCU, so a name the
 library does not know, a DTC number given twice or a layout that cannot hold its range is one
 line naming the file, the line and the key (:class:`~hil.errors.DescriptionError`), never a
-silent default.  The YAML is read with the scenario reader (safe YAML, line numbers, no key
-twice, bounded numbers); a ``diagnostics.odx`` section is read with odxtools
-(:mod:`hil.description.odx`) and the YAML's own entries refine it.
+silent default.  The YAML is read with the project's reader (:mod:`hil.yaml_source`: safe
+YAML, line numbers, no key twice, bounded numbers); a ``diagnostics.odx`` section is read with
+odxtools (:mod:`hil.description.odx`) and the YAML's own entries refine it.
 """
 
 from __future__ import annotations
@@ -38,10 +38,10 @@ from hil.description.vocabulary import (
 )
 from hil.errors import DescriptionError, ScenarioError
 from hil.input_files import read_input_text
+from hil.yaml_source import Node, load_yaml_text
 
 if TYPE_CHECKING:
     from hil.description.odx import OdxLayer
-    from hil.scenario.source import Node
 
 __all__ = [
     "BUILTIN_DESCRIPTIONS",
@@ -131,10 +131,6 @@ def load_description(spec: str | Path, relative_to: Path | None = None) -> TcuDe
 
 def load_description_text(text: str, path: Path, source: str | None = None) -> TcuDescription:
     """Parse description ``text`` read from ``path`` (relative ``odx.pdx`` paths start there)."""
-    # The scenario package holds the project's YAML reader with line numbers; it imports this
-    # package, so the reader is imported when a description is read, not when this is.
-    from hil.scenario.source import load_yaml_text
-
     try:
         root = load_yaml_text(text, str(path))
         return _Parser(path, source or str(path)).description(root)
