@@ -50,6 +50,8 @@ class BusTerminal:
     tx_clock_triggered: bool
     """A triggered output Tx_Clock (ticks when a step returns with eventHandlingNeeded), or a
     time-based input one (the bench ticks it at every communication point)."""
+    rx_max_size: int | None = None
+    """Rx_Data's maxSize: the most bytes one delivery may hold (None: no limit declared)."""
     notification: int | None = None
     """The value reference of the Boolean that tells the FMU to rely on bus notifications
     (the standard's WaitForBusNotification, or the Configuration Terminal's member)."""
@@ -333,8 +335,14 @@ def _bus_terminal(archive: FmuArchive, term: ET.Element) -> BusTerminal:
                 break
     if notification is None:
         notification = archive.variables.get(WAIT_FOR_BUS_NOTIFICATION)
+    max_size = archive.attributes.get(variables["Rx_Data"].name, {}).get("maxSize")
+    try:
+        rx_max = int(max_size) if max_size not in (None, "") else None
+    except ValueError:
+        raise archive.fail(f"{where}: Rx_Data maxSize {max_size!r} is not a number") from None
     return BusTerminal(
         name=name,
+        rx_max_size=rx_max,
         rx_data=variables["Rx_Data"].valueReference,
         tx_data=variables["Tx_Data"].valueReference,
         rx_clock=variables["Rx_Clock"].valueReference,

@@ -77,6 +77,8 @@ class Port:
                 "format_errors_from_fmu",
                 "dropped_bus_off",
                 "wakeups",
+                "rx_deferred",
+                "dropped_rx_max_size",
             ),
             0,
         )
@@ -218,7 +220,9 @@ class LsBusNode:
         slave.call("fmi3ExitInitializationMode", fmu.exitInitializationMode)
         self._started = True
         self._fmu_ns = now_ns
-        self._event(now_ns)  # exitInitializationMode enters Event Mode (eventModeUsed)
+        # exitInitializationMode enters Event Mode (eventModeUsed): the configuration
+        # operations a node makes at start-up are read here
+        self._event(now_ns, expect_tx=True)
         slave.call("fmi3EnterStepMode", fmu.enterStepMode)
         for port in self.ports:
             if port.queued:
@@ -237,7 +241,7 @@ class LsBusNode:
             return
         if needed or self._time_based or any(p.rx for p in self.ports):
             slave.call("fmi3EnterEventMode", fmu.enterEventMode)
-            self._event(now_ns)
+            self._event(now_ns, expect_tx=needed)
             if self.finished_at_ns is None:
                 slave.call("fmi3EnterStepMode", fmu.enterStepMode)
         for port in self.ports:
@@ -245,7 +249,9 @@ class LsBusNode:
                 self._send(port, now_ns)
 
     # ------------------------------------------------------------------ Event Mode
-    def _event(self, now_ns: int) -> None:
+    def _event(self, now_ns: int, expect_tx: bool) -> None:
+        """One Event Mode at ``now_ns``; ``expect_tx``: the FMU said Tx operations are pending
+        (its step returned eventHandlingNeeded, or initialization just ended)."""
         slave = self.slave
         fmu = slave.fmu
         self.events += 1
@@ -256,12 +262,7 @@ class LsBusNode:
                 slave.call("fmi3SetClock", fmu.setClock, clocks, [True] * len(clocks))
                 self._collect(self._time_based, now_ns)
             if self._triggered:
-                ticks = slave.call(
-                    "fmi3GetClock", fmu.getClock, [p.terminal.tx_clock for p in self._triggered]
-                )
-                active = [p for p, tick in zip(self._triggered, ticks, strict=True) if tick]
-                if active:
-                    self._collect(active, now_ns)
+                self._triggered_tx(now_ns, expect_tx and iteration == 0)
             more, terminate, *_ = slave.call("fmi3UpdateDiscreteStates", fmu.updateDiscreteStates)
             if terminate:
                 self.finished_at_ns = now_ns
@@ -275,8 +276,42 @@ class LsBusNode:
                 now_ns,
             )
 
+    def _triggered_tx(self, now_ns: int, pending: bool) -> None:
+        """The triggered Tx clocks and their Tx_Data.
+
+        When the FMU announced pending operations (the standard: "pending Tx data shall be
+        signaled by returning from fmi3DoStep with eventHandlingNeeded"), its Tx clock is
+        active: Tx_Data is read first, then the clock (which a triggered output clock reports
+        active once per activation; some FMUs, the LS-BUS demo nodes among them, refuse the
+        data once the clock has been read).  Otherwise the clock is read first and the data
+        only when it ticked.  Operations count only from a clock that ticked.
+        """
+        slave = self.slave
+        fmu = slave.fmu
+        ports = self._triggered
+        clocks = [p.terminal.tx_clock for p in ports]
+        if pending:
+            data = slave.call("fmi3GetBinary", fmu.getBinary, [p.terminal.tx_data for p in ports])
+            ticks = slave.call("fmi3GetClock", fmu.getClock, clocks)
+            for port, tick, blob in zip(ports, ticks, data, strict=True):
+                if tick and blob:
+                    self._take(port, blob, now_ns)
+            return
+        ticks = slave.call("fmi3GetClock", fmu.getClock, clocks)
+        active = [p for p, tick in zip(ports, ticks, strict=True) if tick]
+        if active:
+            self._collect(active, now_ns)
+
     def _deliver(self) -> None:
+        """Tick the Rx clock of each port with operations waiting and set its Rx_Data: as many
+        whole operations, in order, as its ``maxSize`` holds; the rest wait for the next point
+        (one operation larger than maxSize on its own is dropped and counted)."""
         ready = [p for p in self.ports if p.rx]
+        if not ready:
+            return
+        blobs = [self._take_rx(p) for p in ready]
+        ready = [p for p, blob in zip(ready, blobs, strict=True) if blob]
+        blobs = [b for b in blobs if b]
         if not ready:
             return
         slave = self.slave
@@ -284,14 +319,29 @@ class LsBusNode:
         slave.call(
             "fmi3SetClock", fmu.setClock, [p.terminal.rx_clock for p in ready], [True] * len(ready)
         )
-        slave.call(
-            "fmi3SetBinary",
-            fmu.setBinary,
-            [p.terminal.rx_data for p in ready],
-            [b"".join(p.rx) for p in ready],
-        )
-        for p in ready:
-            p.rx.clear()
+        slave.call("fmi3SetBinary", fmu.setBinary, [p.terminal.rx_data for p in ready], blobs)
+
+    @staticmethod
+    def _take_rx(port: Port) -> bytes:
+        limit = port.terminal.rx_max_size
+        ops = port.rx
+        if limit is None or sum(map(len, ops)) <= limit:
+            port.rx = []
+            return b"".join(ops)
+        size = 0
+        count = 0
+        for op in ops:
+            if size + len(op) > limit:
+                break
+            size += len(op)
+            count += 1
+        if count == 0:  # the first operation alone exceeds maxSize: it can never be delivered
+            port.counts["dropped_rx_max_size"] += 1
+            port.rx = ops[1:]
+            return b""
+        port.rx = ops[count:]
+        port.counts["rx_deferred"] += len(port.rx)
+        return b"".join(ops[:count])
 
     def _collect(self, ports: Sequence[Port], now_ns: int) -> None:
         slave = self.slave

@@ -35,6 +35,7 @@ def build_node_fmu(
     terminal: str = "CanChannel",
     source_only: bool = False,
     mime: str | None = None,
+    rx_max_size: int = 65536,
 ) -> Path:
     """The test node as ``out`` (an .fmu): compiled for this platform, or sources only."""
     import fmpy
@@ -42,6 +43,7 @@ def build_node_fmu(
     cc = compiler()
     assert cc is not None
     description = (NODE_DIR / "modelDescription.xml").read_text().replace("@STEP@", step)
+    description = description.replace('maxSize="65536"', f'maxSize="{rx_max_size}"')
     if mime is not None:
         description = description.replace(
             "application/org.fmi-standard.fmi-ls-bus.can; version=&quot;1.0.0&quot;", mime

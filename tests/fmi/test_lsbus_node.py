@@ -138,3 +138,23 @@ def test_a_silenced_bus_answers_bus_errors(
     assert port["bus_errors"] == 2 * 3  # 5.1, 5.4, 5.7 s: the frame and its echo
     bus_errors = [bytes(m.data)[7] for m in _frames(tmp_path / "r", 0x2)]
     assert bus_errors[-1] == 6 and bus_errors[0] == 0
+
+
+def test_rx_data_never_exceeds_its_max_size(
+    node_fmu: Callable[..., Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # 48 bytes hold two 8-byte frames' Transmit operations (24 bytes each): the rest of a busy
+    # millisecond waits for the next point, in order, and nothing is lost (the demo nodes
+    # declare maxSize 2048 and drop what does not fit)
+    small = node_fmu("small", defines=["ECHO"], rx_max_size=48)
+    big = node_fmu("big", defines=["ECHO"])
+    assert _run(tmp_path / "s", "--fmu", f"vehicle={small}") == 0
+    assert _run(tmp_path / "b", "--fmu", f"vehicle={big}") == 0
+    capsys.readouterr()
+    port = json.loads((tmp_path / "s" / "summary.json").read_text())["timing"]["fmu"][0][
+        "terminals"
+    ][0]
+    assert port["rx_deferred"] > 0 and port["dropped_rx_max_size"] == 0
+    late = [int.from_bytes(bytes(m.data)[:4], "little") for m in _frames(tmp_path / "s", 0x2)]
+    full = [int.from_bytes(bytes(m.data)[:4], "little") for m in _frames(tmp_path / "b", 0x2)]
+    assert late == full  # deferred by a point or two, caught up long before each period

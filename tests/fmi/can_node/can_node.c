@@ -146,6 +146,11 @@ fmi3Status app_set_boolean(fmu_instance *inst, fmi3ValueReference vr, bool value
 
 fmi3Status app_get_binary(fmu_instance *inst, fmi3ValueReference vr, const fmi3Byte **value, size_t *size) {
     if (vr != VR_TX_DATA) return fmi3Error;
+    if (inst->mode == MODE_EVENT && !APP->tx_clock) {
+        /* as strict as the LS-BUS demo nodes: Tx_Data only while its clock is active */
+        fmu_log(inst, fmi3Error, "logStatusError", "Tx_Data read while Tx_Clock is not active");
+        return fmi3Error;
+    }
     *value = APP->tx.data;
     *size = APP->tx.len;
     return fmi3OK;
