@@ -122,6 +122,8 @@ def test_the_check_sees_the_safe_state(run_folder: Path) -> None:
             "passed": True,
             "value": 1.0,
             "limit": "always clutch1_pressure_cmd_bar == 0 in [2.55, 3] s",
+            "status": "passed",
+            "reason": None,
         }
     ]
 
