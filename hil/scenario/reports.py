@@ -319,10 +319,10 @@ def write_events_csv(
 ) -> None:
     """Supervision events, every UDS exchange (``message`` UDS, ``valid`` 1 for a positive
     or suppressed response, ``reason`` the outcome, then the request, the responses and the
-    latencies), and the start and end of every CAN fault (``message`` the run's matrix's
-    message, ``valid`` empty, ``reason`` ``fault start: KIND [LABEL]; scenario ENG_1, matrix
-    Motor_20``: where a library name landed), in time order (faults, then events, then
-    exchanges at the same time, each kind in its own order).
+    latencies), and the start and end of every CAN fault (``message`` ``FAULT LABEL``, ``valid``
+    empty, ``reason`` ``start drop; scenario ENG_1, matrix Motor_20``: where a library name
+    landed), in time order (faults, then events, then exchanges at the same time, each kind in
+    its own order).
 
     ``ordered``: the events come in non-decreasing time (the bench's do), so they are streamed
     through in constant memory; otherwise they are read into memory and sorted."""
@@ -342,27 +342,28 @@ def write_events_csv(
 
 
 def _fault_rows(faults: Sequence[CanFault]) -> Iterator[tuple[int, int, tuple[str, ...]]]:
-    """(time, sort index, row) of each CAN fault's start and end (before events at a time)."""
+    """(time, sort index, row) of each CAN fault's start and end (before events at a time):
+    ``message`` ``FAULT`` and its label (the rows of a message stay its supervision's), the
+    matrix's message and signal in ``reason``."""
     for i, fault in enumerate(faults):
-        what = fault.kind + (f" [{fault.label}]" if fault.label else "")
         named, landed = fault.named or fault.message, fault.message
         if fault.signal is not None:
             named = f"{named}.{fault.named_signal or fault.signal}"
             landed = f"{landed}.{fault.signal}"
         where = f"; scenario {named}, matrix {landed}" if landed is not None else ""
-        message = fault.message or ""
+        message = "FAULT" + (f" {fault.label}" if fault.label else "")
         start = (f"{fault.window.start_ns / 1e9:.6f}", fault.bus, message, "")
         yield (
             fault.window.start_ns,
             -(1 << 63) + 2 * i,
-            (*start, f"fault start: {what}{where}", "", "", "", ""),
+            (*start, f"start {fault.kind}{where}", "", "", "", ""),
         )
         if fault.window.end_ns is not None:
             end = (f"{fault.window.end_ns / 1e9:.6f}", fault.bus, message, "")
             yield (
                 fault.window.end_ns,
                 -(1 << 63) + 2 * i + 1,
-                (*end, f"fault end: {what}", "", "", "", ""),
+                (*end, f"end {fault.kind}{where}", "", "", "", ""),
             )
 
 

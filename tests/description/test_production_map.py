@@ -57,13 +57,14 @@ def test_status_fields_are_optional_and_fault_names_are_logged(tmp_path: Path) -
          "signal": "MO_Drehzahl"},
     ]  # fmt: skip
     with (out / "events.csv").open(encoding="utf-8") as f:
-        rows = [r for r in csv.DictReader(f) if r["reason"].startswith("fault ")]
+        rows = [r for r in csv.DictReader(f) if r["message"].startswith("FAULT")]
     assert [(r["time_s"], r["bus"], r["message"], r["valid"], r["reason"]) for r in rows] == [
-        ("1.000000", "vehicle", "Motor_20", "",
-         "fault start: drop [engine gap]; scenario ENG_1, matrix Motor_20"),
-        ("1.020000", "vehicle", "Motor_20", "", "fault end: drop [engine gap]"),
-        ("1.500000", "vehicle", "Motor_20", "",
-         "fault start: override_signal [engine speed held]; scenario ENG_1.EngineSpeed, "
-         "matrix Motor_20.MO_Drehzahl"),
-        ("1.600000", "vehicle", "Motor_20", "", "fault end: override_signal [engine speed held]"),
+        ("1.000000", "vehicle", "FAULT engine gap", "",
+         "start drop; scenario ENG_1, matrix Motor_20"),
+        ("1.020000", "vehicle", "FAULT engine gap", "",
+         "end drop; scenario ENG_1, matrix Motor_20"),
+        ("1.500000", "vehicle", "FAULT engine speed held", "",
+         "start override_signal; scenario ENG_1.EngineSpeed, matrix Motor_20.MO_Drehzahl"),
+        ("1.600000", "vehicle", "FAULT engine speed held", "",
+         "end override_signal; scenario ENG_1.EngineSpeed, matrix Motor_20.MO_Drehzahl"),
     ]  # fmt: skip
