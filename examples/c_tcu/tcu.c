@@ -118,7 +118,7 @@ enum {
 };
 enum {
     D_CLUTCH1_PRESSURE = 2 * N_RX, D_CLUTCH2_PRESSURE, D_LINE_PRESSURE, D_CLUTCH1_TEMP,
-    D_CLUTCH2_TEMP, N_DTC
+    D_CLUTCH2_TEMP, D_OUTPUT_SPEED, D_VEHICLE_SPEED, D_SHAFT1_SPEED, D_SHAFT2_SPEED, N_DTC
 };
 #define NET(hi, ftb) {0xD50000u | ((hi) << 8) | (ftb), (uint16_t)(((hi) << 8) | (ftb)), 0, 0}
 static const dtc_def DTCS[N_DTC] = {
@@ -136,6 +136,10 @@ static const dtc_def DTCS[N_DTC] = {
     {0x17A392u, 0xA392u, 1, 0},       /* line pressure low */
     {0x17B198u, 0xB198u, 0, 0},       /* clutch 1 over temperature */
     {0x17B298u, 0xB298u, 0, 0},       /* clutch 2 over temperature */
+    {0x17C164u, 0xC164u, 1, 1},       /* output speed outside the wheel speeds */
+    {0x17C264u, 0xC264u, 0, 1},       /* ESP vehicle speed against wheels and output */
+    {0x17C364u, 0xC364u, 1, 1},       /* input shaft 1 against output x engaged ratio */
+    {0x17C464u, 0xC464u, 1, 1},       /* input shaft 2 against output x engaged ratio */
 };
 
 /* monitor timing (s): the description's debounce_ms and heal_ms say the same */
@@ -145,6 +149,10 @@ static const dtc_def DTCS[N_DTC] = {
 #define LINE_DEBOUNCE_S 0.5
 #define TEMP_DEBOUNCE_S 0.1
 #define TEMP_LIMIT_C 300.0
+#define SPEED_DEBOUNCE_S 0.3
+#define SPEED_TOL_KMH 6.0      /* or 10 %, the larger */
+#define SHAFT_TOL_RPM 250.0    /* plus 5 % */
+#define OPEN_LIMIT_RPM 3000.0  /* no clutch carries: the engine is held near this */
 
 typedef struct {
     double fault_since, ok_since; /* < 0: not */
@@ -168,11 +176,15 @@ typedef struct {
     dtc_memory dtcs;
     uds_server uds;
     int ignition, ignition_seen;
+    int limp_neutral;          /* hydraulics failed: both clutches open to the cycle's end */
     double ignition_on_s;
     double clutch_bar[2], line_bar, clutch_temp_c[2];
+    double wheel_kmh[4], esp_kmh, output_rpm;
     double creep_nm;           /* calibration DID 0xFD20 */
     sil_client *client;
 } tcu_state;
+
+#define OUTPUT_RPM_PER_KMH 8.842 /* OutputSpeed per km/h: 60 / (2 pi 0.3 m 3.6) */
 
 static const double RX_TIMEOUT_S[N_RX] = {
     /* five cycles, at least 50 ms */
@@ -180,12 +192,9 @@ static const double RX_TIMEOUT_S[N_RX] = {
 };
 
 /* ------------------------------------------------------------------ CAN in */
-static void set_if(double *field, double value) {
-    if (!isnan(value)) *field = value;
-}
-
 /* A frame of one of our inputs: valid when its length, CRC and alive counter (one or two on
- * from the last, 0..14) are right; an invalid frame's data are not used. */
+ * from the last, 0..14) are right and (good()) no signal holds Init or Error; an invalid
+ * frame's data are not used. */
 static int valid(tcu_state *t, int k, const sil_frame *f, unsigned dlc, unsigned data_id, int e2e) {
     rx_watch *w = &t->rx[k];
     const uint8_t *d = f->data;
@@ -202,7 +211,14 @@ static int valid(tcu_state *t, int k, const sil_frame *f, unsigned dlc, unsigned
         w->counter = counter;
         if (!ok || counter > 14) return 0;
     }
-    w->last_good = t->now_s;
+    return 1;
+}
+
+/* The frame's signals are believed only when none holds its Init or Error code. */
+static int good(tcu_state *t, int k, const double *v, int n) {
+    for (int i = 0; i < n; i++)
+        if (isnan(v[i])) return 0;
+    t->rx[k].last_good = t->now_s;
     return 1;
 }
 
@@ -212,6 +228,8 @@ static void take(tcu_state *t, const sil_frame *f) {
     if (f->flags & (SIL_REMOTE | SIL_ERROR_FRAME | SIL_EXTENDED)) return;
 #define IS(MSG) (f->id == MSG##_ID && f->bus == MSG##_BUS)
 #define OK(K, MSG) valid(t, K, f, MSG##_DLC, MSG##_DATA_ID, MSG##_E2E)
+#define GOOD(K, ...) good(t, K, (const double[]){__VA_ARGS__}, \
+                          (int)(sizeof((const double[]){__VA_ARGS__}) / sizeof(double)))
     if (f->bus == DBC_BUS_VEHICLE && (f->id == UDS_REQUEST_ID || f->id == UDS_FUNCTIONAL_ID)) {
         uds_frame(&t->uds, f->id, d, f->length, t->now_s);
     } else if (IS(IGNITION)) {
@@ -221,6 +239,7 @@ static void take(tcu_state *t, const sil_frame *f) {
                 if (on) {
                     dtc_start_cycle(&t->dtcs);
                     t->ignition_on_s = t->now_s;
+                    t->limp_neutral = 0;
                 } else {
                     dtc_end_cycle(&t->dtcs);
                 }
@@ -232,48 +251,72 @@ static void take(tcu_state *t, const sil_frame *f) {
         }
     } else if (IS(ENG_1)) {
         if (!OK(RX_ENG_1, ENG_1)) return;
-        set_if(&in->engine_rpm, sig_get(d, SIG_ENG_1_EngineSpeed));
-        set_if(&in->engine_nm, sig_get(d, SIG_ENG_1_EngineTorqueActual));
-        set_if(&in->pedal_pct, sig_get(d, SIG_ENG_1_AcceleratorPedal));
+        double rpm = sig_get(d, SIG_ENG_1_EngineSpeed), nm = sig_get(d, SIG_ENG_1_EngineTorqueActual);
+        double pedal = sig_get(d, SIG_ENG_1_AcceleratorPedal);
+        if (!GOOD(RX_ENG_1, rpm, nm, pedal)) return;
+        in->engine_rpm = rpm;
+        in->engine_nm = nm;
+        in->pedal_pct = pedal;
     } else if (IS(ENG_2)) {
         if (!OK(RX_ENG_2, ENG_2)) return;
-        set_if(&in->demand_nm, sig_get(d, SIG_ENG_2_EngineTorqueDemand));
-        set_if(&in->max_nm, sig_get(d, SIG_ENG_2_EngineTorqueMax));
+        double demand = sig_get(d, SIG_ENG_2_EngineTorqueDemand), max = sig_get(d, SIG_ENG_2_EngineTorqueMax);
+        if (!GOOD(RX_ENG_2, demand, max)) return;
+        in->demand_nm = demand;
+        in->max_nm = max;
     } else if (IS(SELECTOR)) {
         if (!OK(RX_SELECTOR, SELECTOR)) return;
         unsigned lever = (unsigned)raw_get(d, SIG_SELECTOR_SelectorLever);
-        if (lever <= LEVER_S) in->lever = (int)lever;
+        if (!GOOD(RX_SELECTOR, lever <= LEVER_S ? 0.0 : NAN)) return;
+        in->lever = (int)lever;
         in->paddle_up = (int)raw_get(d, SIG_SELECTOR_PaddleUp);
         in->paddle_down = (int)raw_get(d, SIG_SELECTOR_PaddleDown);
     } else if (IS(ESP_WHEELS)) {
-        (void)OK(RX_ESP_WHEELS, ESP_WHEELS);
+        if (!OK(RX_ESP_WHEELS, ESP_WHEELS)) return;
+        double w[4] = {sig_get(d, SIG_ESP_WHEELS_WheelSpeedFL), sig_get(d, SIG_ESP_WHEELS_WheelSpeedFR),
+                       sig_get(d, SIG_ESP_WHEELS_WheelSpeedRL), sig_get(d, SIG_ESP_WHEELS_WheelSpeedRR)};
+        if (!GOOD(RX_ESP_WHEELS, w[0], w[1], w[2], w[3])) return;
+        memcpy(t->wheel_kmh, w, sizeof w);
     } else if (IS(ESP_BRAKE)) {
         if (!OK(RX_ESP_BRAKE, ESP_BRAKE)) return;
+        double v = sig_get(d, SIG_ESP_BRAKE_VehicleSpeed);
+        if (!GOOD(RX_ESP_BRAKE, v)) return;
         in->brake = (int)raw_get(d, SIG_ESP_BRAKE_BrakePedalPressed);
-        set_if(&in->vehicle_kmh, sig_get(d, SIG_ESP_BRAKE_VehicleSpeed));
+        t->esp_kmh = v;
     } else if (IS(MECH_SPEEDS)) {
         if (!OK(RX_MECH_SPEEDS, MECH_SPEEDS)) return;
-        set_if(&in->shaft_rpm[0], sig_get(d, SIG_MECH_SPEEDS_Shaft1Speed));
-        set_if(&in->shaft_rpm[1], sig_get(d, SIG_MECH_SPEEDS_Shaft2Speed));
+        double s1 = sig_get(d, SIG_MECH_SPEEDS_Shaft1Speed), s2 = sig_get(d, SIG_MECH_SPEEDS_Shaft2Speed);
+        double out = sig_get(d, SIG_MECH_SPEEDS_OutputSpeed);
+        if (!GOOD(RX_MECH_SPEEDS, s1, s2, out)) return;
+        in->shaft_rpm[0] = s1;
+        in->shaft_rpm[1] = s2;
+        t->output_rpm = out;
+        /* the controller's vehicle speed: the driven wheels' (the speed its gears see) */
+        in->vehicle_kmh = fabs(out) / OUTPUT_RPM_PER_KMH;
     } else if (IS(MECH_CLUTCH)) {
         if (!OK(RX_MECH_CLUTCH, MECH_CLUTCH)) return;
-        set_if(&t->clutch_bar[0], sig_get(d, SIG_MECH_CLUTCH_Clutch1Pressure));
-        set_if(&t->clutch_bar[1], sig_get(d, SIG_MECH_CLUTCH_Clutch2Pressure));
-        set_if(&t->line_bar, sig_get(d, SIG_MECH_CLUTCH_LinePressure));
+        double p1 = sig_get(d, SIG_MECH_CLUTCH_Clutch1Pressure), p2 = sig_get(d, SIG_MECH_CLUTCH_Clutch2Pressure);
+        double line = sig_get(d, SIG_MECH_CLUTCH_LinePressure);
+        if (!GOOD(RX_MECH_CLUTCH, p1, p2, line)) return;
+        t->clutch_bar[0] = p1;
+        t->clutch_bar[1] = p2;
+        t->line_bar = line;
     } else if (IS(MECH_RAILS)) {
         if (!OK(RX_MECH_RAILS, MECH_RAILS)) return;
-        set_if(&in->rail_mm[0], sig_get(d, SIG_MECH_RAILS_Rail1Position));
-        set_if(&in->rail_mm[1], sig_get(d, SIG_MECH_RAILS_Rail2Position));
-        set_if(&in->rail_mm[2], sig_get(d, SIG_MECH_RAILS_Rail3Position));
-        set_if(&in->rail_mm[3], sig_get(d, SIG_MECH_RAILS_Rail4Position));
+        double r[4] = {sig_get(d, SIG_MECH_RAILS_Rail1Position), sig_get(d, SIG_MECH_RAILS_Rail2Position),
+                       sig_get(d, SIG_MECH_RAILS_Rail3Position), sig_get(d, SIG_MECH_RAILS_Rail4Position)};
+        if (!GOOD(RX_MECH_RAILS, r[0], r[1], r[2], r[3])) return;
+        memcpy(in->rail_mm, r, sizeof r);
     } else if (IS(MECH_TEMPS)) {
         if (!OK(RX_MECH_TEMPS, MECH_TEMPS)) return;
-        set_if(&t->clutch_temp_c[0], sig_get(d, SIG_MECH_TEMPS_Clutch1Temp));
-        set_if(&t->clutch_temp_c[1], sig_get(d, SIG_MECH_TEMPS_Clutch2Temp));
+        double c1 = sig_get(d, SIG_MECH_TEMPS_Clutch1Temp), c2 = sig_get(d, SIG_MECH_TEMPS_Clutch2Temp);
+        if (!GOOD(RX_MECH_TEMPS, c1, c2)) return;
+        t->clutch_temp_c[0] = c1;
+        t->clutch_temp_c[1] = c2;
     }
     /* anything else (other ids, our own matrix's other messages): not ours */
 #undef IS
 #undef OK
+#undef GOOD
 }
 
 /* ------------------------------------------------------------------ DIDs */
@@ -396,6 +439,46 @@ static void judge(tcu_state *t, int i, int fault, double debounce_s) {
     }
 }
 
+static int believed(const tcu_state *t, int k) {
+    return !t->mon[2 * k].failed && !t->mon[2 * k + 1].failed && t->mon[2 * k].fault_since < 0 &&
+           t->mon[2 * k + 1].fault_since < 0;
+}
+
+static int active(const tcu_state *t, int i) { return (t->dtcs.rec[i].status & DTC_TF) != 0; }
+
+/* The speeds against each other: the output speed within the band of the four wheel speeds;
+ * the ESP's vehicle speed implausible only when it disagrees with every reference there is
+ * (so a wrong wheel or output speed is not blamed on it); each input shaft against the output
+ * speed x the ratio of the gear engaged on it, while the output speed is believed. */
+static void speed_monitors(tcu_state *t) {
+    int wheels = believed(t, RX_ESP_WHEELS), shafts = believed(t, RX_MECH_SPEEDS);
+    double lo = t->wheel_kmh[0], hi = t->wheel_kmh[0];
+    for (int i = 1; i < 4; i++) {
+        if (t->wheel_kmh[i] < lo) lo = t->wheel_kmh[i];
+        if (t->wheel_kmh[i] > hi) hi = t->wheel_kmh[i];
+    }
+    double tol = hi * 0.1 > SPEED_TOL_KMH ? hi * 0.1 : SPEED_TOL_KMH;
+    double v_out = fabs(t->output_rpm) / OUTPUT_RPM_PER_KMH;
+    int out_bad = wheels && shafts && (v_out > hi + tol || v_out < lo - tol);
+    judge(t, D_OUTPUT_SPEED, out_bad, SPEED_DEBOUNCE_S);
+    if (believed(t, RX_ESP_BRAKE) && (wheels || shafts)) {
+        double v = t->esp_kmh, out_tol = v_out * 0.1 > SPEED_TOL_KMH ? v_out * 0.1 : SPEED_TOL_KMH;
+        int off_wheels = !wheels || v > hi + tol || v < lo - tol;
+        int off_output = !shafts || fabs(v - v_out) > out_tol;
+        judge(t, D_VEHICLE_SPEED, off_wheels && off_output, SPEED_DEBOUNCE_S);
+    }
+    int output_believed = shafts && !out_bad && !active(t, D_OUTPUT_SPEED);
+    for (int s = 0; s < 2; s++) {
+        int gear = ctrl_gear_on_rails(t->in.rail_mm, s);
+        int bad = 0;
+        if (output_believed && believed(t, RX_MECH_RAILS) && gear) {
+            double expected = fabs(t->output_rpm) * ctrl_overall(gear);
+            bad = fabs(t->in.shaft_rpm[s] - expected) > SHAFT_TOL_RPM + 0.05 * expected;
+        }
+        judge(t, D_SHAFT1_SPEED + s, bad, SPEED_DEBOUNCE_S);
+    }
+}
+
 static void monitors(tcu_state *t, const ctrl_out *o) {
     double now = t->now_s;
     if (!t->ignition || now - t->ignition_on_s < ENABLE_S) {
@@ -420,10 +503,15 @@ static void monitors(tcu_state *t, const ctrl_out *o) {
     }
     judge(t, D_LINE_PRESSURE, clutch_data && t->in.engine_rpm > 500 && t->line_bar < 8.0,
           LINE_DEBOUNCE_S);
+    speed_monitors(t);
 }
 
-/* An input the strategy needs is invalid: hold the gear (no shift on stale data). */
+/* An input the strategy needs is invalid, or a speed it shifts on implausible: hold the gear
+ * (no shift on stale or wrong data). */
 static int inputs_degraded(const tcu_state *t) {
+    static const int holds[] = {D_OUTPUT_SPEED, D_SHAFT1_SPEED, D_SHAFT2_SPEED};
+    for (size_t i = 0; i < sizeof holds / sizeof holds[0]; i++)
+        if (active(t, holds[i])) return 1;
     static const int needed[] = {RX_ENG_1, RX_ENG_2, RX_SELECTOR, RX_ESP_BRAKE, RX_MECH_SPEEDS,
                                  RX_MECH_RAILS};
     for (size_t i = 0; i < sizeof needed / sizeof needed[0]; i++) {
@@ -464,9 +552,10 @@ static void fill(const tcu_state *t, const tx_message *m, uint8_t *d) {
         sig_set(d, SIG_TCU_STATUS_SelectorActual, o->selector);
         sig_set(d, SIG_TCU_STATUS_ShiftActive, o->shift_active);
         int active = dtc_active(&t->dtcs);
-        /* no limp-home strategy: an active DTC is Degraded (it holds the gear, or goes on) */
-        sig_set(d, SIG_TCU_STATUS_LimpHome, 0);
-        sig_set(d, SIG_TCU_STATUS_TcuState, t->ctrl.mode == M_INIT ? 0 : (active >= 0 ? 2 : 1));
+        /* limp home is neutral (hydraulic faults); any other active DTC is Degraded */
+        sig_set(d, SIG_TCU_STATUS_LimpHome, t->limp_neutral);
+        sig_set(d, SIG_TCU_STATUS_TcuState,
+                t->ctrl.mode == M_INIT ? 0 : (t->limp_neutral ? 3 : (active >= 0 ? 2 : 1)));
         sig_set(d, SIG_TCU_STATUS_ActiveDtc, active >= 0 ? DTCS[active].status_code : 0);
         sig_set(d, SIG_TCU_STATUS_DtcCount, dtc_count(&t->dtcs));
     } else if (m->id == TCU_DISPLAY_ID) {
@@ -565,6 +654,20 @@ int main(int argc, char **argv) {
             while (sil_recv(&c, bus, &f)) take(&t, &f);
         t.in.limp = inputs_degraded(&t);
         ctrl_step(&t.ctrl, &t.in, (double)TICK_NS / 1e9, &t.out);
+        if (active(&t, D_CLUTCH1_PRESSURE) || active(&t, D_CLUTCH2_PRESSURE) ||
+            active(&t, D_LINE_PRESSURE))
+            t.limp_neutral = 1; /* the hydraulics cannot be trusted: no drive this cycle */
+        if (t.limp_neutral) {
+            t.out.clutch_bar[0] = t.out.clutch_bar[1] = 0.0;
+            t.out.gear_actual = t.out.gear_target = t.out.shift_active = 0;
+            t.out.intervention = 0;
+        }
+        if (t.clutch_bar[0] < 1.0 && t.clutch_bar[1] < 1.0 && t.in.engine_rpm > OPEN_LIMIT_RPM) {
+            /* no clutch carries: hold the engine near OPEN_LIMIT_RPM instead of its limiter */
+            double limit = t.in.demand_nm - 0.2 * (t.in.engine_rpm - OPEN_LIMIT_RPM);
+            t.out.intervention = 1;
+            t.out.request_nm = limit > 0 ? limit : 0.0;
+        }
         if (t.mon[2 * RX_ENG_1].failed || t.mon[2 * RX_ENG_1 + 1].failed)
             t.out.intervention = 0; /* the engine cannot be trusted with a request */
         monitors(&t, &t.out);

@@ -96,6 +96,17 @@ static int engaged(const ctrl_in *in, int gear) {
     return fabs(in->rail_mm[rail] - pos) < 2.0;
 }
 
+double ctrl_overall(int gear) { return gear ? overall(gear) : 0.0; }
+
+int ctrl_gear_on_rails(const double rail_mm[4], int shaft) {
+    static const int gears[4][2] = {{1, 3}, {5, GEAR_R}, {2, 4}, {6, 0}}; /* (-), (+) */
+    for (int r = shaft == 0 ? 0 : 2; r < (shaft == 0 ? 2 : 4); r++) {
+        if (rail_mm[r] < -6.0) return gears[r][0];
+        if (rail_mm[r] > 6.0) return gears[r][1];
+    }
+    return 0;
+}
+
 static double wheel_rpm(const ctrl_in *in) { return in->vehicle_kmh / 3.6 / WHEEL_R_M * 9.549296585513721; }
 /* engine speed the car's speed would give in `gear` */
 static double rpm_in(const ctrl_in *in, int gear) { return wheel_rpm(in) * overall(gear); }

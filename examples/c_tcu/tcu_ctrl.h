@@ -74,6 +74,10 @@ typedef struct {
 } tcu_ctrl;
 
 void ctrl_init(tcu_ctrl *c);
+/* overall ratio (gearbox x final drive) of a gear; 0 for neutral */
+double ctrl_overall(int gear);
+/* the gear engaged on an input shaft (0 odd, 1 even) by its fork positions, 0 none */
+int ctrl_gear_on_rails(const double rail_mm[4], int shaft);
 void ctrl_step(tcu_ctrl *c, const ctrl_in *in, double dt_s, ctrl_out *out);
 
 #endif /* TCU_CTRL_H */

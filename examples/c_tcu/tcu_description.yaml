@@ -5,9 +5,11 @@
 # the services of uds.c) and runs it.
 tcu_description: 1
 name: c_tcu example
-# no traction control, no limp-home strategy (a fault on an input it needs holds the gear)
+# no traction control; a missing or invalid input it needs, or an implausible speed, holds the
+# gear; a hydraulic fault (clutch or line pressure) is limp home in neutral to the cycle's end
 capabilities: [upshift, downshift, kickdown, manual_mode, paddles, reverse, park, creep, launch,
-               engine_intervention, grade_hold]
+               limp_home, engine_intervention, grade_hold]
+limp_home: neutral
 status_fields: [gear_actual, gear_target, selector_actual, shift_active, limp_home, tcu_state,
                 active_dtc, dtc_count, display_gear, display_mode]
 diagnostics:
@@ -51,6 +53,11 @@ diagnostics:
     - {number: 0x17A392, class: LINE_PRESSURE_LOW, name: P17A3-92 line pressure, debounce_ms: 500, warning_lamp: true, status_code: 0xA392}
     - {number: 0x17B198, class: CLUTCH1_OVERTEMP, name: P17B1-98 clutch 1 over temperature, debounce_ms: 100, status_code: 0xB198}
     - {number: 0x17B298, class: CLUTCH2_OVERTEMP, name: P17B2-98 clutch 2 over temperature, debounce_ms: 100, status_code: 0xB298}
+    # speeds against each other (6 km/h or 10 %; shafts 250 rpm + 5 %), latched to the cycle's end
+    - {number: 0x17C164, class: OUTPUT_SPEED_IMPLAUSIBLE, name: P17C1-64 output speed, debounce_ms: 300, latched: true, warning_lamp: true, status_code: 0xC164}
+    - {number: 0x17C264, class: VEHICLE_SPEED_IMPLAUSIBLE, name: P17C2-64 ESP vehicle speed, debounce_ms: 300, latched: true, status_code: 0xC264}
+    - {number: 0x17C364, class: SHAFT1_SPEED_IMPLAUSIBLE, name: P17C3-64 input shaft 1 speed, debounce_ms: 300, latched: true, warning_lamp: true, status_code: 0xC364}
+    - {number: 0x17C464, class: SHAFT2_SPEED_IMPLAUSIBLE, name: P17C4-64 input shaft 2 speed, debounce_ms: 300, latched: true, warning_lamp: true, status_code: 0xC464}
   dids:
     - name: software_version
       did: 0xF189

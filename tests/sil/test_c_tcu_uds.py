@@ -10,7 +10,11 @@ import subprocess
 from collections.abc import Callable
 from pathlib import Path
 
+import pytest
+
 from hil.scenario import RunOptions, load_scenario, run_scenario
+
+from .conftest import SCENARIOS
 
 Start = Callable[[list[str]], subprocess.Popen[str]]
 
@@ -109,3 +113,52 @@ def test_c_tcu_serves_uds_on_its_own_numbers(
     assert got["after clear"] == "59 02 FF"
     assert result.diagnostics is not None
     assert [d["dtc"] for d in result.diagnostics["dtcs_read"]] == ["0xD50581"]
+
+
+@pytest.mark.parametrize(
+    ("name", "dtc", "passing"),
+    [
+        # the clutch commands stop reaching the plant: clutch 1's pressure falls short of its
+        # command, limp home in neutral, the engine held off its limiter with nothing to drive
+        (
+            "faults/clutch_cmd_stop",
+            "0x17A192",
+            ["TCU leaves normal operation", "engine limited while the drive is lost"],
+        ),
+        ("faults/line_pressure_loss", "0x17A392", ["no clutch tie-up"]),
+        # the ESP's speed frozen: blamed (it disagrees with wheels and output), the schedule
+        # goes on (the controller shifts on the output speed)
+        (
+            "faults/vehicle_speed_frozen",
+            "0x17C264",
+            ["the schedule goes on (1-2, 2-3, 3-4)", "never limp home"],
+        ),
+        (
+            "faults/wheel_speeds_stuck",
+            "0x17C164",
+            ["the ESP vehicle speed is not blamed (it agrees with the output speed)"],
+        ),
+        ("faults/shaft1_speed_offset", "0x17C364", []),
+        # Shaft2Speed sends its Error code: the message is invalid, not missing
+        ("faults/shaft2_speed_dropout", "0xD51181", ["no shift while the speed is missing"]),
+    ],
+)
+def test_c_tcu_reports_faults_in_its_own_numbering(
+    name: str,
+    dtc: str,
+    passing: list[str],
+    c_tcu: Path,
+    address: str,
+    start_process: Start,
+    tmp_path: Path,
+) -> None:
+    tcu = start_process([str(c_tcu), "--sil", address])
+    scenario = load_scenario(SCENARIOS / f"{name}.yaml", tcu="external")
+    result = run_scenario(scenario, tmp_path / "run", RunOptions(plots=False, sil=address))
+    _, err = tcu.communicate(timeout=60)
+    assert tcu.returncode == 0, err
+    assert result.diagnostics is not None
+    assert [d["dtc"] for d in result.diagnostics["dtcs_read"]] == [dtc]
+    by_name = {c.name: c for c in result.checks}
+    for check in passing:
+        assert by_name[check].passed, check
