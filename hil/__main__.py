@@ -2,6 +2,6 @@
 
 import sys
 
-from hil.cli import main
+from hil.cli import console_main
 
-sys.exit(main())
+sys.exit(console_main())

@@ -19,7 +19,7 @@ from typing import Any, TextIO
 
 from hil.errors import HilError
 
-__all__ = ["build_parser", "main"]
+__all__ = ["build_parser", "console_main", "main"]
 
 _EXIT_BAD_INPUT = 2
 
@@ -138,6 +138,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         return code
     finally:
         sys.stdout, sys.stderr = stdout, stderr
+
+
+def console_main() -> int:
+    """The ``hil`` command's process: python-can imported without its MF4 module's asammdf cost
+    (:mod:`hil.python_can_import`; MF4 is loaded when a log asks for it), then :func:`main`."""
+    from hil.python_can_import import import_python_can_without_mf4
+
+    import_python_can_without_mf4()
+    return main()
 
 
 def _main(argv: Sequence[str] | None) -> int:
