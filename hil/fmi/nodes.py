@@ -80,6 +80,7 @@ class FmuNodes:
         self.step_ns = step_ns
         self.silenced = silenced
         self.nodes: list[LsBusNode] = []
+        self.others: list[Any] = []
 
     def peers(self, bus: str) -> list[Port]:
         return [p for n in self.nodes for p in n.ports if p.bus_name == bus]
@@ -143,10 +144,18 @@ class FmuNodes:
             archive.close()
             raise
 
-    def add_tcu(self, path: Path) -> LsBusNode:
+    def add_tcu(self, path: Path, opened: FmuArchive | None = None) -> LsBusNode:
         """The TCU under test as a bus-level FMU: each CAN terminal on the bus of its name."""
-        archive, terminals = _lsbus_archive(path, "TCU FMU")
+        if opened is not None:
+            archive, terminals = opened, bus_terminals(opened)
+        else:
+            archive, terminals = _lsbus_archive(path, "TCU FMU")
         try:
+            if (
+                not archive.fmi_version.startswith("3")
+                or not archive.model.coSimulation.hasEventMode
+            ):
+                raise archive.fail("an FMI-LS-BUS TCU needs FMI 3.0 with Event Mode")
             wiring: dict[str, BusTerminal] = {}
             for terminal in terminals:
                 if terminal.name not in self.bus_specs:
@@ -160,10 +169,15 @@ class FmuNodes:
             archive.close()
             raise
 
+    def add_other(self, node: Any) -> None:
+        """Another FMU node of the run (a signal-level TCU): summarised and closed with these."""
+        self.others.append(node)
+
     def summary(self) -> list[dict[str, Any]]:
-        return [n.summary() for n in self.nodes]
+        return [n.summary() for n in (*self.others, *self.nodes)]
 
     def close(self) -> None:
-        for node in self.nodes:
+        for node in (*self.others, *self.nodes):
             node.close()
         self.nodes = []
+        self.others = []

@@ -737,13 +737,57 @@ def _fmu_nodes(scenario: Scenario, bench: Bench, realtime: bool) -> Any:
     try:
         if scenario.tcu.kind == "fmu":
             assert scenario.tcu.fmu is not None
-            bench.add_node(nodes.add_tcu(Path(scenario.tcu.fmu)))
+            bench.add_node(_tcu_fmu(scenario, bench, nodes))
         for spec in scenario.fmus:
             bench.add_node(nodes.add_node(spec))
     except BaseException:
         nodes.close()
         raise
     return nodes
+
+
+def _tcu_fmu(scenario: Scenario, bench: Bench, nodes: Any) -> Any:
+    """The TCU FMU as a node: bus level when it has FMI-LS-BUS terminals, else signal level
+    (the TCU map's frames packed and unpacked by the bench, :mod:`hil.tcu.fmu_node`)."""
+    from hil.fmi.archive import bus_terminals, open_fmu
+
+    assert scenario.tcu.fmu is not None
+    archive = open_fmu(Path(scenario.tcu.fmu), what="TCU FMU")
+    try:
+        terminals = bus_terminals(archive)
+    except BaseException:
+        archive.close()
+        raise
+    if terminals:
+        return nodes.add_tcu(archive.path, archive)
+    from hil.tcu.calibration import load_calibration
+    from hil.tcu.fmu_node import open_signal_fmu
+
+    signal_map = bench.map
+    missing = [b for b in ("vehicle", "plant") if b not in signal_map.buses]
+    if missing:
+        archive.close()
+        raise MapError(
+            f"{signal_map.path}: a signal-level TCU FMU needs the buses 'vehicle' and 'plant'"
+        )
+    buses = {name: open_bus(spec) for name, spec in bench.bus_specs.items()}
+    try:
+        node = open_signal_fmu(
+            archive,
+            buses,
+            vehicle_dbc=signal_map.buses["vehicle"].db.path,
+            plant_dbc=signal_map.buses["plant"].db.path,
+            calibration=load_calibration(scenario.tcu.calibration),
+            tcu_map=Path(scenario.tcu.tcu_map) if scenario.tcu.tcu_map else None,
+            step_ns=scenario.step_ns,
+        )
+    except BaseException:
+        for bus in buses.values():
+            bus.shutdown()
+        raise
+    node.closers = [bus.shutdown for bus in buses.values()]
+    nodes.add_other(node)
+    return node
 
 
 def _close_all(closers: list[Callable[[], object]]) -> None:
