@@ -43,6 +43,7 @@ from hil.clock import Clock, TimingStats
 from hil.errors import ConfigError, MapError
 from hil.faults import ActuatorFault, CanFault, Fault, FaultTimeline, SensorFault
 from hil.recorder import CanRecorder
+from hil.recorder_mf4 import Mf4Recorder
 from hil.signal_map import ReceiveMessage, ReceiveSignal, SendMessage, SignalMap, load_signal_map
 from hil.uds.addressing import UdsAddressing
 from plant import Plant, PlantConfigError, load_vehicle
@@ -238,7 +239,7 @@ class Bench:
         clock: Clock,
         *,
         faults: Sequence[Fault] = (),
-        recorder: CanRecorder | None = None,
+        recorder: CanRecorder | Mf4Recorder | None = None,
         signal_map: SignalMap | None = None,
         plant: Any = None,
     ) -> None:
@@ -298,7 +299,12 @@ class Bench:
         try:
             for name, bus_map in self.map.buses.items():
                 spec = self.bus_specs[name]
-                self.buses[name] = open_bus(spec, bitrate=bus_map.db.bitrate)
+                self.buses[name] = open_bus(
+                    spec,
+                    bitrate=bus_map.db.bitrate,
+                    fd=bus_map.db.is_fd,
+                    data_bitrate=bus_map.db.data_bitrate,
+                )
                 rx_ids = [m.codec.key for m in bus_map.receive]
                 self.receivers[name] = BusReceiver(name, bus_map.db, rx_ids)
                 for rm in bus_map.receive:
@@ -478,7 +484,13 @@ class Bench:
         """Send one frame that is no DBC message (a UDS request) now: counted, logged, and
         subject to a silenced channel like any other."""
         self._send_payload(
-            bus, msg.arbitration_id, msg.is_extended_id, bytes(msg.data), self.now_ns, fd=msg.is_fd
+            bus,
+            msg.arbitration_id,
+            msg.is_extended_id,
+            bytes(msg.data),
+            self.now_ns,
+            fd=msg.is_fd,
+            brs=msg.bitrate_switch,
         )
 
     def send_now(self, quantity: str, value: float) -> bool:
@@ -497,7 +509,13 @@ class Bench:
             modulo = codec.e2e.counter_modulo if codec.e2e is not None else 16
             state.counter = (state.counter + 1) % modulo
             self._send_payload(
-                state.bus, codec.frame_id, codec.is_extended, payload, self.now_ns, fd=codec.is_fd
+                state.bus,
+                codec.frame_id,
+                codec.is_extended,
+                payload,
+                self.now_ns,
+                fd=codec.is_fd,
+                brs=codec.brs,
             )
             return True
         return False
@@ -745,6 +763,7 @@ class Bench:
             data=bytes(data),
             is_extended_id=msg.is_extended_id,
             is_fd=msg.is_fd,
+            bitrate_switch=msg.bitrate_switch,
             timestamp=msg.timestamp,
         )
 
@@ -816,12 +835,27 @@ class Bench:
             self._delay(t_ns + delay_ns, state.bus, payload, codec, rx=False)
             return
         self._send_payload(
-            state.bus, codec.frame_id, codec.is_extended, payload, t_ns, fd=codec.is_fd
+            state.bus,
+            codec.frame_id,
+            codec.is_extended,
+            payload,
+            t_ns,
+            fd=codec.is_fd,
+            brs=codec.brs,
         )
 
     def _send_payload(
-        self, bus: str, frame_id: int, extended: bool, payload: bytes, t_ns: int, *, fd: bool
+        self,
+        bus: str,
+        frame_id: int,
+        extended: bool,
+        payload: bytes,
+        t_ns: int,
+        *,
+        fd: bool,
+        brs: bool | None = None,
     ) -> None:
+        """Send one frame now (FD frames switch bitrate unless ``brs`` is False)."""
         if bus in self._silenced:
             self.counts[bus].dropped_by_fault += 1
             return
@@ -830,6 +864,7 @@ class Bench:
             payload,
             is_extended_id=extended,
             is_fd=fd,
+            bitrate_switch=fd and brs is not False,
             timestamp=t_ns / _NS,
         )
         try:

@@ -13,14 +13,55 @@ Errors are one line naming the file (the caller's error class).
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from hil.config_yaml import load_config_yaml
 from hil.errors import ConfigError
 from hil.resources import dbc_dir
 
-__all__ = ["BUILTIN", "builtin_path", "read_map_tree", "resolve_file", "shipped_files"]
+__all__ = [
+    "BUILTIN",
+    "FD_KEYS",
+    "BusFrameSettings",
+    "builtin_path",
+    "parse_fd_keys",
+    "read_map_tree",
+    "resolve_file",
+    "shipped_files",
+]
+
+#: The keys of a map's bus section that say what kind of CAN bus it is.
+FD_KEYS = ("fd", "data_bitrate")
+
+
+@dataclass(frozen=True)
+class BusFrameSettings:
+    """A map's ``fd:`` (CAN FD bus or classic; None: as the database says) and
+    ``data_bitrate:`` (the FD data phase's; None: the database's) of one bus."""
+
+    fd: bool | None = None
+    data_bitrate: int | None = None
+
+
+def parse_fd_keys(
+    section: Mapping[str, Any], where: str, fail: Callable[[str, str], NoReturn]
+) -> BusFrameSettings:
+    """The checked ``fd`` and ``data_bitrate`` of a bus section; ``fail(entry, problem)``."""
+    fd = section.get("fd")
+    if fd is not None and not isinstance(fd, bool):
+        fail(f"{where}.fd", "must be true (a CAN FD bus) or false (classic CAN)")
+    rate = section.get("data_bitrate")
+    if rate is not None and (
+        isinstance(rate, bool) or not isinstance(rate, int) or not 10_000 <= rate <= 20_000_000
+    ):
+        fail(f"{where}.data_bitrate", "must be a bitrate in bit/s (10000..20000000)")
+    if rate is not None and fd is False:
+        fail(f"{where}.data_bitrate", "a data bitrate belongs to a CAN FD bus (fd: false)")
+    return BusFrameSettings(fd=fd, data_bitrate=rate)
+
 
 BUILTIN = "builtin:"
 _TCU_DIR = Path(__file__).resolve().parent / "tcu"

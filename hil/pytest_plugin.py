@@ -108,6 +108,12 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     )
     group.addoption("--hil-plots", action="store_true", help="draw the PNG plots of each run")
     group.addoption(
+        "--hil-log-format",
+        choices=("blf", "mf4"),
+        default="blf",
+        help="each run folder's CAN log: can.blf (default) or can.mf4 (ASAM MDF 4)",
+    )
+    group.addoption(
         "--hil-require-all-checks",
         action="store_true",
         help="fail a check that does not apply to the TCU under test (default: reported as not "
@@ -233,6 +239,7 @@ class ScenarioItem(pytest.Item):
             plots=bool(config.getoption("hil_plots")) or _html_wanted(config),
             sil=sil,
             require_all_checks=bool(config.getoption("hil_require_all_checks")),
+            log_format=str(config.getoption("hil_log_format") or "blf"),
         )
         result = run_scenario(scenario, out, options)
         self.hil_result = result

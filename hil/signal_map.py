@@ -33,7 +33,7 @@ from hil.can.codec import (
 from hil.can.e2e import E2EConfig, parse_e2e_block
 from hil.enums import EnumBindingError, bind_enum, enum_kind, label_lookup
 from hil.errors import DbcError, MapError
-from hil.map_files import read_map_tree
+from hil.map_files import FD_KEYS, BusFrameSettings, parse_fd_keys, read_map_tree
 from hil.quantities import quantity, units_compatible
 from hil.resources import dbc_dir
 from hil.uds.addressing import DEFAULT_ADDRESSING, UdsAddressing, parse_addressing
@@ -278,9 +278,14 @@ def _parse_bus(
     entry = f"buses.{name}"
     if not isinstance(raw, dict):
         ctx.fail(entry, "must be a mapping with 'dbc', 'send' and 'receive'")
-    unknown = sorted(set(raw) - {"dbc", "e2e", "messages", "send", "receive"})
+    unknown = sorted(set(raw) - {"dbc", "e2e", "messages", "send", "receive", *FD_KEYS})
     if unknown:
-        ctx.fail(entry, f"unknown key {unknown[0]!r} (expected dbc, e2e, messages, send, receive)")
+        ctx.fail(
+            entry,
+            f"unknown key {unknown[0]!r} (expected dbc, fd, data_bitrate, e2e, messages, send, "
+            "receive)",
+        )
+    frames = parse_fd_keys(raw, entry, ctx.fail)
     dbc_name = raw.get("dbc")
     if not isinstance(dbc_name, str) or not dbc_name:
         ctx.fail(f"{entry}.dbc", "must name a DBC file (relative to the map file, or builtin:NAME)")
@@ -354,7 +359,7 @@ def _parse_bus(
             settings[str(message)] = MessageSettings(
                 cycle_ms=old.cycle_ms, e2e=old.e2e, start_raw=start, inverted=inverted
             )
-    db = _load_db(ctx, entry, dbc_path, bus_e2e, settings, reserved, say)
+    db = _load_db(ctx, entry, dbc_path, bus_e2e, settings, reserved, say, frames=frames)
     for message in settings:
         codec = _codec(ctx, f"{origin[message]}", db, message)
         if not codec.cycle_time_ms:
@@ -388,9 +393,10 @@ def _load_db(
     say: Callable[[str], None],
     *,
     probe: bool = False,
+    frames: BusFrameSettings = BusFrameSettings(),  # noqa: B008
 ) -> BusDatabase:
     try:
-        return _compile_db(path, e2e, settings, reserved, say, probe)
+        return _compile_db(path, e2e, settings, reserved, say, probe, frames)
     except DbcError as exc:
         ctx.fail(f"{entry}.dbc", str(exc))
 
@@ -402,10 +408,19 @@ def _compile_db(
     reserved: tuple[str, ...],
     say: Callable[[str], None],
     probe: bool,
+    frames: BusFrameSettings = BusFrameSettings(),  # noqa: B008
 ) -> BusDatabase:
     if probe:  # only the signals' layout is wanted: no E2E, nothing mapped must be sound yet
         return BusDatabase.load(path, e2e, messages={}, reserved_names=reserved)
-    return BusDatabase.load(path, e2e, messages=settings, reserved_names=reserved, warn=say)
+    return BusDatabase.load(
+        path,
+        e2e,
+        messages=settings,
+        reserved_names=reserved,
+        warn=say,
+        fd=frames.fd,
+        data_bitrate=frames.data_bitrate,
+    )
 
 
 def _send_extras(

@@ -1192,6 +1192,50 @@ def render_e2e_example(ctx: Context) -> str:
     )
 
 
+def render_e2e_profiles(ctx: Context) -> str:
+    """Every E2E profile a map (or an ARXML) can name, from the registry and its layouts."""
+    from hil.can.e2e import get_profile, known_profiles
+    from hil.can.profiles_autosar_header import AutosarHeaderProfile
+
+    rows = []
+    for name in known_profiles():
+        profile = get_profile(name)
+        crc_bits = int(getattr(profile, "crc_bits", 8))
+        top = profile.counter_modulo - 1
+        counter = f"{profile.counter_bits} bits, 0..{top}"
+        if getattr(profile, "counter_from_signal", False):
+            counter += " (a wider signal: 0..2^width-2)"
+        id_bits = int(getattr(profile, "data_id_bits", 16))
+        if isinstance(profile, AutosarHeaderProfile):
+            lay = profile.layout
+            order = {True: " BE", False: " LE"}
+            fields = [
+                (
+                    lay.crc_at,
+                    f"CRC-{crc_bits}" + ("" if crc_bits == 8 else order[lay.crc_big_endian]),
+                ),
+                (
+                    lay.counter_at,
+                    "counter" + (" BE" if lay.counter_big_endian and lay.counter_bits > 8 else ""),
+                ),
+            ]
+            for first, count, label in lay.fixed:
+                fields.append((first, f"{label} ({8 * count} bits BE)"))
+            layout = ", ".join(f"+{at} {text}" for at, text in sorted(fields))
+            layout = f"header of {lay.header_bytes} bytes at the CRC signal's offset: {layout}"
+        elif name == "autosar_p02" or name == "vw_crc8_h2f":
+            layout = (
+                "CRC in its signal's byte, counter in the low nibble of the next byte; "
+                "DataIDList of 16 bytes"
+            )
+        elif name.startswith("autosar_p01"):
+            layout = "CRC in its signal's byte, counter in the low nibble of the next byte"
+        else:
+            layout = "CRC in its signal's byte, counter wherever its signal is"
+        rows.append((f"`{name}`", f"{crc_bits}", counter, f"{id_bits}", layout))
+    return table(("profile", "CRC bits", "alive counter", "data ID bits", "layout"), rows)
+
+
 def _member_docs(path: Path, class_name: str) -> dict[str, str]:
     """The attribute docstrings (a string right after ``NAME = value``) of a class in ``path``."""
     import ast
@@ -1391,6 +1435,7 @@ RENDERERS: Mapping[str, Callable[[Context], str]] = {
     "shift-diagram": render_shift_diagram,
     "shift-phases": render_shift_phases,
     "e2e-example": render_e2e_example,
+    "e2e-profiles": render_e2e_profiles,
     "dtc-table": render_dtc_table,
     "uds-addressing": render_uds_addressing,
     "uds-services": render_uds_services,

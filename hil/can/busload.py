@@ -4,8 +4,12 @@ A real-time run reports how regular the traffic on each channel actually was: pe
 number of frames, the mean and the largest interval between them, and per channel the share of
 the bitrate the frames occupied.  Frame lengths are exact for classic CAN frames, stuff bits
 included (a stuff bit follows five equal bits from the start of frame to the end of the CRC, and
-the CRC-15 is computed to know those bits); CAN FD frames are counted at their nominal length
-without the data-phase bitrate switch, which over-states their share.
+the CRC-15 is computed to know those bits).  CAN FD frames are exact too, and need no CRC: their
+dynamic stuffing ends with the data field, and the stuff count and the CRC-17/21 that follow
+carry fixed stuff bits (one before the stuff count, one after every four bits).  A frame with
+the bit-rate switch (BRS) sends from its ESI bit to the CRC delimiter at the data bitrate, the
+rest at the nominal one, so a channel's load is the time its frames occupy the bus at both
+rates (:func:`fd_frame_bits`, :func:`frame_time_s`).
 """
 
 from __future__ import annotations
@@ -15,7 +19,14 @@ from dataclasses import dataclass, field
 
 import can
 
-__all__ = ["ChannelLoad", "MessageTiming", "bus_load", "frame_bits"]
+__all__ = [
+    "ChannelLoad",
+    "MessageTiming",
+    "bus_load",
+    "fd_frame_bits",
+    "frame_bits",
+    "frame_time_s",
+]
 
 _CRC15_POLY = 0x4599
 _TAIL_BITS = 1 + 1 + 1 + 7 + 3  # CRC delimiter, ACK slot, ACK delimiter, end of frame, IFS
@@ -56,9 +67,8 @@ def frame_bits(msg: can.Message) -> int:
         return 14 + 8  # error flag + delimiter, then the interframe space
     data = b"" if msg.is_remote_frame else bytes(msg.data)
     if msg.is_fd:
-        header = 1 + (29 + 3 if msg.is_extended_id else 11) + 5 + 4
-        crc_bits = 17 if len(data) <= 16 else 21
-        return header + 8 * len(data) + crc_bits + 4 + _TAIL_BITS
+        nominal, fast = fd_frame_bits(msg)
+        return nominal + fast
     rtr = 1 if msg.is_remote_frame else 0
     dlc = min(msg.dlc, 8)
     if msg.is_extended_id:
@@ -82,6 +92,68 @@ def frame_bits(msg: can.Message) -> int:
     return _stuffed_length(bits) + _TAIL_BITS
 
 
+def _stuffed_split(bits: list[int], split: int) -> tuple[int, int]:
+    """Stuffed lengths of ``bits[:split]`` and of the rest, stuffing running across both (a
+    stuff bit after the split's fifth equal bit belongs to the second part)."""
+    count, run, last, first = 0, 0, -1, 0
+    for i, bit in enumerate(bits):
+        if i == split:
+            first = count
+        count += 1
+        if bit == last:
+            run += 1
+        else:
+            run, last = 1, bit
+        if run == 5:
+            count += 1
+            last, run = 1 - bit, 1
+    if split >= len(bits):
+        first = count
+    return first, count - first
+
+
+def fd_frame_bits(msg: can.Message) -> tuple[int, int]:
+    """(bits at the nominal bitrate, bits at the data bitrate) of a CAN FD frame, stuff bits and
+    interframe space included; without BRS every bit is nominal (the second number is 0)."""
+    data = bytes(msg.data)
+    brs = 1 if msg.bitrate_switch else 0
+    if msg.is_extended_id:
+        frame_id = msg.arbitration_id
+        # SOF, base id, SRR, IDE, extended id, RRS, FDF, res, BRS
+        head = [0, *_int_bits(frame_id >> 18, 11), 1, 1, *_int_bits(frame_id & 0x3FFFF, 18)]
+        head += [0, 1, 0, brs]
+    else:
+        head = [
+            0,
+            *_int_bits(msg.arbitration_id, 11),
+            0,
+            0,
+            1,
+            0,
+            brs,
+        ]  # SOF id RRS IDE FDF res BRS
+    dlc = can.util.len2dlc(len(data))
+    body = [0, *_int_bits(dlc, 4)]  # ESI, DLC
+    for byte in data[: can.util.dlc2len(dlc)]:
+        body.extend(_int_bits(byte, 8))
+    arbitration, data_phase = _stuffed_split(head + body, len(head))
+    crc = 17 if len(data) <= 16 else 21
+    data_phase += 4 + crc + (6 if crc == 17 else 7)  # stuff count, CRC, fixed stuff bits
+    tail = _TAIL_BITS  # CRC delimiter (the switch back), ACK, EOF, interframe space
+    if not brs:
+        return arbitration + data_phase + tail, 0
+    return arbitration + tail, data_phase
+
+
+def frame_time_s(msg: can.Message, bitrate: int, data_bitrate: int | None = None) -> float:
+    """Seconds ``msg`` occupies a bus of ``bitrate`` (FD data phase at ``data_bitrate``, the
+    nominal one when None)."""
+    if msg.is_fd and not msg.is_error_frame:
+        nominal, fast = fd_frame_bits(msg)
+        return nominal / bitrate + fast / (data_bitrate or bitrate)
+    return frame_bits(msg) / bitrate
+
+
 @dataclass
 class MessageTiming:
     """Achieved timing of one frame id on one channel."""
@@ -92,6 +164,8 @@ class MessageTiming:
     last_s: float = 0.0
     max_gap_s: float = 0.0
     bits: int = 0
+    busy_s: float = 0.0
+    """Time its frames occupied the bus (both bitrates of FD frames)."""
 
     def as_dict(self, names: Mapping[int, str]) -> dict[str, object]:
         mean = (self.last_s - self.first_s) / (self.count - 1) if self.count > 1 else None
@@ -111,6 +185,8 @@ class ChannelLoad:
     bitrate: int
     duration_s: float
     messages: dict[int, MessageTiming] = field(default_factory=dict)
+    data_bitrate: int | None = None
+    """The FD data phase's bitrate (None: FD frames are counted at the nominal bitrate)."""
 
     @property
     def bits(self) -> int:
@@ -120,12 +196,15 @@ class ChannelLoad:
     def load(self) -> float | None:
         if self.duration_s <= 0 or self.bitrate <= 0:
             return None
-        return self.bits / (self.duration_s * self.bitrate)
+        return sum(m.busy_s for m in self.messages.values()) / self.duration_s
 
     def as_dict(self, names: Mapping[int, str]) -> dict[str, object]:
         load = self.load
+        out: dict[str, object] = {"bitrate": self.bitrate}
+        if self.data_bitrate is not None:
+            out["data_bitrate"] = self.data_bitrate
         return {
-            "bitrate": self.bitrate,
+            **out,
             "load_pct": None if load is None else round(100 * load, 3),
             "messages": [self.messages[i].as_dict(names) for i in sorted(self.messages)],
         }
@@ -135,11 +214,15 @@ def bus_load(
     frames: Iterable[tuple[str, can.Message]],
     bitrates: Mapping[str, int],
     duration_s: float,
+    data_bitrates: Mapping[str, int | None] | None = None,
 ) -> dict[str, ChannelLoad]:
     """Per channel: load over ``duration_s`` and achieved cycle times, from (channel, frame)
-    pairs in time order (frame timestamps in seconds)."""
+    pairs in time order (frame timestamps in seconds); ``data_bitrates`` gives the FD data
+    phase's bitrate per channel."""
+    fast = data_bitrates or {}
     out = {
-        name: ChannelLoad(bitrate=rate, duration_s=duration_s) for name, rate in bitrates.items()
+        name: ChannelLoad(bitrate=rate, duration_s=duration_s, data_bitrate=fast.get(name))
+        for name, rate in bitrates.items()
     }
     for channel, msg in frames:
         load = out.get(channel)
@@ -156,5 +239,14 @@ def bus_load(
                 timing.max_gap_s = gap
             timing.last_s = msg.timestamp
         timing.count += 1
-        timing.bits += frame_bits(msg)
+        if msg.is_fd and not msg.is_error_frame:
+            nominal, fast_bits = fd_frame_bits(msg)
+            timing.bits += nominal + fast_bits
+            timing.busy_s += nominal / load.bitrate + fast_bits / (
+                load.data_bitrate or load.bitrate
+            )
+        else:
+            bits = frame_bits(msg)
+            timing.bits += bits
+            timing.busy_s += bits / load.bitrate
     return out

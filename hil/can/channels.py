@@ -205,8 +205,18 @@ def echoes_own_frames(spec: BusSpec) -> bool:
     )
 
 
-def open_bus(spec: BusSpec, *, bitrate: int | None = None) -> can.BusABC:
+def open_bus(
+    spec: BusSpec,
+    *,
+    bitrate: int | None = None,
+    fd: bool = False,
+    data_bitrate: int | None = None,
+) -> can.BusABC:
     """Open ``spec`` as a python-can bus; ``bitrate`` (the DBC's) unless the spec sets one.
+
+    ``fd`` opens it as a CAN FD channel (python-can's ``fd=True``; a virtual bus with the
+    CAN FD protocol), with ``data_bitrate`` for the data phase unless the spec sets one (for
+    interfaces that take a bitrate).
 
     A virtual bus never receives its own frames.  Any failure (unknown interface, missing
     driver, channel that does not exist, bad argument) raises :class:`BusSpecError`, one line
@@ -226,6 +236,12 @@ def open_bus(spec: BusSpec, *, bitrate: int | None = None) -> can.BusABC:
         kwargs.setdefault("bitrate", bitrate)
     if spec.interface == "virtual":
         kwargs["receive_own_messages"] = False
+        if fd:
+            kwargs.setdefault("protocol", can.CanProtocol.CAN_FD)
+    elif fd:
+        kwargs.setdefault("fd", True)
+        if data_bitrate is not None and "bitrate" in kwargs:
+            kwargs.setdefault("data_bitrate", data_bitrate)
     loopback = True
     if spec.interface == "udp_multicast":
         loopback = kwargs.pop(LOOPBACK_OPTION, True)

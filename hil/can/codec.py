@@ -61,11 +61,14 @@ from hil.input_files import excerpt
 from plant.input_numbers import MAX_NUMBER, number_problem
 
 __all__ = [
+    "FD_LENGTHS",
     "RESERVED_NAMES",
     "BusDatabase",
     "MessageCodec",
     "MessageSettings",
     "SignalLayout",
+    "database_is_fd",
+    "fd_frame_length",
     "frame_key",
     "normalise_label",
     "physical_raw",
@@ -213,9 +216,14 @@ class MessageCodec:
         self.key: int = frame_key(self.frame_id, self.is_extended)
         """This message's key in :attr:`BusDatabase.codecs` (see :func:`frame_key`)."""
         self.is_fd: bool = bool(message.is_fd)
+        self.brs: bool = self.is_fd and _brs(message)
+        """Whether its FD frames switch to the data bitrate (BRS; the DBC's ``CANFD_BRS``
+        attribute when given, else on)."""
         self.is_container: bool = bool(message.is_container)
         """An AUTOSAR container PDU: its payload is contained PDUs, each with a header."""
         self.length: int = int(message.length)
+        self.frame_length: int = fd_frame_length(self.length) if self.is_fd else self.length
+        """The payload length on the bus: an FD frame is padded to the next FD length."""
         self.cycle_time_ms: float | None = cycle_time_ms
         self.timeout_factor: int = timeout_factor
         self.e2e: E2EMessageSpec | None = e2e
@@ -737,7 +745,9 @@ class BusDatabase:
         self.format: str = "dbc"
         """The file's format as cantools names it (``dbc``, ``arxml``, ``kcd``, ``sym``)."""
         self.data_bitrate: int | None = None
-        """The CAN FD data-phase bitrate the database gives (None: none given)."""
+        """The CAN FD data-phase bitrate (the map's, else the database's; None: none given)."""
+        self.is_fd: bool = False
+        """Whether the bus is a CAN FD bus (the map says, else the database)."""
 
     def __repr__(self) -> str:
         return f"BusDatabase({str(self.path)!r}, {len(self.codecs)} messages)"
@@ -751,8 +761,15 @@ class BusDatabase:
         messages: Mapping[str, MessageSettings] | None = None,
         reserved_names: tuple[str, ...] = RESERVED_NAMES,
         warn: Callable[[str], None] | None = None,
+        fd: bool | None = None,
+        data_bitrate: int | None = None,
     ) -> BusDatabase:
-        """Parse and compile the DBC at ``path``; :class:`DbcError` ``"<file>: <problem>"``.
+        """Parse and compile the database at ``path``; :class:`DbcError` ``"<file>: <problem>"``.
+
+        ``fd`` says whether the bus is a CAN FD bus (None: as the database says, see
+        :func:`database_is_fd`); on a classic bus a mapped message must be a classic frame of
+        at most 8 bytes, on an FD bus at most 64 bytes (an error naming the message).
+        ``data_bitrate`` is the FD data phase's (None: the database's).
 
         The DBC is read as cantools reads it with ``strict=False``.  ``messages`` names the
         messages a map uses, with what the map says about each: only those must be sound
@@ -768,6 +785,7 @@ class BusDatabase:
         except KeyError as exc:
             raise DbcError(f"{path}: {exc.args[0]}") from None
         db, fmt = parse_database(path)
+        bus_fd = database_is_fd(db) if fd is None else fd
 
         codecs: dict[int, MessageCodec] = {}
         for msg in db.messages:
@@ -787,6 +805,11 @@ class BusDatabase:
                 say(f"{path}: {text}; {msg.name} is not in the map and is ignored")
                 continue
             problems = message_problems(msg)
+            frame_problem = _frame_problem(msg, bus_fd)
+            if frame_problem is not None:
+                if messages is not None and mapped:
+                    raise DbcError(f"{where}: {frame_problem}")
+                say(f"{where}: {frame_problem}")
             if problems:
                 if mapped:
                     raise DbcError(f"{where}: {'; '.join(problems)}")
@@ -849,7 +872,8 @@ class BusDatabase:
             bitrate = db.buses[0].baudrate
         out = cls(path, db, codecs, int(bitrate) if bitrate else None)
         out.format = fmt
-        out.data_bitrate = _data_bitrate(db)
+        out.data_bitrate = data_bitrate if data_bitrate is not None else _data_bitrate(db)
+        out.is_fd = bus_fd
         return out
 
     def by_key(self, frame_id: int, is_extended: bool) -> MessageCodec | None:
@@ -882,6 +906,41 @@ def _attribute(db: Any, attributes: Mapping[str, Any], name: str) -> Any:
     return None
 
 
+#: The payload lengths a CAN FD frame can have (DLC 0..15).
+FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
+
+
+def fd_frame_length(length: int) -> int:
+    """The shortest CAN FD payload length that holds ``length`` bytes (the frame is padded)."""
+    for n in FD_LENGTHS:
+        if n >= length:
+            return n
+    return length  # longer than any FD frame: refused when the database is loaded
+
+
+def database_is_fd(db: Any) -> bool:
+    """Whether a database describes a CAN FD bus: an ARXML cluster with an FD data bitrate, a
+    DBC whose ``BusType`` is ``CAN FD``, or any message that is an FD frame."""
+    if db.buses and db.buses[0].fd_baudrate:
+        return True
+    bus_type = _attribute(db, db.dbc.attributes if db.dbc else {}, "BusType")
+    if isinstance(bus_type, str) and bus_type.replace(" ", "").upper() == "CANFD":
+        return True
+    return any(msg.is_fd for msg in db.messages)
+
+
+def _frame_problem(msg: CantoolsMessage, bus_fd: bool) -> str | None:
+    """Why ``msg`` cannot be a frame on a classic (``bus_fd`` False) or FD bus, None if it can."""
+    length = int(msg.length)
+    if msg.is_fd and not bus_fd:
+        return "is a CAN FD frame, and the bus is a classic CAN bus (say fd: true for the bus)"
+    if not msg.is_fd and length > 8:
+        return f"is {length} bytes long, and a classic CAN frame holds at most 8"
+    if length > 64:
+        return f"is {length} bytes long, and a CAN FD frame holds at most 64"
+    return None
+
+
 def _data_bitrate(db: Any) -> int | None:
     """The FD data-phase bitrate: an ARXML cluster's, or a DBC's ``Baudrate_CANFD`` /
     ``BaudrateFD`` attribute (None when the database gives none)."""
@@ -896,6 +955,12 @@ def _data_bitrate(db: Any) -> int | None:
             except (TypeError, ValueError):
                 return None
     return None
+
+
+def _brs(msg: CantoolsMessage) -> bool:
+    attributes = msg.dbc.attributes if msg.dbc is not None else {}
+    value = attributes["CANFD_BRS"].value if "CANFD_BRS" in attributes else None
+    return str(value).strip() not in ("0", "False", "false") if value is not None else True
 
 
 def _message_attributes(msg: CantoolsMessage) -> Mapping[str, Any]:

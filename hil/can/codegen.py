@@ -177,6 +177,8 @@ def _pack_signal(
 def _generated_unpacker(codec: MessageCodec, names: tuple[str, ...]) -> Unpacker:
     layouts = [codec.layouts[name] for name in names]
     body = []
+    if codec.frame_length != codec.length:  # an FD frame padded to the next FD length
+        body.append(f"data = data[:{codec.length}]")
     if any(not lay.big_endian for lay in layouts):
         body.append("x = int.from_bytes(data, 'little')")
     if any(lay.big_endian for lay in layouts):

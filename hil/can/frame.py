@@ -19,6 +19,8 @@ import can
 __all__ = ["Frame"]
 
 _new = object.__new__
+_FD_PAD = (12, 16, 20, 24, 32, 48, 64)
+_FD_LENGTHS = frozenset(_FD_PAD)
 
 
 class Frame(can.Message):
@@ -32,10 +34,15 @@ class Frame(can.Message):
         *,
         is_extended_id: bool = False,
         is_fd: bool = False,
+        bitrate_switch: bool = False,
         timestamp: float = 0.0,
     ) -> Frame:
         """A data frame as ``can.Message(..., check=False)`` would build it, without the
-        generic constructor (the per-frame hot path of the bench and the TCU)."""
+        generic constructor (the per-frame hot path of the bench and the TCU).  An FD payload
+        whose length no DLC gives (9 bytes, 33 bytes ...) is padded with zeros to the next
+        length one does (12, 48 ...), as a CAN FD controller sends it."""
+        if is_fd and len(data) > 8 and len(data) not in _FD_LENGTHS:
+            data = bytes(data) + bytes(next(n for n in _FD_PAD if n >= len(data)) - len(data))
         frame = _new(cls)
         frame.timestamp = timestamp
         frame.arbitration_id = arbitration_id
@@ -47,7 +54,7 @@ class Frame(can.Message):
         frame.dlc = len(data)
         frame.is_fd = is_fd
         frame.is_rx = True
-        frame.bitrate_switch = False
+        frame.bitrate_switch = bitrate_switch
         frame.error_state_indicator = False
         return frame
 

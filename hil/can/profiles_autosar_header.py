@@ -52,8 +52,8 @@ class HeaderLayout:
     counter_bits: int
     counter_big_endian: bool
     header_bytes: int
-    fixed: tuple[tuple[int, int], ...] = ()
-    """(first byte, byte count) of the fields the profile fixes (length, data ID)."""
+    fixed: tuple[tuple[int, int, str], ...] = ()
+    """(first byte, byte count, name) of the fields the profile fixes (length, data ID)."""
     counter_modulo: int = 0
     data_id_bits: int = 16
     counter_shift: int = 0
@@ -138,7 +138,7 @@ class AutosarHeaderProfile:
         buf = bytearray(spec.length)
         self._run(buf, spec, offset)
         mask = 0
-        for first, count in lay.fixed:
+        for first, count, _ in lay.fixed:
             for i in range(offset + first, offset + first + count):
                 mask |= 0xFF << (8 * i)
         if lay.nibble_fixed:
@@ -179,7 +179,7 @@ _PROFILES = (
             counter_bits=16,
             counter_big_endian=True,
             header_bytes=12,
-            fixed=((0, 2), (4, 4)),
+            fixed=((0, 2, "length"), (4, 4, "data ID")),
             data_id_bits=32,
         ),
         e2e_p04_protect,
@@ -207,7 +207,7 @@ _PROFILES = (
             counter_bits=8,
             counter_big_endian=False,
             header_bytes=5,
-            fixed=((2, 2),),
+            fixed=((2, 2, "length"),),
         ),
         e2e_p06_protect,
     ),
@@ -221,7 +221,7 @@ _PROFILES = (
             counter_bits=32,
             counter_big_endian=True,
             header_bytes=20,
-            fixed=((8, 4), (16, 4)),
+            fixed=((8, 4, "length"), (16, 4, "data ID")),
             data_id_bits=32,
         ),
         e2e_p07_protect,

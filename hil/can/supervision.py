@@ -117,6 +117,8 @@ class MessageSupervisor:
         self._e2e = codec.e2e
         self._modulo = codec.e2e.counter_modulo if codec.e2e is not None else 0
         self._length = codec.length
+        self._frame_length = codec.frame_length
+        """An FD message whose length no DLC gives arrives padded to the next FD length."""
         self._last_counter: int | None = None
         self._good_run = 0
         self._ever_valid = False
@@ -136,7 +138,7 @@ class MessageSupervisor:
             and not self._timed_out  # on time, and then no call is made
         ):
             self._check_timeout(now_ns)
-        if len(data) != self._length:
+        if len(data) != self._length and len(data) != self._frame_length:
             return self.reject(now_ns, RxReason.BAD_DLC)
         e2e = self._e2e
         if e2e is not None:

@@ -36,13 +36,13 @@ def add_subparser(subparsers: Any) -> None:
     default_map = ",".join(f"{k}={v}" for k, v in DEFAULT_CHANNEL_MAP.items())
     parser = subparsers.add_parser(
         "replay",
-        help="replay a recorded CAN log (BLF/ASC) onto buses",
+        help="replay a recorded CAN log (BLF/MF4/ASC) onto buses",
         description=(
-            "Send the frames of a CAN log (any format python-can reads: BLF, ASC, ...) on the "
-            "given buses at their recorded times, relative to the log's first frame.  Log "
-            "channels map to bus names (a run folder's can.blf has vehicle, then plant).  By "
-            "default in virtual time (as fast as possible, in order); --realtime keeps the "
-            "recorded timing."
+            "Send the frames of a CAN log (any format python-can reads: BLF, MF4, ASC, ...) on "
+            "the given buses at their recorded times, relative to the log's first frame.  Log "
+            "channels map to bus names (a run folder's can.blf or can.mf4 has vehicle, then "
+            "plant).  By default in virtual time (as fast as possible, in order); --realtime "
+            "keeps the recorded timing."
         ),
     )
     parser.add_argument("log", type=Path, metavar="LOG", help="the CAN log file")
@@ -132,8 +132,9 @@ def run(args: argparse.Namespace) -> int:
 
     previous = signal.signal(signal.SIGINT, _stop)
     try:
-        for name, spec in specs.items():
-            buses[name] = open_bus(spec)
+        for name, spec in specs.items():  # a channel that carried FD frames is opened as FD
+            fd = any(f.message.is_fd for f in log.frames if f.bus == name)
+            buses[name] = open_bus(spec, fd=fd)
         clock: Clock = RealTimeClock() if args.realtime else VirtualClock()
         result = Replayer(log, buses, clock).run(should_stop=stop.is_set)
     finally:

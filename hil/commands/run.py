@@ -160,6 +160,13 @@ def add_subparser(subparsers: Any) -> None:
         help="fail a check that does not apply to the TCU under test (by default it is "
         "reported as not applicable, with the declaration it lacks, and not counted)",
     )
+    parser.add_argument(
+        "--log-format",
+        choices=("blf", "mf4"),
+        default="blf",
+        help="the CAN log of the run folder: can.blf (default; CANoe, python-can, asammdf) or "
+        "can.mf4 (ASAM MDF 4 bus logging, through python-can's MF4 writer and asammdf)",
+    )
     parser.add_argument("--seed", type=int, metavar="N", help="override the scenario's seed")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.set_defaults(func=run)
@@ -223,6 +230,7 @@ def run(args: argparse.Namespace) -> int:
                 plant_map=args.plant_map,
                 on_listening=_say_listening if args.sil is not None else None,
                 require_all_checks=args.require_all_checks,
+                log_format=args.log_format,
             ),
         )
     finally:

@@ -130,9 +130,15 @@ def run(args: argparse.Namespace) -> int:
             raise BusSpecError("--bus and --sil exclude each other: --sil uses the bench's buses")
         return _run_lockstep(args, calibration, dbcs)
     specs = _bus_specs(list(args.bus))
-    e2e = read_tcu_map(args.tcu_map).e2e
-    bitrates = {
-        name: BusDatabase.load(Path(dbcs[name]), e2e=e2e, messages={}).bitrate for name in BUS_NAMES
+    tcu_map = read_tcu_map(args.tcu_map)
+    databases = {
+        name: BusDatabase.load(
+            Path(dbcs[name]),
+            e2e=tcu_map.e2e,
+            messages={},
+            fd=tcu_map.frames[name].fd if name in tcu_map.frames else None,
+        )
+        for name in BUS_NAMES
     }
     buses: dict[str, can.BusABC] = {}
     stop = threading.Event()
@@ -143,7 +149,10 @@ def run(args: argparse.Namespace) -> int:
     previous = {sig: signal.signal(sig, _stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         for name in BUS_NAMES:
-            buses[name] = open_bus(specs[name], bitrate=bitrates[name])
+            db = databases[name]
+            buses[name] = open_bus(
+                specs[name], bitrate=db.bitrate, fd=db.is_fd, data_bitrate=db.data_bitrate
+            )
         node = TcuNode(
             buses,
             vehicle_dbc=Path(dbcs["vehicle"]),

@@ -50,7 +50,9 @@ __all__ = [
 ]
 
 
-def write_reports(result: RunResult, folder: Path, *, plots: bool = True) -> list[str]:
+def write_reports(
+    result: RunResult, folder: Path, *, plots: bool = True, can_log: str = "can.blf"
+) -> list[str]:
     """Write every report of ``result`` into ``folder``; the file names written."""
     write_summary(result, folder / SUMMARY_JSON)
     write_junit(result, folder / JUNIT_XML)
@@ -59,7 +61,7 @@ def write_reports(result: RunResult, folder: Path, *, plots: bool = True) -> lis
         (folder / SCENARIO_COPY).write_text(result.scenario.source, encoding="utf-8")
     else:
         shutil.copyfile(result.scenario.path, folder / SCENARIO_COPY)
-    files = [SUMMARY_JSON, JUNIT_XML, EVENTS_CSV, SCENARIO_COPY, "can.blf", TRACE_CSV]
+    files = [SUMMARY_JSON, JUNIT_XML, EVENTS_CSV, SCENARIO_COPY, can_log, TRACE_CSV]
     if plots:
         from .plots import plot_run
 

@@ -44,6 +44,7 @@ from hil.faults import CanFault, Fault
 from hil.interrupts import at_once, deferred, discard_pending, take_pending
 from hil.interrupts import pending as interrupts_pending
 from hil.recorder import VIRTUAL_EPOCH_S, CanRecorder
+from hil.recorder_mf4 import Mf4Recorder
 from hil.signal_map import SignalMap, cross_check, load_signal_map
 from hil.uds.tester import Exchange
 from plant import compiled as plant_compiled
@@ -63,6 +64,7 @@ __all__ = [
     "CAN_LOG",
     "EVENTS_CSV",
     "JUNIT_XML",
+    "LOG_FORMATS",
     "SUMMARY_JSON",
     "TRACE_CSV",
     "RunOptions",
@@ -72,6 +74,8 @@ __all__ = [
 
 SUMMARY_JSON = "summary.json"
 CAN_LOG = "can.blf"
+#: The CAN log of a run folder by ``--log-format``.
+LOG_FORMATS = {"blf": CAN_LOG, "mf4": "can.mf4"}
 TRACE_CSV = "trace.csv"
 JUNIT_XML = "junit.xml"
 EVENTS_CSV = "events.csv"
@@ -155,6 +159,12 @@ class RunOptions:
     require_all_checks: bool = False
     """A check that does not apply to the TCU under test fails the run (``--require-all-checks``)
     instead of being reported as not applicable."""
+    log_format: str = "blf"
+    """The CAN log's format: ``blf`` (``can.blf``) or ``mf4`` (``can.mf4``, ASAM MDF 4)."""
+
+    def __post_init__(self) -> None:
+        if self.log_format not in LOG_FORMATS:
+            raise ValueError(f"log_format must be one of {', '.join(LOG_FORMATS)}")
 
 
 @dataclass
@@ -365,10 +375,12 @@ def run_scenario(scenario: Scenario, out_dir: Path, options: RunOptions | None =
             result = _run_in(scenario, signal_map, calibration, work, options)
             if result.timing.get("mode") == "realtime":
                 # achieved cycle times and bus load: exact by construction in virtual time
-                _add_bus_timing(result, signal_map, work / CAN_LOG)
+                _add_bus_timing(result, signal_map, work / LOG_FORMATS[options.log_format])
             from .reports import write_reports
 
-            result.files = write_reports(result, work, plots=options.plots)
+            result.files = write_reports(
+                result, work, plots=options.plots, can_log=LOG_FORMATS[options.log_format]
+            )
             (work / EVENTS_SPOOL).unlink(missing_ok=True)  # now in events.csv
             result.events_spool = None
             os.replace(work, out_dir)
@@ -489,7 +501,13 @@ def _run_in(
         # (bursts from a late sender are spread over the next steps instead of one overrun)
         rx_at_bus_pace=realtime,
     )
-    recorder = CanRecorder(work / CAN_LOG, list(signal_map.buses), start_epoch_s=epoch)
+    recorder: CanRecorder | Mf4Recorder
+    if options.log_format == "mf4":
+        recorder = Mf4Recorder(
+            work / LOG_FORMATS["mf4"], list(signal_map.buses), start_epoch_s=epoch
+        )
+    else:
+        recorder = CanRecorder(work / CAN_LOG, list(signal_map.buses), start_epoch_s=epoch)
     bench: Bench | None = None
     spool: EventSpool | None = None
     lockstep: Any = None
@@ -524,7 +542,10 @@ def _run_in(
         if calibration is not None:
             from hil.tcu.node import TcuNode
 
-            tcu_buses = {name: open_bus(spec) for name, spec in bench.bus_specs.items()}
+            tcu_buses = {
+                name: open_bus(spec, fd=signal_map.buses[name].db.is_fd)
+                for name, spec in bench.bus_specs.items()
+            }
             tcu = TcuNode(
                 tcu_buses,
                 vehicle_dbc=signal_map.buses["vehicle"].db.path,
@@ -854,10 +875,11 @@ def _add_bus_timing(result: RunResult, signal_map: SignalMap, log: Path) -> None
     }
     frames = (
         (channels[m.channel], m)
-        for m in can.BLFReader(log)
+        for m in (can.MF4Reader(log) if log.suffix == ".mf4" else can.BLFReader(log))
         if isinstance(m.channel, int) and 0 <= m.channel < len(channels)
     )
-    loads = bus_load(frames, bitrates, float(result.timing.get("sim_time_s") or 0.0))
+    data_bitrates = {name: signal_map.buses[name].db.data_bitrate for name in channels}
+    loads = bus_load(frames, bitrates, float(result.timing.get("sim_time_s") or 0.0), data_bitrates)
     for name, load in loads.items():
         result.frames.setdefault(name, {})["bus"] = load.as_dict(names[name])
 

@@ -407,6 +407,7 @@ class TcuNode:
                 data,
                 is_extended_id=codec.is_extended,
                 is_fd=codec.is_fd,
+                bitrate_switch=codec.brs,
                 timestamp=now_ns / 1e9,
             )
             try:

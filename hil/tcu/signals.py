@@ -27,7 +27,7 @@ from hil.can.codec import BusDatabase, MessageCodec, MessageSettings
 from hil.can.e2e import E2EConfig, parse_e2e_block
 from hil.enums import ENUMS, EnumBindingError, bind_enum, enum_kind
 from hil.errors import DbcError, MapError
-from hil.map_files import read_map_tree
+from hil.map_files import FD_KEYS, BusFrameSettings, parse_fd_keys, read_map_tree
 from hil.tcu.dtc import Dtc
 from hil.tcu.values import (
     INPUT_GROUPS,
@@ -71,6 +71,8 @@ class TcuMapSpec:
     values: dict[tuple[str, str, str], dict[str, str]] = field(default_factory=dict)
     """(bus, message, signal) -> the map's ``values:`` (state name -> DBC value name)."""
     input_groups: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    frames: dict[str, BusFrameSettings] = field(default_factory=dict)
+    """bus -> the map's ``fd:`` / ``data_bitrate:`` (absent: as the database says)."""
     dbc_paths: dict[str, Path] = field(default_factory=dict)
     """bus -> the DBC the map names (``dbc:``, used by ``hil tcu`` when no ``--*-dbc`` is given;
     in a bench run the TCU reads the bench map's DBCs)."""
@@ -150,6 +152,7 @@ def read_tcu_map(path: Path | None = None) -> TcuMapSpec:
     settings: dict[str, dict[str, MessageSettings]] = {}
     values: dict[tuple[str, str, str], dict[str, str]] = {}
     dbc_paths: dict[str, Path] = {}
+    frames: dict[str, BusFrameSettings] = {}
     for bus in BUS_NAMES:
         if bus not in buses:
             raise _fail(path, f"buses: bus {bus!r} missing (the TCU needs {', '.join(BUS_NAMES)})")
@@ -157,12 +160,14 @@ def read_tcu_map(path: Path | None = None) -> TcuMapSpec:
         if bus not in BUS_NAMES:
             raise _fail(path, f"buses: unknown bus {bus!r} (expected {', '.join(BUS_NAMES)})")
         section = _mapping(section, path, f"buses.{bus}")
-        bad = sorted(set(section) - {"receive", "send", "e2e", "messages", "dbc"})
+        bad = sorted(set(section) - {"receive", "send", "e2e", "messages", "dbc", *FD_KEYS})
         if bad:
             raise _fail(
                 path,
-                f"buses.{bus}: unknown key {bad[0]!r} (expected dbc, receive, send, e2e, messages)",
+                f"buses.{bus}: unknown key {bad[0]!r} (expected dbc, fd, data_bitrate, receive, "
+                "send, e2e, messages)",
             )
+        frames[bus] = parse_fd_keys(section, f"buses.{bus}", fail)
         this_e2e = e2e.merged(
             parse_e2e_block(section.get("e2e"), f"buses.{bus}.e2e", fail, message_level=False)
         )
@@ -244,6 +249,7 @@ def read_tcu_map(path: Path | None = None) -> TcuMapSpec:
         values=values,
         input_groups=groups,
         dbc_paths=dbc_paths,
+        frames=frames,
         diagnostics=diagnostics,
     )
 
@@ -296,6 +302,8 @@ def load_tcu_databases(spec: TcuMapSpec, dbc_paths: Mapping[str, Path]) -> dict[
                 Path(dbc_paths[bus]),
                 e2e=spec.bus_e2e.get(bus, spec.e2e),
                 messages=spec.database_settings(bus),
+                fd=spec.frames.get(bus, BusFrameSettings()).fd,
+                data_bitrate=spec.frames.get(bus, BusFrameSettings()).data_bitrate,
             )
         except DbcError as exc:
             raise _fail(spec.path, f"buses.{bus}: {exc}") from None

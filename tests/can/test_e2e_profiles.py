@@ -79,9 +79,19 @@ CHECKS = {
 WIDTHS = {"autosar_p04": 16, "autosar_p05": 8, "autosar_p06": 8, "autosar_p07": 32}
 
 
+FD_FORMAT = (
+    'BA_DEF_ BO_  "VFrameFormat" ENUM  "StandardCAN","ExtendedCAN","reserved","reserved",'
+    '"reserved","reserved","reserved","reserved","reserved","reserved","reserved","reserved",'
+    '"reserved","reserved","StandardCAN_FD","ExtendedCAN_FD";\n'
+    'BA_DEF_DEF_  "VFrameFormat" "StandardCAN";\nBA_ "VFrameFormat" BO_ 256 14;\n'
+)
+
+
 def _load(tmp_path: Path, profile: str, body: str, data_id: int) -> MessageCodec:
+    """Message P of ``body``, an FD frame when it is longer than 8 bytes."""
     path = tmp_path / f"{profile}.dbc"
-    path.write_text(HEADER + body)
+    long = int(body.split(":")[1].split()[0]) > 8
+    path.write_text(HEADER + body + ("\n" + FD_FORMAT if long else ""))
     config = E2EConfig(profile=profile, data_id=data_id)
     db = BusDatabase.load(path, config, messages={"P": MessageSettings(e2e=config)})
     return db.by_name("P")
