@@ -25,9 +25,9 @@ from pathlib import Path
 from types import TracebackType
 
 import can
-from can.io.mf4 import MF4Writer
 
 from hil.interrupts import deferred
+from hil.python_can_import import python_can_mf4
 
 __all__ = ["Mf4Recorder"]
 
@@ -51,7 +51,8 @@ class Mf4Recorder:
         self._index = {name: i for i, name in enumerate(self.channels)}
         self._tx = dict.fromkeys(self.channels, 0)
         self._rx = dict.fromkeys(self.channels, 0)
-        self._writer = MF4Writer(self.path, compression_level=compression_level)
+        # the hil command imports python-can with asammdf hidden: bring MF4 back first
+        self._writer = python_can_mf4().MF4Writer(self.path, compression_level=compression_level)
         # python-can stamps the file with the wall clock; a run's epoch makes reruns identical
         start = datetime.fromtimestamp(self.start_epoch_s, tz=timezone.utc)
         self._writer._mdf.header.start_time = start
@@ -78,9 +79,7 @@ class Mf4Recorder:
         data = bytes(msg.data)
         limit = 64 if msg.is_fd else 8
         if len(data) > limit or not 0 <= msg.arbitration_id <= 0x1FFFFFFF:
-            raise ValueError(
-                f"not a CAN frame: id {msg.arbitration_id}, {len(data)} data bytes"
-            )
+            raise ValueError(f"not a CAN frame: id {msg.arbitration_id}, {len(data)} data bytes")
         self._writer.on_message_received(
             can.Message(
                 timestamp=self.start_epoch_s + time_ns / 1e9,

@@ -130,6 +130,10 @@ def read_log(path: Path | str, options: ReplayOptions = ReplayOptions()) -> Repl
     if not path.is_file():
         raise LogFileError(f"{path}: CAN log not found")
     messages: list[can.Message] = []
+    if path.suffix.lower() == ".mf4":  # the hil command imports python-can with asammdf hidden
+        from hil.python_can_import import python_can_mf4
+
+        python_can_mf4()
     try:
         with can.LogReader(path) as reader:
             for msg in reader:

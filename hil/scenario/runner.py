@@ -863,6 +863,12 @@ def _message_timings(signal_map: SignalMap, bench: Bench) -> list[MessageTiming]
     ]
 
 
+def _mf4_reader(log: Path) -> Any:
+    from hil.python_can_import import python_can_mf4
+
+    return python_can_mf4().MF4Reader(log)
+
+
 def _add_bus_timing(result: RunResult, signal_map: SignalMap, log: Path) -> None:
     """Per channel: bus load and each message's achieved cycle time, from the closed log."""
     from hil.can.busload import bus_load
@@ -875,7 +881,7 @@ def _add_bus_timing(result: RunResult, signal_map: SignalMap, log: Path) -> None
     }
     frames = (
         (channels[m.channel], m)
-        for m in (can.MF4Reader(log) if log.suffix == ".mf4" else can.BLFReader(log))
+        for m in (_mf4_reader(log) if log.suffix == ".mf4" else can.BLFReader(log))
         if isinstance(m.channel, int) and 0 <= m.channel < len(channels)
     )
     data_bitrates = {name: signal_map.buses[name].db.data_bitrate for name in channels}
