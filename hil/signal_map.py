@@ -27,6 +27,7 @@ from hil.can.codec import (
     BusDatabase,
     MessageCodec,
     MessageSettings,
+    e2e_name_problems,
     normalise_label,
     physical_raw,
 )
@@ -362,6 +363,9 @@ def _parse_bus(
     db = _load_db(ctx, entry, dbc_path, bus_e2e, settings, reserved, say, frames=frames)
     for message in settings:
         codec = _codec(ctx, f"{origin[message]}", db, message)
+        given = settings[message].e2e
+        for problem in e2e_name_problems(codec, given, bus_e2e) if given is not None else ():
+            ctx.fail(f"{origin[message]}.e2e", problem, db.path)
         if not codec.cycle_time_ms:
             ctx.fail(
                 origin[message],

@@ -68,6 +68,7 @@ __all__ = [
     "MessageSettings",
     "SignalLayout",
     "database_is_fd",
+    "e2e_name_problems",
     "fd_frame_length",
     "frame_key",
     "normalise_label",
@@ -835,19 +836,20 @@ class BusDatabase:
                 # apply to this layout leaves the message unprotected, said once
                 say(f"{exc}; the message is sent and received unprotected")
                 spec = None
-            if spec is None and config.profile != NO_PROFILE and database_e2e(msg) is None:
-                looking = [
-                    sig.name
-                    for sig in msg.signals
-                    if _CRC_LOOKING.search(sig.name) or _COUNTER_LOOKING.search(sig.name)
-                ]
-                if looking:
-                    say(
-                        f"{where}: signal(s) {', '.join(looking)} look like a CRC or an alive "
-                        "counter but no E2E setting of the map matches them: the bench sends "
-                        "them as constants and does not check them (set e2e for the message, "
-                        "or e2e: none to silence this)"
-                    )
+            if config.profile != NO_PROFILE and database_e2e(msg) is None:
+                looking = _unprotected(msg, spec)
+                text = (
+                    f"{where}: signal(s) {', '.join(looking)} look like a CRC or an alive "
+                    f"counter but the map's E2E setting does not use them (crc_signal "
+                    f"{_patterns(config.crc_patterns)}, counter_signal "
+                    f"{_patterns(config.counter_patterns)}): the bench would send them as "
+                    "constants and never check them; name them in the message's e2e, or "
+                    "say e2e: none for the message to leave it unchecked"
+                )
+                if looking and messages is not None:  # supervision silently off: refused
+                    raise DbcError(text)
+                if looking:  # a database of the bench's own, no map to say it: said once
+                    say(text)
             cycle = settings.cycle_ms if settings.cycle_ms is not None else msg.cycle_time
             initial = _initial_raws(db, msg)
             initial.update(settings.start_raw)
@@ -1041,6 +1043,47 @@ def _looking(msg: CantoolsMessage, pattern: re.Pattern[str]) -> str | None:
         if pattern.search(sig.name) and not sig.multiplexer_ids:
             return sig.name
     return None
+
+
+def _unprotected(msg: CantoolsMessage, spec: E2EMessageSpec | None) -> list[str]:
+    """Signals of ``msg`` that look like a CRC (an alive counter) the E2E ``spec`` resolved
+    for it does not use as its CRC (counter): a pattern that misses them would leave the
+    message unsupervised without a word."""
+    crc = spec.crc_signal if spec is not None else None
+    counter = spec.counter_signal if spec is not None else None
+    missed_crc = [s.name for s in msg.signals if crc is None and _CRC_LOOKING.search(s.name)]
+    missed_counter = [
+        s.name for s in msg.signals if counter is None and _COUNTER_LOOKING.search(s.name)
+    ]
+    return [n for n in dict.fromkeys(missed_crc + missed_counter) if n not in (crc, counter)]
+
+
+def e2e_name_problems(codec: MessageCodec, given: E2EConfig, inherited: E2EConfig) -> list[str]:
+    """What a map's own E2E signal names for one message (``given``: the message's merged
+    setting) fail to name, beside what it inherits (``inherited``: its bus's): a crc_signal or
+    counter_signal the message does not have would leave it counter-only or unprotected."""
+    if given.profile == NO_PROFILE:
+        return []
+    spec = codec.e2e
+    out = []
+    for key, patterns, found in (
+        ("crc_signal", given.crc_patterns, spec.crc_signal if spec is not None else None),
+        ("counter_signal", given.counter_patterns, spec.counter_signal if spec else None),
+    ):
+        own = patterns != (
+            inherited.crc_patterns if key == "crc_signal" else inherited.counter_patterns
+        )
+        if own and found is None:
+            names = ", ".join(codec.signal_names)
+            out.append(
+                f"{key}: {_patterns(patterns)} names no signal of message {codec.name} "
+                f"(it has {names})"
+            )
+    return out
+
+
+def _patterns(patterns: tuple[str, ...]) -> str:
+    return ", ".join(repr(p) for p in patterns)
 
 
 def _checked(where: str, spec: E2EMessageSpec | None) -> E2EMessageSpec | None:

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, NoReturn
 
-from hil.can.codec import BusDatabase, MessageCodec, MessageSettings
+from hil.can.codec import BusDatabase, MessageCodec, MessageSettings, e2e_name_problems
 from hil.can.e2e import E2EConfig, parse_e2e_block
 from hil.enums import ENUMS, EnumBindingError, bind_enum, enum_kind
 from hil.errors import DbcError, MapError
@@ -360,6 +360,11 @@ def bind_tcu_map(spec: TcuMapSpec, dbs: Mapping[str, BusDatabase]) -> TcuSignalM
             for message, signals in messages.items():
                 where = f"buses.{bus}.{kind}.{message}"
                 codec = _codec(db, message, path, where)
+                given = spec.settings.get(bus, {}).get(message)
+                inherited = spec.bus_e2e.get(bus, spec.e2e)
+                if given is not None and given.e2e is not None:
+                    for problem in e2e_name_problems(codec, given.e2e, inherited):
+                        raise _fail(path, f"{where}.e2e: {db.path.name}: {problem}")
                 if not codec.cycle_time_ms:
                     raise _fail(
                         path,

@@ -55,15 +55,18 @@ ENGINE_EXT = (
 def test_a_broken_message_the_map_does_not_use_is_a_warning(tmp_path: Path) -> None:
     path = write(tmp_path, BROKEN_UNMAPPED + ENGINE + ENGINE_EXT)
     said: list[str] = []
-    db = BusDatabase.load(path, messages={"Engine": MessageSettings(cycle_ms=10)}, warn=said.append)
+    unchecked = MessageSettings(cycle_ms=10, e2e=E2EConfig(profile="none"))
+    db = BusDatabase.load(path, messages={"Engine": unchecked}, warn=said.append)
     assert [c.name for c in db.codecs.values()] == ["Engine", "Diag_Engine"]
-    assert said[0] == (
+    assert said == [
         f"{path}: message Infotainment is not in the map and is ignored: "
         "signals A and B overlap; signal C ends past the message's 2 bytes"
-    )
+    ]
     # E2E resolved only for the mapped message: CHECKSUM/COUNTER look like E2E but match no
-    # pattern of the default configuration
-    assert any("COUNTER, CHECKSUM look like a CRC" in text for text in said)
+    # pattern of the default configuration: supervision would be off without a word, so the
+    # map must use them or say e2e: none (above) for the message
+    with pytest.raises(DbcError, match="CHECKSUM, COUNTER look like a CRC or an alive counter"):
+        BusDatabase.load(path, messages={"Engine": MessageSettings(cycle_ms=10)})
 
 
 def test_a_broken_message_the_map_uses_is_an_error_naming_file_message_and_signals(
@@ -90,12 +93,13 @@ def test_standard_and_extended_frames_with_one_number_are_two_messages(tmp_path:
 def test_cycle_ms_of_the_map_wins_over_the_dbc(tmp_path: Path) -> None:
     body = ENGINE + ATTRS + 'BA_ "GenMsgCycleTime" BO_ 256 20;\n'
     path = write(tmp_path, body)
-    assert BusDatabase.load(path, messages={"Engine": MessageSettings()}).by_name(
+    off = E2EConfig(profile="none")  # CHECKSUM/COUNTER left unchecked, as the map says
+    assert BusDatabase.load(path, messages={"Engine": MessageSettings(e2e=off)}).by_name(
         "Engine"
     ).cycle_time_ms == 20
-    assert BusDatabase.load(path, messages={"Engine": MessageSettings(cycle_ms=10)}).by_name(
-        "Engine"
-    ).cycle_time_ms == 10
+    assert BusDatabase.load(
+        path, messages={"Engine": MessageSettings(cycle_ms=10, e2e=off)}
+    ).by_name("Engine").cycle_time_ms == 10
 
 
 def test_e2e_several_patterns_crc_in_the_last_byte_and_data_id_from_the_map(
@@ -177,7 +181,13 @@ def test_map_cycle_ms_units_and_builtin_dbc(tmp_path: Path) -> None:
 def test_map_without_cycle_time_names_the_message(tmp_path: Path) -> None:
     vehicle_with(tmp_path, ENGINE.replace("BO_ 256 Engine", "BO_ 1536 Engine"))
     path = tmp_path / "map.yaml"
-    path.write_text(map_text("car.dbc", "      Engine:\n        Speed: engine_speed_rpm\n"))
+    path.write_text(
+        map_text(
+            "car.dbc",
+            "      Engine:\n        e2e: none\n        signals:\n"
+            "          Speed: engine_speed_rpm\n",
+        )
+    )
     with pytest.raises(MapError) as info:
         load_signal_map(path, warn=lambda text: None)
     assert str(info.value) == (
@@ -202,8 +212,8 @@ def test_map_errors_name_file_entry_and_problem(tmp_path: Path, signal: str, exp
     vehicle_with(tmp_path, ENGINE.replace("BO_ 256 Engine", "BO_ 1536 Engine"))
     path = tmp_path / "map.yaml"
     path.write_text(
-        map_text("car.dbc", "      Engine:\n        cycle_ms: 10\n        signals:\n"
-                 f"          {signal}\n")
+        map_text("car.dbc", "      Engine:\n        cycle_ms: 10\n        e2e: none\n"
+                 f"        signals:\n          {signal}\n")
     )
     with pytest.raises(MapError) as info:
         load_signal_map(path, warn=lambda text: None)

@@ -239,7 +239,7 @@ def test_a_constant_the_signal_cannot_carry_is_refused(
     assert expected in err, err
 
 
-@pytest.mark.parametrize(("constant", "raw"), [("7", 7), ("SNA", 15), ("\"On\"", 1)])
+@pytest.mark.parametrize(("constant", "raw"), [("7", 7), ("SNA", 15), ('"On"', 1)])
 def test_a_constant_in_range_or_named_is_sent_exactly(
     constant: str, raw: int, tmp_path: Path
 ) -> None:
@@ -271,3 +271,106 @@ def test_a_tcu_status_field_onto_a_signal_too_small_is_refused(
     err = _run_refused(["run", str(SCENARIO), "--signal-map", str(smap)], tmp_path, capsys)
     assert "buses.vehicle.send.TCU_STATUS.ActiveDtc: " in err, err
     assert "holds [0, 1] (1 bits), which cannot carry active_dtc (it takes [0, 1537])" in err
+
+
+@pytest.mark.parametrize("tcu", ["reference", "external"])
+def test_a_crc_pattern_that_misses_the_crc_is_refused_whatever_the_tcu(
+    tcu: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A typo in the map's crc_signal left ENG_1 counter-only (0 of 100 frames with a CRC)
+    and TCU_CLUTCH_CMD unchecked (0 of 100 bad CRCs rejected), without a word."""
+    text = _builtin(SIGNAL_MAP).replace(
+        'crc_signal: "{message}_CRC"', 'crc_signal: "{message}_Chk"'
+    )
+    path = tmp_path / "map.yaml"
+    path.write_text(text)
+    err = _run_refused(
+        ["run", str(SCENARIO), "--signal-map", str(path), "--tcu", tcu], tmp_path, capsys
+    )
+    assert f"{path}: buses.vehicle.dbc: " in err and "message ENG_1: signal(s) ENG_1_CRC" in err
+    assert "crc_signal '{message}_Chk'" in err and "e2e: none for the message" in err
+
+
+RX_CLUTCH = (
+    "      TCU_CLUTCH_CMD:\n        on_invalid: safe\n        signals:\n",
+    "      TCU_CLUTCH_CMD:\n        on_invalid: safe\n        e2e: {E2E}\n        signals:\n",
+)
+
+
+@pytest.mark.parametrize(
+    ("e2e", "expected"),
+    [
+        ("{crc_signal: TCU_CLUTCH_CMD_Chk}", "look like a CRC or an alive counter"),
+        ("{crc_signal: [Nope, CHECKSUM]}", "look like a CRC or an alive counter"),
+        ("{counter_signal: AliveCnt}", "(crc_signal '{message}_CRC', counter_signal 'AliveCnt')"),
+    ],
+)
+def test_a_message_level_e2e_name_the_message_lacks_is_refused(
+    e2e: str, expected: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    text = _builtin(SIGNAL_MAP)
+    assert RX_CLUTCH[0] in text
+    text = text.replace(RX_CLUTCH[0], RX_CLUTCH[1].replace("{E2E}", e2e))
+    path = tmp_path / "map.yaml"
+    path.write_text(text)
+    err = _run_refused(["run", str(SCENARIO), "--signal-map", str(path)], tmp_path, capsys)
+    assert str(path) in err and "TCU_CLUTCH_CMD" in err and expected in err, err
+
+
+def test_a_crc_name_the_message_lacks_without_a_crc_looking_signal_is_refused(
+    tmp_path: Path,
+) -> None:
+    """A message whose CRC is called something no pattern recognises (Pruef_1): a map that
+    misspells it at the message level gets one line, not a counter-only message."""
+    from hil.errors import MapError
+    from hil.signal_map import load_signal_map
+
+    dbc = VEHICLE_DBC.replace("SG_ IGNITION_CRC ", "SG_ Pruef_1 ")
+    smap = _map_on(
+        tmp_path,
+        dbc,
+        (
+            "      IGNITION:\n        Terminal15: ignition\n",
+            "      IGNITION:\n        e2e: {crc_signal: Pruef_l}\n"
+            "        signals: {Terminal15: ignition}\n",
+        ),
+    )
+    with pytest.raises(MapError) as info:
+        load_signal_map(smap, warn=lambda text: None)
+    text = str(info.value)
+    assert "\n" not in text and "buses.vehicle.send.IGNITION.e2e: crc_signal: 'Pruef_l'" in text
+    assert "names no signal of message IGNITION (it has Pruef_1, IGNITION_Counter" in text
+
+
+def test_e2e_none_leaves_a_message_unchecked_on_purpose(tmp_path: Path) -> None:
+    from hil.signal_map import load_signal_map
+
+    text = _builtin(SIGNAL_MAP).replace(RX_CLUTCH[0], RX_CLUTCH[1].replace("{E2E}", "none"))
+    path = tmp_path / "map.yaml"
+    path.write_text(text)
+    smap = load_signal_map(path, warn=lambda text: None)
+    assert smap.buses["plant"].db.by_name("TCU_CLUTCH_CMD").e2e is None
+    assert smap.buses["vehicle"].db.by_name("ENG_1").e2e is not None
+
+
+def test_a_tcu_map_message_e2e_name_the_message_lacks_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    text = _builtin(TCU_MAP)
+    old = "      TCU_CLUTCH_CMD:\n        Clutch1PressureCmd: clutch1_pressure_cmd_bar\n"
+    assert old in text
+    text = text.replace(
+        old,
+        "      TCU_CLUTCH_CMD:\n        e2e: {counter_signal: AliveCnt}\n        signals:\n"
+        "          Clutch1PressureCmd: clutch1_pressure_cmd_bar\n",
+    )
+    text = text.replace(
+        "          Clutch1PressureCmd: clutch1_pressure_cmd_bar\n"
+        "        Clutch2PressureCmd: clutch2_pressure_cmd_bar\n",
+        "          Clutch1PressureCmd: clutch1_pressure_cmd_bar\n"
+        "          Clutch2PressureCmd: clutch2_pressure_cmd_bar\n",
+    )
+    err = _refused(tmp_path, capsys, tcu_map=text)
+    assert f"{tmp_path / 'tcu_map.yaml'}: buses.plant: " in err, err
+    assert "message TCU_CLUTCH_CMD: signal(s) TCU_CLUTCH_CMD_CRC, TCU_CLUTCH_CMD_Counter" in err
+    assert "counter_signal 'AliveCnt'" in err
