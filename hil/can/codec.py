@@ -806,6 +806,9 @@ class BusDatabase:
                 say(f"{path}: {text}; {msg.name} is not in the map and is ignored")
                 continue
             problems = message_problems(msg)
+            refusal = _unsupported(msg)
+            if refusal is not None and messages is not None and mapped:
+                raise DbcError(f"{where}: {refusal}")
             frame_problem = _frame_problem(msg, bus_fd)
             if frame_problem is not None:
                 if messages is not None and mapped:
@@ -929,6 +932,28 @@ def database_is_fd(db: Any) -> bool:
     if isinstance(bus_type, str) and bus_type.replace(" ", "").upper() == "CANFD":
         return True
     return any(msg.is_fd for msg in db.messages)
+
+
+def _unsupported(msg: CantoolsMessage) -> str | None:
+    """Why a map may not use ``msg`` (None: it may): a SecOC-secured PDU needs an
+    authenticator computed with a key the bench does not have, and sending it with a wrong
+    one would only teach the receiver to drop it; a container PDU carries other PDUs, which a
+    map names instead."""
+    secoc = msg.autosar.secoc if msg.autosar is not None else None
+    if secoc is not None:
+        return (
+            f"is SecOC-protected (authenticator {secoc.auth_algorithm_name or '?'}, "
+            f"{secoc.auth_tx_bit_length} bits; freshness {secoc.freshness_algorithm_name or '?'}): "
+            "the bench has no key to compute its authenticator and never sends a wrong one; "
+            "leave it out of the map"
+        )
+    if msg.is_container:
+        contained = ", ".join(c.name for c in msg.contained_messages or ())
+        return (
+            f"is a container PDU ({contained or 'no contained PDUs'}): the bench does not "
+            "send or receive container frames yet; leave it out of the map"
+        )
+    return None
 
 
 def _frame_problem(msg: CantoolsMessage, bus_fd: bool) -> str | None:

@@ -190,3 +190,22 @@ def test_an_arxml_e2e_profile_the_layout_cannot_take_is_refused_for_a_mapped_mes
     off = E2EConfig(profile="none")  # the map's own setting wins: none switches it off
     db = BusDatabase.load(path, messages={"Message1": MessageSettings(e2e=off)})
     assert db.by_name("Message1").e2e is None
+
+
+def test_a_secoc_message_the_map_uses_is_refused_naming_it() -> None:
+    path = CANTOOLS / "arxml" / "system-4.2.arxml"
+    with pytest.raises(DbcError) as info:
+        BusDatabase.load(path, messages={"Message3": MessageSettings()})
+    text = str(info.value)
+    assert "\n" not in text and "message Message3" in text and "SecOC" in text, text
+    assert "KnockKnock" in text
+    # unmapped, it loads (decoding what others send is harmless)
+    assert BusDatabase.load(path, messages={}).by_name("Message3").name == "Message3"
+
+
+def test_a_container_pdu_the_map_uses_is_refused_naming_its_pdus() -> None:
+    path = CANTOOLS / "arxml" / "system-4.2.arxml"
+    with pytest.raises(DbcError) as info:
+        BusDatabase.load(path, messages={"OneToContainThemAll": MessageSettings()})
+    text = str(info.value)
+    assert "\n" not in text and "container PDU" in text and "message2" in text, text
