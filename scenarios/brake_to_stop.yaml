@@ -6,6 +6,7 @@ description: >
   (below 0.5 km/h within 6.5 s of the brake: 25 bar gives about 2.5 m/s²), the TCU must downshift at least twice on the way, the engine must
   never stall, and the TCU must have 1st selected at standstill.
 duration_s: 17
+requires: [downshift]
 timeline:
   - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
   - {at_s: 0.8, brake_pressure_bar: 0}

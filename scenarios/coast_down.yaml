@@ -7,6 +7,7 @@ description: >
   Full throttle from 1 s, lift at 8.2 s (about 100 km/h), N at 8.5 s.  The mean deceleration
   over 9.5-11.5 s must match the analytic 0.423 m/s2 within 10 %, with both clutches open.
 duration_s: 12
+requires: [upshift]
 timeline:
   - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
   - {at_s: 0.8, brake_pressure_bar: 0}

@@ -6,6 +6,7 @@ description: >
   pedal goes to 100 % in 0.1 s.  The TCU must request a lower gear within 300 ms of the
   kickdown, complete the downshift within 0.8 s, and the acceleration must at least triple.
 duration_s: 18
+requires: [kickdown]
 timeline:
   - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
   - {at_s: 0.8, brake_pressure_bar: 0}

@@ -4,6 +4,7 @@ description: >
   Brake held in D, 30 % pedal from 1 s.  The TCU must launch on clutch 1, shift 1-2 and 2-3
   (once each) within about 10 s with short, smooth shifts, and raise no DTC.
 duration_s: 10
+requires: [launch, upshift]
 seed: 0
 tcu: reference
 timeline:

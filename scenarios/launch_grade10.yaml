@@ -6,6 +6,7 @@ description: >
   No roll-back beyond 0.5 km/h, 20 km/h within 6 s of the launch, 1-2 shift done, clutch 1
   below 200 degC.
 duration_s: 10
+requires: [launch, grade_hold]
 road: {grade_pct: 10, adhesion: 0.8}
 timeline:
   - {at_s: 0.0, selector: D, brake_pressure_bar: 40}

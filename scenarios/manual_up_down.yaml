@@ -11,6 +11,7 @@ description: >
   Each up-pull must give the requested gear within 0.6 s, the down-pull within 0.8 s; no other
   shift; no DTC.
 duration_s: 11
+requires: [manual_mode, paddles]
 timeline:
   - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
   - {at_s: 0.5, paddle: up}

@@ -8,6 +8,7 @@ description: >
   Full-throttle standing start for 60 s; checks peak acceleration, 0-100 km/h, 0-400 m,
   0-1000 m, top speed and the 6th-gear engagement speed against the paper's Table 3.
 duration_s: 60
+requires: [launch, upshift]
 seed: 0
 tags: [slow]
 tcu: {type: reference, calibration: paper_dsg}

@@ -6,6 +6,7 @@ description: >
   P -> R at 1 s (brake held), 15 % pedal from 2 s to 5 s, brake at 5 s, P at 7 s.  The car
   must reach 3 km/h backwards, never move forwards, stop, and no clutch may transmit in P.
 duration_s: 9
+requires: [reverse, park]
 timeline:
   - {at_s: 0.0, selector: P, brake_pressure_bar: 30}
   - {at_s: 1.0, selector: R}

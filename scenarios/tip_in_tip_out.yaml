@@ -6,6 +6,7 @@ description: >
   No DTC, no shift hunting (at most 6 shifts), jerk within comfort limits during shifts,
   and the car accelerates again after the tip-in.
 duration_s: 13
+requires: [upshift]
 timeline:
   - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
   - {at_s: 0.8, brake_pressure_bar: 0}

@@ -35,7 +35,7 @@ from hil.faults import (
 from hil.fmi.nodes import FmuNodeSpec
 from hil.signal_map import SignalMap, load_signal_map
 from hil.uds.addressing import UdsAddressing, parse_addressing
-from hil.uds.description import DIDS, SNAPSHOT_DIDS, Field, FieldCodec, find_did
+from hil.uds.description import Field, FieldCodec
 from hil.uds.requests import status_mask, status_names
 from hil.uds.tester import nrc_name
 from plant.interface import RAIL_GEARS, Sensors, field_names
@@ -65,8 +65,9 @@ from .model import (
 )
 from .signals import SignalNames
 from .source import Node, excerpt, load_yaml_text, read_scenario_text, require
-from .uds_actions import UdsAction, dtc_number, dtc_text, parse_did, parse_uds_action
+from .uds_actions import UdsAction, did_key, dtc_number, dtc_text, parse_uds_action
 from .uds_checks import SnapshotLimit, UdsDidCheck, UdsDtcCheck, UdsResponseCheck
+from .windows import CalibratedWindow, WindowKind
 
 __all__ = ["is_scenario_file", "load_scenario", "load_scenario_text"]
 
@@ -91,6 +92,7 @@ TOP_KEYS = (
     "checks",
     "allow",
     "tags",
+    "requires",
     "xfail",
     "diagnostics",
     "fmus",
@@ -160,6 +162,15 @@ _CHECK_KINDS = (
 )
 _VALIDATOR_KEYS = ("in_range", "at_most", "at_least", "equals", "within", "within_percent")
 _WINDOW_KEYS = ("from_s", "to_s", "after_fault", "during_fault", "after", "skip_ms", "within_ms")
+_CALIBRATED_KEYS = (
+    "reaction_ms",
+    "after_heal",
+    "after_aging",
+    "before_aging",
+    "below_debounce",
+    "fault_class",
+)
+"""Windows that follow the TCU's calibration (hil.scenario.windows): ``dtc:``/``uds_dtc:``."""
 _STATS = ("min", "max", "mean", "first", "last", "range")
 
 
@@ -239,6 +250,8 @@ class _Parser:
         self.tcu_map_override: str | None = None
         self.description_override: Path | str | None = None
         self.fault_refs: dict[str, _FaultRef] = {}
+        self.ignition_offs: tuple[int, ...] = ()
+        self.check_requires: dict[str, tuple[str, ...]] = {}
         self.uds_actions: list[UdsAction] = []
 
     # ------------------------------------------------------------------ top level
@@ -301,9 +314,13 @@ class _Parser:
         bus_specs = self._buses(top.get("buses"), buses)
         fmus = self._fmus(top.get("fmus"), fmu_nodes)
         tags = tuple(t.string() for t in top["tags"].sequence()) if "tags" in top else ()
+        requires = self._requires(top["requires"]) if "requires" in top else ()
         xfail = top["xfail"].string() if "xfail" in top else ""
         initial = self._road(top.get("road"))
         changes = self._timeline(top.get("timeline"))
+        self.ignition_offs = tuple(
+            c.at_ns for c in changes if c.channel == "ignition" and c.value == 0.0
+        )
         faults = self._faults(top.get("faults"))
         checks = self._checks(top.get("checks"))
         allow = self._allow(top.get("allow"))
@@ -328,10 +345,21 @@ class _Parser:
             checks=checks,
             allow=allow,
             tags=tags,
+            requires=requires,
+            check_requires=tuple(self.check_requires.items()),
             xfail=xfail,
             uds_actions=tuple(self.uds_actions),
             diagnostics=diagnostics,
         )
+
+    def _requires(self, node: Node) -> tuple[str, ...]:
+        """``requires: [kickdown, manual_mode]``: capabilities of the library's vocabulary."""
+        from hil.description.vocabulary import CAPABILITIES
+
+        names = []
+        for item in node.sequence():
+            names.append(item.choice(tuple(CAPABILITIES), "capability of the library"))
+        return tuple(dict.fromkeys(names))
 
     def _relative(self, node: Node) -> Path:
         p = Path(node.string())
@@ -858,6 +886,9 @@ class _Parser:
                 )
             seen[check.name] = entry.line
             checks.append(check)
+            requires = entry.mapping().get("requires")
+            if requires is not None:
+                self.check_requires[check.name] = self._requires(requires)
         return tuple(checks)
 
     def _check(self, entry: Node) -> Check:
@@ -873,14 +904,19 @@ class _Parser:
         if kind.startswith("uds_"):
             return self._uds_check(kind, m, entry, name)
         if kind == "metric":
-            entry.mapping(("metric", "name", "shifts", *_VALIDATOR_KEYS))
+            entry.mapping(("metric", "name", "requires", "shifts", *_VALIDATOR_KEYS))
             return self._metric_check(m, entry, name)
         if kind == "measure":
-            entry.mapping(("measure", "name", "stat", "unit", *_VALIDATOR_KEYS, *_WINDOW_KEYS))
+            entry.mapping(
+                ("measure", "name", "requires", "stat", "unit", *_VALIDATOR_KEYS, *_WINDOW_KEYS)
+            )
             return self._measure_check(m, entry, name)
-        entry.mapping((kind, "name", *_WINDOW_KEYS))
         if kind == "dtc":
+            entry.mapping(
+                (kind, "name", "requires", "reported", "latched", *_WINDOW_KEYS, *_CALIBRATED_KEYS)
+            )
             return self._dtc_check(m, entry, name)
+        entry.mapping((kind, "name", "requires", *_WINDOW_KEYS))
         expression = self._expression(m[kind])
         mode = cast(Literal["always", "never", "eventually"], kind)
         start, end, latency, trigger = self._window(m, entry, mode)
@@ -890,7 +926,7 @@ class _Parser:
     def _uds_check(self, kind: str, m: dict[str, Node], entry: Node, name: str | None) -> Check:
         poll_keys = ("poll_ms",)
         if kind == "uds_response":
-            entry.mapping(("uds_response", "name", "positive", "nrc", "timing"))
+            entry.mapping(("uds_response", "name", "requires", "positive", "nrc", "timing"))
             label = m["uds_response"].string()
             expects = [k for k in ("positive", "nrc", "timing") if k in m]
             if len(expects) != 1:
@@ -908,13 +944,19 @@ class _Parser:
             default = f"{label}: {expect}" + (f" 0x{nrc:02X}" if nrc is not None else "")
             return UdsResponseCheck(name or default, label, expect, nrc)
         if kind == "uds_dtc":
-            entry.mapping(("uds_dtc", "name", "status", "reported", "snapshot", *poll_keys,
-                           *_WINDOW_KEYS))  # fmt: skip
+            entry.mapping(("uds_dtc", "name", "requires", "status", "reported", "snapshot",
+                           "number", *poll_keys, *_WINDOW_KEYS, *_CALIBRATED_KEYS))  # fmt: skip
             if "after" in m:
                 m["after"].fail("UDS checks take from_s/to_s, after_fault/during_fault, not after:")
-            number = 0 if m["uds_dtc"].value == "any" else dtc_number(m["uds_dtc"])
-            if number == 0 and "snapshot" in m:
-                m["snapshot"].fail("a snapshot needs one DTC, not 'any'")
+            fault_class = self._fault_class(m["uds_dtc"])
+            if fault_class is not None:
+                number = dtc_number(m["number"]) if "number" in m else 0
+            else:
+                if "number" in m:
+                    m["number"].fail("'number:' names which DTC of a fault class is expected")
+                number = 0 if m["uds_dtc"].value == "any" else dtc_number(m["uds_dtc"])
+            if number == 0 and fault_class is None and "snapshot" in m:
+                m["snapshot"].fail("a snapshot needs one DTC or fault class, not 'any'")
             status = 0x08
             if "status" in m:
                 try:
@@ -925,56 +967,148 @@ class _Parser:
                     m["status"].fail("a status with no bit set says nothing; name a bit")
             reported = m["reported"].boolean() if "reported" in m else True
             mode = "eventually" if reported else "never"
-            start, end, latency, _ = self._window(m, entry, mode)
+            window = self._calibrated(m, entry, mode, fault_class)
+            if window is None:
+                start, end, latency, _ = self._window(m, entry, mode)
+            else:
+                start, end, latency = window.fault_start_ns, self.duration_ns, window.latency
             snapshot = self._snapshot_limits(m["snapshot"]) if "snapshot" in m else ()
             if snapshot and not reported:
                 m["snapshot"].fail("a snapshot can only be checked on a DTC that is reported")
-            text = dtc_text(number)
+            text = fault_class if fault_class is not None and not number else dtc_text(number)
             default = f"DTC {text} {'' if reported else 'not '}{'/'.join(status_names(status))}"
             return UdsDtcCheck(
                 name or default, number, text, status, reported, start, end, latency,
-                self._poll_ns(m), snapshot,
+                self._poll_ns(m), snapshot, fault_class=fault_class, window=window,
             )  # fmt: skip
-        entry.mapping(("uds_did", "name", "field", "format", "scale", "offset", "stat", "unit",
-                       *poll_keys, *_VALIDATOR_KEYS, *_WINDOW_KEYS))  # fmt: skip
+        entry.mapping(("uds_did", "name", "requires", "field", "format", "scale", "offset",
+                       "stat", "unit", *poll_keys, *_VALIDATOR_KEYS, *_WINDOW_KEYS))  # fmt: skip
         if "after" in m:
             m["after"].fail("UDS checks take from_s/to_s, after_fault/during_fault, not after:")
-        did, definition = parse_did(m["uds_did"])
+        key = did_key(m["uds_did"])
+        codec: DidCodec | None = None
+        did = key if isinstance(key, int) else 0
+        unit = str(m["unit"].value) if "unit" in m else ""
         if "format" in m:
+            if not isinstance(key, int):
+                m["format"].fail(f"DID {key} is read with the layout its description gives; "
+                                 "'format:' is for a DID given by number")  # fmt: skip
             fmt = m["format"].string().lstrip("<>!=")
             if fmt not in ("B", "b", "H", "h", "I", "i"):
                 m["format"].fail(f"format {fmt!r}: expected one of B, b, H, h, I, i (big-endian)")
+            if "field" in m:
+                m["field"].fail("a DID read with 'format:' has one field, 'value'")
             scale = m["scale"].number() if "scale" in m else 1.0
             offset = m["offset"].number() if "offset" in m else 0.0
-            unit = str(m["unit"].value) if "unit" in m else ""
-            codec: DidCodec = FieldCodec((Field("value", fmt, scale, offset, unit),))
+            codec = FieldCodec((Field("value", fmt, scale, offset, unit),))
             field_name = "value"
         else:
-            if definition is None or definition.text_length:
-                m["uds_did"].fail(
-                    f"DID 0x{did:04X} is not a numeric DID of the description; say how to read "
-                    "it with 'format:' (e.g. '>H') and 'scale:'"
-                )
-            fields = definition.fields
-            if "field" in m:
-                field_name = m["field"].choice(tuple(f.name for f in fields))
-            elif len(fields) == 1:
-                field_name = fields[0].name
-            else:
-                entry.fail(f"DID {definition.name} has several fields; say which with 'field:' "
-                           f"({', '.join(f.name for f in fields)})")  # fmt: skip
-            codec = definition.codec()
-            unit = next(f.unit for f in fields if f.name == field_name)
-            if "unit" in m:
-                unit = str(m["unit"].value)
+            for k in ("scale", "offset"):
+                if k in m:
+                    m[k].fail(f"'{k}:' goes with 'format:'; without it the DID is read with "
+                              "its described layout")  # fmt: skip
+            field_name = m["field"].string() if "field" in m else ""
         stat = m["stat"].choice(("last", "first", "min", "max", "mean")) if "stat" in m else "last"
         validator = self._validator(m, entry)
         start, end, _, _ = self._window(m, entry, "measure")
-        default = f"DID 0x{did:04X} {field_name} {stat}"
+        what = f"0x{key:04X}" if isinstance(key, int) else key
+        default = f"DID {what}{' ' + field_name if field_name else ''} {stat}"
         return UdsDidCheck(
             name or default, did, field_name, codec, stat, unit, validator, start, end,
-            self._poll_ns(m),
+            self._poll_ns(m), key=key,
         )  # fmt: skip
+
+    def _fault_class(self, node: Node) -> str | None:
+        """A fault class of the library's vocabulary, or None (a number, ``any``, ``none``)."""
+        from hil.description.vocabulary import FAULT_CLASSES
+
+        value = node.value
+        if not isinstance(value, str) or value in ("any", "none") or value[:1].isdigit():
+            return None
+        if value not in FAULT_CLASSES:
+            known = ", ".join(FAULT_CLASSES)
+            node.fail(f"{value!r} is not a fault class of the library (known: {known})")
+        return value
+
+    def _calibrated(
+        self, m: dict[str, Node], entry: Node, mode: str, fault_class: str | None
+    ) -> CalibratedWindow | None:
+        """A window that follows the TCU's calibration (``reaction_ms:``), or None."""
+        anchors: list[str] = [
+            k for k in ("after_heal", "after_aging", "before_aging", "below_debounce") if k in m
+        ]
+        if "reaction_ms" not in m:
+            if anchors:
+                m[anchors[0]].fail(f"{anchors[0]} needs 'reaction_ms:' (the reaction budget)")
+            if "fault_class" in m:
+                m["fault_class"].fail("fault_class: goes with reaction_ms")
+            return None
+        budget = _to_ns(m["reaction_ms"].number(minimum=0.0, maximum=600_000.0) / 1000.0)
+        if "after_fault" in m:
+            anchors.insert(0, "after_fault")
+        if len(anchors) != 1:
+            m["reaction_ms"].fail(
+                "reaction_ms needs exactly one of after_fault (the DTC's debounce), after_heal "
+                "(its heal time), after_aging, before_aging (its aging cycles)"
+            )
+        anchor = anchors[0]
+        for key in ("within_ms", "skip_ms", "during_fault", "after"):
+            if key in m:
+                m[key].fail(f"{key} does not combine with reaction_ms (the window follows the "
+                            "TCU's calibration)")  # fmt: skip
+        if anchor == "after_fault" and mode != "eventually":
+            m["reaction_ms"].fail("after_fault with reaction_ms times a DTC being set: use it on "
+                                  "a check that the DTC is reported")  # fmt: skip
+        allowed_ends = {
+            "after_fault": (),
+            "after_heal": ("to_s",),
+            "after_aging": ("to_s",),
+            "before_aging": ("from_s",),
+            "below_debounce": ("to_s",),
+        }[anchor]
+        if anchor == "below_debounce" and mode != "never":
+            m[anchor].fail("below_debounce checks that a DTC is not set: use it with "
+                           "'reported: false' (uds_dtc) or 'dtc: none'")  # fmt: skip
+        for key in ("from_s", "to_s"):
+            if key in m and key not in allowed_ends:
+                m[key].fail(f"{key} does not combine with {anchor} and reaction_ms")
+        if anchor == "before_aging" and "from_s" not in m:
+            entry.fail("before_aging needs 'from_s:' (where the window starts)")
+        if "fault_class" in m:
+            if fault_class is not None:
+                m["fault_class"].fail("the check names its fault class already")
+            fault_class = self._fault_class(m["fault_class"])
+        if fault_class is None:
+            m["reaction_ms"].fail(
+                "a window that follows the TCU's calibration needs a fault class (the check's, "
+                "or 'fault_class: CLASS')"
+            )
+        label = m[anchor].string()
+        ref = self.fault_refs.get(label)
+        if ref is None:
+            known = ", ".join(sorted(self.fault_refs)) or "none; give a fault a 'label:'"
+            m[anchor].fail(f"no fault labelled {label!r} (labels: {known})")
+        if anchor != "after_fault" and ref.end_ns is None:
+            m[anchor].fail(f"fault {label!r} has no end (duration_s): it never heals or ages")
+        kind = {
+            "after_fault": "debounce",
+            "after_heal": "heal",
+            "after_aging": "aging",
+            "before_aging": "before_aging",
+            "below_debounce": "below_debounce",
+        }[anchor]
+        return CalibratedWindow(
+            cast(WindowKind, kind),
+            fault_class,
+            label,
+            ref.start_ns,
+            ref.end_ns,
+            budget,
+            self.duration_ns,
+            start_ns=self._time(m["from_s"]) if "from_s" in m else None,
+            end_ns=self._time(m["to_s"]) if "to_s" in m else None,
+            ignition_offs=self.ignition_offs,
+        )
 
     def _poll_ns(self, m: dict[str, Node]) -> int:
         if "poll_ms" not in m:
@@ -998,28 +1132,31 @@ class _Parser:
         return value
 
     def _snapshot_limits(self, node: Node) -> tuple[SnapshotLimit, ...]:
-        """``snapshot: {vehicle_speed: [MIN, MAX], gear.actual: [1, 6], ...}``."""
+        """``snapshot: {vehicle_speed: [MIN, MAX], gear.actual: [1, 6], 0x2010.speed: ...}``:
+        DIDs by library name or number, resolved (with their layouts) through the TCU
+        description before the run."""
+        from hil.description.vocabulary import DID_NAMES
+
         limits = []
         for key, value in node.mapping().items():
-            did_name, _, field_name = key.partition(".")
-            definition = find_did(did_name)
-            if definition is None or definition.did not in SNAPSHOT_DIDS:
-                names = ", ".join(d.name for d in DIDS if d.did in SNAPSHOT_DIDS)
-                value.fail(f"{key!r}: not a snapshot DID (snapshot DIDs: {names})")
-            fields = [f.name for f in definition.fields]
-            if not field_name:
-                if len(fields) != 1:
-                    value.fail(f"{key!r} has fields {', '.join(fields)}; write {did_name}.FIELD")
-                field_name = fields[0]
-            elif field_name not in fields:
-                value.fail(f"{key!r}: {did_name} has fields {', '.join(fields)}")
+            did_text, _, field_name = key.partition(".")
+            did_key: str | int = did_text
+            if did_text not in DID_NAMES:
+                try:
+                    did_key = int(did_text, 16)
+                except ValueError:
+                    value.fail(f"{key!r}: {did_text!r} is not a DID name of the library (known: "
+                               f"{', '.join(DID_NAMES)}) nor a hex DID number")  # fmt: skip
+                if not 0 <= did_key <= 0xFFFF:
+                    value.fail(f"{key!r}: a DID has 2 bytes (0x0000-0xFFFF)")
             pair = value.sequence()
             if len(pair) != 2:
                 value.fail("expected [MIN, MAX]")
             low, high = pair[0].number(), pair[1].number()
             if low > high:
                 value.fail(f"minimum {low:g} is above maximum {high:g}")
-            limits.append(SnapshotLimit(definition.did, field_name, low, high, key))
+            did = did_key if isinstance(did_key, int) else 0
+            limits.append(SnapshotLimit(did, field_name, low, high, key, did_key))
         return tuple(limits)
 
     def _metric_check(self, m: dict[str, Node], entry: Node, name: str | None) -> MetricCheck:
@@ -1060,41 +1197,55 @@ class _Parser:
         )
 
     def _dtc_check(self, m: dict[str, Node], entry: Node, name: str | None) -> ConditionCheck:
+        """``dtc: CLASS|[CLASS, ...]|CODE|any|none``: the TCU status's active DTC code
+        (``tcu_active_dtc``).  A fault class compares it with the status codes the TCU
+        description gives that class's DTCs (once resolved); ``reported: false`` checks it
+        never shows, ``latched: true`` that it shows at every sample of the window (for DTCs
+        the description declares latched)."""
         node = m["dtc"]
-        if node.value in ("any", "none"):
-            signal = "tcu_active_dtc"
-            text = "tcu_active_dtc != 0"
-            label = str(node.value)
+        signal = "tcu_active_dtc"
+        classes: tuple[str, ...] = ()
+        if isinstance(node.value, list):
+            found = [self._fault_class(item) for item in node.sequence()]
+            if not found or any(c is None for c in found):
+                node.fail("a list of DTCs names fault classes of the library")
+            classes = tuple(c for c in found if c is not None)
+        elif (fault_class := self._fault_class(node)) is not None:
+            classes = (fault_class,)
+        if node.value in ("any", "none") or classes:
+            text = "tcu_active_dtc != 0"  # a class's codes replace it once resolved
+            label = str(node.value) if not classes else "/".join(classes)
         else:
-            signal = "tcu_active_dtc"
-            code = self._dtc_code(node)
+            code = node.integer(minimum=1, maximum=0xFFFFFFFF)
             text = f"tcu_active_dtc == 0x{code:04X}"
             label = f"0x{code:04X}"
         if not self.names.known(signal):
             node.fail(f"the signal map observes no {signal!r}, so DTCs cannot be checked")
+        for key in ("reported", "latched"):
+            if key in m and not classes:
+                m[key].fail(f"'{key}:' goes with 'dtc: CLASS' (for any or none, use dtc: none)")
+        reported = m["reported"].boolean() if "reported" in m else True
+        latched = m["latched"].boolean() if "latched" in m else False
+        if latched and not reported:
+            m["latched"].fail("a DTC that is not reported cannot be latched")
         expression = self._parse_expression(text, node)
-        if node.value == "none":
-            start, end, _, trigger = self._window(m, entry, "never")
-            return ConditionCheck(
-                name or "dtc none", "never", expression, start, end, trigger=trigger
-            )
-        start, end, latency, trigger = self._window(m, entry, "eventually")
+        mode: Literal["always", "never", "eventually"] = "eventually"
+        if node.value == "none" or not reported:
+            mode = "never"
+        elif latched:
+            mode = "always"
+        window = self._calibrated(m, entry, mode, classes[0] if classes else None)
+        if window is not None:
+            start, end, latency, trigger = window.fault_start_ns, self.duration_ns, False, None
+            latency = window.latency
+        else:
+            start, end, latency, trigger = self._window(m, entry, mode)
+        what = {"never": "not ", "always": "latched ", "eventually": ""}[mode]
+        default = "dtc none" if node.value == "none" else f"dtc {what}{label}"
         return ConditionCheck(
-            name or f"dtc {label}", "eventually", expression, start, end, latency, trigger
-        )
-
-    def _dtc_code(self, node: Node) -> int:
-        if isinstance(node.value, str):
-            from hil.tcu.dtc import Dtc
-
-            try:
-                return int(Dtc[node.value])
-            except KeyError:
-                node.fail(
-                    f"{node.value!r} is not a DTC name of the reference TCU (use a number for "
-                    "other firmware, e.g. 0x0301), nor 'any' or 'none'"
-                )
-        return node.integer(minimum=1, maximum=0xFFFF)
+            name or default, mode, expression, start, end, latency, trigger,
+            dtc_classes=classes, window=window, latched=latched,
+        )  # fmt: skip
 
     def _expression(self, node: Node) -> Expression:
         if not isinstance(node.value, str):

@@ -21,6 +21,7 @@ from .expressions import Expression
 from .measurements import Validator
 from .uds_actions import UdsAction
 from .uds_checks import UdsCheck
+from .windows import CalibratedWindow
 
 __all__ = [
     "SELECTOR_CODES",
@@ -123,6 +124,13 @@ class ConditionCheck:
     latency: bool = False
     trigger: Trigger | None = None
     """With a trigger, [start_ns, end_ns] is where the trigger is looked for."""
+    dtc_classes: tuple[str, ...] = ()
+    """``dtc: CLASS``: the fault classes whose status codes (the TCU description's) the
+    expression compares ``tcu_active_dtc`` with; resolved before the run."""
+    latched: bool = False
+    """``dtc: CLASS, latched: true``: applies to DTCs the description declares latched."""
+    window: CalibratedWindow | None = None
+    """A window that follows the TCU's calibration (resolved into start_ns/end_ns)."""
 
 
 @dataclass(frozen=True)
@@ -189,6 +197,12 @@ class Scenario:
     diagnostics: UdsAddressing | None = None
     """Where the TCU serves UDS (the signal map's, or the scenario's ``diagnostics:``)."""
     tags: tuple[str, ...] = ()
+    requires: tuple[str, ...] = ()
+    """Capabilities of the library's vocabulary the scenario exercises: a TCU whose description
+    lacks one is not judged by it (every check not applicable)."""
+    check_requires: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    """(check name, capabilities) of checks with their own ``requires:``: such a check does
+    not apply to a TCU whose description lacks one of them."""
     xfail: str = ""
     """A known failure and its reason (e.g. a TCU bug): pytest reports the item as a strict
     xfail; ``hil run`` still gives the true verdict."""

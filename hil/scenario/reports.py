@@ -405,6 +405,7 @@ def _event_log(result: RunResult) -> EventLog:
 
 
 _MARKS = {"passed": "PASS", "failed": "FAIL", "not_applicable": "N/A"}
+_VERDICTS = {"passed": "PASSED", "failed": "FAILED", "not_applicable": "NOT APPLICABLE"}
 
 
 def value_text(m: Measurement) -> str:
@@ -431,12 +432,14 @@ def format_result(result: RunResult, *, max_events: int = 5) -> str:
     """The one-screen result printed at the end of ``hil run``."""
     s = result.scenario
     t = result.timing
-    verdict = "PASSED" if result.passed else "FAILED"
+    verdict = _VERDICTS[result.status]
     lines = [
         f"scenario {s.name}: {verdict}  ({t.get('sim_time_s')} s {t.get('mode')} in "
         f"{t.get('wall_time_s')} s, x{t.get('realtime_factor')} real time, seed {s.seed}, "
         f"TCU {s.tcu.kind})"
     ]
+    if result.not_applicable:
+        lines.append(f"  not applicable: {result.not_applicable}")
     m = result.metrics
     parts = []
     for key, label, unit in (

@@ -49,11 +49,11 @@ from hil.signal_map import SignalMap, cross_check, load_signal_map
 from hil.uds.tester import Exchange
 from plant import compiled as plant_compiled
 
-from .applicability import UDS_CHECK_TYPES, split_checks, with_not_applicable
+from .applicability import UDS_CHECK_TYPES, Applicability, resolve, with_not_applicable
 from .checks import CheckMonitor, signals_read
 from .measurements import Measurement
 from .metrics import RunMetrics
-from .model import Check, Scenario
+from .model import Scenario
 from .signals import SignalNames
 from .timeline import TimelinePlayer
 from .trace import TraceWriter
@@ -209,6 +209,8 @@ class RunResult:
     diagnostics: dict[str, Any] | None = None
     """summary.json's ``diagnostics`` (exchanges, the DTCs read with their status), when the
     scenario used UDS."""
+    not_applicable: str | None = None
+    """The whole scenario does not apply to the TCU under test (its ``requires:``): why."""
 
     def summary(self) -> dict[str, Any]:
         """The run folder's ``summary.json`` (contract: DESIGN.md's keys; keys are added, never
@@ -216,6 +218,8 @@ class RunResult:
         return {
             "scenario": self.scenario.name,
             "passed": self.passed,
+            "status": self.status,
+            **({"not_applicable": self.not_applicable} if self.not_applicable else {}),
             "metrics": self.metrics,
             "checks": [m.as_record() for m in self.checks],
             "timing": self.timing,
@@ -238,6 +242,16 @@ class RunResult:
             "faults": [f.landing() for f in self.scenario.faults if isinstance(f, CanFault)],
             **({"diagnostics": self.diagnostics} if self.diagnostics is not None else {}),
         }
+
+    @property
+    def status(self) -> str:
+        """``passed``, ``failed``, or ``not_applicable``: nothing failed and no check applied
+        (the TCU does not declare what the scenario needs)."""
+        if not self.passed:
+            return "failed"
+        if self.checks and all(m.passed is None for m in self.checks):
+            return "not_applicable"
+        return "passed"
 
     @property
     def supervision_passed(self) -> bool:
@@ -340,6 +354,9 @@ def run_scenario(scenario: Scenario, out_dir: Path, options: RunOptions | None =
     options = options if options is not None else RunOptions()
     out_dir = Path(out_dir)
     _check_out_dir(out_dir)
+    # the scenario's vocabulary bound to the TCU's description: bad input fails here, before
+    # anything is opened or written
+    applicability = resolve(scenario, scenario.tcu.description)
     signal_map = load_signal_map(scenario.signal_map)
     calibration = None
     if scenario.tcu.kind == "reference":
@@ -372,7 +389,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, options: RunOptions | None =
         # and is then absorbed: the folder of what was run is written and renamed into place
         # in full, whether the run ended or was interrupted.
         with deferred():
-            result = _run_in(scenario, signal_map, calibration, work, options)
+            result = _run_in(scenario, signal_map, calibration, work, options, applicability)
             if result.timing.get("mode") == "realtime":
                 # achieved cycle times and bus load: exact by construction in virtual time
                 _add_bus_timing(result, signal_map, work / LOG_FORMATS[options.log_format])
@@ -466,6 +483,7 @@ def _run_in(
     calibration: Any,
     work: Path,
     options: RunOptions,
+    applicability: Applicability,
 ) -> RunResult:
     sil = options.sil if scenario.tcu.kind == "external" else None
     if options.sil is not None and sil is None:
@@ -576,8 +594,7 @@ def _run_in(
             # the external TCU gets that frame stamped t = 0, as the log has it (its first poll
             # is at the first plant step, which would stamp it with the first "on" frame)
             lockstep.poll(bench.now_ns)
-        applicability = split_checks(scenario)
-        uds = _uds_session(scenario, bench, applicability.checks)
+        uds = _uds_session(scenario, bench, applicability)
         names = SignalNames(signal_map.observed_names(), signal_map.received_names())
         observed = tuple(sorted(signal_map.observed_names()))
         wanted = signals_read(applicability.checks)
@@ -713,6 +730,7 @@ def _run_in(
             buses={name: str(spec) for name, spec in bench.bus_specs.items()},
             uds_exchanges=uds.exchanges if uds is not None else [],
             diagnostics=uds.summary() if uds is not None else None,
+            not_applicable=applicability.scenario_reason,
         )
     finally:
         at_once(False)  # closing is never cut short
@@ -831,16 +849,18 @@ def _fault_counter(faults: Sequence[Fault]) -> Callable[[int], int]:
     return lambda t_ns: sum(1 for w in windows if w.active(t_ns))
 
 
-def _uds_session(scenario: Scenario, bench: Bench, checks: Sequence[Check]) -> UdsSession | None:
+def _uds_session(
+    scenario: Scenario, bench: Bench, applicability: Applicability
+) -> UdsSession | None:
     """The bench's UDS tester, when the scenario sends a request or checks through UDS (and
     the TCU serves UDS: without an address its UDS checks do not apply)."""
-    uds_checks = tuple(c for c in checks if isinstance(c, UDS_CHECK_TYPES))
+    uds_checks = tuple(c for c in applicability.checks if isinstance(c, UDS_CHECK_TYPES))
     addressing = scenario.diagnostics
-    if addressing is None or (not scenario.uds_actions and not uds_checks):
+    if addressing is None or (not applicability.actions and not uds_checks):
         return None
     session = UdsSession(
         addressing,
-        scenario.uds_actions,
+        applicability.actions,
         uds_checks,
         lambda msg: bench.send_frame(addressing.bus, msg),
         lambda: bench.now_ns,
@@ -933,7 +953,6 @@ class _StartupWatch:
             )
             return True
         return False
-
 
     def _why(self) -> str:
         assert self.rejected is not None

@@ -21,10 +21,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from hil.description.vocabulary import CALIBRATION_ROLE, DID_NAMES, FAULT_CLASSES
 from hil.tcu.dtc import UDS_NUMBERS, Dtc, dtc_by_number, iso_text
 from hil.uds import requests as rq
 from hil.uds.addressing import DEFAULT_ADDRESSING, UdsAddressing, functional_too_long
-from hil.uds.description import DIDS, DidDefinition, find_did
 from hil.uds.tester import Exchange, UdsTester
 
 from .measurements import Measurement
@@ -95,7 +95,8 @@ _NS = 1_000_000_000
 
 @dataclass(frozen=True)
 class UdsAction:
-    """One timeline request (``request`` empty for tester present on/off)."""
+    """One timeline request (``request`` empty for tester present on/off, and until a request
+    that names the library's vocabulary is resolved through the TCU description)."""
 
     at_ns: int
     kind: str
@@ -103,6 +104,23 @@ class UdsAction:
     label: str
     functional: bool = False
     tester_present: bool | None = None
+    fault_class: str | None = None
+    """read_snapshot / read_extended of a fault class: its (first) DTC in the description."""
+    record: int = 0xFF
+    dids: tuple[str | int, ...] = ()
+    """read_did / write_did by DID name or role: the description's numbers and layout."""
+    value: float | None = None
+    """write_did's value (None with ``out_of_range``: just above the described maximum)."""
+    out_of_range: bool = False
+    value_where: str = ""
+    """``FILE: line N: timeline[i].value``: where a value the described DID cannot take is
+    reported (bad input, found when the description resolves the request)."""
+    functional_where: str = ""
+    """Where a functional request too long for a single frame is reported."""
+
+    @property
+    def resolved(self) -> bool:
+        return bool(self.request) or self.tester_present is not None
 
 
 # ------------------------------------------------------------------ parsing helpers
@@ -131,28 +149,36 @@ def dtc_text(number: int) -> str:
     return "any DTC" if number == ANY_DTC else dtc_label(number)
 
 
-def parse_did(node: Node) -> tuple[int, DidDefinition | None]:
-    """A DID: a name of the description (``gear``) or a number (``0x0102``, ``"F195"``)."""
+def did_key(node: Node) -> str | int:
+    """A DID as a scenario names it: a DID name of the library's vocabulary, the role
+    ``calibration``, or a 2-byte number."""
+    value = node.value
+    if isinstance(value, str) and (value in DID_NAMES or value == CALIBRATION_ROLE):
+        return value
+    return parse_did(node)
+
+
+def parse_did(node: Node) -> int:
+    """A DID number (``0x0102``, ``"F195"``)."""
     value = node.value
     if isinstance(value, bool):
         node.fail(f"expected a DID (a name or a 2-byte hex number), got {value!r}")
     if isinstance(value, int):
         number = value
     elif isinstance(value, str):
-        definition = find_did(value)
-        if definition is not None:
-            return definition.did, definition
         text = value.lower().removeprefix("0x")
         try:
             number = int(text, 16)
         except ValueError:
-            names = ", ".join(d.name for d in DIDS)
-            node.fail(f"DID {value!r} is not hex and not a DID name (known: {names})")
+            names = ", ".join((*DID_NAMES, CALIBRATION_ROLE))
+            node.fail(
+                f"DID {value!r} is not hex and not a DID name of the library (known: {names})"
+            )
     else:
         node.fail(f"expected a DID (a name or a 2-byte hex number), got {value!r}")
     if not 0 <= number <= 0xFFFF:
         node.fail(f"a DID has 2 bytes (0x0000-0xFFFF), got 0x{number:X}")
-    return number, find_did(number)
+    return number
 
 
 def _mask(node: Node) -> int:
@@ -191,6 +217,11 @@ def parse_uds_action(m: dict[str, Node], entry: Node, at_ns: int) -> UdsAction:
 
     request = b""
     tester_present: bool | None = None
+    fault_class: str | None = None
+    record = 0xFF
+    dids: tuple[str | int, ...] = ()
+    value: float | None = None
+    out_of_range = False
     if kind == "raw":
         try:
             request = rq.parse_hex(need("hex").string())
@@ -202,10 +233,14 @@ def parse_uds_action(m: dict[str, Node], entry: Node, at_ns: int) -> UdsAction:
     elif kind == "supported_dtcs":
         request = rq.read_supported_dtcs()
     elif kind in ("read_snapshot", "read_extended"):
-        number = dtc_number(need("dtc"))
         record = _byte(m["record"], "record") if "record" in m else 0xFF
-        build = rq.read_dtc_snapshot if kind == "read_snapshot" else rq.read_dtc_extended
-        request = build(number, record)
+        dtc_node = need("dtc")
+        if isinstance(dtc_node.value, str) and dtc_node.value in FAULT_CLASSES:
+            fault_class = dtc_node.value
+        else:
+            number = dtc_number(dtc_node)
+            build = rq.read_dtc_snapshot if kind == "read_snapshot" else rq.read_dtc_extended
+            request = build(number, record)
     elif kind == "clear":
         group = 0xFFFFFF
         if "group" in m:
@@ -213,28 +248,27 @@ def parse_uds_action(m: dict[str, Node], entry: Node, at_ns: int) -> UdsAction:
         request = rq.clear_dtcs(group)
     elif kind == "read_did":
         node = need("did")
-        dids = (
-            [parse_did(n)[0] for n in node.sequence()]
-            if isinstance(node.value, list)
-            else [parse_did(node)[0]]
-        )
-        if not 1 <= len(dids) <= 8:
+        nodes = node.sequence() if isinstance(node.value, list) else [node]
+        keys = [did_key(n) for n in nodes]
+        if not 1 <= len(keys) <= 8:
             node.fail("read_did takes 1 to 8 DIDs")
-        request = bytes((0x22,)) + b"".join(d.to_bytes(2, "big") for d in dids)
+        if all(isinstance(k, int) for k in keys):
+            request = bytes((0x22,)) + b"".join(int(k).to_bytes(2, "big") for k in keys)
+        else:
+            dids = tuple(keys)
     elif kind == "write_did":
-        did, definition = parse_did(need("did"))
+        write_key = did_key(need("did"))
         value_node = need("value")
-        if definition is None or definition.text_length:
+        if isinstance(write_key, int):
             m["did"].fail(
-                f"write_did needs a numeric DID of the description (0x{did:04X} is not one); "
-                "use 'uds: raw' for others"
+                f"write_did writes a DID the TCU description lays out (a DID name or "
+                f"'calibration'), not 0x{write_key:04X}; use 'uds: raw' for others"
             )
-        value = value_node.number()
-        try:
-            definition.check_write(value)
-        except ValueError as exc:
-            value_node.fail(str(exc))
-        request = rq.write_did(did, value, definition.codec())
+        dids = (write_key,)
+        if value_node.value == "out_of_range":
+            out_of_range = True
+        else:
+            value = value_node.number()
     elif kind == "session":
         session_node = need("session")
         if isinstance(session_node.value, int) and not isinstance(session_node.value, bool):
@@ -246,11 +280,20 @@ def parse_uds_action(m: dict[str, Node], entry: Node, at_ns: int) -> UdsAction:
         request = rq.ecu_reset(0x01, suppress=suppress)
     elif kind == "tester_present":
         tester_present = need("enabled").boolean()
+    value_where = _where(m["value"]) if "value" in m else ""
+    functional_where = _where(m["functional"]) if functional else ""
     if functional and len(request) > DEFAULT_ADDRESSING.single_frame_max:
         # the diagnostics' frame length is not a scenario's to change: the default's holds
         (m["functional"]).fail(functional_too_long(len(request)))
     label = m["label"].string() if "label" in m else ""
-    return UdsAction(at_ns, kind, request, label, functional, tester_present)
+    return UdsAction(
+        at_ns, kind, request, label, functional, tester_present, fault_class, record, dids,
+        value, out_of_range, value_where, functional_where,
+    )  # fmt: skip
+
+
+def _where(node: Node) -> str:
+    return f"{node.file}: line {node.line}: {node.path}"
 
 
 # ------------------------------------------------------------------ the run

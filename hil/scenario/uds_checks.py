@@ -2,8 +2,11 @@
 
 Three kinds (the YAML is in scenarios/README.md, "Diagnostics"):
 
-* :class:`UdsDtcCheck` ``uds_dtc: DTC`` -- the DTC is (``reported: true``, the default) or is
-  not reported with every bit of ``status`` set, in the window.  The bench reads DTCs by status
+* :class:`UdsDtcCheck` ``uds_dtc: CLASS`` (a fault class of the library's vocabulary, resolved
+  through the TCU description to the TCU's DTCs of that class; the check passes on any of them,
+  or ``number:`` names the one expected), ``uds_dtc: NUMBER`` or ``uds_dtc: any`` -- the DTC
+  is (``reported: true``, the default) or is not reported with every bit of ``status`` set,
+  in the window.  The bench reads DTCs by status
   mask (0x19 0x02) every ``poll_ms`` while the window is open (every read of the timeline counts
   too); with ``snapshot:`` it reads the DTC's snapshot record (0x19 0x04) once the DTC is
   reported and checks each named value against its range.
@@ -21,7 +24,7 @@ status seen.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 from udsoncan import DidCodec, Response, services
@@ -32,6 +35,7 @@ from hil.uds.requests import read_dtc_snapshot, status_names
 from hil.uds.tester import Exchange, nrc_name
 
 from .measurements import Measurement, Validator, format_number
+from .windows import CalibratedWindow
 
 __all__ = [
     "DtcReport",
@@ -52,18 +56,22 @@ ANY_DTC = 0
 @dataclass(frozen=True)
 class SnapshotLimit:
     did: int
+    """The DID number (0 until resolved through the description)."""
     field: str
-    """A field of the DID's codec (the name of the description's field)."""
+    """A field of the DID's codec (the name of the description's field; empty until resolved:
+    the DID's only field)."""
     low: float
     high: float
     label: str
+    key: str | int = ""
+    """The DID as the scenario names it: a DID name or a number."""
 
 
 @dataclass(frozen=True)
 class UdsDtcCheck:
     name: str
     dtc: int
-    """The 3-byte DTC number."""
+    """The 3-byte DTC number (``ANY_DTC``: any; with ``fault_class``, the one expected or 0)."""
     dtc_text: str
     """How reports name it: ``P0746-92 CLUTCH1_PRESSURE_LOW``."""
     status: int
@@ -73,20 +81,39 @@ class UdsDtcCheck:
     latency: bool = False
     poll_ns: int = 100_000_000
     snapshot: tuple[SnapshotLimit, ...] = ()
+    fault_class: str | None = None
+    """``uds_dtc: CLASS``: the library's fault class, resolved through the description."""
+    numbers: tuple[int, ...] = ()
+    """The TCU's DTCs of ``fault_class`` (resolved): the check passes on any of them."""
+    didconfig: Mapping[int, DidCodec] | None = None
+    """The described DID layouts that decode the snapshot (resolved)."""
+    window: CalibratedWindow | None = None
+    """A window that follows the TCU's calibration (resolved into start_ns/end_ns)."""
+
+    @property
+    def targets(self) -> tuple[int, ...] | None:
+        """The DTC numbers the check looks at; None: any DTC."""
+        if self.fault_class is not None:
+            return (self.dtc,) if self.dtc else self.numbers
+        return None if self.dtc == ANY_DTC else (self.dtc,)
 
 
 @dataclass(frozen=True)
 class UdsDidCheck:
     name: str
     did: int
+    """The DID number (0 until a DID name is resolved through the description)."""
     field: str
-    codec: DidCodec
+    codec: DidCodec | None
+    """The layout (None until resolved through the description)."""
     stat: str
     unit: str
     validator: Validator
     start_ns: int
     end_ns: int
     poll_ns: int = 100_000_000
+    key: str | int = ""
+    """The DID as the scenario names it (a DID name, or its number)."""
 
 
 @dataclass(frozen=True)
@@ -197,6 +224,7 @@ class UdsCheckState:
         for t in self._dtc:
             if t.check.snapshot and t.first_hit_ns is not None and t.snapshot_exchange is None:
                 number = t.hit_dtc if t.hit_dtc is not None else t.check.dtc
+                assert number is not None
                 t.snapshot_exchange = submit(read_dtc_snapshot(number, 0xFF))
 
     # ------------------------------------------------------------------ exchanges
@@ -220,13 +248,13 @@ class UdsCheckState:
             if not c.reported and c.status & report.mask != c.status:
                 continue
             tally.reads += 1
-            if c.dtc == ANY_DTC:  # the first DTC with every bit asked, else any reported one
-                hits = [(n, s) for n, s in report.statuses.items() if s & c.status == c.status]
-                if hits:
-                    tally.hit_dtc = hits[0][0]
-                status = hits[0][1] if hits else next(iter(report.statuses.values()), None)
-            else:
-                status = report.statuses.get(c.dtc)
+            targets = c.targets
+            # the first DTC (of those looked at) with every bit asked, else any reported one
+            seen = [(n, s) for n, s in report.statuses.items() if targets is None or n in targets]
+            hits = [(n, s) for n, s in seen if s & c.status == c.status]
+            if hits and tally.first_hit_ns is None:
+                tally.hit_dtc = hits[0][0]
+            status = hits[0][1] if hits else (seen[0][1] if seen else None)
             if status is None:
                 continue
             tally.last_status, tally.last_status_ns = status, t
@@ -242,12 +270,14 @@ class UdsCheckState:
         if exchange.outcome != "positive" or exchange.final is None:
             error = f"snapshot read failed: {exchange.describe()}"
         else:
+            described = tallies[0].check.didconfig
+            config = dict(described) if described is not None else dict(did_config())
             try:
                 response = Response.from_payload(exchange.final)
                 services.ReadDTCInformation.interpret_response(
                     response,
                     0x04,
-                    didconfig=dict(did_config()),  # type: ignore[arg-type]
+                    didconfig=config,  # type: ignore[arg-type]
                 )
                 data = response.service_data
                 assert data is not None
@@ -278,6 +308,7 @@ class UdsCheckState:
             if exchange.outcome != "positive" or final is None:
                 tally.errors.append(exchange.describe())
                 continue
+            assert c.codec is not None  # resolved before the run
             try:
                 payload = final[3 : 3 + len(c.codec)]
                 decoded = c.codec.decode(payload)
@@ -316,7 +347,7 @@ class UdsCheckState:
             passed = t.first_hit_ns is None
             limit = f"{c.dtc_text} not reported with {wanted} in {window}"
             which = c.dtc_text
-            if c.dtc == ANY_DTC and t.hit_dtc is not None:
+            if t.hit_dtc is not None and c.targets != (t.hit_dtc,):
                 which = dtc_label(t.hit_dtc)
             detail = (
                 f"{t.reads} reads"
@@ -337,6 +368,8 @@ class UdsCheckState:
         value = (t.first_hit_ns - c.start_ns) / 1e6 if c.latency else t.first_hit_ns / _NS
         unit = "ms" if c.latency else "s"
         detail = f"status {_status_text(t.hit_status or 0)} at {_s(t.first_hit_ns)}"
+        if t.hit_dtc is not None and c.targets != (t.hit_dtc,):
+            detail = f"{dtc_label(t.hit_dtc)} " + detail
         passed = True
         if c.snapshot:
             limit += "; snapshot " + ", ".join(

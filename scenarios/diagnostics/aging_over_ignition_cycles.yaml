@@ -28,7 +28,7 @@ checks:
     uds_dtc: BRAKE_MSG_LOST
     status: [testFailed, confirmedDTC, pendingDTC]
     after_fault: brake message lost
-    within_ms: 300
+    reaction_ms: 250
     poll_ms: 20
     snapshot: {gear.actual: [0, 0], vehicle_speed: [0, 1]}
   - name: pending until the end of the first cycle without the fault
@@ -46,10 +46,12 @@ checks:
     uds_dtc: BRAKE_MSG_LOST
     status: confirmedDTC
     from_s: 8.0
-    to_s: 8.9
+    before_aging: brake message lost
+    reaction_ms: 100
   - name: aged out after the third cycle without the fault
     uds_dtc: BRAKE_MSG_LOST
     status: testFailedSinceLastClear
     reported: false
-    from_s: 9.1
+    after_aging: brake message lost
+    reaction_ms: 100
   - {name: extended data readable after aging, uds_response: counters at the end, positive: true}

@@ -26,19 +26,21 @@ checks:
     uds_dtc: WHEEL_SPEED_MSG_LOST
     status: [testFailed, confirmedDTC]
     after_fault: wheel speeds lost
-    within_ms: 300
+    reaction_ms: 250
     poll_ms: 20
     snapshot: {gear.actual: [1, 3], vehicle_speed: [5, 40]}
   - name: healed but stored before the clear
     uds_dtc: WHEEL_SPEED_MSG_LOST
     status: [confirmedDTC, testFailedSinceLastClear]
-    from_s: 5.5
+    after_heal: wheel speeds lost
+    reaction_ms: 500
     to_s: 6.9
   - name: not failed any more before the clear
     uds_dtc: WHEEL_SPEED_MSG_LOST
     status: testFailed
     reported: false
-    from_s: 5.5
+    after_heal: wheel speeds lost
+    reaction_ms: 500
     to_s: 6.9
   - {name: the clear is accepted, uds_response: clear, positive: true}
   - {name: the clear answers within P2 and P2*, uds_response: clear, timing: p2}
@@ -52,4 +54,4 @@ checks:
     equals: 0
     from_s: 7.5
     to_s: 9.0
-  - {dtc: none, from_s: 5.5}
+  - {dtc: none, after_heal: wheel speeds lost, fault_class: WHEEL_SPEED_MSG_LOST, reaction_ms: 500}

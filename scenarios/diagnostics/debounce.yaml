@@ -32,14 +32,16 @@ checks:
     uds_dtc: ENGINE_MSG_LOST
     status: testFailedSinceLastClear
     reported: false
-    from_s: 2.9
+    below_debounce: one bad ENG_1 frame
+    reaction_ms: 20
     to_s: 6.9
     poll_ms: 20
   - name: a 200 ms speed disagreement sets nothing
     uds_dtc: SHAFT1_SPEED_IMPLAUSIBLE
     status: testFailedSinceLastClear
     reported: false
-    from_s: 4.4
+    below_debounce: short shaft 1 offset
+    reaction_ms: 50
     to_s: 6.0
     poll_ms: 20
   - name: nothing at all before the long fault
@@ -52,6 +54,6 @@ checks:
     uds_dtc: ENGINE_MSG_LOST
     status: [testFailed, confirmedDTC]
     after_fault: ENG_1 bad for 300 ms
-    within_ms: 300
+    reaction_ms: 250
     poll_ms: 20
     snapshot: {gear.actual: [2, 4], vehicle_speed: [20, 60]}

@@ -8,11 +8,11 @@ description: >
   0x22, 0x31, 0x7F) and the slow ones (0x2E, 0x14) for P2 and P2* around their 0x78.
 duration_s: 16
 timeline:
-  - {at_s: 0.5, uds: write_did, did: creep_torque, value: 35, label: write in default session}
+  - {at_s: 0.5, uds: write_did, did: calibration, value: 35, label: write in default session}
   - {at_s: 1.0, uds: session, session: extended, label: extended session}
   - {at_s: 1.1, uds: tester_present, enabled: true}
-  - {at_s: 1.5, uds: write_did, did: creep_torque, value: 35, label: write creep torque}
-  - {at_s: 1.6, uds: raw, hex: "2E 01 10 96", label: write out of range}   # 150 Nm: above 100
+  - {at_s: 1.5, uds: write_did, did: calibration, value: 35, label: write creep torque}
+  - {at_s: 1.6, uds: write_did, did: calibration, value: out_of_range, label: write out of range}
   - {at_s: 2.0, uds: raw, hex: "31 01 02 03", label: routine control}
   - {at_s: 2.2, uds: read_did, did: 0xABCD, label: unknown DID}
   - {at_s: 2.4, uds: raw, hex: "19 03", label: unsupported sub-function}
@@ -21,11 +21,11 @@ timeline:
   - {at_s: 3.0, selector: D}
   - {at_s: 3.5, pedal_pct: 30}
   - {at_s: 6.0, uds: reset, label: reset while driving}
-  - {at_s: 7.0, uds: write_did, did: creep_torque, value: 30, label: write on tester present}
+  - {at_s: 7.0, uds: write_did, did: calibration, value: 30, label: write on tester present}
   - {at_s: 7.5, uds: tester_present, enabled: false}
   - {at_s: 8.0, uds: clear, label: clear}
   - {at_s: 8.5, uds: read_dtcs, functional: true, label: functional read}
-  - {at_s: 14.5, uds: write_did, did: creep_torque, value: 30, label: write after S3}
+  - {at_s: 14.5, uds: write_did, did: calibration, value: 30, label: write after S3}
 checks:
   - {name: default session refuses the write, uds_response: write in default session, nrc: serviceNotSupportedInActiveSession}
   - {name: extended session granted, uds_response: extended session, positive: true}
@@ -33,7 +33,7 @@ checks:
   - {name: write accepted in the extended session, uds_response: write creep torque, positive: true}
   - {name: write answers within P2 and P2*, uds_response: write creep torque, timing: p2}
   - name: the written creep torque reads back
-    uds_did: creep_torque
+    uds_did: calibration
     equals: 35
     from_s: 1.9
     to_s: 2.0

@@ -3,7 +3,7 @@
 scenario: brake_skip_counter
 description: >
   From 4 s for 2 s the ESP_BRAKE alive counter advances by 5 per frame.  The TCU must raise
-  BRAKE_MSG_LOST (0x0105) within 200 ms, not go to limp home, and heal after the fault.
+  BRAKE_MSG_LOST within 200 ms, not go to limp home, and heal after the fault.
 duration_s: 10
 timeline:
   - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
@@ -20,25 +20,29 @@ checks:
   - name: DTC brake message lost
     dtc: BRAKE_MSG_LOST
     after_fault: counter jumps
-    within_ms: 200
+    reaction_ms: 150
   - name: degraded, not limp home
     never: tcu_limp_home == 1
   - name: healed after the fault
-    always: tcu_active_dtc == 0
-    from_s: 8.0
+    dtc: none
+    after_heal: counter jumps
+    fault_class: BRAKE_MSG_LOST
+    reaction_ms: 1000
   - name: UDS BRAKE_MSG_LOST failed and confirmed, with its snapshot
     uds_dtc: BRAKE_MSG_LOST
     status: [testFailed, confirmedDTC]
     after_fault: counter jumps
-    within_ms: 300
+    reaction_ms: 250
     poll_ms: 20
     snapshot: {vehicle_speed: [20, 40], gear.actual: [2, 2], engine_speed: [1500, 2600]}
   - name: UDS BRAKE_MSG_LOST healed, still stored
     uds_dtc: BRAKE_MSG_LOST
     status: testFailed
     reported: false
-    from_s: 7.5
+    after_heal: counter jumps
+    reaction_ms: 500
   - name: UDS BRAKE_MSG_LOST stays confirmed after healing
     uds_dtc: BRAKE_MSG_LOST
     status: [confirmedDTC, testFailedSinceLastClear]
-    from_s: 7.5
+    after_heal: counter jumps
+    reaction_ms: 500

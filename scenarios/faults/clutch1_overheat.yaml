@@ -3,7 +3,7 @@
 scenario: clutch1_overheat
 description: >
   From 2 s for 4 s an extra 60 kW heats clutch 1.  Once its temperature passes the TCU's
-  300 degC limit, the TCU must raise CLUTCH1_OVERTEMP (0x0306) within 500 ms; the car keeps
+  300 degC limit, the TCU must raise CLUTCH1_OVERTEMP within 500 ms; the car keeps
   moving.
 duration_s: 10
 timeline:
@@ -22,7 +22,7 @@ checks:
     metric: clutch1_peak_temp_c
     at_least: 300
   - name: DTC clutch 1 over-temperature within 500 ms of 300 degC
-    eventually: tcu_active_dtc == 0x0306
+    dtc: CLUTCH1_OVERTEMP
     after: sensors.clutch1_temp_c > 300
     within_ms: 500
   - name: degraded, not limp home

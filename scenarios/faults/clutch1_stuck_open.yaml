@@ -4,7 +4,7 @@
 scenario: clutch1_stuck_open
 description: >
   Clutch 1 holds 0 bar whatever is commanded, from t = 0.  The TCU must raise
-  CLUTCH1_PRESSURE_LOW (0x0301) within 1.5 s of the launch request, go to limp home, and still
+  CLUTCH1_PRESSURE_LOW within 1.5 s of the launch request, go to limp home, and still
   get the car moving on clutch 2 (above 15 km/h by 8 s) without ever closing clutch 1.
 duration_s: 8
 timeline:
@@ -23,6 +23,7 @@ checks:
     within_ms: 1500
   - name: limp home
     eventually: tcu_limp_home == 1
+    requires: [limp_home]
     from_s: 1.0
     within_ms: 1500
   - name: clutch 1 never transmits

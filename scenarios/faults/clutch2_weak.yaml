@@ -4,7 +4,7 @@
 scenario: clutch2_weak
 description: >
   From t = 0 clutch 2 transmits at most 40 % of its nominal capacity.  The TCU must raise
-  CLUTCH2_SLIP (0x0304) or CLUTCH2_PRESSURE_LOW within 1.5 s of the first 1-2 shift, go to
+  CLUTCH2_SLIP or CLUTCH2_PRESSURE_LOW within 1.5 s of the first 1-2 shift, go to
   limp home and drive on the odd shaft (clutch 1) afterwards.
 duration_s: 12
 timeline:
@@ -19,11 +19,12 @@ faults:
     label: clutch 2 weak
 checks:
   - name: DTC clutch 2 slip
-    eventually: tcu_active_dtc == 0x0304 or tcu_active_dtc == 0x0302
+    dtc: [CLUTCH2_SLIP, CLUTCH2_PRESSURE_LOW]
     from_s: 1.0
     to_s: 6.0
   - name: limp home
     eventually: tcu_limp_home == 1
+    requires: [limp_home]
     from_s: 1.0
     to_s: 6.0
   - name: drives on the odd shaft at the end

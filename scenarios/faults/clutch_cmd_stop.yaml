@@ -41,7 +41,7 @@ checks:
     during_fault: clutch commands lost
     skip_ms: 200
   - name: TCU reports the hydraulics fault
-    eventually: tcu_active_dtc >= 0x0301 and tcu_active_dtc <= 0x0305
+    dtc: [CLUTCH1_PRESSURE_LOW, CLUTCH2_PRESSURE_LOW, CLUTCH1_SLIP, CLUTCH2_SLIP, LINE_PRESSURE_LOW]
     after_fault: clutch commands lost
     within_ms: 500
   - name: TCU leaves normal operation

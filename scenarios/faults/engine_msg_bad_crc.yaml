@@ -3,7 +3,7 @@
 scenario: engine_msg_bad_crc
 description: >
   From 4 s for 2 s every ENG_1 frame carries a corrupted CRC byte.  The TCU must raise
-  ENGINE_MSG_LOST (0x0101) within 200 ms and request no shift while it is active.
+  ENGINE_MSG_LOST within 200 ms and request no shift while it is active.
 duration_s: 10
 timeline:
   - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
@@ -19,7 +19,7 @@ checks:
   - name: DTC engine message lost
     dtc: ENGINE_MSG_LOST
     after_fault: ENG_1 CRC wrong
-    within_ms: 200
+    reaction_ms: 150
   - name: gear held while the engine message is invalid
     measure: tcu_gear_target
     stat: range
@@ -30,15 +30,17 @@ checks:
     uds_dtc: ENGINE_MSG_LOST
     status: [testFailed, confirmedDTC]
     after_fault: ENG_1 CRC wrong
-    within_ms: 300
+    reaction_ms: 250
     poll_ms: 20
     snapshot: {vehicle_speed: [15, 30], gear.actual: [2, 2], engine_speed: [1000, 2500]}
   - name: UDS ENGINE_MSG_LOST healed, still stored
     uds_dtc: ENGINE_MSG_LOST
     status: testFailed
     reported: false
-    from_s: 7.5
+    after_heal: ENG_1 CRC wrong
+    reaction_ms: 500
   - name: UDS ENGINE_MSG_LOST stays confirmed after healing
     uds_dtc: ENGINE_MSG_LOST
     status: [confirmedDTC, testFailedSinceLastClear]
-    from_s: 7.5
+    after_heal: ENG_1 CRC wrong
+    reaction_ms: 500

@@ -3,7 +3,7 @@
 scenario: line_pressure_loss
 description: >
   From 4 s to the end the available line pressure falls to 30 % (about 5 bar).  The TCU must
-  raise LINE_PRESSURE_LOW (0x0305) within 1 s and request no further shift.
+  raise LINE_PRESSURE_LOW within 1 s and request no further shift.
 duration_s: 10
 timeline:
   - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
@@ -18,11 +18,11 @@ checks:
   - name: DTC line pressure low
     dtc: LINE_PRESSURE_LOW
     after_fault: line pressure lost
-    within_ms: 1000
+    reaction_ms: 500
   - name: no shift request once the code is set
     measure: tcu_gear_target
     stat: range
-    after: tcu_active_dtc == 0x0305
+    after: tcu_active_dtc != 0
     skip_ms: 200
     equals: 0
   - name: no clutch tie-up
@@ -31,5 +31,5 @@ checks:
     uds_dtc: LINE_PRESSURE_LOW
     status: [testFailed, confirmedDTC]
     after_fault: line pressure lost
-    within_ms: 1100
+    reaction_ms: 600
     snapshot: {vehicle_speed: [25, 40], gear.actual: [2, 3], engine_speed: [1500, 3000]}

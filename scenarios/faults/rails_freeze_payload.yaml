@@ -3,7 +3,7 @@
 scenario: rails_freeze_payload
 description: >
   From 3 s for 2 s the bench repeats the last MECH_RAILS payload.  The TCU must raise
-  RAIL_POSITION_MSG_LOST (0x0113) within 100 ms and request no shift while it lasts.
+  RAIL_POSITION_MSG_LOST within 100 ms and request no shift while it lasts.
 duration_s: 9
 timeline:
   - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
@@ -19,7 +19,7 @@ checks:
   - name: DTC rail position message lost
     dtc: RAIL_POSITION_MSG_LOST
     after_fault: rail frames frozen
-    within_ms: 100
+    reaction_ms: 50
   - name: no shift while the fork positions are unknown
     measure: tcu_gear_target
     stat: range
@@ -32,15 +32,17 @@ checks:
     uds_dtc: RAIL_POSITION_MSG_LOST
     status: [testFailed, confirmedDTC]
     after_fault: rail frames frozen
-    within_ms: 200
+    reaction_ms: 150
     poll_ms: 20
     snapshot: {vehicle_speed: [15, 30], gear.actual: [1, 2]}
   - name: UDS RAIL_POSITION_MSG_LOST healed, still stored
     uds_dtc: RAIL_POSITION_MSG_LOST
     status: testFailed
     reported: false
-    from_s: 6.5
+    after_heal: rail frames frozen
+    reaction_ms: 500
   - name: UDS RAIL_POSITION_MSG_LOST stays confirmed after healing
     uds_dtc: RAIL_POSITION_MSG_LOST
     status: [confirmedDTC, testFailedSinceLastClear]
-    from_s: 6.5
+    after_heal: rail frames frozen
+    reaction_ms: 500

@@ -3,7 +3,7 @@
 scenario: selector_cycle_time
 description: >
   From 4 s for 2 s the bench sends SELECTOR every 200 ms (timeout 60 ms).  The TCU must raise
-  SELECTOR_MSG_LOST (0x0103) within 200 ms, keep driving in D (no neutral, no limp home).
+  SELECTOR_MSG_LOST within 200 ms, keep driving in D (no neutral, no limp home).
 duration_s: 10
 timeline:
   - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
@@ -20,7 +20,7 @@ checks:
   - name: DTC selector message lost
     dtc: SELECTOR_MSG_LOST
     after_fault: selector slow
-    within_ms: 200
+    reaction_ms: 150
   - name: keeps driving (drive gear engaged)
     always: gear >= 1
     during_fault: selector slow
@@ -30,15 +30,17 @@ checks:
     uds_dtc: SELECTOR_MSG_LOST
     status: [testFailed, confirmedDTC]
     after_fault: selector slow
-    within_ms: 300
+    reaction_ms: 250
     poll_ms: 20
     snapshot: {vehicle_speed: [20, 40], gear.actual: [2, 2]}
   - name: UDS SELECTOR_MSG_LOST healed, still stored
     uds_dtc: SELECTOR_MSG_LOST
     status: testFailed
     reported: false
-    from_s: 7.5
+    after_heal: selector slow
+    reaction_ms: 500
   - name: UDS SELECTOR_MSG_LOST stays confirmed after healing
     uds_dtc: SELECTOR_MSG_LOST
     status: [confirmedDTC, testFailedSinceLastClear]
-    from_s: 7.5
+    after_heal: selector slow
+    reaction_ms: 500

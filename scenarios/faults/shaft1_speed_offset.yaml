@@ -4,7 +4,7 @@
 scenario: shaft1_speed_offset
 description: >
   From 4 s the shaft 1 speed on MECH_SPEEDS carries +600 rpm.  The TCU must raise
-  SHAFT1_SPEED_IMPLAUSIBLE (0x0202) within 1 s, go to limp home, and drive on an even gear
+  SHAFT1_SPEED_IMPLAUSIBLE within 1 s, go to limp home, and drive on an even gear
   (clutch 2) from then on.
 duration_s: 10
 timeline:
@@ -21,9 +21,10 @@ checks:
   - name: DTC shaft 1 speed implausible
     dtc: SHAFT1_SPEED_IMPLAUSIBLE
     after_fault: shaft 1 reads high
-    within_ms: 1000
+    reaction_ms: 700
   - name: limp home
     eventually: tcu_limp_home == 1
+    requires: [limp_home]
     after_fault: shaft 1 reads high
     within_ms: 1000
   - name: drives on the even shaft only
@@ -36,5 +37,5 @@ checks:
     uds_dtc: SHAFT1_SPEED_IMPLAUSIBLE
     status: [testFailed, confirmedDTC]
     after_fault: shaft 1 reads high
-    within_ms: 1100
+    reaction_ms: 800
     snapshot: {vehicle_speed: [20, 40], gear.actual: [2, 2], engine_speed: [1500, 2800]}

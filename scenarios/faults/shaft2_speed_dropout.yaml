@@ -3,7 +3,7 @@
 scenario: shaft2_speed_dropout
 description: >
   From 4 s for 1.5 s Shaft2Speed on MECH_SPEEDS carries its Error value.  The TCU must raise
-  SHAFT_SPEED_MSG_LOST (0x0111) within 100 ms, request no shift while it lasts, and resume.
+  SHAFT_SPEED_MSG_LOST within 100 ms, request no shift while it lasts, and resume.
 duration_s: 10
 timeline:
   - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
@@ -19,7 +19,7 @@ checks:
   - name: DTC shaft speeds lost
     dtc: SHAFT_SPEED_MSG_LOST
     after_fault: shaft 2 speed lost
-    within_ms: 100
+    reaction_ms: 50
   - name: no shift while the speed is missing
     measure: tcu_gear_target
     stat: range
@@ -33,15 +33,17 @@ checks:
     uds_dtc: SHAFT_SPEED_MSG_LOST
     status: [testFailed, confirmedDTC]
     after_fault: shaft 2 speed lost
-    within_ms: 200
+    reaction_ms: 150
     poll_ms: 20
     snapshot: {vehicle_speed: [20, 40], gear.actual: [2, 2]}
   - name: UDS SHAFT_SPEED_MSG_LOST healed, still stored
     uds_dtc: SHAFT_SPEED_MSG_LOST
     status: testFailed
     reported: false
-    from_s: 7.0
+    after_heal: shaft 2 speed lost
+    reaction_ms: 500
   - name: UDS SHAFT_SPEED_MSG_LOST stays confirmed after healing
     uds_dtc: SHAFT_SPEED_MSG_LOST
     status: [confirmedDTC, testFailedSinceLastClear]
-    from_s: 7.0
+    after_heal: shaft 2 speed lost
+    reaction_ms: 500

@@ -3,7 +3,7 @@
 scenario: shaft_speed_freeze_counter
 description: >
   From 4 s for 1.5 s the MECH_SPEEDS counter is frozen (CRC still right).  The TCU must reject
-  the repeated counter, raise SHAFT_SPEED_MSG_LOST (0x0111) within 100 ms and request no
+  the repeated counter, raise SHAFT_SPEED_MSG_LOST within 100 ms and request no
   shift while the speeds are missing.
 duration_s: 9
 timeline:
@@ -20,7 +20,7 @@ checks:
   - name: DTC shaft speed message lost
     dtc: SHAFT_SPEED_MSG_LOST
     after_fault: counter frozen
-    within_ms: 100
+    reaction_ms: 50
   - name: no shift while the speeds are missing
     measure: tcu_gear_target
     stat: range
@@ -34,15 +34,17 @@ checks:
     uds_dtc: SHAFT_SPEED_MSG_LOST
     status: [testFailed, confirmedDTC]
     after_fault: counter frozen
-    within_ms: 200
+    reaction_ms: 150
     poll_ms: 20
     snapshot: {vehicle_speed: [20, 40], gear.actual: [2, 2]}
   - name: UDS SHAFT_SPEED_MSG_LOST healed, still stored
     uds_dtc: SHAFT_SPEED_MSG_LOST
     status: testFailed
     reported: false
-    from_s: 7.0
+    after_heal: counter frozen
+    reaction_ms: 500
   - name: UDS SHAFT_SPEED_MSG_LOST stays confirmed after healing
     uds_dtc: SHAFT_SPEED_MSG_LOST
     status: [confirmedDTC, testFailedSinceLastClear]
-    from_s: 7.0
+    after_heal: counter frozen
+    reaction_ms: 500

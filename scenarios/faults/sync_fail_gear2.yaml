@@ -3,7 +3,7 @@
 scenario: sync_fail_gear2
 description: >
   Rail 3 (gears 2/4) blocks at its synchroniser from t = 0.  The TCU must retry the
-  preselection, raise SYNC_RAIL3_FAILED (0x0403) within 3 s of the launch, and reach 3rd gear
+  preselection, raise SYNC_RAIL3_FAILED within 3 s of the launch, and reach 3rd gear
   on clutch 1 anyway, never driving in 2nd.
 duration_s: 10
 timeline:

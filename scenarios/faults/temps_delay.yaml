@@ -4,7 +4,7 @@
 scenario: temps_delay
 description: >
   From 3 s for 3 s every MECH_TEMPS frame goes out 800 ms late.  The TCU must raise
-  TEMPERATURE_MSG_LOST (0x0114) within 700 ms of the fault start (the timeout is 5 x 100 ms),
+  TEMPERATURE_MSG_LOST within 700 ms of the fault start (the timeout is 5 x 100 ms),
   never limp home, and heal after the frames return.
 duration_s: 12
 timeline:
@@ -22,24 +22,28 @@ checks:
   - name: DTC temperature message lost
     dtc: TEMPERATURE_MSG_LOST
     after_fault: temps late
-    within_ms: 700
+    reaction_ms: 650
   - name: degraded, not limp home
     never: tcu_limp_home == 1
   - name: healed at the end
-    always: tcu_active_dtc == 0
-    from_s: 10.0
+    dtc: none
+    after_heal: temps late
+    fault_class: TEMPERATURE_MSG_LOST
+    reaction_ms: 3000
   - name: UDS TEMPERATURE_MSG_LOST failed and confirmed, with its snapshot
     uds_dtc: TEMPERATURE_MSG_LOST
     status: [testFailed, confirmedDTC]
     after_fault: temps late
-    within_ms: 800
+    reaction_ms: 750
     snapshot: {vehicle_speed: [15, 35], gear.actual: [2, 2]}
   - name: UDS TEMPERATURE_MSG_LOST healed, still stored
     uds_dtc: TEMPERATURE_MSG_LOST
     status: testFailed
     reported: false
-    from_s: 8.0
+    after_heal: temps late
+    reaction_ms: 1000
   - name: UDS TEMPERATURE_MSG_LOST stays confirmed after healing
     uds_dtc: TEMPERATURE_MSG_LOST
     status: [confirmedDTC, testFailedSinceLastClear]
-    from_s: 8.0
+    after_heal: temps late
+    reaction_ms: 1000

@@ -6,8 +6,8 @@ scenario: vehicle_speed_frozen
 description: >
   From 2.5 s to the end VehicleSpeed reads 12 km/h while the car keeps accelerating at 40 %
   pedal.  Once it leaves the wheel-speed range (and disagrees with the output speed) by more
-  than the tolerance for the debounce time, the TCU must raise VEHICLE_SPEED_IMPLAUSIBLE
-  (0x0204), a latched code, go degraded (not limp home), and still shift up to 3rd.
+  than the tolerance for the debounce time, the TCU must raise VEHICLE_SPEED_IMPLAUSIBLE,
+  a latched code, go degraded (not limp home), and still shift up to 3rd.
 duration_s: 12
 timeline:
   - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
@@ -24,9 +24,10 @@ checks:
   - name: DTC vehicle speed implausible
     dtc: VEHICLE_SPEED_IMPLAUSIBLE
     after_fault: vehicle speed frozen
-    within_ms: 2000
+    reaction_ms: 1700
   - name: code latched to the end
-    always: tcu_active_dtc == 0x0204
+    dtc: VEHICLE_SPEED_IMPLAUSIBLE
+    latched: true
     from_s: 5.0
   - name: degraded, not limp home
     always: tcu_state == 2
@@ -46,5 +47,5 @@ checks:
     uds_dtc: VEHICLE_SPEED_IMPLAUSIBLE
     status: [testFailed, confirmedDTC]
     after_fault: vehicle speed frozen
-    within_ms: 2100
+    reaction_ms: 1800
     snapshot: {gear.actual: [1, 2], vehicle_speed: [5, 20]}

@@ -3,7 +3,7 @@
 scenario: wheel_speed_lost
 description: >
   The bench stops sending ESP_WHEELS at 5 s for 2 s.  The TCU must raise
-  WHEEL_SPEED_MSG_LOST (0x0104) within 200 ms, stay out of limp home, and heal the code after
+  WHEEL_SPEED_MSG_LOST within 200 ms, stay out of limp home, and heal the code after
   the message returns.
 duration_s: 12
 timeline:
@@ -20,12 +20,14 @@ checks:
   - name: DTC wheel speed message lost
     dtc: WHEEL_SPEED_MSG_LOST
     after_fault: wheel speeds lost
-    within_ms: 200
+    reaction_ms: 150
   - name: degraded, not limp home
     never: tcu_limp_home == 1
   - name: the code heals after the message returns
-    always: tcu_active_dtc == 0
-    from_s: 9.0
+    dtc: none
+    after_heal: wheel speeds lost
+    fault_class: WHEEL_SPEED_MSG_LOST
+    reaction_ms: 1000
   - name: still accelerating
     metric: final_speed_kmh
     at_least: 50
@@ -33,15 +35,17 @@ checks:
     uds_dtc: WHEEL_SPEED_MSG_LOST
     status: [testFailed, confirmedDTC]
     after_fault: wheel speeds lost
-    within_ms: 300
+    reaction_ms: 250
     poll_ms: 20
     snapshot: {vehicle_speed: [25, 45], gear.actual: [3, 3], engine_speed: [1200, 2200]}
   - name: UDS WHEEL_SPEED_MSG_LOST healed, still stored
     uds_dtc: WHEEL_SPEED_MSG_LOST
     status: testFailed
     reported: false
-    from_s: 9.0
+    after_heal: wheel speeds lost
+    reaction_ms: 1000
   - name: UDS WHEEL_SPEED_MSG_LOST stays confirmed after healing
     uds_dtc: WHEEL_SPEED_MSG_LOST
     status: [confirmedDTC, testFailedSinceLastClear]
-    from_s: 9.0
+    after_heal: wheel speeds lost
+    reaction_ms: 1000

@@ -4,7 +4,7 @@ scenario: wheel_speeds_stuck
 description: >
   From 3 s to the end all four wheel speeds stay at their values of 3 s while the car keeps
   accelerating.  Once the output speed leaves the wheel-speed range by more than the tolerance
-  for the debounce time, the TCU must raise OUTPUT_SPEED_IMPLAUSIBLE (0x0201), a latched code,
+  for the debounce time, the TCU must raise OUTPUT_SPEED_IMPLAUSIBLE, a latched code,
   and stop shifting.
 duration_s: 10
 timeline:
@@ -20,9 +20,10 @@ checks:
   - name: DTC output speed implausible
     dtc: OUTPUT_SPEED_IMPLAUSIBLE
     after_fault: wheel speeds stuck
-    within_ms: 2500
+    reaction_ms: 2200
   - name: code latched to the end
-    always: tcu_active_dtc == 0x0201
+    dtc: OUTPUT_SPEED_IMPLAUSIBLE
+    latched: true
     from_s: 6.0
   - name: no shift once the code is set
     measure: tcu_gear_target
@@ -30,10 +31,11 @@ checks:
     from_s: 6.0
     equals: 0
   - name: the ESP vehicle speed is not blamed (it agrees with the output speed)
-    never: tcu_active_dtc == 0x0204
+    dtc: VEHICLE_SPEED_IMPLAUSIBLE
+    reported: false
   - name: UDS OUTPUT_SPEED_IMPLAUSIBLE failed and confirmed, with its snapshot
     uds_dtc: OUTPUT_SPEED_IMPLAUSIBLE
     status: [testFailed, confirmedDTC]
     after_fault: wheel speeds stuck
-    within_ms: 2600
+    reaction_ms: 2300
     snapshot: {vehicle_speed: [20, 40], gear.actual: [2, 2]}

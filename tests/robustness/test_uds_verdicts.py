@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[2]
 CLEAR_AND_HEAL = ROOT / "scenarios" / "diagnostics" / "clear_and_heal.yaml"
 EIGHT_DIDS = (
     "[vehicle_speed, engine_speed, gear, clutch_temperatures, clutch_kiss_points, dtc_count, "
-    "creep_torque, software_version]"
+    "calibration, software_version]"
 )
 
 
@@ -119,10 +119,10 @@ checks:
 @pytest.mark.parametrize(
     ("did", "value", "expected"),
     [
-        ("creep_torque", "300", "300 Nm is outside DID 0x0110 creep_torque's range [0, 100] Nm"),
-        ("creep_torque", "-5", "-5 Nm is outside DID 0x0110 creep_torque's range [0, 100]"),
-        ("creep_torque", "35.7", "35.7 Nm is not a step of DID 0x0110 creep_torque's resolution"),
-        ("creep_torque", "1.0e+300", "out of range"),
+        ("calibration", "300", "300 Nm is outside DID 0x0110 creep_torque's range [0, 100] Nm"),
+        ("calibration", "-5", "-5 Nm is outside DID 0x0110 creep_torque's range [0, 100]"),
+        ("calibration", "35.7", "35.7 Nm is not a step of DID 0x0110 creep_torque's resolution"),
+        ("calibration", "1.0e+300", "out of range"),
         ("gear", "1", "DID 0x0102 gear has 2 fields"),
         ("software_version", "1", "write_did needs a numeric DID of the description"),
     ],
@@ -141,7 +141,7 @@ def test_write_did_values_the_did_cannot_carry_are_bad_input(
 
 
 def test_write_did_sends_a_value_in_range_exactly(tmp_path: Path) -> None:
-    text = WRITE.format(did="creep_torque", value="35")
+    text = WRITE.format(did="calibration", value="35")
     result = _run(text, tmp_path)
     (exchange,) = [e for e in result.uds_exchanges if e.label == "w"]
     assert exchange.request == bytes((0x2E, 0x01, 0x10, 35)) and exchange.outcome == "positive"

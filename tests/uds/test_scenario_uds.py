@@ -171,7 +171,6 @@ def test_bad_uds_timeline_entries(
 
 BAD_CHECKS = [
     ("", "  - {uds_did: 0xQQ, equals: 1}\n", "is not hex"),
-    ("", "  - {uds_did: 0xF1A0, equals: 1}\n", "say how to read it with 'format:'"),
     ("", "  - {uds_response: nothing, positive: true}\n", "no timeline UDS request labelled"),
     ("", "  - {uds_dtc: CLUTCH1_SLIP, status: 0}\n", "no bit set"),
     ("", "  - {uds_dtc: CLUTCH1_SLIP, after: gear == 1}\n", "not after:"),
