@@ -209,7 +209,7 @@ def run(args: argparse.Namespace) -> int:
         tcu_description=args.tcu_description,
     )
     if scenario.tcu.kind != "reference" and scenario.tcu.description is None:
-        print(NO_DESCRIPTION, file=sys.stderr, flush=True)
+        print(NO_DESCRIPTION, flush=True)  # stdout: stderr keeps its one line for errors
     out = args.out if args.out is not None else default_out_dir(scenario)
     progress = ProgressLine(sys.stderr, companion=sys.stdout)
     if priority.any:

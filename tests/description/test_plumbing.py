@@ -84,7 +84,7 @@ def test_bad_description_on_the_command_line(
 def test_summary_names_the_description(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "run"
     assert main(["run", str(COAST), "--out", str(out), "--no-plots"]) == 0
-    assert NO_DESCRIPTION not in capsys.readouterr().err
+    assert NO_DESCRIPTION not in capsys.readouterr().out
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     assert summary["tcu"]["description"] == "builtin:reference"
 
@@ -97,8 +97,9 @@ def test_external_without_description_says_so_first(
     path = _scenario(tmp_path, "{type: external, startup_timeout_s: 0.05}")
     buses = ["--bus", "vehicle=virtual:desc-nodesc-a", "--bus", "plant=virtual:desc-nodesc-b"]
     assert main(["run", str(path), "--out", str(tmp_path / "run"), "--no-plots", *buses]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert err[0] == NO_DESCRIPTION and err.count(NO_DESCRIPTION) == 1
+    captured = capsys.readouterr()
+    assert captured.out.splitlines() == [NO_DESCRIPTION]  # the run's first line, once
+    assert len(captured.err.strip().splitlines()) == 1  # the error alone
 
 
 def test_pytest_option(tmp_path: Path) -> None:

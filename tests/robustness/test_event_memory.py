@@ -141,7 +141,7 @@ def _run(out: Path) -> tuple[RunResult, list[list[str]], dict[str, Any]]:
     with (out / "events.csv").open(newline="", encoding="utf-8") as f:
         rows = [r for r in csv.reader(f)][1:]
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
-    return result, [r for r in rows if not r[2].startswith("UDS")], summary
+    return result, [r for r in rows if not r[2].startswith(("UDS", "FAULT"))], summary
 
 
 def test_a_run_keeps_only_the_latest_events_and_writes_them_all(
