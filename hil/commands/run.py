@@ -68,6 +68,12 @@ def add_subparser(subparsers: Any) -> None:
         "an FMI-LS-BUS CAN terminal named after each bus, in virtual time; docs/fmi.md)",
     )
     parser.add_argument(
+        "--fmu-in-process",
+        action="store_true",
+        help="run FMI-LS-BUS FMUs inside the bench's process (faster; by default each runs "
+        "in a worker process, so one that crashes ends the run with its folder kept)",
+    )
+    parser.add_argument(
         "--plant-fmu",
         type=Path,
         metavar="PATH.fmu",
@@ -228,6 +234,7 @@ def run(args: argparse.Namespace) -> int:
                 sil=args.sil,
                 plant_fmu=args.plant_fmu,
                 plant_map=args.plant_map,
+                fmu_in_process=args.fmu_in_process,
                 on_listening=_say_listening if args.sil is not None else None,
                 require_all_checks=args.require_all_checks,
                 log_format=args.log_format,

@@ -32,12 +32,11 @@ from hil.can.channels import waiting_probe
 
 from . import lsbus
 from .archive import BusTerminal, FmuArchive
-from .slave import FmuAbort, Slave
+from .slave import FmuAbort
 
 __all__ = ["LsBusNode", "Port", "communication_step_ns", "frame_bits", "open_ports"]
 
 _NS = 1_000_000_000
-_MAX_EVENT_ITERATIONS = 100
 _NEVER = 2**62
 
 
@@ -142,12 +141,13 @@ def _message(op: lsbus.CanTransmit | lsbus.CanFdTransmit, t_ns: int) -> can.Mess
 
 
 class LsBusNode:
-    """An LS-BUS Network FMU on the bench clock (its ports built by the runner)."""
+    """An LS-BUS Network FMU on the bench clock (its ports built by the runner); ``driver``
+    makes its FMI calls (in this process, or in a worker of its own: :mod:`hil.fmi.worker`)."""
 
     def __init__(
         self,
         archive: FmuArchive,
-        slave: Slave,
+        driver: Any,
         ports: Sequence[Port],
         *,
         step_ns: int,
@@ -157,7 +157,7 @@ class LsBusNode:
         peers: Callable[[str], Sequence[Port]] | None = None,
     ) -> None:
         self.archive = archive
-        self.slave = slave
+        self.driver = driver
         self.ports = list(ports)
         self.role = role
         self.step_ns = step_ns
@@ -166,13 +166,12 @@ class LsBusNode:
         self.points = 0
         self.events = 0
         self.finished_at_ns: int | None = None
-        self._fmu_ns = 0
         self._started = False
         self._silenced = silenced
         self._peers = peers
         self._probes = [(p, waiting_probe(p.bus)) for p in self.ports]
-        self._time_based = [p for p in self.ports if not p.terminal.tx_clock_triggered]
-        self._triggered = [p for p in self.ports if p.terminal.tx_clock_triggered]
+        for port in self.ports:
+            port.notify = port.terminal.notification is not None
 
     @property
     def name(self) -> str:
@@ -180,7 +179,6 @@ class LsBusNode:
 
     # ------------------------------------------------------------------ the Node protocol
     def poll(self, now_ns: int) -> None:
-        self.slave.now_ns = now_ns
         for port, waiting in self._probes:
             if waiting is not None and not waiting():
                 continue
@@ -190,141 +188,33 @@ class LsBusNode:
                     continue
                 port.rx.append(_transmit_op(msg))
                 port.counts["frames_to_fmu"] += 1
+        rx = [self._take_rx(p) for p in self.ports]
         if not self._started:
-            self._start(now_ns)
+            self._started = True
+            result = self.driver.start(now_ns, rx)
         else:
-            self._step(now_ns)
+            result = self.driver.point(now_ns, rx)
+        if result.event:
+            self.events += 1
+        for port, blobs in zip(self.ports, result.tx, strict=True):
+            for blob in blobs:
+                self._take(port, blob, now_ns)
+            if port.queued:
+                self._send(port, now_ns)
+        if result.finished:
+            self.finished_at_ns = now_ns
         self.points += 1
         self.next_poll_ns = now_ns + self.comm_ns if self.finished_at_ns is None else _NEVER
 
-    def _start(self, now_ns: int) -> None:
-        slave = self.slave
-        fmu = slave.fmu
-        structural = [
-            p.terminal.notification for p in self.ports if p.terminal.notification_structural
-        ]
-        if structural:
-            slave.call("fmi3EnterConfigurationMode", fmu.enterConfigurationMode)
-            slave.call("fmi3SetBoolean", fmu.setBoolean, structural, [True] * len(structural))
-            slave.call("fmi3ExitConfigurationMode", fmu.exitConfigurationMode)
-        plain = [
-            p.terminal.notification
-            for p in self.ports
-            if p.terminal.notification is not None and not p.terminal.notification_structural
-        ]
-        if plain:
-            slave.call("fmi3SetBoolean", fmu.setBoolean, plain, [True] * len(plain))
-        for port in self.ports:
-            port.notify = port.terminal.notification is not None
-        slave.call("fmi3EnterInitializationMode", fmu.enterInitializationMode, None, now_ns / _NS)
-        slave.call("fmi3ExitInitializationMode", fmu.exitInitializationMode)
-        self._started = True
-        self._fmu_ns = now_ns
-        # exitInitializationMode enters Event Mode (eventModeUsed): the configuration
-        # operations a node makes at start-up are read here
-        self._event(now_ns, expect_tx=True)
-        slave.call("fmi3EnterStepMode", fmu.enterStepMode)
-        for port in self.ports:
-            if port.queued:
-                self._send(port, now_ns)
-
-    def _step(self, now_ns: int) -> None:
-        slave = self.slave
-        fmu = slave.fmu
-        start = self._fmu_ns
-        needed, terminate, _, _ = slave.call(
-            "fmi3DoStep", fmu.doStep, start / _NS, now_ns / _NS - start / _NS
-        )
-        self._fmu_ns = now_ns
-        if terminate:
-            self.finished_at_ns = now_ns
-            return
-        if needed or self._time_based or any(p.rx for p in self.ports):
-            slave.call("fmi3EnterEventMode", fmu.enterEventMode)
-            self._event(now_ns, expect_tx=needed)
-            if self.finished_at_ns is None:
-                slave.call("fmi3EnterStepMode", fmu.enterStepMode)
-        for port in self.ports:
-            if port.queued:
-                self._send(port, now_ns)
-
-    # ------------------------------------------------------------------ Event Mode
-    def _event(self, now_ns: int, expect_tx: bool) -> None:
-        """One Event Mode at ``now_ns``; ``expect_tx``: the FMU said Tx operations are pending
-        (its step returned eventHandlingNeeded, or initialization just ended)."""
-        slave = self.slave
-        fmu = slave.fmu
-        self.events += 1
-        for iteration in range(_MAX_EVENT_ITERATIONS):
-            self._deliver()
-            if iteration == 0 and self._time_based:
-                clocks = [p.terminal.tx_clock for p in self._time_based]
-                slave.call("fmi3SetClock", fmu.setClock, clocks, [True] * len(clocks))
-                self._collect(self._time_based, now_ns)
-            if self._triggered:
-                self._triggered_tx(now_ns, expect_tx and iteration == 0)
-            more, terminate, *_ = slave.call("fmi3UpdateDiscreteStates", fmu.updateDiscreteStates)
-            if terminate:
-                self.finished_at_ns = now_ns
-                break
-            if not more:
-                break
-        else:
-            raise FmuAbort(
-                f"FMU {self.name}: its discrete states still needed an update after "
-                f"{_MAX_EVENT_ITERATIONS} iterations at t = {now_ns / _NS:.3f} s",
-                now_ns,
-            )
-
-    def _triggered_tx(self, now_ns: int, pending: bool) -> None:
-        """The triggered Tx clocks and their Tx_Data.
-
-        When the FMU announced pending operations (the standard: "pending Tx data shall be
-        signaled by returning from fmi3DoStep with eventHandlingNeeded"), its Tx clock is
-        active: Tx_Data is read first, then the clock (which a triggered output clock reports
-        active once per activation; some FMUs, the LS-BUS demo nodes among them, refuse the
-        data once the clock has been read).  Otherwise the clock is read first and the data
-        only when it ticked.  Operations count only from a clock that ticked.
-        """
-        slave = self.slave
-        fmu = slave.fmu
-        ports = self._triggered
-        clocks = [p.terminal.tx_clock for p in ports]
-        if pending:
-            data = slave.call("fmi3GetBinary", fmu.getBinary, [p.terminal.tx_data for p in ports])
-            ticks = slave.call("fmi3GetClock", fmu.getClock, clocks)
-            for port, tick, blob in zip(ports, ticks, data, strict=True):
-                if tick and blob:
-                    self._take(port, blob, now_ns)
-            return
-        ticks = slave.call("fmi3GetClock", fmu.getClock, clocks)
-        active = [p for p, tick in zip(ports, ticks, strict=True) if tick]
-        if active:
-            self._collect(active, now_ns)
-
-    def _deliver(self) -> None:
-        """Tick the Rx clock of each port with operations waiting and set its Rx_Data: as many
-        whole operations, in order, as its ``maxSize`` holds; the rest wait for the next point
-        (one operation larger than maxSize on its own is dropped and counted)."""
-        ready = [p for p in self.ports if p.rx]
-        if not ready:
-            return
-        blobs = [self._take_rx(p) for p in ready]
-        ready = [p for p, blob in zip(ready, blobs, strict=True) if blob]
-        blobs = [b for b in blobs if b]
-        if not ready:
-            return
-        slave = self.slave
-        fmu = slave.fmu
-        slave.call(
-            "fmi3SetClock", fmu.setClock, [p.terminal.rx_clock for p in ready], [True] * len(ready)
-        )
-        slave.call("fmi3SetBinary", fmu.setBinary, [p.terminal.rx_data for p in ready], blobs)
-
     @staticmethod
     def _take_rx(port: Port) -> bytes:
+        """As many whole operations waiting for the port, in order, as its Rx_Data's
+        ``maxSize`` holds; the rest wait for the next point (one operation larger than maxSize
+        on its own is dropped and counted)."""
         limit = port.terminal.rx_max_size
         ops = port.rx
+        if not ops:
+            return b""
         if limit is None or sum(map(len, ops)) <= limit:
             port.rx = []
             return b"".join(ops)
@@ -342,13 +232,6 @@ class LsBusNode:
         port.rx = ops[count:]
         port.counts["rx_deferred"] += len(port.rx)
         return b"".join(ops[:count])
-
-    def _collect(self, ports: Sequence[Port], now_ns: int) -> None:
-        slave = self.slave
-        data = slave.call("fmi3GetBinary", slave.fmu.getBinary, [p.terminal.tx_data for p in ports])
-        for port, blob in zip(ports, data, strict=True):
-            if blob:
-                self._take(port, blob, now_ns)
 
     def _take(self, port: Port, blob: bytes, now_ns: int) -> None:
         """Handle each operation of a Tx_Data binary as the CAN chapter says."""
@@ -462,7 +345,7 @@ class LsBusNode:
 
     def close(self) -> None:
         """Free the instance, shut its buses down, remove the extracted FMU (idempotent)."""
-        self.slave.free()
+        self.driver.free()
         for port in self.ports:
             with contextlib.suppress(Exception):
                 port.bus.shutdown()

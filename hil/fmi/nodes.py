@@ -18,8 +18,10 @@ import can
 from hil.can.channels import BusSpec, open_bus
 
 from .archive import BusTerminal, FmuArchive, FmuError, bus_terminals, open_fmu
+from .driver import LsBusDriver
 from .node import LsBusNode, Port, communication_step_ns, open_ports
 from .slave import Slave
+from .worker import RemoteDriver
 
 __all__ = ["FmuNodeSpec", "FmuNodes", "parse_fmu_option"]
 
@@ -75,8 +77,12 @@ class FmuNodes:
         *,
         step_ns: int,
         silenced: Callable[[str, int], bool] | None = None,
+        isolate: bool = True,
     ) -> None:
         self.bus_specs = dict(bus_specs)
+        self.isolate = isolate
+        """Each LS-BUS FMU in a worker process of its own (:mod:`hil.fmi.worker`): one that
+        crashes ends the run with its folder kept instead of taking the bench with it."""
         self.step_ns = step_ns
         self.silenced = silenced
         self.nodes: list[LsBusNode] = []
@@ -98,15 +104,21 @@ class FmuNodes:
     ) -> LsBusNode:
         comm = communication_step_ns(archive, self.step_ns, step_ms)
         ports = open_ports(wiring, self._open_bus)
+        name = f"{role}-{len(self.nodes)}"
+        terminals = [p.terminal for p in ports]
         try:
-            slave = Slave(archive, f"{role}-{len(self.nodes)}")
+            driver: Any
+            if self.isolate:
+                driver = RemoteDriver(archive, name, terminals)
+            else:
+                driver = LsBusDriver(Slave(archive, name), terminals)
         except BaseException:
             for p in ports:
                 p.bus.shutdown()
             raise
         node = LsBusNode(
             archive,
-            slave,
+            driver,
             ports,
             step_ns=self.step_ns,
             comm_ns=comm,

@@ -156,6 +156,9 @@ class RunOptions:
     """A plant FMU in place of the built-in plant (``--plant-fmu``, docs/fmi.md)."""
     plant_map: Path | None = None
     """Its plant FMU map (``--plant-map``); None: the names ``hil export-fmu`` writes."""
+    fmu_in_process: bool = False
+    """Run LS-BUS FMUs in the bench's process (faster) instead of a worker process each (an
+    FMU that crashes then takes the run with it)."""
     require_all_checks: bool = False
     """A check that does not apply to the TCU under test fails the run (``--require-all-checks``)
     instead of being reported as not applicable."""
@@ -586,7 +589,7 @@ def _run_in(
                 on_listening=options.on_listening,
             )
             bench.add_node(lockstep)
-        fmu_nodes = _fmu_nodes(scenario, bench, realtime)
+        fmu_nodes = _fmu_nodes(scenario, bench, realtime, options)
         # start-up like a car: terminal 15 off before scenario time 0, on from t = 0 (the
         # timeline's ignition, on unless it says otherwise), off again after the run
         bench.send_now("ignition", 0.0)
@@ -752,7 +755,7 @@ def _run_in(
         )
 
 
-def _fmu_nodes(scenario: Scenario, bench: Bench, realtime: bool) -> Any:
+def _fmu_nodes(scenario: Scenario, bench: Bench, realtime: bool, options: RunOptions) -> Any:
     """The run's FMU nodes (``fmus:``/``--fmu`` and a TCU of kind fmu) on the bench, or None."""
     if not scenario.fmus and scenario.tcu.kind != "fmu":
         return None
@@ -772,7 +775,12 @@ def _fmu_nodes(scenario: Scenario, bench: Bench, realtime: bool) -> Any:
     def silenced(bus: str, t_ns: int) -> bool:
         return any(f.bus == bus and f.window.active(t_ns) for f in silences)
 
-    nodes = FmuNodes(bench.bus_specs, step_ns=scenario.step_ns, silenced=silenced)
+    nodes = FmuNodes(
+        bench.bus_specs,
+        step_ns=scenario.step_ns,
+        silenced=silenced,
+        isolate=not options.fmu_in_process,
+    )
     try:
         if scenario.tcu.kind == "fmu":
             assert scenario.tcu.fmu is not None

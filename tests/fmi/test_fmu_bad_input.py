@@ -203,3 +203,32 @@ def test_an_fmu_failing_mid_run_ends_it_with_the_folder_kept(
     assert "fmi3DoStep returned" in summary["timing"]["aborted"]
     assert summary["timing"]["aborted_at_s"] == 2.0
     assert (out / "can.blf").is_file()
+
+
+def test_an_fmu_that_crashes_ends_the_run_with_the_folder_kept(
+    node_fmu: Callable[..., Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # each LS-BUS FMU runs in a worker process: its segmentation fault is an end of file here
+    fmu = node_fmu("crash", defines=["CRASH_AT=2.0"])
+    out = tmp_path / "run"
+    line = _expect_error(
+        ["run", SCENARIO, "--out", str(out), "--no-plots", "--fmu", f"vehicle={fmu}"],
+        "FMU crash.fmu crashed at t = 2.000 s (SIGSEGV); run folder kept",
+        capsys,
+    )
+    assert str(out) in line
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["passed"] is False and summary["timing"]["aborted_at_s"] == 2.0
+    assert "crashed" in summary["timing"]["aborted"]
+
+
+def test_in_process_fmus_give_the_same_run(
+    node_fmu: Callable[..., Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    fmu = node_fmu("echo", defines=["ECHO"])
+    a, b = tmp_path / "worker", tmp_path / "in_process"
+    base = ["run", SCENARIO, "--no-plots", "--fmu", f"vehicle={fmu}"]
+    assert main([*base, "--out", str(a)]) == 0
+    assert main([*base, "--out", str(b), "--fmu-in-process"]) == 0
+    capsys.readouterr()
+    assert (a / "can.blf").read_bytes() == (b / "can.blf").read_bytes()

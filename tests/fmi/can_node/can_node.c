@@ -8,9 +8,11 @@
  *                 (u32 Transmit operations, u16 Confirms, u8 Format Errors, u8 Bus Errors)
  *   BAD_OP        its first Tx_Data also holds an operation with an undefined OP code
  *   FAIL_AT=S     fmi3DoStep returns FAIL_STATUS (default fmi3Error) once it reaches S seconds
+ *   CRASH_AT=S    fmi3DoStep raises SIGSEGV once it reaches S seconds (a crashing FMU)
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
+#include <signal.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -69,6 +71,9 @@ fmi3Status app_exit_initialization(fmu_instance *inst) {
 fmi3Status app_do_step(fmu_instance *inst, double t, double h, bool *event) {
     node *n = APP;
     uint64_t end = to_ns(t + h);
+#ifdef CRASH_AT
+    if (end >= to_ns(CRASH_AT)) raise(SIGSEGV);
+#endif
 #ifdef FAIL_AT
     if (end >= to_ns(FAIL_AT)) {
         fmu_log(inst, FAIL_STATUS, "logStatusError", "failing at t = %.3f s as built (FAIL_AT)", (t + h));
