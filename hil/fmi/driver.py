@@ -10,6 +10,7 @@ an FMU that crashes cannot take the bench with it.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -31,6 +32,20 @@ class PointResult:
     """The FMU asked to terminate the simulation (terminateSimulation)."""
     event: bool = False
     """The point had an Event Mode."""
+
+
+def step_size(t0: float, t1: float) -> float:
+    """The communication step from ``t0`` to ``t1`` such that ``t0 + step == t1`` in floating
+    point, so the FMU's target time is exactly the bench's time (t1 - t0 alone can land a
+    rounding off, and a node comparing its schedule with the target would then send a step
+    late)."""
+    h = t1 - t0
+    for _ in range(8):
+        reached = t0 + h
+        if reached == t1:
+            break
+        h = math.nextafter(h, math.inf if reached < t1 else -math.inf)
+    return h
 
 
 class LsBusDriver:
@@ -77,8 +92,9 @@ class LsBusDriver:
         slave.now_ns = now_ns
         fmu = slave.fmu
         start = self._fmu_ns
+        t0 = start / _NS
         needed, terminate, _, _ = slave.call(
-            "fmi3DoStep", fmu.doStep, start / _NS, now_ns / _NS - start / _NS
+            "fmi3DoStep", fmu.doStep, t0, step_size(t0, now_ns / _NS)
         )
         self._fmu_ns = now_ns
         empty: tuple[tuple[bytes, ...], ...] = tuple(() for _ in self.terminals)

@@ -105,3 +105,11 @@ def test_frame_problems() -> None:
     assert lsbus.frame_problem(lsbus.CanTransmit(1, data=bytes(9))) is not None
     assert lsbus.frame_problem(lsbus.CanFdTransmit(1, data=bytes(9))) is not None
     assert lsbus.frame_problem(lsbus.CanFdTransmit(1, data=bytes(64))) is None
+
+
+@given(st.integers(0, 10**11), st.integers(1, 10**9))
+def test_the_step_reaches_the_benchs_time_exactly(start_ns: int, step_ns: int) -> None:
+    from hil.fmi.driver import step_size
+
+    t0, t1 = start_ns / 1e9, (start_ns + step_ns) / 1e9
+    assert t0 + step_size(t0, t1) == t1

@@ -199,3 +199,13 @@ def test_bad_export_arguments(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and expected in err[0], err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_an_fmi2_fmu_is_no_ls_bus_node(
+    plant_fmu: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    assert main(["run", LAUNCH, "--fmu", f"vehicle={plant_fmu}", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "FMI 2.0: an FMI-LS-BUS node needs FMI 3.0" in err[0], err
+    assert not out.exists()
