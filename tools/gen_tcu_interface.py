@@ -1361,6 +1361,16 @@ def render_uds_dids(ctx: Context) -> str:
     return table(("DID", "name", "layout (big-endian)", "services", "in snapshot", "meaning"), rows)
 
 
+def render_uds_contract(ctx: Context) -> str:
+    """What the library's checks ask of a TCU's UDS server (hil.scenario.applicability)."""
+    from hil.scenario.applicability import UDS_CONTRACT
+
+    return table(
+        ("service", "used by", "what the check reads", "not applicable when the description"),
+        ((u.service, u.used_by, u.reads, u.off_when) for u in UDS_CONTRACT),
+    )
+
+
 _DIAG_KEYS: tuple[tuple[str, str], ...] = (
     ("enable_delay_ms", "monitoring starts this long after ignition on"),
     ("comm_fault_ms", "a message must be invalid this long to set its DTC"),
@@ -1438,6 +1448,7 @@ RENDERERS: Mapping[str, Callable[[Context], str]] = {
     "e2e-profiles": render_e2e_profiles,
     "dtc-table": render_dtc_table,
     "uds-addressing": render_uds_addressing,
+    "uds-contract": render_uds_contract,
     "uds-services": render_uds_services,
     "uds-dids": render_uds_dids,
     "uds-timing": render_uds_timing,

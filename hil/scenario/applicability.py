@@ -33,7 +33,9 @@ from .windows import CalibratedWindow
 __all__ = [
     "NO_DESCRIPTION",
     "NO_DIAGNOSTICS",
+    "UDS_CONTRACT",
     "Applicability",
+    "UdsUse",
     "resolve",
     "split_checks",
     "with_not_applicable",
@@ -65,6 +67,95 @@ _SUBFUNCTION_SERVICES = frozenset({0x10, 0x11, 0x19, 0x27, 0x28, 0x31, 0x3E, 0x8
 _NRC_SERVICE_NOT_SUPPORTED = 0x11
 _NRC_SUBFUNCTION_NOT_SUPPORTED = 0x12
 _NS = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class UdsUse:
+    """One UDS service (and sub-function) the library's checks and requests use."""
+
+    service: str
+    used_by: str
+    reads: str
+    """What of the answer a check reads (the status bits, the layout)."""
+    off_when: str
+    """What in a TCU description makes the checks that need it not applicable."""
+
+
+UDS_CONTRACT: tuple[UdsUse, ...] = (
+    UdsUse(
+        "0x19 0x02 ReadDTCInformation, reportDTCByStatusMask",
+        "`uds_dtc` (polled every `poll_ms` with the mask of the bits checked), `read_dtcs`",
+        "each DTC's status byte: a check passes when every bit of its `status:` is set (default "
+        "confirmedDTC 0x08); the library reads testFailed 0x01, pendingDTC 0x04, confirmedDTC "
+        "0x08, testFailedSinceLastClear 0x20, warningIndicatorRequested 0x80",
+        "`diagnostics: none`; 0x19 without 0x02; no DTC of the check's fault class",
+    ),
+    UdsUse(
+        "0x19 0x04 reportDTCSnapshotRecordByDTCNumber (record 0xFF)",
+        "`uds_dtc` with `snapshot:` (once the DTC is reported), `read_snapshot`",
+        "the records' DIDs, decoded with the described layouts",
+        "0x19 without 0x04; a snapshot DID not declared or held by no `snapshots:` record",
+    ),
+    UdsUse(
+        "0x19 0x06 reportDTCExtDataRecordByDTCNumber",
+        "`read_extended` (the aging scenario's `uds_response`)",
+        "a positive answer",
+        "0x19 without 0x06 (a `positive` check on it)",
+    ),
+    UdsUse(
+        "0x19 0x01 / 0x0A",
+        "`count_dtcs`, `supported_dtcs` (timeline requests)",
+        "a positive answer",
+        "the sub-function not declared (a `positive` check on it)",
+    ),
+    UdsUse(
+        "0x14 ClearDiagnosticInformation (group 0xFFFFFF)",
+        "`clear`; `uds_response ... timing: p2` (P2, and P2* after 0x78)",
+        "the answer and its timing",
+        "0x14 not declared",
+    ),
+    UdsUse(
+        "0x22 ReadDataByIdentifier",
+        "`uds_did` (polled every `poll_ms`), `read_did`",
+        "the DID's field, decoded with the described layout (integers with scale and offset, "
+        "bit fields; ASCII for software_version)",
+        "0x22 not declared; the DID (by library name or number) or the named field not declared",
+    ),
+    UdsUse(
+        "0x2E WriteDataByIdentifier on the `calibration` DID",
+        "`write_did did: calibration` (a value, or `out_of_range`), read back with `uds_did`",
+        "a positive answer in its `write_sessions`, NRC 0x31 out of range, 0x7F in another "
+        "session",
+        "0x2E not declared; no DID with `role: calibration` (or not writable); "
+        "`out_of_range` without a `max` below what the coding holds",
+    ),
+    UdsUse(
+        "0x10 DiagnosticSessionControl 0x01 / 0x03",
+        "`session` requests; P2/P2* are read from its answer",
+        "a positive answer; P2server_max and P2*server_max it announces",
+        "the session not in `sessions:` (a `positive` or `timing` check on it)",
+    ),
+    UdsUse(
+        "0x3E TesterPresent 0x00 (suppressed, functional)",
+        "`tester_present` (keeps a session past S3)",
+        "nothing (suppressed)",
+        "0x3E not declared",
+    ),
+    UdsUse(
+        "0x11 ECUReset 0x01",
+        "`reset` (e.g. refused while driving: NRC 0x22)",
+        "the answer",
+        "0x11 not declared",
+    ),
+    UdsUse(
+        "any service the description does not declare",
+        "`uds_response ... nrc: serviceNotSupported` (0x11), `subFunctionNotSupported` (0x12)",
+        "the NRC",
+        "the service (sub-function) declared: the TCU need not refuse it",
+    ),
+)
+"""Every UDS service the library uses, what it reads, and what in a description turns the
+checks that need it off (docs/tcu-interface.md section 10 prints it)."""
 
 
 class _NotApplicable(Exception):

@@ -158,3 +158,36 @@ def test_bad_campaigns_name_file_and_line(
     assert text_of.startswith(f"{path}: line "), text_of
     assert message in text_of, text_of
     assert "\n" not in text_of
+
+
+def test_a_not_applicable_check_is_n_a_in_results_csv_and_reads_back(
+    write_campaign: Callable[..., Path], tmp_path: Path
+) -> None:
+    """results.csv keeps the third outcome: ``n/a`` is neither passed nor failed, and a resumed
+    campaign reads it back as not applicable (not as a failure)."""
+    from hil.campaign.report import _check_cell
+    from hil.campaign.results import ResultsFile, read_results
+    from hil.campaign.worker import CheckOutcome, VariantOutcome
+
+    c = load_campaign(write_campaign())
+    moving, roll_back = c.check_names
+    outcome = VariantOutcome(
+        0,
+        7,
+        "passed",
+        checks=(
+            CheckOutcome(moving, True, 12.5, 11.5, ">= 1"),
+            CheckOutcome(roll_back, None, None, None, "not applicable"),
+        ),
+    )
+    path = tmp_path / "results.csv"
+    results = ResultsFile(path, c)
+    results.append(outcome, dict(build_task(c, 0, design_points(c)[0]).values))
+    results.close()
+    row = path.read_text().splitlines()[1].split(",")
+    header = path.read_text().splitlines()[0].split(",")
+    assert row[header.index(f"passed: {roll_back}")] == "n/a"
+    assert row[header.index(f"passed: {moving}")] == "true"
+    ((back, _),) = read_results(path, c).values()
+    assert [ch.passed for ch in back.checks] == [True, None]
+    assert "n/a" in _check_cell(None, None) and "cp" in _check_cell(True, 1.0)
