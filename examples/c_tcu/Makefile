@@ -16,17 +16,20 @@ FMU_PLATFORM = x86_64-linux
 FMU_CFLAGS = -std=c99 -O2 -Wall -Wextra -fPIC -I. -I$(LSBUS_DIR) -I$(FMI3_INCLUDE)
 FMU_SOURCES = tcu_fmu.c tcu_ctrl.c uds.c $(LSBUS_DIR)/fmi3_cs.c
 
-fmu: tcu.fmu
+FMU_OUT ?= tcu.fmu
+FMU_BUILD ?= fmu-build
 
-tcu.fmu: tcu.c tcu_fmu.c tcu_ctrl.c tcu_ctrl.h uds.c uds.h sil_client.h dbc_gen.h fmu/modelDescription.xml fmu/terminalsAndIcons.xml $(LSBUS_DIR)/fmi3_cs.c $(LSBUS_DIR)/fmi3_cs.h $(LSBUS_DIR)/lsbus_can.h
-	rm -rf fmu-build && mkdir -p fmu-build/binaries/$(FMU_PLATFORM) fmu-build/terminalsAndIcons
-	$(CC) $(FMU_CFLAGS) -Dmain=tcu_main -Dfprintf=tcu_fprintf -c tcu.c -o fmu-build/tcu.o
-	$(CC) $(FMU_CFLAGS) -shared -o fmu-build/binaries/$(FMU_PLATFORM)/tcu.so fmu-build/tcu.o $(FMU_SOURCES) -lm
-	rm fmu-build/tcu.o
-	cp fmu/modelDescription.xml fmu-build/
-	cp fmu/terminalsAndIcons.xml fmu-build/terminalsAndIcons/
-	rm -f $@ && cd fmu-build && $(PYTHON) -m zipfile -c ../$@ modelDescription.xml binaries terminalsAndIcons
-	rm -rf fmu-build
+fmu: $(FMU_OUT)
+
+$(FMU_OUT): tcu.c tcu_fmu.c tcu_ctrl.c tcu_ctrl.h uds.c uds.h sil_client.h dbc_gen.h fmu/modelDescription.xml fmu/terminalsAndIcons.xml $(LSBUS_DIR)/fmi3_cs.c $(LSBUS_DIR)/fmi3_cs.h $(LSBUS_DIR)/lsbus_can.h
+	rm -rf $(FMU_BUILD) && mkdir -p $(FMU_BUILD)/binaries/$(FMU_PLATFORM) $(FMU_BUILD)/terminalsAndIcons
+	$(CC) $(FMU_CFLAGS) -Dmain=tcu_main -Dfprintf=tcu_fprintf -c tcu.c -o $(FMU_BUILD)/tcu.o
+	$(CC) $(FMU_CFLAGS) -shared -o $(FMU_BUILD)/binaries/$(FMU_PLATFORM)/tcu.so $(FMU_BUILD)/tcu.o $(FMU_SOURCES) -lm
+	rm $(FMU_BUILD)/tcu.o
+	cp fmu/modelDescription.xml $(FMU_BUILD)/
+	cp fmu/terminalsAndIcons.xml $(FMU_BUILD)/terminalsAndIcons/
+	rm -f $@ && cd $(FMU_BUILD) && $(PYTHON) -m zipfile -c $(abspath $@) modelDescription.xml binaries terminalsAndIcons
+	rm -rf $(FMU_BUILD)
 
 header:
 	$(PYTHON) gen_dbc_header.py

@@ -22,19 +22,40 @@ LAUNCH = str(ROOT / "scenarios" / "launch_and_shift.yaml")
 
 
 @pytest.fixture(scope="module")
-def tcu_builds() -> tuple[Path, Path]:
-    """``make -C examples/c_tcu tcu fmu``: the lock-step binary and the FMU."""
+def tcu_builds(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    """``make -C examples/c_tcu fmu`` (into a folder of this test's: test workers build side
+    by side) and the same firmware's lock-step binary."""
     if shutil.which("make") is None or shutil.which("cc") is None:
         pytest.skip("no make/cc on this machine")
     pytest.importorskip("fmpy")
+    out = tmp_path_factory.mktemp("c_tcu")
+    fmu = out / "tcu.fmu"
     built = subprocess.run(
-        ["make", "-s", "-C", str(C_TCU), "tcu", "fmu", f"PYTHON={sys.executable}"],
+        [
+            "make",
+            "-s",
+            "-C",
+            str(C_TCU),
+            "fmu",
+            f"PYTHON={sys.executable}",
+            f"FMU_OUT={fmu}",
+            f"FMU_BUILD={out / 'build'}",
+        ],
         capture_output=True,
         text=True,
         check=False,
     )
     assert built.returncode == 0, built.stderr
-    return C_TCU / "tcu", C_TCU / "tcu.fmu"
+    binary = out / "tcu"
+    sources = ["tcu.c", "tcu_ctrl.c", "uds.c", "sil_client.c"]
+    compiled = subprocess.run(
+        ["cc", "-std=c99", "-O2", "-o", str(binary), *(str(C_TCU / f) for f in sources), "-lm"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert compiled.returncode == 0, compiled.stderr
+    return binary, fmu
 
 
 def test_the_fmu_is_valid_for_fmpy(tcu_builds: tuple[Path, Path]) -> None:
@@ -74,6 +95,7 @@ def test_launch_and_shift_as_an_fmu_is_byte_identical_to_lock_step(
     summary = json.loads((a / "summary.json").read_text())
     assert summary["passed"] is True
     assert summary["tcu"]["type"] == "fmu" and summary["tcu"]["fmu"] == "tcu.fmu"
+    assert tcu.args[0] == str(binary)
     (node,) = summary["timing"]["fmu"]
     assert node["role"] == "tcu" and node["communication_step_ms"] == 10.0
     assert node["communication_points"] == 1000
