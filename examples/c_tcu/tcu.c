@@ -118,7 +118,8 @@ enum {
 };
 enum {
     D_CLUTCH1_PRESSURE = 2 * N_RX, D_CLUTCH2_PRESSURE, D_LINE_PRESSURE, D_CLUTCH1_TEMP,
-    D_CLUTCH2_TEMP, D_OUTPUT_SPEED, D_VEHICLE_SPEED, D_SHAFT1_SPEED, D_SHAFT2_SPEED, N_DTC
+    D_CLUTCH2_TEMP, D_OUTPUT_SPEED, D_VEHICLE_SPEED, D_SHAFT1_SPEED, D_SHAFT2_SPEED,
+    D_CLUTCH1_SLIP, D_CLUTCH2_SLIP, D_SYNC_RAIL1, D_SYNC_RAIL2, D_SYNC_RAIL3, D_SYNC_RAIL4, N_DTC
 };
 #define NET(hi, ftb) {0xD50000u | ((hi) << 8) | (ftb), (uint16_t)(((hi) << 8) | (ftb)), 0, 0}
 static const dtc_def DTCS[N_DTC] = {
@@ -140,6 +141,12 @@ static const dtc_def DTCS[N_DTC] = {
     {0x17C264u, 0xC264u, 0, 1},       /* ESP vehicle speed against wheels and output */
     {0x17C364u, 0xC364u, 1, 1},       /* input shaft 1 against output x engaged ratio */
     {0x17C464u, 0xC464u, 1, 1},       /* input shaft 2 against output x engaged ratio */
+    {0x17A400u, 0xA400u, 1, 1},       /* clutch 1 slips although commanded locked */
+    {0x17A500u, 0xA500u, 1, 1},       /* clutch 2 slips although commanded locked */
+    {0x17D171u, 0xD171u, 1, 1},       /* rail 1 (gears 1/3) does not engage */
+    {0x17D271u, 0xD271u, 1, 1},       /* rail 2 (gears 5/R) */
+    {0x17D371u, 0xD371u, 1, 1},       /* rail 3 (gears 2/4) */
+    {0x17D471u, 0xD471u, 1, 1},       /* rail 4 (gear 6) */
 };
 
 /* monitor timing (s): the description's debounce_ms and heal_ms say the same */
@@ -153,6 +160,9 @@ static const dtc_def DTCS[N_DTC] = {
 #define SPEED_TOL_KMH 6.0      /* or 10 %, the larger */
 #define SHAFT_TOL_RPM 250.0    /* plus 5 % */
 #define OPEN_LIMIT_RPM 3000.0  /* no clutch carries: the engine is held near this */
+#define SLIP_RPM 150.0         /* a clutch commanded locked slipping more than this ... */
+#define SLIP_DEBOUNCE_S 0.3    /* ... for this long */
+#define SYNC_S 0.6             /* a fork commanded to a gear not there after this */
 
 typedef struct {
     double fault_since, ok_since; /* < 0: not */
@@ -177,6 +187,10 @@ typedef struct {
     uds_server uds;
     int ignition, ignition_seen;
     int limp_neutral;          /* hydraulics failed: both clutches open to the cycle's end */
+    int limp_shaft;            /* bit per shaft (0 odd, 1 even) that may not drive this cycle */
+    double rail_cmd_since[4];  /* since when each rail is commanded to its present target */
+    double rail_cmd[4];
+    unsigned blocked;          /* gears whose fork failed, to the cycle's end */
     double ignition_on_s;
     double clutch_bar[2], line_bar, clutch_temp_c[2];
     double wheel_kmh[4], esp_kmh, output_rpm;
@@ -239,7 +253,8 @@ static void take(tcu_state *t, const sil_frame *f) {
                 if (on) {
                     dtc_start_cycle(&t->dtcs);
                     t->ignition_on_s = t->now_s;
-                    t->limp_neutral = 0;
+                    t->limp_neutral = t->limp_shaft = 0;
+                    t->blocked = 0;
                 } else {
                     dtc_end_cycle(&t->dtcs);
                 }
@@ -320,7 +335,7 @@ static void take(tcu_state *t, const sil_frame *f) {
 }
 
 /* ------------------------------------------------------------------ DIDs */
-#define DID_VEHICLE_SPEED 0xFD10u /* uint16, 0.01 km/h */
+#define DID_VEHICLE_SPEED 0xFD10u /* uint16, 0.01 km/h: the ESP's vehicle speed */
 #define DID_ENGINE_SPEED 0xFD11u  /* uint16, 1 rpm */
 #define DID_GEAR 0xFD12u          /* bits: actual (4), target (4); 0 N, 1-6, 7 R */
 #define DID_CLUTCH_TEMPS 0xFD13u  /* int16 clutch 1, int16 clutch 2, 0.1 degC */
@@ -337,7 +352,7 @@ static int read_did(void *ctx, uint16_t did, uint8_t *b, size_t cap) {
     if (cap < 16) return -1;
     switch (did) {
     case DID_VEHICLE_SPEED: {
-        unsigned v = clampu(t->in.vehicle_kmh * 100.0, 65535);
+        unsigned v = clampu(t->esp_kmh * 100.0, 65535); /* the ESP's, as received */
         b[0] = (uint8_t)(v >> 8);
         b[1] = (uint8_t)v;
         return 2;
@@ -504,6 +519,32 @@ static void monitors(tcu_state *t, const ctrl_out *o) {
     judge(t, D_LINE_PRESSURE, clutch_data && t->in.engine_rpm > 500 && t->line_bar < 8.0,
           LINE_DEBOUNCE_S);
     speed_monitors(t);
+    int locked = ctrl_locked_shaft(&t->ctrl);
+    for (int c = 0; c < 2; c++) {
+        int slipping = locked == c && believed(t, RX_ENG_1) && believed(t, RX_MECH_SPEEDS) &&
+                       fabs(t->in.engine_rpm - t->in.shaft_rpm[c]) > SLIP_RPM;
+        judge(t, D_CLUTCH1_SLIP + c, slipping, SLIP_DEBOUNCE_S);
+    }
+    /* a fork commanded to a gear and not there within SYNC_S: that gear is not to be used */
+    static const int gear_of[4][2] = {{1, 3}, {5, 7}, {2, 4}, {6, 0}}; /* (-), (+); 7: R */
+    for (int r = 0; r < 4; r++) {
+        double cmd = o->rail_mm[r];
+        if (cmd != t->rail_cmd[r]) {
+            t->rail_cmd[r] = cmd;
+            t->rail_cmd_since[r] = now;
+        }
+        int stuck = believed(t, RX_MECH_RAILS) && cmd != 0.0 &&
+                    fabs(t->in.rail_mm[r] - cmd) > 2.0 && now - t->rail_cmd_since[r] > SYNC_S;
+        if (stuck) t->blocked |= 1u << gear_of[r][cmd > 0];
+        judge(t, D_SYNC_RAIL1 + r, stuck, 0.0);
+    }
+}
+
+/* How many received messages are missing or invalid now. */
+static int inputs_lost(const tcu_state *t) {
+    int n = 0;
+    for (int k = 0; k < N_RX; k++) n += t->mon[2 * k].failed || t->mon[2 * k + 1].failed;
+    return n;
 }
 
 /* An input the strategy needs is invalid, or a speed it shifts on implausible: hold the gear
@@ -552,10 +593,12 @@ static void fill(const tcu_state *t, const tx_message *m, uint8_t *d) {
         sig_set(d, SIG_TCU_STATUS_SelectorActual, o->selector);
         sig_set(d, SIG_TCU_STATUS_ShiftActive, o->shift_active);
         int active = dtc_active(&t->dtcs);
-        /* limp home is neutral (hydraulic faults); any other active DTC is Degraded */
-        sig_set(d, SIG_TCU_STATUS_LimpHome, t->limp_neutral);
+        /* limp home: on one shaft, in neutral, or holding the gear while two or more inputs
+           are missing at once; any other active DTC is Degraded */
+        int limp = t->limp_neutral || t->limp_shaft || inputs_lost(t) >= 2;
+        sig_set(d, SIG_TCU_STATUS_LimpHome, limp);
         sig_set(d, SIG_TCU_STATUS_TcuState,
-                t->ctrl.mode == M_INIT ? 0 : (t->limp_neutral ? 3 : (active >= 0 ? 2 : 1)));
+                t->ctrl.mode == M_INIT ? 0 : (limp ? 3 : (active >= 0 ? 2 : 1)));
         sig_set(d, SIG_TCU_STATUS_ActiveDtc, active >= 0 ? DTCS[active].status_code : 0);
         sig_set(d, SIG_TCU_STATUS_DtcCount, dtc_count(&t->dtcs));
     } else if (m->id == TCU_DISPLAY_ID) {
@@ -631,6 +674,7 @@ int main(int argc, char **argv) {
     static tcu_state t;
     memset(&t, 0, sizeof t);
     t.in.lever = LEVER_UNKNOWN;
+    t.in.shaft_out = -1;
     t.client = &c;
     t.creep_nm = 30.0;
     ctrl_init(&t.ctrl);
@@ -653,11 +697,15 @@ int main(int argc, char **argv) {
         for (int bus = 0; bus < 2; bus++)
             while (sil_recv(&c, bus, &f)) take(&t, &f);
         t.in.limp = inputs_degraded(&t);
+        for (int c = 0; c < 2; c++)
+            if (active(&t, D_CLUTCH1_PRESSURE + c) || active(&t, D_CLUTCH1_SLIP + c) ||
+                active(&t, D_SHAFT1_SPEED + c))
+                t.limp_shaft |= 1 << c; /* limp home on the other shaft, to the cycle's end */
+        if (t.limp_shaft == 3 || active(&t, D_LINE_PRESSURE)) t.limp_neutral = 1;
+        t.in.shaft_out = t.limp_shaft == 1 ? 0 : (t.limp_shaft == 2 ? 1 : -1);
+        t.in.blocked = t.blocked;
         ctrl_step(&t.ctrl, &t.in, (double)TICK_NS / 1e9, &t.out);
-        if (active(&t, D_CLUTCH1_PRESSURE) || active(&t, D_CLUTCH2_PRESSURE) ||
-            active(&t, D_LINE_PRESSURE))
-            t.limp_neutral = 1; /* the hydraulics cannot be trusted: no drive this cycle */
-        if (t.limp_neutral) {
+        if (t.limp_neutral) { /* no clutch or no line pressure to trust: no drive this cycle */
             t.out.clutch_bar[0] = t.out.clutch_bar[1] = 0.0;
             t.out.gear_actual = t.out.gear_target = t.out.shift_active = 0;
             t.out.intervention = 0;

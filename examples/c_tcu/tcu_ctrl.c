@@ -60,8 +60,8 @@ static const double FINAL[7] = {0, 4.059, 4.059, 4.059, 4.059, 3.136, 3.136};
 #define DOWN_APPROACH_RPM_S 2000.0 /* fastest a downshift's flare is taken away */
 #define RELEASE_SLOPE_NM_S 1500.0 /* ~30 m/s3 in 2nd */
 
-enum kind { UP_ON, UP_OFF, DOWN_ON, DOWN_OFF };
-enum phase { P_FILL, P_TORQUE, P_INERTIA, P_RELEASE, P_LOCK };
+enum kind { UP_ON, UP_OFF, DOWN_ON, DOWN_OFF, SAME_SHAFT };
+enum phase { P_FILL, P_TORQUE, P_INERTIA, P_RELEASE, P_LOCK, P_SWAP, P_ENGAGE };
 
 static double clamp(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
 static double lerp(double a, double b, double y) { return y >= 1.0 ? b : a + (b - a) * y; }
@@ -96,6 +96,10 @@ static int engaged(const ctrl_in *in, int gear) {
     return fabs(in->rail_mm[rail] - pos) < 2.0;
 }
 
+int ctrl_locked_shaft(const tcu_ctrl *c) {
+    return c->mode == M_DRIVE && c->gear != 0 ? shaft_of(c->gear) : -1;
+}
+
 double ctrl_overall(int gear) { return gear ? overall(gear) : 0.0; }
 
 int ctrl_gear_on_rails(const double rail_mm[4], int shaft) {
@@ -110,6 +114,39 @@ int ctrl_gear_on_rails(const double rail_mm[4], int shaft) {
 static double wheel_rpm(const ctrl_in *in) { return in->vehicle_kmh / 3.6 / WHEEL_R_M * 9.549296585513721; }
 /* engine speed the car's speed would give in `gear` */
 static double rpm_in(const ctrl_in *in, int gear) { return wheel_rpm(in) * overall(gear); }
+
+/* A gear the TCU may use now: not on a shaft that is out (limp home), not one that failed to
+ * engage. */
+static int allowed(const ctrl_in *in, int g) {
+    if (g == GEAR_R) return in->shaft_out != 0 && !(in->blocked & (1u << 7));
+    if (g < 1 || g > 6) return 0;
+    return shaft_of(g) != in->shaft_out && !(in->blocked & (1u << g));
+}
+
+static int first_gear(const ctrl_in *in) {
+    for (int g = 1; g <= 6; g++)
+        if (allowed(in, g)) return g;
+    return 0;
+}
+
+static int next_up(const ctrl_in *in, int g) {
+    for (int h = g + 1; h <= 6; h++)
+        if (allowed(in, h)) return h;
+    return 0;
+}
+
+static int next_down(const ctrl_in *in, int g) {
+    for (int h = g - 1; h >= 1; h--)
+        if (allowed(in, h)) return h;
+    return 0;
+}
+
+/* The allowed gear on `shaft` nearest above (up) or below `g`, 0 none. */
+static int on_shaft(const ctrl_in *in, int shaft, int g, int up) {
+    for (int h = up ? g + 1 : g - 1; h >= 1 && h <= 6; h += up ? 1 : -1)
+        if (shaft_of(h) == shaft && allowed(in, h)) return h;
+    return 0;
+}
 
 static double lock_torque(const ctrl_in *in) {
     double t = fabs(in->engine_nm), d = fabs(in->demand_nm);
@@ -189,6 +226,11 @@ static void start_shift(tcu_ctrl *c, const ctrl_in *in, int to) {
     c->boost_nm = 0.0;
     c->kind = up ? (on_power ? UP_ON : UP_OFF) : (on_power ? DOWN_ON : DOWN_OFF);
     c->torque[shaft_of(c->gear)] = lock_torque(in);
+    if (shaft_of(to) == shaft_of(c->gear)) { /* both gears on one shaft: a shift with interruption */
+        c->kind = SAME_SHAFT;
+        enter(c, P_RELEASE);
+        return;
+    }
     enter(c, c->kind == UP_ON ? P_FILL : (c->kind == UP_OFF ? P_RELEASE : P_INERTIA));
 }
 
@@ -236,7 +278,83 @@ static void inertia_up_on(tcu_ctrl *c, const ctrl_in *in, double dt, double e, d
     c->request_nm = plan > 0 ? plan : 0;
 }
 
+/* A shift between two gears of one shaft (limp home on one shaft, a gear that failed): the
+ * clutch opens under a torque cut, the fork changes gear while the engine is steered to the
+ * new gear's speed, and the clutch closes again along a smoothstep slip profile. */
+static void same_shaft_step(tcu_ctrl *c, const ctrl_in *in, double dt) {
+    int s = shaft_of(c->gear);
+    double demand = in->demand_nm > 0 ? in->demand_nm : 0;
+    double ne = in->engine_rpm, ns = in->shaft_rpm[s], e = ne - ns;
+    c->t_phase += dt;
+    c->t_shift += dt;
+    double t = c->t_phase;
+    c->torque[1 - s] = 0.0;
+    switch (c->phase) {
+    case P_RELEASE: {
+        double y = clamp(t / RELEASE_S, 0, 1);
+        c->torque[s] = lerp(c->off0, 0.0, y);
+        c->intervention = 1;
+        c->request_nm = demand * (1.0 - y);
+        if (y >= 1.0) {
+            c->want[s] = c->to_gear;
+            enter(c, P_SWAP);
+        }
+        break;
+    }
+    case P_SWAP: {
+        c->torque[s] = 0.0;
+        double target = rpm_in(in, c->to_gear); /* what the engine will have to turn */
+        if (target > ne + 50.0) {
+            c->intervention = 2;
+            c->request_nm = clamp(demand + KP_NM_PER_RPM * (target - ne), 0, demand + MAX_BLIP_NM);
+        } else {
+            c->intervention = 1;
+            c->request_nm = 0.0;
+        }
+        if (engaged(in, c->to_gear)) {
+            c->slip0 = e;
+            enter(c, P_ENGAGE);
+        } else if (c->t_shift > 2.0) {
+            c->mode = M_NEUTRAL; /* the gear did not come: start again from what is allowed */
+            c->intervention = 0;
+        }
+        break;
+    }
+    case P_ENGAGE: {
+        double span = c->slip0, T = clamp(fabs(span) * 0.4 / 1000.0, 0.15, 0.5), x = t / T;
+        double n_ref = ns + span * (1.0 - smooth(x));
+        double a_ref = c->shaft_accel[s] - span * smooth_slope(x) / T;
+        double tq = span >= 0 ? in->engine_nm - J_NM_PER_RPM_S * a_ref + KP_NM_PER_RPM * (ne - n_ref)
+                              : J_NM_PER_RPM_S * a_ref - in->engine_nm + KP_NM_PER_RPM * (n_ref - ne);
+        c->torque[s] = clamp(tq, 0, lock_torque(in));
+        c->intervention = 1;
+        c->request_nm = demand * clamp(x, 0, 1);
+        if ((x >= 1.0 && fabs(e) < 40.0) || x > 2.5) {
+            c->req0 = c->request_nm;
+            enter(c, P_LOCK);
+        }
+        break;
+    }
+    default: { /* P_LOCK */
+        double y = t / LOCK_S;
+        c->torque[s] = lerp(c->on0, lock_torque(in), y);
+        c->request_nm = lerp(c->req0, demand, y);
+        if (y >= 1.0) {
+            c->intervention = 0;
+            c->request_nm = 0.0;
+            c->gear = c->to_gear;
+            c->mode = M_DRIVE;
+        }
+        break;
+    }
+    }
+}
+
 static void shift_step(tcu_ctrl *c, const ctrl_in *in, double dt) {
+    if (c->kind == SAME_SHAFT) {
+        same_shaft_step(c, in, dt);
+        return;
+    }
     int off = shaft_of(c->gear), on = shaft_of(c->to_gear);
     double te = in->engine_nm > 0 ? in->engine_nm : 0;
     double demand = in->demand_nm;
@@ -426,7 +544,8 @@ void ctrl_step(tcu_ctrl *c, const ctrl_in *in, double dt, ctrl_out *out) {
     if (in->pedal_pct >= 95.0 && c->pedal_prev < 95.0) c->kick = 1;
     if (in->pedal_pct < 90.0) c->kick = 0;
     c->pedal_prev = in->pedal_pct;
-    int launch_gear = in->lever == LEVER_R ? GEAR_R : (drive_lever(in->lever) ? 1 : 0);
+    int launch_gear = in->lever == LEVER_R ? (allowed(in, GEAR_R) ? GEAR_R : 0)
+                                           : (drive_lever(in->lever) ? first_gear(in) : 0);
     int pending = 0; /* a shift waits for its preselection */
 
     switch (c->mode) {
@@ -437,9 +556,10 @@ void ctrl_step(tcu_ctrl *c, const ctrl_in *in, double dt, ctrl_out *out) {
     case M_NEUTRAL:
         c->torque[0] = c->torque[1] = 0.0;
         c->gear = 0;
+        if (in->shaft_out == 0 || in->shaft_out == 1) c->want[in->shaft_out] = 0;
         if (launch_gear && fabs(in->vehicle_kmh) < 4.0) {
-            c->want[0] = launch_gear;
-            if (launch_gear == 1) c->want[1] = 2;
+            c->want[shaft_of(launch_gear)] = launch_gear;
+            if (launch_gear == 1 && allowed(in, 2)) c->want[1] = 2;
             if (engaged(in, launch_gear)) {
                 c->gear = launch_gear;
                 c->mode = M_LAUNCH;
@@ -450,7 +570,7 @@ void ctrl_step(tcu_ctrl *c, const ctrl_in *in, double dt, ctrl_out *out) {
         break;
     case M_LAUNCH: {
         int s = shaft_of(c->gear), lock;
-        if (launch_gear != c->gear) {
+        if (!launch_gear || (launch_gear == GEAR_R) != (c->gear == GEAR_R) || !allowed(in, c->gear)) {
             c->mode = M_NEUTRAL;
             c->torque[0] = c->torque[1] = 0.0;
             break;
@@ -470,7 +590,8 @@ void ctrl_step(tcu_ctrl *c, const ctrl_in *in, double dt, ctrl_out *out) {
         /* towards the locked capacity without a step */
         c->torque[s] = towards(c->torque[s], lock_torque(in), 4000.0 * dt);
         c->torque[1 - s] = 0.0;
-        if ((c->gear == 1 || c->gear == GEAR_R) && in->engine_rpm < 900.0) {
+        int lowest = c->gear == GEAR_R || c->gear == first_gear(in) || !next_down(in, c->gear);
+        if (in->engine_rpm < (lowest ? 900.0 : 800.0)) {
             c->mode = M_LAUNCH; /* down to idle: slip again (creep) */
             c->locking = 0;
             c->n_ref = in->engine_rpm;
@@ -485,14 +606,30 @@ void ctrl_step(tcu_ctrl *c, const ctrl_in *in, double dt, ctrl_out *out) {
             to = c->manual_to;
             if (ne > 4800.0 && c->gear < 6) to = c->gear + 1;
             if (ne < 1000.0 && c->gear > 1) to = c->gear - 1;
+        } else if (!allowed(in, c->gear)) {
+            /* limp home: over to the nearest allowed gear on the other shaft */
+            int up = on_shaft(in, 1 - s, c->gear, 1), down = on_shaft(in, 1 - s, c->gear, 0);
+            to = (down && rpm_in(in, down) < 4500.0) ? down : up;
+            if (!to) {
+                c->mode = M_NEUTRAL;
+                c->torque[0] = c->torque[1] = 0.0;
+                break;
+            }
         } else if (!in->limp) {
-            if (c->gear < 6 && ne > upshift_rpm(pedal)) to = c->gear + 1;
-            else if (c->gear > 1 && ne < downshift_rpm(pedal)) to = c->gear - 1;
-            else if (c->kick && c->gear > 1 && rpm_in(in, c->gear - 1) < 0.9 * upshift_rpm(pedal))
-                to = c->gear - 1; /* kickdown: below the gear's own upshift point, so no hunting */
+            int up = next_up(in, c->gear), down = next_down(in, c->gear);
+            /* a step over a missing gear lands lower: only when the engine stays above the
+               downshift point there, and back down only when it stays below the upshift one */
+            if (up && ne > upshift_rpm(pedal) && rpm_in(in, up) > downshift_rpm(pedal)) to = up;
+            else if (down && ne < downshift_rpm(pedal) && rpm_in(in, down) < upshift_rpm(pedal)) to = down;
+            else if (c->kick && down && rpm_in(in, down) < 0.9 * upshift_rpm(pedal))
+                to = down; /* kickdown: below the gear's own upshift point, so no hunting */
         }
         int other = 1 - s;
-        if (to) {
+        if (to && shaft_of(to) == s) {
+            start_shift(c, in, to); /* same shaft: the fork moves once the clutch is open */
+            c->manual_to = 0;
+            c->kick = 0;
+        } else if (to) {
             c->want[other] = to;
             if (engaged(in, to)) {
                 start_shift(c, in, to);
@@ -503,9 +640,10 @@ void ctrl_step(tcu_ctrl *c, const ctrl_in *in, double dt, ctrl_out *out) {
         } else {
             /* preselect the gear the next shift will want */
             double mid = c->manual ? (pedal > 30.0 ? 0.0 : 3000.0) : 0.5 * (upshift_rpm(pedal) + downshift_rpm(pedal));
-            int up = c->gear < 6 && (ne > mid || c->gear == 1);
-            int g = up ? c->gear + 1 : c->gear - 1;
-            if (g >= 1 && g <= 6 && rpm_in(in, g) < 5200.0) c->want[other] = g;
+            int up = c->gear < 6 && (ne > mid || c->gear == first_gear(in));
+            int g = on_shaft(in, other, c->gear, up);
+            if (!g) g = on_shaft(in, other, c->gear, !up);
+            if (!g || rpm_in(in, g) < 5200.0) c->want[other] = g;
         }
         break;
     }

@@ -25,7 +25,9 @@ typedef struct {
     int lever;           /* LEVER_*; LEVER_UNKNOWN until the selector was received */
     int brake;
     int paddle_up, paddle_down;
-    int limp;            /* a fault asks for limp home: hold the gear, no more shifts */
+    int limp;            /* a fault asks to hold the gear: no more shifts */
+    int shaft_out;       /* limp home on one shaft: the shaft (0 odd, 1 even) not to drive, or -1 */
+    unsigned blocked;    /* gears that failed to engage: bit g (1-6), bit 7 reverse */
 } ctrl_in;
 
 typedef struct {
@@ -78,6 +80,8 @@ void ctrl_init(tcu_ctrl *c);
 double ctrl_overall(int gear);
 /* the gear engaged on an input shaft (0 odd, 1 even) by its fork positions, 0 none */
 int ctrl_gear_on_rails(const double rail_mm[4], int shaft);
+/* the shaft whose clutch is commanded locked (driving, no shift), or -1 */
+int ctrl_locked_shaft(const tcu_ctrl *c);
 void ctrl_step(tcu_ctrl *c, const ctrl_in *in, double dt_s, ctrl_out *out);
 
 #endif /* TCU_CTRL_H */

@@ -5,11 +5,15 @@
 # the services of uds.c) and runs it.
 tcu_description: 1
 name: c_tcu example
-# no traction control; a missing or invalid input it needs, or an implausible speed, holds the
-# gear; a hydraulic fault (clutch or line pressure) is limp home in neutral to the cycle's end
+# No traction control.  A missing or invalid input it needs, or an implausible output speed,
+# holds the gear.  Limp home (to the end of the ignition cycle): a clutch that does not reach its
+# pressure or slips, or an implausible input-shaft speed, leaves the gears of the other shaft
+# (shifts on one shaft with interruption); both shafts, or the line pressure, neutral; two or more
+# inputs missing at once hold the gear (LimpHome while they are missing).  A fork that does not
+# engage takes its gear out of use.
 capabilities: [upshift, downshift, kickdown, manual_mode, paddles, reverse, park, creep, launch,
                limp_home, engine_intervention, grade_hold]
-limp_home: neutral
+limp_home: hold_gear
 status_fields: [gear_actual, gear_target, selector_actual, shift_active, limp_home, tcu_state,
                 active_dtc, dtc_count, display_gear, display_mode]
 diagnostics:
@@ -58,11 +62,19 @@ diagnostics:
     - {number: 0x17C264, class: VEHICLE_SPEED_IMPLAUSIBLE, name: P17C2-64 ESP vehicle speed, debounce_ms: 300, latched: true, status_code: 0xC264}
     - {number: 0x17C364, class: SHAFT1_SPEED_IMPLAUSIBLE, name: P17C3-64 input shaft 1 speed, debounce_ms: 300, latched: true, warning_lamp: true, status_code: 0xC364}
     - {number: 0x17C464, class: SHAFT2_SPEED_IMPLAUSIBLE, name: P17C4-64 input shaft 2 speed, debounce_ms: 300, latched: true, warning_lamp: true, status_code: 0xC464}
+    # a clutch commanded locked slipping more than 150 rpm; a fork not at its gear 0.6 s after
+    # the command (debounce 0: the 0.6 s are the test's own time)
+    - {number: 0x17A400, class: CLUTCH1_SLIP, name: P17A4-00 clutch 1 slip, debounce_ms: 300, latched: true, warning_lamp: true, status_code: 0xA400}
+    - {number: 0x17A500, class: CLUTCH2_SLIP, name: P17A5-00 clutch 2 slip, debounce_ms: 300, latched: true, warning_lamp: true, status_code: 0xA500}
+    - {number: 0x17D171, class: SYNC_RAIL1_FAILED, name: P17D1-71 rail 1 (gears 1/3), debounce_ms: 600, latched: true, warning_lamp: true, status_code: 0xD171}
+    - {number: 0x17D271, class: SYNC_RAIL2_FAILED, name: P17D2-71 rail 2 (gears 5/R), debounce_ms: 600, latched: true, warning_lamp: true, status_code: 0xD271}
+    - {number: 0x17D371, class: SYNC_RAIL3_FAILED, name: P17D3-71 rail 3 (gears 2/4), debounce_ms: 600, latched: true, warning_lamp: true, status_code: 0xD371}
+    - {number: 0x17D471, class: SYNC_RAIL4_FAILED, name: P17D4-71 rail 4 (gear 6), debounce_ms: 600, latched: true, warning_lamp: true, status_code: 0xD471}
   dids:
     - name: software_version
       did: 0xF189
       fields: [{name: version, type: ascii, length: 10}]
-    - name: vehicle_speed
+    - name: vehicle_speed           # the ESP's vehicle speed as received (it shifts on the output speed)
       did: 0xFD10
       fields: [{name: speed, type: uint16, scale: 0.01, unit: km/h}]
     - name: engine_speed

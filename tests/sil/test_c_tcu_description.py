@@ -34,7 +34,7 @@ def test_the_description_loads() -> None:
     d = load_description(DESCRIPTION)
     assert d.name == "c_tcu example"
     assert d.diagnostics is not None
-    assert d.limp_home == "neutral" and "limp_home" in d.capabilities
+    assert d.limp_home == "hold_gear" and "limp_home" in d.capabilities
     assert "traction_control" not in d.capabilities
 
 

@@ -119,10 +119,11 @@ def test_c_tcu_serves_uds_on_its_own_numbers(
     ("name", "dtc", "passing"),
     [
         # the clutch commands stop reaching the plant: clutch 1's pressure falls short of its
-        # command, limp home in neutral, the engine held off its limiter with nothing to drive
+        # command and it slips although commanded locked, limp home, the engine held off its
+        # limiter with nothing to drive
         (
             "faults/clutch_cmd_stop",
-            "0x17A192",
+            "0x17A192 0x17A400",
             ["TCU leaves normal operation", "engine limited while the drive is lost"],
         ),
         ("faults/line_pressure_loss", "0x17A392", ["no clutch tie-up"]),
@@ -138,7 +139,18 @@ def test_c_tcu_serves_uds_on_its_own_numbers(
             "0x17C164",
             ["the ESP vehicle speed is not blamed (it agrees with the output speed)"],
         ),
-        ("faults/shaft1_speed_offset", "0x17C364", []),
+        # shaft 1 reads high: limp home on the even shaft
+        ("faults/shaft1_speed_offset", "0x17C364", ["drives on the even shaft only"]),
+        # a weak clutch 2 slips in 2nd: limp home on the odd shaft
+        ("faults/clutch2_weak", "0x17A500", ["drives on the odd shaft at the end"]),
+        # clutch 1 holds no pressure: launch in 2nd on clutch 2
+        (
+            "faults/clutch1_stuck_open",
+            "0x17A192",
+            ["moving on clutch 2", "clutch 1 never transmits"],
+        ),
+        # 2nd does not engage: its fork is given up, 1-3 on one shaft
+        ("faults/sync_fail_gear2", "0x17D371", ["second gear never drives", "third gear reached"]),
         # Shaft2Speed sends its Error code: the message is invalid, not missing
         ("faults/shaft2_speed_dropout", "0xD51181", ["no shift while the speed is missing"]),
     ],
@@ -158,7 +170,7 @@ def test_c_tcu_reports_faults_in_its_own_numbering(
     _, err = tcu.communicate(timeout=60)
     assert tcu.returncode == 0, err
     assert result.diagnostics is not None
-    assert [d["dtc"] for d in result.diagnostics["dtcs_read"]] == [dtc]
+    assert [d["dtc"] for d in result.diagnostics["dtcs_read"]] == dtc.split()
     by_name = {c.name: c for c in result.checks}
     for check in passing:
         assert by_name[check].passed, check
