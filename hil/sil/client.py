@@ -27,7 +27,7 @@ import socket
 import struct
 import time
 from collections import deque
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 __all__ = [
@@ -412,10 +412,23 @@ def decode_message(kind: int, body: bytes) -> Message:
     return message
 
 
-def _recv_exactly(sock: socket.socket, n: int, what: str) -> bytes:
+def _recv_exactly(
+    sock: socket.socket,
+    n: int,
+    what: str,
+    deadline: float | None = None,
+    clock: Callable[[], float] = time.monotonic,
+) -> bytes:
     chunks: list[bytes] = []
     got = 0
     while got < n:
+        if deadline is not None:
+            # the deadline holds for the whole message, not for each recv: a peer trickling
+            # one byte at a time must not hold the reader off (each recv gets what is left)
+            left = deadline - clock()
+            if left <= 0:
+                raise TimeoutError(f"{what} not complete by the deadline ({got} of {n} bytes)")
+            sock.settimeout(left)
         try:
             chunk = sock.recv(n - got)
         except (ConnectionResetError, BrokenPipeError) as exc:
@@ -429,17 +442,23 @@ def _recv_exactly(sock: socket.socket, n: int, what: str) -> bytes:
     return b"".join(chunks) if len(chunks) != 1 else chunks[0]
 
 
-def read_message(sock: socket.socket) -> tuple[int, bytes]:
+def read_message(
+    sock: socket.socket,
+    deadline: float | None = None,
+    clock: Callable[[], float] = time.monotonic,
+) -> tuple[int, bytes]:
     """(type, body) of the next message; the length is checked before anything else is read,
     so a garbage peer can neither exhaust memory nor make the reader wait for bytes it never
-    announced."""
-    (length,) = _LEN.unpack(_recv_exactly(sock, 4, "a message length"))
+    announced.  With a ``deadline`` (a reading of ``clock``) the whole message must be in by
+    then, or :class:`TimeoutError`: the reader's watchdog is per message, not per ``recv``."""
+    head = _recv_exactly(sock, 4, "a message length", deadline, clock)
+    (length,) = _LEN.unpack(head)
     if not 1 <= length <= MAX_MESSAGE:
         raise ProtocolError(
             f"message length {length} out of range (1..{MAX_MESSAGE}): not this protocol?",
             ErrorCode.LENGTH,
         )
-    data = _recv_exactly(sock, length, "a message")
+    data = _recv_exactly(sock, length, "a message", deadline, clock)
     return data[0], data[1:]
 
 

@@ -148,10 +148,13 @@ class LockstepListener:
             self._path = None
 
 
-def _read(conn: socket.socket, deadline: float) -> object:
-    """The next message, failing past the wall-clock ``deadline`` (``time.monotonic``)."""
-    conn.settimeout(max(0.0, deadline - time.monotonic()) or 1e-6)
-    kind, body = read_message(conn)
+def _read(
+    conn: socket.socket, deadline: float, clock: Callable[[], float] = time.monotonic
+) -> object:
+    """The next whole message, failing with :class:`TimeoutError` past ``deadline`` (a reading
+    of ``clock``, the bench's wall clock): the deadline is per message, so a TCU trickling a
+    message byte by byte cannot hold the watchdog off."""
+    kind, body = read_message(conn, deadline, clock)
     return decode_message(kind, body)
 
 
@@ -236,6 +239,8 @@ class LockstepNode:
         records = self._records
         self.frames_to_tcu += len(records)
         try:
+            # the last read left the socket's timeout at what remained of its deadline
+            conn.settimeout(self.step_timeout_s)
             conn.sendall(encode_step(index, now_ns, until, len(records), b"".join(records)))
         except OSError as exc:
             self._abort(f"external TCU disconnected at {_at(now_ns)} ({exc.strerror or exc})")
