@@ -1,32 +1,34 @@
-"""An external TCU killed mid-run: the plant reaches its safe state within the supervision
-timeout, the verdict fails naming the missing messages, and a restarted TCU resumes control.
+"""A TCU killed mid-run: the plant reaches its safe state within the supervision timeout, the
+verdict fails naming the missing messages, and a restarted TCU resumes control.
 
-Real time across processes (udp_multicast in a network namespace).  The kill happens at a wall
-time, so where in the drive it lands varies a little; what is asserted holds wherever it lands.
+In virtual time, so every instant is exact and the test holds on a loaded machine (the
+real-time version across processes, which a scheduling stall of tens of ms could break, is
+``benchmarks/bench_cross_process.py``).  To the bench a killed TCU is frames that stop and a
+restarted one is a fresh controller (counters from 0, state Init) on the same buses; the TCU
+under test here is the reference TCU, wrapped so that it dies at 4.0 s, hears nothing while
+dead, and is built anew at 5.5 s.
 """
 
 from __future__ import annotations
 
 import csv
 import json
-import signal
-import subprocess
-import sys
-import time
 from pathlib import Path
+from typing import Any
 
 import can
 import pytest
 
-from tests.netns import NetNamespace
+import hil.tcu.node
+from hil.cli import main
 
-ROOT = Path(__file__).resolve().parents[2]
-pytestmark = pytest.mark.netns
+MS = 1_000_000
+KILL_NS = 4_000 * MS
+RESTART_NS = 5_500 * MS
 
 SCENARIO = """\
 scenario: tcu_kill_restart
-duration_s: 12
-tcu: {type: external, startup_timeout_s: 5}
+duration_s: 9
 timeline:
   - {at_s: 0.0, selector: D, brake_pressure_bar: 30}
   - {at_s: 0.8, brake_pressure_bar: 0}
@@ -41,60 +43,44 @@ checks:
 """
 
 
-def _tcu(netns: NetNamespace, specs: dict[str, str]) -> subprocess.Popen[str]:
-    bus_args = [a for n, s in specs.items() for a in ("--bus", f"{n}={s}")]
-    proc = subprocess.Popen(
-        netns.command([sys.executable, "-m", "hil", "tcu", *bus_args]),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        cwd=ROOT,
-    )
-    assert proc.stderr is not None
-    assert "running" in proc.stderr.readline()
-    return proc
+class KilledAndRestartedTcu:
+    """The reference TCU, dead from ``KILL_NS`` to ``RESTART_NS``, then a new one."""
+
+    def __init__(self, buses: dict[str, can.BusABC], **kwargs: Any) -> None:
+        self._buses = buses
+        self._kwargs = kwargs
+        self._tcu = REAL_TCU_NODE(buses, **kwargs)
+        self.restarted: Any = None
+
+    def __getattr__(self, name: str) -> Any:  # what the runner asks of a TCU (codecs, map)
+        return getattr(self._tcu, name)
+
+    def poll(self, now_ns: int) -> None:
+        if KILL_NS <= now_ns < RESTART_NS:
+            for bus in self._buses.values():  # a dead process reads nothing: frames are lost
+                while bus.recv(0) is not None:
+                    pass
+            return
+        if now_ns >= RESTART_NS and self.restarted is None:
+            self.restarted = self._tcu = REAL_TCU_NODE(self._buses, **self._kwargs)
+        if now_ns >= self._tcu.next_poll_ns:
+            self._tcu.poll(now_ns)
+
+
+REAL_TCU_NODE = hil.tcu.node.TcuNode
 
 
 def test_killed_tcu_gives_safe_state_and_a_restart_resumes(
-    netns: NetNamespace, tmp_path: Path
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    specs = netns.bus_specs(index=3)
     scenario = tmp_path / "tcu_kill_restart.yaml"
     scenario.write_text(SCENARIO)
     out = tmp_path / "run"
-    tcu = _tcu(netns, specs)
-    bus_args = [a for n, s in specs.items() for a in ("--bus", f"{n}={s}")]
-    bench = subprocess.Popen(
-        netns.command(
-            [
-                sys.executable,
-                "-m",
-                "hil",
-                "run",
-                str(scenario),
-                "--tcu",
-                "external",
-                "--realtime",
-                "--out",
-                str(out),
-                *bus_args,
-            ]
-        ),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        cwd=ROOT,
-    )
-    time.sleep(4.0)  # a wall-clock moment of the real-time run, not a wait for a condition
-    tcu.send_signal(signal.SIGKILL)
-    tcu.wait(timeout=10)
-    time.sleep(1.5)
-    restarted = _tcu(netns, specs)
-    stdout, stderr = bench.communicate(timeout=60)
-    restarted.send_signal(signal.SIGTERM)
-    restarted.communicate(timeout=20)
+    monkeypatch.setattr(hil.tcu.node, "TcuNode", KilledAndRestartedTcu)
+    code = main(["run", str(scenario), "--out", str(out), "--no-plots"])
+    stdout = capsys.readouterr().out
 
-    assert bench.returncode == 1, stderr  # a failed verdict, not a crash
+    assert code == 1, stdout  # a failed verdict, not a crash
     summary = json.loads((out / "summary.json").read_text())
     failed = {c["name"] for c in summary["checks"] if not c["passed"]}
     assert failed == {"TCU_CLUTCH_CMD stays valid", "TCU_RAIL_CMD stays valid"}
@@ -108,10 +94,10 @@ def test_killed_tcu_gives_safe_state_and_a_restart_resumes(
     back = [e for e in events if e["valid"] == "1" and float(e["time_s"]) > t_lost]
     assert back, "the restarted TCU's commands were never accepted again"
     t_back = float(back[0]["time_s"])
+    # the restarted TCU was heard within its first cycles (its counter starts again from 0)
+    assert RESTART_NS / 1e9 <= t_back <= RESTART_NS / 1e9 + 0.05
 
-    # the timeout came no earlier than 3 cycles (30 ms) after the last good frame; how much later
-    # depends on the wall clock here (a stalled bench step sees it late), so the exact 30-31 ms
-    # is asserted in virtual time (tests/bench/test_bench.py), not here
+    # the timeout: 3 cycles (30 ms) after the last good frame, seen within one 1 ms step
     log = list(can.BLFReader(out / "can.blf"))
     epoch = min(m.timestamp for m in log if not m.is_rx)  # IGNITION off at t = 0
     last = max(
@@ -119,7 +105,8 @@ def test_killed_tcu_gives_safe_state_and_a_restart_resumes(
         for m in log
         if m.is_rx and m.arbitration_id == 0x280 and m.timestamp - epoch < t_lost
     )
-    assert t_lost - last >= 0.030, (last, t_lost)
+    assert last < KILL_NS / 1e9 <= t_lost
+    assert 0.030 <= round(t_lost - last, 6) <= 0.031, (last, t_lost)
 
     with (out / "trace.csv").open() as f:
         rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
@@ -129,6 +116,7 @@ def test_killed_tcu_gives_safe_state_and_a_restart_resumes(
     assert during and all(r["clutch1_pressure_cmd_bar"] == 0.0 for r in during)
     assert all(r["clutch2_pressure_cmd_bar"] == 0.0 for r in during)
     settled = [r for r in during if r["time_s"] >= t_lost + 0.2]
+    assert settled
     assert all(r["clutch1_pressure_bar"] < 0.1 and r["clutch2_pressure_bar"] < 0.1 for r in settled)
     # control resumed: after the restart the TCU drives the car again
     after = [r for r in rows if r["time_s"] > t_back + 1.0]

@@ -108,15 +108,22 @@ def two_hosts() -> Iterator[tuple[str, str]]:
 
 LISTEN = textwrap.dedent(
     """
-    import json, sys, time
+    import json, sys, threading, time
     import can
     from hil.can.channels import open_bus, parse_bus_spec
     bus = open_bus(parse_bus_spec(sys.argv[1]))
     local = open_bus(parse_bus_spec(sys.argv[1].replace("vehicle=", "local=")))
     print("ready", flush=True)
     got, errors = [], 0
-    deadline = time.monotonic() + 3
+    # listen until the test says the attack is over (a line on stdin), then 0.5 s more: no
+    # fixed window that a slow start of the attacker on a loaded machine could miss
+    over = threading.Event()
+    threading.Thread(target=lambda: (sys.stdin.readline(), over.set()), daemon=True).start()
+    deadline = time.monotonic() + 60  # a bound, should the test never say so
     while time.monotonic() < deadline:
+        if over.is_set():
+            over.clear()
+            deadline = time.monotonic() + 0.5
         try:
             msg = bus.recv(0.05)
         except can.CanError:
@@ -157,6 +164,7 @@ def test_udp_multicast_hears_only_this_machine(two_hosts: tuple[str, str], loopb
     spec = "vehicle=udp_multicast:239.74.163.9,port=43190" + ("" if loopback else ",loopback=false")
     listener = subprocess.Popen(
         ["ip", "netns", "exec", bench, sys.executable, "-c", LISTEN, spec],
+        stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         text=True,
         env=env,
@@ -170,6 +178,9 @@ def test_udp_multicast_hears_only_this_machine(two_hosts: tuple[str, str], loopb
             env=env,
             timeout=30,
         )
+        assert listener.stdin is not None
+        listener.stdin.write("over\n")
+        listener.stdin.flush()
         result = json.loads(listener.stdout.readline())
     finally:
         listener.wait(timeout=30)

@@ -5,11 +5,11 @@ from __future__ import annotations
 import io
 import json
 import struct
-import threading
 import uuid
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import can
 import pytest
@@ -119,7 +119,10 @@ def test_a_passing_run_writes_the_whole_folder(
     assert [set(c) for c in summary["checks"]] == [keys] * 2
     timing = summary["timing"]
     assert timing["mode"] == "virtual" and timing["sim_time_s"] == 3.0
-    assert timing["wall_time_s"] > 0 and timing["realtime_factor"] > 1
+    # the factor is simulated over wall time (how much faster than real time is a benchmark's
+    # figure, not a test's: a loaded runner may take longer than the 3 s simulated)
+    assert timing["wall_time_s"] > 0
+    assert timing["realtime_factor"] == pytest.approx(3.0 / timing["wall_time_s"], rel=0.02)
     assert set(summary["frames"]) == {"vehicle", "plant"}
     # the CAN log holds every logged frame, readable by python-can
     logged = sum(c["logged"] for c in summary["frames"].values())
@@ -218,9 +221,9 @@ def test_paper_table3_passes_and_repeats_byte_for_byte(
     assert shifts == [(1, 2), (2, 3), (3, 4), (4, 5), (5, 6)]
 
 
-def _reference_tcu_thread(specs: dict[str, str]) -> tuple[threading.Thread, threading.Event]:
+def _reference_tcu_outside_the_bench(specs: dict[str, str]) -> tuple[Any, list[can.BusABC]]:
+    """The reference TCU on bus objects of its own: to the bench, an external TCU."""
     from hil.can.channels import open_bus, parse_bus_spec
-    from hil.clock import RealTimeClock
     from hil.resources import dbc_dir
     from hil.tcu.calibration import load_calibration
     from hil.tcu.node import TcuNode
@@ -232,50 +235,63 @@ def _reference_tcu_thread(specs: dict[str, str]) -> tuple[threading.Thread, thre
         plant_dbc=dbc_dir() / "plant_io.dbc",
         calibration=load_calibration(),
     )
-    stop = threading.Event()
-
-    def serve() -> None:
-        try:
-            node.run(RealTimeClock(spin_margin_ns=200_000), stop)
-        finally:
-            for bus in buses.values():
-                bus.shutdown()
-
-    thread = threading.Thread(target=serve, daemon=True)
-    thread.start()
-    return thread, stop
+    return node, list(buses.values())
 
 
 def test_external_tcu_runs_in_real_time(
-    tmp_path: Path, write_scenario: Callable[..., Path], capsys: pytest.CaptureFixture[str]
+    tmp_path: Path,
+    write_scenario: Callable[..., Path],
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
+    # ``--tcu external`` on virtual buses runs in real time: the bench starts no TCU and waits
+    # for one on the buses.  The wall clock is scripted (tests/scripted_time.py) and the
+    # external TCU runs while the bench sleeps, as a process of its own would: the run is the
+    # same every time, whatever the machine's load (the real-time run across processes on a
+    # real machine is benchmarks/bench_cross_process.py).
+    from hil.clock import RealTimeClock
+    from hil.scenario import runner
+    from tests.scripted_time import ScriptedTime
+
     tag = uuid.uuid4().hex[:8]
     specs = {"vehicle": f"virtual:ext-veh-{tag}", "plant": f"virtual:ext-plant-{tag}"}
     path = write_scenario(
         "scenario: ext\nduration_s: 1.5\ntcu: {type: external, startup_timeout_s: 1.0}\n"
         + DRIVE.replace("1.0, pedal_pct: 40", "1.0, pedal_pct: 20")
         + "checks:\n  - {eventually: tcu_state == 1, within_ms: 1000}\n"
-        # a TCU thread in the test process stalls when the machine is loaded: its frames time
-        # out at the bench, which since issue 13 fails the verdict unless declared
-        + "allow:\n"
-        + "".join(
-            f"  - {{message: {m}, from_s: 0, reason: thread TCU under load}}\n"
-            for m in ("TCU_CLUTCH_CMD", "TCU_RAIL_CMD", "TCU_ENG_REQ", "TCU_STATUS")
-        )
     )
-    thread, stop = _reference_tcu_thread(specs)
+    tcu, tcu_buses = _reference_tcu_outside_the_bench(specs)
+    wall = ScriptedTime(overshoot_ns=60_000, meanwhile=(lambda: tcu.next_poll_ns, tcu.poll))
+    clocks: list[RealTimeClock] = []
+
+    def scripted_clock() -> RealTimeClock:
+        clocks.append(RealTimeClock(clock_ns=wall.clock_ns, sleep=wall.sleep, timer_slack_ns=None))
+        return clocks[-1]
+
+    monkeypatch.setattr(runner, "RealTimeClock", scripted_clock)
     try:
         args = ["run", str(path), "--out", str(tmp_path / "run"), "--no-plots"]
         for name, spec in specs.items():
             args += ["--bus", f"{name}={spec}"]
         rc = main(args)
     finally:
-        stop.set()
-        thread.join(5)
+        for bus in tcu_buses:
+            bus.shutdown()
     assert rc == 0, capsys.readouterr().out
-    timing = json.loads((tmp_path / "run" / "summary.json").read_text())["timing"]
+    assert clocks and wall.sleeps > 1000  # the bench waited on the scripted clock
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    timing = summary["timing"]
     assert timing["mode"] == "realtime" and timing["sim_time_s"] == 1.5
     assert {"lateness_p50_us", "lateness_p99_us", "lateness_max_us", "overruns"} <= set(timing)
+    assert timing["overruns"] == 0
+    # the external TCU drove the plant bus and no frame of it was refused or missed
+    assert summary["frames"]["plant"]["received"] > 0
+    assert all(c["rejected"] == 0 for c in summary["frames"].values())
+    assert summary["passed"]  # the check, and no invalid period of a TCU message
+    # the TCU kept its 10 ms cycle to the frame: the scripted wall clock has no stall
+    plant = {m["name"]: m for m in summary["frames"]["plant"]["bus"]["messages"]}
+    assert plant["TCU_CLUTCH_CMD"]["count"] == 150 == tcu.cycles
+    assert plant["TCU_CLUTCH_CMD"]["cycle_ms_max"] == 10.0
 
 
 def test_an_external_tcu_that_never_answers_is_bad_input(

@@ -11,7 +11,9 @@ import sys
 import can
 import pytest
 
+from hil.clock import RealTimeClock
 from hil.commands import tcu as tcu_command
+from tests.scripted_time import ScriptedTime
 
 
 def _parse(argv: list[str]) -> argparse.Namespace:
@@ -21,7 +23,15 @@ def _parse(argv: list[str]) -> argparse.Namespace:
     return parser.parse_args(["tcu", *argv])
 
 
-def test_runs_for_a_duration_and_sends_its_frames() -> None:
+def test_runs_for_a_duration_and_sends_its_frames(monkeypatch: pytest.MonkeyPatch) -> None:
+    # on a scripted wall clock (tests/scripted_time.py): the count of frames in 0.25 s is exact
+    # and the same on a loaded machine, where a stall of the real clock would drop cycles
+    wall = ScriptedTime(overshoot_ns=80_000)
+    monkeypatch.setattr(
+        tcu_command,
+        "RealTimeClock",
+        lambda **kw: RealTimeClock(**kw, clock_ns=wall.clock_ns, sleep=wall.sleep),
+    )
     listeners = {
         n: can.Bus(interface="virtual", channel=f"tcu-cli-{n}", receive_own_messages=False)
         for n in ("vehicle", "plant")
@@ -47,7 +57,8 @@ def test_runs_for_a_duration_and_sends_its_frames() -> None:
             bus.shutdown()
     # TCU_ENG_REQ, TCU_CLUTCH_CMD, TCU_RAIL_CMD every 10 ms; TCU_STATUS every 20 ms
     assert set(ids) >= {0x200, 0x210, 0x280, 0x290}
-    assert 18 <= ids[0x200] <= 27 and 9 <= ids[0x210] <= 14
+    assert wall.sleeps > 200  # it waited on the scripted clock
+    assert (ids[0x200], ids[0x280], ids[0x290], ids[0x210]) == (25, 25, 25, 13)
 
 
 def test_sigterm_stops_cleanly() -> None:

@@ -1,5 +1,5 @@
 # Cross-process UDS in real time: the bench reads and clears the DTCs of a TCU in another
-# process (tests/uds/test_cross_process_uds.py).  Standing in P, so VM stalls matter little.
+# process (benchmarks/bench_cross_process.py, run "uds").  Standing in P, so VM stalls matter little.
 scenario: cross_read_clear
 duration_s: 5
 timeline:

@@ -1,5 +1,6 @@
 """A tester written with udsoncan's Client alone (can-isotp's CanStack on a python-can bus):
-run as a script against ``hil tcu``; prints what it read as one JSON line.
+run as a script against ``hil tcu`` (benchmarks/bench_cross_process.py); prints what it read
+as one JSON line.
 
 Nothing of dct-hil is imported except the DID layouts (to tell udsoncan how to decode them,
 as a tester is told by the ECU's diagnostic description).
@@ -33,6 +34,9 @@ def main(channel: str, port: int) -> int:
     config["request_timeout"] = 5.0
     config["p2_timeout"] = 2.0
     config["p2_star_timeout"] = 6.0
+    # keep the client's own P2 after a session change: the server's 50 ms is a wall-clock wait
+    # here, which a stall of this shared machine exceeds
+    config["use_server_timing"] = False
     config["extended_data_size"] = 1
     out: dict[str, object] = {}
     try:
