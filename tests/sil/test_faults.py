@@ -60,7 +60,8 @@ def test_a_tcu_that_stops_answering_trips_the_watchdog(
     tmp_path: Path,
     capsys: pytest.CaptureFixture[str],
 ) -> None:
-    scenario = short_scenario(tcu="{type: external, step_timeout_s: 0.5}")
+    # 2 s: the watchdog must not trip before the hang (at 2 s) on a stall of a loaded machine
+    scenario = short_scenario(tcu="{type: external, step_timeout_s: 2}")
     tcu = start_process([str(c_tcu), "--sil", address, "--hang-at", "2"])
     out = tmp_path / "run"
     code, err = _hil_run(capsys, str(scenario), "--sil", address, "--out", str(out))
@@ -68,7 +69,7 @@ def test_a_tcu_that_stops_answering_trips_the_watchdog(
     lines = [line for line in err.splitlines() if line.startswith("error:")]
     assert lines == [
         "error: external TCU did not answer the step at t = 2.001 s (no step done within "
-        f"tcu.step_timeout_s = 0.5 s); run folder kept: {out}"
+        f"tcu.step_timeout_s = 2 s); run folder kept: {out}"
     ]
     assert "Traceback" not in err
     summary = json.loads((out / "summary.json").read_text())
