@@ -10,8 +10,9 @@ compiled modules, the checkout itself is never touched (no ``.so`` that could go
 ``tests/plant/test_compiled_plant.py`` builds it and holds it to the pure plant bit for bit.
 
 Which modules: every module a plant step runs.  ``plant.interface`` (the input, sensor, truth
-and fault records users and the bench build and set) and ``plant.loader`` (YAML, once per
-run) stay Python, so those records behave exactly as the pure plant's do.
+and fault records users and the bench build and set), ``plant.loader`` (YAML, once per
+run) and ``plant.input_numbers`` (the loader's number rule; its error class subclasses yaml's,
+which mypyc refuses) stay Python, so those records behave exactly as the pure plant's do.
 
 Needs mypyc (it comes with mypy: the ``dev`` extra), a C compiler and the Python headers.  A
 build that fails says so in one line (exit 2) and leaves no half-built folder behind.
@@ -30,7 +31,7 @@ REPO = Path(__file__).resolve().parents[1]
 SOURCE = REPO / "plant"
 DEFAULT_OUT = REPO / "build" / "compiled-plant"
 #: Modules kept as Python (see the module docstring).
-PYTHON_MODULES = frozenset({"__init__.py", "interface.py", "loader.py"})
+PYTHON_MODULES = frozenset({"__init__.py", "input_numbers.py", "interface.py", "loader.py"})
 
 
 def compiled_modules(package: Path) -> list[Path]:
