@@ -15,10 +15,19 @@ efficiency ``η`` (``1/η`` when power flows back from the wheels).
 
 Synchroniser cone (while a fork presses it): a friction torque that pulls the shaft toward the
 target gear's speed, at most ``cone_max``, never overshooting within one step; its reaction
-acts on the wheel node through that gear.
+acts on the wheel node through that gear.  With the vehicle file's force profile
+(``cone_rise_nm_per_s`` / ``cone_release_nm_per_s``) the cone's capacity builds from zero at the
+rise rate once the sleeve touches the cone and falls at the release rate ahead of the
+synchronisation, when the slip left is what the falling torque still removes
+(``j·|Δω| = c²/(2·R_release)``), so that it reaches zero with the slip: the blocker then
+releases, the sleeve indexes and the dogs go in with no step in the torque at any phase change.
+Without it (the rates null) the cone grips at full capacity at once and lets go at the
+synchronisation, a step each time.
 """
 
 from __future__ import annotations
+
+import math
 
 from plant.hydraulics import PressureActuator
 
@@ -32,7 +41,11 @@ class GearboxBranch:
         "a",
         "actuator",
         "cap",
+        "cone_c",
+        "cone_half",
         "cone_max",
+        "cone_rise",
+        "cone_turn",
         "d",
         "drag",
         "dt_s",
@@ -65,6 +78,8 @@ class GearboxBranch:
         shaft_drag_nm_per_rad_s: float,
         cone_torque_nm: float,
         dt_s: float,
+        cone_rise_nm_per_s: float = 0.0,
+        cone_release_nm_per_s: float = 0.0,
     ) -> None:
         self.index = index
         """1 (odd gears) or 2 (even gears): the clutch's number in names and faults."""
@@ -74,6 +89,15 @@ class GearboxBranch:
         self.shaft_drag = shaft_drag_nm_per_rad_s
         self.cone_max = cone_torque_nm
         """Most torque the synchroniser cone can pull with (N·m)."""
+        self.cone_rise = cone_rise_nm_per_s * dt_s
+        """Cone capacity gained per step while building (0: no force profile, full at once)."""
+        self.cone_half = 0.5 * cone_release_nm_per_s * dt_s
+        self.cone_turn = (
+            8.0 / (cone_release_nm_per_s * dt_s * dt_s) if cone_release_nm_per_s > 0.0 else 0.0
+        )
+        """The release's ramp: ``Δ/2`` and ``8/(R·dt²)`` (see :meth:`explicit_torque`)."""
+        self.cone_c = 0.0
+        """The cone's capacity now (N·m), with the force profile."""
         self.dt_s = dt_s
         self.cap = 0.0
         """Clutch torque capacity this step (N·m), from the actuator (:mod:`plant.hydraulics`)."""
@@ -131,9 +155,25 @@ class GearboxBranch:
             self.tau = tau
             return 0.0
         dw = w - nc * ww
-        tc = (dw if dw >= 0.0 else -dw) * self.j / self.dt_s  # stop the slip within the step,
-        if tc > self.cone_max:
-            tc = self.cone_max  # ... or pull with all the cone has
+        slip = dw if dw >= 0.0 else -dw
+        tc = slip * self.j / self.dt_s  # stop the slip within the step,
+        rise = self.cone_rise
+        if rise == 0.0:
+            limit = self.cone_max
+        else:  # the force profile: build at the rise rate, release ahead of the synchronisation
+            c = self.cone_c + rise
+            if c > self.cone_max:
+                c = self.cone_max
+            # what brings the slip to zero on a ramp down at the release rate R: the torque m·Δ
+            # whose steps m·Δ, (m-1)·Δ, ..., Δ (Δ = R·dt) take out j·|Δω| = Δ·dt·m·(m+1)/2, so
+            # that it falls by Δ a step, reaching zero with the slip (≈ sqrt(2·R·j·|Δω|))
+            ramp = self.cone_half * (math.sqrt(1.0 + self.j * slip * self.cone_turn) - 1.0)
+            if c > ramp:
+                c = ramp
+            self.cone_c = c
+            limit = c
+        if tc > limit:
+            tc = limit  # ... or pull with all the cone has
         if dw > 0.0:
             tc = -tc
         self.tc = tc

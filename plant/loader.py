@@ -295,6 +295,8 @@ def _cross_check(p: VehicleParams, source: str) -> None:
     s = p.synchronisers
     if not s.neutral_band_mm < s.sync_point_mm < s.engaged_mm < s.end_stop_mm:
         fail("synchronisers", "need neutral_band_mm < sync_point_mm < engaged_mm < end_stop_mm")
+    if (s.cone_rise_nm_per_s is None) != (s.cone_release_nm_per_s is None):
+        fail("synchronisers", "cone_rise_nm_per_s and cone_release_nm_per_s go together")
     b = p.body
     if b.halfshaft_damping_nm_s_per_rad is not None and b.halfshaft_stiffness_nm_per_rad is None:
         fail("vehicle.halfshaft_damping_nm_s_per_rad", "needs halfshaft_stiffness_nm_per_rad")

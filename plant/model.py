@@ -103,6 +103,7 @@ class Plant:
         body = params.body
         cl = params.clutches
         gb = params.gearbox
+        sy = params.synchronisers
         self._r = body.wheel_radius_m
         self._engine = Engine(params.engine, self.dt_s)
         self._road = Road(body, params.brakes)
@@ -122,8 +123,10 @@ class Plant:
                 inertia_kgm2,
                 cl.drag_nm_per_rad_s,
                 gb.shaft_drag_nm_per_rad_s,
-                params.synchronisers.cone_torque_nm,
+                sy.cone_torque_nm,
                 self.dt_s,
+                sy.cone_rise_nm_per_s or 0.0,
+                sy.cone_release_nm_per_s or 0.0,
             )
 
         self._branches = (branch(1, gb.shaft1_inertia_kgm2), branch(2, gb.shaft2_inertia_kgm2))
@@ -298,6 +301,7 @@ class Plant:
         for b, cone, gear in zip(self._branches, rails.cone_ratio, rails.gears, strict=True):
             if cone != b.nc:
                 b.nc = cone
+                b.cone_c = 0.0  # a cone pressed anew builds from nothing
                 dl.invalidate()  # a cone pressed or released: explicit torques change
             if gear != b.gear:  # dogs in or out: the structure changes (engage invalidates)
                 ratio = self._gear_ratio[gear] if gear else 0.0

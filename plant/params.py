@@ -154,6 +154,16 @@ class SynchroParams:
     cone_torque_nm: float = _num()
     dog_release_torque_nm: float = _num()
     """Above this torque through the gear the dogs cannot be pulled out (back-taper)."""
+    cone_rise_nm_per_s: float | None = field(
+        default=None, metadata={"kind": "float", "check": "positive", "optional": True}
+    )
+    """Force profile: the rate at which the cone's torque builds once the sleeve touches it
+    (the actuator's force rising against the blocker); None: full torque at once."""
+    cone_release_nm_per_s: float | None = field(
+        default=None, metadata={"kind": "float", "check": "positive", "optional": True}
+    )
+    """Force profile: the rate at which the cone's torque falls ahead of the synchronisation
+    (needs ``cone_rise_nm_per_s``)."""
 
 
 @dataclass(frozen=True, kw_only=True)

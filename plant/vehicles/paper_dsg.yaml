@@ -100,6 +100,11 @@ synchronisers:
   sync_speed_threshold_rpm: 30       # issue: blocker releases below this speed difference
   cone_torque_nm: 30                 # issue: cone torque at the input shaft (20-40 Nm)
   dog_release_torque_nm: 40          # assumed: dogs under more load than this cannot come out
+  # the force profile (docs/plant-options.md): the cone's torque builds at the first rate once the
+  # sleeve touches it and falls at the second ahead of the synchronisation, so neither the cone's
+  # grip nor its release is a step in wheel torque (null, null: full torque at once, a step)
+  cone_rise_nm_per_s: 400            # assumed: 30 Nm in 75 ms; jerk of a 1st-gear preselection 13 m/s3
+  cone_release_nm_per_s: 400         # assumed: the same ramp down
 
 brakes:
   force_per_bar_n: 129.1             # issue: ~1 g at 100 bar (1316 kg · 9.81 / 100 bar)

@@ -34,11 +34,13 @@ checks:
     always: engine_intervention == 0
     during_fault: vehicle bus-off
     skip_ms: 50
+  # (skip 150 ms: the 4th-gear preselection started before the fault ends at 5.10 s, its
+  # cone's torque building and releasing along the plant's force profile, issue 28)
   - name: the plant sees no shift while the bus is off
     measure: shaft1_gear + 10 * shaft2_gear
     stat: range
     during_fault: vehicle bus-off
-    skip_ms: 50
+    skip_ms: 150
     equals: 0
   - name: UDS ENGINE_MSG_LOST failed and confirmed, with its snapshot
     uds_dtc: ENGINE_MSG_LOST

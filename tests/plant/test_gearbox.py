@@ -45,6 +45,14 @@ def test_loaded_dogs_and_the_interlock_hold_the_fork() -> None:
 
 
 def test_preselect_at_standstill_synchronises_then_engages(paper: VehicleParams) -> None:
+    """The cone at full torque from the contact (no force profile: the closed form of the
+    profile's phases is in test_synchro_phases.py)."""
+    paper = replace(
+        paper,
+        synchronisers=replace(
+            paper.synchronisers, cone_rise_nm_per_s=None, cone_release_nm_per_s=None
+        ),
+    )
     plant = Plant(paper)
     inputs = PlantInputs(rail1_target_mm=-8.0, brake_pressure_bar=30.0)
     shaft_start = plant.truth.shaft1_speed_rpm

@@ -185,23 +185,34 @@ def test_a_clunk_before_the_torque_recovers_is_also_a_surge() -> None:
 
 
 def test_the_synchroniser_push_is_wheel_torque_and_a_metric_sees_it(run: Path) -> None:
-    """The gear-3 preselection after the 1-2 pushes the car: the wheel torque says so."""
+    """The gear-3 preselection after the 1-2 pushes the car: the wheel torque says so.  The
+    cone's torque builds along the plant's force profile (issue 28), so the push is a ramp:
+    from the last sample before the cone to its peak, the wheel torque rises by the cones'
+    torque and the acceleration by that through the car's inertia."""
     c = _columns(run / "trace.csv")
     m_eff_r = 1316.0 * 1.02 * 0.3  # vehicle mass x rotating-mass factor x wheel radius
-    pushes = [
+    sync = c["synchro_torque_nm"]
+    starts = [
         i
         for i in range(2, len(c["time_s"]))
-        if abs(c["synchro_torque_nm"][i]) > 50.0
-        and abs(c["synchro_torque_nm"][i - 1]) < 0.5
+        if abs(sync[i]) > 0.5 >= abs(sync[i - 1])
         and c["speed_kmh"][i] > 5.0  # moving (at rest the brakes hold the push)
     ]
-    assert pushes, "no preselection started in the run"
-    for i in pushes:
-        d_wheel = c["wheel_torque_nm"][i] - c["wheel_torque_nm"][i - 1]
-        d_accel = c["vehicle_accel_mps2"][i] - c["vehicle_accel_mps2"][i - 1]
-        # the acceleration step is the wheel torque step through the car's inertia
-        assert d_wheel == pytest.approx(c["synchro_torque_nm"][i], rel=0.1)
+    assert starts, "no preselection started in the run"
+    for i in starts:
+        peak = i
+        while abs(sync[peak + 1]) > abs(sync[peak]):
+            peak += 1
+        assert abs(sync[peak]) > 100.0
+        d_sync = sync[peak] - sync[i - 1]
+        d_wheel = c["wheel_torque_nm"][peak] - c["wheel_torque_nm"][i - 1]
+        d_accel = c["vehicle_accel_mps2"][peak] - c["vehicle_accel_mps2"][i - 1]
+        # less the share the engine, geared to the wheels, takes to speed up with the car
+        # (its inertia through 2nd is about 9 % of the car's)
+        assert d_wheel == pytest.approx(0.91 * d_sync, rel=0.05)
         assert d_accel == pytest.approx(d_wheel / m_eff_r, rel=0.15)
+        # a ramp, not a step: no sample adds more than a tenth of it
+        assert max(abs(sync[k + 1] - sync[k]) for k in range(i - 1, peak)) < 0.1 * abs(d_sync)
     summary = json.loads((run / "summary.json").read_text())["metrics"]
     assert summary["max_synchro_torque_nm"] > 100.0
-    assert summary["max_preselect_jerk_mps3"] > 10.0
+    assert 0.0 < summary["max_preselect_jerk_mps3"] <= 15.0

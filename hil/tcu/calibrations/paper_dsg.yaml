@@ -112,7 +112,8 @@ preselect:
   decel_threshold_mps2: -0.3      # decelerating below this prefers the lower gear
 
 timeouts:
-  sync_ms: 350.0                  # fork not engaged after this: withdraw and retry
+  sync_ms: 450.0                  # fork not engaged after this: withdraw and retry (a 3-2 that
+                                  # synchronises 2nd from 4th's speed takes ~0.43 s from the command)
   sync_retries: 3
   neutral_ms: 300.0               # fork not back in neutral after this: rail fault
   first_inputs_ms: 1000.0
