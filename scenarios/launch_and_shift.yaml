@@ -40,6 +40,10 @@ checks:
     at_most: 30
   - metric: max_shift_jerk_mps3
     at_most: 15
+  # Preselections are judged like shifts: the plant's cone force profile (issue 28) keeps them
+  # at 5.8 m/s3 against the reference TCU (21.9 with cones that grip and let go at once).
+  - metric: max_preselect_jerk_mps3
+    at_most: 15
   - name: launch slip energy
     metric: clutch1_energy_kj
     at_most: 12

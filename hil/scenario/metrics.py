@@ -30,6 +30,15 @@ Definitions (what a check on a metric measures):
 * Synchronisers: ``max_synchro_torque_nm`` is the largest |``Truth.synchro_torque_nm``| (the
   cones' push or drag on the wheels); ``max_preselect_jerk_mps3`` the largest |jerk| while a
   cone works outside every shift (a preselection felt by the driver).
+* Launch (full definitions: scenarios/README.md "Launch metrics"): the run's first launch
+  (``launch_time_s``) *locks* at the first sample with a clutch locked on a gear engaged on its
+  shaft, and is *settled* as a shift is (50 ms of |jerk| <= 3 m/s³ after the lock, at most 1 s);
+  a shift request before then ends it (locked: ``settled`` false; not locked: incomplete).
+  ``launch_time_to_lock_s`` and ``launch_settle_s`` run from the launch; over launch to
+  settled ``launch_peak_jerk_mps3`` is the largest |jerk| and ``launch_slip_energy_kj`` the
+  increase of both clutches' energy; ``launch_lockup_step_nm`` is the largest |change of the
+  wheel torque from one sample to the next| over the 20 ms after the lock (the clunk of a
+  clutch that locks with slip rate left).
 * ``gear_N_speed_kmh`` / ``gear_N_time_s``: speed and time when Truth's drive gear first became N.
 * Clutch peak temperatures: maxima of ``Truth.clutchN_temp_c``.
 
@@ -49,7 +58,15 @@ from typing import Any
 
 from plant.interface import Truth
 
-__all__ = ["METRICS", "MetricInfo", "RunMetrics", "ShiftRecord", "metric_info", "shift_matches"]
+__all__ = [
+    "METRICS",
+    "LaunchRecord",
+    "MetricInfo",
+    "RunMetrics",
+    "ShiftRecord",
+    "metric_info",
+    "shift_matches",
+]
 
 
 @dataclass(frozen=True)
@@ -72,6 +89,11 @@ METRICS: dict[str, MetricInfo] = {
         _m("t_0_400_m_s", "s", "time from the launch to 400 m"),
         _m("t_0_1000_m_s", "s", "time from the launch to 1000 m"),
         _m("launch_time_s", "s", "when the launch (pedal > 5 % at rest) happened"),
+        _m("launch_time_to_lock_s", "s", "launch to the launch clutch's lock"),
+        _m("launch_settle_s", "s", "launch to the settled lock-up"),
+        _m("launch_peak_jerk_mps3", "m/s3", "largest |jerk| from the launch to settled"),
+        _m("launch_lockup_step_nm", "Nm", "wheel-torque step at the launch clutch's lock"),
+        _m("launch_slip_energy_kj", "kJ", "slip energy of both clutches, launch to settled"),
         _m("vmax_kmh", "km/h", "highest vehicle speed"),
         _m("final_speed_kmh", "km/h", "vehicle speed at the end of the run"),
         _m("distance_m", "m", "distance travelled (signed, reverse negative)"),
@@ -112,6 +134,9 @@ SETTLE_HOLD_S = 0.050
 SETTLE_JERK_MPS3 = 3.0
 SETTLE_MAX_S = 1.0
 HOLE_PCT_MIN_NM = 50.0
+LOCKUP_STEP_S = 0.020
+"""A launch's lock-up step is looked for over this long after the lock (the plant's lock
+shows in the wheel torque of the sample after it)."""
 SYNCHRO_ACTIVE_NM = 0.5
 """|synchro_torque_nm| above this: a cone is working."""
 
@@ -236,6 +261,20 @@ def _r(x: float | None) -> float | None:
     return round(x, 6) + 0.0  # + 0.0 turns -0.0 into 0.0
 
 
+@dataclass
+class LaunchRecord:
+    """The run's first launch, filled in while it happens (pedal, lock, settled)."""
+
+    start_s: float
+    energy0: tuple[float, float]
+    lock_s: float | None = None
+    lockup_step_nm: float | None = None
+    settled_s: float | None = None
+    settled: bool = False
+    peak_jerk: float = 0.0
+    slip_energy_j: float | None = None
+
+
 @dataclass(frozen=True)
 class _End:
     """The last sample's state (what the run ended with), taken by :meth:`RunMetrics.finish`."""
@@ -272,6 +311,8 @@ class RunMetrics:
         self._end: _End | None = None
         self._accel_f = 0.0
         self._torque_f = 0.0
+        self._wheel_now = self._wheel_prev = 0.0
+        """The wheel torque of this sample and of the one before (a launch's lock-up step)."""
         self._standing_start_open = True
         """Until the 1000 m crossing: the launch and the crossings are looked for."""
         self._prev = (0.0, 0.0, 0.0)
@@ -303,6 +344,10 @@ class RunMetrics:
         self.synchro_peak = 0.0
         self.preselect_jerk = 0.0
         self._synchro_seen = False
+        self.launch: LaunchRecord | None = None
+        self._launch_open: LaunchRecord | None = None
+        """The launch between pedal and settled."""
+        self._launch_quiet: float | None = None
 
     # ------------------------------------------------------------------ per step
     def sample(self, truth: Truth, pedal_pct: float, gear_target: float) -> None:
@@ -322,6 +367,8 @@ class RunMetrics:
         self._accel_f = prev_accel_f + self._alpha_accel * (truth.vehicle_accel_mps2 - prev_accel_f)
         wheel = truth.wheel_torque_nm
         self._torque_f += self._alpha_torque * (wheel - self._torque_f)
+        self._wheel_prev = self._wheel_now
+        self._wheel_now = wheel
         if truth.gear != self._gear:
             self._on_gear(truth.gear, t, v)
         temp_peak = self.temp_peak
@@ -338,11 +385,14 @@ class RunMetrics:
             if abs(synchro) > self.synchro_peak:
                 self.synchro_peak = abs(synchro)
         shift = self._active
-        if shift is not None or cone:
+        launch = self._launch_open
+        if shift is not None or cone or launch is not None:
             jerk = (self._accel_f - prev_accel_f) / self.step_s
+            if launch is not None:
+                self._launch_sample(launch, t, truth, wheel, jerk)
             if shift is not None:
                 self._shift_sample(shift, t, truth, wheel, jerk)
-            elif abs(jerk) > self.preselect_jerk:
+            elif cone and abs(jerk) > self.preselect_jerk:
                 self.preselect_jerk = abs(jerk)
 
     def _begin(self, truth: Truth) -> None:
@@ -359,6 +409,12 @@ class RunMetrics:
         if launch_t is None:
             if pedal_pct > LAUNCH_PEDAL_PCT and abs(v) < REST_MPS:
                 self._launch_t, self._launch_d = t, d
+                last = self._last
+                assert last is not None
+                self.launch = self._launch_open = LaunchRecord(
+                    start_s=t,
+                    energy0=(last.clutch1_energy_j, last.clutch2_energy_j),
+                )
         else:
             t0, v0, d0 = self._prev
             if self.t_0_100 is None and v >= 100.0 / 3.6:
@@ -428,6 +484,49 @@ class RunMetrics:
         if quiet or t - shift.end_s >= SETTLE_MAX_S - self.step_s * 0.5:
             self._settle(shift, t, truth, settled=quiet)
 
+    def _launch_sample(
+        self, launch: LaunchRecord, t: float, truth: Truth, wheel: float, jerk: float
+    ) -> None:
+        """One sample of the open launch: jerk, lock (and its torque step), settle."""
+        if abs(jerk) > launch.peak_jerk:
+            launch.peak_jerk = abs(jerk)
+        lock_s = launch.lock_s
+        if lock_s is None:
+            if (truth.clutch1_locked and truth.shaft1_gear != 0) or (
+                truth.clutch2_locked and truth.shaft2_gear != 0
+            ):
+                launch.lock_s = t
+                launch.lockup_step_nm = 0.0
+                self._launch_quiet = None
+            return
+        if t - lock_s <= LOCKUP_STEP_S + self.step_s * 0.5:
+            step = abs(wheel - self._wheel_prev)
+            if launch.lockup_step_nm is not None and step > launch.lockup_step_nm:
+                launch.lockup_step_nm = step
+        if abs(jerk) <= SETTLE_JERK_MPS3:
+            if self._launch_quiet is None:
+                self._launch_quiet = t
+        else:
+            self._launch_quiet = None
+        half = self.step_s * 0.5
+        quiet = (
+            self._launch_quiet is not None
+            and t - self._launch_quiet >= SETTLE_HOLD_S - half
+            and t - lock_s >= SETTLE_HOLD_S - half
+        )
+        if quiet or t - lock_s >= SETTLE_MAX_S - half:
+            self._settle_launch(launch, t, truth, settled=quiet)
+
+    def _settle_launch(
+        self, launch: LaunchRecord, t: float, truth: Truth, *, settled: bool
+    ) -> None:
+        launch.settled_s = t
+        launch.settled = settled
+        launch.slip_energy_j = (
+            truth.clutch1_energy_j - launch.energy0[0] + truth.clutch2_energy_j - launch.energy0[1]
+        )
+        self._launch_open = None
+
     def _settle(self, shift: ShiftRecord, t: float, truth: Truth, *, settled: bool) -> None:
         shift.settled_s = t
         shift.settled = settled
@@ -441,6 +540,12 @@ class RunMetrics:
     def _on_target(self, target: int, t: float, v: float, truth: Truth) -> None:
         previous = self._target
         self._target = target
+        launch = self._launch_open
+        if launch is not None and previous is not None and 1 <= previous <= 6 and 1 <= target <= 6:
+            # a shift before the launch settled ends it (unlocked: it stays incomplete)
+            if launch.lock_s is not None:
+                self._settle_launch(launch, t, truth, settled=False)
+            self._launch_open = None
         active = self._active
         if active is not None and active.end_s is not None:
             # locked but not yet settled: the new request ends the old shift here
@@ -473,6 +578,10 @@ class RunMetrics:
             last.gear,
             (last.clutch1_energy_j, last.clutch2_energy_j),
         )
+        launch = self._launch_open
+        if launch is not None and launch.lock_s is not None:
+            self._settle_launch(launch, end.t, last, settled=False)
+        self._launch_open = None
         active = self._active
         if active is not None and active.end_s is not None:
             active.settled_s = end.t
@@ -542,6 +651,13 @@ def _finite(x: float) -> float | None:
     return None if math.isinf(x) else x
 
 
+def _launch(m: RunMetrics, when: str) -> float | None:
+    """Time from the launch to its ``lock_s`` or ``settled_s`` (None: not reached)."""
+    launch = m.launch
+    at = None if launch is None else getattr(launch, when)
+    return None if launch is None or at is None else at - launch.start_s
+
+
 def _energy(m: RunMetrics, i: int) -> float | None:
     if m._energy_start is None or m._end is None:
         return None
@@ -553,6 +669,15 @@ _SCALARS: dict[str, Any] = {
     "t_0_400_m_s": lambda m: m.t_0_400,
     "t_0_1000_m_s": lambda m: m.t_0_1000,
     "launch_time_s": lambda m: m._launch_t,
+    "launch_time_to_lock_s": lambda m: _launch(m, "lock_s"),
+    "launch_settle_s": lambda m: _launch(m, "settled_s"),
+    "launch_peak_jerk_mps3": lambda m: m.launch.peak_jerk if _launch(m, "settled_s") else None,
+    "launch_lockup_step_nm": lambda m: m.launch.lockup_step_nm if m.launch else None,
+    "launch_slip_energy_kj": lambda m: (
+        m.launch.slip_energy_j / 1000.0
+        if m.launch is not None and m.launch.slip_energy_j is not None
+        else None
+    ),
     "vmax_kmh": lambda m: None if m.vmax == -math.inf else m.vmax * 3.6,
     "final_speed_kmh": lambda m: m._end.v * 3.6 if m._end else None,
     "distance_m": lambda m: m._end.d if m._end else None,

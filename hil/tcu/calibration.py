@@ -109,8 +109,12 @@ class LaunchCal:
     creep_brake_torque_nm: float
     speed_gain_nm_per_rpm: float
     target_rate_rpm_per_s: float
+    target_tau_ms: float
     lockup_slip_rpm: float
     lockup_ms: float
+    lockup_tau_ms: float
+    lockup_rate_rpm_s: float
+    lockup_jerk_rpm_s2: float
     lock_slip_rpm: float
     min_lock_rpm: float
     max_clutch_torque_nm: float

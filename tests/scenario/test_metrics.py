@@ -162,3 +162,56 @@ def test_memory_does_not_grow_with_run_length() -> None:
     finally:
         tracemalloc.stop()
     assert after - before < 4096
+
+
+def _launch_profile(clunk_nm: float):
+    """A launch at 1 s: the clutch slips until 2 s, then locks; the wheel torque falls by
+    ``clunk_nm`` in the sample after the lock; the acceleration follows the torque."""
+
+    def fill(tr: Truth, t: float) -> None:
+        tr.shaft1_gear = 1
+        moving = t > 1.0
+        tr.vehicle_speed_mps = (t - 1.0) * 2.0 if moving else 0.0
+        locked = t >= 2.0
+        tr.clutch1_locked = 1 if locked else 0
+        torque = 900.0 if moving else 0.0
+        if t > 2.0005:  # the sample after the lock's
+            torque -= clunk_nm
+        tr.wheel_torque_nm = torque
+        tr.vehicle_accel_mps2 = torque / 400.0
+        tr.clutch1_energy_j = 5000.0 * min(max(t - 1.0, 0.0), 1.0)
+
+    return fill
+
+
+def test_a_launch_is_judged_from_pedal_to_settled_lock_up() -> None:
+    m = RunMetrics(DT)
+    drive(m, 4000, _launch_profile(200.0), pedal=lambda t: 40.0 if t >= 1.0 else 0.0)
+    assert m.value("launch_time_s") == pytest.approx(1.0, abs=DT)
+    assert m.value("launch_time_to_lock_s") == pytest.approx(1.0, abs=DT)
+    assert m.value("launch_lockup_step_nm") == pytest.approx(200.0)
+    # the 0.5 m/s2 step through the 10 Hz filter: far above the shift limit
+    assert m.value("launch_peak_jerk_mps3") > 25.0
+    settle = m.value("launch_settle_s")
+    assert settle is not None and 1.05 < settle < 2.0
+    assert m.value("launch_slip_energy_kj") == pytest.approx(5.0, rel=1e-3)
+
+
+def test_a_smooth_lock_up_has_no_step_and_little_jerk() -> None:
+    m = RunMetrics(DT)
+    drive(m, 4000, _launch_profile(0.0), pedal=lambda t: 40.0 if t >= 1.0 else 0.0)
+    assert m.value("launch_lockup_step_nm") == pytest.approx(0.0)
+    assert m.value("launch_settle_s") == pytest.approx(1.05, abs=2 * DT)
+
+
+def test_a_launch_that_never_locks_has_no_lock_figures() -> None:
+    def fill(tr: Truth, t: float) -> None:
+        _launch_profile(0.0)(tr, t)
+        tr.clutch1_locked = 0
+
+    m = RunMetrics(DT)
+    drive(m, 4000, fill, pedal=lambda t: 40.0 if t >= 1.0 else 0.0)
+    assert m.value("launch_time_s") == pytest.approx(1.0, abs=DT)
+    for name in ("launch_time_to_lock_s", "launch_settle_s", "launch_peak_jerk_mps3"):
+        assert m.value(name) is None, name
+        assert metric_info(name) is not None

@@ -41,8 +41,12 @@ launch:
   creep_brake_torque_nm: 8.0
   speed_gain_nm_per_rpm: 0.12
   target_rate_rpm_per_s: 6000.0
-  lockup_slip_rpm: 250.0         # slip below which the smooth lock-up ramp starts
-  lockup_ms: 200.0
+  target_tau_ms: 100.0           # the engine-speed reference slows over the last 100 ms to the target
+  lockup_slip_rpm: 250.0         # shaft this close to the target: the shaped lock-up starts
+  lockup_ms: 400.0               # this long into the lock-up: hand over below lock_slip_rpm
+  lockup_tau_ms: 100.0           # slip closes at slip / tau + lockup_rate (as the shifts' lock-up)
+  lockup_rate_rpm_s: 200.0       # slip rate left when the launch clutch locks
+  lockup_jerk_rpm_s2: 12000.0    # slope of the closing rate (~190 Nm/s of engine inertia torque)
   lock_slip_rpm: 40.0
   min_lock_rpm: 900.0            # shaft speed needed before the launch clutch may lock
   max_clutch_torque_nm: 400.0
