@@ -65,6 +65,7 @@ def hil_tcu_argv(address: str, *extra: str) -> list[str]:
 
 
 C_TCU_DIR = ROOT / "examples" / "c_tcu"
+C_TCU_DESCRIPTION = C_TCU_DIR / "tcu_description.yaml"
 
 
 @pytest.fixture(scope="session")

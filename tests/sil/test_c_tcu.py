@@ -13,7 +13,7 @@ import pytest
 
 from hil.scenario import RunOptions, load_scenario, run_scenario
 
-from .conftest import C_TCU_DIR, SCENARIOS
+from .conftest import C_TCU_DESCRIPTION, C_TCU_DIR, SCENARIOS
 
 Start = Callable[[list[str]], subprocess.Popen[str]]
 
@@ -33,7 +33,9 @@ def test_c_tcu_drives_launch_and_shift(
     c_tcu: Path, address: str, start_process: Start, tmp_path: Path
 ) -> None:
     tcu = start_process([str(c_tcu), "--sil", address])
-    scenario = load_scenario(SCENARIOS / "launch_and_shift.yaml", tcu="external")
+    scenario = load_scenario(
+        SCENARIOS / "launch_and_shift.yaml", tcu="external", tcu_description=C_TCU_DESCRIPTION
+    )
     result = run_scenario(scenario, tmp_path / "run", RunOptions(plots=False, sil=address))
     _, err = tcu.communicate(timeout=60)
     assert tcu.returncode == 0, err
@@ -87,7 +89,9 @@ def test_c_tcu_passes_the_drive_scenarios(
     """Downshifts (power-off blipped, power-on), kickdown, manual mode, reverse: every check of
     the scenario passes against the C TCU in lock-step."""
     tcu = start_process([str(c_tcu), "--sil", address])
-    scenario = load_scenario(SCENARIOS / f"{name}.yaml", tcu="external")
+    scenario = load_scenario(
+        SCENARIOS / f"{name}.yaml", tcu="external", tcu_description=C_TCU_DESCRIPTION
+    )
     result = run_scenario(scenario, tmp_path / "run", RunOptions(plots=False, sil=address))
     _, err = tcu.communicate(timeout=60)
     assert tcu.returncode == 0, err

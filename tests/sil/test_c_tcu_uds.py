@@ -14,7 +14,7 @@ import pytest
 
 from hil.scenario import RunOptions, load_scenario, run_scenario
 
-from .conftest import SCENARIOS
+from .conftest import C_TCU_DESCRIPTION, SCENARIOS
 
 Start = Callable[[list[str]], subprocess.Popen[str]]
 
@@ -165,7 +165,9 @@ def test_c_tcu_reports_faults_in_its_own_numbering(
     tmp_path: Path,
 ) -> None:
     tcu = start_process([str(c_tcu), "--sil", address])
-    scenario = load_scenario(SCENARIOS / f"{name}.yaml", tcu="external")
+    scenario = load_scenario(
+        SCENARIOS / f"{name}.yaml", tcu="external", tcu_description=C_TCU_DESCRIPTION
+    )
     result = run_scenario(scenario, tmp_path / "run", RunOptions(plots=False, sil=address))
     _, err = tcu.communicate(timeout=60)
     assert tcu.returncode == 0, err
