@@ -55,6 +55,8 @@ def test_hil_run_cli_with_the_bench_first(
             "external",
             "--sil",
             address,
+            "--tcu-description",  # the client is the reference TCU: judge it by its own
+            "builtin:reference",
             "--out",
             str(out),
             "--no-plots",
