@@ -30,11 +30,15 @@ def test_a_signal_level_tcu_fmu_drives_launch_and_shift(
     signal_tcu: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     a, b = tmp_path / "a", tmp_path / "b"
-    assert main(["run", LAUNCH, "--tcu", f"fmu:{signal_tcu}", "--out", str(a), "--no-plots"]) == 0
-    assert main(["run", LAUNCH, "--tcu", f"fmu:{signal_tcu}", "--out", str(b), "--no-plots"]) == 0
+    # the reference TCU's controller inside: it is described by the reference's description
+    run = ["run", LAUNCH, "--tcu", f"fmu:{signal_tcu}", "--no-plots"]
+    run += ["--tcu-description", "builtin:reference"]
+    assert main([*run, "--out", str(a)]) == 0
+    assert main([*run, "--out", str(b)]) == 0
     capsys.readouterr()
     summary = json.loads((a / "summary.json").read_text())
     assert summary["passed"] is True
+    assert len(summary["checks"]) == 11 and all(c["passed"] for c in summary["checks"])
     assert [(s["from"], s["to"]) for s in summary["metrics"]["shifts"]] == [(1, 2), (2, 3)]
     (node,) = summary["timing"]["fmu"]
     assert node["level"] == "signal" and node["communication_step_ms"] == 10.0

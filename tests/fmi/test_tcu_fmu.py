@@ -19,6 +19,7 @@ from hil.cli import main
 ROOT = Path(__file__).resolve().parents[2]
 C_TCU = ROOT / "examples" / "c_tcu"
 LAUNCH = str(ROOT / "scenarios" / "launch_and_shift.yaml")
+DESCRIPTION = ["--tcu-description", str(C_TCU / "tcu_description.yaml")]
 
 
 @pytest.fixture(scope="module")
@@ -72,14 +73,15 @@ def test_launch_and_shift_as_an_fmu_is_byte_identical_to_lock_step(
 ) -> None:
     binary, fmu = tcu_builds
     a, b, ls = tmp_path / "fmu_a", tmp_path / "fmu_b", tmp_path / "lockstep"
-    assert main(["run", LAUNCH, "--tcu", f"fmu:{fmu}", "--out", str(a), "--no-plots"]) == 0
-    assert main(["run", LAUNCH, "--tcu", f"fmu:{fmu}", "--out", str(b), "--no-plots"]) == 0
+    run = ["run", LAUNCH, "--tcu", f"fmu:{fmu}", "--no-plots", *DESCRIPTION]
+    assert main([*run, "--out", str(a)]) == 0
+    assert main([*run, "--out", str(b)]) == 0
     sock = Path(tempfile.mkdtemp(prefix="fmi-", dir="/tmp")) / "tcu.sock"
     tcu = subprocess.Popen(
         [str(binary), "--sil", f"unix:{sock}"], stderr=subprocess.PIPE, text=True
     )
     try:
-        argv = ["run", LAUNCH, "--tcu", "external", "--sil", f"unix:{sock}"]
+        argv = ["run", LAUNCH, "--tcu", "external", "--sil", f"unix:{sock}", *DESCRIPTION]
         assert main([*argv, "--out", str(ls), "--no-plots"]) == 0
         _, err = tcu.communicate(timeout=60)
     finally:
@@ -94,6 +96,7 @@ def test_launch_and_shift_as_an_fmu_is_byte_identical_to_lock_step(
     assert (a / "trace.csv").read_bytes() == (ls / "trace.csv").read_bytes()
     summary = json.loads((a / "summary.json").read_text())
     assert summary["passed"] is True
+    assert len(summary["checks"]) == 11 and all(c["passed"] for c in summary["checks"])
     assert summary["tcu"]["type"] == "fmu" and summary["tcu"]["fmu"] == "tcu.fmu"
     assert tcu.args[0] == str(binary)
     (node,) = summary["timing"]["fmu"]
@@ -119,3 +122,21 @@ def test_a_tcu_fmu_whose_terminals_match_no_bus(
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1].startswith("error: ") and "Bus Terminal 'io' matches no bus" in err[-1]
     assert "renamed.fmu" in err[-1] and not out.exists()
+
+
+def test_the_pytest_plugin_takes_a_tcu_fmu(tcu_builds: tuple[Path, Path], tmp_path: Path) -> None:
+    # pytest --hil-tcu fmu:PATH runs the scenario library against the FMU
+    _, fmu = tcu_builds
+    library = tmp_path / "lib"
+    library.mkdir()
+    (library / "launch_and_shift.yaml").write_text(Path(LAUNCH).read_text())
+    cmd = [sys.executable, "-m", "pytest", "-p", "no:cacheprovider", "--rootdir", str(library)]
+    cmd += [str(library), "--hil-tcu", f"fmu:{fmu}", "--hil-out", str(tmp_path / "runs"), "-q"]
+    cmd += ["--hil-tcu-description", str(C_TCU / "tcu_description.yaml")]
+    done = subprocess.run(
+        cmd, capture_output=True, text=True, timeout=300, cwd=library, check=False
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "1 passed" in done.stdout
+    summary = json.loads((tmp_path / "runs" / "launch_and_shift" / "summary.json").read_text())
+    assert summary["tcu"]["type"] == "fmu"
