@@ -227,6 +227,17 @@ def _requires_reason(
     if description is None:
         return NO_DESCRIPTION.format(what=f"a {what} that requires {', '.join(requires)}")
     for capability in requires:
+        if capability.startswith("limp_home="):
+            kinds = capability.partition("=")[2].split("|")
+            lacks = description.lacks_capability("limp_home")
+            if lacks is None and description.limp_home not in kinds:
+                declared = description.limp_home or "no kind"
+                lacks = (
+                    f"the TCU description {description.name!r} declares limp_home: {declared}"
+                )
+            if lacks is not None:
+                return f"the {what} requires a limp home that is {' or '.join(kinds)}: {lacks}"
+            continue
         lacks = description.lacks_capability(capability)
         if lacks is not None:
             return f"the {what} requires {capability}: {lacks}"

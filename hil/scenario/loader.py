@@ -353,11 +353,22 @@ class _Parser:
         )
 
     def _requires(self, node: Node) -> tuple[str, ...]:
-        """``requires: [kickdown, manual_mode]``: capabilities of the library's vocabulary."""
-        from hil.description.vocabulary import CAPABILITIES
+        """``requires: [kickdown, {limp_home: [hold_gear, fixed_gear]}]``: capabilities of the
+        library's vocabulary, and what the TCU's limp home must be (kept as
+        ``limp_home=KIND|KIND``)."""
+        from hil.description.vocabulary import CAPABILITIES, LIMP_HOME_KINDS
 
         names = []
         for item in node.sequence():
+            if isinstance(item.value, dict):
+                kinds_node = item.mapping(("limp_home",)).get("limp_home")
+                if kinds_node is None:
+                    item.fail("expected a capability or {limp_home: KIND or [KIND, ...]}")
+                listed = isinstance(kinds_node.value, list)
+                nodes = kinds_node.sequence() if listed else [kinds_node]
+                kinds = [n.choice(tuple(LIMP_HOME_KINDS), "limp-home kind") for n in nodes]
+                names.append("limp_home=" + "|".join(kinds))
+                continue
             names.append(item.choice(tuple(CAPABILITIES), "capability of the library"))
         return tuple(dict.fromkeys(names))
 

@@ -23,13 +23,14 @@ checks:
     within_ms: 1500
   - name: limp home
     eventually: tcu_limp_home == 1
-    requires: [limp_home]
+    requires: [limp_home: [hold_gear, fixed_gear]]   # a limp home that keeps driving
     from_s: 1.0
     within_ms: 1500
   - name: clutch 1 never transmits
     never: abs(clutch1_torque_nm) > 5
   - name: moving on clutch 2
     metric: final_speed_kmh
+    requires: [limp_home: [hold_gear, fixed_gear]]
     at_least: 15
   - name: UDS DTC clutch 1 pressure low, confirmed, with its snapshot
     uds_dtc: CLUTCH1_PRESSURE_LOW

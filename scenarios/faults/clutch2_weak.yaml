@@ -24,7 +24,7 @@ checks:
     to_s: 6.0
   - name: limp home
     eventually: tcu_limp_home == 1
-    requires: [limp_home]
+    requires: [limp_home: [hold_gear, fixed_gear]]   # a limp home that keeps driving
     from_s: 1.0
     to_s: 6.0
   - name: drives on the odd shaft at the end

@@ -24,7 +24,7 @@ checks:
     reaction_ms: 700
   - name: limp home
     eventually: tcu_limp_home == 1
-    requires: [limp_home]
+    requires: [limp_home: [hold_gear, fixed_gear]]   # a limp home that keeps driving
     after_fault: shaft 1 reads high
     within_ms: 1000
   - name: drives on the even shaft only

@@ -24,7 +24,7 @@ checks:
     within_ms: 300
   - name: limp home reported when the bus returns
     eventually: tcu_limp_home == 1
-    requires: [limp_home]
+    requires: [limp_home: [hold_gear, fixed_gear]]   # a limp home that keeps driving
     from_s: 6.0
     within_ms: 300
   - name: healed two seconds later

@@ -48,4 +48,4 @@ checks:
     status: [testFailed, confirmedDTC]
     after_fault: vehicle speed frozen
     reaction_ms: 1800
-    snapshot: {gear.actual: [1, 2], vehicle_speed: [5, 20]}
+    snapshot: {gear.actual: [1, 2], vehicle_speed: [5, 30]}   # at the first failure: a debounce later

@@ -452,3 +452,28 @@ def test_below_debounce_applies_only_to_faults_shorter_than_the_debounce(tmp_pat
         "lasts 500 ms (+ 10 ms): not shorter than the debounce_ms (40 ms)"
         in (a.not_applicable["short loss sets nothing"])
     )
+
+
+def test_a_check_may_require_the_kind_of_limp_home(tmp_path: Path) -> None:
+    def described(kind: str) -> TcuDescription:
+        path = tmp_path / f"{kind}.yaml"
+        path.write_text(
+            f"tcu_description: 1\nname: {kind}\ncapabilities: [limp_home]\nlimp_home: {kind}\n"
+            "status_fields: [limp_home]\ndiagnostics: none\n"
+        )
+        return load_description(path)
+
+    checks = """\
+    - name: drives in limp home
+      eventually: tcu_limp_home == 1
+      requires: [limp_home: [hold_gear, fixed_gear]]
+    """
+    _, a = _resolve(checks, described("hold_gear"), tmp_path)
+    assert not a.not_applicable
+    _, a = _resolve(checks, described("neutral"), tmp_path)
+    assert a.not_applicable["drives in limp home"] == (
+        "the check requires a limp home that is hold_gear or fixed_gear: the TCU description "
+        "'neutral' declares limp_home: neutral"
+    )
+    with pytest.raises(ScenarioError, match="not one of hold_gear, fixed_gear, neutral"):
+        _resolve("- {eventually: gear == 1, requires: [limp_home: parked]}\n", None, tmp_path)
