@@ -359,6 +359,11 @@ class _Parser:
         """Load a variant at each end of every parameter's domain (the other parameters left
         at the base's values, so an error names its parameter), then the first variant."""
         nodes = params_node.mapping()
+        set_node = self.root.mapping().get("set")
+        if set_node is not None:  # the base as 'set:' leaves it, before any parameter moves
+            self._try(
+                campaign, {}, set_node, set_node, "the base with these set: values is invalid"
+            )
         for p in campaign.parameters:
             spec = nodes[p.name].mapping()
             domain = next(spec[k] for k in ("values", "range", "distribution") if k in spec)

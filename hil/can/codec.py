@@ -1111,6 +1111,11 @@ def _patterns(patterns: tuple[str, ...]) -> str:
     return ", ".join(repr(p) for p in patterns)
 
 
+def _takes_data_id_list(profile: E2EProfile) -> bool:
+    """Profiles whose CRC mixes in a per-counter DataIDList entry (VW's, AUTOSAR P02)."""
+    return profile.name == "autosar_p02" or hasattr(profile, "data_id_lists")
+
+
 def _checked(where: str, spec: E2EMessageSpec | None) -> E2EMessageSpec | None:
     """``spec`` once its profile has accepted the message's layout (bound it)."""
     if spec is None or spec.counter_only:
@@ -1230,6 +1235,19 @@ def _resolve_e2e(
         data_id = _attribute(db, _message_attributes(msg), config.data_id_attribute)
     if data_id is None:
         if not data_id_list:
+            if _takes_data_id_list(profile):  # the 16 bytes are what it needs, not an ID
+                raise DbcError(
+                    f"{where}: signal {crc_name}: profile {profile.name} needs the message's "
+                    f"DataIDList (16 bytes, one per counter value) for its CRC: give "
+                    f"e2e.data_id_list for the message in the map, or a "
+                    f"{config.data_id_list_attribute} attribute in the DBC"
+                    + (
+                        f" (or a data ID its table knows: e2e.data_id, a "
+                        f"{config.data_id_attribute} attribute)"
+                        if getattr(profile, "data_id_lists", None)
+                        else ""
+                    )
+                )
             raise DbcError(
                 f"{where}: signal {crc_name}: no data ID for its CRC (no "
                 f"{config.data_id_attribute} attribute; give e2e.data_id for the message in "

@@ -939,6 +939,12 @@ class _Parser:
         if kind == "uds_response":
             entry.mapping(("uds_response", "name", "requires", "positive", "nrc", "timing"))
             label = m["uds_response"].string()
+            labels = [a.label for a in self.uds_actions if a.label]  # the timeline is read first
+            if label not in labels:
+                m["uds_response"].fail(
+                    f"no timeline UDS request labelled {label!r} (labels: "
+                    f"{', '.join(repr(x) for x in labels) or 'none'})"
+                )
             expects = [k for k in ("positive", "nrc", "timing") if k in m]
             if len(expects) != 1:
                 entry.fail(

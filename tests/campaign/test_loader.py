@@ -143,7 +143,10 @@ BAD = [
     (GRID.replace("pedal:\n", "1pedal:\n"), "parameter name '1pedal' must be an identifier"),
     (GRID.replace("pedal:\n", "vmax_kmh:\n"), "parameter name 'vmax_kmh' is taken"),
     (GRID + "checks: [moving, flying]\n", "line 16: checks[1]: the base scenario has no check"),
-    (GRID + "set: {duration_s: -1}\n", "makes an invalid scenario: variant scenario.yaml: line"),
+    (
+        GRID + "set: {duration_s: -1}\n",  # set: is to blame, not the parameter tried first
+        "line 16: set: the base with these set: values is invalid: variant scenario.yaml: line",
+    ),
 ]
 
 
