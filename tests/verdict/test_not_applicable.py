@@ -15,6 +15,8 @@ from hil.scenario.measurements import Measurement
 
 from ..scenario.test_plugin import run_pytest
 
+ROOT = Path(__file__).resolve().parents[2]
+
 SCENARIO = """\
 scenario: no_uds
 duration_s: 2
@@ -117,3 +119,40 @@ def test_pytest_lists_not_applicable_checks_and_skips_a_scenario_with_none_appli
     strict = run_pytest(folder, "-q", "--hil-require-all-checks")
     assert strict.ret == 1 and "2 failed" in strict.lines[-1], strict.out
     assert "every check is required" in strict.out
+
+
+def test_a_fault_class_passes_on_any_of_its_dtcs_against_the_real_tcu(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The reference TCU judged through descriptions written here: with ENGINE_MSG_LOST as two
+    DTCs (its real one and one it never sets) the check passes on the real one; with the
+    class only on the number it never sets, the same check fails (the resolution reaches the
+    TCU, nothing is assumed)."""
+    from hil.resources import scenarios_dir
+
+    scenario = Path(scenarios_dir()) / "faults" / "engine_msg_bad_crc.yaml"
+    reference = (ROOT / "hil" / "tcu" / "tcu_description.yaml").read_text()
+    real = "    - {number: 0xC10087, class: ENGINE_MSG_LOST,"
+    assert real in reference
+    fake = (
+        "    - {number: 0xD51235, class: ENGINE_MSG_LOST, name: fake, debounce_ms: 50, "
+        "heal_ms: 1000}\n"
+    )
+    both = reference.replace("name: reference", "name: two_engine_dtcs").replace(real, fake + real)
+    (tmp_path / "both.yaml").write_text(both)
+    only_fake = both.replace(real, "    - {number: 0xC10087, class: ENGINE_TORQUE_MSG_LOST,")
+    (tmp_path / "fake.yaml").write_text(only_fake.replace("two_engine_dtcs", "fake_engine_dtc"))
+    check = "UDS ENGINE_MSG_LOST failed and confirmed, with its snapshot"
+    outcomes = {}
+    for name in ("both", "fake"):
+        out = tmp_path / name
+        args = ["run", str(scenario), "--out", str(out), "--no-plots"]
+        rc = main([*args, "--tcu-description", str(tmp_path / f"{name}.yaml")])
+        summary = json.loads((out / "summary.json").read_text())
+        outcomes[name] = (rc, next(c for c in summary["checks"] if c["name"] == check))
+    capsys.readouterr()
+    rc, passed = outcomes["both"]
+    assert rc == 0 and passed["status"] == "passed" and "0xC10087" in passed["limit"]
+    assert "0xD51235" in passed["limit"]
+    rc, failed = outcomes["fake"]
+    assert rc == 1 and failed["status"] == "failed" and "0xD51235" in failed["limit"]
