@@ -203,11 +203,15 @@ class FmuPlant:
         self.binding = binding
         self.step_ns = step_ns
         comm = step_ns if binding.step_ms is None else round(binding.step_ms * 1_000_000)
+        own = archive.step_s
+        fixed = not archive.model.coSimulation.canHandleVariableCommunicationStepSize
+        if binding.step_ms is None and fixed and own is not None and round(own * _NS) > step_ns:
+            comm = round(own * _NS)  # a fixed-step FMU coarser than the bench: its own step
         if comm % step_ns:
             archive.close()
             raise FmuError(
-                f"{binding.source}: step_ms {binding.step_ms:g} is not a whole number of bench "
-                f"steps ({step_ns / 1e6:g} ms)"
+                f"{binding.source}: the plant FMU's step {comm / 1e6:g} ms is not a whole "
+                f"number of bench steps ({step_ns / 1e6:g} ms)"
             )
         self.comm_ns = comm
         self.truth = Truth()

@@ -158,3 +158,40 @@ def test_rx_data_never_exceeds_its_max_size(
     late = [int.from_bytes(bytes(m.data)[:4], "little") for m in _frames(tmp_path / "s", 0x2)]
     full = [int.from_bytes(bytes(m.data)[:4], "little") for m in _frames(tmp_path / "b", 0x2)]
     assert late == full  # deferred by a point or two, caught up long before each period
+
+
+def test_two_nodes_hear_each_other_and_a_wakeup_reaches_the_other(
+    node_fmu: Callable[..., Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    waker = node_fmu("waker", defines=["WAKEUP"])
+    listener = node_fmu("listener", defines=["ECHO", "COUNT_WAKEUPS", "PERIOD_MS=250"])
+    out = tmp_path / "r"
+    assert _run(out, "--fmu", f"vehicle={waker}", "--fmu", f"vehicle={listener}") == 0
+    capsys.readouterr()
+    waker_port, listener_port = (
+        n["terminals"][0] for n in json.loads((out / "summary.json").read_text())["timing"]["fmu"]
+    )
+    assert waker_port["wakeups"] == 1 and listener_port["wakeups"] == 0
+    echoes = [bytes(m.data) for m in _frames(out, 0x2)]
+    assert echoes[0][7] == 0 and {e[7] for e in echoes[1:]} == {1}  # the waker's, at 300 ms
+    # each hears the bus and the other node: the same bus traffic, plus the other's frames.
+    # The listener's echo waits a point behind its frame (100 kbit/s): at 10 s, the run's last
+    # point, its frame goes and reaches no one, its echo never goes
+    assert listener_port["frames_from_fmu"] == 79 and waker_port["frames_from_fmu"] == 33
+    heard = waker_port["frames_to_fmu"] - listener_port["frames_to_fmu"]
+    assert heard == (79 - 1) - 33
+
+
+def test_a_bus_off_node_sends_nothing_more(
+    node_fmu: Callable[..., Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    fmu = node_fmu("bus_off", defines=["BUS_OFF_AT=3.0"])
+    assert _run(tmp_path / "r", "--fmu", f"vehicle={fmu}") == 0
+    capsys.readouterr()
+    stamps = [round((m.timestamp - EPOCH) * 1000) for m in _frames(tmp_path / "r", 0x1)]
+    # the Status comes after the 3.0 s frame in the same Tx_Data: that frame still goes
+    assert stamps == [300 * k + 1 for k in range(1, 11)]
+    port = json.loads((tmp_path / "r" / "summary.json").read_text())["timing"]["fmu"][0][
+        "terminals"
+    ][0]
+    assert port["status"] == "BUS_OFF" and port["dropped_bus_off"] == 33 - 10

@@ -126,7 +126,7 @@ def test_a_plant_map_binds_other_names(
         ("inputs: {pedal_pct: sensors.pedal_pct}\n", "has causality 'output', not 'input'"),
         ("inputs: {warp_drive: pedal_pct}\n", "inputs.warp_drive: not a plant input name"),
         ("gears: {}\n", "unknown key 'gears'"),
-        ("step_ms: 1.5\n", "not a whole number of bench steps"),
+        ("step_ms: 1.5\n", "step 1.5 ms is not a whole number of bench steps"),
         ("[1, 2]\n", "a plant map is a mapping"),
     ],
 )
@@ -209,3 +209,30 @@ def test_an_fmi2_fmu_is_no_ls_bus_node(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "FMI 2.0: an FMI-LS-BUS node needs FMI 3.0" in err[0], err
     assert not out.exists()
+
+
+def test_a_fixed_step_plant_fmu_is_stepped_at_its_own_step(
+    plant_fmu: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    fixed = tmp_path / "fixed_step.fmu"
+    with zipfile.ZipFile(plant_fmu) as src, zipfile.ZipFile(fixed, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                text = data.decode()
+                text = text.replace(
+                    'canHandleVariableCommunicationStepSize="true"',
+                    'canHandleVariableCommunicationStepSize="false"',
+                )
+                text = text.replace('stepSize="0.001"', 'stepSize="0.002"')
+                data = text.encode()
+            dst.writestr(item, data)
+    out = tmp_path / "run"
+    assert main(["run", LAUNCH, "--plant-fmu", str(fixed), "--out", str(out), "--no-plots"]) in (
+        0,
+        1,
+    )
+    capsys.readouterr()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["timing"]["plant_fmu"]["communication_step_ms"] == 2.0
+    assert [s["to"] for s in summary["metrics"]["shifts"]] == [2, 3]

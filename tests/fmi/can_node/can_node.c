@@ -9,6 +9,9 @@
  *   BAD_OP        its first Tx_Data also holds an operation with an undefined OP code
  *   FAIL_AT=S     fmi3DoStep returns FAIL_STATUS (default fmi3Error) once it reaches S seconds
  *   CRASH_AT=S    fmi3DoStep raises SIGSEGV once it reaches S seconds (a crashing FMU)
+ *   WAKEUP        its first transmission also carries a Wakeup operation
+ *   COUNT_WAKEUPS the echo's last byte counts the Wakeup operations received (not Bus Errors)
+ *   BUS_OFF_AT=S  reports Status BUS_OFF from S seconds on and goes on transmitting
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -37,8 +40,8 @@ typedef struct {
     uint64_t next_ns;
     uint32_t rx_frames;
     uint16_t confirms;
-    uint8_t format_errors, bus_errors;
-    int bad_op_sent;
+    uint8_t format_errors, bus_errors, wakeups;
+    int bad_op_sent, wakeup_sent, bus_off_sent;
 } node;
 
 #define APP ((node *)inst->app)
@@ -89,8 +92,24 @@ fmi3Status app_do_step(fmu_instance *inst, double t, double h, bool *event) {
         echo[4] = (uint8_t)n->confirms;
         echo[5] = (uint8_t)(n->confirms >> 8);
         echo[6] = n->format_errors;
+#ifdef COUNT_WAKEUPS
+        echo[7] = n->wakeups;
+#else
         echo[7] = n->bus_errors;
+#endif
         lsbus_can_transmit(&n->tx, 0x2, echo, sizeof echo);
+#endif
+#ifdef WAKEUP
+        if (!n->wakeup_sent) {
+            lsbus_begin(&n->tx, LSBUS_WAKEUP, 0);
+            n->wakeup_sent = 1;
+        }
+#endif
+#ifdef BUS_OFF_AT
+        if (!n->bus_off_sent && n->next_ns >= to_ns(BUS_OFF_AT)) {
+            lsbus_status(&n->tx, LSBUS_BUS_OFF);
+            n->bus_off_sent = 1;
+        }
 #endif
 #ifdef BAD_OP
         if (!n->bad_op_sent) {
@@ -120,6 +139,7 @@ fmi3Status app_update(fmu_instance *inst, bool *more, bool *terminate) {
             else if (op.code == LSBUS_CONFIRM) n->confirms++;
             else if (op.code == LSBUS_FORMAT_ERROR) n->format_errors++;
             else if (op.code == LSBUS_BUS_ERROR) n->bus_errors++;
+            else if (op.code == LSBUS_WAKEUP) n->wakeups++;
         }
     }
     n->rx_clock = false;
