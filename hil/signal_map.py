@@ -202,8 +202,10 @@ def _load(map_path: Path, say: Callable[[str], None]) -> SignalMap:
     version = raw.get("version", 1)
     if version != 1:
         ctx.fail("version", f"unsupported map version {version!r} (expected 1)")
-    e2e = E2EConfig().merged(
-        parse_e2e_block(raw.get("e2e", {}), "e2e", ctx.fail, message_level=False)
+    e2e = (  # the top level is a default: a database's own E2E (an ARXML's) wins over it
+        E2EConfig()
+        .merged(parse_e2e_block(raw.get("e2e", {}), "e2e", ctx.fail, message_level=False))
+        .as_default()
     )
     reserved = _parse_reserved(ctx, raw.get("reserved_names"))
     buses_raw = raw.get("buses")

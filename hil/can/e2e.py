@@ -117,12 +117,18 @@ class E2EConfig:
     data_id: int | None = None
     data_id_list: tuple[int, ...] = ()
     explicit: frozenset[str] = frozenset()
-    """The keys a map's ``e2e:`` block set (through :meth:`merged`): where the database gives
-    E2E settings of its own (an ARXML's profile and data IDs), the map's explicit ones win."""
+    """The keys a map's bus or message ``e2e:`` block set (through :meth:`merged`): where the
+    database gives E2E settings of its own (an ARXML's profile and data IDs), those win over the
+    database's.  A map's top-level block is the default for the messages the database does not
+    protect (:meth:`as_default`)."""
 
     def is_set(self, key: str) -> bool:
-        """Whether ``key`` was given by a map or differs from the default configuration."""
-        return key in self.explicit or getattr(self, key) != getattr(_DEFAULT_CONFIG, key)
+        """Whether a map's bus or message block gave ``key``."""
+        return key in self.explicit
+
+    def as_default(self) -> E2EConfig:
+        """This configuration as a default: none of its keys wins over a database's E2E."""
+        return replace(self, explicit=frozenset())
 
     @property
     def crc_patterns(self) -> tuple[str, ...]:
@@ -139,9 +145,6 @@ class E2EConfig:
         if not overrides:
             return self
         return replace(self, **dict(overrides), explicit=self.explicit | frozenset(overrides))
-
-
-_DEFAULT_CONFIG = E2EConfig()
 
 
 def expand_pattern(pattern: str, message: str) -> str:

@@ -144,7 +144,11 @@ def read_tcu_map(path: Path | None = None) -> TcuMapSpec:
         )
     if top.get("version", 1) != 1:
         raise _fail(path, f"version {top.get('version')!r} is not supported (expected 1)")
-    e2e = E2EConfig().merged(parse_e2e_block(top.get("e2e", {}), "e2e", fail, message_level=False))
+    e2e = (  # the top level is a default: a database's own E2E (an ARXML's) wins over it
+        E2EConfig()
+        .merged(parse_e2e_block(top.get("e2e", {}), "e2e", fail, message_level=False))
+        .as_default()
+    )
     buses = _mapping(top.get("buses"), path, "buses")
     receive: dict[str, dict[str, dict[str, str]]] = {}
     send: dict[str, dict[str, dict[str, str]]] = {}
