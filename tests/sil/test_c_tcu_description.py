@@ -1,14 +1,23 @@
 """examples/c_tcu/tcu_description.yaml says what the C example TCU does: it loads, and its DTC
 numbers, 16-bit status codes, debounce times and DIDs are the ones compiled into tcu.c (read from
-the C source, so a change on one side without the other fails here)."""
+the C source, so a change on one side without the other fails here); and the library's UDS
+scenarios judge the C TCU through it, every check applicable and passed."""
 
 from __future__ import annotations
 
 import re
+import subprocess
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
 
 from hil.description.loader import load_description
+from hil.scenario import RunOptions, load_scenario, run_scenario
 
-from .conftest import C_TCU_DIR
+from .conftest import C_TCU_DIR, SCENARIOS
+
+Start = Callable[[list[str]], subprocess.Popen[str]]
 
 DESCRIPTION = C_TCU_DIR / "tcu_description.yaml"
 SOURCE = (C_TCU_DIR / "tcu.c").read_text(encoding="utf-8")
@@ -71,3 +80,36 @@ def test_its_dids_are_the_ones_tcu_c_serves() -> None:
     calibration = d.did("creep_torque")
     assert calibration is not None and calibration.writable
     assert calibration.write_sessions == frozenset({0x03})
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "diagnostics/session_and_nrc",
+        "diagnostics/aging_over_ignition_cycles",
+        "diagnostics/clear_and_heal",
+        "diagnostics/debounce",
+        "faults/brake_skip_counter",
+        "faults/temps_delay",
+    ],
+)
+def test_library_scenarios_judge_the_c_tcu_through_its_description(
+    name: str, c_tcu: Path, address: str, start_process: Start, tmp_path: Path
+) -> None:
+    """The library's UDS scenarios, written in the vocabulary, find the C TCU's own DTCs, DIDs,
+    calibration DID, snapshot layout, debounce, heal and aging through its description: every
+    check applies and passes."""
+    tcu = start_process([str(c_tcu), "--sil", address])
+    scenario = load_scenario(
+        SCENARIOS / f"{name}.yaml", tcu="external", tcu_description=DESCRIPTION
+    )
+    result = run_scenario(scenario, tmp_path / "run", RunOptions(plots=False, sil=address))
+    _, err = tcu.communicate(timeout=60)
+    assert tcu.returncode == 0, err
+    assert result.aborted is None
+    outcomes = {
+        c.name: "passed" if c.passed else ("n/a" if c.passed is None else "failed")
+        for c in result.checks
+    }
+    assert set(outcomes.values()) == {"passed"}, outcomes
+    assert result.passed
