@@ -28,7 +28,7 @@ from plant.loader import vehicle_path
 
 from .model import Campaign, Design, Distribution, Parameter, ReportSpec, Scalar, Search
 from .paths import ParamPath, PathError, parse_path, set_value
-from .variants import build_task, write_documents
+from .variants import VariantTask, build_task, write_documents
 
 __all__ = ["TOP_KEYS", "load_campaign", "load_campaign_text", "metric_columns"]
 
@@ -359,11 +359,6 @@ class _Parser:
         """Load a variant at each end of every parameter's domain (the other parameters left
         at the base's values, so an error names its parameter), then the first variant."""
         nodes = params_node.mapping()
-        set_node = self.root.mapping().get("set")
-        if set_node is not None:  # the base as 'set:' leaves it, before any parameter moves
-            self._try(
-                campaign, {}, set_node, set_node, "the base with these set: values is invalid"
-            )
         for p in campaign.parameters:
             spec = nodes[p.name].mapping()
             domain = next(spec[k] for k in ("values", "range", "distribution") if k in spec)
@@ -399,14 +394,29 @@ class _Parser:
             task = build_task(campaign, 0, values)
         except PathError as exc:
             path_node.fail(str(exc))
-        with tempfile.TemporaryDirectory(prefix="hil-campaign-check-") as tmp:
-            folder = Path(tmp)
-            scenario_file = write_documents(task, folder)
-            try:
-                _load_variant(scenario_file)
-            except (HilError, PlantConfigError) as exc:
-                problem = " ".join(str(exc).replace(str(folder) + "/", "variant ").split())
-                value_node.fail(f"{what}: {problem}")
+        problem = _variant_problem(task)
+        if problem is None:
+            return
+        if values and _variant_problem(build_task(campaign, 0, {})) == problem:
+            # the base itself (as 'set:' leaves it) fails the same way: not the parameter's fault
+            top = self.root.mapping()
+            if "set" in top:
+                top["set"].fail(f"the base with these set: values is invalid: {problem}")
+            top["base"].fail(f"the base is invalid: {problem}")
+        value_node.fail(f"{what}: {problem}")
+
+
+def _variant_problem(task: VariantTask) -> str | None:
+    """Why the variant ``task`` does not load (one line, its files named ``variant ...``), or
+    None when its scenario, vehicle file and calibration load."""
+    with tempfile.TemporaryDirectory(prefix="hil-campaign-check-") as tmp:
+        folder = Path(tmp)
+        scenario_file = write_documents(task, folder)
+        try:
+            _load_variant(scenario_file)
+        except (HilError, PlantConfigError) as exc:
+            return " ".join(str(exc).replace(str(folder) + "/", "variant ").split())
+    return None
 
 
 def _load_variant(scenario_file: Path) -> None:

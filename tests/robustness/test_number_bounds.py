@@ -232,3 +232,28 @@ def test_a_log_timestamp(
 )
 def test_the_rule(value: object, ok: bool) -> None:
     assert (number_problem(value) is None) is ok
+
+
+def test_a_campaign_vehicle_file_number(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A campaign reading a vehicle file with a 400-digit number: one line blaming the base,
+    not the parameter tried first."""
+    text = (ROOT / "plant" / "vehicles" / "paper_dsg.yaml").read_text()
+    match = re.search(r"^  wheel_radius_m: .*$", text, re.M)
+    assert match is not None
+    (tmp_path / "car.yaml").write_text(
+        text.replace(match.group(0), "  wheel_radius_m: " + "9" * 400)
+    )
+    (tmp_path / "s.yaml").write_text(
+        "scenario: s\nduration_s: 1\nvehicle: car.yaml\ntimeline:\n  - {at_s: 0.0, selector: D}\n"
+    )
+    campaign = tmp_path / "c.yaml"
+    campaign.write_text(
+        "campaign: c\nbase: s.yaml\nparameters:\n  m:\n    path: vehicle:vehicle.mass_kg\n"
+        "    values: [1200, 1300]\ndesign: grid\n"
+    )
+    out = tmp_path / "out"
+    assert main(["campaign", str(campaign), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and not out.exists(), err
+    assert err[0].startswith(f"error: {campaign}: line 2: base: the base is invalid: "), err
+    assert "999999999999... (400 digits) is out of range" in err[0]
