@@ -16,6 +16,11 @@
  * release, a raise intervention blips the engine to the lower gear's speed, lock.  Power-on
  * downshift: the off-going clutch slips so the engine flares to the lower gear's speed, the
  * torque phase hands over, lock.
+ *
+ * Limp home: the caller may take a shaft out (ctrl_in.shaft_out) or gears (ctrl_in.blocked);
+ * the strategy then uses the gears left, launching in the lowest, and a shift between two
+ * gears of one shaft opens the clutch under a torque cut, moves the fork while the engine is
+ * steered to the new gear's speed, and closes the clutch along a smoothstep slip profile.
  */
 #include "tcu_ctrl.h"
 
