@@ -298,6 +298,15 @@ def _cross_check(p: VehicleParams, source: str) -> None:
     if (s.cone_rise_nm_per_s is None) != (s.cone_release_nm_per_s is None):
         fail("synchronisers", "cone_rise_nm_per_s and cone_release_nm_per_s go together")
     b = p.body
+    if (b.cog_height_m is None) != (b.wheelbase_m is None):
+        fail("vehicle", "cog_height_m and wheelbase_m go together")
+    if b.rolling_model == "iso28580" and (
+        b.rolling_iso_cr_n_per_kn is None or b.rolling_iso_drum_radius_m is None
+    ):
+        fail(
+            "vehicle.rolling_model",
+            "iso28580 needs rolling_iso_cr_n_per_kn and rolling_iso_drum_radius_m",
+        )
     if b.halfshaft_damping_nm_s_per_rad is not None and b.halfshaft_stiffness_nm_per_rad is None:
         fail("vehicle.halfshaft_damping_nm_s_per_rad", "needs halfshaft_stiffness_nm_per_rad")
     c = p.clutches

@@ -268,7 +268,7 @@ class Plant:
             inputs.engine_torque_request_nm,
         )
         v_start = dl.wb * self._r
-        road.update(inputs, dl.wb)
+        road.update(inputs, dl.wb, self._accel)
         if self._rails.busy(inputs):
             self._shift(inputs)
         dl.solve(te, road)

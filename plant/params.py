@@ -63,6 +63,36 @@ class BodyParams:
     """Torsional stiffness between the final drive and the wheels (both half-shafts and the
     tyres' carcass, at the wheel); None (the default) keeps the driveline rigid.  With a value
     the wheel node and the car body are two bodies on a spring and damper: the shuffle mode."""
+    rolling_model: str = field(
+        default="paper", metadata={"kind": "str", "choices": ("paper", "iso28580")}
+    )
+    """How rolling resistance is computed: ``paper``, the paper's ``f(V) = f0 + f1·V + f2·V²``
+    (T1); ``iso28580``, a tyre's rolling-resistance coefficient as ISO 28580 measures it (on a
+    drum at 80 km/h, reported at 25 °C: the EU tyre label's value), constant with speed, taken
+    from the drum to a flat road and to the ambient temperature (docs/plant-options.md)."""
+    rolling_iso_cr_n_per_kn: float | None = field(
+        default=None, metadata={"kind": "float", "check": "positive", "optional": True}
+    )
+    """ISO 28580 rolling-resistance coefficient at 25 °C (N per kN of load), for ``iso28580``."""
+    rolling_iso_drum_radius_m: float | None = field(
+        default=None, metadata={"kind": "float", "check": "positive", "optional": True}
+    )
+    """The test drum's radius (ISO 28580: a 2.0 m drum, radius 1.0 m), for ``iso28580``."""
+    ambient_temp_c: float | None = field(
+        default=None, metadata={"kind": "float", "check": "any", "optional": True, "minimum": -60.0}
+    )
+    """Ambient temperature; None keeps ``air_density_kg_m3`` as given.  With a value the air's
+    density is ``air_density_kg_m3`` (taken as at 15 °C, ISA) times 288.15 / (273.15 + T) at the
+    same pressure, and an ISO 28580 coefficient is corrected from 25 °C to it."""
+    cog_height_m: float | None = field(
+        default=None, metadata={"kind": "float", "check": "positive", "optional": True}
+    )
+    """Height of the centre of gravity: with ``wheelbase_m``, the load moves off the front
+    axle while the car accelerates (``m·a·h/L``), which takes grip from a front-driven car
+    (and gives it to a rear-driven one); None: the drive axle's load stays static."""
+    wheelbase_m: float | None = field(
+        default=None, metadata={"kind": "float", "check": "positive", "optional": True}
+    )
     halfshaft_damping_nm_s_per_rad: float | None = field(
         default=None, metadata={"kind": "float", "check": "nonneg", "optional": True}
     )

@@ -27,6 +27,13 @@ vehicle:
   gravity_mps2: 9.81                 # paper: gravitational acceleration
   driven_wheel_inertia_kgm2: 0.2     # assumed: differential + half-shafts (wheels are in 1.02)
   driven_axle: front                 # assumed: transverse engine, front-wheel drive (Golf)
+  # The paper's sources of error as options (docs/plant-options.md, benchmarks/bench_paper_options.py):
+  rolling_model: paper               # paper: f(V) = f0 + f1 V + f2 V² (T1); iso28580: a tyre's coefficient
+  rolling_iso_cr_n_per_kn: null      # option (iso28580): the ISO 28580 coefficient at 25 °C, N/kN
+  rolling_iso_drum_radius_m: null    # option (iso28580): the test drum's radius (ISO 28580: 1.0 m)
+  ambient_temp_c: null               # option: air density (and an ISO coefficient) at this temperature
+  cog_height_m: null                 # option: with wheelbase_m, load moves off the front axle as it pulls
+  wheelbase_m: null                  # option: (Golf V: 2.578 m)
   # torsional stiffness and damping between final drive and wheels (both half-shafts and the
   # tyres' carcass, at the wheels); e.g. 15000 and 150: a 3.8 Hz shuffle in 1st, 5.7 Hz in 2nd
   halfshaft_stiffness_nm_per_rad: null   # option (docs/plant-options.md): null = rigid, as the paper
