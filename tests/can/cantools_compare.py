@@ -15,7 +15,8 @@
 * the generated packers and unpackers (:mod:`hil.can.codegen`) give what encode / decode give.
 
 Each difference is one line naming the file, message, signal and values.  Run it on a folder of
-DBCs (for instance cantools' own ``tests/files/dbc`` from its source distribution)::
+databases (DBC, ARXML, KCD, SYM; for instance cantools' own ``tests/files/dbc`` from its source
+distribution; container PDUs are left out, cantools packs them from contained PDUs)::
 
     python -m tests.can.cantools_compare DIR [DIR ...]
 
@@ -271,9 +272,13 @@ def compare_database(path: Path) -> tuple[int, list[str]]:
     except DbcError:
         return 0, []
     out: list[str] = []
+    compared = 0
     for codec in db.codecs.values():
+        if codec.cantools_message.is_container:  # cantools packs contained PDUs, not signals
+            continue
+        compared += 1
         out += compare_message(path, codec.cantools_message, codec)
-    return len(db.codecs), out
+    return compared, out
 
 
 def main(argv: list[str]) -> int:
@@ -281,7 +286,7 @@ def main(argv: list[str]) -> int:
         p
         for arg in argv
         for p in ([Path(arg)] if Path(arg).is_file() else Path(arg).iterdir())
-        if p.suffix.lower() == ".dbc"
+        if p.suffix.lower() in (".dbc", ".arxml", ".kcd", ".sym")
     )
     compared = 0
     differing: set[str] = set()
@@ -291,7 +296,7 @@ def main(argv: list[str]) -> int:
         for line in problems:
             print(line)
             differing.add(":".join(line.split(":")[:2]))
-    print(f"{len(files)} DBC files, {compared} messages compared, {len(differing)} differ")
+    print(f"{len(files)} database files, {compared} messages compared, {len(differing)} differ")
     return 1 if differing else 0
 
 

@@ -33,6 +33,27 @@ VALIDITY_BIT = (
 )
 
 
+ROOT = Path(__file__).resolve().parents[2]
+OTHER_FORMATS = sorted(
+    p
+    for pattern in ("arxml/*.arxml", "kcd/*.kcd", "sym/*.sym")
+    for p in (FILES / "cantools").glob(pattern)
+)
+SHIPPED = sorted(p for p in (ROOT / "dbc").rglob("*") if p.suffix.lower() in (".dbc", ".arxml"))
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=[p.name for p in SHIPPED])
+def test_the_shipped_matrices_encode_and_decode_as_cantools_does(path: Path) -> None:
+    compared, differences = compare_database(path)
+    assert compared > 0 and not differences, "\n".join(differences[:10])
+
+
+@pytest.mark.parametrize("path", OTHER_FORMATS, ids=[p.name for p in OTHER_FORMATS])
+def test_arxml_kcd_and_sym_messages_compare_equal(path: Path) -> None:
+    _, differences = compare_database(path)  # a file the codec refuses compares nothing
+    assert not differences, "\n".join(differences[:10])
+
+
 @pytest.mark.parametrize("path", CANTOOLS_FILES, ids=[p.name for p in CANTOOLS_FILES])
 def test_every_message_encodes_and_decodes_as_cantools_does(path: Path) -> None:
     compared, differences = compare_database(path)

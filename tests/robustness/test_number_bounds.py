@@ -257,3 +257,16 @@ def test_a_campaign_vehicle_file_number(tmp_path: Path, capsys: pytest.CaptureFi
     assert len(err) == 1 and not out.exists(), err
     assert err[0].startswith(f"error: {campaign}: line 2: base: the base is invalid: "), err
     assert "999999999999... (400 digits) is out of range" in err[0]
+
+
+@pytest.mark.parametrize("kind", ["400-digits", "1e300", "1e-320"])
+def test_a_tcu_description_number(
+    kind: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    text = (ROOT / "hil" / "tcu" / "tcu_description.yaml").read_text()
+    assert "  aging_cycles: 3\n" in text
+    text = text.replace("  aging_cycles: 3\n", f"  aging_cycles: {HOSTILE[kind]}\n")
+    path = tmp_path / "description.yaml"
+    path.write_text(text)
+    err = _refused(["run", str(SCENARIO), "--tcu-description", str(path)], tmp_path / "out", capsys)
+    assert f"{path}: line {_line_of(text, 'aging_cycles')}: " in err and "out of range" in err
