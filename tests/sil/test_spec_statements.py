@@ -84,10 +84,11 @@ def test_step_zero_and_the_last_step(
                 ignition = [f for f in client.step.frames if f.can_id == IGNITION]
         seen.update(steps=steps, ignition=ignition, shutdown=client.shutdown)
 
-    in_thread(tcu)
+    thread = in_thread(tcu)
     out = tmp_path / "run"
     code, err = _run(capsys, str(_scenario(tmp_path, 0.5)), "--sil", address, "--out", str(out))
     assert code == 0, err
+    thread.join(timeout=30)  # the client may still be taking the SHUTDOWN in
     ignition = seen["ignition"]
     assert isinstance(ignition, list)
     # terminal 15 off at t = 0 (bit 12 clear), then on at the first plant step (bit 12 set)
@@ -174,3 +175,20 @@ def test_a_live_bench_is_refused(sock_dir: Path) -> None:
         assert path.is_socket()
     finally:
         first.close()
+
+
+def test_hil_run_on_a_regular_file_is_one_line_and_writes_nothing(
+    sock_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = sock_dir / "tcu.sock"
+    path.write_text("my notes\n", encoding="utf-8")
+    out = tmp_path / "run"
+    code, err = _run(
+        capsys, str(_scenario(tmp_path, 0.5)), "--sil", f"unix:{path}", "--out", str(out)
+    )
+    assert code == 2
+    assert err.strip().splitlines()[-1] == (
+        f"error: --sil unix:{path}: cannot listen ({path} exists and is not a socket)"
+    )
+    assert not out.exists()
+    assert path.read_text(encoding="utf-8") == "my notes\n"
