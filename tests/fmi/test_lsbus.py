@@ -107,9 +107,10 @@ def test_frame_problems() -> None:
     assert lsbus.frame_problem(lsbus.CanFdTransmit(1, data=bytes(64))) is None
 
 
-@given(st.integers(0, 10**11), st.integers(1, 10**9))
-def test_the_step_reaches_the_benchs_time_exactly(start_ns: int, step_ns: int) -> None:
+@given(st.integers(0, 24 * 3600 * 10**4), st.integers(1, 10**4))
+def test_the_step_reaches_the_benchs_time_exactly(start: int, step: int) -> None:
+    # bench times are whole multiples of 0.1 ms (the finest step_ms) up to a 24 h run
     from hil.fmi.driver import step_size
 
-    t0, t1 = start_ns / 1e9, (start_ns + step_ns) / 1e9
+    t0, t1 = start * 100_000 / 1e9, (start + step) * 100_000 / 1e9
     assert t0 + step_size(t0, t1) == t1

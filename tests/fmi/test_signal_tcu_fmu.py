@@ -38,7 +38,10 @@ def test_a_signal_level_tcu_fmu_drives_launch_and_shift(
     capsys.readouterr()
     summary = json.loads((a / "summary.json").read_text())
     assert summary["passed"] is True
-    assert len(summary["checks"]) == 11 and all(c["passed"] for c in summary["checks"])
+    from hil.scenario import load_scenario
+
+    assert len(summary["checks"]) == len(load_scenario(LAUNCH).checks)
+    assert all(c["passed"] is True for c in summary["checks"])  # none not applicable
     assert [(s["from"], s["to"]) for s in summary["metrics"]["shifts"]] == [(1, 2), (2, 3)]
     (node,) = summary["timing"]["fmu"]
     assert node["level"] == "signal" and node["communication_step_ms"] == 10.0

@@ -96,7 +96,10 @@ def test_launch_and_shift_as_an_fmu_is_byte_identical_to_lock_step(
     assert (a / "trace.csv").read_bytes() == (ls / "trace.csv").read_bytes()
     summary = json.loads((a / "summary.json").read_text())
     assert summary["passed"] is True
-    assert len(summary["checks"]) == 11 and all(c["passed"] for c in summary["checks"])
+    from hil.scenario import load_scenario
+
+    assert len(summary["checks"]) == len(load_scenario(LAUNCH).checks)
+    assert all(c["passed"] is True for c in summary["checks"])  # none not applicable
     assert summary["tcu"]["type"] == "fmu" and summary["tcu"]["fmu"] == "tcu.fmu"
     assert tcu.args[0] == str(binary)
     (node,) = summary["timing"]["fmu"]
