@@ -31,7 +31,6 @@ they were at the DTC's first failure.
 
 from __future__ import annotations
 
-import math
 import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -127,39 +126,6 @@ class DidDefinition:
     @property
     def size(self) -> int:
         return self.text_length or sum(f.size for f in self.fields)
-
-    def check_write(self, value: float) -> None:
-        """Refuse (ValueError, one line) a value a write of this DID cannot carry exactly.
-
-        The codec saturates and rounds, which is right for values a server reports; a tester
-        that writes 300 into a 0-100 DID or 35.7 into a 1 Nm one would otherwise send 0xFF
-        or 36 without a word.  So a write takes one field, inside the DID's range (and its
-        raw range), on a step of its resolution.
-        """
-        if self.text_length or len(self.fields) != 1:
-            what = "a text DID" if self.text_length else f"{len(self.fields)} fields"
-            raise ValueError(
-                f"write_did writes one number; DID 0x{self.did:04X} {self.name} has {what} "
-                "(use 'uds: raw' for it)"
-            )
-        f = self.fields[0]
-        unit = f" {f.unit}" if f.unit else ""
-        if not math.isfinite(value):
-            raise ValueError(f"{value} is not a number DID 0x{self.did:04X} {self.name} holds")
-        lo_raw, hi_raw = _raw_range(f.fmt)
-        lo = max(lo_raw * f.scale + f.offset, -math.inf if self.minimum is None else self.minimum)
-        hi = min(hi_raw * f.scale + f.offset, math.inf if self.maximum is None else self.maximum)
-        if not lo <= value <= hi:
-            raise ValueError(
-                f"{value:g}{unit} is outside DID 0x{self.did:04X} {self.name}'s range "
-                f"[{lo:g}, {hi:g}]{unit}"
-            )
-        raw = (value - f.offset) / f.scale
-        if abs(raw - round(raw)) > 1e-9 * max(1.0, abs(raw)):
-            raise ValueError(
-                f"{value:g}{unit} is not a step of DID 0x{self.did:04X} {self.name}'s "
-                f"resolution {f.scale:g}{unit}"
-            )
 
 
 _C = "clutch1"
