@@ -112,10 +112,10 @@ def test_every_truth_and_sensor_field_is_bit_identical_on_every_step(
         assert not differ, f"{case}: the compiled plant differs in {differ}"
 
 
-def _run_folder(scenario: str, out: Path, plant_path: Path | None) -> dict[str, str]:
+def _run_folder(scenario: str | Path, out: Path, plant_path: Path | None) -> dict[str, str]:
     """Digest of each file of a ``hil run`` folder (the summary without its timing and bus
-    names) and which plant ran."""
-    path = ROOT / "scenarios" / scenario
+    names) and which plant ran (``scenario``: a library name, or a file's path)."""
+    path = scenario if isinstance(scenario, Path) else ROOT / "scenarios" / scenario
     out.mkdir()
     _python(["-m", "hil", "run", str(path), "--out", "run", "--no-plots"], plant_path, out)
     out = out / "run"
@@ -141,6 +141,36 @@ def test_a_scenario_run_folder_is_byte_identical(
     fast = _run_folder(scenario, tmp_path / "compiled", compiled)
     assert (pure.pop("plant"), fast.pop("plant")) == ("python", "compiled")
     assert {"can.blf", "trace.csv", "events.csv", "summary.json"} <= set(pure)
+    assert fast == pure
+
+
+def test_the_options_run_byte_identical_too(compiled: Path, tmp_path: Path) -> None:
+    """launch_and_shift on the paper's car with every plant option on (a compliant driveline,
+    ISO 28580 rolling resistance, an ambient temperature, load transfer; the cone force
+    profile is on in the shipped car): the code paths the shipped car does not take."""
+    car = (ROOT / "plant" / "vehicles" / "paper_dsg.yaml").read_text(encoding="utf-8")
+    for key, value in (
+        ("halfshaft_stiffness_nm_per_rad", "15000"),
+        ("halfshaft_damping_nm_s_per_rad", "150"),
+        ("rolling_iso_cr_n_per_kn", "10.0"),
+        ("rolling_iso_drum_radius_m", "1.0"),
+        ("ambient_temp_c", "5.0"),
+        ("cog_height_m", "0.55"),
+        ("wheelbase_m", "2.578"),
+    ):
+        off = f"  {key}: null "
+        assert off in car, key
+        car = car.replace(off, f"  {key}: {value} ")
+    car = car.replace("  rolling_model: paper ", "  rolling_model: iso28580 ")
+    (tmp_path / "car.yaml").write_text(car, encoding="utf-8")
+    text = (ROOT / "scenarios" / "launch_and_shift.yaml").read_text(encoding="utf-8")
+    scenario = tmp_path / "options.yaml"
+    # its checks are tuned for the shipped car: one that holds whatever the options do
+    text = text.split("\nchecks:\n")[0] + "\nchecks:\n  - metric: shift_count\n    at_most: 10\n"
+    scenario.write_text(text.replace("seed: 0\n", "seed: 0\nvehicle: car.yaml\n"), "utf-8")
+    pure = _run_folder(scenario, tmp_path / "pure", None)
+    fast = _run_folder(scenario, tmp_path / "compiled", compiled)
+    assert (pure.pop("plant"), fast.pop("plant")) == ("python", "compiled")
     assert fast == pure
 
 
