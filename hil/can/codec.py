@@ -58,7 +58,7 @@ from hil.can.e2e import (
 )
 from hil.errors import DbcError
 from hil.input_files import excerpt
-from plant.input_numbers import MAX_NUMBER, number_problem
+from plant.input_numbers import MAX_NUMBER, number_problem, number_text
 
 __all__ = [
     "FD_LENGTHS",
@@ -97,6 +97,8 @@ RESERVED_NAMES: tuple[str, ...] = (
     "not initialized",
 )
 _EXTENDED_KEY = 1 << 31
+MAX_CYCLE_MS = 60_000
+"""The longest cycle time a mapped message may have (a map's cycle_ms has the same bound)."""
 _FLOAT32_MAX = 3.4028234663852886e38
 # (name, shift, mask, offset, scale, raw_lo, raw_hi, init_raw, nan_raw, named raws outside)
 _EncodeEntry = tuple[str, int, int, float, float, int, int, int, int, "frozenset[int] | None"]
@@ -854,6 +856,12 @@ class BusDatabase:
                 if looking:  # a database of the bench's own, no map to say it: said once
                     say(text)
             cycle = settings.cycle_ms if settings.cycle_ms is not None else msg.cycle_time
+            if settings.cycle_ms is None and cycle and not 0 < cycle <= MAX_CYCLE_MS:
+                shown = number_text(cycle) if isinstance(cycle, (int, float)) else repr(cycle)
+                raise DbcError(
+                    f"{where}: GenMsgCycleTime {shown} is not a cycle time (1 to "
+                    f"{MAX_CYCLE_MS} ms); set cycle_ms for the message in the map"
+                )
             initial = _initial_raws(db, msg)
             initial.update(settings.start_raw)
             for dst, src in settings.inverted.items():

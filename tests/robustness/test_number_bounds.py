@@ -270,3 +270,22 @@ def test_a_tcu_description_number(
     path.write_text(text)
     err = _refused(["run", str(SCENARIO), "--tcu-description", str(path)], tmp_path / "out", capsys)
     assert f"{path}: line {_line_of(text, 'aging_cycles')}: " in err and "out of range" in err
+
+
+@pytest.mark.parametrize("cycle", ["9" * 400, "1e300", "-5", "60001"])
+def test_a_dbc_cycle_time_of_a_mapped_message(
+    cycle: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """ENG_1 every 1e300 ms (or -5 ms) ran, silently never sending it."""
+    dbc_text = (ROOT / "dbc" / "vehicle.dbc").read_text(encoding="cp1252")
+    old = 'BA_ "GenMsgCycleTime" BO_ 256 10;'
+    assert old in dbc_text
+    (tmp_path / "vehicle.dbc").write_text(
+        dbc_text.replace(old, f'BA_ "GenMsgCycleTime" BO_ 256 {cycle};'), encoding="cp1252"
+    )
+    text = (ROOT / "dbc" / "default_map.yaml").read_text()
+    path = tmp_path / "map.yaml"
+    path.write_text(text.replace("dbc: plant_io.dbc", "dbc: builtin:plant_io.dbc"))
+    err = _refused(["run", str(SCENARIO), "--signal-map", str(path)], tmp_path / "out", capsys)
+    assert "vehicle.dbc: message ENG_1: GenMsgCycleTime " in err
+    assert "is not a cycle time (1 to 60000 ms); set cycle_ms" in err
