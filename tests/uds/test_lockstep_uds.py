@@ -37,7 +37,8 @@ def test_read_and_clear_dtcs_of_hil_tcu_in_lock_step(address: str, tmp_path: Pat
     )
     try:
         lockstep = run_scenario(
-            load_scenario(SCENARIO, tcu="external"),
+            # hil tcu is the reference TCU: its description resolves the checks as in-process
+            load_scenario(SCENARIO, tcu="external", tcu_description="builtin:reference"),
             tmp_path / "lockstep",
             RunOptions(plots=False, sil=address),
         )
