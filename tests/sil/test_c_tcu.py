@@ -97,5 +97,6 @@ def test_c_tcu_passes_the_drive_scenarios(
     assert tcu.returncode == 0, err
     assert result.aborted is None
     assert [m.name for m in result.failed_checks] == []
+    assert [m.name for m in result.not_applicable_checks] == []  # judged, not skipped
     if expected_shifts is not None:
         assert [(s["from"], s["to"]) for s in result.metrics["shifts"]] == expected_shifts
