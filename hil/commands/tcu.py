@@ -50,6 +50,12 @@ def add_subparser(subparsers: Any) -> None:
             "selector and mechatronic frames, and sends torque intervention, status, clutch "
             "and rail commands with E2E counters and CRCs."
         ),
+        epilog=(
+            "What it declares (DTCs, DIDs, services, capabilities) is the shipped TCU "
+            "description builtin:reference (docs/tcu-description.md; hil describe "
+            "builtin:reference): a bench judging it as an external TCU takes "
+            "--tcu-description builtin:reference."
+        ),
     )
     parser.add_argument(
         "--bus",
