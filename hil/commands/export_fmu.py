@@ -22,7 +22,6 @@ from typing import Any
 
 __all__ = ["add_subparser", "export_plant_fmu", "run"]
 
-PLANT_DIR = Path(__file__).resolve().parents[2] / "plant"
 SLAVE = Path(__file__).resolve().parents[1] / "fmi" / "plant_slave.py"
 
 # unit of a quantity by its name's suffix: (name, {base unit exponents}, factor, offset)
@@ -157,13 +156,16 @@ def export_plant_fmu(out: Path, vehicle: str = "paper_dsg") -> Path:
         raise ConfigError("hil export-fmu needs pythonfmu (pip install pythonfmu)") from None
     from fmpy.validation import validate_fmu
 
+    import plant
+
+    plant_dir = Path(plant.__file__).resolve().parent  # the installed package, wherever it is
     with tempfile.TemporaryDirectory(prefix="dct-hil-export-") as tmp:
         work = Path(tmp)
         script = work / "dct_plant.py"
         shutil.copy2(SLAVE, script)
         plant_copy = work / "plant"
         shutil.copytree(
-            PLANT_DIR, plant_copy, ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.so")
+            plant_dir, plant_copy, ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.so")
         )
         (work / "vehicle.yaml").write_bytes(Path(source).read_bytes())
         built = work / "out" / out.name
