@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -45,6 +45,7 @@ __all__ = [
     "ReceiveSignal",
     "SendMessage",
     "SignalMap",
+    "check_tcu_fields",
     "cross_check",
     "default_map_path",
     "load_signal_map",
@@ -807,6 +808,38 @@ def cross_check(
                 raise MapError(
                     f"{where}: the maps disagree on the cycle time: bench "
                     f"{codec.cycle_time_ms:g} ms, TCU {theirs.cycle_time_ms or 0:g} ms"
+                )
+
+
+def check_tcu_fields(
+    messages: Iterable[tuple[str, str, MessageCodec, Sequence[tuple[str, str]]]],
+    enums: Iterable[tuple[str, str, str]],
+    tcu_path: Path,
+) -> None:
+    """Refuse a TCU map whose physical fields sit on signals that cannot carry them, as the
+    bench map's quantities are checked (their range; a TCU map has no unit: to override a DBC's
+    spelling with, so units are the bench map's to check): the TCU knows no plant, so the check
+    is made here, where a run binds both maps.  ``messages``: (direction, bus, codec, (signal,
+    field) pairs) of the TCU map, direction ``receive`` (its inputs: the bench's sensors) or
+    ``send`` (its outputs: the plant's inputs); ``enums``: (bus, message, signal) bound by
+    value-table name (their range is the table)."""
+    by_name = set(enums)
+    for direction, bus, codec, pairs in messages:
+        for signal, name in pairs:
+            q = quantity(name, sensor=direction == "receive")
+            if q is None or (bus, codec.name, signal) in by_name:
+                continue
+            sig = codec.cantools_message.get_signal_by_name(signal)
+            where = f"{tcu_path}: buses.{bus}.{direction}.{codec.name}.{signal}"
+            lay = codec.layouts[signal]
+            ends = (lay.raw_lo * lay.scale + lay.offset, lay.raw_hi * lay.scale + lay.offset)
+            lo = max(min(ends), sig.minimum if sig.minimum is not None else -math.inf)
+            hi = min(max(ends), sig.maximum if sig.maximum is not None else math.inf)
+            tol = abs(lay.scale) + 1e-9
+            if not lay.is_float and (q.minimum < lo - tol or q.maximum > hi + tol):
+                raise MapError(
+                    f"{where}: signal {codec.name}.{signal} range [{lo:g}, {hi:g}] cannot hold "
+                    f"{name} (needs [{q.minimum:g}, {q.maximum:g}] {q.unit})"
                 )
 
 

@@ -45,7 +45,7 @@ from hil.interrupts import at_once, deferred, discard_pending, take_pending
 from hil.interrupts import pending as interrupts_pending
 from hil.recorder import VIRTUAL_EPOCH_S, CanRecorder
 from hil.recorder_mf4 import Mf4Recorder
-from hil.signal_map import SignalMap, cross_check, load_signal_map
+from hil.signal_map import SignalMap, check_tcu_fields, cross_check, load_signal_map
 from hil.uds.tester import Exchange
 from plant import compiled as plant_compiled
 
@@ -575,6 +575,7 @@ def _run_in(
                 tcu_map=Path(scenario.tcu.tcu_map) if scenario.tcu.tcu_map else None,
             )
             cross_check(signal_map, tcu.used_codecs, tcu.map_spec.path)
+            check_tcu_fields(*tcu.field_bindings(), tcu.map_spec.path)
             bench.add_node(tcu)
         if sil is not None:
             from hil.sil.server import open_lockstep

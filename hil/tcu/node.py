@@ -215,6 +215,29 @@ class TcuNode:
         self.cycles = 0
 
     # ------------------------------------------------------------------ properties
+    def field_bindings(
+        self,
+    ) -> tuple[
+        list[tuple[str, str, MessageCodec, tuple[tuple[str, str], ...]]], list[tuple[str, str, str]]
+    ]:
+        """(direction, bus, codec, (signal, field) pairs) of every mapped message, and the
+        (bus, message, signal) bound by value-table name: what a bench checks the fields'
+        signals against (the TCU itself knows no plant quantities)."""
+        messages = [
+            (direction, m.bus, self._dbs[m.bus].codecs[m.frame_id], m.signals)
+            for direction, group in (
+                ("receive", self.signal_map.receive),
+                ("send", self.signal_map.send),
+            )
+            for m in group
+        ]
+        enums = [
+            (m.bus, m.name, signal)
+            for m in (*self.signal_map.receive, *self.signal_map.send)
+            for signal, _ in m.enums
+        ]
+        return messages, enums
+
     @property
     def used_codecs(self) -> dict[str, tuple[MessageCodec, ...]]:
         """Per bus, the compiled messages the TCU reads or sends (for cross-checks)."""

@@ -374,3 +374,22 @@ def test_a_tcu_map_message_e2e_name_the_message_lacks_is_refused(
     assert f"{tmp_path / 'tcu_map.yaml'}: buses.plant: " in err, err
     assert "message TCU_CLUTCH_CMD: signal(s) TCU_CLUTCH_CMD_CRC, TCU_CLUTCH_CMD_Counter" in err
     assert "counter_signal 'AliveCnt'" in err
+
+
+def test_a_tcu_map_physical_field_onto_a_signal_too_narrow_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The TCU map puts engine speed (0-6000 rpm) on the pedal signal [0, 101.6]: the run is
+    refused before anything runs, as the bench map's own quantities are."""
+    text = _builtin(TCU_MAP)
+    old = "        EngineSpeed: engine_speed_rpm\n        EngineTorqueActual: engine_torque_nm\n"
+    old += "        AcceleratorPedal: pedal_pct\n"
+    assert old in text
+    text = text.replace(
+        old,
+        "        EngineSpeed: pedal_pct\n        EngineTorqueActual: engine_torque_nm\n"
+        "        AcceleratorPedal: engine_speed_rpm\n",
+    )
+    err = _refused(tmp_path, capsys, tcu_map=text)
+    assert f"{tmp_path / 'tcu_map.yaml'}: buses.vehicle.receive.ENG_1.AcceleratorPedal: " in err
+    assert "range [0, 101.2] cannot hold engine_speed_rpm (needs [0, 6000] rpm)" in err, err
