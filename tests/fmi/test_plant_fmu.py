@@ -236,3 +236,37 @@ def test_a_fixed_step_plant_fmu_is_stepped_at_its_own_step(
     summary = json.loads((out / "summary.json").read_text())
     assert summary["timing"]["plant_fmu"]["communication_step_ms"] == 2.0
     assert [s["to"] for s in summary["metrics"]["shifts"]] == [2, 3]
+
+
+def test_an_fmi3_plant_with_other_names_bound_by_a_map(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    pytest.importorskip("fmpy")
+    builder = pytest.importorskip("pythonfmu3.builder")
+    script = Path(__file__).parent / "fmi3_plant" / "toy_plant.py"
+    fmu = Path(builder.FmuBuilder.build_FMU(script, dest=tmp_path))
+    plant_map = tmp_path / "toy_map.yaml"
+    plant_map.write_text(
+        "inputs: {pedal_pct: Driver.Pedal}\n"
+        "sensors: {engine_speed_rpm: Engine.n}\n"
+        "truth: {vehicle_speed_mps: Body.v, distance_m: Body.s, gear: Gbx.gear}\n"
+    )
+    scenario = tmp_path / "toy.yaml"
+    scenario.write_text(
+        "scenario: toy\nduration_s: 2\ntimeline:\n  - {at_s: 0.0, selector: D, pedal_pct: 50}\n"
+        "checks:\n  - {name: moving, metric: vmax_kmh, at_least: 1}\n"
+    )
+    out = tmp_path / "run"
+    argv = ["run", str(scenario), "--plant-fmu", str(fmu), "--plant-map", str(plant_map)]
+    assert main([*argv, "--out", str(out), "--no-plots"]) in (0, 1)
+    capsys.readouterr()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["timing"]["plant_fmu"]["fmi_version"] == "3.0"
+    assert summary["timing"]["plant_fmu"]["bound"] == {
+        "inputs": 1,
+        "faults": 0,
+        "sensors": 1,
+        "truth": 3,
+    }
+    # 0.1 m/s2 per % at 50 %: 5 m/s2 from the first step on (the pedal is set at t = 0)
+    assert summary["metrics"]["vmax_kmh"] == pytest.approx(5.0 * 2.0 * 3.6, rel=1e-3)
