@@ -335,20 +335,35 @@ class Driveline:
 
     def _book_shaft(self, sm: float, dt: float, books: EnergyBooks) -> None:
         """Advance the twist by the step's mid slip ``sm`` and book the spring's energy and
-        the damper's loss; while adhesion caps the torque the spring sits at the cap's twist
-        and the tyres' slip takes the rest of the work ``T·sm·dt``."""
+        the damper's loss.  While adhesion caps the torque ``T`` the wheel hub (massless)
+        slips on the road: the spring and damper then carry ``T`` between them,
+        ``kc·θm + cc·θ' = T`` (midpoint, so ``T·Δθ`` is the spring's energy plus the damper's
+        loss exactly), and the tyres' slip takes ``T·(sm·dt − Δθ)``; without damping the twist
+        follows the slip up to the cap's ``T/kc``, and what the cap takes is the tyres'."""
         kc = self.kc
+        cc = self.cc
         th = self.th
         t = self.ft
         if self.tsat:
-            th_new = t / kc
+            if cc > 0.0:
+                th_new = (th + dt * (t - 0.5 * kc * th) / cc) / (1.0 + 0.5 * kc * dt / cc)
+                rate = (th_new - th) / dt
+                books.damper += cc * rate * rate * dt
+            else:
+                th_new = th + sm * dt
+                over = kc * th_new > t if t > 0.0 else kc * th_new < t
+                if over:
+                    th_new = t / kc
         else:
             th_new = th + sm * dt
-            books.damper += self.cc * sm * sm * dt
+            books.damper += cc * sm * sm * dt
         stored = 0.5 * kc * (th_new * th_new - th * th)
         books.spring += stored
         if self.tsat:
-            books.tyre += t * sm * dt - stored
+            if cc > 0.0:
+                books.tyre += t * (sm * dt - (th_new - th))
+            else:
+                books.tyre += t * sm * dt - stored
         self.th = th_new
 
     def _settle(self, road: Road, flips: int) -> int:

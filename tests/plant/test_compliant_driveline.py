@@ -138,18 +138,29 @@ def test_undamped_shaft_keeps_its_energy(paper: VehicleParams) -> None:
     assert abs(ledger.residual_j) < 1e-9 * ledger.engine_j
 
 
-def test_energy_ledger_closes_over_a_launch_and_shift(paper: VehicleParams) -> None:
-    """Full pedal: the launch spins the tyres (adhesion caps the shaft torque), the shift
-    excites the shuffle; the spring, the damper and the tyres' slip are all in the books."""
-    plant = Plant(compliant(paper))
+@pytest.mark.parametrize("c", [C, 0.0])
+def test_energy_ledger_closes_over_a_launch_and_shift(paper: VehicleParams, c: float) -> None:
+    """Full pedal: the launch spins the tyres (adhesion caps the shaft torque: the massless
+    hub slips while spring and damper carry the cap), the shift excites the shuffle; the
+    spring, the damper and the tyres' slip are all in the books, and no step books a negative
+    loss to the tyres or the damper."""
+    plant = Plant(compliant(paper, c=c))
     script = LaunchAndShift()
     slipped = []
-    drive(plant, script, 4.0, lambda p: slipped.append(p.truth.wheel_slip_limited))
+    last = [0.0, 0.0]
+
+    def each(p: Plant) -> None:
+        slipped.append(p.truth.wheel_slip_limited)
+        books = p.energy_ledger()
+        assert books.tyre_j >= last[0] and books.halfshaft_damper_j >= last[1]
+        last[:] = [books.tyre_j, books.halfshaft_damper_j]
+
+    drive(plant, script, 4.0, each)
     assert script.shift_t is not None
     assert any(slipped) and not slipped[-1]
     ledger = plant.energy_ledger()
     assert abs(ledger.residual_j) < 1e-6 * ledger.engine_j
-    assert ledger.halfshaft_damper_j > 0.0
+    assert (ledger.halfshaft_damper_j > 0.0) == (c > 0.0)
     assert ledger.tyre_j > 0.0
     assert ledger.halfshaft_spring_j == pytest.approx(0.5 * K * plant.truth.halfshaft_twist_rad**2)
 
