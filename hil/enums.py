@@ -15,6 +15,7 @@ __all__ = [
     "ENUMS",
     "ENUM_KINDS",
     "REQUIRED_STATES",
+    "SENT_STATES",
     "EnumBindingError",
     "bind_enum",
     "enum_kind",
@@ -102,6 +103,13 @@ REQUIRED_STATES: dict[str, tuple[str, ...]] = {
     "intervention": ("None", "Limit", "Raise"),
     "direction": ("Standstill", "Forward", "Reverse"),
     "tcu_state": ("Init", "Normal", "Degraded", "LimpHome", "SafeState"),
+}
+
+
+#: States the bench itself sends, per kind (a scenario's ``selector:``): a map must bind each,
+#: or the state would go out as the signal's Error value.
+SENT_STATES: dict[str, tuple[str, ...]] = {
+    "selector": ("P", "R", "N", "D", "S"),
 }
 
 

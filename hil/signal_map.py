@@ -63,8 +63,9 @@ def message_settings_keys() -> tuple[str, ...]:
 class SendMessage:
     """A message the bench transmits: ``signals`` pairs (DBC signal, sensor quantity).
 
-    ``enums`` holds, per enum signal, the table code -> physical value to send (a code the DBC
-    has no name for sends NaN, i.e. its Error/SNA value)."""
+    ``enums`` holds, per enum signal, the table code -> physical value to send.  Every state
+    the bench sends (:data:`hil.enums.SENT_STATES`) is bound, or the map is refused; a code no
+    one sends that the DBC has no name for (the selector's M) maps to NaN, its Error value."""
 
     codec: MessageCodec
     signals: tuple[tuple[str, str], ...]
@@ -660,10 +661,21 @@ def _parse_send(ctx: _Context, entry: str, db: BusDatabase, message: str, raw: A
         _check_holds(ctx, sentry, db, codec, str(signal), name, sensor=True, unit=unit)
         table = _enum_table(ctx, sentry, db, codec, str(signal), name, values)
         if table is not None:
-            from hil.enums import ENUMS
+            from hil.enums import ENUMS, SENT_STATES
 
             kind = enum_kind(name)
             assert kind is not None
+            unbound = [n for n in SENT_STATES.get(kind, ()) if ENUMS[kind][n] not in table]
+            if unbound:  # it would go out as the signal's Error value without a word
+                sig = db.cantools_signal(codec.name, str(signal))
+                ctx.fail(
+                    f"{sentry}.values" if values is not None else sentry,
+                    f"{codec.name}.{signal}: the bench sends {kind} {', '.join(unbound)} and "
+                    f"the value table ({', '.join(str(v) for v in (sig.choices or {}).values())})"
+                    f" names no state for it; pair it with values: {{{unbound[0]}: DBC_NAME}} "
+                    "(the nearest state the car has, if it has none)",
+                    db.path,
+                )
             send_table = {
                 float(code): (
                     _physical(codec, str(signal), table[code]) if code in table else math.nan

@@ -10,7 +10,6 @@ documented in ``scenarios/README.md``.
 from __future__ import annotations
 
 import functools
-import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -642,21 +641,8 @@ class _Parser:
 
     def _selector(self, node: Node) -> float:
         if isinstance(node.value, int) and not isinstance(node.value, bool):
-            code = float(node.integer(minimum=0, maximum=4))
-        else:
-            code = float(SELECTOR_CODES[node.choice(tuple(SELECTOR_CODES))])
-        assert self.map is not None
-        for bus in self.map.buses.values():  # a state the matrix cannot carry: not sent as Error
-            for sm in bus.send:
-                for signal, table in sm.enums:
-                    if (signal, "selector_lever") in sm.signals and math.isnan(table[code]):
-                        name = next(n for n, c in SELECTOR_CODES.items() if c == code)
-                        node.fail(
-                            f"selector {name}: the signal map sends the lever on "
-                            f"{sm.codec.name}.{signal}, whose value table has no state for "
-                            f"{name} (pair it in the map: values: {{{name}: DBC_NAME}})"
-                        )
-        return code
+            return float(node.integer(minimum=0, maximum=4))
+        return float(SELECTOR_CODES[node.choice(tuple(SELECTOR_CODES))])
 
     # ------------------------------------------------------------------ allow
     def _allow(self, node: Node | None) -> tuple[Allowance, ...]:

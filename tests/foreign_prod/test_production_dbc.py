@@ -309,7 +309,9 @@ def lever_map(tmp_path: Path, signals: str, top: str = "") -> Path:
     return path
 
 
-NAMES = "values: {P: Parken, R: Rueck, N: Leer, D: Fahren}"
+# no sport position on this car: S is paired with Fahren on purpose (an unpaired S is refused:
+# it would go out as the Error value)
+NAMES = "values: {P: Parken, R: Rueck, N: Leer, D: Fahren, S: Fahren}"
 
 
 def test_enum_by_value_table_name_constant_and_inverted_copy(tmp_path: Path) -> None:

@@ -150,34 +150,39 @@ def _run_refused(argv: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[
     return err[0]
 
 
-def test_a_selector_state_the_matrix_cannot_carry_is_bad_input(
+def test_a_selector_state_the_matrix_cannot_carry_is_refused(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """The DBC names no S: ``selector: S`` would go out as the Error raw value (15)."""
+    """The DBC names no S: ``selector: S`` would go out as the Error raw value (15), so the
+    map is refused where it binds the lever; pairing S says what the car does instead."""
+    from hil.enums import ENUMS, SENT_STATES
+    from hil.scenario.model import SELECTOR_CODES
+
+    assert {n: ENUMS["selector"][n] for n in SENT_STATES["selector"]} == SELECTOR_CODES
     assert SELECTOR_VAL in VEHICLE_DBC
     dbc = VEHICLE_DBC.replace(SELECTOR_VAL, SELECTOR_VAL.replace(' 4 "S"', ""))
     smap = _map_on(tmp_path, dbc)
-    scenario = tmp_path / "s.yaml"
-    scenario.write_text(
-        "scenario: sport\nduration_s: 1\ntimeline:\n  - {at_s: 0.0, selector: D}\n"
-        "  - {at_s: 0.5, selector: S}\n"
+    err = _run_refused(["run", str(SCENARIO), "--signal-map", str(smap)], tmp_path, capsys)
+    assert f"{smap}: buses.vehicle.send.SELECTOR.SelectorLever: " in err, err
+    assert "the bench sends selector S and the value table (P, R, N, D, Init, Error)" in err
+    assert "values: {S: DBC_NAME}" in err
+    # S paired with D on purpose: the map loads, and S goes out as D (raw 3), not as Error
+    from hil.signal_map import load_signal_map
+
+    smap = _map_on(
+        tmp_path,
+        dbc,
+        (
+            "SelectorLever: selector_lever",
+            "SelectorLever: {quantity: selector_lever, values: {S: D}}",
+        ),
     )
-    err = _run_refused(["run", str(scenario), "--signal-map", str(smap)], tmp_path, capsys)
-    assert f"{scenario}: line 5: timeline[1].selector: selector S: " in err, err
-    assert "SELECTOR.SelectorLever" in err and "values: {S: DBC_NAME}" in err
-    # D is there: the same scenario without S runs
-    scenario.write_text(scenario.read_text().replace("selector: S", "selector: N"))
-    assert main(
-        [
-            "run",
-            str(scenario),
-            "--signal-map",
-            str(smap),
-            "--out",
-            str(tmp_path / "ok"),
-            "--no-plots",
-        ]
-    ) in (0, 1)
+    send = next(
+        m
+        for m in load_signal_map(smap, warn=lambda t: None).buses["vehicle"].send
+        if m.codec.name == "SELECTOR"
+    )
+    assert dict(send.enums)["SelectorLever"][4.0] == 3.0
 
 
 def test_a_name_the_value_table_gives_twice_is_refused(
