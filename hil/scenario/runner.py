@@ -858,6 +858,14 @@ def _fault_counter(faults: Sequence[Fault]) -> Callable[[int], int]:
     return lambda t_ns: sum(1 for w in windows if w.active(t_ns))
 
 
+def _fault_classes(scenario: Scenario) -> dict[int, str]:
+    """DTC number -> fault class, as the TCU description declares them (empty: none)."""
+    description = scenario.tcu.description
+    if description is None or description.diagnostics is None:
+        return {}
+    return {d.number: d.fault_class for d in description.diagnostics.dtcs}
+
+
 def _uds_session(
     scenario: Scenario, bench: Bench, applicability: Applicability
 ) -> UdsSession | None:
@@ -873,6 +881,7 @@ def _uds_session(
         uds_checks,
         lambda msg: bench.send_frame(addressing.bus, msg),
         lambda: bench.now_ns,
+        _fault_classes(scenario),
     )
     bench.attach_tester(session.on_frame, addressing)
     return session

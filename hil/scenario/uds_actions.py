@@ -17,7 +17,7 @@ step and the bench's time, in virtual and in real time alike.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -307,8 +307,11 @@ class UdsSession:
         checks: tuple[UdsCheck, ...],
         send: Callable[[Any], None],
         now_ns: Callable[[], int],
+        fault_classes: Mapping[int, str] | None = None,
     ) -> None:
         self.addressing = addressing
+        self.fault_classes = dict(fault_classes or {})
+        """DTC number -> the fault class the TCU description gives it (summary.json)."""
         self.tester = UdsTester(addressing, send, now_ns)
         self.state = UdsCheckState(checks)
         self.tester.listeners.append(self.state.on_exchange)
@@ -367,6 +370,7 @@ class UdsSession:
                         "dtc": f"0x{number:06X}",
                         "code": iso_text(number),
                         "name": (code.name if (code := dtc_by_number(number)) else None),
+                        "fault_class": self.fault_classes.get(number),
                         "first_read_s": round(report.time_ns / _NS, 6),
                         "first_status": f"0x{status:02X}",
                     },

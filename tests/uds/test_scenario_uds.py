@@ -65,6 +65,7 @@ def test_checks_pass_and_reports_carry_every_exchange(tmp_path: Path) -> None:
     wheels = [d for d in dtcs if d["name"] == "WHEEL_SPEED_MSG_LOST"]
     assert wheels and wheels[0]["code"] == "U0121-87" and wheels[0]["first_status"] == "0x2F"
     assert "confirmedDTC" in wheels[0]["last_status_bits"]
+    assert wheels[0]["fault_class"] == "WHEEL_SPEED_MSG_LOST"  # as the description says
     with (tmp_path / "run" / "events.csv").open() as f:
         rows = [r for r in csv.DictReader(f) if r["message"].startswith("UDS")]
     assert len(rows) == summary["diagnostics"]["exchanges"] == len(result.uds_exchanges)
