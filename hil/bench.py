@@ -34,7 +34,7 @@ from hil.can.channels import (
     open_bus,
     waiting_probe,
 )
-from hil.can.codec import MessageCodec, frame_key
+from hil.can.codec import FD_LENGTHS, MessageCodec, frame_key
 from hil.can.codegen import Packer, Unpacker
 from hil.can.event_log import SEND_FAILED, EventLog
 from hil.can.frame import Frame
@@ -505,7 +505,7 @@ class Bench:
             for signal in signals:
                 values[signal] = value
             codec = state.codec
-            payload = codec.encode(values, state.counter)
+            payload = codec.container_header + codec.encode(values, state.counter)
             modulo = codec.e2e.counter_modulo if codec.e2e is not None else 16
             state.counter = (state.counter + 1) % modulo
             self._send_payload(
@@ -666,7 +666,12 @@ class Bench:
                     if self._delay_seq == delayed_before:  # dropped, not merely delayed
                         counts.dropped_by_fault += 1
                     continue
-            self._accept(name, receiver, counts, msg, t_ns)
+            parts = receiver.split(msg) if receiver.has_containers else None
+            if parts is None:
+                self._accept(name, receiver, counts, msg, t_ns)
+            else:  # a container frame: each contained PDU supervised on its own
+                for part in parts:
+                    self._accept(name, receiver, counts, part, t_ns)
 
     def _log_received(
         self, name: str, msg: can.Message, counts: ChannelCounts, receiver: BusReceiver, t_ns: int
@@ -755,6 +760,9 @@ class Bench:
             crc_byte = rm.codec.crc_byte_index()
             if kind == "bad_crc" and crc_byte is not None and crc_byte < len(data):
                 data[crc_byte] ^= 0xA5
+            elif kind == "bad_dlc":
+                length = _wrong_length(rm.codec, f.length)
+                data = bytearray(bytes(data[:length]).ljust(length, b"\0"))
             elif kind == "delay":
                 self._delay(t_ns + int(f.delay_ms * 1_000_000), bus, bytes(data), msg, rx=True)
                 return None
@@ -794,6 +802,7 @@ class Bench:
         counter = state.counter
         corrupt = False
         payload: bytes | None = None
+        wrong_length: int | None = None
         drop = False
         delay_ns = 0
         step = 1
@@ -815,6 +824,8 @@ class Bench:
                 step = f.step
             elif kind == "freeze_payload" and state.last_payload:
                 payload = state.last_payload
+            elif kind == "bad_dlc":
+                wrong_length = _wrong_length(codec, f.length)
             elif kind == "delay":
                 delay_ns = int(f.delay_ms * 1_000_000)
         for i, table in state.enum_positions:  # after overrides: a fault speaks the bench's codes
@@ -831,6 +842,10 @@ class Bench:
         if drop:
             self.counts[state.bus].dropped_by_fault += 1
             return
+        if codec.container_header:  # a contained PDU: in a container frame of its own
+            payload = codec.container_header + payload
+        if wrong_length is not None:
+            payload = payload[:wrong_length].ljust(wrong_length, b"\0")
         if delay_ns:
             self._delay(t_ns + delay_ns, state.bus, payload, codec, rx=False)
             return
@@ -1034,3 +1049,14 @@ def _mux_pages(codec: MessageCodec, mapped: set[str]) -> tuple[str | None, tuple
     if not pages:
         pages = sorted({p for s in message.signals for p in (s.multiplexer_ids or ())})
     return selector, tuple(pages)
+
+
+def _wrong_length(codec: MessageCodec, length: int | None) -> int:
+    """The payload length a ``bad_dlc`` fault sends: ``length`` when given, else one byte short
+    (an FD frame: the next shorter length a DLC gives)."""
+    if length is not None:
+        return length
+    if codec.is_fd and codec.frame_length > 8:
+        shorter = [n for n in FD_LENGTHS if n < codec.frame_length]
+        return shorter[-1]
+    return max(codec.length - 1, 0)

@@ -30,6 +30,7 @@ CAN_FAULT_KINDS = (
     "freeze_counter",  # the counter stops; the CRC is recomputed (a stuck sender)
     "skip_counter",  # the counter advances by `step` (lost-frame pattern)
     "bad_crc",  # the CRC byte is wrong
+    "bad_dlc",  # frames carry `length` bytes instead of the message's length
     "cycle_time",  # the message is sent every `cycle_ms`
     "override_signal",  # `signal` is sent with `value`
     "flood",  # a high-priority frame `frame_id` floods the bus at `rate_hz`
@@ -71,6 +72,9 @@ class CanFault:
     value: float = 0.0
     frame_id: int = 0
     rate_hz: float = 0.0
+    length: int | None = None
+    """``bad_dlc``: the payload length sent (None: one byte short; an FD frame: the next
+    shorter FD length)."""
     label: str = ""
     named: str | None = None
     """The message as the scenario names it (a library name such as ``ENG_1`` landed on

@@ -502,9 +502,9 @@ def _constant_problem(sig: Any, value: float) -> str:
 
 
 def _cantools_message(ctx: _Context, entry: str, db: BusDatabase, message: str) -> Any:
-    try:
-        return db.cantools_db.get_message_by_name(message)
-    except KeyError:
+    try:  # a contained PDU too (its codec knows it; the database lists containers only)
+        return db.by_name(message).cantools_message
+    except DbcError:
         ctx.fail(entry, f"message {message!r} is not in the DBC", db.path)
 
 

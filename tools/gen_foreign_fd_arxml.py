@@ -3,9 +3,10 @@
 The example's matrix is an AUTOSAR 4 system description as a current platform's tooling exports
 it (a CAN FD cluster at 500 kbit/s / 2 Mbit/s, I-SIGNAL-I-PDUs in CAN FD frames of 16 to 64
 bytes, E2E through E2E transformers on signal groups: profile 5 with a 16-bit data ID, profile 4
-with a 32-bit one, value tables as TEXTTABLE compu methods, units, cyclic timings, and a
-container PDU).  The file is generated from the tables below so its numbers are easy to read and
-review; the bench loads the written file unmodified, and nothing in ``hil`` reads this script.
+with a 32-bit one, value tables as TEXTTABLE compu methods, units, cyclic timings, and two
+container PDUs: one carrying the wheel speeds and brake PDUs the maps use, one nobody maps).
+The file is generated from the tables below so its numbers are easy to read and review; the
+bench loads the written file unmodified, and nothing in ``hil`` reads this script.
 
     python tools/gen_foreign_fd_arxml.py          # rewrite the file
     python tools/gen_foreign_fd_arxml.py --check  # exit 1 if the file is stale
@@ -160,54 +161,51 @@ FRAMES: tuple[Frame, ...] = (
         "Shift-by-wire selector",
     ),
     Frame(
-        "WheelSpeeds_01",
+        "Chassis_Container_01",
         0x110,
-        24,
-        Pdu(
-            "WheelSpeeds_01_PDU",
-            24,
-            (
-                *_p04_header("WheelSpeeds_01"),
-                Sig("WheelSpeedFL", 96, 16, 0.01, 0, "km/h", 0, 655.33, values=SNA16),
-                Sig("WheelSpeedFR", 112, 16, 0.01, 0, "km/h", 0, 655.33, values=SNA16),
-                Sig("WheelSpeedRL", 128, 16, 0.01, 0, "km/h", 0, 655.33, values=SNA16),
-                Sig("WheelSpeedRR", 144, 16, 0.01, 0, "km/h", 0, 655.33, values=SNA16),
-            ),
-            20,
-            ("Profile4", (0x01100110,)),
-        ),
-        "ESP",
-        "Wheel speeds (E2E profile 4)",
-    ),
-    Frame(
-        "Brake_01",
-        0x120,
-        16,
-        Pdu(
-            "Brake_01_PDU",
-            16,
-            (
-                *_p05_header("Brake_01"),
-                Sig("BrakePedalPressed", 24, 1),
-                Sig("BrakePressure", 32, 12, 0.1, 0, "bar", 0, 409.4, values=SNA12),
-                Sig(
-                    "LongitudinalAcceleration",
-                    48,
-                    12,
-                    0.01,
-                    -20.48,
-                    "m/s^2",
-                    -20.48,
-                    20.46,
-                    values=SNA12,
+        64,
+        sender="ESP",
+        desc="Container PDU (short headers) of the wheel speeds and the brake PDUs",
+        container=(
+            Pdu(
+                "WheelSpeeds_01",
+                24,
+                (
+                    *_p04_header("WheelSpeeds_01"),
+                    Sig("WheelSpeedFL", 96, 16, 0.01, 0, "km/h", 0, 655.33, values=SNA16),
+                    Sig("WheelSpeedFR", 112, 16, 0.01, 0, "km/h", 0, 655.33, values=SNA16),
+                    Sig("WheelSpeedRL", 128, 16, 0.01, 0, "km/h", 0, 655.33, values=SNA16),
+                    Sig("WheelSpeedRR", 144, 16, 0.01, 0, "km/h", 0, 655.33, values=SNA16),
                 ),
-                Sig("VehicleSpeed", 64, 16, 0.01, 0, "km/h", 0, 655.33, values=SNA16),
+                20,
+                ("Profile4", (0x01100110,)),
+                header_id=0x110001,
             ),
-            20,
-            ("Profile5", (0x1201,)),
+            Pdu(
+                "Brake_01",
+                16,
+                (
+                    *_p05_header("Brake_01"),
+                    Sig("BrakePedalPressed", 24, 1),
+                    Sig("BrakePressure", 32, 12, 0.1, 0, "bar", 0, 409.4, values=SNA12),
+                    Sig(
+                        "LongitudinalAcceleration",
+                        48,
+                        12,
+                        0.01,
+                        -20.48,
+                        "m/s^2",
+                        -20.48,
+                        20.46,
+                        values=SNA12,
+                    ),
+                    Sig("VehicleSpeed", 64, 16, 0.01, 0, "km/h", 0, 655.33, values=SNA16),
+                ),
+                20,
+                ("Profile5", (0x1201,)),
+                header_id=0x120001,
+            ),
         ),
-        "ESP",
-        "Brake switch and pressure, longitudinal acceleration, vehicle speed",
     ),
     Frame(
         "BodyControl_01",

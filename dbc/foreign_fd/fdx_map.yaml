@@ -7,7 +7,9 @@
 # profile 4 length and data ID fields found and checked by the bench).
 # What it says: which signal carries which quantity; the TCU state "Initialisation" is the
 # bench's Init; "NoRequest" is no intervention; TorqueFriction has no quantity of the bench's (sent as 0 Nm).
-# The comfort container PDU is not used (the bench neither sends nor receives containers yet).
+# WheelSpeeds_01 and Brake_01 travel in the container PDU Chassis_Container_01: named like any
+# message, each goes in a container frame of its own and is supervised on its own.  The comfort
+# container is not used.
 version: 1
 extends: builtin:default_map.yaml
 buses:

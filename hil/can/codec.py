@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 import re
 import sys
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -67,6 +67,7 @@ __all__ = [
     "MessageCodec",
     "MessageSettings",
     "SignalLayout",
+    "contained_key",
     "database_is_fd",
     "e2e_name_problems",
     "fd_frame_length",
@@ -106,6 +107,24 @@ _CRC_LOOKING = re.compile(r"(crc|chks|checksum|chksm|pruefsumme|prüfsumme)", re
 _COUNTER_LOOKING = re.compile(
     r"(counter|cntr|_cnt|alive|rolling|_bz$|^bz_|zaehler|zähler)", re.IGNORECASE
 )
+
+
+_CONTAINED_KEY = 1 << 40
+
+
+def contained_key(header_id: int) -> int:
+    """The key of a contained PDU in :attr:`BusDatabase.codecs`: its header ID with bit 40 set
+    (no frame id has it; a receiver splits a container frame into PDUs with these ids)."""
+    return header_id | _CONTAINED_KEY
+
+
+def _short_header(container: CantoolsMessage, message: CantoolsMessage) -> bytes:
+    """A contained PDU's AUTOSAR short header: 3-byte header ID, 1-byte length, in the
+    container's header byte order (as cantools packs it)."""
+    header_id = int(message.header_id or 0)
+    if container.header_byte_order == "little_endian":
+        return header_id.to_bytes(3, "little") + bytes([int(message.length)])
+    return header_id.to_bytes(3, "big") + bytes([int(message.length)])
 
 
 def frame_key(frame_id: int, is_extended: bool) -> int:
@@ -211,21 +230,36 @@ class MessageCodec:
         initial_raw: Mapping[str, int],
         reserved_names: tuple[str, ...] = RESERVED_NAMES,
         inverted: Mapping[str, str] | None = None,
+        container: CantoolsMessage | None = None,
     ) -> None:
         self.cantools_message = message
         self.name: str = message.name
-        self.frame_id: int = message.frame_id
-        self.is_extended: bool = bool(message.is_extended_frame)
-        self.key: int = frame_key(self.frame_id, self.is_extended)
+        carrier = container if container is not None else message
+        self.frame_id: int = carrier.frame_id
+        """The CAN id of its frames (a contained PDU's: its container's)."""
+        self.is_extended: bool = bool(carrier.is_extended_frame)
+        self.key: int = (
+            contained_key(int(message.header_id or 0))
+            if container is not None
+            else frame_key(self.frame_id, self.is_extended)
+        )
         """This message's key in :attr:`BusDatabase.codecs` (see :func:`frame_key`)."""
-        self.is_fd: bool = bool(message.is_fd)
+        self.container: CantoolsMessage | None = container
+        """The container PDU that carries this one (None: a frame of its own)."""
+        self.container_header: bytes = (
+            _short_header(container, message) if container is not None else b""
+        )
+        """What goes before its payload in its container frame (its short header: the header
+        ID and the length); empty for a frame of its own."""
+        self.is_fd: bool = bool(carrier.is_fd)
         self.brs: bool = self.is_fd and _brs(message)
         """Whether its FD frames switch to the data bitrate (BRS; the DBC's ``CANFD_BRS``
         attribute when given, else on)."""
         self.is_container: bool = bool(message.is_container)
         """An AUTOSAR container PDU: its payload is contained PDUs, each with a header."""
         self.length: int = int(message.length)
-        self.frame_length: int = fd_frame_length(self.length) if self.is_fd else self.length
+        carried = self.length + len(self.container_header)
+        self.frame_length: int = fd_frame_length(carried) if self.is_fd else carried
         """The payload length on the bus: an FD frame is padded to the next FD length."""
         self.cycle_time_ms: float | None = cycle_time_ms
         self.timeout_factor: int = timeout_factor
@@ -791,10 +825,14 @@ class BusDatabase:
         bus_fd = database_is_fd(db) if fd is None else fd
 
         codecs: dict[int, MessageCodec] = {}
-        for msg in db.messages:
+        for msg, parent in _with_contained(db.messages):
             mapped = messages is None or msg.name in messages
             settings = (messages or {}).get(msg.name) or MessageSettings()
-            key = frame_key(msg.frame_id, bool(msg.is_extended_frame))
+            key = (
+                contained_key(int(msg.header_id or 0))
+                if parent is not None
+                else frame_key(msg.frame_id, bool(msg.is_extended_frame))
+            )
             where = f"{path}: message {msg.name}"
             if key in codecs:
                 other = codecs[key]
@@ -811,7 +849,7 @@ class BusDatabase:
             refusal = _unsupported(msg)
             if refusal is not None and messages is not None and mapped:
                 raise DbcError(f"{where}: {refusal}")
-            frame_problem = _frame_problem(msg, bus_fd)
+            frame_problem = _frame_problem(parent or msg, bus_fd)
             if frame_problem is not None:
                 if messages is not None and mapped:
                     raise DbcError(f"{where}: {frame_problem}")
@@ -829,6 +867,7 @@ class BusDatabase:
                     e2e=None,
                     initial_raw=_initial_raws(db, msg),
                     reserved_names=reserved_names,
+                    container=parent,
                 )
                 continue
             config = settings.e2e if settings.e2e is not None else e2e
@@ -877,6 +916,7 @@ class BusDatabase:
                     initial_raw=initial,
                     reserved_names=reserved_names,
                     inverted=settings.inverted,
+                    container=parent,
                 )
             except DbcError as exc:  # a profile refusing the message's layout
                 raise DbcError(f"{where}: {exc}") from None
@@ -942,6 +982,17 @@ def database_is_fd(db: Any) -> bool:
     return any(msg.is_fd for msg in db.messages)
 
 
+def _with_contained(
+    messages: Iterable[CantoolsMessage],
+) -> Iterator[tuple[CantoolsMessage, CantoolsMessage | None]]:
+    """Every message, each followed by the PDUs it contains (with it as their container)."""
+    for msg in messages:
+        yield msg, None
+        if msg.is_container:
+            for contained in msg.contained_messages or ():
+                yield contained, msg
+
+
 def _unsupported(msg: CantoolsMessage) -> str | None:
     """Why a map may not use ``msg`` (None: it may): a SecOC-secured PDU needs an
     authenticator computed with a key the bench does not have, and sending it with a wrong
@@ -958,8 +1009,8 @@ def _unsupported(msg: CantoolsMessage) -> str | None:
     if msg.is_container:
         contained = ", ".join(c.name for c in msg.contained_messages or ())
         return (
-            f"is a container PDU ({contained or 'no contained PDUs'}): the bench does not "
-            "send or receive container frames yet; leave it out of the map"
+            f"is a container PDU: map the PDUs it contains ({contained or 'none'}) instead; "
+            "each is sent in its own container frame and supervised on its own"
         )
     return None
 

@@ -33,8 +33,9 @@ from dataclasses import dataclass
 from enum import Enum
 
 import can
+from cantools.database.can import Message as CantoolsMessage
 
-from hil.can.codec import BusDatabase, MessageCodec, frame_key
+from hil.can.codec import BusDatabase, MessageCodec, contained_key, frame_key
 from hil.errors import DbcError
 
 __all__ = ["BusReceiver", "MessageSupervisor", "RxReason", "SupervisionEvent"]
@@ -248,6 +249,8 @@ class BusReceiver:
         """Validity events ever emitted by this bus's supervisors."""
         self._pending: list[SupervisionEvent] = []
         self._supervisors: dict[int, MessageSupervisor] = {}
+        self._containers: dict[int, CantoolsMessage] = {}
+        """Frame key -> the container PDU whose contained PDUs this bus supervises."""
         for frame_id in rx_ids:
             # a key of db.codecs; a bare 29-bit frame id finds its extended message too
             codec = db.codecs.get(frame_id) or db.codecs.get(frame_key(frame_id, True))
@@ -256,6 +259,12 @@ class BusReceiver:
             self._supervisors[codec.key] = MessageSupervisor(
                 codec, bus_name, recovery_frames=recovery_frames, sink=self._emit
             )
+            if codec.container is not None:
+                carrier = codec.container
+                key = frame_key(carrier.frame_id, bool(carrier.is_extended_frame))
+                self._containers[key] = carrier
+        self.has_containers = bool(self._containers)
+        """Whether :meth:`split` can give anything (a caller skips the call when not)."""
         self.received = 0
         self.accepted = 0
         self.rejected: dict[str, int] = {}
@@ -265,6 +274,43 @@ class BusReceiver:
 
     def __repr__(self) -> str:
         return f"BusReceiver({self.bus_name!r}, {len(self._supervisors)} messages)"
+
+    def split(self, msg: can.Message) -> list[can.Message] | None:
+        """The contained PDUs of a container frame this bus supervises PDUs of, each as a frame
+        of its own (its :func:`~hil.can.codec.contained_key` as the id, its bytes as the data)
+        for :meth:`check`; None for any other frame.  The container frame counts as received;
+        a header ID no PDU of the container has (or a truncated PDU) is a rejected
+        ``unknown_id`` (``malformed``), padding (header ID 0) is skipped."""
+        if not self._containers or msg.is_error_frame or msg.is_remote_frame:
+            return None
+        key = msg.arbitration_id | _EXTENDED_KEY if msg.is_extended_id else msg.arbitration_id
+        carrier = self._containers.get(key)
+        if carrier is None:
+            return None
+        try:
+            parts = carrier.unpack_container(bytes(msg.data), allow_truncated=False)
+        except Exception:  # cantools: a PDU running past the frame
+            self.count_malformed()
+            return []
+        out = []
+        for contained, data in parts:
+            if isinstance(contained, int):  # a header ID the container does not list
+                if contained != 0:  # 0: the padding after the last PDU
+                    self.received += 1
+                    self._reject(RxReason.UNKNOWN_ID)
+                continue
+            out.append(
+                can.Message(
+                    timestamp=msg.timestamp,
+                    arbitration_id=contained_key(int(contained.header_id or 0)),
+                    data=data,
+                    is_extended_id=False,
+                    is_fd=msg.is_fd,
+                    bitrate_switch=msg.bitrate_switch,
+                    check=False,
+                )
+            )
+        return out
 
     def _emit(self, event: SupervisionEvent) -> None:
         self.event_count += 1
@@ -305,7 +351,7 @@ class BusReceiver:
                 self._reject(RxReason.UNKNOWN_ID)
                 return None
         codec = sup.codec
-        if msg.is_extended_id != codec.is_extended:
+        if msg.is_extended_id != codec.is_extended and codec.container is None:
             self._reject(sup.count_only(RxReason.WRONG_ID_TYPE))
             return None
         if msg.is_remote_frame:

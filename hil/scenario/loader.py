@@ -126,6 +126,7 @@ _CAN_PARAMS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "freeze_counter": (("message",), ("bus",)),
     "skip_counter": (("message",), ("bus", "step")),
     "bad_crc": (("message",), ("bus",)),
+    "bad_dlc": (("message",), ("bus", "length")),
     "cycle_time": (("message", "cycle_ms"), ("bus",)),
     "override_signal": (("message", "signal", "value"), ("bus",)),
     "flood": (("bus", "rate_hz"), ("frame_id",)),
@@ -146,7 +147,7 @@ _ACTUATOR_PARAMS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
 }
 _FAULT_COMMON = ("start_s", "duration_s", "label")
 #: What the bench can do to a frame it receives from the TCU (hil/bench.py ``_rx_fault``).
-_RX_KINDS = ("stop", "drop", "delay", "bad_crc")
+_RX_KINDS = ("stop", "drop", "delay", "bad_crc", "bad_dlc")
 
 _CHECK_KINDS = (
     "metric",
@@ -756,6 +757,8 @@ class _Parser:
             kw["rate_hz"] = m["rate_hz"].number(positive=True, maximum=20_000.0)
         if "frame_id" in m:
             kw["frame_id"] = m["frame_id"].integer(minimum=0, maximum=0x1FFFFFFF)
+        if "length" in m:
+            kw["length"] = m["length"].integer(minimum=0, maximum=64)
         if kind == "override_signal":
             assert message is not None
             kw["signal"], kw["value"] = self._override(

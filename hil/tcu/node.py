@@ -313,6 +313,11 @@ class TcuNode:
                     if msg.arbitration_id in uds_ids and uds is not None and uds.feed(msg):
                         self.diagnostic_frames += 1
                         continue
+                    parts = receiver.split(msg) if receiver.has_containers else None
+                    if parts is not None:  # a container frame: each PDU on its own
+                        for part in parts:
+                            self._accept_one(name, receiver, plans, part, now_ns)
+                        continue
                     codec = receiver.check(msg, now_ns)
                 except Exception:  # a datagram the driver cannot unpack, a
                     # frame no decoder expects: counted as rejected, and the TCU goes on
@@ -326,6 +331,20 @@ class TcuNode:
                 plan = plans[codec.key]
                 nan_flags[(name, codec.key)] = plan.apply(plan.unpack(msg.data), inputs)
             receiver.poll(now_ns)
+
+    def _accept_one(
+        self,
+        bus: str,
+        receiver: BusReceiver,
+        plans: Mapping[int, _RxMessage],
+        msg: can.Message,
+        now_ns: int,
+    ) -> None:
+        """Check and apply one frame (a PDU of a container frame)."""
+        codec = receiver.check(msg, now_ns)
+        if codec is not None:
+            plan = plans[codec.key]
+            self._nan[(bus, codec.key)] = plan.apply(plan.unpack(msg.data), self.inputs)
 
     def _update_validity(self) -> None:
         inputs = self.inputs
@@ -419,7 +438,7 @@ class TcuNode:
                 for position, table in tx.enums:
                     values[position] = table.get(values[position], math.nan)
             codec = tx.codec
-            data = tx.pack(values, tx.counter)
+            data = codec.container_header + tx.pack(values, tx.counter)
             tx.counter = codec.next_counter(tx.counter)
             tx.due_ns += tx.cycle_ns
             if tx.due_ns <= now_ns:

@@ -115,10 +115,11 @@ def _codecs(path: Path) -> list[MessageCodec]:
     ct = _cantools(path)
     assert ct is not None
     names = {m.name for m in ct.messages}
+    framed = [c for c in db.codecs.values() if c.container is None]
     # the bench keys messages by frame id; cantools keeps several of one id by name
-    assert {c.name for c in db.codecs.values()} <= names
-    assert len(db.codecs) == len({(m.frame_id, m.is_extended_frame) for m in ct.messages})
-    return [c for c in db.codecs.values() if not c.is_container]
+    assert {c.name for c in framed} <= names
+    assert len(framed) == len({(m.frame_id, m.is_extended_frame) for m in ct.messages})
+    return [c for c in framed if not c.is_container]
 
 
 @pytest.mark.parametrize("path", LOADED, ids=_ids(LOADED))

@@ -56,8 +56,10 @@ def test_the_matrix_is_what_the_example_says() -> None:
     assert max(lengths.values()) == 64
     profiles = {m.autosar.e2e.category for m in db.messages if m.autosar and m.autosar.e2e}
     assert profiles == {"Profile4", "Profile5"}
-    container = db.get_message_by_name("Comfort_Container_01")
-    assert container.is_container and len(container.contained_messages or []) == 2
+    chassis = db.get_message_by_name("Chassis_Container_01")
+    assert chassis.is_container
+    assert [c.name for c in chassis.contained_messages or []] == ["WheelSpeeds_01", "Brake_01"]
+    assert db.get_message_by_name("Comfort_Container_01").is_container
     tcu_state = db.get_message_by_name("TCU_02").get_signal_by_name("TcuState")
     assert tcu_state.choices is not None and "Initialisation" in tcu_state.choices.values()
 
@@ -82,8 +84,9 @@ def test_the_log_decodes_with_cantools_and_every_crc_checks_with_autosar_e2e(
     launch: tuple[RunResult, Path],
 ) -> None:
     """Independent of the bench: every vehicle-bus frame of the BLF is an FD frame with BRS of
-    its ARXML length, its E2E CRC right (autosar-e2e), its counter one up from the frame before
-    (mod the profile's width), and its signals decode with cantools."""
+    its ARXML length (a container frame: its PDUs unpacked by cantools, each of its length);
+    every PDU's E2E CRC is right (autosar-e2e), its counter one up from the PDU before (mod the
+    profile's width), and its signals decode with cantools."""
     db = _matrix()
     seen: dict[str, int] = defaultdict(int)
     last: dict[str, int] = {}
@@ -95,24 +98,32 @@ def test_the_log_decodes_with_cantools_and_every_crc_checks_with_autosar_e2e(
             continue
         if frame.arbitration_id in (0x7E1, 0x7E9, 0x7DF):
             continue  # UDS
-        msg = db.get_message_by_frame_id(frame.arbitration_id)
+        carrier = db.get_message_by_frame_id(frame.arbitration_id)
         data = bytes(frame.data)
-        assert frame.is_fd and frame.bitrate_switch and len(data) == msg.length, msg.name
-        props = msg.autosar.e2e if msg.autosar else None
-        assert props is not None and props.category and props.data_ids, msg.name
-        assert CHECKS[props.category](data, props.data_ids[0]), (msg.name, data.hex())
-        if props.category == "Profile5":
-            counter, modulo = data[2], 256
+        assert frame.is_fd and frame.bitrate_switch, carrier.name
+        if carrier.is_container:  # each contained PDU checked on its own
+            pdus = [(m, d) for m, d in carrier.unpack_container(data) if not isinstance(m, int)]
+            assert len(pdus) == 1, carrier.name  # the bench sends one PDU per container frame
         else:
-            counter, modulo = int.from_bytes(data[2:4], "big"), 65536
-        if msg.name in last:
-            assert counter == (last[msg.name] + 1) % modulo, msg.name
-        last[msg.name] = counter
-        decoded = msg.decode(data, decode_choices=True)
-        assert isinstance(decoded, dict)
-        if msg.name == "TCU_02":
-            gears.add(str(decoded["GearActual"]))
-        seen[msg.name] += 1
+            assert len(data) == carrier.length, carrier.name
+            pdus = [(carrier, data)]
+        for msg, payload in pdus:
+            assert len(payload) == msg.length, msg.name
+            props = msg.autosar.e2e if msg.autosar else None
+            assert props is not None and props.category and props.data_ids, msg.name
+            assert CHECKS[props.category](payload, props.data_ids[0]), (msg.name, payload.hex())
+            if props.category == "Profile5":
+                counter, modulo = payload[2], 256
+            else:
+                counter, modulo = int.from_bytes(payload[2:4], "big"), 65536
+            if msg.name in last:
+                assert counter == (last[msg.name] + 1) % modulo, msg.name
+            last[msg.name] = counter
+            decoded = msg.decode(payload, decode_choices=True)
+            assert isinstance(decoded, dict)
+            if msg.name == "TCU_02":
+                gears.add(str(decoded["GearActual"]))
+            seen[msg.name] += 1
     assert set(seen) == {
         "EngineData_01",
         "EngineData_02",
