@@ -27,6 +27,7 @@ import can.interfaces
 from can.interfaces.virtual import VirtualBus
 
 from hil.errors import BusSpecError
+from plant.input_numbers import number_problem
 
 __all__ = [
     "LOOPBACK_OPTION",
@@ -128,7 +129,11 @@ def parse_bus_spec(text: str) -> BusSpec:
             raise fail(f"option {key!r} is given by INTERFACE:CHANNEL, not as an option")
         if any(k == key for k, _ in options):
             raise fail(f"option {key!r} given twice")
-        options.append((key, _parse_value(value)))
+        parsed = _parse_value(value)
+        problem = number_problem(parsed)  # bitrate=1e300, =nan, 400 digits: the input rule
+        if problem is not None:
+            raise fail(f"option {key!r}: {problem}")
+        options.append((key, parsed))
     return BusSpec(name=name, interface=interface, channel=channel, options=tuple(options))
 
 

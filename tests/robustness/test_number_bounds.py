@@ -289,3 +289,12 @@ def test_a_dbc_cycle_time_of_a_mapped_message(
     err = _refused(["run", str(SCENARIO), "--signal-map", str(path)], tmp_path / "out", capsys)
     assert "vehicle.dbc: message ENG_1: GenMsgCycleTime " in err
     assert "is not a cycle time (1 to 60000 ms); set cycle_ms" in err
+
+
+@pytest.mark.parametrize("value", ["1e300", "9" * 400, "nan", "-inf", "1e-320"])
+def test_a_bus_spec_option_number(
+    value: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["run", str(SCENARIO), "--bus", f"vehicle=virtual:nb,bitrate={value}"]
+    err = _refused([*argv, "--bus", "plant=virtual:nb2"], tmp_path / "out", capsys)
+    assert "option 'bitrate': " in err and ("out of range" in err or "not a finite" in err)
