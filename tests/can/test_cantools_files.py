@@ -119,7 +119,9 @@ def _codecs(path: Path) -> list[MessageCodec]:
     # the bench keys messages by frame id; cantools keeps several of one id by name
     assert {c.name for c in framed} <= names
     assert len(framed) == len({(m.frame_id, m.is_extended_frame) for m in ct.messages})
-    return [c for c in framed if not c.is_container]
+    contained = [c for c in db.codecs.values() if c.container is not None]
+    assert len(contained) == sum(len(m.contained_messages or ()) for m in ct.messages)
+    return [c for c in framed if not c.is_container] + contained
 
 
 @pytest.mark.parametrize("path", LOADED, ids=_ids(LOADED))
@@ -127,8 +129,10 @@ def test_every_message_encodes_as_cantools_encodes(path: Path) -> None:
     rng = random.Random(path.name)
     for codec in _codecs(path):
         msg = codec.cantools_message
-        assert codec.length == msg.length and codec.is_fd == msg.is_fd, codec.name
-        assert codec.frame_id == msg.frame_id and codec.is_extended == msg.is_extended_frame
+        carrier = codec.container or msg  # a contained PDU travels in its container's frames
+        assert codec.length == msg.length and codec.is_fd == carrier.is_fd, codec.name
+        assert codec.frame_id == carrier.frame_id
+        assert codec.is_extended == carrier.is_extended_frame
         for _ in range(ROUNDS):
             values = _random_values(codec, rng)
             expected = msg.encode(values, strict=False, padding=False)
