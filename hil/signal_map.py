@@ -28,6 +28,7 @@ from hil.can.codec import (
     MessageCodec,
     MessageSettings,
     e2e_name_problems,
+    message_problems,
     normalise_label,
     physical_raw,
 )
@@ -505,7 +506,15 @@ def _cantools_message(ctx: _Context, entry: str, db: BusDatabase, message: str) 
     try:  # a contained PDU too (its codec knows it; the database lists containers only)
         return db.by_name(message).cantools_message
     except DbcError:
+        pass
+    try:  # in the DBC but left out of the probe's codecs: say why, not "not in the DBC"
+        raw = db.cantools_db.get_message_by_name(message)
+    except KeyError:
         ctx.fail(entry, f"message {message!r} is not in the DBC", db.path)
+    problems = message_problems(raw)
+    if problems:
+        ctx.fail(entry, f"message {message}: {'; '.join(problems)}", db.path)
+    return raw
 
 
 def _signal_of(ctx: _Context, entry: str, db: BusDatabase, msg: Any, signal: str) -> Any:

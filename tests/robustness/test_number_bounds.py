@@ -187,7 +187,7 @@ def test_a_dbc_in_a_signal_map(tmp_path: Path, capsys: pytest.CaptureFixture[str
     path = tmp_path / "map.yaml"
     path.write_text(text)
     err = _refused(["run", str(SCENARIO), "--signal-map", str(path)], tmp_path / "out", capsys)
-    assert "vehicle.dbc: message ENG_1: signal EngineSpeed: scale: the number" in err
+    assert "message ENG_1: signal EngineSpeed: scale: the number" in err and "vehicle.dbc" in err
 
 
 @pytest.mark.parametrize("frame", [1, 2])
