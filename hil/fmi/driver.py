@@ -35,16 +35,25 @@ class PointResult:
 
 
 def step_size(t0: float, t1: float) -> float:
-    """The communication step from ``t0`` to ``t1`` such that ``t0 + step == t1`` in floating
-    point, so the FMU's target time is exactly the bench's time (t1 - t0 alone can land a
-    rounding off, and a node comparing its schedule with the target would then send a step
-    late)."""
+    """The communication step from ``t0`` to ``t1``: an ``h`` with ``t0 + h`` the smallest float
+    sum at or above ``t1``, which is ``t1`` itself whenever a sum can land on it exactly.
+
+    ``t1 - t0`` alone can land a rounding below the bench's time, and a node comparing its
+    schedule with the target would then send a step late; never landing below ``t1`` prevents
+    that.  Some pairs have no exact sum (``t0`` finer-grained than ``t1``: the exact sum falls
+    on a tie and rounds past ``t1``); there the target is the next float above ``t1``, and the
+    next step starts from the bench's own time again, so nothing accumulates.
+    """
     h = t1 - t0
-    for _ in range(8):
-        reached = t0 + h
-        if reached == t1:
+    for _ in range(64):  # a few ulps at most
+        if t0 + h >= t1:
             break
-        h = math.nextafter(h, math.inf if reached < t1 else -math.inf)
+        h = math.nextafter(h, math.inf)
+    for _ in range(64):
+        lower = math.nextafter(h, -math.inf)
+        if t0 + h == t1 or t0 + lower < t1:
+            break
+        h = lower
     return h
 
 
