@@ -156,3 +156,28 @@ def test_a_fault_class_passes_on_any_of_its_dtcs_against_the_real_tcu(
     assert "0xD51235" in passed["limit"]
     rc, failed = outcomes["fake"]
     assert rc == 1 and failed["status"] == "failed" and "0xD51235" in failed["limit"]
+
+
+def test_a_scenario_whose_requirement_is_not_declared_is_not_applicable_as_a_whole(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    described = tmp_path / "plain.yaml"
+    described.write_text(
+        "tcu_description: 1\nname: plain\ncapabilities: [upshift]\ndiagnostics: none\n"
+    )
+    scenario = _write(tmp_path, SCENARIO.replace("diagnostics: none\n", "requires: [kickdown]\n"))
+    out = tmp_path / "run"
+    args = ["run", str(scenario), "--out", str(out), "--no-plots"]
+    assert main([*args, "--tcu-description", str(described)]) == 0
+    console = capsys.readouterr().out
+    assert "scenario no_uds: NOT APPLICABLE" in console
+    assert "not applicable: the scenario requires kickdown" in console
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "not_applicable"
+    assert "declares no capability kickdown" in summary["not_applicable"]
+    assert {c["status"] for c in summary["checks"]} == {"not_applicable"}
+    suite = ET.parse(out / "junit.xml").getroot().find("testsuite")
+    assert suite is not None and suite.get("skipped") == "3" and suite.get("failures") == "0"
+    strict = tmp_path / "strict"
+    args = ["run", str(scenario), "--out", str(strict), "--no-plots", "--require-all-checks"]
+    assert main([*args, "--tcu-description", str(described)]) == 1
