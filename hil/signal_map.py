@@ -54,6 +54,12 @@ __all__ = [
 ]
 
 _MESSAGE_KEYS = ("cycle_ms", "e2e")
+#: The keys a signal map may hold at each level (``extends:`` is read by hil.map_files first);
+#: the documentation site's key index is generated from them (tools/docs_site.py).
+MAP_TOP_KEYS = ("version", "e2e", "buses", "reserved_names", "diagnostics")
+MAP_BUS_KEYS = ("dbc", "e2e", "messages", "send", "receive", *FD_KEYS)
+MAP_RECEIVE_KEYS = ("on_invalid", "signals", *_MESSAGE_KEYS)
+MAP_RECEIVE_SIGNAL_KEYS = ("input", "observe", "safe", "unit", "values")
 
 
 def message_settings_keys() -> tuple[str, ...]:
@@ -199,7 +205,7 @@ def load_signal_map(
 def _load(map_path: Path, say: Callable[[str], None]) -> SignalMap:
     raw = read_map_tree(map_path, MapError, "signal map")
     ctx = _Context(map_path)
-    unknown = sorted(set(raw) - {"version", "e2e", "buses", "reserved_names", "diagnostics"})
+    unknown = sorted(set(raw) - set(MAP_TOP_KEYS))
     if unknown:
         ctx.fail(unknown[0], "unknown key (expected version, extends, e2e, reserved_names, buses)")
     version = raw.get("version", 1)
@@ -284,7 +290,7 @@ def _parse_bus(
     entry = f"buses.{name}"
     if not isinstance(raw, dict):
         ctx.fail(entry, "must be a mapping with 'dbc', 'send' and 'receive'")
-    unknown = sorted(set(raw) - {"dbc", "e2e", "messages", "send", "receive", *FD_KEYS})
+    unknown = sorted(set(raw) - set(MAP_BUS_KEYS))
     if unknown:
         ctx.fail(
             entry,
@@ -702,7 +708,7 @@ def _parse_receive(
     codec = _codec(ctx, entry, db, message)
     if not isinstance(raw, dict):
         ctx.fail(entry, "must be a mapping with 'on_invalid' and 'signals'")
-    unknown = sorted(set(raw) - {"on_invalid", "signals", *_MESSAGE_KEYS})
+    unknown = sorted(set(raw) - set(MAP_RECEIVE_KEYS))
     if unknown:
         ctx.fail(entry, f"unknown key {unknown[0]!r} (expected on_invalid, signals, cycle_ms, e2e)")
     on_invalid = raw.get("on_invalid", "hold")
@@ -733,7 +739,7 @@ def _parse_receive_signal(
 ) -> ReceiveSignal:
     if not isinstance(spec, dict):
         ctx.fail(entry, "must be {input: QUANTITY[, safe: VALUE]} or {observe: NAME}")
-    unknown = sorted(set(spec) - {"input", "observe", "safe", "unit", "values"})
+    unknown = sorted(set(spec) - set(MAP_RECEIVE_SIGNAL_KEYS))
     if unknown:
         ctx.fail(entry, f"unknown key {unknown[0]!r} (expected input, observe, safe, unit, values)")
     target_in, target_obs = spec.get("input"), spec.get("observe")

@@ -38,6 +38,11 @@ from hil.tcu.values import (
 )
 from hil.uds.addressing import DEFAULT_ADDRESSING, UdsAddressing, parse_addressing
 
+#: The keys a TCU map may hold on top and per bus (``extends:`` is read by hil.map_files first);
+#: the documentation site's key index is generated from them (tools/docs_site.py).
+TCU_MAP_TOP_KEYS = ("version", "e2e", "buses", "input_groups", "diagnostics")
+TCU_MAP_BUS_KEYS = ("receive", "send", "e2e", "messages", "dbc", *FD_KEYS)
+
 __all__ = [
     "BUS_NAMES",
     "DEFAULT_TCU_MAP",
@@ -125,7 +130,7 @@ def read_tcu_map(path: Path | None = None) -> TcuMapSpec:
         raise _fail(path, f"{entry}: {problem}")
 
     top = _mapping(read_map_tree(path, MapError, "TCU map"), path, "top level")
-    unknown = sorted(set(top) - {"version", "e2e", "buses", "input_groups", "diagnostics"})
+    unknown = sorted(set(top) - set(TCU_MAP_TOP_KEYS))
     if unknown:
         raise _fail(
             path,
@@ -164,7 +169,7 @@ def read_tcu_map(path: Path | None = None) -> TcuMapSpec:
         if bus not in BUS_NAMES:
             raise _fail(path, f"buses: unknown bus {bus!r} (expected {', '.join(BUS_NAMES)})")
         section = _mapping(section, path, f"buses.{bus}")
-        bad = sorted(set(section) - {"receive", "send", "e2e", "messages", "dbc", *FD_KEYS})
+        bad = sorted(set(section) - set(TCU_MAP_BUS_KEYS))
         if bad:
             raise _fail(
                 path,

@@ -1,0 +1,361 @@
+"""The documentation site's pages that come from the code, and the pages that live outside docs/.
+
+``mkdocs.yml`` names ``tools/mkdocs_hooks.py``, which calls :func:`generated_pages` on every
+build, so the reference cannot go stale: the CLI pages are ``hil.cli.build_parser()``'s own help,
+the key index is the key tuples the loaders accept, the DTC and DID tables are
+``hil.tcu.dtc`` / ``hil.uds.description`` and the vocabulary is
+``hil.description.vocabulary``.  Documents kept beside what they describe (scenarios/README.md,
+the foreign matrices' READMEs, docker/README.md) are read from where they are
+(:data:`EXTERNAL_PAGES`), so their authors edit one file and the site follows.
+``tests/docs/test_site.py`` builds the site with ``--strict`` and holds these pages to the code.
+
+    python tools/docs_site.py --out DIR   # write the generated pages into DIR to read them
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import os
+import sys
+from collections.abc import Callable, Iterable, Mapping
+from contextlib import redirect_stdout
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # run as a script from a checkout: use this checkout's packages
+    sys.path.insert(0, str(ROOT))
+
+#: Repository file -> its page on the site (documents that live beside what they describe).
+EXTERNAL_PAGES: Mapping[str, str] = {
+    "scenarios/README.md": "reference/scenario-format.md",
+    "dbc/foreign/README.md": "matrices/mqb.md",
+    "dbc/foreign_hkmc/README.md": "matrices/hkmc.md",
+    "dbc/foreign_fd/README.md": "matrices/fd-arxml.md",
+    "docker/README.md": "howto/docker.md",
+}
+
+#: Pages made of README's chapters until they move into docs/ for good: site path -> (title,
+#: the chapters' headings, matched by their start).  A heading of level 2 brings its level-3
+#: sections with it unless one of them is listed on a page of its own.
+README_PAGES: Mapping[str, tuple[str, tuple[str, ...]]] = {
+    "paper-table3.md": ("The paper's Table 3, reproduced over CAN", ("## The paper's Table 3",)),
+    "howto/own-tcu.md": ("Test your own TCU", ("## Test your own TCU", "### Host-built firmware")),
+    "howto/describe-tcu.md": ("Describe your TCU", ("### Describe your TCU",)),
+    "howto/fmi.md": ("FMUs: a TCU, bus nodes and the plant", ("### FMUs",)),
+    "howto/real-hardware.md": ("ECUs on real interfaces", ("### ECUs on real interfaces",)),
+    "howto/own-dbc.md": ("Your own DBC or ARXML: CAN conventions and the signal map",
+                         ("## CAN conventions",)),
+    "howto/scenarios.md": ("Scenarios", ("## Scenarios",)),
+    "howto/campaigns.md": ("Campaigns", ("## Campaigns",)),
+    "howto/diagnostics.md": ("Diagnostics", ("## Diagnostics",)),
+    "promises.md": ("Promises", ("## Promises", "## What was and was not run here")),
+    "performance.md": ("Performance", ("## Performance",)),
+    "design.md": ("How it is built", ("## Layout", "## How it is built")),
+}
+#: README chapters that stay on the front door (the site's home page says the same).
+README_FRONT = ("## Quick start",)
+
+_HELP_COLUMNS = "100"  # argparse wraps to $COLUMNS: fixed, so the page does not follow a terminal
+
+
+def _help(parser: argparse.ArgumentParser) -> str:
+    saved = os.environ.get("COLUMNS")
+    os.environ["COLUMNS"] = _HELP_COLUMNS
+    try:
+        out = io.StringIO()
+        with redirect_stdout(out):
+            parser.print_help()
+        return out.getvalue().rstrip() + "\n"
+    finally:
+        if saved is None:
+            del os.environ["COLUMNS"]
+        else:
+            os.environ["COLUMNS"] = saved
+
+
+def subcommands() -> dict[str, argparse.ArgumentParser]:
+    """``hil``'s subcommands, in the order ``hil --help`` lists them."""
+    from hil.cli import build_parser
+
+    parser = build_parser()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return dict(action.choices)
+    raise RuntimeError("hil.cli.build_parser() has no subcommands")
+
+
+def cli_page() -> str:
+    """The command line: ``hil --help`` and every subcommand's ``--help``, verbatim."""
+    from hil.cli import build_parser
+
+    parts = [
+        "# Command line reference\n",
+        "Generated at build time from `hil.cli.build_parser()`: each block is exactly what the "
+        "command's `--help` prints.  Exit codes: 0 every check passed, 1 a check failed, "
+        "2 bad input (one line naming the file, entry and problem).\n",
+        "## hil\n",
+        f"```text\n{_help(build_parser())}```\n",
+    ]
+    for name, sub in subcommands().items():
+        parts.append(f"## hil {name}\n")
+        parts.append(f"```text\n{_help(sub)}```\n")
+    return "\n".join(parts)
+
+
+def _key_table(title: str, where: str, doc: str, keys: Iterable[str]) -> str:
+    rows = "\n".join(f"| `{k}` | {title} | [{doc}](../{doc}) |" for k in keys)
+    head = "| key | where | documented in |\n|---|---|---|"
+    return f"### {title}\n\nAccepted by `{where}`.\n\n{head}\n{rows}\n"
+
+
+def key_sections() -> list[tuple[str, list[tuple[str, str, str, tuple[str, ...]]]]]:
+    """(file kind, [(section, code that accepts it, page that explains it, keys)]) per kind."""
+    from hil.campaign import loader as campaign
+    from hil.can.e2e import E2E_KEYS
+    from hil.description import loader as description
+    from hil.map_files import FD_KEYS
+    from hil.scenario import loader as scenario
+    from hil.scenario.uds_actions import UDS_ACTION_KEYS
+    from hil.signal_map import (
+        _SEND_SIGNAL_KEYS,
+        MAP_BUS_KEYS,
+        MAP_RECEIVE_KEYS,
+        MAP_RECEIVE_SIGNAL_KEYS,
+        MAP_TOP_KEYS,
+        message_settings_keys,
+    )
+    from hil.tcu.signals import TCU_MAP_BUS_KEYS, TCU_MAP_TOP_KEYS
+    from hil.uds.addressing import ADDRESSING_KEYS
+
+    sc = "reference/scenario-format.md"
+    hw = "howto/real-hardware.md"  # the map format is written up in "ECUs on real interfaces"
+    faults = sorted(
+        {
+            *scenario._FAULT_COMMON,
+            *(k for table in (scenario._CAN_PARAMS, scenario._SENSOR_PARAMS,
+                              scenario._ACTUATOR_PARAMS)
+              for req, opt in table.values() for k in (*req, *opt)),
+        }
+    )
+    kinds = sorted({*scenario._CAN_PARAMS, *scenario._SENSOR_PARAMS, *scenario._ACTUATOR_PARAMS})
+    checks = (*scenario._CHECK_KINDS, *scenario._VALIDATOR_KEYS, *scenario._WINDOW_KEYS,
+              *scenario._CALIBRATED_KEYS, "name", "stat")
+    td = "tcu-description.md"
+    return [
+        ("Scenario file", [
+            ("scenario: top level", "hil.scenario.loader.TOP_KEYS", sc, scenario.TOP_KEYS),
+            ("timeline: entry", "hil.scenario.loader", sc, scenario._TIMELINE_KEYS),
+            ("timeline: uds action", "hil.scenario.uds_actions.UDS_ACTION_KEYS", sc,
+             tuple(UDS_ACTION_KEYS)),
+            ("faults: entry", "hil.scenario.loader", sc, tuple(faults)),
+            ("faults: kind", "hil.scenario.loader", sc, tuple(kinds)),
+            ("checks: entry", "hil.scenario.loader", sc, tuple(dict.fromkeys(checks))),
+            ("measure: statistic", "hil.scenario.loader", sc, scenario._STATS),
+        ]),
+        ("Signal map (the bench's)", [
+            ("map: top level", "hil.signal_map.MAP_TOP_KEYS", hw, MAP_TOP_KEYS),
+            ("map: bus", "hil.signal_map.MAP_BUS_KEYS", hw, MAP_BUS_KEYS),
+            ("map: message", "hil.signal_map.message_settings_keys", hw,
+             message_settings_keys()),
+            ("map: send signal", "hil.signal_map", hw,
+             tuple(sorted(_SEND_SIGNAL_KEYS))),
+            ("map: receive message", "hil.signal_map.MAP_RECEIVE_KEYS", hw,
+             MAP_RECEIVE_KEYS),
+            ("map: receive signal", "hil.signal_map.MAP_RECEIVE_SIGNAL_KEYS", hw,
+             MAP_RECEIVE_SIGNAL_KEYS),
+            ("map: e2e block", "hil.can.e2e.E2E_KEYS", "tcu-interface.md", tuple(sorted(E2E_KEYS))),
+            ("map: bus frame settings", "hil.map_files.FD_KEYS", hw, FD_KEYS),
+            ("map: diagnostics addressing", "hil.uds.addressing.ADDRESSING_KEYS",
+             "howto/diagnostics.md", ADDRESSING_KEYS),
+        ]),
+        ("TCU map (the reference TCU's)", [
+            ("tcu map: top level", "hil.tcu.signals.TCU_MAP_TOP_KEYS", "tcu-interface.md",
+             TCU_MAP_TOP_KEYS),
+            ("tcu map: bus", "hil.tcu.signals.TCU_MAP_BUS_KEYS", "tcu-interface.md",
+             TCU_MAP_BUS_KEYS),
+        ]),
+        ("TCU description", [
+            ("description: top level", "hil.description.loader", td, description._TOP_KEYS),
+            ("description: diagnostics", "hil.description.loader", td,
+             description._DIAGNOSTICS_KEYS),
+            ("description: dtcs entry", "hil.description.loader", td, description._DTC_KEYS),
+            ("description: dids entry", "hil.description.loader", td, description._DID_KEYS),
+            ("description: did field", "hil.description.loader", td,
+             (*description._NUMERIC_FIELD_KEYS, "bits")),
+        ]),
+        ("Campaign file", [
+            ("campaign: top level", "hil.campaign.loader.TOP_KEYS", "campaign-format.md",
+             campaign.TOP_KEYS),
+            ("campaign: parameter", "hil.campaign.loader", "campaign-format.md",
+             campaign._PARAM_KEYS),
+        ]),
+    ]
+
+
+def keys_page() -> str:
+    """Every key of every file kind, read from the tuples the loaders check against."""
+    parts = [
+        "# Key index\n",
+        "Every key a file may hold, generated at build time from the key lists the loaders "
+        "accept (an unknown key is refused in one line naming the file, the entry and the "
+        "keys that are allowed).  Each row links the page that explains the key; the search "
+        "box finds a key by name.  Both kinds of map may also start with `extends: FILE` "
+        "(another map to start from, read by `hil.map_files`).\n",
+    ]
+    for kind, sections in key_sections():
+        parts.append(f"## {kind}\n")
+        for title, where, doc, keys in sections:
+            parts.append(_key_table(title, where, doc, keys))
+    return "\n".join(parts)
+
+
+def diagnostics_page() -> str:
+    """The reference TCU's DTCs and DIDs and the description vocabulary, from the code."""
+    from hil.description import vocabulary
+    from hil.tcu.dtc import dtc_table_markdown
+    from hil.uds.description import did_table_markdown
+
+    vocab = [
+        ("FAULT_CLASSES", "fault class"),
+        ("DID_NAMES", "DID name"),
+        ("CAPABILITIES", "capability"),
+        ("LIMP_HOME_KINDS", "limp_home"),
+        ("STATUS_FIELDS", "status field"),
+    ]
+    parts = [
+        "# DTCs, DIDs and the description vocabulary\n",
+        "Generated at build time: the DTC table from `hil.tcu.dtc.DTC_TABLE`, the DID table "
+        "from `hil.uds.description.DIDS` (the reference TCU), the vocabulary from "
+        "`hil.description.vocabulary` (what a [TCU description](../tcu-description.md) may "
+        "name).  How to read them over UDS: [Diagnostics](../howto/diagnostics.md).\n",
+        "## Reference TCU: DTCs\n",
+        dtc_table_markdown().rstrip() + "\n",
+        "## Reference TCU: DIDs\n",
+        did_table_markdown().rstrip() + "\n",
+        "## Description vocabulary\n",
+    ]
+    for name, heading in vocab:
+        parts.append(f"### {heading}\n")
+        table = getattr(vocabulary, name)
+        parts.append(vocabulary.vocabulary_table_markdown(table, heading).rstrip() + "\n")
+    return "\n".join(parts)
+
+
+def benchmark_outputs() -> list[Path]:
+    """The kept benchmark outputs, newest first (their names carry the date)."""
+    return sorted((ROOT / "docs").glob("benchmarks-*.txt"), reverse=True)
+
+
+def benchmarks_page() -> str:
+    """Every kept benchmark output, verbatim, newest first."""
+    parts = [
+        "# Benchmark outputs\n",
+        "The outputs the [performance figures](../performance.md) are read from, verbatim "
+        "(`docs/benchmarks-*.txt`, newest first; each says which commit and load it ran at).\n",
+    ]
+    for path in benchmark_outputs():
+        text = path.read_text(encoding="utf-8").rstrip()
+        parts.append(f"## {path.stem}\n")
+        parts.append(f"````text\n{text}\n````\n")
+    return "\n".join(parts)
+
+
+#: Site path -> renderer of the page generated at build time.
+GENERATED: Mapping[str, Callable[[], str]] = {
+    "reference/cli.md": cli_page,
+    "reference/keys.md": keys_page,
+    "reference/diagnostics.md": diagnostics_page,
+    "reference/benchmark-outputs.md": benchmarks_page,
+}
+
+
+def _level(line: str) -> int:
+    return len(line) - len(line.lstrip("#")) if line.startswith("#") else 0
+
+
+def readme_chapters(text: str) -> list[tuple[str, int, int]]:
+    """(heading line, first line, end line) of every level-2 and level-3 heading of ``text``,
+    outside fenced code."""
+    lines = text.split("\n")
+    heads: list[tuple[str, int]] = []
+    fenced = False
+    for i, line in enumerate(lines):
+        if line.startswith("```"):
+            fenced = not fenced
+        elif not fenced and _level(line) in (2, 3) and line[_level(line)] == " ":
+            heads.append((line, i))
+    out = []
+    for n, (line, start) in enumerate(heads):
+        end = len(lines)
+        for other, j in heads[n + 1:]:
+            if _level(other) <= _level(line):
+                end = j
+                break
+        out.append((line, start, end))
+    return out
+
+
+def readme_pages(text: str) -> dict[str, str]:
+    """Site path -> Markdown of every :data:`README_PAGES` page cut out of README ``text``.
+
+    Raises ValueError naming a listed heading README no longer has, or a README chapter no
+    page takes (so nothing of README is left off the site)."""
+    lines = text.split("\n")
+    chapters = readme_chapters(text)
+    listed = [h for _, heads in README_PAGES.values() for h in heads]
+    taken: set[int] = set()
+    pages = {}
+    for uri, (title, heads) in README_PAGES.items():
+        body = [f"# {title}\n"]
+        for head in heads:
+            found = [c for c in chapters if c[0].startswith(head)]
+            if not found:
+                raise ValueError(f"README.md: no chapter starting {head!r} (tools/docs_site.py)")
+            line, start, end = found[0]
+            # a listed level-3 section inside this chapter goes to its own page
+            own = [c for c in chapters if start < c[1] < end and c[0] != line
+                   and any(c[0].startswith(h) for h in listed)]
+            keep = []
+            i = start
+            for _, s2, e2 in sorted((c for c in own), key=lambda c: c[1]):
+                keep.extend(range(i, s2))
+                i = max(i, e2)
+            keep.extend(range(i, end))
+            taken.update(keep)
+            shift = _level(line) - 2
+            for k in keep:
+                ln = lines[k]
+                if shift and _level(ln) > 1 and k in {c[1] for c in chapters}:
+                    ln = ln[shift:]
+                body.append(ln)
+        pages[uri] = "\n".join(body).rstrip() + "\n"
+    front = [range(s, e) for line, s, e in chapters if line.startswith(README_FRONT)]
+    for line, start, _ in chapters:
+        if start not in taken and not any(start in r for r in front):
+            raise ValueError(f"README.md: chapter {line!r} is on no site page (tools/docs_site.py)")
+    return pages
+
+
+def generated_pages() -> dict[str, str]:
+    """Site path -> Markdown of every generated page (README's chapters included)."""
+    pages = {uri: render() for uri, render in GENERATED.items()}
+    readme = ROOT / "README.md"
+    pages.update(readme_pages(readme.read_text(encoding="utf-8")))
+    return pages
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, required=True, help="folder to write the pages into")
+    args = parser.parse_args(argv)
+    for uri, text in generated_pages().items():
+        target = args.out / uri
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_text(text, encoding="utf-8")
+        print(target)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
