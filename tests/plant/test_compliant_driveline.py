@@ -196,3 +196,31 @@ def test_loader_checks_the_options() -> None:
         parse_vehicle(_raw(halfshaft_damping_nm_s_per_rad=80), source="v.yaml", default_name="v")
     with pytest.raises(PlantConfigError, match=r"halfshaft_stiffness_nm_per_rad: must be > 0"):
         parse_vehicle(_raw(halfshaft_stiffness_nm_per_rad=0), source="v.yaml", default_name="v")
+
+
+def test_a_tip_in_rings_at_the_shuffle_frequency(paper: VehicleParams) -> None:
+    """A pedal step at cruise in 2nd (the engine's torque lag, the map, the road loads all on):
+    the twist swings at the analytic damped frequency within 5 %."""
+    p = compliant(paper)
+    plant = Plant(p)
+    plant.set_initial_speed(40.0, 2)
+    inputs = PlantInputs(pedal_pct=10.0, rail3_target_mm=-8.0, clutch2_pressure_cmd_bar=12.0)
+    for _ in range(1500):  # settle the start's transient
+        plant.step(inputs)
+    inputs.pedal_pct = 60.0
+    twist = []
+    for _ in range(800):
+        plant.step(inputs)
+        twist.append((plant.truth.time_s, plant.truth.halfshaft_twist_rad))
+    extrema = [
+        twist[i][0]
+        for i in range(1, len(twist) - 1)
+        if (twist[i][1] - twist[i - 1][1]) * (twist[i + 1][1] - twist[i][1]) < 0.0
+    ]
+    assert len(extrema) >= 5
+    hz = 2.0 / (extrema[4] - extrema[0])
+    j1, j2 = two_masses(p, 2)
+    omega = math.sqrt(K * (1.0 / j1 + 1.0 / j2))
+    zeta = C / (2.0 * math.sqrt(K * j1 * j2 / (j1 + j2)))
+    want = omega * math.sqrt(1.0 - zeta * zeta) / (2.0 * math.pi)
+    assert hz == pytest.approx(want, rel=0.05), (hz, want)
