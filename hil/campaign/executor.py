@@ -68,7 +68,11 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
             # the scheduler's HTTP server (health routes) on a free loopback port, not :8787
             scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
             memory_limit=0,
-            silence_logs=logging.ERROR,
+            # Dask's own logging stays quiet: at shutdown a worker's heartbeat may race the
+            # scheduler's close and log "Failed to communicate with scheduler during
+            # heartbeat" with a traceback at ERROR, which is no error of the campaign.  What
+            # goes wrong with a variant (a worker that dies, a bug) is its error row and line.
+            silence_logs=logging.CRITICAL,
         )
         try:
             client = Client(cluster)

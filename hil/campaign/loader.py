@@ -17,8 +17,7 @@ import tempfile
 from pathlib import Path
 from typing import Any, Literal, cast
 
-import yaml
-
+from hil.config_yaml import load_config_yaml
 from hil.errors import ConfigError, HilError, ScenarioError
 from hil.scenario.loader import load_scenario
 from hil.scenario.metrics import METRICS, metric_info
@@ -30,7 +29,14 @@ from .model import Campaign, Design, Distribution, Parameter, ReportSpec, Scalar
 from .paths import ParamPath, PathError, parse_path, set_value
 from .variants import VariantTask, build_task, write_documents
 
-__all__ = ["TOP_KEYS", "load_campaign", "load_campaign_text", "metric_columns"]
+__all__ = [
+    "MAX_VARIANTS",
+    "TOP_KEYS",
+    "check_budget",
+    "load_campaign",
+    "load_campaign_text",
+    "metric_columns",
+]
 
 TOP_KEYS = (
     "campaign",
@@ -46,7 +52,7 @@ TOP_KEYS = (
 )
 _PARAM_KEYS = ("path", "values", "range", "count", "distribution", "description")
 _SEARCH_GOALS = {"minimise_margin": "min_margin", "maximise": "max", "minimise": "min"}
-_MAX_VARIANTS = 1_000_000
+MAX_VARIANTS = 1_000_000
 
 
 def metric_columns() -> tuple[str, ...]:
@@ -72,8 +78,16 @@ def load_campaign_text(
     return _Parser(path, load_yaml_text(text, str(path)), text, budget).parse()
 
 
+def check_budget(budget: int | None) -> None:
+    """``--budget`` bounded before anything is read, allocated or written: at most as many
+    variants as a campaign file may ask for itself (:data:`MAX_VARIANTS`)."""
+    if budget is not None and not 1 <= budget <= MAX_VARIANTS:
+        raise ConfigError(f"--budget {budget}: must be 1 to {MAX_VARIANTS:,} variants")
+
+
 class _Parser:
     def __init__(self, path: Path, root: Node, text: str, budget: int | None) -> None:
+        check_budget(budget)
         self.path = path
         self.root = root
         self.text = text
@@ -272,8 +286,8 @@ class _Parser:
             if self.budget is not None:
                 parameters = _fit_grid(parameters, self.budget)
             size = math.prod(len(p.grid_values()) for p in parameters)
-            if size > _MAX_VARIANTS:
-                node.fail(f"the grid has {size} variants (at most {_MAX_VARIANTS})")
+            if size > MAX_VARIANTS:
+                node.fail(f"the grid has {size} variants (at most {MAX_VARIANTS})")
             return Design("grid", size), parameters
         if node.is_scalar:
             node.fail(f"expected grid, {{random: COUNT}} or {{lhs: COUNT}}, got {node.value!r}")
@@ -281,7 +295,7 @@ class _Parser:
         if len(m) != 1:
             node.fail("expected one of random: COUNT, lhs: COUNT")
         kind, count_node = next(iter(m.items()))
-        count = count_node.integer(minimum=1, maximum=_MAX_VARIANTS)
+        count = count_node.integer(minimum=1, maximum=MAX_VARIANTS)
         if self.budget is not None:
             count = self.budget
         return Design(cast(Literal["random", "lhs"], kind), count), parameters
@@ -299,7 +313,7 @@ class _Parser:
         goal = _SEARCH_GOALS[goals[0]]
         target = self._target(m[goals[0]], goal, checks)
         budget_node = require(m, "budget", node)
-        budget = budget_node.integer(minimum=5, maximum=_MAX_VARIANTS)
+        budget = budget_node.integer(minimum=5, maximum=MAX_VARIANTS)
         if self.budget is not None:
             if self.budget < 5:
                 raise ConfigError(f"--budget {self.budget}: a search needs at least 5 runs")
@@ -449,9 +463,13 @@ def _fit_grid(parameters: tuple[Parameter, ...], budget: int) -> tuple[Parameter
     ranged = [p for p in parameters if p.values is None]
     if not ranged:
         return parameters
-    k = 1
-    while fixed * (k + 1) ** len(ranged) <= budget:
+    n = len(ranged)
+    # the n-th root, then corrected for float rounding: no loop of ``budget`` steps
+    k = max(1, int((budget / fixed) ** (1 / n)))
+    while fixed * (k + 1) ** n <= budget:
         k += 1
+    while k > 1 and fixed * k**n > budget:
+        k -= 1
     return tuple(p if p.values is not None else replace(p, count=k) for p in parameters)
 
 
@@ -480,10 +498,11 @@ def _absolute_paths(data: Any, folder: Path) -> dict[str, Any]:
 
 
 def _read_mapping(path: Path, what: str) -> dict[str, Any]:
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise ConfigError(f"{path}: cannot read the {what} file: {exc}") from None
+    """A vehicle or calibration file's data, read as ``hil run`` reads configuration: the
+    bounded reader of :mod:`hil.config_yaml` (a regular file of bounded size, no aliases, no
+    nesting deeper than 64, no key twice; one line naming the file and line otherwise).  A
+    variant writes this data back out, so an alias bomb read here would be expanded there."""
+    data = load_config_yaml(path, ConfigError, f"{what} file")
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: the {what} file is not a mapping")
     return data

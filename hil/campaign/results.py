@@ -17,6 +17,8 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import IO, Any
 
+from hil.input_files import excerpt
+
 from .model import Campaign, Scalar
 from .worker import CheckOutcome, VariantOutcome
 
@@ -27,6 +29,8 @@ _FIXED = ("variant", "status", "passed", "seed")
 RESERVED = (*_FIXED, "error")
 NOT_APPLICABLE = "n/a"
 """A check's ``passed: NAME`` cell when the check did not apply to the TCU under test."""
+MAX_ERROR_CHARS = 2_000
+"""The longest error text a row holds (a field the csv module reads back by default)."""
 
 
 def columns(campaign: Campaign) -> list[str]:
@@ -62,7 +66,7 @@ def row_of(campaign: Campaign, outcome: VariantOutcome, values: Mapping[str, Sca
         "status": outcome.status,
         "passed": outcome.passed,
         "seed": outcome.seed,
-        "error": outcome.error,
+        "error": excerpt(outcome.error, MAX_ERROR_CHARS),
     }
     row.update(values)
     for name in campaign.metric_names:
@@ -82,6 +86,8 @@ class ResultsFile:
         self.path = path
         self.campaign = campaign
         fresh = not path.exists() or path.stat().st_size == 0
+        if not fresh and _last_line_cut(path):
+            _drop_cut_line(path)  # a row cut by an interruption: appending would glue onto it
         self._file: IO[str] = path.open("a", encoding="utf-8", newline="")
         self._writer = csv.writer(self._file, lineterminator="\n")
         if fresh:
@@ -114,24 +120,74 @@ def read_results(
 ) -> dict[int, tuple[VariantOutcome, dict[str, str]]]:
     """The finished variants (passed or failed) of an earlier run of the same campaign, by
     index, with their parameter values as written.  Error rows are not finished: they run
-    again.  A file with other columns is not this campaign's (raises ValueError)."""
+    again, and so does a row cut short by an interruption (a last line without its newline,
+    or a row with fewer or more fields than the columns).  A file with other columns, or one
+    the csv module cannot read (a field longer than any this writer writes, a NUL), is not
+    this campaign's: ValueError, one line naming the file and line."""
     if not path.exists():
         return {}
+    cut = _last_line_cut(path)
     out: dict[int, tuple[VariantOutcome, dict[str, str]]] = {}
-    with path.open(encoding="utf-8", newline="") as f:
+    with path.open(encoding="utf-8", newline="", errors="replace") as f:
         reader = csv.DictReader(f)
-        if reader.fieldnames is not None and list(reader.fieldnames) != columns(campaign):
-            raise ValueError(f"{path}: its columns are not this campaign's")
-        for row in reader:
-            if row.get("status") not in ("passed", "failed"):
-                continue
-            try:
-                index = int(row["variant"])
-                outcome = _outcome(row, campaign, index)
-            except (KeyError, ValueError, TypeError):
-                continue  # a row cut short by an interruption: run the variant again
-            out[index] = (outcome, {p: row[p] for p in campaign.parameter_names})
+        try:
+            if reader.fieldnames is not None and list(reader.fieldnames) != columns(campaign):
+                raise ValueError(f"{path}: its columns are not this campaign's")
+            pending: dict[str, Any] | None = None
+            for row in reader:
+                if pending is not None:
+                    _take(pending, campaign, out)
+                pending = row
+            if pending is not None and not cut:
+                _take(pending, campaign, out)
+        except csv.Error as exc:
+            raise ValueError(
+                f"{path}: line {reader.line_num + 1}: not a results file this campaign wrote "
+                f"({exc})"
+            ) from None
     return out
+
+
+def _drop_cut_line(path: Path) -> None:
+    """Truncate the file after its last newline."""
+    with path.open("r+b") as f:
+        end = f.seek(0, os.SEEK_END)
+        pos = end
+        while pos > 0:
+            step = min(4096, pos)
+            f.seek(pos - step)
+            chunk = f.read(step)
+            nl = chunk.rfind(b"\n")
+            if nl >= 0:
+                f.truncate(pos - step + nl + 1)
+                return
+            pos -= step
+        f.truncate(0)
+
+
+def _last_line_cut(path: Path) -> bool:
+    """Whether the file's last line lacks its newline (the write was cut)."""
+    with path.open("rb") as f:
+        f.seek(0, os.SEEK_END)
+        if f.tell() == 0:
+            return False
+        f.seek(-1, os.SEEK_END)
+        return f.read(1) != b"\n"
+
+
+def _take(
+    row: dict[str, Any], campaign: Campaign, out: dict[int, tuple[VariantOutcome, dict[str, str]]]
+) -> None:
+    if None in row or None in row.values():  # more fields than columns, or fewer
+        return
+    if row.get("status") not in ("passed", "failed"):
+        return
+    try:
+        index = int(row["variant"])
+        outcome = _outcome(row, campaign, index)
+    except (KeyError, ValueError, TypeError):
+        return  # a row that does not read back: run the variant again
+    out[index] = (outcome, {p: row[p] for p in campaign.parameter_names})
 
 
 def _outcome(row: dict[str, str], campaign: Campaign, index: int) -> VariantOutcome:

@@ -4,12 +4,14 @@ and worst run folders, write results.csv and report.html.
 The output folder (contract): ``campaign.yaml`` (the input, byte for byte), ``results.csv``,
 ``report.html`` and ``runs/vNNNN/`` for the failed and the worst variants (each a normal run
 folder, its input files in ``input/``: ``hil run runs/vNNNN/input/scenario.yaml`` reruns it
-alone).  Rerunning with the same folder resumes: variants already in results.csv as passed or
-failed are not run again (the campaign file must be the same).
+alone), and ``.hil-campaign``, which marks the folder as the campaign's own.  Rerunning with
+the same folder resumes: variants already in results.csv as passed or failed are not run again
+(the campaign file must be the same).  A campaign never writes into a folder it did not make.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import shutil
 import sys
@@ -31,6 +33,7 @@ from .worker import VariantOutcome, unzip_folder
 
 __all__ = [
     "CAMPAIGN_COPY",
+    "OWNER_MARK",
     "REPORT_HTML",
     "RUNS_DIR",
     "CampaignResult",
@@ -39,6 +42,8 @@ __all__ = [
 ]
 
 CAMPAIGN_COPY = "campaign.yaml"
+OWNER_MARK = ".hil-campaign"
+"""Marks a folder a campaign created (what it holds: see :func:`check_out`)."""
 REPORT_HTML = "report.html"
 RUNS_DIR = "runs"
 
@@ -67,38 +72,74 @@ class CampaignResult:
         return sum(1 for o in self.outcomes if o.status == status)
 
 
+def _owner_line(campaign: Campaign) -> str:
+    """What the marker file holds: the campaign text's digest (a folder of the same file)."""
+    digest = hashlib.sha256(campaign.text.encode("utf-8")).hexdigest()
+    return f"dct-hil campaign folder; campaign.yaml sha256 {digest}\n"
+
+
 def check_out(campaign: Campaign, out: Path) -> bool:
     """Whether ``out`` already holds this campaign (a resume); raises ConfigError when it is
-    something else.  Writes nothing (the CLI calls it before starting a cluster)."""
-    copy = out / CAMPAIGN_COPY
+    something else.  Writes nothing (the CLI calls it before starting a cluster).
+
+    A campaign writes only into a folder it created (absent or empty before) or one a campaign
+    of the same file created: that one holds the marker :data:`OWNER_MARK` with the digest of
+    the campaign's text.  A folder of the user's files is never written into, even when one of
+    them is a ``campaign.yaml`` equal to the campaign (``--out .`` beside the campaign file):
+    a resume replaces ``runs/vNNNN`` and ``report.html``, which there are the user's.
+    """
     if not out.exists():
         return False
     if not out.is_dir():
         raise ConfigError(f"{out}: exists and is not a folder; choose another --out")
-    if copy.is_file():
-        if copy.read_text(encoding="utf-8") != campaign.text:
+    mark = out / OWNER_MARK
+    try:
+        owner = mark.read_text(encoding="utf-8") if mark.is_file() else None
+    except (OSError, UnicodeDecodeError):
+        owner = ""
+    if owner is not None:
+        copy = out / CAMPAIGN_COPY
+        same = (
+            owner == _owner_line(campaign)
+            and copy.is_file()
+            and copy.read_text(encoding="utf-8") == campaign.text
+        )
+        if not same:
             raise ConfigError(
                 f"{out}: holds another campaign (its campaign.yaml differs from "
                 f"{campaign.path}); choose another --out"
             )
+        _finished(campaign, out)  # a results.csv that does not read back: refused here too
         return True
     if any(out.iterdir()):
-        raise ConfigError(f"{out}: exists and is not a campaign folder; choose another --out")
+        raise ConfigError(
+            f"{out}: exists and is not a campaign folder (a campaign writes only into a folder "
+            "it creates or one of its own earlier runs); choose another --out"
+        )
     return False
 
 
 def prepare_out(campaign: Campaign, out: Path) -> None:
-    """Create ``out`` with campaign.yaml, or check that it holds this campaign (resume)."""
+    """Create ``out`` with campaign.yaml and the marker, or check that it holds this campaign
+    (resume).  The marker goes last: a folder without it is not resumed into."""
     if check_out(campaign, out):
         return
-    copy = out / CAMPAIGN_COPY
     try:
         out.mkdir(parents=True, exist_ok=True)
-        tmp = out / f".{CAMPAIGN_COPY}.tmp"
-        tmp.write_text(campaign.text, encoding="utf-8")
-        os.replace(tmp, copy)
+        for name, text in ((CAMPAIGN_COPY, campaign.text), (OWNER_MARK, _owner_line(campaign))):
+            tmp = out / f".{name.lstrip('.')}.tmp"
+            tmp.write_text(text, encoding="utf-8")
+            os.replace(tmp, out / name)
     except OSError as exc:
         raise ConfigError(f"{out}: cannot create the campaign folder ({exc.strerror})") from None
+
+
+def _finished(campaign: Campaign, out: Path) -> dict[int, tuple[VariantOutcome, dict[str, str]]]:
+    """The variants an earlier run finished (results.csv), or ConfigError in one line."""
+    try:
+        return read_results(out / RESULTS_CSV, campaign)
+    except ValueError as exc:
+        raise ConfigError(f"{exc}; choose another --out") from None
 
 
 def run_campaign(
@@ -113,10 +154,7 @@ def run_campaign(
     """Run ``campaign`` on ``client`` into ``out`` (created, or resumed) and write the report."""
     stream = stream if stream is not None else sys.stderr
     prepare_out(campaign, out)
-    try:
-        done = read_results(out / RESULTS_CSV, campaign)
-    except ValueError as exc:
-        raise ConfigError(f"{exc}; choose another --out") from None
+    done = _finished(campaign, out)
     start = time.perf_counter()
     results = ResultsFile(out / RESULTS_CSV, campaign)
     outcomes: dict[int, VariantOutcome] = {}

@@ -66,6 +66,7 @@ def add_subparser(subparsers: Any) -> None:
 
 def campaign(args: argparse.Namespace) -> int:
     from hil.campaign import dask_client, load_campaign, run_campaign
+    from hil.campaign.loader import check_budget
     from hil.campaign.run import check_out
     from hil.errors import ConfigError
 
@@ -78,6 +79,7 @@ def campaign(args: argparse.Namespace) -> int:
         )
     if args.budget is not None and args.budget < 1:
         raise ConfigError(f"--budget {args.budget}: must be at least 1")
+    check_budget(args.budget)  # bounded before the file is read or anything allocated
     loaded = load_campaign(args.file, budget=args.budget)
     out = args.out if args.out is not None else _default_out(loaded.name)
     command = (

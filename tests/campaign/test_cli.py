@@ -49,6 +49,7 @@ def test_exit_0_when_every_variant_passed(
     assert code == 0
     assert "campaign pedal_grade: PASSED  (1 variants: 1 passed" in capsys.readouterr().out
     assert sorted(p.name for p in out.iterdir()) == [
+        ".hil-campaign",
         "campaign.yaml",
         "report.html",
         "results.csv",
@@ -79,6 +80,49 @@ def test_bad_options_exit_2_with_one_line_and_no_folder(
     assert err.startswith(message), err
     assert err.count("\n") == 1
     assert not out.exists()
+
+
+def test_out_dot_in_a_folder_of_the_users_files_changes_nothing(
+    campaign_dir: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # the user's folder: the campaign file itself is campaign.yaml (equal to what a campaign
+    # folder holds), beside a report.html and a runs/v0000 of their own
+    (campaign_dir / "campaign.yaml").write_text(_PASSING, encoding="utf-8")
+    (campaign_dir / "report.html").write_text("my report", encoding="utf-8")
+    (campaign_dir / "runs" / "v0000").mkdir(parents=True)
+    (campaign_dir / "runs" / "v0000" / "keep.txt").write_text("keep me", encoding="utf-8")
+    before = {
+        p.relative_to(campaign_dir): p.read_bytes() if p.is_file() else None
+        for p in campaign_dir.rglob("*")
+    }
+    monkeypatch.chdir(campaign_dir)
+    code = main(["campaign", "campaign.yaml", "--out", ".", "--workers", "1", "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err == (
+        "error: .: exists and is not a campaign folder (a campaign writes only into a folder "
+        "it creates or one of its own earlier runs); choose another --out\n"
+    )
+    after = {
+        p.relative_to(campaign_dir): p.read_bytes() if p.is_file() else None
+        for p in campaign_dir.rglob("*")
+    }
+    assert after == before  # nothing written, replaced or deleted
+
+
+def test_a_campaign_resumes_only_into_its_own_folder(
+    write_campaign: Callable[..., Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = write_campaign(_PASSING)
+    out = tmp_path / "out"
+    argv = ["campaign", str(path), "--workers", "1", "--out", str(out), "--no-progress"]
+    assert main(argv) == 0
+    assert (out / ".hil-campaign").read_text().startswith("dct-hil campaign folder; ")
+    assert main(argv) == 0  # its own folder: resumed
+    assert "1 resumed" in capsys.readouterr().out
+    (out / ".hil-campaign").unlink()  # campaign.yaml alone does not make a folder the campaign's
+    assert main(argv) == 2
+    assert "is not a campaign folder" in capsys.readouterr().err
 
 
 def test_a_bad_campaign_file_exits_2_without_a_folder(

@@ -194,3 +194,63 @@ def test_a_not_applicable_check_is_n_a_in_results_csv_and_reads_back(
     ((back, _),) = read_results(path, c).values()
     assert [ch.passed for ch in back.checks] == [True, None]
     assert "n/a" in _check_cell(None, None) and "cp" in _check_cell(True, 1.0)
+
+
+def test_a_budget_is_bounded_before_anything_is_allocated(
+    write_campaign: Callable[..., Path],
+) -> None:
+    grid = write_campaign(GRID.replace("values: [0, 25]", "range: [0, 20]\n    count: 2"))
+    with pytest.raises(ConfigError) as info:
+        load_campaign(grid, budget=1_000_000_000)
+    assert str(info.value) == "--budget 1000000000: must be 1 to 1,000,000 variants"
+    # the largest budget sizes a grid by a root, not by counting up to it (pedal keeps its two
+    # values: grade gets 500,000 points)
+    from hil.campaign.loader import MAX_VARIANTS, _fit_grid
+
+    params = load_campaign(grid).parameters
+    assert _fit_grid(params, MAX_VARIANTS)[1].count == 500_000
+    three = (params[1], params[1], params[1])
+    assert _fit_grid(three, MAX_VARIANTS)[0].count == 100  # 100**3 = 1,000,000
+    assert _fit_grid(three, 999_999)[0].count == 99
+
+
+VEHICLE_CAMPAIGN = """\
+campaign: heavy
+base: heavy_base.yaml
+parameters:
+  mass:
+    path: vehicle:vehicle.mass_kg
+    values: [1200, 1500]
+design: grid
+"""
+
+ALIAS_BOMB = "".join(
+    f"{a}: &{a} [{', '.join([f'*{b}'] * 9) if b else ', '.join(['1'] * 9)}]\n"
+    for a, b in zip("abcdefgh", ["", *"abcdefg"], strict=True)
+)
+
+
+@pytest.mark.parametrize(
+    ("vehicle", "problem"),
+    [
+        (ALIAS_BOMB, "line 2: invalid YAML: YAML aliases (*name) are not supported"),
+        ("x: " + "[" * 5000 + "]" * 5000 + "\n", "line 1: invalid YAML: nested deeper than 64"),
+    ],
+    ids=["alias-bomb", "deep"],
+)
+def test_a_hostile_vehicle_file_is_one_line(
+    write_campaign: Callable[..., Path], vehicle: str, problem: str
+) -> None:
+    """The vehicle file a campaign varies is read with the bounded reader ``hil run`` uses
+    (a bare safe_load gave a RecursionError, and the alias bomb no answer in 20 s)."""
+    from .conftest import BASE
+
+    path = write_campaign(VEHICLE_CAMPAIGN)
+    hostile = path.parent / "hostile.yaml"
+    hostile.write_text(vehicle, encoding="utf-8")
+    base = BASE.replace("duration_s: 2\n", "duration_s: 2\nvehicle: hostile.yaml\n")
+    (path.parent / "heavy_base.yaml").write_text(base, encoding="utf-8")
+    with pytest.raises(ConfigError) as info:
+        load_campaign(path)
+    assert str(info.value).startswith(f"{hostile}: {problem}"), str(info.value)
+    assert "\n" not in str(info.value)

@@ -210,3 +210,21 @@ def test_search_hunts_the_lowest_margin_within_the_budget(
     # into the same folder finds every one of them in results.csv
     resumed = run_campaign(campaign, out, client, progress=False)
     assert resumed.resumed == 10
+
+
+def _distributed_handler_levels() -> list[int]:
+    import logging
+
+    return [h.level for h in logging.getLogger("distributed").handlers]
+
+
+def test_dask_logs_nothing_at_error_level_in_the_workers(client: Any) -> None:
+    """A worker's heartbeat that races the scheduler's close at shutdown is logged by Dask at
+    ERROR with a traceback ("Failed to communicate with scheduler during heartbeat"); the local
+    cluster keeps Dask's log handlers at CRITICAL in every worker, so a finished campaign ends
+    on its own lines (a variant's problems are its error rows).  (Without it a worker's
+    ``logger.exception`` prints its traceback on the campaign's stderr.)"""
+    import logging
+
+    levels = client.run(_distributed_handler_levels)
+    assert levels and all(v and set(v) == {logging.CRITICAL} for v in levels.values()), levels
