@@ -373,7 +373,28 @@ def run_scenario(scenario: Scenario, out_dir: Path, options: RunOptions | None =
             )
         calibration = load_calibration(scenario.tcu.calibration)
     created = [d for d in (out_dir.parent, *out_dir.parent.parents) if not d.exists()]
+    # A Ctrl-C or SIGTERM while the lock and the staging folder are being made is held until
+    # both exist and are known here (a signal between creating one and holding its name left
+    # ``.NAME.lock`` or ``.NAME.tmp-*`` behind), then taken: both are removed, nothing kept.
+    with deferred():
+        return _stage_and_run(
+            scenario, out_dir, created, signal_map, calibration, options, applicability
+        )
+
+
+def _stage_and_run(
+    scenario: Scenario,
+    out_dir: Path,
+    created: list[Path],
+    signal_map: SignalMap,
+    calibration: Any,
+    options: RunOptions,
+    applicability: Any,
+) -> RunResult:
+    """Lock ``out_dir``, make its staging folder, run into it and rename it into place (signals
+    held by the caller's :func:`deferred` until the staging exists)."""
     lock: int | None = None
+    work: Path | None = None
     try:
         out_dir.parent.mkdir(parents=True, exist_ok=True)
         lock = _lock_out_dir(out_dir)
@@ -386,8 +407,12 @@ def run_scenario(scenario: Scenario, out_dir: Path, options: RunOptions | None =
         ) from None
     except BaseException:
         _unlock(out_dir, lock)
+        if work is not None:
+            _remove_partial(work, created)
         raise
+    assert work is not None
     try:
+        take_pending()  # a signal while the folder was being made: stop before the run
         # From here a Ctrl-C or SIGTERM stops the run between two steps (never inside one)
         # and is then absorbed: the folder of what was run is written and renamed into place
         # in full, whether the run ended or was interrupted.
@@ -408,6 +433,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, options: RunOptions | None =
             discard_pending()
         return result
     except OSError as exc:  # a full disk, a folder removed under the run: nothing half-kept
+        at_once(False)  # a start-up that failed: a signal now must not cut the clean-up
         _unlock(out_dir, lock)
         lock = None
         _remove_partial(work, created)
@@ -415,6 +441,7 @@ def run_scenario(scenario: Scenario, out_dir: Path, options: RunOptions | None =
             f"{out_dir}: cannot write the run folder ({exc.strerror or exc}); nothing was kept"
         ) from None
     except BaseException:
+        at_once(False)
         _unlock(out_dir, lock)
         lock = None
         _remove_partial(work, created)

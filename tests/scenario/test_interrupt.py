@@ -36,3 +36,44 @@ def test_an_interrupted_run_leaves_a_marked_partial_folder(
     assert len(frames) == sum(c["logged"] for c in summary["frames"].values())
     assert max(f.timestamp for f in frames) - min(f.timestamp for f in frames) < 2.0
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temp folder left
+
+
+@pytest.mark.parametrize("where", ["lock", "staging"])
+def test_a_signal_while_the_run_folder_is_being_made_leaves_nothing(
+    where: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """SIGINT right after ``.NAME.lock`` or ``.NAME.tmp-*`` was created, before the runner held
+    its name (2 in 12 real Ctrl-Cs left one behind): a real signal, sent at that very point."""
+    import fcntl
+    import os
+    import signal
+    import tempfile
+
+    from hil.scenario import runner
+
+    def interrupt() -> None:
+        os.kill(os.getpid(), signal.SIGINT)  # Python's handler: KeyboardInterrupt at once
+
+    if where == "lock":
+        real_flock = fcntl.flock
+
+        def flock_then_signal(fd: int, operation: int) -> None:
+            real_flock(fd, operation)
+            interrupt()
+
+        monkeypatch.setattr(fcntl, "flock", flock_then_signal)
+    else:
+        real_mkdtemp = tempfile.mkdtemp
+
+        def mkdtemp_then_signal(*args: object, **kwargs: object) -> str:
+            made = real_mkdtemp(*args, **kwargs)  # type: ignore[call-overload]
+            assert Path(made).is_dir()
+            interrupt()
+            return str(made)
+
+        monkeypatch.setattr(runner.tempfile, "mkdtemp", mkdtemp_then_signal)
+    out = tmp_path / "deep" / "run"
+    code = main(["run", str(ROOT / "scenarios" / "launch_and_shift.yaml"), "--out", str(out)])
+    assert code == 130
+    assert capsys.readouterr().err.strip().splitlines()[-1] == "interrupted"
+    assert list(tmp_path.iterdir()) == []  # no folder, no lock, no staging, no parent made
