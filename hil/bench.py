@@ -267,6 +267,10 @@ class Bench:
         self._observers: list[_Observer] = []
         self._delayed: list[tuple[int, int, str, bytes, int, bool]] = []
         self._delay_seq = 0
+        self._delay_queues: dict[tuple[str, int, bool], list[int]] = {}
+        """Per message (bus, key, rx) with frames still held by a delay: [count, last due ns].
+        A frame of such a message waits behind them, also once the fault has ended, so a delay
+        never reorders a message's frames (its counters stay in sequence)."""
         self.now_ns = 0
         self.steps = 0
         self._tx_at_tick = config.tx_at_tick
@@ -659,7 +663,7 @@ class Bench:
                 if self._diag_sink is not None:
                     self._diag_sink(msg, t_ns)
                 continue
-            if self._rx_faults:
+            if self._rx_faults or self._delay_queues:
                 delayed_before = self._delay_seq
                 msg = self._rx_fault(name, msg, t_ns)
                 if msg is None:
@@ -750,6 +754,9 @@ class Bench:
         key = frame_key(msg.arbitration_id, msg.is_extended_id)
         faults = self._rx_faults.get((bus, key))
         if not faults:
+            if self._delay_queues and self._held_back(bus, msg, rx=True):
+                self._delay(t_ns, bus, bytes(msg.data), msg, rx=True)  # behind the delayed
+                return None
             return msg
         data = bytearray(msg.data)
         rm = self._rx_maps[(bus, key)]
@@ -766,6 +773,9 @@ class Bench:
             elif kind == "delay":
                 self._delay(t_ns + int(f.delay_ms * 1_000_000), bus, bytes(data), msg, rx=True)
                 return None
+        if self._delay_queues and self._held_back(bus, msg, rx=True):
+            self._delay(t_ns, bus, bytes(data), msg, rx=True)  # behind the ones still delayed
+            return None
         return can.Message(
             arbitration_id=msg.arbitration_id,
             data=bytes(data),
@@ -846,7 +856,7 @@ class Bench:
             payload = codec.container_header + payload
         if wrong_length is not None:
             payload = payload[:wrong_length].ljust(wrong_length, b"\0")
-        if delay_ns:
+        if delay_ns or (self._delay_queues and self._held_back(state.bus, codec, rx=False)):
             self._delay(t_ns + delay_ns, state.bus, payload, codec, rx=False)
             return
         self._send_payload(
@@ -906,19 +916,40 @@ class Bench:
             self.recorder.log(msg, bus, False, t_ns)
             counts.logged += 1
 
-    def _delay(self, due_ns: int, bus: str, payload: bytes, source: object, *, rx: bool) -> None:
+    @staticmethod
+    def _delay_key(source: object) -> int:
         if isinstance(source, can.Message):
             frame_id, extended, fd = source.arbitration_id, source.is_extended_id, source.is_fd
         else:
             assert isinstance(source, MessageCodec)
             frame_id, extended, fd = source.frame_id, source.is_extended, source.is_fd
+        return frame_id | (extended << 31) | (fd << 32)
+
+    def _held_back(self, bus: str, source: object, *, rx: bool) -> bool:
+        """Whether frames of this message are still held by a delay (a fresh one waits)."""
+        return (bus, self._delay_key(source), rx) in self._delay_queues
+
+    def _delay(self, due_ns: int, bus: str, payload: bytes, source: object, *, rx: bool) -> None:
+        """Hold a frame until ``due_ns``, and never ahead of a frame of the same message held
+        before it: when a delay ends (or shrinks), the fresh frames queue behind the delayed
+        ones and leave with the last of them, in order, rather than overtake them."""
+        key = self._delay_key(source)
+        queue = self._delay_queues.get((bus, key, rx))
+        if queue is None:
+            self._delay_queues[(bus, key, rx)] = [1, due_ns]
+        else:
+            queue[0] += 1
+            due_ns = queue[1] = max(due_ns, queue[1])
         self._delay_seq += 1
-        key = frame_id | (extended << 31) | (fd << 32)
         heapq.heappush(self._delayed, (due_ns, self._delay_seq, bus, payload, key, rx))
 
     def _send_delayed(self, t_ns: int) -> None:
         while self._delayed and self._delayed[0][0] <= t_ns:
             _, _, bus, payload, key, rx = heapq.heappop(self._delayed)
+            queue = self._delay_queues[(bus, key, rx)]
+            queue[0] -= 1
+            if not queue[0]:
+                del self._delay_queues[(bus, key, rx)]
             frame_id, extended, fd = key & 0x1FFFFFFF, bool((key >> 31) & 1), bool(key >> 32)
             if rx:
                 msg = can.Message(
