@@ -62,6 +62,10 @@ def test_exit_0_when_every_variant_passed(
     [
         (["--workers", "0"], "error: --workers 0: must be at least 1"),
         (["--budget", "0"], "error: --budget 0: must be at least 1"),
+        (
+            ["--budget", "1000000000"],
+            "error: --budget 1000000000: must be 1 to 1,000,000 variants\n",
+        ),
         (["--workers", "1", "--scheduler", "tcp://127.0.0.1:9"], "error: --workers sets"),
         (["--scheduler", "tcp://127.0.0.1:9"], "error: --scheduler tcp://127.0.0.1:9: cannot"),
     ],
