@@ -31,6 +31,7 @@ from hil.can.codec import BusDatabase
 from hil.clock import RealTimeClock
 from hil.errors import BusSpecError, ConfigError, TcuError
 from hil.resources import dbc_dir
+from hil.signal_map import check_tcu_fields
 from hil.tcu.calibration import load_calibration
 from hil.tcu.node import TcuNode
 from hil.tcu.signals import BUS_NAMES, read_tcu_map
@@ -166,6 +167,7 @@ def run(args: argparse.Namespace) -> int:
             calibration=calibration,
             tcu_map=args.tcu_map,
         )
+        check_tcu_fields(*node.field_bindings(), node.map_spec.path)
         clock = RealTimeClock(spin_margin_ns=300_000)
         until = int(args.duration * 1e9) if args.duration is not None else None
         print(
@@ -218,6 +220,7 @@ def _run_lockstep(args: argparse.Namespace, calibration: Any, dbcs: dict[str, Pa
             calibration=calibration,
             tcu_map=args.tcu_map,
         )
+        check_tcu_fields(*node.field_bindings(), node.map_spec.path)
         clock = LockstepClock(client, stop)
         until = int(args.duration * 1e9) if args.duration is not None else None
         try:

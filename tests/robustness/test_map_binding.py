@@ -398,3 +398,31 @@ def test_a_tcu_map_physical_field_onto_a_signal_too_narrow_is_refused(
     err = _refused(tmp_path, capsys, tcu_map=text)
     assert f"{tmp_path / 'tcu_map.yaml'}: buses.vehicle.receive.ENG_1.AcceleratorPedal: " in err
     assert "range [0, 101.2] cannot hold engine_speed_rpm (needs [0, 6000] rpm)" in err, err
+
+
+def test_hil_tcu_refuses_a_physical_field_onto_a_signal_too_narrow(tmp_path: Path) -> None:
+    """The same check when the reference TCU runs alone (``hil tcu``), before it starts."""
+    import subprocess
+    import sys
+
+    text = _builtin(TCU_MAP)
+    old = "        EngineSpeed: engine_speed_rpm\n        EngineTorqueActual: engine_torque_nm\n"
+    old += "        AcceleratorPedal: pedal_pct\n"
+    text = text.replace(
+        old,
+        "        EngineSpeed: pedal_pct\n        EngineTorqueActual: engine_torque_nm\n"
+        "        AcceleratorPedal: engine_speed_rpm\n",
+    )
+    path = tmp_path / "tcu_map.yaml"
+    path.write_text(text)
+    argv = ["--bus", "vehicle=virtual:tn1", "--bus", "plant=virtual:tn2", "--tcu-map", str(path)]
+    proc = subprocess.run(
+        [sys.executable, "-m", "hil", "tcu", *argv, "--duration", "0.1"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1, lines
+    assert "buses.vehicle.receive.ENG_1.AcceleratorPedal: " in lines[0]
+    assert "cannot hold engine_speed_rpm" in lines[0]
