@@ -114,6 +114,12 @@ def pytest_addoption(parser: pytest.Parser) -> None:
         help="each run folder's CAN log: can.blf (default) or can.mf4 (ASAM MDF 4)",
     )
     group.addoption(
+        "--hil-trace-format",
+        choices=("csv", "mf4"),
+        default="csv",
+        help="mf4: each run folder also holds trace.mf4 (ASAM MDF 4) beside trace.csv",
+    )
+    group.addoption(
         "--hil-require-all-checks",
         action="store_true",
         help="fail a check that does not apply to the TCU under test (default: reported as not "
@@ -240,6 +246,7 @@ class ScenarioItem(pytest.Item):
             sil=sil,
             require_all_checks=bool(config.getoption("hil_require_all_checks")),
             log_format=str(config.getoption("hil_log_format") or "blf"),
+            trace_format=str(config.getoption("hil_trace_format") or "csv"),
         )
         result = run_scenario(scenario, out, options)
         self.hil_result = result

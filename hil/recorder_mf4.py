@@ -11,7 +11,7 @@ Two differences from the BLF recorder, both python-can's and asammdf's: the file
 when the recording is closed (asammdf keeps the frames in a temporary file until then), so a
 killed run leaves no MF4; and :meth:`flush` does nothing.  The start time is the recorder's
 ``start_epoch_s`` (the writer would take the wall clock), and so is the time of the file
-history block asammdf adds when it saves (:func:`_stamp_history`), so two virtual runs give
+history block asammdf adds when it saves (:func:`stamp_history`), so two virtual runs give
 byte-identical files.
 """
 
@@ -29,7 +29,7 @@ import can
 from hil.interrupts import deferred
 from hil.python_can_import import python_can_mf4
 
-__all__ = ["Mf4Recorder"]
+__all__ = ["Mf4Recorder", "stamp_history"]
 
 
 class Mf4Recorder:
@@ -115,7 +115,7 @@ class Mf4Recorder:
         self._closed = True
         with deferred(), contextlib.suppress(ValueError):  # a file already closed
             self._writer.stop()
-            _stamp_history(self.path, round(self.start_epoch_s * 1e9))
+            stamp_history(self.path, round(self.start_epoch_s * 1e9))
 
     @property
     def counts(self) -> dict[str, dict[str, int]]:
@@ -134,7 +134,7 @@ _HD_AT = 64  # the header block follows the 64-byte identification block
 _LINKS_AT = 24  # a block's links follow its 24-byte header (id, reserved, length, link count)
 
 
-def _stamp_history(path: Path, abs_time_ns: int) -> None:
+def stamp_history(path: Path, abs_time_ns: int) -> None:
     """Set every file history block's time to ``abs_time_ns`` (UTC, no DST offset): asammdf
     writes the wall clock there when it saves.  The blocks are found by their links (the
     header's second link, then each block's first), as MDF 4 lays them out."""

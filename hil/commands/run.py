@@ -173,6 +173,13 @@ def add_subparser(subparsers: Any) -> None:
         help="the CAN log of the run folder: can.blf (default; CANoe, python-can, asammdf) or "
         "can.mf4 (ASAM MDF 4 bus logging, through python-can's MF4 writer and asammdf)",
     )
+    parser.add_argument(
+        "--trace-format",
+        choices=("csv", "mf4"),
+        default="csv",
+        help="mf4: also write the signal trace as trace.mf4 (ASAM MDF 4, through asammdf) "
+        "beside trace.csv",
+    )
     parser.add_argument("--seed", type=int, metavar="N", help="override the scenario's seed")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.set_defaults(func=run)
@@ -238,6 +245,7 @@ def run(args: argparse.Namespace) -> int:
                 on_listening=_say_listening if args.sil is not None else None,
                 require_all_checks=args.require_all_checks,
                 log_format=args.log_format,
+                trace_format=args.trace_format,
             ),
         )
     finally:

@@ -67,6 +67,7 @@ __all__ = [
     "LOG_FORMATS",
     "SUMMARY_JSON",
     "TRACE_CSV",
+    "TRACE_MF4",
     "RunOptions",
     "RunResult",
     "run_scenario",
@@ -77,6 +78,7 @@ CAN_LOG = "can.blf"
 #: The CAN log of a run folder by ``--log-format``.
 LOG_FORMATS = {"blf": CAN_LOG, "mf4": "can.mf4"}
 TRACE_CSV = "trace.csv"
+TRACE_MF4 = "trace.mf4"
 JUNIT_XML = "junit.xml"
 EVENTS_CSV = "events.csv"
 EVENTS_SPOOL = ".events.spool"
@@ -164,10 +166,14 @@ class RunOptions:
     instead of being reported as not applicable."""
     log_format: str = "blf"
     """The CAN log's format: ``blf`` (``can.blf``) or ``mf4`` (``can.mf4``, ASAM MDF 4)."""
+    trace_format: str = "csv"
+    """``mf4``: ``trace.mf4`` (ASAM MDF 4) beside ``trace.csv`` (:mod:`.trace_mf4`)."""
 
     def __post_init__(self) -> None:
         if self.log_format not in LOG_FORMATS:
             raise ValueError(f"log_format must be one of {', '.join(LOG_FORMATS)}")
+        if self.trace_format not in ("csv", "mf4"):
+            raise ValueError("trace_format must be csv or mf4")
 
 
 @dataclass
@@ -214,6 +220,8 @@ class RunResult:
     scenario used UDS."""
     not_applicable: str | None = None
     """The whole scenario does not apply to the TCU under test (its ``requires:``): why."""
+    start_epoch_s: float = 0.0
+    """The Unix time the run's bench time 0 stands for in its logs (fixed in virtual time)."""
 
     def summary(self) -> dict[str, Any]:
         """The run folder's ``summary.json`` (contract: DESIGN.md's keys; keys are added, never
@@ -421,11 +429,19 @@ def _stage_and_run(
             if result.timing.get("mode") == "realtime":
                 # achieved cycle times and bus load: exact by construction in virtual time
                 _add_bus_timing(result, signal_map, work / LOG_FORMATS[options.log_format])
+            if options.trace_format == "mf4":
+                from .trace_mf4 import write_trace_mf4
+
+                write_trace_mf4(
+                    work / TRACE_CSV, work / TRACE_MF4, start_epoch_s=result.start_epoch_s
+                )
             from .reports import write_reports
 
             result.files = write_reports(
                 result, work, plots=options.plots, can_log=LOG_FORMATS[options.log_format]
             )
+            if options.trace_format == "mf4":
+                result.files = sorted([*result.files, TRACE_MF4])
             (work / EVENTS_SPOOL).unlink(missing_ok=True)  # now in events.csv
             result.events_spool = None
             os.replace(work, out_dir)
@@ -762,6 +778,7 @@ def _run_in(
             uds_exchanges=uds.exchanges if uds is not None else [],
             diagnostics=uds.summary() if uds is not None else None,
             not_applicable=applicability.scenario_reason,
+            start_epoch_s=epoch,
         )
     finally:
         at_once(False)  # closing is never cut short
