@@ -235,8 +235,8 @@ def test_the_rule(value: object, ok: bool) -> None:
 
 
 def test_a_campaign_vehicle_file_number(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """A campaign reading a vehicle file with a 400-digit number: one line blaming the base,
-    not the parameter tried first."""
+    """A campaign reading a vehicle file with a 400-digit number: one line naming the vehicle
+    file, not the parameter tried first."""
     text = (ROOT / "plant" / "vehicles" / "paper_dsg.yaml").read_text()
     match = re.search(r"^  wheel_radius_m: .*$", text, re.M)
     assert match is not None
@@ -255,8 +255,10 @@ def test_a_campaign_vehicle_file_number(tmp_path: Path, capsys: pytest.CaptureFi
     assert main(["campaign", str(campaign), "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and not out.exists(), err
-    assert err[0].startswith(f"error: {campaign}: line 2: base: the base is invalid: "), err
-    assert "999999999999... (400 digits) is out of range" in err[0]
+    # the vehicle file itself is named, at its line (read when the campaign loads)
+    line = _line_of(text.replace(match.group(0), "  wheel_radius_m: X"), "wheel_radius_m: X")
+    assert err[0].startswith(f"error: {tmp_path / 'car.yaml'}: line {line}: "), err
+    assert "999999999999... (400 digits) is out of range" in err[0] and "parameters" not in err[0]
 
 
 @pytest.mark.parametrize("kind", ["400-digits", "1e300", "1e-320"])
