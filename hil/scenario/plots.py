@@ -10,6 +10,12 @@ home marked, and the title names scenario, TCU, verdict and failed checks.  ``sh
 one zoomed panel per shift, request to settled, with the shift named and its figures.
 Matplotlib's object-oriented API with the Agg canvas is used directly: no pyplot state, no GUI
 backend, safe in parallel test workers.
+
+Drawing is most of the cost of a short run (issue 27), so two things are done for speed and
+neither changes a pixel's worth of information: the layout is fixed (margins in inches, so no
+layout engine measures every text of the figure twice per save), and each line is decimated to
+its axes' pixel columns by :func:`pixel_envelope` (first, minimum, maximum and last sample of
+every column: what a rasteriser can show of the samples in one column), not to a coarser trace.
 """
 
 from __future__ import annotations
@@ -22,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["PlotInfo", "plot_run"]
+__all__ = ["PlotInfo", "pixel_envelope", "plot_run"]
 
 VEHICLE_PNG = "vehicle.png"
 DRIVELINE_PNG = "driveline.png"
@@ -35,6 +41,7 @@ GEAR_LABELS = ("R", "N", "1", "2", "3", "4", "5", "6")
 TCU_REVERSE = 7
 """``tcu_gear_actual``/``tcu_gear_target`` code for reverse (plotted at the R tick)."""
 JERK_CUTOFF_HZ = 10.0
+DPI = 90
 
 
 @dataclass(frozen=True)
@@ -77,11 +84,77 @@ def plot_run(trace_csv: Path, folder: Path, info: PlotInfo | None = None) -> lis
     return files
 
 
+def pixel_envelope(
+    t: np.ndarray, y: np.ndarray, x0: float, x1: float, columns: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The samples of ``(t, y)`` a line ``columns`` pixels wide over ``[x0, x1]`` can show.
+
+    ``t`` ascending.  Per pixel column the first and the last sample are kept, and the (first)
+    minimum and the (first) maximum with the sample before and after each, in time order (the
+    M4 decimation, plus the neighbours of the extremes so that a one-sample spike is still
+    drawn as a needle, not as a wide triangle): the line drawn through them enters and leaves
+    every column where the full line does and spans the same values inside it, so every peak
+    a pixel can show is drawn.  What can differ is only the antialiased fringe a stroke of
+    finite width spills into the next column.  A column holding a non-finite value (a gap in
+    the line) is kept whole; a series with at most eight samples per column is returned as it
+    is.
+    """
+    n = len(t)
+    if columns < 1 or n <= 8 * columns or not x1 > x0:
+        return t, y
+    col = np.clip(((t - x0) * (columns / (x1 - x0))).astype(np.int64), 0, columns - 1)
+    starts = np.flatnonzero(np.r_[True, col[1:] != col[:-1]])
+    ends = np.r_[starts[1:], n]
+    lengths = ends - starts
+    finite = np.isfinite(y)
+    bad_col = np.logical_or.reduceat(~finite, starts)
+    safe = np.where(finite, y, 0.0)
+    group = np.repeat(np.arange(len(starts)), lengths)
+    index = np.arange(n)
+    lows = np.minimum.reduceat(safe, starts)
+    highs = np.maximum.reduceat(safe, starts)
+    first_low = np.minimum.reduceat(np.where(safe == lows[group], index, n), starts)
+    first_high = np.minimum.reduceat(np.where(safe == highs[group], index, n), starts)
+    keep = np.zeros(n, dtype=bool)
+    keep[starts] = True
+    keep[ends - 1] = True
+    for extreme in (first_low, first_high):
+        keep[np.maximum(extreme - 1, 0)] = True
+        keep[extreme] = True
+        keep[np.minimum(extreme + 1, n - 1)] = True
+    keep |= bad_col[group]
+    return t[keep], y[keep]
+
+
+def _columns(ax: Any) -> int:
+    """The width of ``ax`` in pixels (the layout is fixed, so it is known before drawing)."""
+    fig = ax.get_figure(root=True)
+    return max(1, math.ceil(ax.get_position().width * fig.get_figwidth() * fig.dpi))
+
+
+def _decimated(ax: Any, t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    if len(t) < 2:
+        return t, y
+    return pixel_envelope(t, y, float(t[0]), float(t[-1]), _columns(ax))
+
+
+def _margins(
+    width: float, height: float, left: float, right: float, top: float, bottom: float
+) -> dict[str, float]:
+    """Subplot margins given in inches, as the figure fractions matplotlib takes."""
+    return {
+        "left": left / width,
+        "right": 1.0 - right / width,
+        "top": 1.0 - top / height,
+        "bottom": bottom / height,
+    }
+
+
 def _figure(width: float, height: float) -> Any:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(width, height), dpi=90, layout="constrained")
+    fig = Figure(figsize=(width, height), dpi=DPI)
     FigureCanvasAgg(fig)
     return fig
 
@@ -89,7 +162,9 @@ def _figure(width: float, height: float) -> Any:
 def _vehicle(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> str:
     t = cols["time_s"]
     fig = _figure(10, 9)
-    axes = fig.subplots(3, 1, sharex=True)
+    axes = fig.subplots(
+        3, 1, sharex=True, gridspec_kw=_margins(10, 9, 0.85, 0.25, 0.7, 0.55) | {"hspace": 0.06}
+    )
     _line(axes[0], t, cols, "vehicle_accel_mps2", "acceleration [m/s²]")
     _line(axes[1], t, cols, "speed_kmh", "speed [km/h]")
     _line(axes[2], t, cols, "distance_m", "distance [m]")
@@ -98,7 +173,11 @@ def _vehicle(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> str:
         _shade(ax, info)
         ax.grid(True, linewidth=0.3)
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle(info.title() + "\nvehicle: acceleration, speed, distance (shift requests dashed)")
+    fig.suptitle(
+        info.title() + "\nvehicle: acceleration, speed, distance (shift requests dashed)",
+        y=1.0 - 0.08 / 9,
+        va="top",
+    )
     fig.savefig(folder / VEHICLE_PNG)
     return VEHICLE_PNG
 
@@ -106,13 +185,21 @@ def _vehicle(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> str:
 def _driveline(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> str:
     t = cols["time_s"]
     fig = _figure(12, 22)
-    axes = fig.subplots(9, 1, sharex=True)
+    axes = fig.subplots(
+        9, 1, sharex=True, gridspec_kw=_margins(12, 22, 0.85, 0.95, 0.95, 0.55) | {"hspace": 0.17}
+    )
     ax = axes[0]
     _line(ax, t, cols, "pedal_pct", "pedal [%] / brake [bar]", label="pedal %")
     _line(ax, t, cols, "brake_pressure_bar", "pedal [%] / brake [bar]", label="brake bar")
     if "selector" in cols:
         sel = ax.twinx()
-        sel.step(t, cols["selector"], where="post", color="0.4", linewidth=0.8, label="selector")
+        sel.step(
+            *_decimated(sel, t, cols["selector"]),
+            where="post",
+            color="0.4",
+            linewidth=0.8,
+            label="selector",
+        )
         sel.set_yticks(range(5), ["P", "R", "N", "D", "S"])
         sel.set_ylim(-0.5, 4.5)
         sel.set_ylabel("selector")
@@ -125,9 +212,14 @@ def _driveline(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> str
     _line(ax, t, cols, "engine_torque_nm", "torque [Nm]", label="engine torque")
     if "engine_torque_request_nm" in cols and "engine_intervention" in cols:
         req = np.where(cols["engine_intervention"] > 0, cols["engine_torque_request_nm"], np.nan)
-        ax.plot(t, req, linestyle="--", linewidth=1.0, label="TCU torque request")
+        ax.plot(*_decimated(ax, t, req), linestyle="--", linewidth=1.0, label="TCU torque request")
         iv = ax.twinx()
-        iv.step(t, cols["engine_intervention"], where="post", color="0.5", linewidth=0.8)
+        iv.step(
+            *_decimated(iv, t, cols["engine_intervention"]),
+            where="post",
+            color="0.5",
+            linewidth=0.8,
+        )
         iv.set_yticks((0, 1, 2), ("none", "limit", "raise"))
         iv.set_ylim(-0.2, 2.2)
         iv.set_ylabel("intervention")
@@ -167,7 +259,7 @@ def _driveline(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> str
     ax = axes[8]
     jerk = _jerk(t, cols.get("vehicle_accel_mps2"))
     if jerk is not None:
-        ax.plot(t, jerk, linewidth=0.8, label="jerk")
+        ax.plot(*_decimated(ax, t, jerk), linewidth=0.8, label="jerk")
         ax.set_ylabel("jerk [m/s³]")
     ax.set_title(
         f"jerk ({JERK_CUTOFF_HZ:g} Hz low-passed acceleration, from the trace rows)",
@@ -184,7 +276,9 @@ def _driveline(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> str
     axes[-1].set_xlabel("time [s]")
     fig.suptitle(
         info.title() + "\nshaded: fault windows (orange), invalid TCU messages (red); "
-        "red lines: DTC set, purple: limp home / safe state"
+        "red lines: DTC set, purple: limp home / safe state",
+        y=1.0 - 0.08 / 22,
+        va="top",
     )
     fig.savefig(folder / DRIVELINE_PNG)
     return DRIVELINE_PNG
@@ -196,17 +290,25 @@ def _shift_panels(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> 
     n = len(shifts)
     ncols = 2 if n > 1 else 1
     nrows = math.ceil(n / ncols)
-    fig = _figure(7 * ncols, 6.5 * nrows)
+    width, height = 7 * ncols, 6.5 * nrows
+    fig = _figure(width, height)
     grid = fig.subfigures(nrows, ncols, squeeze=False)
+    sub_height = height / nrows
     jerk = _jerk(t, cols.get("vehicle_accel_mps2"))
     for k, s in enumerate(shifts):
         sub = grid[k // ncols][k % ncols]
+        head = 0.3 if k < ncols else 0.0  # the figure's title above the first row
         start = float(s["start_s"])
         span = s.get("settle_s") or s.get("duration_s") or 0.6
         end = start + float(span)
         lo, hi = start - 0.1, end + 0.15
         m = (t >= lo) & (t <= hi)
-        axes = sub.subplots(3, 1, sharex=True)
+        axes = sub.subplots(
+            3,
+            1,
+            sharex=True,
+            gridspec_kw=_margins(7, sub_height, 0.85, 0.75, 0.45 + head, 0.55) | {"hspace": 0.1},
+        )
         _line(axes[0], t[m], _sel(cols, m), "wheel_torque_nm", "wheel [Nm]", label="wheel")
         for name in ("engine_speed_rpm", "shaft1_speed_rpm", "shaft2_speed_rpm"):
             _line(
@@ -223,7 +325,7 @@ def _shift_panels(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> 
             )
         if jerk is not None:
             twin = axes[0].twinx()
-            twin.plot(t[m], jerk[m], color="0.6", linewidth=0.7)
+            twin.plot(*_decimated(twin, t[m], jerk[m]), color="0.6", linewidth=0.7)
             twin.set_ylabel("jerk [m/s³]", color="0.5")
         for ax in axes:
             ax.axvline(start, color="k", linewidth=0.8, linestyle="--")
@@ -234,8 +336,10 @@ def _shift_panels(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> 
             if ax.get_legend_handles_labels()[0]:
                 ax.legend(loc="lower right", fontsize="x-small")
         axes[-1].set_xlabel("time [s] (dashed: request, green: lock, dash-dot: settled)")
-        sub.suptitle(_shift_title(s), fontsize="medium")
-    fig.suptitle(info.title())
+        sub.suptitle(
+            _shift_title(s), fontsize="medium", y=1.0 - (0.08 + head) / sub_height, va="top"
+        )
+    fig.suptitle(info.title(), y=1.0 - 0.04 / height, va="top")
     fig.savefig(folder / SHIFTS_PNG)
     return SHIFTS_PNG
 
@@ -328,7 +432,7 @@ def _gear_line(
     gear = cols[name].copy()
     if tcu:
         gear[gear == TCU_REVERSE] = -1
-    ax.step(t, gear, where="post", linestyle=style, linewidth=1.0, label=label)
+    ax.step(*_decimated(ax, t, gear), where="post", linestyle=style, linewidth=1.0, label=label)
 
 
 def _line(
@@ -345,11 +449,12 @@ def _line(
 ) -> Any:
     if name not in cols:
         return None
+    x, y = _decimated(ax, t, cols[name])
     if step:
         (line,) = ax.step(
-            t, cols[name], where="post", linestyle=style, linewidth=1.0, label=label, color=colour
+            x, y, where="post", linestyle=style, linewidth=1.0, label=label, color=colour
         )
     else:
-        (line,) = ax.plot(t, cols[name], linestyle=style, linewidth=1.0, label=label, color=colour)
+        (line,) = ax.plot(x, y, linestyle=style, linewidth=1.0, label=label, color=colour)
     ax.set_ylabel(ylabel)
     return line

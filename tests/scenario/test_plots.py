@@ -1,0 +1,72 @@
+"""The plots' decimation keeps what a pixel can show, and a run without plots loads no plotting.
+
+:func:`hil.scenario.plots.pixel_envelope` is what makes the plots cheap on long traces (issue
+27); these tests hold it to its promise: every column's first, last, minimum and maximum
+sample survives (and the neighbours of its extremes), gaps survive, nothing is invented.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from hil.scenario.plots import pixel_envelope
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _columns(t: np.ndarray, x0: float, x1: float, columns: int) -> np.ndarray:
+    return np.clip(((t - x0) * (columns / (x1 - x0))).astype(np.int64), 0, columns - 1)
+
+
+def test_every_pixel_column_keeps_its_first_last_min_and_max() -> None:
+    rng = np.random.default_rng(27)
+    t = np.linspace(0.0, 60.0, 60_001)
+    y = np.cumsum(rng.normal(size=t.size))
+    y[rng.integers(0, t.size, 40)] += rng.normal(0, 500, 40)  # one-sample spikes
+    tk, yk = pixel_envelope(t, y, 0.0, 60.0, 900)
+    assert len(tk) <= 8 * 900 < len(t)
+    assert np.all(np.diff(tk) > 0)  # time order kept, no sample twice
+    full, kept = _columns(t, 0.0, 60.0, 900), _columns(tk, 0.0, 60.0, 900)
+    for c in range(900):
+        ys, ks = y[full == c], yk[kept == c]
+        assert ks.min() == ys.min() and ks.max() == ys.max(), c
+        assert ks[0] == ys[0] and ks[-1] == ys[-1], c
+    for extreme in (np.argmax(y), np.argmin(y)):  # a spike stays a needle
+        assert {t[extreme - 1], t[extreme], t[extreme + 1]} <= set(tk.tolist())
+    assert set(zip(tk.tolist(), yk.tolist(), strict=True)) <= set(
+        zip(t.tolist(), y.tolist(), strict=True)
+    )  # only real samples, none invented
+
+
+def test_a_gap_keeps_its_column_whole_and_a_short_series_is_untouched() -> None:
+    t = np.linspace(0.0, 10.0, 10_001)
+    y = np.sin(t)
+    y[5000:5003] = np.nan
+    tk, yk = pixel_envelope(t, y, 0.0, 10.0, 100)
+    assert np.isnan(yk).sum() == 3
+    col = _columns(t, 0.0, 10.0, 100)
+    assert set(t[col == col[5000]].tolist()) <= set(tk.tolist())  # the gap's column whole
+    short = np.linspace(0.0, 1.0, 800)
+    assert pixel_envelope(short, short, 0.0, 1.0, 100)[0] is short
+
+
+def test_a_run_without_plots_loads_no_plotting_or_heavy_library(tmp_path: Path) -> None:
+    code = (
+        "import sys\n"
+        "from hil.cli import console_main\n"
+        f"sys.argv = ['hil', 'run', {str(ROOT / 'scenarios/launch_and_shift.yaml')!r},"
+        f" '--no-plots', '--out', {str(tmp_path / 'run')!r}]\n"
+        "code = console_main()\n"
+        "heavy = ('matplotlib', 'numpy', 'dask', 'scipy', 'pandas', 'asammdf', 'fmpy',"
+        " 'odxtools')\n"
+        "print(sorted({m.split('.')[0] for m in sys.modules} & set(heavy)), code)\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=600
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines()[-1] == "[] 0"
