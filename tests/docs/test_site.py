@@ -31,11 +31,11 @@ def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("site")
     env = {**os.environ, "PYTHONPATH": str(ROOT), "NO_MKDOCS_2_WARNING": "1"}
     done = subprocess.run(
-        [sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-d", str(out)],
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "-d", str(out)],
         cwd=ROOT, env=env, capture_output=True, text=True, timeout=600,
     )
     assert done.returncode == 0, f"mkdocs build --strict failed:\n{done.stdout}\n{done.stderr}"
-    assert "WARNING" not in done.stderr, done.stderr
+    assert "WARNING" not in done.stderr, done.stderr  # (a -q build would hide them from --strict)
     return out
 
 
@@ -122,6 +122,22 @@ def test_a_readme_chapter_no_page_takes_is_refused() -> None:
     first = next(iter(docs_site.README_PAGES.values()))[1][0]
     with pytest.raises(ValueError, match="no chapter starting"):
         docs_site.readme_pages(readme.replace(first, "## Renamed"))
+
+
+def test_a_link_to_a_missing_file_fails_the_strict_build(tmp_path: Path) -> None:
+    """--strict is what keeps the site honest: shown to fail on a page linking nothing."""
+    docs = tmp_path / "docs"
+    docs.mkdir()
+    (docs / "index.md").write_text("# x\n\n[gone](nothing-here.md)\n", encoding="utf-8")
+    (tmp_path / "mkdocs.yml").write_text(
+        "site_name: t\ntheme: {name: material}\nplugins: [search]\n", encoding="utf-8"
+    )
+    env = {**os.environ, "NO_MKDOCS_2_WARNING": "1"}
+    done = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "-d", str(tmp_path / "s")],
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300,
+    )
+    assert done.returncode != 0 and "nothing-here.md" in done.stderr
 
 
 def test_the_hook_module_loads_without_mkdocs_running() -> None:
