@@ -34,13 +34,18 @@ markdown_extensions:
   - pymdownx.superfences
   - pymdownx.details
 
+# Everything a warning, so --strict fails on it: a page left out of the nav (a newcomer finds
+# every page from the nav), a link to nothing, an anchor no heading makes.
 validation:
   nav:
-    omitted_files: info
+    omitted_files: warn
     not_found: warn
+    absolute_links: warn
   links:
     not_found: warn
-    anchors: info
+    anchors: warn
+    absolute_links: warn
+    unrecognized_links: warn
 
 nav:
   - Home: index.md
