@@ -2,8 +2,9 @@
 
 ``mkdocs.yml`` names ``tools/mkdocs_hooks.py``, which calls :func:`generated_pages` on every
 build, so the reference cannot go stale: the CLI pages are ``hil.cli.build_parser()``'s own help,
-the key index is the key tuples the loaders accept, the DTC and DID tables are
-``hil.tcu.dtc`` / ``hil.uds.description`` and the vocabulary is
+the key index is the key tuples the loaders accept (and, for the loaders built on
+``hil.yaml_source``, every ``Node.mapping(allowed)`` call read from their source), the DTC and
+DID tables are ``hil.tcu.dtc`` / ``hil.uds.description`` and the vocabulary is
 ``hil.description.vocabulary``.  Documents kept beside what they describe (scenarios/README.md,
 the foreign matrices' READMEs, docker/README.md) are read from where they are
 (:data:`EXTERNAL_PAGES`), so their authors edit one file and the site follows.
@@ -15,6 +16,8 @@ the foreign matrices' READMEs, docker/README.md) are read from where they are
 from __future__ import annotations
 
 import argparse
+import ast
+import importlib
 import io
 import os
 import sys
@@ -193,6 +196,77 @@ def key_sections() -> list[tuple[str, list[tuple[str, str, str, tuple[str, ...]]
     ]
 
 
+#: Loaders whose keys are checked through ``hil.yaml_source.Node.mapping(allowed)``.
+MAPPING_LOADERS = ("hil.scenario.loader", "hil.campaign.loader", "hil.description.loader")
+
+
+def accepted_keys(module_name: str) -> dict[str, tuple[str, ...]]:
+    """Function -> the keys its ``.mapping(...)`` calls allow, read from the module's source.
+
+    The complement of :func:`key_sections`' readable grouping: every call is found (the
+    arguments are literal strings and the module's key tuples, ``*``-spread), so a key added
+    to any level of a loader shows in the index without this file changing."""
+    module = importlib.import_module(module_name)
+    tree = ast.parse(Path(module.__file__ or "").read_text(encoding="utf-8"))
+    found: dict[str, list[str]] = {}
+
+    def values(node: ast.expr) -> list[str]:
+        if isinstance(node, ast.Constant) and isinstance(node.value, str):
+            return [node.value]
+        if isinstance(node, (ast.Tuple, ast.List, ast.Set)):
+            return [v for element in node.elts for v in values(element)]
+        if isinstance(node, ast.Starred):
+            return values(node.value)
+        if isinstance(node, ast.Name):
+            value = getattr(module, node.id, None)
+            if isinstance(value, (tuple, list, frozenset, set, dict)):
+                return [str(v) for v in value]
+        return []  # a local variable: its parts are module tuples listed elsewhere
+
+    class Visit(ast.NodeVisitor):
+        def __init__(self) -> None:
+            self.where: list[str] = []
+
+        def visit_FunctionDef(self, node: ast.FunctionDef) -> None:
+            self.where.append(node.name)
+            self.generic_visit(node)
+            self.where.pop()
+
+        visit_AsyncFunctionDef = visit_FunctionDef  # type: ignore[assignment]
+
+        def visit_ClassDef(self, node: ast.ClassDef) -> None:
+            self.where.append(node.name)
+            self.generic_visit(node)
+            self.where.pop()
+
+        def visit_Call(self, node: ast.Call) -> None:
+            func = node.func
+            if isinstance(func, ast.Attribute) and func.attr == "mapping" and node.args:
+                keys = found.setdefault(".".join(self.where) or "<module>", [])
+                keys.extend(k for k in values(node.args[0]) if k not in keys)
+            self.generic_visit(node)
+
+    Visit().visit(tree)
+    return {where: tuple(keys) for where, keys in found.items() if keys}
+
+
+def _accepted_section() -> str:
+    parts = [
+        "## Every key, by the code that reads it\n",
+        "The same keys grouped by the function of the loader that accepts them (read from "
+        "each `Node.mapping(...)` call), so nothing a loader takes is missing above.\n",
+    ]
+    for module_name in MAPPING_LOADERS:
+        parts.append(f"### {module_name}\n")
+        parts.append("| section (function) | keys |\n|---|---|")
+        for where, keys in accepted_keys(module_name).items():
+            label = where.rsplit(".", 1)[-1].strip("_")
+            keys_text = ", ".join(f"`{k}`" for k in keys)
+            parts.append(f"| {label} (`{where}`) | {keys_text} |")
+        parts.append("")
+    return "\n".join(parts)
+
+
 def keys_page() -> str:
     """Every key of every file kind, read from the tuples the loaders check against."""
     parts = [
@@ -207,6 +281,7 @@ def keys_page() -> str:
         parts.append(f"## {kind}\n")
         for title, where, doc, keys in sections:
             parts.append(_key_table(title, where, doc, keys))
+    parts.append(_accepted_section())
     return "\n".join(parts)
 
 

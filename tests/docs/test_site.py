@@ -71,6 +71,10 @@ def test_every_key_of_every_file_kind_is_in_the_key_index_and_the_search(site: P
     from hil.scenario.loader import TOP_KEYS as SCENARIO_KEYS
 
     listed = {k for _, sections in docs_site.key_sections() for *_, keys in sections for k in keys}
+    for module_name in docs_site.MAPPING_LOADERS:
+        accepted = docs_site.accepted_keys(module_name)
+        assert accepted, module_name
+        listed |= {k for keys in accepted.values() for k in keys}
     assert set(SCENARIO_KEYS) | set(CAMPAIGN_KEYS) <= listed
     for key in listed:
         assert f"<code>{key}</code>" in page, key
