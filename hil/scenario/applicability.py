@@ -33,6 +33,7 @@ from .windows import CalibratedWindow
 __all__ = [
     "NO_DESCRIPTION",
     "NO_DIAGNOSTICS",
+    "STATUS_SIGNALS",
     "UDS_CONTRACT",
     "Applicability",
     "UdsUse",
@@ -50,7 +51,7 @@ NO_DIAGNOSTICS = (
 NO_DESCRIPTION = "no TCU description is given (--tcu-description): {what} needs one"
 
 _CONFIRMED = 0x08
-_STATUS_SIGNALS: Mapping[str, str] = {
+STATUS_SIGNALS: Mapping[str, str] = {
     "tcu_gear_actual": "gear_actual",
     "tcu_gear_target": "gear_target",
     "tcu_selector": "selector_actual",
@@ -205,8 +206,16 @@ def resolve(scenario: Scenario, description: TcuDescription | None) -> Applicabi
     reasons: dict[str, str] = {}
     kept: list[Check] = []
     check_requires = dict(scenario.check_requires)
+    unobserved = dict(scenario.unobserved)
     for check in scenario.checks:
         try:
+            if check.name in unobserved:
+                signals = unobserved[check.name]
+                fields = ", ".join(STATUS_SIGNALS[s] for s in signals)
+                raise _NotApplicable(
+                    f"the signal map observes no {', '.join(signals)} (its TCU map carries no "
+                    f"{fields})"
+                )
             _needs(_requires_reason(check_requires.get(check.name, ()), description, "check"))
             kept.append(_check(check, scenario, description, action_reasons, actions))
         except _NotApplicable as exc:
@@ -305,7 +314,7 @@ def _status_fields(
     if check.trigger is not None:
         names |= set(check.trigger.expression.names)
     for signal in sorted(names):
-        status_field = _STATUS_SIGNALS.get(signal)
+        status_field = STATUS_SIGNALS.get(signal)
         if status_field is None:
             continue
         if description is None:

@@ -252,6 +252,9 @@ class _Parser:
         self.fault_refs: dict[str, _FaultRef] = {}
         self.ignition_offs: tuple[int, ...] = ()
         self.check_requires: dict[str, tuple[str, ...]] = {}
+        self.unobserved: set[str] = set()
+        """TCU status signals the checks read that the signal map does not observe."""
+        self.check_unobserved: dict[str, tuple[str, ...]] = {}
         self.uds_actions: list[UdsAction] = []
 
     # ------------------------------------------------------------------ top level
@@ -347,6 +350,7 @@ class _Parser:
             tags=tags,
             requires=requires,
             check_requires=tuple(self.check_requires.items()),
+            unobserved=tuple(self.check_unobserved.items()),
             xfail=xfail,
             uds_actions=tuple(self.uds_actions),
             diagnostics=diagnostics,
@@ -886,6 +890,9 @@ class _Parser:
                 )
             seen[check.name] = entry.line
             checks.append(check)
+            if self.unobserved:
+                self.check_unobserved[check.name] = tuple(sorted(self.unobserved))
+                self.unobserved = set()
             requires = entry.mapping().get("requires")
             if requires is not None:
                 self.check_requires[check.name] = self._requires(requires)
@@ -1225,8 +1232,7 @@ class _Parser:
             code = node.integer(minimum=1, maximum=0xFFFFFFFF)
             text = f"tcu_active_dtc == 0x{code:04X}"
             label = f"0x{code:04X}"
-        if not self.names.known(signal):
-            node.fail(f"the signal map observes no {signal!r}, so DTCs cannot be checked")
+        del signal  # a map without it makes the check not applicable (see _parse_expression)
         for key in ("reported", "latched"):
             if key in m and not classes:
                 m[key].fail(f"'{key}:' goes with 'dtc: CLASS' (for any or none, use dtc: none)")
@@ -1259,8 +1265,21 @@ class _Parser:
         return self._parse_expression(node.value, node)
 
     def _parse_expression(self, text: str, node: Node) -> Expression:
+        """Parse ``text`` against the signal map's names.  A TCU status signal of the library
+        (``tcu_active_dtc`` ...) the map does not observe is accepted and noted: the check is
+        not applicable on that matrix (its TCU map carries no such field), not bad input."""
+        from .applicability import STATUS_SIGNALS
+
+        def known(name: str) -> bool:
+            if self.names.known(name):
+                return True
+            if name in STATUS_SIGNALS:
+                self.unobserved.add(name)
+                return True
+            return False
+
         try:
-            return parse_expression(text, self.names.known)
+            return parse_expression(text, known)
         except ExpressionError as exc:
             node.fail(str(exc))
 

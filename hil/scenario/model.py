@@ -200,6 +200,9 @@ class Scenario:
     requires: tuple[str, ...] = ()
     """Capabilities of the library's vocabulary the scenario exercises: a TCU whose description
     lacks one is not judged by it (every check not applicable)."""
+    unobserved: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    """(check name, TCU status signals) of checks that read a status signal the signal map
+    does not observe (a TCU map without that field): not applicable on this matrix."""
     check_requires: tuple[tuple[str, tuple[str, ...]], ...] = ()
     """(check name, capabilities) of checks with their own ``requires:``: such a check does
     not apply to a TCU whose description lacks one of them."""

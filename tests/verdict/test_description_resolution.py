@@ -477,3 +477,30 @@ def test_a_check_may_require_the_kind_of_limp_home(tmp_path: Path) -> None:
     )
     with pytest.raises(ScenarioError, match="not one of hold_gear, fixed_gear, neutral"):
         _resolve("- {eventually: gear == 1, requires: [limp_home: parked]}\n", None, tmp_path)
+
+
+def test_a_status_signal_the_matrix_does_not_carry_is_not_applicable(tmp_path: Path) -> None:
+    """A production matrix whose TCU status has no active DTC: the library's dtc: checks load
+    and are not applicable there (not bad input)."""
+    from hil.resources import dbc_dir
+
+    text = (dbc_dir() / "default_map.yaml").read_text()
+    assert "          ActiveDtc: {observe: tcu_active_dtc}\n" in text
+    text = text.replace("          ActiveDtc: {observe: tcu_active_dtc}\n", "")
+    for name in ("vehicle.dbc", "plant_io.dbc"):
+        text = text.replace(f"dbc: {name}", f"dbc: builtin:{name}")
+    (tmp_path / "no_dtc_map.yaml").write_text(text)
+    checks = """\
+    - {name: none, dtc: none}
+    - {name: healed, always: tcu_active_dtc == 0 and tcu_state == 1}
+    - {name: moving, metric: final_speed_kmh, at_least: 1}
+    """
+    _, a = _resolve(
+        checks,
+        _description(tmp_path, active_dtc=True),
+        tmp_path,
+        top="signal_map: no_dtc_map.yaml\n",
+    )
+    reason = "the signal map observes no tcu_active_dtc (its TCU map carries no active_dtc)"
+    assert a.not_applicable == {"none": reason, "healed": reason}
+    assert [c.name for c in a.checks] == ["moving"]
