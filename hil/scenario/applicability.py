@@ -467,6 +467,8 @@ def _response_check(
         )
     action = next(a for a in actions if a.label == check.label)
     request = action.request
+    if not request:  # tester present on/off: no request of its own to answer
+        return check
     sid = request[0]
     sub = request[1] & 0x7F if sid in _SUBFUNCTION_SERVICES and len(request) > 1 else None
     served = description.serves(sid)
