@@ -176,7 +176,7 @@ class TcuNode:
         self.ignition_cycles = 0
         self.resets = 0
         self._now_ns = 0
-        self.uds: UdsEndpoint | None = None
+        self.uds: UdsEndpoint[UdsServer] | None = None
         self._uds_bus: str | None = None
         self.diagnostic_frames = 0
         if spec.diagnostics is not None:

@@ -39,7 +39,7 @@ import struct
 from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import metadata
-from typing import Protocol
+from typing import Generic, Protocol, TypeVar
 
 import can
 from udsoncan import Response, services
@@ -55,6 +55,7 @@ __all__ = [
     "SERVED",
     "SESSIONS",
     "EcuPort",
+    "PduServer",
     "ServerTiming",
     "UdsEndpoint",
     "UdsServer",
@@ -386,13 +387,30 @@ def _snapshot_record(rec: DtcRecord) -> bytes:
     return data
 
 
-class UdsEndpoint:
+class PduServer(Protocol):
+    """What :class:`UdsEndpoint` needs of a server: :class:`UdsServer`, or a customer TCU's own
+    (examples/second_tcu/uds.py) on the same ISO-TP link."""
+
+    def handle(self, request: bytes, now_ns: int, *, functional: bool = False) -> bytes | None: ...
+
+    def poll(self, now_ns: int) -> bytes | None: ...
+
+    @property
+    def waiting(self) -> bool: ...
+
+    def after_response(self) -> None: ...
+
+
+S = TypeVar("S", bound=PduServer)
+
+
+class UdsEndpoint(Generic[S]):
     """The server on the bus: ISO-TP frames in and out, stepped with the node's time."""
 
     def __init__(
         self,
         addressing: UdsAddressing,
-        server: UdsServer,
+        server: S,
         send: Callable[[can.Message], None],
         now_ns: Callable[[], int],
     ) -> None:

@@ -1,0 +1,1 @@
+"""A second example customer TCU (examples/second_tcu/tcu.py)."""
