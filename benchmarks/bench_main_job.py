@@ -7,8 +7,12 @@ from just before the process is spawned to just after it has exited.  The run lo
 time is ``timing.wall_time_s`` of the run's summary.json (first step to last step), so
 ``startup + teardown`` = whole - loop: interpreter start, imports, loading the scenario and
 building the bench, then writing the folder (and drawing, with plots).  The machine's load
-average is printed before and after: on a shared machine only ratios from one run mean
-anything, so the figures are medians (and the fastest, which interference can only slow).
+average is printed before and after.  This shell's ``PYTHONDONTWRITEBYTECODE=1`` would make
+every process compile the package from source (0.2-0.4 s), which no installed ``hil`` does; so
+the processes keep their bytecode in a cache of their own (``PYTHONPYCACHEPREFIX`` in the
+benchmark's temporary folder, filled by one warm-up run that is not counted).  On a shared
+machine only ratios from one run mean anything, so the figures are medians (and the fastest,
+which interference can only slow).
 
     python benchmarks/bench_main_job.py [--repeats 7] [--scenario scenarios/launch_and_shift.yaml]
 
@@ -46,11 +50,12 @@ class Sample:
         return self.whole_s - self.loop_s
 
 
-def _once(scenario: Path, out: Path, plots: bool) -> Sample:
+def _once(scenario: Path, out: Path, plots: bool, pycache: Path) -> Sample:
     cmd = [sys.executable, "-m", "hil", "run", str(scenario), "--out", str(out)]
     if not plots:
         cmd.append("--no-plots")
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONPYCACHEPREFIX=str(pycache))
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     start = time.perf_counter()
     proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, check=False)
     whole = time.perf_counter() - start
@@ -90,12 +95,22 @@ def main() -> int:
     work = Path(tempfile.mkdtemp(prefix="bench_main_job-"))
     ways: dict[str, list[Sample]] = {"plots": [], "--no-plots": []}
     print(f"scenario {args.scenario}, {args.repeats} repeats alternating, {sys.executable}")
-    print(f"load average before: {_load()}")
+    head = subprocess.run(
+        ["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True
+    ).stdout.strip()
+    print(f"git {head or '?'}, {os.cpu_count()} CPUs; load average before: {_load()}")
     try:
-        _once(args.scenario, work / "warm", True)  # file cache and .pyc files warm, not counted
+        _once(
+            args.scenario, work / "warm", True, work / "pycache"
+        )  # file cache and .pyc files warm, not counted
         for k in range(args.repeats):
             for name in ("plots", "--no-plots") if k % 2 == 0 else ("--no-plots", "plots"):
-                sample = _once(args.scenario, work / f"{name.strip('-')}-{k}", name == "plots")
+                sample = _once(
+                    args.scenario,
+                    work / f"{name.strip('-')}-{k}",
+                    name == "plots",
+                    work / "pycache",
+                )
                 ways[name].append(sample)
                 print(f"  repeat {k + 1} {name:<10} whole {sample.whole_s:6.3f} s, "
                       f"loop {sample.loop_s:6.3f} s")  # fmt: skip
