@@ -15,6 +15,7 @@ and what cantools said, condensed; a file that looks like no bus database is not
 
 from __future__ import annotations
 
+import functools
 import re
 from pathlib import Path
 from typing import Final
@@ -68,12 +69,18 @@ def _xml_root(head: bytes) -> bytes | None:
 
 
 def parse_database(path: Path) -> tuple[cantools.database.can.Database, str]:
-    """The cantools database in ``path`` and its format; :class:`DbcError` ``"<file>: ..."``."""
+    """The cantools database in ``path`` and its format; :class:`DbcError` ``"<file>: ..."``.
+
+    The file is read every time; a text parsed before in this process is not parsed again
+    (:func:`_parsed`): ``hil run scenarios/launch_and_shift.yaml`` loads each of its two DBC
+    files five times (signal maps, TCU map, cross-checks), and parsing them was the largest
+    part of building its bench (issue 27).
+    """
     data = read_input_bytes(path, what="bus database", error=DbcError, missing="file not found")
     fmt = detect_format(path, data)
     text = _decode(data, fmt)
     try:
-        db = cantools.database.load_string(text, database_format=fmt, strict=False)
+        db = _parsed(text, fmt)
     except RecursionError:
         raise DbcError(f"{path}: nested too deeply to parse") from None
     except Exception as exc:  # cantools raises several types; condense them to one line
@@ -81,6 +88,14 @@ def parse_database(path: Path) -> tuple[cantools.database.can.Database, str]:
     if not isinstance(db, cantools.database.can.Database):
         raise DbcError(f"{path}: not a CAN database")
     return db, fmt
+
+
+@functools.lru_cache(maxsize=16)
+def _parsed(text: str, fmt: str) -> object:
+    """cantools' database of ``text``, shared by every load of the same text: nothing in the
+    bench changes a cantools database or its messages once parsed (each load builds its own
+    codecs from it).  A parse that fails is not cached."""
+    return cantools.database.load_string(text, database_format=fmt, strict=False)
 
 
 def _decode(data: bytes, fmt: str) -> str:
