@@ -124,15 +124,8 @@ class _Parser:
         if not parameters:
             params_node.fail("a campaign needs at least one parameter")
         documents = {path.document for p in parameters for path in p.paths}
-        try:  # the files the base names, read as hil run reads them: their faults are the base's
-            vehicle_data = self._vehicle_data(base_data) if "vehicle" in documents else None
-            calibration_data = (
-                self._calibration_data(base_data) if "calibration" in documents else None
-            )
-        except ConfigError as exc:
-            if isinstance(exc, ScenarioError):
-                raise  # the campaign's own line (e.g. calibration: parameters on an external TCU)
-            base_node.fail(f"the base is invalid: {exc}")
+        vehicle_data = self._vehicle_data(base_data) if "vehicle" in documents else None
+        calibration_data = self._calibration_data(base_data) if "calibration" in documents else None
         if ("design" in top) == ("search" in top):
             self.root.fail("a campaign needs exactly one of 'design' or 'search'")
         design = None

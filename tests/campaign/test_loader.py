@@ -252,6 +252,5 @@ def test_a_hostile_vehicle_file_is_one_line(
     (path.parent / "heavy_base.yaml").write_text(base, encoding="utf-8")
     with pytest.raises(ConfigError) as info:
         load_campaign(path)
-    assert str(info.value).startswith(f"{path}: line 2: base: the base is invalid: "), info.value
-    assert f"{hostile}: {problem}" in str(info.value)
+    assert str(info.value).startswith(f"{hostile}: {problem}"), str(info.value)
     assert "\n" not in str(info.value)
