@@ -878,6 +878,12 @@ def _tcu_fmu(scenario: Scenario, bench: Bench, nodes: Any) -> Any:
             bus.shutdown()
         raise
     node.closers = [bus.shutdown for bus in buses.values()]
+    try:  # the binding checks of the in-process reference TCU: its frames are the TCU map's
+        cross_check(signal_map, node.used_codecs, node.map_spec.path)
+        check_tcu_fields(*node.field_bindings(), node.map_spec.path)
+    except BaseException:
+        node.close()
+        raise
     nodes.add_other(node)
     return node
 

@@ -97,3 +97,28 @@ def test_a_signal_tcu_fmu_that_does_not_fit_the_map(
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1].startswith("error: ") and expected in err[-1] and "bad_tcu.fmu" in err[-1], err
     assert not out.exists()
+
+
+def test_a_signal_level_tcu_fmu_is_held_to_the_tcu_maps_signal_ranges(
+    signal_tcu: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The TCU map binds the FMU's engine speed (0-6000 rpm) to the pedal signal: refused in
+    one line before the run, as for the in-process reference TCU."""
+    text = (ROOT / "hil" / "tcu" / "default_tcu_map.yaml").read_text()
+    old = "        EngineSpeed: engine_speed_rpm\n        EngineTorqueActual: engine_torque_nm\n"
+    old += "        AcceleratorPedal: pedal_pct\n"
+    assert old in text
+    text = text.replace(
+        old,
+        "        EngineSpeed: pedal_pct\n        EngineTorqueActual: engine_torque_nm\n"
+        "        AcceleratorPedal: engine_speed_rpm\n",
+    )
+    tcu_map = tmp_path / "tcu_map.yaml"
+    tcu_map.write_text(text)
+    out = tmp_path / "run"
+    run = ["run", LAUNCH, "--tcu", f"fmu:{signal_tcu}", "--tcu-map", str(tcu_map)]
+    assert main([*run, "--no-plots", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert f"{tcu_map}: buses.vehicle.receive.ENG_1.AcceleratorPedal: " in err[0], err
+    assert not out.exists()
