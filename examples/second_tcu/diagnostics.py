@@ -28,8 +28,10 @@ NET_HEAL_S = 0.400
 AGING_CYCLES = 5
 MONITOR_DELAY_S = 0.5
 """A group never seen valid is monitored this long after ignition on."""
-CORRUPT_WINDOW_S = 0.25
-"""A group invalid although frames of it arrived within this: corrupt, not timeout."""
+CORRUPT_CYCLES = 1.5
+"""A group invalid although a frame of each of its messages arrived within this many of the
+message's cycle times (the DBC's GenMsgCycleTime): corrupt (frames come, none valid), not
+timeout.  A message that stops is invalid only after its timeout (several cycles)."""
 
 NETWORK_GROUPS: dict[str, tuple[int, str]] = {
     # input group of the reference node -> (DTC number without FTB, fault class)
@@ -73,6 +75,20 @@ COMPONENTS: tuple[Component, ...] = (
     Component(0x2A4100, Dtc.ENGINE_INTERVENTION_IGNORED, True),
     Component(0xC40087, Dtc.NO_INPUTS_AT_START, True),
 )
+
+
+def status_code(number: int) -> int:
+    """The 16-bit code ``TCU_STATUS.ActiveDtc`` shows while DTC ``number`` is the newest
+    active one: 0x11g7 / 0x11g1 per message group g (timeout / corrupt), 0x2Ann the n-th
+    component DTC (its position in COMPONENTS, from 1)."""
+    for g, (base, _cls) in enumerate(NETWORK_GROUPS.values()):
+        if number >> 8 == base:
+            return 0x1100 | g << 4 | (0x7 if number & 0xFF == FTB_TIMEOUT else 0x1)
+    for n, c in enumerate(COMPONENTS, start=1):
+        if c.number == number:
+            return 0x2A00 | n
+    raise KeyError(f"DTC 0x{number:06X} is not in the catalogue")
+
 
 # ---------------------------------------------------------------------------------- DIDs
 DID_SOFTWARE = 0xF1A0
@@ -152,6 +168,8 @@ class Entry:
     stored: bool = False
     snapshot: bytes = b""
     latched_on: bool = False
+    failed_ns: int = 0
+    """When testFailed was last set (the newest active DTC is on TCU_STATUS)."""
 
 
 @dataclass
@@ -164,9 +182,10 @@ class FaultMemory:
     def add(self, number: int, lamp: bool, latched: bool) -> None:
         self.entries[number] = Entry(number, lamp, latched)
 
-    def fail(self, e: Entry, snapshot: Callable[[], bytes]) -> None:
+    def fail(self, e: Entry, now_ns: int, snapshot: Callable[[], bytes]) -> None:
         if e.status & 0x01:
             return
+        e.failed_ns = now_ns
         first = not e.status & 0x02
         e.status |= 0x01 | 0x02 | 0x04 | 0x08 | 0x20
         e.status &= ~0x50 & 0xFF
@@ -212,6 +231,14 @@ class FaultMemory:
         for number, e in self.entries.items():
             self.entries[number] = Entry(number, e.lamp, e.latched)
         self.stored_since_clear = 0
+
+    @property
+    def active_code(self) -> int:
+        """The status code of the newest DTC with testFailed set (0: none)."""
+        active = [e for e in self.entries.values() if e.status & 0x01]
+        if not active:
+            return 0
+        return status_code(max(active, key=lambda e: e.failed_ns).number)
 
     @property
     def count(self) -> int:

@@ -10,9 +10,9 @@ snapshot record, UDS server.  ``tcu_description.yaml`` describes it to the bench
     python -m hil run scenarios/diagnostics/clear_and_heal.yaml --tcu external \
         --sil unix:/tmp/second.sock --tcu-description examples/second_tcu/tcu_description.yaml
 
-The TCU_STATUS frame it sends is the reference node's, whose ``ActiveDtc``/``DtcCount`` carry
-the reference's codes; the description therefore does not declare ``active_dtc`` or
-``dtc_count`` as status fields (``dtc:`` checks are not applicable; UDS checks judge the DTCs).
+The TCU_STATUS frame is the reference node's with this TCU's ``ActiveDtc`` (the 16-bit
+``status_code`` of its newest active DTC, :func:`diagnostics.status_code`) and ``DtcCount``
+written in and the CRC made again.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ if __package__ in (None, ""):  # run as a script: the repository root holds the 
     sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 import can
+import cantools
 
 from examples.second_tcu import diagnostics as d
 from examples.second_tcu.uds import SecondUdsServer
@@ -40,15 +41,58 @@ from hil.tcu.uds_server import UdsEndpoint
 NAME = "second_tcu example"
 
 
+def _crc8(data: bytes) -> int:
+    """CRC-8 SAE J1850 (docs/tcu-interface.md section 3)."""
+    crc = 0xFF
+    for byte in data:
+        crc ^= byte
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x1D) & 0xFF if crc & 0x80 else (crc << 1) & 0xFF
+    return crc ^ 0xFF
+
+
+class StatusPatch:
+    """TCU_STATUS (vehicle.dbc) with this TCU's ActiveDtc and DtcCount instead of the reference
+    node's: both signals rewritten in the node's frame and its CRC made again (the alive
+    counter stays the node's)."""
+
+    def __init__(self, memory: d.FaultMemory) -> None:
+        db = cantools.database.load_file(str(dbc_dir() / "vehicle.dbc"))
+        assert isinstance(db, cantools.database.can.Database)
+        message = db.get_message_by_name("TCU_STATUS")
+        self.frame_id = message.frame_id
+        self.data_id = int(message.dbc.attributes["DataID"].value) if message.dbc else 0
+        self._active = message.get_signal_by_name("ActiveDtc")
+        self._count = message.get_signal_by_name("DtcCount")
+        self.memory = memory
+
+    def apply(self, data: bytes) -> bytes:
+        payload = bytearray(data)
+        # Intel signals on whole bytes: ActiveDtc bits 32-47, DtcCount bits 48-55
+        a, c = self._active.start // 8, self._count.start // 8
+        payload[a : a + 2] = self.memory.active_code.to_bytes(2, "little")
+        payload[c] = min(self.memory.count, 0xFD)  # 0xFE Init, 0xFF Error are reserved
+        id_bytes = bytes([self.data_id & 0xFF, self.data_id >> 8])
+        payload[0] = _crc8(id_bytes + bytes(payload[1:]))
+        return bytes(payload)
+
+
 class TapBus(LockstepBus):
     """A lock-step bus that hands diagnostic requests to this TCU's UDS endpoint and notes when
-    each frame id last arrived (timeout against corrupt message) before the node sees frames."""
+    each frame id last arrived (timeout against corrupt message) before the node sees frames;
+    on the way out, TCU_STATUS gets this TCU's DTC code and count."""
 
     def __init__(self, client: LockstepClient, bus: str) -> None:
         super().__init__(client, bus)
         self.arrived_ns: dict[int, int] = {}
         self.endpoint: UdsEndpoint[SecondUdsServer] | None = None
+        self.status: StatusPatch | None = None
         self._client_ref = client
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        if self.status is not None and msg.arbitration_id == self.status.frame_id:
+            msg.data = bytearray(self.status.apply(bytes(msg.data)))
+        super().send(msg, timeout)
 
     def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
         while True:
@@ -76,6 +120,7 @@ class SecondTcu:
         assert addressing is not None
         self.node.uds = None  # the reference's UDS server never sees a request
         self.memory = d.FaultMemory()
+        self.buses["vehicle"].status = StatusPatch(self.memory)
         self._network: dict[str, tuple[d.Entry, d.Entry]] = {}
         for group, (base, _cls) in d.NETWORK_GROUPS.items():
             for ftb in (d.FTB_TIMEOUT, d.FTB_CORRUPT):
@@ -88,6 +133,12 @@ class SecondTcu:
         for c in d.COMPONENTS:
             self.memory.add(c.number, lamp=c.lamp, latched=False)
         self._seen: set[str] = set()
+        self._window_ns: dict[int, float] = {}
+        for file in ("vehicle.dbc", "plant_io.dbc"):
+            db = cantools.database.load_file(str(dbc_dir() / file))
+            assert isinstance(db, cantools.database.can.Database)
+            for m in db.messages:
+                self._window_ns[m.frame_id] = d.CORRUPT_CYCLES * (m.cycle_time or 100) * 1e6
         self._on_since_ns: int | None = None
         self._last_cycle = -1
         self._last_ns = 0
@@ -175,19 +226,19 @@ class SecondTcu:
             if group not in self._seen and since_on < d.MONITOR_DELAY_S:
                 continue
             recent = all(
-                now_ns - self.buses[bus].arrived_ns.get(fid, -(1 << 62)) <= d.CORRUPT_WINDOW_S * 1e9
+                now_ns - self.buses[bus].arrived_ns.get(fid, -(1 << 62)) <= self._window_ns[fid]
                 for bus, fid in sources[group]
             )
             e = corrupt if recent else timeout
             e.passing_s = 0.0
             e.failing_s += dt
             if e.failing_s + 1e-9 >= d.NET_DEBOUNCE_S:
-                self.memory.fail(e, self._snapshot)
+                self.memory.fail(e, now_ns, self._snapshot)
         reference = self.node.memory
         for c in d.COMPONENTS:
             e = self.memory.entries[c.number]
             if reference.is_active(c.source):
-                self.memory.fail(e, self._snapshot)
+                self.memory.fail(e, now_ns, self._snapshot)
             else:
                 self.memory.pass_(e)
 

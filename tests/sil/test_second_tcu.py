@@ -5,6 +5,8 @@ check fails; a check that does not apply names the declaration the description l
 
 from __future__ import annotations
 
+import csv
+import math
 import subprocess
 import sys
 from collections.abc import Callable
@@ -22,14 +24,9 @@ Start = Callable[[list[str]], subprocess.Popen[str]]
 
 EXAMPLE = ROOT / "examples" / "second_tcu"
 DESCRIPTION = EXAMPLE / "tcu_description.yaml"
-NOT_DECLARED = (
-    "declares no status field active_dtc",
-    "declares no status field dtc_count",
-    f"ages a DTC out after {d.AGING_CYCLES} operation cycles without the fault",
-)
-"""Where the example differs from what a scenario needs, as its description says: TCU_STATUS
-carries the reference node's codes, and it ages a DTC out after 5 cycles (the aging scenario
-runs 3)."""
+NOT_APPLICABLE = (f"ages a DTC out after {d.AGING_CYCLES} operation cycles without the fault",)
+"""Where the example differs from what a scenario needs, as its description says: it ages a
+DTC out after 5 cycles (the aging scenario runs 3)."""
 
 
 def test_the_description_is_the_example_s_own_tables() -> None:
@@ -44,10 +41,12 @@ def test_the_description_is_the_example_s_own_tables() -> None:
         if e.number in network:  # one fault class, two DTCs: timeout and corrupt
             assert e.fault_class == classes[e.number >> 8]
             assert (e.debounce_ms, e.heal_ms) == (d.NET_DEBOUNCE_S * 1000, d.NET_HEAL_S * 1000)
+        assert e.status_code == d.status_code(e.number)  # TCU_STATUS.ActiveDtc
     reference = load_description("builtin:reference")
     assert reference.diagnostics is not None
     assert not {e.number for e in diag.dtcs} & {e.number for e in reference.diagnostics.dtcs}
     assert not {e.did for e in diag.dids} & {e.did for e in reference.diagnostics.dids}
+    assert {"active_dtc", "dtc_count"} <= desc.status_fields
     assert diag.aging_cycles == d.AGING_CYCLES
     assert set(diag.snapshots) == {d.SNAPSHOT_RECORD}
     assert diag.snapshots[d.SNAPSHOT_RECORD] == d.SNAPSHOT_DIDS
@@ -55,18 +54,22 @@ def test_the_description_is_the_example_s_own_tables() -> None:
         d.P2_MS, d.P2_STAR_MS, d.S3_MS)  # fmt: skip
 
 
+TIMEOUT, CORRUPT = (d.status_code(0xC40487), d.status_code(0xC40181))
+"""TCU_STATUS.ActiveDtc of the wheel-speed timeout DTC and of the engine corrupt-message DTC."""
+
+
 @pytest.mark.parametrize(
-    "name",
+    ("name", "codes"),
     [
-        "faults/wheel_speed_lost",
-        "faults/engine_msg_bad_crc",
-        "diagnostics/clear_and_heal",
-        "diagnostics/session_and_nrc",
-        "diagnostics/aging_over_ignition_cycles",
+        ("faults/wheel_speed_lost", {TIMEOUT}),  # ESP_WHEELS stops: a timeout, not corrupt
+        ("faults/engine_msg_bad_crc", {CORRUPT}),  # ENG_1 frames come with a bad CRC
+        ("diagnostics/clear_and_heal", None),
+        ("diagnostics/session_and_nrc", None),
+        ("diagnostics/aging_over_ignition_cycles", None),
     ],
 )
 def test_library_scenarios_judge_the_second_tcu(
-    name: str, address: str, start_process: Start, tmp_path: Path
+    name: str, codes: set[int] | None, address: str, start_process: Start, tmp_path: Path
 ) -> None:
     tcu = start_process([sys.executable, str(EXAMPLE / "tcu.py"), "--sil", address])
     scenario = load_scenario(
@@ -80,6 +83,11 @@ def test_library_scenarios_judge_the_second_tcu(
     assert not failed, failed
     for c in result.checks:
         if c.passed is None:
-            assert any(reason in c.detail for reason in NOT_DECLARED), (c.name, c.detail)
+            assert any(reason in c.detail for reason in NOT_APPLICABLE), (c.name, c.detail)
     assert any(c.passed for c in result.checks)
     assert result.passed
+    if codes is not None:  # which of the class's two DTCs the TCU set, as TCU_STATUS shows it
+        with (tmp_path / "run" / "trace.csv").open(newline="") as f:
+            values = (float(row["tcu_active_dtc"]) for row in csv.DictReader(f))
+            seen = {round(v) for v in values if not math.isnan(v)}  # NaN before the first frame
+        assert seen - {0} == codes
