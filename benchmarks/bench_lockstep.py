@@ -5,7 +5,7 @@ the same run, three ways to run the reference-or-equivalent TCU in virtual time:
 
 * ``in-process``: the reference TCU polled on the bench clock (``hil run``'s default);
 * ``hil tcu --sil``: the same reference TCU in its own process as a lock-step client
-  (python-can adapter buses, 1 ms tick: one round trip per plant step);
+  (python-can adapter buses; its tick is the node's 10 ms grid, one round trip per cycle);
 * ``c_tcu``: the example TCU in C (``make -C examples/c_tcu``, 10 ms tick).
 
 The figure per run is ``timing.wall_time_s`` of summary.json (the bench's loop, connection and

@@ -8,9 +8,11 @@ buses are shut down, and the exit code is 0.  ``--duration`` ends it after that 
 
 With ``--sil ADDR`` the same :class:`~hil.tcu.node.TcuNode` runs on lock-step buses and clock
 (:mod:`hil.sil.adapters`): it connects to the bench at ``ADDR`` (retrying until the bench
-listens, so either may start first), steps every 1 ms of virtual time as the bench grants it and
-exits 0 when the bench ends the run; a bench that vanishes or refuses it is one error line, exit
-2.  ``--duration`` then counts virtual seconds.
+listens, so either may start first), asks for the node's poll grid as its tick (10 ms with the
+shipped map: the node does nothing between its cycles and sends, see
+:attr:`~hil.tcu.node.TcuNode.poll_grid_ns`), steps as the bench grants it and exits 0 when the
+bench ends the run; a bench that vanishes or refuses it is one error line, exit 2.
+``--duration`` then counts virtual seconds (the run stops at the first grant at or after it).
 """
 
 from __future__ import annotations
@@ -200,7 +202,7 @@ def _run_lockstep(args: argparse.Namespace, calibration: Any, dbcs: dict[str, Pa
     """The reference TCU as a lock-step client: same node, lock-step buses and clock."""
     from hil.sil.adapters import LockstepBus, LockstepClock
     from hil.sil.client import LockstepClient, ProtocolError
-    from hil.tcu.node import POLL_PERIOD_NS
+    from hil.tcu.node import POLL_PERIOD_NS  # until the node says its grid
 
     if not (args.connect_timeout > 0 and math.isfinite(args.connect_timeout)):
         raise ConfigError(f"--connect-timeout {args.connect_timeout}: must be positive seconds")
@@ -221,6 +223,9 @@ def _run_lockstep(args: argparse.Namespace, calibration: Any, dbcs: dict[str, Pa
             tcu_map=args.tcu_map,
         )
         check_tcu_fields(*node.field_bindings(), node.map_spec.path)
+        # the node does nothing between its 10 ms cycles and sends: asking for that tick saves
+        # nine round trips in ten and changes no byte of the run (tests/sil/test_lockstep_run.py)
+        client.tick_ns = node.poll_grid_ns
         clock = LockstepClock(client, stop)
         until = int(args.duration * 1e9) if args.duration is not None else None
         try:

@@ -537,6 +537,7 @@ class LockstepClient:
         self.address = address
         self.name = name
         self.tick_ns = tick_ns
+        """The tick HELLO asks for; a firmware may set it until :meth:`connect`."""
         self.buses = tuple(buses)
         self._index = {bus: i for i, bus in enumerate(self.buses)}
         self._queues: tuple[deque[CanFrame], ...] = tuple(deque() for _ in self.buses)

@@ -215,6 +215,22 @@ class TcuNode:
         self.cycles = 0
 
     # ------------------------------------------------------------------ properties
+    @property
+    def poll_grid_ns(self) -> int:
+        """The period every useful poll falls on: the gcd of the 10 ms cycle and the send periods.
+
+        Cycles and sends start at the first poll and move by whole periods, so a clock that
+        offers only the times ``first + k * poll_grid_ns`` misses nothing a poll every
+        :data:`POLL_PERIOD_NS` would do (a lock-step client asks for this tick: one round trip
+        per 10 ms instead of per 1 ms).  Falls back to :data:`POLL_PERIOD_NS` when a period is
+        zero or the gcd is not a whole number of poll periods."""
+        grid = CYCLE_NS
+        for tx in self._tx:
+            if tx.cycle_ns <= 0:
+                return POLL_PERIOD_NS
+            grid = math.gcd(grid, tx.cycle_ns)
+        return grid if grid % POLL_PERIOD_NS == 0 else POLL_PERIOD_NS
+
     def field_bindings(
         self,
     ) -> tuple[

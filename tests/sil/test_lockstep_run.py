@@ -33,7 +33,7 @@ def test_reference_tcu_in_its_own_process_equals_the_in_process_run(
     )
     assert lockstep.passed, [m.name for m in lockstep.failed_checks]
     assert lockstep.timing["mode"] == "virtual"
-    assert lockstep.timing["lockstep"]["steps"] == 10_000
+    assert lockstep.timing["lockstep"]["steps"] == 1_000  # its 10 ms grid: a STEP per cycle
     assert lockstep.metrics == reference.metrics
     assert lockstep.frames == reference.frames
     for name in ("can.blf", "trace.csv", "events.csv"):
