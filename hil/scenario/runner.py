@@ -908,6 +908,15 @@ def _fault_counter(faults: Sequence[Fault]) -> Callable[[int], int]:
     return lambda t_ns: sum(1 for w in windows if w.active(t_ns))
 
 
+def _declared_p2(scenario: Scenario) -> tuple[float, float] | None:
+    """(P2, P2*) in ms as the TCU description declares them (None: the tester's defaults, 50
+    and 5000 ms, until a session response gives the TCU's own)."""
+    description = scenario.tcu.description
+    if description is None or description.diagnostics is None:
+        return None
+    return description.diagnostics.p2_ms, description.diagnostics.p2_star_ms
+
+
 def _fault_classes(scenario: Scenario) -> dict[int, str]:
     """DTC number -> fault class, as the TCU description declares them (empty: none)."""
     description = scenario.tcu.description
@@ -932,6 +941,7 @@ def _uds_session(
         lambda msg: bench.send_frame(addressing.bus, msg),
         lambda: bench.now_ns,
         _fault_classes(scenario),
+        _declared_p2(scenario),
     )
     bench.attach_tester(session.on_frame, addressing)
     return session

@@ -308,11 +308,15 @@ class UdsSession:
         send: Callable[[Any], None],
         now_ns: Callable[[], int],
         fault_classes: Mapping[int, str] | None = None,
+        p2_ms: tuple[float, float] | None = None,
     ) -> None:
         self.addressing = addressing
         self.fault_classes = dict(fault_classes or {})
         """DTC number -> the fault class the TCU description gives it (summary.json)."""
         self.tester = UdsTester(addressing, send, now_ns)
+        if p2_ms is not None:
+            # the TCU's declared P2/P2* hold until a session response says otherwise (0x10)
+            self.tester.p2_ms, self.tester.p2_star_ms = p2_ms
         self.state = UdsCheckState(checks)
         self.tester.listeners.append(self.state.on_exchange)
         self._actions = sorted(actions, key=lambda a: a.at_ns)

@@ -504,3 +504,29 @@ def test_a_status_signal_the_matrix_does_not_carry_is_not_applicable(tmp_path: P
     reason = "the signal map observes no tcu_active_dtc (its TCU map carries no active_dtc)"
     assert a.not_applicable == {"none": reason, "healed": reason}
     assert [c.name for c in a.checks] == ["moving"]
+
+
+def test_p2_checks_judge_the_described_p2_before_any_session_response(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """clear_and_heal sends no 0x10, so its P2 check judges the P2 the description declares,
+    not the tester's 50 ms default: declared 1 ms, the reference's answer misses it."""
+    import json
+
+    from hil.cli import main
+
+    root = Path(__file__).resolve().parents[2]
+    text = (root / "hil" / "tcu" / "tcu_description.yaml").read_text()
+    assert "timing: {p2_ms: 50," in text
+    described = tmp_path / "tight_p2.yaml"
+    described.write_text(text.replace("timing: {p2_ms: 50,", "timing: {p2_ms: 1,"))
+    scenario = str(root / "scenarios" / "diagnostics" / "clear_and_heal.yaml")
+    out = tmp_path / "run"
+    code = main(["run", scenario, "--no-plots", "--out", str(out),
+                 "--tcu-description", str(described)])
+    capsys.readouterr()
+    checks = {c["name"]: c for c in json.loads((out / "summary.json").read_text())["checks"]}
+    p2 = checks["the clear answers within P2 and P2*"]
+    assert "within P2 1 ms" in p2["limit"], p2
+    assert p2["passed"] is False and code == 1
+    assert all(c["passed"] for name, c in checks.items() if name != p2["name"])
