@@ -53,6 +53,7 @@ __all__ = [
     "encode_frames",
     "encode_message",
     "parse_address",
+    "peer_text",
     "read_message",
 ]
 
@@ -282,6 +283,19 @@ def pack_record(
 
 
 # --------------------------------------------------------------------------- decoding
+def peer_text(raw: bytes) -> str:
+    """The text a peer sent (a name, a reason, an error line), as it may be shown on one line.
+
+    Every text reaches a console or a log line (``external TCU left at t = ...: REASON``), so
+    a newline would break the one-line promise and an escape sequence would drive the terminal:
+    bytes that are not UTF-8 become U+FFFD, and every character that is not printable
+    (newline, tab, ESC and the other controls) is shown as its escape (``\\n``, ``\\x1b``)."""
+    text = raw.decode("utf-8", errors="replace")
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 class _Reader:
     """Reads fields from a body; any overrun is a :class:`ProtocolError` naming the message."""
 
@@ -313,10 +327,10 @@ class _Reader:
         return int(self.unpack(_Q)[0])
 
     def short_text(self) -> str:
-        return self.take(self.u8()).decode("utf-8", errors="replace")
+        return peer_text(self.take(self.u8()))
 
     def long_text(self) -> str:
-        return self.take(self.u16()).decode("utf-8", errors="replace")
+        return peer_text(self.take(self.u16()))
 
     def names(self) -> tuple[str, ...]:
         return tuple(self.short_text() for _ in range(self.u8()))
@@ -407,7 +421,7 @@ def decode_message(kind: int, body: bytes) -> Message:
         message = Bye(r.long_text())
     else:
         code, length = r.unpack(_U16X2)
-        message = ErrorMessage(code, r.take(length).decode("utf-8", errors="replace"))
+        message = ErrorMessage(code, peer_text(r.take(length)))
     r.end()
     return message
 
