@@ -22,7 +22,14 @@ from pathlib import Path
 
 from hil.errors import ConfigError
 
-__all__ = ["EXCERPT_CHARS", "MAX_INPUT_BYTES", "excerpt", "read_input_bytes", "read_input_text"]
+__all__ = [
+    "EXCERPT_CHARS",
+    "MAX_INPUT_BYTES",
+    "excerpt",
+    "file_kind",
+    "read_input_bytes",
+    "read_input_text",
+]
 
 MAX_INPUT_BYTES = 16 * 1024 * 1024
 """The largest input file the bench reads (scenario, DBC, signal map, TCU map, calibration)."""
@@ -39,7 +46,8 @@ _KINDS = (
 )
 
 
-def _kind(mode: int) -> str:
+def file_kind(mode: int) -> str:
+    """What a file that is not a regular one is (``"a FIFO"``), from its ``st_mode``."""
     for test, name in _KINDS:
         if test(mode):
             return name
@@ -67,7 +75,7 @@ def read_input_bytes(
         info = os.fstat(fd)
         if not stat.S_ISREG(info.st_mode):
             raise error(
-                f"{path}: cannot read the {what}: {_kind(info.st_mode)}, not a regular file"
+                f"{path}: cannot read the {what}: {file_kind(info.st_mode)}, not a regular file"
             )
         if info.st_size > limit:
             raise error(

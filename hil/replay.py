@@ -18,6 +18,9 @@ enough to drive a TCU alone), ``only="rx"`` only those it received.
 
 from __future__ import annotations
 
+import gc
+import stat
+import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -28,6 +31,7 @@ import can
 
 from hil.clock import Clock, TimingStats
 from hil.errors import ConfigError
+from hil.input_files import file_kind
 from plant.input_numbers import number_problem
 
 __all__ = [
@@ -127,24 +131,28 @@ def read_log(path: Path | str, options: ReplayOptions = ReplayOptions()) -> Repl
     python-can does not read, damaged, or yields no frame to replay.
     """
     path = Path(path)
-    if not path.is_file():
-        raise LogFileError(f"{path}: CAN log not found")
+    try:
+        info = path.stat()
+    except OSError:
+        raise LogFileError(f"{path}: CAN log not found") from None
+    if not stat.S_ISREG(info.st_mode):  # a FIFO would block the reader, /dev/zero never ends
+        raise LogFileError(
+            f"{path}: cannot read the CAN log: {file_kind(info.st_mode)}, not a regular file"
+        )
     messages: list[can.Message] = []
     if path.suffix.lower() == ".mf4":  # the hil command imports python-can with asammdf hidden
         from hil.python_can_import import python_can_mf4
 
         python_can_mf4()
-    try:
-        with can.LogReader(path) as reader:
-            for msg in reader:
-                messages.append(msg)
-    except ValueError as exc:
-        text = _one_line(exc)
-        if "unknown file type" in text.lower() or "no read support" in text.lower():
-            text = f"not a CAN log python-can reads ({text})"
-        raise LogFileError(f"{path}: {text}") from None
-    except Exception as exc:  # readers raise struct.error, BLFParseError, zlib.error, OSError ...
-        raise LogFileError(f"{path}: cannot read the CAN log: {_one_line(exc)}") from None
+    failure, header_size = _read_messages(path, messages)
+    if failure is not None:
+        raise LogFileError(f"{path}: {failure}")
+    if header_size > info.st_size:  # python-can stops quietly at the cut: refuse a part log
+        raise LogFileError(
+            f"{path}: the CAN log is cut short: its header says {header_size:,} bytes, the file "
+            f"holds {info.st_size:,} (a copy or a recording cut off); {len(messages)} frames "
+            "could be read"
+        )
     log = ReplayLog(path=path, frames=[], read=len(messages))
     if not messages:
         raise LogFileError(f"{path}: the CAN log holds no frames")
@@ -176,6 +184,39 @@ def read_log(path: Path | str, options: ReplayOptions = ReplayOptions()) -> Repl
         raise LogFileError(f"{path}: no frame to replay ({_describe(log.skipped)} left out)")
     log.frames.sort(key=lambda f: f.time_ns)  # stable: log order within one instant
     return log
+
+
+def _read_messages(path: Path, messages: list[can.Message]) -> tuple[str | None, int]:
+    """Read every frame of ``path`` into ``messages``: (the problem or None, the size a BLF
+    header says the file has, else 0).
+
+    A reader a damaged file leaves half-built (asammdf's MDF4 on a cut MF4) complains from its
+    ``__del__`` when it is collected ("Exception ignored ... AttributeError"), after the bench's
+    one line; so the reader's exception is dropped here, under a silenced unraisable hook, and
+    only its text goes on (no ``__context__`` keeps the reader alive till exit)."""
+    hook = sys.unraisablehook
+    sys.unraisablehook = _ignore_unraisable
+    try:
+        try:
+            with can.LogReader(path) as reader:
+                for msg in reader:
+                    messages.append(msg)
+                size = reader.file_size if isinstance(reader, can.BLFReader) else 0
+            return None, size
+        except ValueError as exc:
+            text = _one_line(exc)
+            if "unknown file type" in text.lower() or "no read support" in text.lower():
+                text = f"not a CAN log python-can reads ({text})"
+            return text, 0
+        except Exception as exc:  # readers raise struct.error, BLFParseError, zlib.error ...
+            return f"cannot read the CAN log: {_one_line(exc)}", 0
+    finally:
+        gc.collect()
+        sys.unraisablehook = hook
+
+
+def _ignore_unraisable(_unraisable: object) -> None:
+    """Drop what a broken reader's ``__del__`` raises (see :func:`_read_messages`)."""
 
 
 def _fresh(msg: can.Message) -> can.Message:
