@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import stat
 import subprocess
 import tempfile
 import xml.etree.ElementTree as ET
@@ -22,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from hil.errors import ConfigError
+from hil.input_files import file_kind
 
 from .lsbus import MIME_TYPE_PREFIX
 
@@ -102,8 +104,12 @@ def _platform_dir(fmi_version: str) -> str:
 def open_fmu(path: Path | str, *, what: str = "FMU") -> FmuArchive:
     """Check and extract ``path``; raises :class:`FmuError` (one line) for anything unusable."""
     path = Path(path)
-    if not path.is_file():
-        raise FmuError(f"{path}: no such {what} file")
+    try:
+        mode = path.stat().st_mode
+    except OSError:
+        raise FmuError(f"{path}: no such {what} file") from None
+    if not stat.S_ISREG(mode):  # a FIFO would block the zip reader, /dev/zero never ends
+        raise FmuError(f"{path}: cannot read the {what}: {file_kind(mode)}, not a regular file")
     if not zipfile.is_zipfile(path):
         raise FmuError(f"{path}: not an FMU (not a zip archive)")
     try:
@@ -113,6 +119,12 @@ def open_fmu(path: Path | str, *, what: str = "FMU") -> FmuArchive:
         raise FmuError(f"{path}: not an FMU ({exc})") from None
     if "modelDescription.xml" not in names:
         raise FmuError(f"{path}: not an FMU (no modelDescription.xml in the archive)")
+    for name in sorted(names):
+        if _climbs_out(name):
+            raise FmuError(
+                f"{path}: not an FMU: archive member {name[:100]!r} is a path that leaves the "
+                "FMU's folder (absolute, a drive, or '..')"
+            )
     from fmpy import extract, read_model_description
 
     try:
@@ -127,7 +139,11 @@ def open_fmu(path: Path | str, *, what: str = "FMU") -> FmuArchive:
         )
     unzip = Path(tempfile.mkdtemp(prefix="dct-hil-fmu-"))
     try:
-        extract(str(path), str(unzip))
+        try:
+            extract(str(path), str(unzip))
+        except Exception as exc:  # FMPy raises bare Exceptions, zipfile BadZipFile, OSError
+            text = " ".join(str(exc).split()) or type(exc).__name__
+            raise FmuError(f"{path}: cannot extract the FMU: {text[:300]}") from None
         archive = FmuArchive(
             path=path,
             model=model,
@@ -140,6 +156,13 @@ def open_fmu(path: Path | str, *, what: str = "FMU") -> FmuArchive:
         shutil.rmtree(unzip, ignore_errors=True)
         raise
     return archive
+
+
+def _climbs_out(name: str) -> bool:
+    """A zip member that would be written outside the extraction folder (FMPy's ``extract``
+    raised a bare Exception with a traceback for a leading slash)."""
+    parts = name.replace("\\", "/").split("/")
+    return name.startswith(("/", "\\")) or ":" in parts[0] or ".." in parts
 
 
 def _variable_attributes(description: Path) -> dict[str, dict[str, str]]:

@@ -88,6 +88,9 @@ CASES: dict[str, tuple[dict[str, object], str]] = {
         },
         "has causality 'output', not 'input'",
     ),
+    # a member written outside the extraction folder (FMPy raised a bare Exception: traceback)
+    "member_absolute": ({"add": {"/tmp/dct-hil-evil.txt": "x"}}, "leaves the FMU's folder"),
+    "member_climbs": ({"add": {"resources/../../evil.txt": "x"}}, "leaves the FMU's folder"),
     "not_fmi3": (
         {"edit": {MD: ('fmiVersion="3.0"', 'fmiVersion="2.0"')}},
         "FMPy rejects",
@@ -126,6 +129,28 @@ def test_not_an_fmu_at_all(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     _expect_error(
         ["run", SCENARIO, "--out", str(out), "--fmu", f"vehicle={tmp_path / 'none.fmu'}"],
         "no such FMU file",
+        capsys,
+    )
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("kind", ["fifo", "device"])
+def test_an_fmu_that_is_no_regular_file_is_refused_unread(
+    kind: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A FIFO would block the zip reader; it was "no such FMU file"."""
+    import os
+
+    fmu = tmp_path / "t.fmu"
+    if kind == "fifo":
+        os.mkfifo(fmu)
+    else:
+        fmu.symlink_to("/dev/zero")
+    what = "a FIFO" if kind == "fifo" else "a character device"
+    out = tmp_path / "run"
+    _expect_error(
+        ["run", SCENARIO, "--out", str(out), "--plant-fmu", str(fmu)],
+        f"t.fmu: cannot read the plant FMU: {what}, not a regular file",
         capsys,
     )
     assert not out.exists()
