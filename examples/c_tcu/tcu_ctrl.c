@@ -2,8 +2,12 @@
  *
  * Launch: the launch clutch holds the engine at a target speed that rises with the pedal (the
  * clutch torque follows from the crank's dynamics, T_clutch = T_engine - J dw_ref/dt plus a
- * speed correction); near the shaft's speed the slip is taken to zero along a smoothstep, so the
- * engine's deceleration joins the shaft's with no step.
+ * speed correction).  Near the shaft's speed the lock-up is shaped as the shifts' are: the slip
+ * closes at slip / tau + a small rate, planned one actuator lag ahead, the plan changing at a
+ * bounded slope.  While the clutch slips it carries T_engine - J dw_engine/dt, once locked
+ * T_engine - J dw_shaft/dt: the difference, J times the closing rate, is the step at the lock,
+ * so the rate (and with it the engine's inertia torque) fades with the slip and the clutch
+ * locks with only the small rate left; it is handed to the locked drive once the slip is gone.
  *
  * Power-on upshift: fill; torque phase (the drive handed from the off-going to the on-coming
  * clutch while a raise intervention lifts the engine torque by the ratio step, so the wheel
@@ -44,6 +48,7 @@ static const double FINAL[7] = {0, 4.059, 4.059, 4.059, 4.059, 3.136, 3.136};
 /* ---------------------------------------------------------------- the tuning */
 #define DT_NOMINAL 0.01
 #define LEAD_S 0.020        /* actuator lead: the clutch answers after ~10 ms + 30 ms lag */
+#define CLUTCH_LAG_S 0.040  /* ... all of it: dead time + lag */
 #define FILL_S 0.020
 #define TORQUE_S 0.090
 #define RELEASE_S 0.060
@@ -58,8 +63,19 @@ static const double FINAL[7] = {0, 4.059, 4.059, 4.059, 4.059, 3.136, 3.136};
 #define PULL_SLOPE_NM_S 500.0
 #define MAX_BLIP_NM 120.0
 #define OVERSHOOT_RPM 40.0
-#define LAUNCH_LOCK_S 0.200
-#define LAUNCH_LOCK_SLIP 250.0
+#define LAUNCH_FLARE_RPM_S 6000.0 /* fastest the engine-speed reference rises to the target */
+#define LAUNCH_TARGET_TAU_S 0.130 /* the reference slows over the last 130 ms to the target */
+#define LAUNCH_LOCK_SLIP 250.0 /* shaft this close to the target (or to the lock-up's reach) */
+#define LAUNCH_TAU_S 0.100  /* launch lock-up: slip rate = slip / tau + LAUNCH_END_RPM_S */
+#define LAUNCH_END_RPM_S 150.0 /* closing rate left at the lock: J x it is the lock's step */
+#define LAUNCH_SLOPE_NM_S 150.0 /* slope of the lock-up's clutch torque (of its inertia part) */
+#define LAUNCH_PLAN_RPM_S2 (0.8 * LAUNCH_SLOPE_NM_S / J_NM_PER_RPM_S) /* the plan's slowing,
+                                    with a fifth of the slope left for its correction */
+#define LAUNCH_END_SLIP ((LAUNCH_END_RPM_S + LAUNCH_PLAN_RPM_S2 * CLUTCH_LAG_S) * CLUTCH_LAG_S) /* rpm:
+                                    closed in the clutch's lag at the rate it lags the plan by */
+#define LAUNCH_LOCK_S 0.400 /* this long into the lock-up: handed over below LAUNCH_LOCKED_RPM */
+#define LAUNCH_LOCKED_RPM 40.0
+#define LOCKED_RPM 1.0      /* slip below this (four steps of the speeds' 0.25 rpm): locked */
 #define CREEP_BRAKE_NM 8.0
 #define MANUAL_S 8.0
 #define DOWN_APPROACH_RPM_S 2000.0 /* fastest a downshift's flare is taken away */
@@ -172,6 +188,36 @@ void ctrl_init(tcu_ctrl *c) {
 /* ---------------------------------------------------------------- launch */
 static double launch_target(double pedal) { return 1000.0 + 13.0 * clamp(pedal, 0, 100); }
 
+/* The closing rate (rpm/s) the launch lock-up plans for a slip of e rpm: e / tau +
+ * LAUNCH_END_RPM_S, but no faster than a rate that slows at LAUNCH_PLAN_RPM_S2 still brings
+ * down to LAUNCH_END_RPM_S LAUNCH_END_SLIP before the lock (v^2 = end^2 + 2 a e): the clutch
+ * follows the plan a lag late, so a fast shaft's closing rate is shed within the torque slope
+ * and is gone by the lock. */
+static double launch_wanted(double e) {
+    if (e < 0) e = 0;
+    double by_tau = e / LAUNCH_TAU_S + LAUNCH_END_RPM_S, d = e > LAUNCH_END_SLIP ? e - LAUNCH_END_SLIP : 0;
+    double by_slope = sqrt(LAUNCH_END_RPM_S * LAUNCH_END_RPM_S + 2.0 * LAUNCH_PLAN_RPM_S2 * d);
+    return by_tau < by_slope ? by_tau : by_slope;
+}
+
+/* The slip (rpm) from which the planned rate is no more than `closing`, the rate now (along
+ * the slope: one clutch lag earlier, as the slip goes on closing that long at the rate now
+ * before the clutch answers): where the lock-up takes over (at least twice the end rate), so
+ * the clutch torque does not jump. */
+static double launch_reach(double closing) {
+    if (closing <= 2.0 * LAUNCH_END_RPM_S) return LAUNCH_END_RPM_S * LAUNCH_TAU_S;
+    double by_tau = (closing - LAUNCH_END_RPM_S) * LAUNCH_TAU_S;
+    double by_slope = (closing * closing - LAUNCH_END_RPM_S * LAUNCH_END_RPM_S) / (2.0 * LAUNCH_PLAN_RPM_S2) +
+                      LAUNCH_END_SLIP + closing * CLUTCH_LAG_S;
+    return by_tau > by_slope ? by_tau : by_slope;
+}
+
+/* The closing rate the lock-up aims at: the plan one actuator lag ahead, trimmed by half the
+ * error of the closing rate now (the shifts' approach). */
+static double launch_goal(double e, double closing) {
+    return launch_wanted(e - closing * LEAD_S) + 0.5 * (launch_wanted(e) - closing);
+}
+
 /* Clutch torque for the slipping launch clutch on `shaft`; sets c->locking / returns lock. */
 static double launch_torque(tcu_ctrl *c, const ctrl_in *in, int shaft, double dt, int *lock) {
     double ne = in->engine_rpm, ns = in->shaft_rpm[shaft], slip = ne - ns;
@@ -180,34 +226,59 @@ static double launch_torque(tcu_ctrl *c, const ctrl_in *in, int shaft, double dt
     if (in->pedal_pct < 2.0) { /* creep */
         c->locking = 0;
         c->n_ref = ne;
+        c->launch_accel = 0.0;
+        c->lock_have_prev = 0;
         return in->brake ? CREEP_BRAKE_NM : c->creep_nm;
     }
     double target = launch_target(in->pedal_pct), ref_accel;
-    if (!c->locking && ns >= 900.0 && ns + LAUNCH_LOCK_SLIP >= target) {
+    /* the slip closes now at the shaft's acceleration less the engine's; the shaped approach
+       takes over where it asks for no more than that */
+    double sign0 = slip >= 0 ? 1.0 : -1.0;
+    double closing0 = sign0 * (accel - c->launch_accel), reach = launch_reach(closing0);
+    if (!c->locking && ns >= 900.0 && ns + (reach > LAUNCH_LOCK_SLIP ? reach : LAUNCH_LOCK_SLIP) >= target &&
+        (sign0 * slip <= reach || ns >= target)) {
         c->locking = 1;
         c->lock_t = 0.0;
-        c->slip0 = slip > 0 ? slip : 0;
+        c->slip0 = slip;
+        c->lock_rate = closing0 > 0 ? closing0 : 0;
     }
     if (c->locking) {
+        /* the plan's closing rate moves towards the goal at a slope that keeps the clutch
+           torque's change (J x the rate's) within LAUNCH_SLOPE_NM_S */
+        double sign = c->slip0 >= 0 ? 1.0 : -1.0, e = sign * slip;
+        double closing = c->lock_have_prev ? sign * (c->lock_e_prev - slip) / dt : c->lock_rate;
+        c->lock_rate = towards(c->lock_rate, launch_goal(e, closing), LAUNCH_SLOPE_NM_S / J_NM_PER_RPM_S * dt);
         c->lock_t += dt;
-        double x = c->lock_t / LAUNCH_LOCK_S;
-        c->n_ref = ns + c->slip0 * (1.0 - smooth(x));
-        ref_accel = accel - c->slip0 * smooth_slope(x) / LAUNCH_LOCK_S;
-        if (x >= 0.5 && fabs(slip) < 40.0) *lock = 1;
+        c->n_ref = ne; /* the closing rate is the control, no speed correction */
+        ref_accel = accel - sign * c->lock_rate;
+        /* locked once no slip is left to the sensors' resolution: the locked drive's capacity,
+           raised on a slipping clutch, would snap it shut */
+        if (fabs(slip) < LOCKED_RPM || slip * c->slip0 < 0 ||
+            (c->lock_t >= LAUNCH_LOCK_S && fabs(slip) < LAUNCH_LOCKED_RPM))
+            *lock = 1;
     } else {
-        double step = 6000.0 * dt;
-        if (c->n_ref < target - step) {
-            c->n_ref += step;
-            ref_accel = 6000.0;
-        } else if (c->n_ref > target + step) {
-            c->n_ref -= step;
-            ref_accel = -6000.0;
-        } else {
+        /* towards the target at up to LAUNCH_FLARE_RPM_S, the rate fading over the last
+           LAUNCH_TARGET_TAU_S of the way: the engine's inertia torque, which the clutch does
+           not carry while the engine flares, comes back to it gradually, not as a step */
+        double gap = target - c->n_ref, far = fabs(gap);
+        double rate = clamp(far / LAUNCH_TARGET_TAU_S, 0, LAUNCH_FLARE_RPM_S), move = rate * dt;
+        if (move >= far) {
             c->n_ref = target;
             ref_accel = 0.0;
+        } else {
+            c->n_ref += gap > 0 ? move : -move;
+            ref_accel = gap > 0 ? rate : -rate;
         }
     }
+    c->launch_accel = ref_accel;
+    c->lock_e_prev = slip;
+    c->lock_have_prev = 1;
     double t = in->engine_nm - J_NM_PER_RPM_S * ref_accel + KP_NM_PER_RPM * (ne - c->n_ref);
+    /* a shaft faster than the engine: the clutch drives the engine, J dw/dt = T_engine + T_clutch */
+    if (c->locking && slip < 0) t = J_NM_PER_RPM_S * ref_accel - in->engine_nm;
+    /* the clutch goes on pulling with the creep torque while the engine flares: no hole
+       between creeping and the launch */
+    if (!c->locking && t < c->creep_nm) t = c->creep_nm;
     return clamp(t, 0.0, 400.0);
 }
 
@@ -569,6 +640,8 @@ void ctrl_step(tcu_ctrl *c, const ctrl_in *in, double dt, ctrl_out *out) {
                 c->gear = launch_gear;
                 c->mode = M_LAUNCH;
                 c->locking = 0;
+                c->lock_have_prev = 0;
+                c->launch_accel = 0.0;
                 c->n_ref = in->engine_rpm;
             }
         }
@@ -599,6 +672,8 @@ void ctrl_step(tcu_ctrl *c, const ctrl_in *in, double dt, ctrl_out *out) {
         if (in->engine_rpm < (lowest ? 900.0 : 800.0)) {
             c->mode = M_LAUNCH; /* down to idle: slip again (creep) */
             c->locking = 0;
+            c->lock_have_prev = 0;
+            c->launch_accel = 0.0;
             c->n_ref = in->engine_rpm;
             break;
         }

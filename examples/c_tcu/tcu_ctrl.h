@@ -67,9 +67,13 @@ typedef struct {
     int manual_to;       /* a paddle's gear, until its shift starts */
     double manual_left_s;
     int paddle_prev[2];
-    double lock_t;       /* launch lock-up ramp */
+    double lock_t;       /* time into the launch lock-up */
     int locking;
     double slip0;
+    double lock_rate;    /* the launch lock-up's planned closing rate of the slip, rpm/s */
+    double lock_e_prev;  /* the launch clutch's slip last cycle (its change: the closing rate) */
+    int lock_have_prev;
+    double launch_accel; /* the engine acceleration the launch asked for last cycle, rpm/s */
     double n_ref;
     int kind;
     double creep_nm;     /* creep torque (a calibration a tester may write) */
