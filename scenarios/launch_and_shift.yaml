@@ -44,6 +44,13 @@ checks:
   # at 5.8 m/s3 against the reference TCU (21.9 with cones that grip and let go at once).
   - metric: max_preselect_jerk_mps3
     at_most: 15
+  # The launch is judged like the shifts too (scenarios/README.md "Launch metrics"): the
+  # reference TCU's shaped launch lock-up reaches 9.9 m/s3 from pedal to settled and a 33 Nm
+  # step at the lock (39 m/s3 and 240 Nm before issue 28).
+  - metric: launch_peak_jerk_mps3
+    at_most: 15
+  - metric: launch_lockup_step_nm
+    at_most: 60
   - name: launch slip energy
     metric: clutch1_energy_kj
     at_most: 12
