@@ -1,67 +1,119 @@
-"""Lock-step: the real-time factor of scenarios against an external TCU beside the in-process one.
+"""Lock-step: scenarios against an external TCU beside the in-process one, whole command and loop.
 
-For each scenario (default ``launch_and_shift`` and ``paper_table3``), in the same process and
-the same run, three ways to run the reference-or-equivalent TCU in virtual time:
+For each scenario (default ``launch_and_shift`` and ``paper_table3``), in the same run, five
+ways to run ``hil run SCENARIO --no-plots`` in virtual time, each a fresh process:
 
 * ``in-process``: the reference TCU polled on the bench clock (``hil run``'s default);
 * ``hil tcu --sil``: the same reference TCU in its own process as a lock-step client
   (python-can adapter buses; its tick is the node's 10 ms grid, one round trip per cycle);
-* ``c_tcu``: the example TCU in C (``make -C examples/c_tcu``, 10 ms tick).
+* ``c_tcu``: the example TCU in C (``make -C examples/c_tcu``, 10 ms tick);
+* ``client.py``: the shipped Python client (:mod:`hil.sil.client`) answering every STEP with
+  nothing (``benchmarks/lockstep_peers.py client``, 10 ms tick);
+* ``echo``: a bare socket client of the same protocol doing the same (``lockstep_peers.py
+  echo``): the floor of a Python client; ``client.py`` beside it is the client's own cost.
 
-The figure per run is ``timing.wall_time_s`` of summary.json (the bench's loop, connection and
-reports excluded) and ``realtime_factor`` = simulated / wall time.  Each way repeats
-``--repeats`` times, interleaved, and the median is printed with the ratio of wall time per
-step to the in-process run's; the load average is printed because the 2 cores are shared.
+The figures per run: ``whole s``, the ``hil run`` process from start to exit (the TCU process
+is started just before it and is not waited for in that time), and ``loop s``,
+``timing.wall_time_s`` of summary.json (the bench's loop).  The do-nothing TCUs leave the car
+standing, so their runs fail checks (exit 1): their figure is the protocol's cost, not a run.
+Each way repeats ``--repeats`` times, interleaved; medians are printed with the ratio to the
+in-process run's, and the load average, because the 2 cores are shared.
 
     python benchmarks/bench_lockstep.py [--repeats 3] [--scenario PATH]...
 
-Target (issue 11): c_tcu within 1.3x of the in-process run's wall time per step.
+Targets (issue 27): ``hil tcu --sil`` within 1.3x of the in-process run's whole command, the
+C example within 1.15x.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shutil
 import statistics
 import subprocess
 import sys
 import tempfile
+import time
 from collections.abc import Callable
 from pathlib import Path
 
-from hil.scenario.loader import load_scenario
-from hil.scenario.runner import RunOptions, run_scenario
-
 ROOT = Path(__file__).resolve().parents[1]
-TARGET_RATIO = 1.3
+TARGETS = {"hil tcu --sil": 1.3, "c_tcu": 1.15}
 Way = tuple[str, Callable[[str], list[str]] | None]
+NO_OP = ("client.py", "echo")
+"""TCUs that send nothing: their runs get ``startup_timeout_s: 60`` (the loader's maximum) so
+the bench's startup watch does not stop them at 2 s; scenarios of 60 s or more (paper_table3)
+are left out for them, the watch would end those runs."""
+
+
+PYCACHE = Path(tempfile.gettempdir()) / "bench-lockstep-pycache"
+_cached = True
 
 
 def _env() -> dict[str, str]:
+    """The children's environment: the checkout on the path and, unless ``--compile-each-run``,
+    bytecode cached under :data:`PYCACHE` (as an installed package has it) rather than every
+    process compiling dct-hil from source when PYTHONDONTWRITEBYTECODE is set; a lock-step run
+    starts two Python processes, so compiling costs it twice."""
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(filter(None, (str(ROOT), env.get("PYTHONPATH"))))
+    if _cached:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        env["PYTHONPYCACHEPREFIX"] = str(PYCACHE)
     return env
 
 
-def one_run(scenario_path: Path, argv: Callable[[str], list[str]] | None) -> tuple[float, int]:
-    """(wall seconds of the bench loop, steps) of one run; ``argv(address)`` starts the TCU."""
+def _patient(scenario_path: Path, folder: Path) -> Path:
+    """A copy of the scenario whose external TCU may stay silent for 60 s."""
+    lines = scenario_path.read_text().splitlines()
+    tcu = [i for i, line in enumerate(lines) if line.startswith("tcu:")]
+    if len(tcu) != 1:
+        raise SystemExit(f"{scenario_path}: expected one top-level 'tcu:' line")
+    lines[tcu[0]] = "tcu: {type: external, startup_timeout_s: 60}"
+    copy = folder / scenario_path.name
+    copy.write_text("\n".join(lines) + "\n")
+    return copy
+
+
+def _duration_s(scenario_path: Path) -> float:
+    for line in scenario_path.read_text().splitlines():
+        if line.startswith("duration_s:"):
+            return float(line.partition(":")[2].split("#")[0])
+    raise SystemExit(f"{scenario_path}: no top-level duration_s line")
+
+
+def one_run(
+    scenario_path: Path, argv: Callable[[str], list[str]] | None, silent: bool = False
+) -> tuple[float, float]:
+    """(whole-command seconds, bench-loop seconds) of one ``hil run --no-plots``;
+    ``argv(address)`` starts the external TCU (None: the in-process one), ``silent`` when it
+    sends nothing (see :data:`NO_OP`)."""
     folder = Path(tempfile.mkdtemp(prefix="lsb-", dir="/tmp"))
     try:
+        if silent:
+            scenario_path = _patient(scenario_path, folder)
         address = f"unix:{folder / 'tcu.sock'}"
-        scenario = load_scenario(scenario_path, tcu="external" if argv else None)
+        command = [sys.executable, "-m", "hil", "run", str(scenario_path), "--no-plots"]
+        command += ["--out", str(folder / "run")]
         process = None
         if argv is not None:
+            command += ["--tcu", "external", "--sil", address]
             process = subprocess.Popen(argv(address), env=_env(), stderr=subprocess.DEVNULL)
         try:
-            options = RunOptions(plots=False, sil=address if argv else None)
-            result = run_scenario(scenario, folder / "run", options)
+            t0 = time.perf_counter()
+            bench = subprocess.run(command, env=_env(), capture_output=True, text=True)
+            whole = time.perf_counter() - t0
         finally:
             if process is not None:
                 process.wait(timeout=120)
-        if argv is not None and process is not None and process.returncode != 0:
-            raise SystemExit(f"{argv(address)[0]}: exit {process.returncode}")
-        return float(result.timing["wall_time_s"]), int(result.timing["steps"])
+        if bench.returncode not in (0, 1):
+            raise SystemExit(f"{' '.join(command)}: exit {bench.returncode}: {bench.stderr}")
+        if process is not None and process.returncode != 0:
+            raise SystemExit(f"{argv(address)[0] if argv else ''}: exit {process.returncode}")
+        summary = json.loads((folder / "run" / "summary.json").read_text())
+        return whole, float(summary["timing"]["wall_time_s"])
     finally:
         shutil.rmtree(folder, ignore_errors=True)
 
@@ -70,7 +122,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--scenario", type=Path, action="append", default=[])
+    parser.add_argument(
+        "--compile-each-run",
+        action="store_true",
+        help="keep the environment's bytecode setting (PYTHONDONTWRITEBYTECODE: compile each time)",
+    )
     args = parser.parse_args(argv)
+    global _cached
+    _cached = not args.compile_each_run
     scenarios = args.scenario or [
         ROOT / "scenarios" / "launch_and_shift.yaml",
         ROOT / "scenarios" / "paper_table3.yaml",
@@ -79,35 +138,61 @@ def main(argv: list[str] | None = None) -> int:
     if built.returncode != 0:
         return 1
     c_tcu = str(ROOT / "examples" / "c_tcu" / "tcu")
+    peers = str(ROOT / "benchmarks" / "lockstep_peers.py")
     ways: list[Way] = [
         ("in-process", None),
         ("hil tcu --sil", lambda a: [sys.executable, "-m", "hil", "tcu", "--sil", a]),
         ("c_tcu", lambda a: [c_tcu, "--sil", a]),
+        ("client.py", lambda a: [sys.executable, peers, "client", a]),
+        ("echo", lambda a: [sys.executable, peers, "echo", a]),
     ]
-    print(f"load average {os.getloadavg()[0]:.2f} (2 shared cores), median of {args.repeats}")
-    head = ("scenario", "TCU", "wall s", "x real time", "us/step", "ratio")
-    print(f"{head[0]:18} {head[1]:14} {head[2]:>7} {head[3]:>11} {head[4]:>8} {head[5]:>6}")
-    worst = 0.0
+    bytecode = (
+        f"bytecode cached in {PYCACHE}"
+        if _cached
+        else "bytecode as the environment says: "
+        + ("compiled each run" if os.environ.get("PYTHONDONTWRITEBYTECODE") else "cached")
+    )
+    print(
+        f"load average {os.getloadavg()[0]:.2f} (2 shared cores), median of {args.repeats}, "
+        f"{bytecode}",
+        flush=True,
+    )
+    for _name, start in ways[:2]:  # untimed: fills the bytecode cache of both processes
+        one_run(scenarios[0], start)
+    head = ("scenario", "TCU", "whole s", "ratio", "loop s", "ratio")
+    print(f"{head[0]:18} {head[1]:14} {head[2]:>8} {head[3]:>6} {head[4]:>7} {head[5]:>6}")
+    worst = dict.fromkeys(TARGETS, 0.0)
     for path in scenarios:
-        walls: dict[str, list[float]] = {name: [] for name, _ in ways}
-        steps = 0
+        runs: dict[str, list[tuple[float, float]]] = {name: [] for name, _ in ways}
+        # the startup watch waits at most 60 s: a silent TCU cannot run a scenario that long
+        silent_ok = _duration_s(path) < 60
         for _ in range(args.repeats):
             for name, start in ways:
-                wall, steps = one_run(path, start)
-                walls[name].append(wall)
-        base = statistics.median(walls["in-process"])
-        sim_s = steps * load_scenario(path).step_ns / 1e9
+                if name in NO_OP and not silent_ok:
+                    continue
+                runs[name].append(one_run(path, start, silent=name in NO_OP))
+        base_whole = statistics.median(w for w, _ in runs["in-process"])
+        base_loop = statistics.median(loop for _, loop in runs["in-process"])
         for name, _ in ways:
-            wall = statistics.median(walls[name])
-            ratio = wall / base
-            if name == "c_tcu":
-                worst = max(worst, ratio)
+            if not runs[name]:
+                print(f"{path.stem:18} {name:14} {'n/a: 60 s or longer, see NO_OP':>31}")
+                continue
+            whole = statistics.median(w for w, _ in runs[name])
+            loop = statistics.median(loop for _, loop in runs[name])
+            if name in worst:
+                worst[name] = max(worst[name], whole / base_whole)
             print(
-                f"{path.stem:18} {name:14} {wall:7.2f} {sim_s / wall:11.1f} "
-                f"{wall / steps * 1e6:8.1f} {ratio:6.2f}"
+                f"{path.stem:18} {name:14} {whole:8.2f} {whole / base_whole:6.2f} "
+                f"{loop:7.2f} {loop / base_loop:6.2f}",
+                flush=True,
             )
-    verdict = "met" if worst <= TARGET_RATIO else "NOT met"
-    print(f"target: c_tcu within {TARGET_RATIO}x of in-process per step: {verdict} ({worst:.2f}x)")
+    for name, target in TARGETS.items():
+        verdict = "met" if worst[name] <= target else "NOT met"
+        print(
+            f"target: {name} within {target}x of in-process, whole command: {verdict} "
+            f"(worst {worst[name]:.2f}x)"
+        )
+    print(f"load average {os.getloadavg()[0]:.2f} at the end")
     return 0
 
 
