@@ -17,7 +17,8 @@ is started just before it and is not waited for in that time), and ``loop s``,
 ``timing.wall_time_s`` of summary.json (the bench's loop).  The do-nothing TCUs leave the car
 standing, so their runs fail checks (exit 1): their figure is the protocol's cost, not a run.
 Each way repeats ``--repeats`` times, interleaved; medians are printed with the ratio to the
-in-process run's, and the load average, because the 2 cores are shared.
+in-process run's, then the ratio of the fastest runs (the least disturbed by other work), and the
+load average, because the 2 cores are shared.
 
     python benchmarks/bench_lockstep.py [--repeats 3] [--scenario PATH]...
 
@@ -159,8 +160,10 @@ def main(argv: list[str] | None = None) -> int:
     )
     for _name, start in ways[:2]:  # untimed: fills the bytecode cache of both processes
         one_run(scenarios[0], start)
-    head = ("scenario", "TCU", "whole s", "ratio", "loop s", "ratio")
-    print(f"{head[0]:18} {head[1]:14} {head[2]:>8} {head[3]:>6} {head[4]:>7} {head[5]:>6}")
+    head = ("scenario", "TCU", "whole s", "ratio", "loop s", "ratio", "fastest whole/loop")
+    print(
+        f"{head[0]:18} {head[1]:14} {head[2]:>8} {head[3]:>6} {head[4]:>7} {head[5]:>6}  {head[6]}"
+    )
     worst = dict.fromkeys(TARGETS, 0.0)
     for path in scenarios:
         runs: dict[str, list[tuple[float, float]]] = {name: [] for name, _ in ways}
@@ -181,9 +184,11 @@ def main(argv: list[str] | None = None) -> int:
             loop = statistics.median(loop for _, loop in runs[name])
             if name in worst:
                 worst[name] = max(worst[name], whole / base_whole)
+            fast_whole = min(w for w, _ in runs[name]) / min(w for w, _ in runs["in-process"])
+            fast_loop = min(x for _, x in runs[name]) / min(x for _, x in runs["in-process"])
             print(
                 f"{path.stem:18} {name:14} {whole:8.2f} {whole / base_whole:6.2f} "
-                f"{loop:7.2f} {loop / base_loop:6.2f}",
+                f"{loop:7.2f} {loop / base_loop:6.2f}  {fast_whole:.2f} / {fast_loop:.2f}",
                 flush=True,
             )
     for name, target in TARGETS.items():
