@@ -18,7 +18,6 @@ bench ends the run; a bench that vanishes or refuses it is one error line, exit 
 from __future__ import annotations
 
 import argparse
-import math
 import signal
 import sys
 import threading
@@ -204,8 +203,10 @@ def _run_lockstep(args: argparse.Namespace, calibration: Any, dbcs: dict[str, Pa
     from hil.sil.client import LockstepClient, ProtocolError
     from hil.tcu.node import POLL_PERIOD_NS  # until the node says its grid
 
-    if not (args.connect_timeout > 0 and math.isfinite(args.connect_timeout)):
-        raise ConfigError(f"--connect-timeout {args.connect_timeout}: must be positive seconds")
+    if not (0 < args.connect_timeout <= 1e9):  # 1e300 s waited for ever, --duration's bound
+        raise ConfigError(
+            f"--connect-timeout {args.connect_timeout}: must be positive seconds (at most 1e9)"
+        )
     try:
         client = LockstepClient(
             args.sil, name=f"hil tcu ({calibration.name})", tick_ns=POLL_PERIOD_NS, buses=BUS_NAMES

@@ -243,6 +243,10 @@ def test_a_hostile_signal_map_is_one_error(text: str, tmp_path: Path) -> None:
             "--duration 1e+300",
         ),
         (
+            ["tcu", "--sil", "unix:/nonexistent/x.sock", "--connect-timeout", "1e300"],
+            "--connect-timeout 1e+300: must be positive seconds (at most 1e9)",
+        ),
+        (
             [
                 "replay",
                 "LOG",
