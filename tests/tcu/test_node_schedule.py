@@ -72,3 +72,25 @@ def test_the_reference_tcu_is_polled_only_when_something_is_due(cal: TcuCalibrat
         run.close()
     assert 20 <= len(polls) < 200  # every cycle and every send, not every step
     assert run.node.next_poll_ns > 190 * MS
+
+
+def test_every_useful_poll_falls_on_the_poll_grid(cal: TcuCalibration) -> None:
+    """What lets ``hil tcu --sil`` ask for ``poll_grid_ns`` as its lock-step tick: scheduled by
+    ``next_poll_ns``, the node is never polled between two grid points."""
+    run = TcuOnBench("sched-d", cal)
+    polls: list[int] = []
+    original = run.node.poll
+
+    def poll(now_ns: int) -> None:
+        polls.append(now_ns)
+        original(now_ns)
+
+    run.node.poll = poll  # type: ignore[method-assign]
+    try:
+        run.bench.run(500 * MS)
+    finally:
+        run.close()
+    grid = run.node.poll_grid_ns
+    assert grid == 10 * MS  # the shipped map: 10 ms cycle, sends every 10, 20, 100 ms ...
+    assert len(polls) >= 49
+    assert all((t - polls[0]) % grid == 0 for t in polls), polls
