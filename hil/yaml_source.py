@@ -266,7 +266,7 @@ def load_yaml_text(text: str, file: str, *, libyaml: bool = True) -> Node:
         raise ScenarioError(f"{file}: line 1: invalid YAML: {excerpt(str(exc))}") from None
 
 
-ALIAS_PROBLEM = "YAML aliases (*name) are not supported in scenarios; write the value out"
+ALIAS_PROBLEM = "YAML aliases (*name) are not supported; write the value out"
 _LIBYAML: type[yaml.CSafeLoader] | None = getattr(yaml, "CSafeLoader", None)
 _NON_PRINTABLE = yaml.reader.Reader.NON_PRINTABLE
 _MERGE_TAG = "tag:yaml.org,2002:merge"

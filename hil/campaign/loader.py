@@ -19,9 +19,11 @@ from typing import Any, Literal, cast
 
 from hil.config_yaml import load_config_yaml
 from hil.errors import ConfigError, HilError, ScenarioError
+from hil.input_files import read_input_text
 from hil.scenario.loader import load_scenario
 from hil.scenario.metrics import METRICS, metric_info
 from hil.scenario.source import Node, load_yaml_file, load_yaml_text, require
+from hil.yaml_source import MAX_SCENARIO_BYTES
 from plant import PlantConfigError, load_vehicle
 from plant.loader import vehicle_path
 
@@ -65,9 +67,9 @@ def load_campaign(path: Path | str, *, budget: int | None = None) -> Campaign:
     """Load and validate the campaign file ``path``; ``budget`` is the CLI's size knob
     (see docs/campaign-format.md).  Raises a :class:`~hil.errors.ConfigError`."""
     path = Path(path)
-    root = load_yaml_file(path)
-    text = path.read_text(encoding="utf-8")
-    return _Parser(path, root, text, budget).parse()
+    # read once, under the input limits, and named for what it is (it said "the scenario")
+    text = read_input_text(path, what="campaign", error=ScenarioError, limit=MAX_SCENARIO_BYTES)
+    return _Parser(path, load_yaml_text(text, str(path)), text, budget).parse()
 
 
 def load_campaign_text(

@@ -1,0 +1,59 @@
+"""An error about a file names what the file is: a campaign is not "the scenario", a TCU
+description's alias is not refused "in scenarios".
+
+The campaign loader read its file through the scenario reader (a FIFO was "cannot read the
+scenario", a 15 MB campaign "the scenario is 14,889,031 bytes") and then read it a second time
+without the input limits; the YAML composer's alias line named scenarios for every file.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from hil.cli import main
+
+ALIASES = "a: &x [1, 2]\nb: *x\n"
+
+
+def _one_error(argv: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    return err[0]
+
+
+def test_a_campaign_that_is_a_fifo_is_called_a_campaign(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    fifo = tmp_path / "c.yaml"
+    os.mkfifo(fifo)
+    out = tmp_path / "out"
+    line = _one_error(["campaign", str(fifo), "--out", str(out)], capsys)
+    assert line == f"error: {fifo}: cannot read the campaign: a FIFO, not a regular file"
+    assert not out.exists()
+
+
+def test_a_campaign_too_large_is_called_a_campaign(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    big = tmp_path / "c.yaml"
+    big.write_text("campaign: c\n" + "# padding\n" * 500_000)
+    out = tmp_path / "out"
+    line = _one_error(["campaign", str(big), "--out", str(out)], capsys)
+    assert line.startswith(f"error: {big}: the campaign is ") and "the limit is" in line
+    assert not out.exists()
+
+
+def test_an_alias_in_a_tcu_description_does_not_name_scenarios(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    desc = tmp_path / "d.yaml"
+    desc.write_text(ALIASES)
+    line = _one_error(["describe", str(desc)], capsys)
+    assert (
+        line
+        == f"error: {desc}: line 2: YAML aliases (*name) are not supported; write the value out"
+    )
