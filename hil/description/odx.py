@@ -26,6 +26,7 @@ odxtools cannot read, a variant the file lacks, or a layout these rules cannot e
 
 from __future__ import annotations
 
+import stat
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +35,7 @@ from typing import Any
 from hil.description.codec import INTEGER_FORMATS
 from hil.description.model import FieldKind, FieldLayout
 from hil.errors import DescriptionError
+from hil.input_files import file_kind
 
 __all__ = ["OdxDid", "OdxLayer", "read_odx_layer"]
 
@@ -87,8 +89,14 @@ def read_odx_layer(path: Path, variant: str) -> OdxLayer:
     """The ECU variant ``variant`` of PDX ``path``."""
     import odxtools
 
-    if not path.is_file():
-        raise DescriptionError(f"no PDX file {path}")
+    try:
+        mode = path.stat().st_mode
+    except OSError:
+        raise DescriptionError(f"no PDX file {path}") from None
+    if not stat.S_ISREG(mode):  # a FIFO would block the zip reader: named, never opened
+        raise DescriptionError(
+            f"cannot read PDX file {path}: {file_kind(mode)}, not a regular file"
+        )
     try:
         database = odxtools.load_pdx_file(str(path))
     except Exception as exc:  # odxtools' own exceptions, XML and zip errors: one line

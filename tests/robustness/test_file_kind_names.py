@@ -57,3 +57,19 @@ def test_an_alias_in_a_tcu_description_does_not_name_scenarios(
         line
         == f"error: {desc}: line 2: YAML aliases (*name) are not supported; write the value out"
     )
+
+
+def test_a_pdx_that_is_a_fifo_is_named_for_what_it_is(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """It was "no PDX file" for a FIFO that is there (and a FIFO must never be opened)."""
+    shipped = Path(__file__).resolve().parents[2] / "hil" / "tcu" / "tcu_description_odx.yaml"
+    fifo = tmp_path / "tcu.pdx"
+    os.mkfifo(fifo)
+    desc = tmp_path / "d.yaml"
+    text = shipped.read_text()
+    assert "pdx: reference.pdx" in text
+    desc.write_text(text.replace("pdx: reference.pdx", f"pdx: {fifo}"))
+    line = _one_error(["describe", str(desc)], capsys)
+    assert line.endswith(f"cannot read PDX file {fifo}: a FIFO, not a regular file"), line
+    assert f"{desc}: line " in line
