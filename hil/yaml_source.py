@@ -162,7 +162,10 @@ class Node:
             if isinstance(v, str):
                 try:
                     float(v)
-                    extra = " (write it without quotes; YAML needs a '.' in 1.0e3)"
+                    extra = (  # PyYAML's float needs a '.' and a signed exponent: 1.0e3 is text
+                        " (write it without quotes; YAML reads an exponent as a number only "
+                        "with a '.' and a sign: 1.0e+3, not 1e3 or 1.0e3)"
+                    )
                 except ValueError:
                     pass
             self.fail(f"expected a number, got {_describe(self)}{extra}")

@@ -73,3 +73,22 @@ def test_a_pdx_that_is_a_fifo_is_named_for_what_it_is(
     line = _one_error(["describe", str(desc)], capsys)
     assert line.endswith(f"cannot read PDX file {fifo}: a FIFO, not a regular file"), line
     assert f"{desc}: line " in line
+
+
+@pytest.mark.parametrize("written", ["1e3", "1.0e3"])
+def test_the_exponent_hint_says_what_yaml_reads_as_a_number(
+    written: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The hint said "YAML needs a '.' in 1.0e3", and 1.0e3 is text to YAML too."""
+    import yaml
+
+    assert isinstance(yaml.safe_load(written), str)
+    assert yaml.safe_load("1.0e+3") == 1000.0
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(
+        f"scenario: s\nduration_s: {written}\ntimeline:\n  - {{at_s: 0.0, selector: P}}\n"
+    )
+    line = _one_error(["run", str(scenario), "--out", str(tmp_path / "run")], capsys)
+    assert f"duration_s: expected a number, got '{written}'" in line, line
+    assert "1.0e+3, not 1e3 or 1.0e3" in line
+    assert not (tmp_path / "run").exists()
