@@ -53,7 +53,7 @@ def test_typed_accessors_name_the_problem() -> None:
         m["b"].number()
     with pytest.raises(ScenarioError, match=r"expected a whole number, got 1.5"):
         m["i"].integer()
-    with pytest.raises(ScenarioError, match=r"YAML needs a '\.' in 1\.0e3"):
+    with pytest.raises(ScenarioError, match=r"with a '\.' and a sign: 1\.0e\+3, not 1e3"):
         m["x"].number()
     with pytest.raises(ScenarioError, match=r"1.5 is above the maximum 1"):
         m["i"].number(maximum=1)
