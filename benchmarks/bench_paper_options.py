@@ -9,7 +9,7 @@ until the pedal, so that every car starts from rest) once per option set, each a
 ``plant/vehicles/paper_dsg.yaml`` with the option's lines changed, and prints the four
 figures, their change from the paper's model and the error against the real car (the mean of
 the four relative errors' magnitudes).  The options and their values:
-docs/plant-options.md; the table this prints is the one in the README.
+docs/plant-options.md; the table this prints is the one in docs/paper-table3.md.
 
     python benchmarks/bench_paper_options.py [--only NAME ...]
 """

@@ -38,27 +38,6 @@ EXTERNAL_PAGES: Mapping[str, str] = {
     "docker/README.md": "howto/docker.md",
 }
 
-#: Pages made of README's chapters until they move into docs/ for good: site path -> (title,
-#: the chapters' headings, matched by their start).  A heading of level 2 brings its level-3
-#: sections with it unless one of them is listed on a page of its own.
-README_PAGES: Mapping[str, tuple[str, tuple[str, ...]]] = {
-    "paper-table3.md": ("The paper's Table 3, reproduced over CAN", ("## The paper's Table 3",)),
-    "howto/own-tcu.md": ("Test your own TCU", ("## Test your own TCU", "### Host-built firmware")),
-    "howto/describe-tcu.md": ("Describe your TCU", ("### Describe your TCU",)),
-    "howto/fmi.md": ("FMUs: a TCU, bus nodes and the plant", ("### FMUs",)),
-    "howto/real-hardware.md": ("ECUs on real interfaces", ("### ECUs on real interfaces",)),
-    "howto/own-dbc.md": ("Your own DBC or ARXML: CAN conventions and the signal map",
-                         ("## CAN conventions",)),
-    "howto/scenarios.md": ("Scenarios", ("## Scenarios",)),
-    "howto/campaigns.md": ("Campaigns", ("## Campaigns",)),
-    "howto/diagnostics.md": ("Diagnostics", ("## Diagnostics",)),
-    "promises.md": ("Promises", ("## Promises", "## What was and was not run here")),
-    "performance.md": ("Performance", ("## Performance",)),
-    "design.md": ("How it is built", ("## Layout", "## How it is built")),
-}
-#: README chapters that stay on the front door (the site's home page says the same).
-README_FRONT = ("## Quick start",)
-
 _HELP_COLUMNS = "100"  # argparse wraps to $COLUMNS: fixed, so the page does not follow a terminal
 
 
@@ -132,7 +111,7 @@ def key_sections() -> list[tuple[str, list[tuple[str, str, str, tuple[str, ...]]
     from hil.uds.addressing import ADDRESSING_KEYS
 
     sc = "reference/scenario-format.md"
-    hw = "howto/real-hardware.md"  # the map format is written up in "ECUs on real interfaces"
+    hw = "howto/own-dbc.md"  # the map format: "Your own DBC, ARXML, CAN FD"
     faults = sorted(
         {
             *scenario._FAULT_COMMON,
@@ -345,79 +324,9 @@ GENERATED: Mapping[str, Callable[[], str]] = {
 }
 
 
-def _level(line: str) -> int:
-    return len(line) - len(line.lstrip("#")) if line.startswith("#") else 0
-
-
-def readme_chapters(text: str) -> list[tuple[str, int, int]]:
-    """(heading line, first line, end line) of every level-2 and level-3 heading of ``text``,
-    outside fenced code."""
-    lines = text.split("\n")
-    heads: list[tuple[str, int]] = []
-    fenced = False
-    for i, line in enumerate(lines):
-        if line.startswith("```"):
-            fenced = not fenced
-        elif not fenced and _level(line) in (2, 3) and line[_level(line)] == " ":
-            heads.append((line, i))
-    out = []
-    for n, (line, start) in enumerate(heads):
-        end = len(lines)
-        for other, j in heads[n + 1:]:
-            if _level(other) <= _level(line):
-                end = j
-                break
-        out.append((line, start, end))
-    return out
-
-
-def readme_pages(text: str) -> dict[str, str]:
-    """Site path -> Markdown of every :data:`README_PAGES` page cut out of README ``text``.
-
-    Raises ValueError naming a listed heading README no longer has, or a README chapter no
-    page takes (so nothing of README is left off the site)."""
-    lines = text.split("\n")
-    chapters = readme_chapters(text)
-    listed = [h for _, heads in README_PAGES.values() for h in heads]
-    taken: set[int] = set()
-    pages = {}
-    for uri, (title, heads) in README_PAGES.items():
-        body = [f"# {title}\n"]
-        for head in heads:
-            found = [c for c in chapters if c[0].startswith(head)]
-            if not found:
-                raise ValueError(f"README.md: no chapter starting {head!r} (tools/docs_site.py)")
-            line, start, end = found[0]
-            # a listed level-3 section inside this chapter goes to its own page
-            own = [c for c in chapters if start < c[1] < end and c[0] != line
-                   and any(c[0].startswith(h) for h in listed)]
-            keep = []
-            i = start
-            for _, s2, e2 in sorted((c for c in own), key=lambda c: c[1]):
-                keep.extend(range(i, s2))
-                i = max(i, e2)
-            keep.extend(range(i, end))
-            taken.update(keep)
-            shift = _level(line) - 2
-            for k in keep:
-                ln = lines[k]
-                if shift and _level(ln) > 1 and k in {c[1] for c in chapters}:
-                    ln = ln[shift:]
-                body.append(ln)
-        pages[uri] = "\n".join(body).rstrip() + "\n"
-    front = [range(s, e) for line, s, e in chapters if line.startswith(README_FRONT)]
-    for line, start, _ in chapters:
-        if start not in taken and not any(start in r for r in front):
-            raise ValueError(f"README.md: chapter {line!r} is on no site page (tools/docs_site.py)")
-    return pages
-
-
 def generated_pages() -> dict[str, str]:
-    """Site path -> Markdown of every generated page (README's chapters included)."""
-    pages = {uri: render() for uri, render in GENERATED.items()}
-    readme = ROOT / "README.md"
-    pages.update(readme_pages(readme.read_text(encoding="utf-8")))
-    return pages
+    """Site path -> Markdown of every generated page."""
+    return {uri: render() for uri, render in GENERATED.items()}
 
 
 def main(argv: list[str] | None = None) -> int:

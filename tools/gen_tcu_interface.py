@@ -7,9 +7,10 @@
 
 which this script fills from the DBCs, the signal map, the vehicle file, the reference TCU's
 calibration and two reference runs (``scenarios/launch_and_shift.yaml`` as shipped, and the same
-with one bad CRC on ``TCU_CLUTCH_CMD``).  ``README.md``'s smoke test is such a region too: it is
-the shipped ``scenarios/launch_and_shift.yaml``, byte for byte.  ``tests/docs/`` regenerates
-every region and fails on any difference, so the document cannot drift from the files.
+with one bad CRC on ``TCU_CLUTCH_CMD``).  The Scenarios how-to's smoke test
+(``docs/howto/scenarios.md``) is such a region too: it is the shipped
+``scenarios/launch_and_shift.yaml``, byte for byte.  ``tests/docs/`` regenerates every region
+and fails on any difference, so the document cannot drift from the files.
 
     python tools/gen_tcu_interface.py           # rewrite the regions in place
     python tools/gen_tcu_interface.py --check   # exit 1 and name the stale regions
@@ -44,7 +45,7 @@ from hil.signal_map import ReceiveMessage, SignalMap, load_signal_map  # noqa: E
 from plant.interface import RAIL_GEARS  # noqa: E402
 
 DOCUMENT = ROOT / "docs" / "tcu-interface.md"
-README = ROOT / "README.md"
+SCENARIOS_PAGE = ROOT / "docs" / "howto" / "scenarios.md"  # the smoke test (was README's)
 SIGNAL_MAP = ROOT / "dbc" / "default_map.yaml"
 VEHICLE = ROOT / "plant" / "vehicles" / "paper_dsg.yaml"
 CALIBRATION = ROOT / "hil" / "tcu" / "calibrations" / "paper_dsg.yaml"
@@ -1489,7 +1490,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     ctx = Context()
     stale_any = False
-    for path in (DOCUMENT, README):
+    for path in (DOCUMENT, SCENARIOS_PAGE):
         text = path.read_text(encoding="utf-8")
         fresh = regenerate(text, ctx, where=str(path))
         if fresh == text:

@@ -3,7 +3,7 @@ documents kept elsewhere in the repository are read from where they are, and lin
 work on the site as they work on a checkout.
 
 Links in a page are written relative to the page's place in the repository (docs/X.md,
-scenarios/README.md, README.md for the chapters cut out of it).  :func:`on_page_markdown`
+scenarios/README.md, ...), so they work on a checkout too.  :func:`on_page_markdown`
 resolves each one there: a file that is a site page becomes a link to that page, a file that is
 not (a .py, a .yaml, a DBC) becomes its repository path in code type, so ``--strict`` still
 fails on a link to something that does not exist.  No plugin, nothing fetched.
@@ -16,8 +16,6 @@ import re
 import sys
 from pathlib import Path
 from typing import Any
-
-from markdown.extensions.toc import slugify
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
@@ -33,8 +31,6 @@ _FENCE = re.compile(r"^(```|~~~)", re.MULTILINE)
 _REPO_OF: dict[str, str] = {}
 # repository path -> site path
 _SITE_OF: dict[str, str] = {}
-# anchor of a README chapter -> the site page it is on
-_README_ANCHORS: dict[str, str] = {}
 
 
 def on_files(files: Any, config: Any) -> Any:
@@ -42,7 +38,6 @@ def on_files(files: Any, config: Any) -> Any:
 
     _REPO_OF.clear()
     _SITE_OF.clear()
-    _README_ANCHORS.clear()
     for f in files:
         if f.src_uri.endswith(".md"):
             _REPO_OF[f.src_uri] = f"docs/{f.src_uri}"
@@ -50,12 +45,7 @@ def on_files(files: Any, config: Any) -> Any:
     pages = docs_site.generated_pages()
     for uri, text in pages.items():
         files.append(File.generated(config, uri, content=text))
-        from_readme = uri in docs_site.README_PAGES
-        _REPO_OF[uri] = "README.md" if from_readme else f"docs/{uri}"
-        if from_readme:
-            for line in text.splitlines():
-                if line.startswith("#") and not line.startswith("# "):
-                    _README_ANCHORS.setdefault(slugify(line.lstrip("#").strip(), "-"), uri)
+        _REPO_OF[uri] = f"docs/{uri}"
     for repo_path, uri in docs_site.EXTERNAL_PAGES.items():
         source = ROOT / repo_path
         if source.is_file():
@@ -73,15 +63,9 @@ def _rewrite(page_uri: str, link: re.Match[str]) -> str:
     path, _, anchor = target.partition("#")
     repo_here = _REPO_OF.get(page_uri, f"docs/{page_uri}")
     if not path:
-        moved = _README_ANCHORS.get(anchor) if repo_here == "README.md" else None
-        if moved is None or moved == page_uri:
-            return link.group(0)
-        rel = posixpath.relpath(moved, posixpath.dirname(page_uri) or ".")
-        return f"{bang}[{text}]({rel}#{anchor})"
+        return link.group(0)
     repo_path = posixpath.normpath(posixpath.join(posixpath.dirname(repo_here), path))
-    if repo_path == "README.md" and anchor in _README_ANCHORS:
-        site = _README_ANCHORS[anchor]
-    elif repo_path in _SITE_OF:
+    if repo_path in _SITE_OF:
         site = _SITE_OF[repo_path]
     elif repo_path.startswith("docs/"):
         site = repo_path[len("docs/"):]  # an image or another file of docs/: served as is

@@ -13,8 +13,8 @@ Over UDS every code has a 3-byte DTC number (:data:`UDS_NUMBERS`): the two-byte 
 (P0xxx powertrain, U0xxx network; P1xxx/U1xxx manufacturer specific) and a failure type byte
 (0x00 none, 0x4B over temperature, 0x64 signal plausibility failure, 0x87 missing message,
 0x92 performance or incorrect operation).  :func:`iso_text` spells a number the way a scan tool
-does (``P0746-92``).  README's DTC table is generated from :data:`DTC_TABLE` (and tested
-against it).
+does (``P0746-92``).  The DTC tables of docs/howto/diagnostics.md and of the site's
+reference are generated from :data:`DTC_TABLE` (and tested against it).
 """
 
 from __future__ import annotations
@@ -175,7 +175,7 @@ DTC_TABLE: tuple[tuple[str, int, int, str, bool, bool], ...] = tuple(
 )  # fmt: skip
 
 
-#: What each code means, in a few words (README's table).
+#: What each code means, in a few words (the documentation's table).
 WHAT: dict[Dtc, str] = {
     Dtc.ENGINE_MSG_LOST: "ENG_1 (engine speed, torque, pedal) missing or invalid",
     Dtc.ENGINE_TORQUE_MSG_LOST: "ENG_2 (demand, full-load, drag torque) missing or invalid",
@@ -208,7 +208,7 @@ assert set(WHAT) == set(Dtc), "every DTC needs a description"
 
 
 def dtc_table_markdown() -> str:
-    """README's DTC table (the test keeps README equal to it)."""
+    """The DTC table of docs/howto/diagnostics.md (tests/uds/test_docs.py keeps it equal)."""
     lines = [
         "| DTC | UDS number | TCU_STATUS code | name | what | latched | lamp |",
         "|---|---|---|---|---|---|---|",

@@ -189,7 +189,7 @@ def did_config() -> dict[int, DidCodec]:
 
 
 def did_table_markdown() -> str:
-    """README's DID table (the test keeps README equal to it)."""
+    """The DID table of docs/howto/diagnostics.md (tests/uds/test_docs.py keeps it equal)."""
     lines = ["| DID | name | layout | access |", "|---|---|---|---|"]
     for d in DIDS:
         if d.text_length:

@@ -11,6 +11,7 @@ import html
 import importlib.util
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -101,7 +102,7 @@ def test_every_benchmark_output_is_on_the_site_verbatim(site: Path) -> None:
         assert first.strip() in page, path.name
 
 
-def test_every_page_is_in_the_nav_and_every_readme_chapter_on_a_page(site: Path) -> None:
+def test_every_page_is_in_the_nav(site: Path) -> None:
     config = yaml.safe_load((ROOT / "mkdocs.yml").read_text(encoding="utf-8"))
 
     def walk(items: list) -> list[str]:
@@ -112,20 +113,28 @@ def test_every_page_is_in_the_nav_and_every_readme_chapter_on_a_page(site: Path)
         return out
 
     nav = set(walk(config["nav"]))
-    pages = {*docs_site.GENERATED, *docs_site.README_PAGES, *docs_site.EXTERNAL_PAGES.values()}
+    pages = {*docs_site.GENERATED, *docs_site.EXTERNAL_PAGES.values()}
     pages |= {p.relative_to(ROOT / "docs").as_posix() for p in (ROOT / "docs").rglob("*.md")}
     assert pages <= nav, f"pages not in mkdocs.yml's nav: {sorted(pages - nav)}"
     for uri in nav:
         assert (site / uri.removesuffix(".md")).is_dir() or uri == "index.md", uri
 
 
-def test_a_readme_chapter_no_page_takes_is_refused() -> None:
+def test_readme_is_the_front_door() -> None:
+    """At most 200 lines: what it is, the two quick-start commands, one picture, where next;
+    every file it links exists, and the site's pages say the same two commands."""
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    with pytest.raises(ValueError, match="is on no site page"):
-        docs_site.readme_pages(readme + "\n## A chapter nobody placed\n\ntext\n")
-    first = next(iter(docs_site.README_PAGES.values()))[1][0]
-    with pytest.raises(ValueError, match="no chapter starting"):
-        docs_site.readme_pages(readme.replace(first, "## Renamed"))
+    assert readme.count("\n") <= 200
+    commands = readme.split("## Quick start", 1)[1].split("```sh\n", 1)[1].split("```", 1)[0]
+    assert "hil run scenarios/launch_and_shift.yaml" in commands and "pytest" in commands
+    for page in ("index.md", "getting-started.md"):
+        assert commands in (ROOT / "docs" / page).read_text(encoding="utf-8"), page
+    assert readme.count("![") == 1
+    targets = re.findall(r"\]\(([^)#\s]+)[^)]*\)", readme)
+    assert "docs/getting-started.md" in targets
+    for target in targets:
+        if not re.match(r"^[a-z]+:", target):
+            assert (ROOT / target).exists(), f"README.md links {target}, which does not exist"
 
 
 def test_a_link_to_a_missing_file_fails_the_strict_build(tmp_path: Path) -> None:

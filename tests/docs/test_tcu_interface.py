@@ -1,6 +1,7 @@
-"""docs/tcu-interface.md and README's smoke test stay what the DBCs, map, vehicle file and the
-reference runs say: every generated region is rendered afresh and compared, and the generator
-is shown to notice a changed source (so the comparison can fail)."""
+"""docs/tcu-interface.md and the Scenarios how-to's smoke test (docs/howto/scenarios.md) stay
+what the DBCs, map, vehicle file and the reference runs say: every generated region is rendered
+afresh and compared, and the generator is shown to notice a changed source (so the comparison
+can fail)."""
 
 from __future__ import annotations
 
@@ -36,7 +37,7 @@ def ctx():
     return gen.Context()
 
 
-@pytest.mark.parametrize("document", ["docs/tcu-interface.md", "README.md"])
+@pytest.mark.parametrize("document", ["docs/tcu-interface.md", "docs/howto/scenarios.md"])
 def test_every_generated_region_is_current(ctx, document: str) -> None:
     path = ROOT / document
     stale = gen.stale_regions(path, ctx)
@@ -45,12 +46,12 @@ def test_every_generated_region_is_current(ctx, document: str) -> None:
 
 def test_the_document_uses_every_renderer_and_only_known_regions() -> None:
     used = set(gen.regions((ROOT / "docs" / "tcu-interface.md").read_text(encoding="utf-8")))
-    used |= set(gen.regions((ROOT / "README.md").read_text(encoding="utf-8")))
+    used |= set(gen.regions(gen.SCENARIOS_PAGE.read_text(encoding="utf-8")))
     assert used == set(gen.RENDERERS)
 
 
-def test_readme_smoke_test_is_the_shipped_launch_and_shift_file() -> None:
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+def test_the_smoke_test_shown_is_the_shipped_launch_and_shift_file() -> None:
+    readme = gen.SCENARIOS_PAGE.read_text(encoding="utf-8")
     body = gen.regions(readme)["smoke-test"]
     match = re.fullmatch(r"```yaml\n(.*)```\n", body, re.DOTALL)
     assert match is not None
@@ -58,10 +59,10 @@ def test_readme_smoke_test_is_the_shipped_launch_and_shift_file() -> None:
     assert match.group(1) == shipped
 
 
-def test_readme_links_the_document_from_test_your_own_tcu() -> None:
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    chapter = readme.split("## Test your own TCU", 1)[1].split("\n## ", 1)[0]
-    assert "(docs/tcu-interface.md)" in chapter
+def test_test_your_own_tcu_links_the_document() -> None:
+    page = (ROOT / "docs" / "howto" / "own-tcu.md").read_text(encoding="utf-8")
+    chapter = page.split("\n## ", 1)[0]
+    assert "(../tcu-interface.md)" in chapter
 
 
 def test_a_changed_dbc_shows_in_the_message_table(tmp_path: Path) -> None:
@@ -126,7 +127,7 @@ def test_main_check_reports_a_stale_region(tmp_path: Path, monkeypatch, capsys) 
         encoding="utf-8",
     )
     monkeypatch.setattr(gen, "DOCUMENT", doc)
-    monkeypatch.setattr(gen, "README", doc)
+    monkeypatch.setattr(gen, "SCENARIOS_PAGE", doc)
     monkeypatch.setattr(gen, "ROOT", tmp_path)
     assert gen.main(["--check"]) == 1
     assert "stale generated regions: buses" in capsys.readouterr().out

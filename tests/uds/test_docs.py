@@ -1,4 +1,5 @@
-"""README's diagnostics tables are the code's: generated from the DTC and DID definitions."""
+"""The Diagnostics how-to's tables (docs/howto/diagnostics.md, moved there from PAGE) are the
+code's: generated from the DTC and DID definitions."""
 
 from __future__ import annotations
 
@@ -7,18 +8,18 @@ from pathlib import Path
 from hil.tcu.dtc import UDS_NUMBERS, Dtc, dtc_table_markdown, iso_text
 from hil.uds.description import DIDS, did_table_markdown
 
-README = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+PAGE = (Path(__file__).resolve().parents[2] / "docs" / "howto" / "diagnostics.md").read_text()
 
 
-def test_readme_has_the_dtc_table_of_the_code() -> None:
-    assert dtc_table_markdown() in README
+def test_the_page_has_the_dtc_table_of_the_code() -> None:
+    assert dtc_table_markdown() in PAGE
     for code in Dtc:
-        assert f"`{code.name}`" in README and iso_text(UDS_NUMBERS[code]) in README
+        assert f"`{code.name}`" in PAGE and iso_text(UDS_NUMBERS[code]) in PAGE
 
 
-def test_readme_has_the_did_table_of_the_description() -> None:
-    assert did_table_markdown() in README
-    assert all(f"0x{d.did:04X}" in README for d in DIDS)
+def test_the_page_has_the_did_table_of_the_description() -> None:
+    assert did_table_markdown() in PAGE
+    assert all(f"0x{d.did:04X}" in PAGE for d in DIDS)
 
 
 def test_iso_spelling_of_dtc_numbers() -> None:
