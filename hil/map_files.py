@@ -143,9 +143,31 @@ def read_map_tree(
     merged = dict(base)
     for key, value in data.items():
         if key == "buses" and isinstance(value, dict) and isinstance(base.get("buses"), dict):
+            _no_bus_emptied(path, value, base["buses"], error)
             merged["buses"] = {**base["buses"], **value}
         elif key == "e2e" and isinstance(value, dict) and isinstance(base.get("e2e"), dict):
             merged["e2e"] = {**base["e2e"], **value}
         else:
             merged[key] = value
     return merged
+
+
+def _no_bus_emptied(
+    path: Path, buses: Mapping[str, Any], base: Mapping[str, Any], error: type[ConfigError]
+) -> None:
+    """A bus the extending map lists replaces the base's bus as a whole; listed with no
+    ``send:`` and no ``receive:`` (say only ``dbc:``, meant as "the same bus on my DBC") it
+    would silently bind nothing where the base bound messages: the bench would send nothing on
+    it and supervise nothing from it, and a run could still pass.  That is refused."""
+    for name, bus in buses.items():
+        old = base.get(name)
+        if not (isinstance(bus, dict) and isinstance(old, dict)):
+            continue
+        if bus.get("send") or bus.get("receive"):
+            continue
+        if old.get("send") or old.get("receive"):
+            raise error(
+                f"{path}: buses.{name}: replaces the extended map's bus {name!r} as a whole "
+                "(extends: merges buses whole) and binds no message: give its send: and "
+                "receive: sections, or leave the bus out to inherit the base's"
+            )

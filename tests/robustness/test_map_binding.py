@@ -426,3 +426,16 @@ def test_hil_tcu_refuses_a_physical_field_onto_a_signal_too_narrow(tmp_path: Pat
     assert proc.returncode == 2 and len(lines) == 1, lines
     assert "buses.vehicle.receive.ENG_1.AcceleratorPedal: " in lines[0]
     assert "cannot hold engine_speed_rpm" in lines[0]
+
+
+def test_an_extending_map_cannot_empty_a_bus_by_listing_only_its_dbc(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``buses: {vehicle: {dbc: my.dbc}}`` over the default map replaced the vehicle bus with
+    one that binds nothing: the bench sent no vehicle frame, supervised none, and a run
+    without checks passed.  Refused in one line naming the bus."""
+    (tmp_path / "my.dbc").write_bytes((ROOT / "dbc" / "vehicle.dbc").read_bytes())
+    text = "version: 1\nextends: builtin:default_map.yaml\nbuses:\n  vehicle:\n    dbc: my.dbc\n"
+    err = _refused(tmp_path, capsys, signal_map=text)
+    assert f"{tmp_path / 'map.yaml'}: buses.vehicle: replaces the extended map's bus" in err, err
+    assert "binds no message" in err
