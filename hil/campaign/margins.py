@@ -50,12 +50,22 @@ def validator_margin(validator: Validator, value: float) -> float | None:
     if isinstance(validator, WithinPercent):
         return abs(validator.target) * validator.percent / 100.0 - abs(value - validator.target)
     if isinstance(validator, Equals):
-        return -abs(value - validator.expected)
+        return -abs(value - validator.expected) or 0.0  # not -0.0: "-0" in every report
     return None
 
 
 def check_margin(check: Check, measurement: Measurement) -> float | None:
-    """The margin of one check's measurement (see the module docstring)."""
+    """The margin of one check's measurement (see the module docstring).
+
+    A margin of zero is returned as ``0.0``, never ``-0.0``: ``-|value - E|`` of a passing
+    ``equals`` (and ``-share`` of a ``never`` that held) is IEEE negative zero, which every
+    writer (console, results.csv, report.html) would otherwise print as "-0".
+    """
+    margin = _margin(check, measurement)
+    return 0.0 if margin == 0 else margin
+
+
+def _margin(check: Check, measurement: Measurement) -> float | None:
     value = measurement.value
     if value is None or value != value:
         return None

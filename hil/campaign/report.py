@@ -105,7 +105,7 @@ def _n(x: float | int | None, digits: int = 4) -> str:
         return "–"
     if isinstance(x, int):
         return str(x)
-    return f"{x:.{digits}g}"
+    return f"{x + 0.0:.{digits}g}"  # + 0.0: a -0.0 read back from an older results.csv -> "0"
 
 
 def _v(x: Scalar) -> str:
