@@ -158,17 +158,7 @@ class Node:
         """A finite number (int or float, not bool) within the given bounds."""
         v = self.value
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            extra = ""
-            if isinstance(v, str):
-                try:
-                    float(v)
-                    extra = (  # PyYAML's float needs a '.' and a signed exponent: 1.0e3 is text
-                        " (write it without quotes; YAML reads an exponent as a number only "
-                        "with a '.' and a sign: 1.0e+3, not 1e3 or 1.0e3)"
-                    )
-                except ValueError:
-                    pass
-            self.fail(f"expected a number, got {_describe(self)}{extra}")
+            self.fail(f"expected a number, got {_describe(self)}{quoted_number_hint(v)}")
         x = float(v)
         if not math.isfinite(x):
             self.fail(f"expected a finite number, got {v}")
@@ -560,3 +550,18 @@ def _fmt(x: float) -> str:
 def _closest(word: str, options: Sequence[str]) -> str | None:
     matches = difflib.get_close_matches(word, list(options), n=1, cutoff=0.6)
     return matches[0] if matches else None
+
+
+def quoted_number_hint(value: object) -> str:
+    """The hint for text that reads as a number: PyYAML's float needs a '.' and a signed
+    exponent, so an unquoted 1.0e3 (or a quoted number) arrives as text; '' otherwise."""
+    if not isinstance(value, str):
+        return ""
+    try:
+        float(value)
+    except ValueError:
+        return ""
+    return (
+        " (write it without quotes; YAML reads an exponent as a number only "
+        "with a '.' and a sign: 1.0e+3, not 1e3 or 1.0e3)"
+    )

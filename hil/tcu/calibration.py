@@ -19,6 +19,7 @@ from typing import Any
 
 from hil.config_yaml import load_config_yaml
 from hil.errors import ConfigError
+from hil.yaml_source import quoted_number_hint
 
 __all__ = [
     "CALIBRATIONS_DIR",
@@ -270,7 +271,7 @@ class _Bad(Exception):
 
 def _number(value: Any, key: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _Bad(key, f"expected a number, got {value!r}")
+        raise _Bad(key, f"expected a number, got {value!r}{quoted_number_hint(value)}")
     number = float(value)
     if not math.isfinite(number):
         raise _Bad(key, f"expected a finite number, got {value!r}")

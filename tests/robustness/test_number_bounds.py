@@ -99,6 +99,23 @@ def test_a_calibration_number(
     assert f"{cal}: line {_line_of(text, 'kiss_point_bar')}: " in err and EXPECTED[kind] in err
 
 
+@pytest.mark.parametrize("written", ["1.0e300", "'0.8'"])
+def test_a_calibration_number_yaml_reads_as_text(
+    written: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """YAML reads 1.0e300 (no sign) and a quoted number as text: the line says how to write
+    it, as the scenario loader does, not only 'expected a number'."""
+    text = (ROOT / "hil" / "tcu" / "calibrations" / "paper_dsg.yaml").read_text()
+    text = text.replace("  kiss_point_bar: 0.8\n", f"  kiss_point_bar: {written}\n")
+    cal = tmp_path / "cal.yaml"
+    cal.write_text(text)
+    scenario = _scenario_with(tmp_path, "tcu: {calibration: cal.yaml}")
+    err = _refused(["run", str(scenario)], tmp_path / "out", capsys)
+    assert f"{cal}: clutch.kiss_point_bar: expected a number" in err
+    assert "write it without quotes" in err
+    assert "1.0e+3, not 1e3 or 1.0e3" in err
+
+
 @pytest.mark.parametrize("kind", HOSTILE)
 def test_a_vehicle_file_number(
     kind: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
