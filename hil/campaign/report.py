@@ -25,6 +25,7 @@ __all__ = ["write_report"]
 
 _PASS = "#2e7d32"
 _FAIL = "#c62828"
+_NA = "#9e9e9e"
 _CSS = """
 body{font-family:system-ui,-apple-system,Segoe UI,Helvetica,Arial,sans-serif;margin:24px;
 color:#1d1d1d;max-width:1400px}
@@ -324,10 +325,10 @@ def _scatter_section(result: CampaignResult) -> str:
     params = result.campaign.parameter_names
     if not series or not result.outcomes:
         return ""
-    colours = [_PASS if o.passed else _FAIL for o in result.outcomes]
     images = []
     xs_of = {p: _numeric(result, p) for p in params}
     for label, ys in series:
+        colours = _point_colours(result, label)
         fig = Figure(figsize=(3.4 * len(params) + 0.6, 2.5), dpi=80, layout="constrained")
         axes = fig.subplots(1, len(params), squeeze=False)[0]
         for ax, p in zip(axes, params, strict=True):
@@ -345,9 +346,25 @@ def _scatter_section(result: CampaignResult) -> str:
         images.append(_img(_png(fig), label))
     return (
         "<h2>Margins and metrics against each parameter</h2><p class='meta'>one point per "
-        "variant (green passed, red failed); a margin below the dashed line fails; metrics "
+        "variant; a check's margin coloured by that check (green passed, red failed, grey "
+        "did not apply), a metric by the variant's verdict; a margin below the dashed line "
+        "fails; metrics "
         "that are the same in every variant are left out</p>" + "".join(images)
     )
+
+
+def _point_colours(result: CampaignResult, label: str) -> list[str]:
+    """One colour per variant for the chart ``label``.
+
+    A check's margin chart is coloured by that check's own verdict (grey: it did not apply or
+    never ran), so a point above the dashed line is never red because another check of the
+    variant failed; a metric chart, which plots no check, by the variant's verdict.
+    """
+    if not label.startswith("margin: "):
+        return [_PASS if o.passed else _FAIL for o in result.outcomes]
+    name = label.removeprefix("margin: ")
+    verdicts = [(ch.passed if (ch := o.check(name)) is not None else None) for o in result.outcomes]
+    return [_NA if ok is None else _PASS if ok else _FAIL for ok in verdicts]
 
 
 def _search_section(result: CampaignResult) -> str:
