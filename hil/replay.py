@@ -207,6 +207,8 @@ def _read_messages(path: Path, messages: list[can.Message]) -> tuple[str | None,
             text = _one_line(exc)
             if "unknown file type" in text.lower() or "no read support" in text.lower():
                 text = f"not a CAN log python-can reads ({text})"
+            else:  # asammdf on a cut MF4: "seek out of range" alone names no CAN log
+                text = f"cannot read the CAN log: {text}"
             return text, 0
         except Exception as exc:  # readers raise struct.error, BLFParseError, zlib.error ...
             return f"cannot read the CAN log: {_one_line(exc)}", 0

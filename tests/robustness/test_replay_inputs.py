@@ -84,3 +84,17 @@ def test_a_cut_mf4_is_one_line_without_a_traceback(tmp_path: Path) -> None:
     lines = proc.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"error: {cut}: "), proc.stderr
     assert "Traceback" not in proc.stderr and "Exception ignored" not in proc.stderr
+
+
+def test_a_cut_mf4_says_it_cannot_read_the_can_log(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """asammdf's ValueError on a cut MF4 ("seek out of range") is not the whole line: it says
+    the CAN log cannot be read, naming the file."""
+    whole = _log(tmp_path / "whole.mf4", 2000)
+    cut = tmp_path / "cut.mf4"
+    cut.write_bytes(whole.read_bytes()[: whole.stat().st_size // 2])
+    code, lines = _replay(cut, capsys)
+    assert code == 2
+    assert len(lines) == 1, lines
+    assert lines[0].startswith(f"error: {cut}: cannot read the CAN log: "), lines
