@@ -27,6 +27,7 @@ from hil.faults import CanFault
 from hil.uds.tester import Exchange
 
 from .measurements import Measurement, format_number
+from .model import TcuSpec
 from .runner import (
     EVENTS_CSV,
     JUNIT_XML,
@@ -91,13 +92,28 @@ def plot_info(result: RunResult) -> Any:
         failed += ("supervision",)
     return PlotInfo(
         scenario=s.name,
-        tcu=s.tcu.kind if s.tcu.kind != "reference" else f"reference ({s.tcu.calibration})",
+        tcu=tcu_label(s.tcu),
         verdict="PASSED" if result.passed else "FAILED",
         failed=failed,
         shifts=result.metrics.get("shifts", []),
         fault_windows=faults,
         invalid_periods=periods,
     )
+
+
+def tcu_label(tcu: TcuSpec) -> str:
+    """The TCU as a title names it: the kind, and a reference TCU's calibration by its name.
+
+    A calibration given as a file is resolved to an absolute path; a campaign variant's lives in
+    a temporary folder (``/tmp/hil-v0003-.../input/cal.yaml``) that is gone when anyone reads the
+    plot, so the title keeps the file name only.
+    """
+    if tcu.kind != "reference":
+        return tcu.kind
+    calibration = tcu.calibration
+    if calibration.endswith((".yaml", ".yml")) or "/" in calibration:
+        calibration = Path(calibration).name
+    return f"reference ({calibration})"
 
 
 def html_extras(result: RunResult) -> list[dict[str, Any]]:
@@ -123,7 +139,7 @@ def html_extras(result: RunResult) -> list[dict[str, Any]]:
         + "</li>"
         for p in result.invalid_periods
     )
-    tcu = s.tcu.kind + (f" ({s.tcu.calibration})" if s.tcu.kind == "reference" else "")
+    tcu = tcu_label(s.tcu)
     text = (
         f"<div><h3 style='color:{colour}'>scenario {html.escape(s.name)}: {verdict}</h3>"
         f"<p>TCU {html.escape(tcu)}, seed {s.seed}, {result.timing.get('sim_time_s')} s "

@@ -70,3 +70,13 @@ def test_a_run_without_plots_loads_no_plotting_or_heavy_library(tmp_path: Path) 
     )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.splitlines()[-1] == "[] 0"
+
+
+def test_a_plot_title_names_a_calibration_file_without_its_temporary_folder() -> None:
+    from hil.scenario.model import TcuSpec
+    from hil.scenario.reports import tcu_label
+
+    variant = TcuSpec(calibration="/tmp/hil-v0003-k2j9/input/my_calibration.yaml")
+    assert tcu_label(variant) == "reference (my_calibration.yaml)"
+    assert tcu_label(TcuSpec()) == "reference (paper_dsg)"
+    assert tcu_label(TcuSpec(kind="external", calibration="/tmp/x/cal.yaml")) == "external"
