@@ -29,7 +29,7 @@ from plant.loader import vehicle_path
 
 from .model import Campaign, Design, Distribution, Parameter, ReportSpec, Scalar, Search
 from .paths import ParamPath, PathError, parse_path, set_value
-from .variants import VariantTask, build_task, write_documents
+from .variants import SCENARIO_FILE, VariantTask, build_task, write_documents
 
 __all__ = [
     "MAX_VARIANTS",
@@ -416,6 +416,7 @@ class _Parser:
         if values and _variant_problem(build_task(campaign, 0, {})) == problem:
             # the base itself (as 'set:' leaves it) fails the same way: not the parameter's fault
             top = self.root.mapping()
+            problem = _as_base(problem, campaign.base)
             if "set" in top:
                 top["set"].fail(f"the base with these set: values is invalid: {problem}")
             top["base"].fail(f"the base is invalid: {problem}")
@@ -433,6 +434,14 @@ def _variant_problem(task: VariantTask) -> str | None:
         except (HilError, PlantConfigError) as exc:
             return " ".join(str(exc).replace(str(folder) + "/", "variant ").split())
     return None
+
+
+def _as_base(problem: str, base: Path) -> str:
+    """``problem`` of the base as a variant writes it, said of the base scenario file: the
+    variant's scenario file is a temporary copy, and its line numbers are of the copy, not
+    of the base (the entry's dotted key is kept)."""
+    pattern = rf"variant {re.escape(SCENARIO_FILE)}(: line \d+)?: "
+    return re.sub(pattern, lambda _: f"{base}: ", problem)
 
 
 def _load_variant(scenario_file: Path) -> None:

@@ -145,7 +145,7 @@ BAD = [
     (GRID + "checks: [moving, flying]\n", "line 16: checks[1]: the base scenario has no check"),
     (
         GRID + "set: {duration_s: -1}\n",  # set: is to blame, not the parameter tried first
-        "line 16: set: the base with these set: values is invalid: variant scenario.yaml: line",
+        "line 16: set: the base with these set: values is invalid: /",
     ),
 ]
 

@@ -75,3 +75,6 @@ def test_a_campaign_set_that_breaks_the_base_is_blamed(
     assert len(err) == 1 and not out.exists(), err
     assert err[0].startswith(f"error: {campaign}: line 4: set: "), err
     assert "the base with these set: values is invalid" in err[0] and "pedal" not in err[0]
+    # the base scenario file is named by its own path, not as the temporary variant copy
+    assert f"invalid: {base}: faults[0].start_s: " in err[0], err
+    assert "variant scenario.yaml" not in err[0], err
