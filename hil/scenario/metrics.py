@@ -348,6 +348,8 @@ class RunMetrics:
         self._launch_open: LaunchRecord | None = None
         """The launch between pedal and settled."""
         self._launch_quiet: float | None = None
+        self._jerk_hold = 0.0
+        """The jerk of the largest magnitude since :meth:`take_jerk` last read it."""
 
     # ------------------------------------------------------------------ per step
     def sample(self, truth: Truth, pedal_pct: float, gear_target: float) -> None:
@@ -384,16 +386,28 @@ class RunMetrics:
             self._synchro_seen = True
             if abs(synchro) > self.synchro_peak:
                 self.synchro_peak = abs(synchro)
+        jerk = (self._accel_f - prev_accel_f) / self.step_s
+        if abs(jerk) > abs(self._jerk_hold):
+            self._jerk_hold = jerk
         shift = self._active
         launch = self._launch_open
         if shift is not None or cone or launch is not None:
-            jerk = (self._accel_f - prev_accel_f) / self.step_s
             if launch is not None:
                 self._launch_sample(launch, t, truth, wheel, jerk)
             if shift is not None:
                 self._shift_sample(shift, t, truth, wheel, jerk)
             elif cone and abs(jerk) > self.preselect_jerk:
                 self.preselect_jerk = abs(jerk)
+
+    def take_jerk(self) -> float:
+        """The jerk of the largest magnitude since the previous call (0.0: none), signed.
+
+        The trace's ``jerk_mps3`` column: one row per ``trace_ms`` keeps the step the shifts'
+        ``peak_jerk_mps3`` came from, so the plotted curve reaches the peak its title names (a
+        jerk recomputed from 10 ms trace rows is another filter on other samples, and fell short).
+        """
+        jerk, self._jerk_hold = self._jerk_hold, 0.0
+        return jerk
 
     def _begin(self, truth: Truth) -> None:
         """The first sample: the filters and the standing start start from its values."""

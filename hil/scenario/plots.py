@@ -257,12 +257,13 @@ def _driveline(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> str
     ax.set_ylabel("gear")
     ax.set_title("gears engaged per shaft, TCU reported and target", loc="left", fontsize="small")
     ax = axes[8]
-    jerk = _jerk(t, cols.get("vehicle_accel_mps2"))
+    jerk = _trace_jerk(t, cols)
     if jerk is not None:
         ax.plot(*_decimated(ax, t, jerk), linewidth=0.8, label="jerk")
         ax.set_ylabel("jerk [m/s³]")
     ax.set_title(
-        f"jerk ({JERK_CUTOFF_HZ:g} Hz low-passed acceleration, from the trace rows)",
+        f"jerk ({JERK_CUTOFF_HZ:g} Hz low-passed acceleration; per trace row the largest of "
+        "its steps)",
         loc="left",
         fontsize="small",
     )
@@ -294,7 +295,7 @@ def _shift_panels(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> 
     fig = _figure(width, height)
     grid = fig.subfigures(nrows, ncols, squeeze=False)
     sub_height = height / nrows
-    jerk = _jerk(t, cols.get("vehicle_accel_mps2"))
+    jerk = _trace_jerk(t, cols)
     for k, s in enumerate(shifts):
         sub = grid[k // ncols][k % ncols]
         head = 0.3 if k < ncols else 0.0  # the figure's title above the first row
@@ -359,6 +360,15 @@ def _shift_title(s: dict[str, Any]) -> str:
 
 def _sel(cols: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, np.ndarray]:
     return {k: v[mask] for k, v in cols.items()}
+
+
+def _trace_jerk(t: np.ndarray, cols: dict[str, np.ndarray]) -> np.ndarray | None:
+    """The jerk to plot: the trace's ``jerk_mps3`` (per row the metrics' jerk of the largest
+    magnitude since the previous row, so the curve reaches each shift's ``peak_jerk_mps3``);
+    a trace written before that column existed gets it recomputed from its rows."""
+    if "jerk_mps3" in cols:
+        return cols["jerk_mps3"]
+    return _jerk(t, cols.get("vehicle_accel_mps2"))
 
 
 def _jerk(t: np.ndarray, accel: np.ndarray | None) -> np.ndarray | None:

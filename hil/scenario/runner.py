@@ -648,7 +648,8 @@ def _run_in(
         columns = (*TRACE_SIGNALS, *observed)
         getters = names.getters(bench, {*wanted, *columns})
         trace = TraceWriter(
-            work / TRACE_CSV, [c.removeprefix("sensors.") for c in columns] + ["faults_active"]
+            work / TRACE_CSV,
+            [c.removeprefix("sensors.") for c in columns] + ["faults_active", "jerk_mps3"],
         )
         read_columns = names.row_reader(bench, columns)
         faults_active = _fault_counter(scenario.faults)
@@ -677,6 +678,7 @@ def _run_in(
                 return  # multiples of trace_ms
             row = read_columns()
             row.append(faults_active(t_ns))
+            row.append(metrics.take_jerk())
             assert trace is not None
             trace.write(t_ns, row)
 

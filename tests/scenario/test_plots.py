@@ -80,3 +80,25 @@ def test_a_plot_title_names_a_calibration_file_without_its_temporary_folder() ->
     assert tcu_label(variant) == "reference (my_calibration.yaml)"
     assert tcu_label(TcuSpec()) == "reference (paper_dsg)"
     assert tcu_label(TcuSpec(kind="external", calibration="/tmp/x/cal.yaml")) == "external"
+
+
+def test_the_jerk_curve_reaches_the_peak_each_shift_title_names(tmp_path: Path) -> None:
+    """A 10 ms trace of a 1 ms run: the plotted jerk (trace ``jerk_mps3``) holds the step
+    the shift's ``peak_jerk_mps3`` came from, instead of a jerk re-filtered from the rows."""
+    import csv
+    from dataclasses import replace
+
+    from hil.scenario import RunOptions, load_scenario, run_scenario
+
+    root = Path(__file__).resolve().parents[2]
+    scenario = load_scenario(root / "scenarios" / "launch_grade10.yaml")
+    scenario = replace(scenario, duration_ns=6_000_000_000, trace_ns=10_000_000)
+    result = run_scenario(scenario, tmp_path / "run", RunOptions(plots=False))
+    with (tmp_path / "run" / "trace.csv").open(encoding="utf-8") as f:
+        rows = [(float(r["time_s"]), float(r["jerk_mps3"])) for r in csv.DictReader(f)]
+    shifts = [s for s in result.metrics["shifts"] if s.get("peak_jerk_mps3") is not None]
+    assert shifts
+    for s in shifts:
+        start, end = s["start_s"], s["start_s"] + (s["settle_s"] or s["duration_s"])
+        plotted = max(abs(j) for t, j in rows if start - 0.1 <= t <= end + 0.15)
+        assert plotted >= s["peak_jerk_mps3"] - 0.05, (s, plotted)
