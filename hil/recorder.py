@@ -24,6 +24,7 @@ import struct
 from collections.abc import Sequence
 from pathlib import Path
 from types import TracebackType
+from typing import TypeVar
 
 import can
 from can.io.blf import (
@@ -41,7 +42,7 @@ from can.io.blf import (
 
 from hil.interrupts import deferred
 
-__all__ = ["VIRTUAL_EPOCH_S", "CanRecorder"]
+__all__ = ["VIRTUAL_EPOCH_S", "CanRecorder", "FrameRecorder"]
 
 #: A fixed epoch (2024-01-01T00:00:00Z) for virtual runs: logs are identical run to run.
 VIRTUAL_EPOCH_S = 1_704_067_200.0
@@ -62,7 +63,55 @@ _pack_can_object = _CAN_OBJECT.pack
 _MIN_UNIX_TIME_S = 631_152_000  # BLF headers hold a calendar time only from 1990 on
 
 
-class CanRecorder:
+_R = TypeVar("_R", bound="FrameRecorder")
+
+
+class FrameRecorder:
+    """What every run recording shares, whatever its file format: the channels in order (a
+    frame's channel is its index), the per-channel tx/rx counts, the context manager.  A
+    format adds ``log``, ``flush_due``, ``flush`` and ``close``."""
+
+    path: Path
+
+    def __init__(self, channels: Sequence[str]) -> None:
+        if len(set(channels)) != len(channels) or not channels:
+            raise ValueError("channels must be a non-empty sequence of distinct names")
+        self.channels = tuple(channels)
+        self._index = {name: i for i, name in enumerate(self.channels)}
+        self._tx = dict.fromkeys(self.channels, 0)
+        self._rx = dict.fromkeys(self.channels, 0)
+
+    def close(self) -> None:
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({str(self.path)!r}, channels={self.channels})"
+
+    def __enter__(self: _R) -> _R:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    @property
+    def counts(self) -> dict[str, dict[str, int]]:
+        """Frames logged per channel: ``{channel: {"tx": n, "rx": n, "total": n}}``."""
+        return {
+            name: {
+                "tx": self._tx[name],
+                "rx": self._rx[name],
+                "total": self._tx[name] + self._rx[name],
+            }
+            for name in self.channels
+        }
+
+
+class CanRecorder(FrameRecorder):
     """Every frame of every channel, both directions, in one BLF file.
 
     ``channels`` become BLF channels 1..n in that order.  :meth:`log` takes the frame, its
@@ -78,18 +127,13 @@ class CanRecorder:
         flush_interval_ns: int = _DEFAULT_FLUSH_NS,
         compression_level: int = 1,
     ) -> None:
-        if len(set(channels)) != len(channels) or not channels:
-            raise ValueError("channels must be a non-empty sequence of distinct names")
+        super().__init__(channels)
         if start_epoch_s != 0 and start_epoch_s < _MIN_UNIX_TIME_S:
             raise ValueError("start_epoch_s must be 0 or a Unix time after 1990")
         self.path = Path(path)
-        self.channels = tuple(channels)
         self.flush_interval_ns = flush_interval_ns
         # BLF stores the start time in milliseconds; the writer truncates the same way.
         self.start_epoch_s = int(start_epoch_s * 1000) / 1000
-        self._index = {name: i for i, name in enumerate(self.channels)}
-        self._tx = dict.fromkeys(self.channels, 0)
-        self._rx = dict.fromkeys(self.channels, 0)
         self._oldest_unflushed_ns: int | None = None
         # One process-side buffer larger than any container: a flush is a single write().
         self._file = open(self.path, "wb", buffering=1 << 20)  # noqa: SIM115 - closed in close()
@@ -102,20 +146,6 @@ class CanRecorder:
             self._file.close()
             raise
         self._closed = False
-
-    def __repr__(self) -> str:
-        return f"CanRecorder({str(self.path)!r}, channels={self.channels})"
-
-    def __enter__(self) -> CanRecorder:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     def log(self, msg: can.Message, channel: str, is_rx: bool, time_ns: int) -> None:
         """Record ``msg`` seen on ``channel`` at bench time ``time_ns`` (``is_rx``: received)."""
@@ -236,17 +266,6 @@ class CanRecorder:
                     with contextlib.suppress(OSError):
                         self._file.close()
 
-    @property
-    def counts(self) -> dict[str, dict[str, int]]:
-        """Frames logged per channel: ``{channel: {"tx": n, "rx": n, "total": n}}``."""
-        return {
-            name: {
-                "tx": self._tx[name],
-                "rx": self._rx[name],
-                "total": self._tx[name] + self._rx[name],
-            }
-            for name in self.channels
-        }
 
 
 def _frame_text(msg: can.Message) -> str:

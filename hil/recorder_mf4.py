@@ -22,17 +22,17 @@ import struct
 from collections.abc import Sequence
 from datetime import datetime, timezone
 from pathlib import Path
-from types import TracebackType
 
 import can
 
 from hil.interrupts import deferred
 from hil.python_can_import import python_can_mf4
+from hil.recorder import FrameRecorder
 
 __all__ = ["Mf4Recorder", "stamp_history"]
 
 
-class Mf4Recorder:
+class Mf4Recorder(FrameRecorder):
     """Every frame of every channel, both directions, in one MF4 file (see the module)."""
 
     def __init__(
@@ -43,14 +43,9 @@ class Mf4Recorder:
         start_epoch_s: float,
         compression_level: int = 1,
     ) -> None:
-        if len(set(channels)) != len(channels) or not channels:
-            raise ValueError("channels must be a non-empty sequence of distinct names")
+        super().__init__(channels)
         self.path = Path(path)
-        self.channels = tuple(channels)
         self.start_epoch_s = float(start_epoch_s)
-        self._index = {name: i for i, name in enumerate(self.channels)}
-        self._tx = dict.fromkeys(self.channels, 0)
-        self._rx = dict.fromkeys(self.channels, 0)
         # the hil command imports python-can with asammdf hidden: bring MF4 back first
         self._writer = python_can_mf4().MF4Writer(self.path, compression_level=compression_level)
         # python-can stamps the file with the wall clock; a run's epoch makes reruns identical
@@ -58,20 +53,6 @@ class Mf4Recorder:
         self._writer._mdf.header.start_time = start
         self._writer._start_time = self._writer.last_timestamp = self.start_epoch_s
         self._closed = False
-
-    def __repr__(self) -> str:
-        return f"Mf4Recorder({str(self.path)!r}, channels={self.channels})"
-
-    def __enter__(self) -> Mf4Recorder:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     def log(self, msg: can.Message, channel: str, is_rx: bool, time_ns: int) -> None:
         """Record ``msg`` seen on ``channel`` at bench time ``time_ns`` (``is_rx``: received)."""
@@ -116,18 +97,6 @@ class Mf4Recorder:
         with deferred(), contextlib.suppress(ValueError):  # a file already closed
             self._writer.stop()
             stamp_history(self.path, round(self.start_epoch_s * 1e9))
-
-    @property
-    def counts(self) -> dict[str, dict[str, int]]:
-        """Frames logged per channel: ``{channel: {"tx": n, "rx": n, "total": n}}``."""
-        return {
-            name: {
-                "tx": self._tx[name],
-                "rx": self._rx[name],
-                "total": self._tx[name] + self._rx[name],
-            }
-            for name in self.channels
-        }
 
 
 _HD_AT = 64  # the header block follows the 64-byte identification block
