@@ -39,26 +39,18 @@ from typing import Any
 
 import pytest
 
+from hil.commands.run import tcu_choice  # the one --tcu/--hil-tcu parser (stdlib only)
+
 __all__ = ["ScenarioFailed", "ScenarioFile", "ScenarioItem"]
 
 _TAG = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
-
-
-def _tcu_choice(text: str) -> str:
-    import argparse
-
-    if text in ("reference", "external") or (text.startswith("fmu:") and len(text) > 4):
-        return text
-    raise argparse.ArgumentTypeError(
-        f"invalid choice: {text!r} (choose reference, external or fmu:PATH.fmu)"
-    )
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
     group = parser.getgroup("dct-hil", "dct-hil scenario runs")
     group.addoption(
         "--hil-tcu",
-        type=_tcu_choice,
+        type=tcu_choice,
         default=None,
         metavar="{reference,external,fmu:PATH}",
         help="run scenarios against the reference TCU, external firmware (real time) or a TCU "
@@ -270,7 +262,7 @@ class ScenarioItem(pytest.Item):
         for m in skipped:
             self.user_properties.append((f"not_applicable: {m.name}", m.detail))
         self.add_report_section("call", "not applicable", "\n".join(lines))
-        if len(skipped) == len(result.checks):
+        if result.status == "not_applicable":
             reasons = sorted({m.detail for m in skipped})
             pytest.skip(f"not applicable: {'; '.join(reasons)}")
 

@@ -60,7 +60,7 @@ def add_subparser(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--tcu",
-        type=_tcu_choice,
+        type=tcu_choice,
         metavar="{reference,external,fmu:PATH}",
         help="override the scenario's TCU: the built-in reference TCU, external firmware "
         "(with --sil ADDR in lock-step, in virtual time; else on the buses, in real time), or "
@@ -266,7 +266,7 @@ def run(args: argparse.Namespace) -> int:
     return 0 if result.passed else 1
 
 
-def _tcu_choice(text: str) -> str:
+def tcu_choice(text: str) -> str:
     """``--tcu``: reference, external or fmu:PATH."""
     if text in ("reference", "external") or (text.startswith("fmu:") and len(text) > 4):
         return text

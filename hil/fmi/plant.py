@@ -31,7 +31,7 @@ import yaml
 from plant.interface import ActuatorFaults, PlantInputs, Sensors, Truth
 
 from .archive import FmuArchive, FmuError, open_fmu
-from .slave import FmuAbort
+from .slave import call_fmu
 
 __all__ = ["FmuPlant", "PlantBinding", "load_plant_binding"]
 
@@ -247,18 +247,7 @@ class FmuPlant:
 
     # ------------------------------------------------------------------ FMI calls
     def _call(self, function: str, fn: Any, *args: Any) -> Any:
-        from fmpy.fmi1 import FMICallException
-
-        try:
-            return fn(*args)
-        except FMICallException as exc:
-            labels = ("ok", "warning", "discard", "error", "fatal", "pending")
-            status = labels[exc.status] if 0 <= exc.status < len(labels) else str(exc.status)
-            raise FmuAbort(
-                f"plant FMU {self.archive.path.name}: {exc.function} returned {status} at "
-                f"t = {self.now_ns / _NS:.3f} s",
-                self.now_ns,
-            ) from None
+        return call_fmu(f"plant FMU {self.archive.path.name}", self.now_ns, fn, *args)
 
     def _start(self) -> None:
         archive = self.archive

@@ -21,6 +21,23 @@ __all__ = ["FmuAbort", "Slave"]
 
 _NS = 1_000_000_000
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
+
+
+def call_fmu(
+    who: str, now_ns: int, fn: Callable[..., T], *args: Any, tail: Callable[[], str] = str
+) -> T:
+    """``fn(*args)`` (an FMPy call), a failing status turned into an :class:`FmuAbort` that
+    names ``who``, the function, its status and the bench time (``tail()`` adds to it)."""
+    from fmpy.fmi1 import FMICallException
+
+    try:
+        return fn(*args)
+    except FMICallException as exc:
+        status = _STATUS[exc.status] if 0 <= exc.status < len(_STATUS) else str(exc.status)
+        raise FmuAbort(
+            f"{who}: {exc.function} returned {status} at t = {now_ns / _NS:.3f} s{tail()}",
+            now_ns,
+        ) from None
 T = TypeVar("T")
 
 
@@ -75,17 +92,7 @@ class Slave:
 
     def call(self, function: str, fn: Callable[..., T], *args: Any) -> T:
         """``fn(*args)``, a failing status turned into an :class:`FmuAbort`."""
-        from fmpy.fmi1 import FMICallException
-
-        try:
-            return fn(*args)
-        except FMICallException as exc:
-            status = _STATUS[exc.status] if 0 <= exc.status < len(_STATUS) else str(exc.status)
-            raise FmuAbort(
-                f"FMU {self.archive.path.name}: {exc.function} returned {status} at "
-                f"t = {self.now_ns / _NS:.3f} s{self._last()}",
-                self.now_ns,
-            ) from None
+        return call_fmu(f"FMU {self.archive.path.name}", self.now_ns, fn, *args, tail=self._last)
 
     @property
     def fmu(self) -> Any:

@@ -864,7 +864,10 @@ def _tcu_fmu(scenario: Scenario, bench: Bench, nodes: Any) -> Any:
         raise MapError(
             f"{signal_map.path}: a signal-level TCU FMU needs the buses 'vehicle' and 'plant'"
         )
-    buses = {name: open_bus(spec) for name, spec in bench.bus_specs.items()}
+    buses = {
+        name: open_bus(spec, fd=signal_map.buses[name].db.is_fd)
+        for name, spec in bench.bus_specs.items()
+    }
     try:
         node = open_signal_fmu(
             archive,

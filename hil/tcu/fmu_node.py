@@ -33,7 +33,7 @@ from typing import Any
 import can
 
 from hil.fmi.archive import FmuArchive, FmuError
-from hil.fmi.slave import FmuAbort
+from hil.fmi.slave import call_fmu
 from hil.tcu.calibration import TcuCalibration
 from hil.tcu.controller import CYCLE_NS
 from hil.tcu.node import TcuNode
@@ -77,18 +77,7 @@ class FmuController:
         self.now_ns = 0
 
     def _call(self, function: str, fn: Any, *args: Any) -> Any:
-        from fmpy.fmi1 import FMICallException
-
-        try:
-            return fn(*args)
-        except FMICallException as exc:
-            labels = ("ok", "warning", "discard", "error", "fatal", "pending")
-            status = labels[exc.status] if 0 <= exc.status < len(labels) else str(exc.status)
-            raise FmuAbort(
-                f"TCU FMU {self.archive.path.name}: {exc.function} returned {status} at "
-                f"t = {self.now_ns / _NS:.3f} s",
-                self.now_ns,
-            ) from None
+        return call_fmu(f"TCU FMU {self.archive.path.name}", self.now_ns, fn, *args)
 
     def start(self, now_ns: int) -> None:
         archive = self.archive
@@ -111,6 +100,9 @@ class FmuController:
         except Exception as exc:
             raise FmuError(f"{archive.path}: the TCU FMU cannot be instantiated ({exc})") from None
         self._fmu = fmu
+        # the FMU's typed set and get functions, looked up once (not every cycle)
+        self._setters = _setters(fmu, self._fmi3)
+        self._getters = _getters(fmu, self._fmi3)
         if self._fmi3:
             self._call(
                 "fmi3EnterInitializationMode", fmu.enterInitializationMode, None, now_ns / _NS
@@ -130,7 +122,7 @@ class FmuController:
         if now_ns < self._next_ns:
             return  # a coarser FMU step: its outputs hold
         fmu = self._fmu
-        setters = _setters(fmu, self._fmi3)
+        setters = self._setters
         for kind, (vrs, names) in self._in.items():
             values = [_as(kind, getattr(inputs, n)) for n in names]
             self._call("set", setters[kind], vrs, values)
@@ -138,7 +130,7 @@ class FmuController:
         self._t_ns = now_ns + self.comm_ns
         self._next_ns = now_ns + self.comm_ns
         self.steps += 1
-        getters = _getters(fmu, self._fmi3)
+        getters = self._getters
         out = self.out
         ints = self._int_out
         for kind, (vrs, names) in self._out.items():

@@ -97,13 +97,6 @@ def field_layouts(fields: Sequence[Field]) -> tuple[FieldLayout, ...]:
     return tuple(layouts)
 
 
-def _raw_range(fmt: str) -> tuple[int, int]:
-    bits = struct.calcsize(">" + fmt) * 8
-    if fmt.islower():
-        return -(1 << (bits - 1)), (1 << (bits - 1)) - 1
-    return 0, (1 << bits) - 1
-
-
 @dataclass(frozen=True)
 class DidDefinition:
     did: int
