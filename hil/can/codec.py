@@ -56,6 +56,7 @@ from hil.can.e2e import (
     expand_pattern,
     get_profile,
 )
+from hil.can.frame import FD_LENGTHS, fd_frame_length
 from hil.errors import DbcError
 from hil.input_files import excerpt
 from plant.input_numbers import MAX_NUMBER, number_problem, number_text
@@ -957,18 +958,6 @@ def _attribute(db: Any, attributes: Mapping[str, Any], name: str) -> Any:
     if name in definitions:
         return definitions[name].default_value
     return None
-
-
-#: The payload lengths a CAN FD frame can have (DLC 0..15).
-FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
-
-
-def fd_frame_length(length: int) -> int:
-    """The shortest CAN FD payload length that holds ``length`` bytes (the frame is padded)."""
-    for n in FD_LENGTHS:
-        if n >= length:
-            return n
-    return length  # longer than any FD frame: refused when the database is loaded
 
 
 def database_is_fd(db: Any) -> bool:

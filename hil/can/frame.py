@@ -16,11 +16,21 @@ from typing import Any
 
 import can
 
-__all__ = ["Frame"]
+__all__ = ["FD_LENGTHS", "Frame", "fd_frame_length"]
 
 _new = object.__new__
-_FD_PAD = (12, 16, 20, 24, 32, 48, 64)
-_FD_LENGTHS = frozenset(_FD_PAD)
+
+#: The payload lengths a CAN FD frame can have (DLC 0..15).
+FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
+_FD_LENGTHS = frozenset(FD_LENGTHS)
+
+
+def fd_frame_length(length: int) -> int:
+    """The shortest CAN FD payload length that holds ``length`` bytes (the frame is padded)."""
+    for n in FD_LENGTHS:
+        if n >= length:
+            return n
+    return length  # longer than any FD frame: refused when the database is loaded
 
 
 class Frame(can.Message):
@@ -42,7 +52,7 @@ class Frame(can.Message):
         whose length no DLC gives (9 bytes, 33 bytes ...) is padded with zeros to the next
         length one does (12, 48 ...), as a CAN FD controller sends it."""
         if is_fd and len(data) > 8 and len(data) not in _FD_LENGTHS:
-            data = bytes(data) + bytes(next(n for n in _FD_PAD if n >= len(data)) - len(data))
+            data = bytes(data) + bytes(fd_frame_length(len(data)) - len(data))
         frame = _new(cls)
         frame.timestamp = timestamp
         frame.arbitration_id = arbitration_id

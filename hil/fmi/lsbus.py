@@ -17,6 +17,8 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from enum import IntEnum
 
+from hil.can.frame import FD_LENGTHS
+
 __all__ = [
     "ArbitrationLost",
     "ArbitrationLostBehavior",
@@ -47,7 +49,7 @@ MIME_TYPE_PREFIX = "application/org.fmi-standard.fmi-ls-bus.can"
 HEADER = struct.Struct("<II")
 """OP code and total length (header included)."""
 
-_FD_LENGTHS = frozenset((0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64))
+_FD_LENGTHS = frozenset(FD_LENGTHS)
 
 
 class OpCode(IntEnum):
