@@ -47,18 +47,9 @@ KNOWN_OVERSIZE: frozenset[tuple[str, str]] = frozenset(
     }
 )
 
-# Import cycles still present while their owners break them; the same rule: the list can only
+# Import cycles tolerated while their owners break them (none today); the same rule: it can only
 # shrink.  Each entry is the sorted tuple of the modules of one strongly connected component.
-KNOWN_CYCLES: frozenset[tuple[str, ...]] = frozenset(
-    {
-        (
-            "hil.can.e2e",
-            "hil.can.profiles_autosar",
-            "hil.can.profiles_autosar_header",
-            "hil.can.profiles_vw",
-        ),
-    }
-)
+KNOWN_CYCLES: frozenset[tuple[str, ...]] = frozenset()
 
 
 def _sources() -> Iterator[tuple[str, Path]]:

@@ -25,10 +25,10 @@ from e2e.p01 import (
 )
 from e2e.p02 import e2e_p02_protect
 
-from hil.can.e2e import Bytes, CrcFunction, E2EMessageSpec, register_profile
+from hil.can.e2e_base import Bytes, CrcFunction, E2EMessageSpec, E2EProfile
 from hil.errors import DbcError
 
-__all__ = ["AutosarP01Profile", "AutosarP02Profile"]
+__all__ = ["PROFILES", "AutosarP01Profile", "AutosarP02Profile"]
 
 
 def _check_nibble_after_crc(name: str, spec: E2EMessageSpec, crc_byte: int) -> None:
@@ -112,6 +112,8 @@ _P01_MODES: tuple[tuple[str, int], ...] = (
     ("autosar_p01_alt", E2E_P01_DATAID_ALT),
     ("autosar_p01_low", E2E_P01_DATAID_LOW),
 )
-for _name, _mode in _P01_MODES:
-    register_profile(AutosarP01Profile(_name, _mode))
-register_profile(AutosarP02Profile())
+#: The profiles of this module, registered by :mod:`hil.can.e2e`.
+PROFILES: tuple[E2EProfile, ...] = (
+    *(AutosarP01Profile(name, mode) for name, mode in _P01_MODES),
+    AutosarP02Profile(),
+)

@@ -33,10 +33,10 @@ from e2e.p06 import e2e_p06_protect
 from e2e.p07 import e2e_p07_protect
 from e2e.p11 import E2E_P11_DATAID_BOTH, E2E_P11_DATAID_NIBBLE, e2e_p11_protect
 
-from hil.can.e2e import Bytes, CrcFunction, E2EMessageSpec, crc_of, register_profile
+from hil.can.e2e_base import Bytes, CrcFunction, E2EMessageSpec, E2EProfile, crc_of
 from hil.errors import DbcError
 
-__all__ = ["AutosarHeaderProfile", "HeaderLayout"]
+__all__ = ["PROFILES", "AutosarHeaderProfile", "HeaderLayout"]
 
 Protect = Callable[..., None]
 
@@ -168,7 +168,8 @@ class AutosarHeaderProfile:
         return crc
 
 
-_PROFILES = (
+#: The profiles of this module, registered by :mod:`hil.can.e2e`.
+PROFILES: tuple[E2EProfile, ...] = (
     AutosarHeaderProfile(
         "autosar_p04",
         HeaderLayout(
@@ -258,5 +259,3 @@ _PROFILES = (
         data_id_mode=E2E_P11_DATAID_NIBBLE,
     ),
 )
-for _profile in _PROFILES:
-    register_profile(_profile)

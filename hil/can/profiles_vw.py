@@ -24,17 +24,18 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from types import MappingProxyType
 
-from hil.can.e2e import (
+from hil.can.e2e_base import (
     Bytes,
     CrcFunction,
     E2EMessageSpec,
+    E2EProfile,
     make_crc8_table,
-    register_profile,
     table_crc8,
 )
 from hil.errors import DbcError
 
 __all__ = [
+    "PROFILES",
     "VW_DATA_ID_LISTS",
     "VW_PROFILE",
     "VwCrc8Profile",
@@ -143,4 +144,5 @@ class VwCrc8Profile:
 
 
 VW_PROFILE = VwCrc8Profile()
-register_profile(VW_PROFILE)
+#: The profiles of this module, registered by :mod:`hil.can.e2e`.
+PROFILES: tuple[E2EProfile, ...] = (VW_PROFILE,)
