@@ -1,0 +1,81 @@
+"""What a process of the ``hil`` command imports: only what its subcommand uses (issue 27).
+
+Startup is part of every command's time (a campaign runs thousands), so the heavy libraries
+(matplotlib, numpy, Dask, SciPy, pandas, asammdf, FMPy, odxtools) are imported where they are
+used, and ``hil tcu`` (the reference TCU alone, e.g. as a lock-step client) does not build the
+plant it never steps: :mod:`plant` loads its names on first use.  Each check runs in a fresh
+interpreter, since this test process has imported everything already.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+HEAVY = ("matplotlib", "numpy", "dask", "scipy", "pandas", "asammdf", "fmpy", "odxtools", "PIL")
+
+
+def _modules_after(code: str) -> tuple[str, set[str]]:
+    """(last printed line before the module list, the modules loaded) of ``code`` run alone."""
+    script = code + "\nimport sys\nprint('\\n'.join(sorted(sys.modules)))\n"
+    proc = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT, timeout=300
+    )
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    return (lines[0] if lines else ""), set(lines)
+
+
+def _tops(modules: set[str]) -> set[str]:
+    return {m.split(".")[0] for m in modules}
+
+
+def test_building_the_cli_imports_no_heavy_library() -> None:
+    """As the ``hil`` process does it (:func:`hil.cli.console_main`: python-can without the
+    asammdf its MF4 module would import)."""
+    code = (
+        "from hil.python_can_import import import_python_can_without_mf4\n"
+        "import_python_can_without_mf4()\n"
+        "from hil.cli import build_parser\n"
+        "build_parser()"
+    )
+    _, modules = _modules_after(code)
+    assert _tops(modules) & set(HEAVY) == set()
+
+
+def test_the_tcu_command_imports_neither_the_plant_nor_the_bench(tmp_path: Path) -> None:
+    code = (
+        "import sys\n"
+        "from hil.cli import console_main\n"
+        f"sys.argv = ['hil', 'tcu', '--sil', 'unix:{tmp_path / 'none.sock'}',"
+        " '--connect-timeout', '0.01']\n"
+        "print(console_main())"  # exit 2: nothing listens; the node was built before connecting
+    )
+    exit_code, modules = _modules_after(code)
+    assert exit_code == "2"
+    assert "hil.tcu.node" in modules and "hil.sil.client" in modules
+    assert _tops(modules) & set(HEAVY) == set()
+    loaded = {m for m in modules if m.startswith(("plant.", "hil.scenario", "hil.bench"))}
+    assert loaded <= {"plant.input_numbers", "plant.interface", "plant.errors"}, loaded
+
+
+def test_the_plant_package_gives_its_names_on_first_use() -> None:
+    code = (
+        "import sys\n"
+        "import plant\n"
+        "before = 'plant.model' in sys.modules\n"
+        "from plant import Plant, load_vehicle\n"
+        "p = Plant(load_vehicle('paper_dsg'), dt_s=0.001)\n"
+        "print(before, type(p).__module__, 'compiled' in dir(plant))"
+    )
+    first, _ = _modules_after(code)
+    assert first == "False plant.model True"
+    proc = subprocess.run(
+        [sys.executable, "-c", "import plant; plant.no_such_name"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert proc.returncode == 1 and "has no attribute 'no_such_name'" in proc.stderr
