@@ -26,7 +26,7 @@ import os
 import shutil
 import tempfile
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -40,25 +40,26 @@ from hil.can.event_spool import EventSpool
 from hil.can.supervision import SupervisionEvent
 from hil.clock import RealTimeClock, VirtualClock
 from hil.errors import ConfigError, MapError, TcuError
-from hil.faults import CanFault, Fault
+from hil.faults import CanFault
 from hil.interrupts import at_once, deferred, discard_pending, take_pending
-from hil.interrupts import pending as interrupts_pending
 from hil.recorder import VIRTUAL_EPOCH_S, CanRecorder
 from hil.recorder_mf4 import Mf4Recorder
 from hil.signal_map import SignalMap, check_tcu_fields, cross_check, load_signal_map
 from hil.uds.tester import Exchange
 from plant import compiled as plant_compiled
 
-from .applicability import UDS_CHECK_TYPES, Applicability, resolve, with_not_applicable
+from .applicability import Applicability, resolve, with_not_applicable
 from .checks import CheckMonitor, signals_read
 from .measurements import Measurement
 from .metrics import RunMetrics
 from .model import Scenario
+from .run_nodes import fmu_nodes as open_fmu_nodes
+from .run_parts import TRACE_SIGNALS, close_all, fault_counter, message_timings, uds_session
 from .signals import SignalNames
+from .startup import StartupWatch, stopper
 from .timeline import TimelinePlayer
 from .trace import TraceWriter
-from .uds_actions import UdsSession
-from .validity import InvalidPeriod, MessageTiming, PeriodTracker
+from .validity import InvalidPeriod, PeriodTracker
 
 __all__ = [
     "CAN_LOG",
@@ -88,56 +89,6 @@ SCENARIO_COPY = "scenario.yaml"
 
 _NS = 1_000_000_000
 _RUN_COUNTER = itertools.count(1)
-
-# Trace columns (names in the scenario namespace); the observed TCU signals follow them.
-TRACE_SIGNALS: tuple[str, ...] = (
-    "speed_kmh",
-    "vehicle_accel_mps2",
-    "distance_m",
-    "engine_speed_rpm",
-    "engine_torque_nm",
-    "fuel_cut",
-    "shaft1_speed_rpm",
-    "shaft2_speed_rpm",
-    "gear",
-    "shaft1_gear",
-    "shaft2_gear",
-    "clutch1_torque_nm",
-    "clutch2_torque_nm",
-    "clutch1_capacity_nm",
-    "clutch2_capacity_nm",
-    "clutch1_locked",
-    "clutch2_locked",
-    "clutch1_slip_rpm",
-    "clutch2_slip_rpm",
-    "clutch1_pressure_cmd_bar",
-    "clutch2_pressure_cmd_bar",
-    "sensors.clutch1_pressure_bar",
-    "sensors.clutch2_pressure_bar",
-    "sensors.line_pressure_bar",
-    "wheel_torque_nm",
-    "synchro_torque_nm",
-    "clutch1_temp_c",
-    "clutch2_temp_c",
-    "clutch1_energy_j",
-    "clutch2_energy_j",
-    "rail1_position_mm",
-    "rail2_position_mm",
-    "rail3_position_mm",
-    "rail4_position_mm",
-    "rail1_target_mm",
-    "rail2_target_mm",
-    "rail3_target_mm",
-    "rail4_target_mm",
-    "engine_torque_request_nm",
-    "engine_intervention",
-    "pedal_pct",
-    "brake_pressure_bar",
-    "selector",
-    "paddle_up",
-    "paddle_down",
-    "grade_pct",
-)
 
 
 @dataclass(frozen=True)
@@ -597,7 +548,7 @@ def _run_in(
         spool = EventSpool(work / EVENTS_SPOOL)
         bench.event_log.add_sink(spool)
         period_tracker = PeriodTracker(
-            _message_timings(signal_map, bench),
+            message_timings(signal_map, bench),
             scenario.faults,
             scenario.allow,
             startup_ns=int(scenario.tcu.startup_timeout_s * _NS),
@@ -633,7 +584,7 @@ def _run_in(
                 on_listening=options.on_listening,
             )
             bench.add_node(lockstep)
-        fmu_nodes = _fmu_nodes(scenario, bench, realtime, options)
+        fmu_nodes = open_fmu_nodes(scenario, bench, realtime, options.fmu_in_process)
         # start-up like a car: terminal 15 off before scenario time 0, on from t = 0 (the
         # timeline's ignition, on unless it says otherwise), off again after the run
         bench.send_now("ignition", 0.0)
@@ -641,7 +592,7 @@ def _run_in(
             # the external TCU gets that frame stamped t = 0, as the log has it (its first poll
             # is at the first plant step, which would stamp it with the first "on" frame)
             lockstep.poll(bench.now_ns)
-        uds = _uds_session(scenario, bench, applicability)
+        uds = uds_session(scenario, bench, applicability)
         names = SignalNames(signal_map.observed_names(), signal_map.received_names())
         observed = tuple(sorted(signal_map.observed_names()))
         wanted = signals_read(applicability.checks)
@@ -652,7 +603,7 @@ def _run_in(
             [c.removeprefix("sensors.") for c in columns] + ["faults_active", "jerk_mps3"],
         )
         read_columns = names.row_reader(bench, columns)
-        faults_active = _fault_counter(scenario.faults)
+        faults_active = fault_counter(scenario.faults)
         player = TimelinePlayer(
             scenario.changes,
             scenario.initial,
@@ -688,13 +639,13 @@ def _run_in(
             bench.add_observer(scenario.step_ns, lambda b, t_ns: session.step(t_ns))
         on_trace(bench, 0)
         bench.add_observer(scenario.trace_ns, on_trace)
-        startup = _StartupWatch(bench, signal_map, int(scenario.tcu.startup_timeout_s * _NS))
+        startup = StartupWatch(bench, signal_map, int(scenario.tcu.startup_timeout_s * _NS))
         if realtime:
             # t = 0 now, not when the bench was built (loading DBCs and the TCU takes ~0.1 s,
             # which would start the run that late and count every early step as an overrun)
             bench.clock = RealTimeClock()
         wall0 = time.perf_counter()
-        stop = _stopper(startup, options.progress, scenario.duration_ns, wall0)
+        stop = stopper(startup, options.progress, scenario.duration_ns, wall0)
         interrupted = False
         aborted: str | None = None
         at_once(False)  # from the first step on, a signal is taken between two steps
@@ -786,7 +737,7 @@ def _run_in(
         at_once(False)  # closing is never cut short
         # Every one of these runs, whatever the others raise (a full disk fails the trace and
         # the log): buses are always shut down and files closed; the first error is raised.
-        _close_all(
+        close_all(
             ([trace.close] if trace is not None else [])
             + [bus.shutdown for bus in tcu_buses.values()]
             + (
@@ -800,170 +751,6 @@ def _run_in(
             + ([bench.close] if bench is not None else [])
             + [recorder.close]
         )
-
-
-def _fmu_nodes(scenario: Scenario, bench: Bench, realtime: bool, options: RunOptions) -> Any:
-    """The run's FMU nodes (``fmus:``/``--fmu`` and a TCU of kind fmu) on the bench, or None."""
-    if not scenario.fmus and scenario.tcu.kind != "fmu":
-        return None
-    from hil.faults import CanFault
-    from hil.fmi.nodes import FmuNodes
-
-    if realtime:
-        raise ConfigError("FMUs run in virtual time: --fmu and --tcu fmu: cannot use --realtime")
-    wired = [s for s in bench.bus_specs.values() if s.interface != "virtual"]
-    if wired:
-        raise ConfigError(
-            f"FMUs run on the bench's own virtual buses; bus spec {wired[0]} cannot be used "
-            "with them"
-        )
-    silences = [f for f in scenario.faults if isinstance(f, CanFault) and f.kind == "silence"]
-
-    def silenced(bus: str, t_ns: int) -> bool:
-        return any(f.bus == bus and f.window.active(t_ns) for f in silences)
-
-    nodes = FmuNodes(
-        bench.bus_specs,
-        step_ns=scenario.step_ns,
-        silenced=silenced,
-        isolate=not options.fmu_in_process,
-    )
-    try:
-        if scenario.tcu.kind == "fmu":
-            assert scenario.tcu.fmu is not None
-            bench.add_node(_tcu_fmu(scenario, bench, nodes))
-        for spec in scenario.fmus:
-            bench.add_node(nodes.add_node(spec))
-    except BaseException:
-        nodes.close()
-        raise
-    return nodes
-
-
-def _tcu_fmu(scenario: Scenario, bench: Bench, nodes: Any) -> Any:
-    """The TCU FMU as a node: bus level when it has FMI-LS-BUS terminals, else signal level
-    (the TCU map's frames packed and unpacked by the bench, :mod:`hil.tcu.fmu_node`)."""
-    from hil.fmi.archive import bus_terminals, open_fmu
-
-    assert scenario.tcu.fmu is not None
-    archive = open_fmu(Path(scenario.tcu.fmu), what="TCU FMU")
-    try:
-        terminals = bus_terminals(archive)
-    except BaseException:
-        archive.close()
-        raise
-    if terminals:
-        return nodes.add_tcu(archive.path, archive)
-    from hil.tcu.calibration import load_calibration
-    from hil.tcu.fmu_node import open_signal_fmu
-
-    signal_map = bench.map
-    missing = [b for b in ("vehicle", "plant") if b not in signal_map.buses]
-    if missing:
-        archive.close()
-        raise MapError(
-            f"{signal_map.path}: a signal-level TCU FMU needs the buses 'vehicle' and 'plant'"
-        )
-    buses = {
-        name: open_bus(spec, fd=signal_map.buses[name].db.is_fd)
-        for name, spec in bench.bus_specs.items()
-    }
-    try:
-        node = open_signal_fmu(
-            archive,
-            buses,
-            vehicle_dbc=signal_map.buses["vehicle"].db.path,
-            plant_dbc=signal_map.buses["plant"].db.path,
-            calibration=load_calibration(scenario.tcu.calibration),
-            tcu_map=Path(scenario.tcu.tcu_map) if scenario.tcu.tcu_map else None,
-            step_ns=scenario.step_ns,
-        )
-    except BaseException:
-        for bus in buses.values():
-            bus.shutdown()
-        raise
-    node.closers = [bus.shutdown for bus in buses.values()]
-    try:  # the binding checks of the in-process reference TCU: its frames are the TCU map's
-        cross_check(signal_map, node.used_codecs, node.map_spec.path)
-        check_tcu_fields(*node.field_bindings(), node.map_spec.path)
-    except BaseException:
-        node.close()
-        raise
-    nodes.add_other(node)
-    return node
-
-
-def _close_all(closers: list[Callable[[], object]]) -> None:
-    first: BaseException | None = None
-    for close in closers:
-        try:
-            close()
-        except BaseException as exc:
-            first = first or exc
-    if first is not None:
-        raise first
-
-
-def _fault_counter(faults: Sequence[Fault]) -> Callable[[int], int]:
-    """The trace's ``faults_active``: how many of ``faults`` are active at a time (with no
-    faults, always 0: nothing to look at per row)."""
-    windows = tuple(f.window for f in faults)
-    if not windows:
-        return lambda t_ns: 0
-    return lambda t_ns: sum(1 for w in windows if w.active(t_ns))
-
-
-def _declared_p2(scenario: Scenario) -> tuple[float, float] | None:
-    """(P2, P2*) in ms as the TCU description declares them (None: the tester's defaults, 50
-    and 5000 ms, until a session response gives the TCU's own)."""
-    description = scenario.tcu.description
-    if description is None or description.diagnostics is None:
-        return None
-    return description.diagnostics.p2_ms, description.diagnostics.p2_star_ms
-
-
-def _fault_classes(scenario: Scenario) -> dict[int, str]:
-    """DTC number -> fault class, as the TCU description declares them (empty: none)."""
-    description = scenario.tcu.description
-    if description is None or description.diagnostics is None:
-        return {}
-    return {d.number: d.fault_class for d in description.diagnostics.dtcs}
-
-
-def _uds_session(
-    scenario: Scenario, bench: Bench, applicability: Applicability
-) -> UdsSession | None:
-    """The bench's UDS tester, when the scenario sends a request or checks through UDS (and
-    the TCU serves UDS: without an address its UDS checks do not apply)."""
-    uds_checks = tuple(c for c in applicability.checks if isinstance(c, UDS_CHECK_TYPES))
-    addressing = scenario.diagnostics
-    if addressing is None or (not applicability.actions and not uds_checks):
-        return None
-    session = UdsSession(
-        addressing,
-        applicability.actions,
-        uds_checks,
-        lambda msg: bench.send_frame(addressing.bus, msg),
-        lambda: bench.now_ns,
-        _fault_classes(scenario),
-        _declared_p2(scenario),
-    )
-    bench.attach_tester(session.on_frame, addressing)
-    return session
-
-
-def _message_timings(signal_map: SignalMap, bench: Bench) -> list[MessageTiming]:
-    """What the verdict needs of each message the bench receives."""
-    return [
-        MessageTiming(
-            bus,
-            rm.codec.name,
-            bench.receivers[bus].supervisor(rm.codec.frame_id).timeout_ns,
-            round(rm.codec.cycle_time_ms * 1_000_000) if rm.codec.cycle_time_ms else None,
-        )
-        for bus, bus_map in signal_map.buses.items()
-        for rm in bus_map.receive
-    ]
 
 
 def _mf4_reader(log: Path) -> Any:
@@ -991,111 +778,3 @@ def _add_bus_timing(result: RunResult, signal_map: SignalMap, log: Path) -> None
     loads = bus_load(frames, bitrates, float(result.timing.get("sim_time_s") or 0.0), data_bitrates)
     for name, load in loads.items():
         result.frames.setdefault(name, {})["bus"] = load.as_dict(names[name])
-
-
-class _StartupWatch:
-    """Says when every message by which the TCU actuates the plant (a received message with an
-    ``input`` signal) has become valid, or that the startup timeout passed without it."""
-
-    def __init__(self, bench: Bench, signal_map: SignalMap, timeout_ns: int) -> None:
-        self.bench = bench
-        self.timeout_ns = timeout_ns
-        self.pending = [
-            (bus, rm.codec.key, rm.codec.name)
-            for bus, bus_map in signal_map.buses.items()
-            for rm in bus_map.receive
-            if any(sig.input is not None for sig in rm.signals)
-        ]
-        self.failed: str | None = None
-        self.rejected: list[tuple[str, str, dict[str, int]]] | None = None
-        """(bus, message, rejected frames by reason) of the messages whose frames came but were
-        all refused by the timeout."""
-        self._stopped_ns = 0
-        self._next_ns = 0
-
-    def poll(self, t_ns: int) -> bool:
-        """True when the run must stop (the timeout passed with messages still invalid)."""
-        if t_ns < self._next_ns:
-            return False
-        self._next_ns = t_ns + 10_000_000
-        receivers = self.bench.receivers
-        self.pending = [p for p in self.pending if not receivers[p[0]].is_valid(p[1])]
-        if self.pending and t_ns >= self.timeout_ns:
-            refused = [
-                (bus, name, dict(receivers[bus].supervisor(key).rejected))
-                for bus, key, name in self.pending
-            ]
-            if any(counts for _, _, counts in refused):
-                self.rejected = [r for r in refused if r[2]]
-                self._stopped_ns = t_ns
-                return True
-            missing = ", ".join(f"{name} on bus {bus!r}" for bus, _, name in self.pending)
-            self.failed = (
-                f"the TCU sent no valid {missing} within {self.timeout_ns / _NS:g} s "
-                "(is it connected, running and on the right bus spec?)"
-            )
-            return True
-        return False
-
-    def _why(self) -> str:
-        assert self.rejected is not None
-        return "; ".join(
-            f"{name} on bus {bus!r}: "
-            + ", ".join(f"{n} {reason}" for reason, n in sorted(counts.items()))
-            for bus, name, counts in self.rejected
-        )
-
-    def rejected_check(self) -> Measurement:
-        """The failed start-up check of a run stopped because the TCU's frames were refused."""
-        return Measurement(
-            name="TCU frames accepted at start-up",
-            unit="",
-            value=None,
-            limit=f"valid within {self.timeout_ns / _NS:g} s",
-            passed=False,
-            detail=f"every frame was rejected: {self._why()}",
-        )
-
-    def rejected_events(self) -> list[SupervisionEvent]:
-        assert self.rejected is not None
-        return [
-            SupervisionEvent(
-                time_ns=self._stopped_ns,
-                bus=bus,
-                message=name,
-                valid=False,
-                reason="start-up stopped: every frame rejected ("
-                + ", ".join(f"{n} {reason}" for reason, n in sorted(counts.items()))
-                + ")",
-            )
-            for bus, name, counts in self.rejected
-        ]
-
-
-def _stopper(
-    startup: _StartupWatch,
-    progress: Callable[[float, float], None] | None,
-    duration_ns: int,
-    wall0: float,
-) -> Callable[[], bool]:
-    """The bench's should_stop: the startup watch, and a progress call now and then."""
-    state = {"steps": 0, "next_wall": wall0 + 0.5}
-    bench = startup.bench
-
-    def should_stop() -> bool:
-        if interrupts_pending():  # Ctrl-C / SIGTERM, taken between two steps
-            take_pending()
-        state["steps"] += 1
-        if state["steps"] % 10:
-            return False
-        t_ns = bench.now_ns
-        if startup.pending and startup.poll(t_ns):
-            return True
-        if progress is not None and state["steps"] % 500 == 0:
-            now = time.perf_counter()
-            if now >= state["next_wall"]:
-                state["next_wall"] = now + 0.5
-                progress(t_ns / _NS, duration_ns / _NS)
-        return False
-
-    return should_stop
