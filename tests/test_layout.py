@@ -41,7 +41,6 @@ KNOWN_OVERSIZE: frozenset[tuple[str, str]] = frozenset(
         ("hil/scenario/plots.py", "_driveline"),
         ("hil/scenario/runner.py", "_run_in"),
         ("hil/signal_map.py", "_parse_bus"),
-        ("hil/tcu/controller.py", "TcuController"),
         ("hil/tcu/signals.py", "read_tcu_map"),
         ("plant/driveline.py", "Driveline"),
     }

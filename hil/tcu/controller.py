@@ -16,21 +16,34 @@ machine over the parts that do the work:
 
 Limp home narrows the gears the strategy may use (a suspect shaft, a gear that will not engage)
 or freezes the gear (speeds or fork positions unknown); everything else stays the same code.
+
+Each concern is a module of its own, so this one is only the mode machine: what the TCU believes
+about the vehicle (:mod:`hil.tcu.vehicle_state`: measured values and their substitutes), what the
+driver asks (:mod:`hil.tcu.driver`: lever, paddles, manual mode), which gear it wants
+(:mod:`hil.tcu.gear_choice`: the schedule under the limp-home limits, the preselection), the
+clutches' torques and pressure commands (:mod:`hil.tcu.clutch_control`), the engine guard when
+the drive is lost (:mod:`hil.tcu.engine_guard`) and the status it reports (:mod:`hil.tcu.status`).
 """
 
 from __future__ import annotations
 
 from hil.tcu.calibration import TcuCalibration
 from hil.tcu.clutch import ClutchModel
+from hil.tcu.clutch_control import ClutchControl
 from hil.tcu.diagnostics import Diagnostics
+from hil.tcu.driver import DriverCommands
 from hil.tcu.dtc_memory import DtcMemory
-from hil.tcu.gearbox import REVERSE, shaft_of_gear, status_gear_code
+from hil.tcu.engine_guard import OpenEngineGuard
+from hil.tcu.gear_choice import GearChoice
+from hil.tcu.gearbox import REVERSE, shaft_of_gear
 from hil.tcu.launch import EngageController
 from hil.tcu.rails import ShaftRails
 from hil.tcu.schedule import ShiftSchedule
 from hil.tcu.shift import Phase, ShiftSequencer
+from hil.tcu.status import CARRYING_MODES, SLIPPING_MODES, Mode, write_status
 from hil.tcu.traction import TractionLimiter
-from hil.tcu.values import TcuInputs, TcuOutputs, TcuState
+from hil.tcu.values import TcuInputs, TcuOutputs
+from hil.tcu.vehicle_state import VehicleState
 from hil.uds.description import SNAPSHOT_DIDS, did_config
 
 __all__ = ["CYCLE_NS", "Mode", "TcuController"]
@@ -40,33 +53,22 @@ _CODECS = did_config()
 CYCLE_NS = 10_000_000
 """The controller's cycle: 10 ms."""
 
-# Selector lever codes (DBC value table SelectorLever) and status codes.
-_P, _R, _N, _D, _S = 0, 1, 2, 3, 4
-_M = 5
-_DISPLAY_P = 8
-
-
-class Mode:
-    INIT = "init"
-    NEUTRAL = "neutral"
-    ENGAGE = "engage"
-    DRIVE = "drive"
-    SHIFT = "shift"
-    SAFE = "safe"
-
-
-_DRIVE_LEVERS = frozenset({_D, _S})
-"""Lever positions asking for forward drive (the paddles shift in these)."""
-_CARRYING_MODES = frozenset({Mode.ENGAGE, Mode.DRIVE, Mode.SHIFT})
-"""Modes in which a clutch carries the drive, or is taking it up."""
-_SLIPPING_MODES = frozenset({Mode.ENGAGE, Mode.SHIFT})
-"""Modes that slip a clutch on purpose (a launch, a shift)."""
 _BEFORE_INERTIA = frozenset({Phase.FILL, Phase.TORQUE, Phase.RELEASE})
 """Shift phases before the engine speed moves towards the new gear."""
+_ENGAGE_AFTER_OPEN_S = 0.03
+"""Both clutches open this long before a launch clutch takes up the drive."""
 
 
 class TcuController:
-    """``step(inputs, now_ns) -> outputs`` at a 10 ms cycle (see the module docstring)."""
+    """``step(inputs, now_ns) -> outputs`` at a 10 ms cycle (see the module docstring).
+
+    The parts, each its own module: what the TCU believes about the vehicle (:attr:`state`),
+    what the driver asks (:attr:`driver`), which gear it wants (:attr:`choice`: the schedule
+    under the limp-home limits), the clutches (:attr:`clutches`), the synchronisers
+    (:attr:`rails`), the launch (:attr:`engage`), the shift (:attr:`sequencer`), traction
+    control, the engine guard, the diagnostics and the status it reports.  This class is the
+    mode machine that uses them.
+    """
 
     def __init__(self, cal: TcuCalibration, memory: DtcMemory | None = None) -> None:
         """``memory``: the fault memory to report to (the node keeps one over ignition cycles);
@@ -79,10 +81,15 @@ class TcuController:
         self.diagnostics = Diagnostics(cal, memory, snapshot=self.snapshot)
         self.traction = TractionLimiter(cal)
         self.rails = {1: ShaftRails(1, cal), 2: ShaftRails(2, cal)}
+        self.state = VehicleState(cal, self.diagnostics, self.rails)
+        self.driver = DriverCommands(cal)
+        self.choice = GearChoice(
+            cal, self.schedule, self.diagnostics, self.rails, self.state, self.driver
+        )
+        self.clutches = ClutchControl(self.clutch, self.rails)
+        self.engine_guard = OpenEngineGuard(cal)
         self.out = TcuOutputs()
-        gb = cal.gearbox
-        self._ratio = gb.overall_ratios()
-        self._kmh_per_rpm = 2.0 * 3.141592653589793 / 60.0 * gb.wheel_radius_m * 3.6
+        self._ratio = self.state.ratio
         self._mode_handlers = {
             Mode.NEUTRAL: self._neutral,
             Mode.ENGAGE: self._engaged_slipping,
@@ -99,100 +106,27 @@ class TcuController:
         self.gear = 0
         """The gear carrying (or about to carry) the drive; the from-gear during a shift."""
         self.target_gear = 0
-        self.manual = False
-        self._manual_until_ns = 0
-        self._manual_gear = 0
-        """The gear the paddles asked for and the strategy still pursues (0 none): one step
-        from the engaged gear at most, held until the shift is done or the request is dropped."""
-        self._lever = _N
-        self._paddle_up = False
-        self._paddle_down = False
         self._last_ns: int | None = None
-        self._positions = [0.0, 0.0, 0.0, 0.0]
-        self._out_rpm = 0.0
-        self._out_accel = 0.0
-        self._prev_out: float | None = None
-        self._clutch_open_s = [0.0, 1.0, 1.0]
-        self._torque = [0.0, 0.0, 0.0]
-        self._prefill = [False, False, False]
         self.shift_log: list[tuple[int, int, int, str, float]] = []
         """(start ns, from, to, kind, duration s) of every completed shift."""
         self._shift_start_ns = 0
-        # per-cycle values shared by the mode handlers
-        self._n_e = 0.0
-        self._te = 0.0
-        self._td = 0.0
-        self._engine_max = 0.0
-        self._pedal = 0.0
-        self._brake = False
-        self._speed = 0.0
-        self._wheel_slip = 0.0
         self._dt = 0.01
         self._now = 0
 
-    # ------------------------------------------------------------------ helpers
-    def shaft_speed(self, shaft: int, inp: TcuInputs) -> float:
-        """Measured input-shaft speed, or output speed x ratio of the gear engaged on it."""
-        if inp.shaft_speeds_valid and self.diagnostics.shaft_ok[shaft]:
-            return inp.shaft1_speed_rpm if shaft == 1 else inp.shaft2_speed_rpm
-        gear = self.rails[shaft].engaged_gear
-        return self._out_rpm * self._ratio[gear]
-
-    def gear_speed(self, gear: int) -> float:
-        """Input-shaft speed the gear would impose at the present output speed."""
-        return self._out_rpm * self._ratio[gear]
-
-    def allowed(self, gear: int) -> bool:
-        if gear == 0:
-            return True
-        shaft = shaft_of_gear(gear)
-        return self.diagnostics.shaft_ok[shaft] and gear not in self.rails[shaft].failed_gears
-
-    def _best_forward(self, wanted: int) -> int:
-        """The allowed forward gear nearest to ``wanted`` that keeps the engine in range."""
-        if self.allowed(wanted):
-            return wanted
-        s = self.cal.schedule
-        best, best_cost = 0, 1e9
-        for gear in (1, 2, 3, 4, 5, 6):
-            if not self.allowed(gear):
-                continue
-            rpm = self.gear_speed(gear)
-            cost = abs(gear - wanted) + (10.0 if rpm > s.manual_max_rpm else 0.0)
-            if gear > 1 and rpm < s.manual_min_rpm and self._speed > 8.0:
-                cost += 5.0
-            if cost < best_cost:
-                best, best_cost = gear, cost
-        return best
-
-    def _launch_gear(self, reverse: bool) -> int:
-        if reverse:
-            return REVERSE if self.allowed(REVERSE) else 0
-        if self._speed < 8.0:
-            return self._best_forward(1)
-        wanted = self.schedule.gear_for_speed(self._pedal, self._speed, self._lever == _S)
-        return self._best_forward(wanted)
-
-    def _request(self) -> str:
-        """What the lever asks for: 'N', 'D' or 'R' (a direction change waits for low speed)."""
-        lever = self._lever
-        if lever == _R:
-            moving_forward = self._out_rpm * self._kmh_per_rpm > self.cal.schedule.reverse_max_kmh
-            return "N" if moving_forward else "R"
-        if lever in _DRIVE_LEVERS:
-            moving_back = -self._out_rpm * self._kmh_per_rpm > self.cal.schedule.reverse_max_kmh
-            return "N" if moving_back else "D"
-        return "N"
+    @property
+    def manual(self) -> bool:
+        """Whether the paddles drive (manual mode in D or S)."""
+        return self.driver.manual
 
     # ------------------------------------------------------------------ diagnostics data
     def diagnostic_values(self) -> dict[int, tuple[float, ...]]:
         """Physical values of the numeric DIDs of :mod:`hil.uds.description`, now."""
         inp = self._inp
-        speed = inp.vehicle_speed_kmh if inp.brake_valid else self._speed
+        speed = inp.vehicle_speed_kmh if inp.brake_valid else self.state.speed
         kiss = self.clutch.kiss_bar
         return {
             0x0100: (speed,),
-            0x0101: (self._n_e,),
+            0x0101: (self.state.n_e,),
             0x0102: (float(self.out.gear_actual), float(self.out.gear_target)),
             0x0103: (inp.clutch1_temp_c, inp.clutch2_temp_c),
             0x0104: (kiss, kiss),
@@ -215,7 +149,8 @@ class TcuController:
         self._last_ns = now_ns
         self._dt = dt
         self._now = now_ns
-        self._read_inputs(inp, dt)
+        self.state.read(inp, dt, self.gear)
+        self.driver.read(inp, now_ns)
         failed_rail = self._take_failed_rail()
         out = self.out
         self._inp = inp
@@ -249,72 +184,10 @@ class TcuController:
                 rails.failed_rail = None
         return failed_rail
 
-    def _read_inputs(self, inp: TcuInputs, dt: float) -> None:
-        if inp.rails_valid:
-            p = self._positions
-            p[0] = inp.rail1_position_mm
-            p[1] = inp.rail2_position_mm
-            p[2] = inp.rail3_position_mm
-            p[3] = inp.rail4_position_mm
-        self.rails[1].read_engaged(self._positions)
-        self.rails[2].read_engaged(self._positions)
-        if inp.shaft_speeds_valid:
-            out_rpm = inp.output_speed_rpm
-        elif inp.brake_valid and self.diagnostics.vehicle_speed_ok:
-            sign = -1.0 if inp.driving_direction == 2 else 1.0
-            out_rpm = sign * inp.vehicle_speed_kmh / self._kmh_per_rpm
-        elif inp.wheels_valid:
-            mean = 0.5 * (inp.wheel_speed_fl_kmh + inp.wheel_speed_fr_kmh)
-            out_rpm = (-1.0 if self._out_rpm < 0.0 else 1.0) * mean / self._kmh_per_rpm
-        else:
-            out_rpm = self._out_rpm
-        if self._prev_out is not None:
-            raw = (out_rpm - self._prev_out) / dt
-            self._out_accel += (raw - self._out_accel) * dt / (0.04 + dt)
-        self._prev_out = out_rpm
-        self._out_rpm = out_rpm
-        self._speed = abs(out_rpm) * self._kmh_per_rpm
-        if inp.engine_valid:
-            self._n_e = inp.engine_speed_rpm
-            self._te = inp.engine_torque_nm
-            self._pedal = inp.pedal_pct
-        else:
-            shaft = shaft_of_gear(self.gear)
-            self._n_e = self.shaft_speed(shaft, inp) if shaft else self.cal.engine.idle_rpm
-            self._te = 0.0
-            self._pedal = 0.0
-        self._td = inp.engine_torque_demand_nm if inp.engine_torques_valid else self._te
-        # full-load torque now (0: unknown, so no torque-phase boost is asked for)
-        self._engine_max = inp.engine_torque_max_nm if inp.engine_torques_valid else 0.0
-        if inp.shaft_speeds_valid and inp.brake_valid and self.diagnostics.vehicle_speed_ok:
-            self._wheel_slip = self._speed - inp.vehicle_speed_kmh
-        elif inp.shaft_speeds_valid and inp.wheels_valid:
-            # the ESP's speed is not believed: the undriven rear wheels give the car's speed
-            # (front-wheel drive, as the output-speed substitute below assumes too)
-            rear = 0.5 * (inp.wheel_speed_rl_kmh + inp.wheel_speed_rr_kmh)
-            self._wheel_slip = self._speed - rear
-        else:
-            self._wheel_slip = 0.0
-        self._brake = inp.brake_valid and inp.brake_pedal_pressed > 0.5
-        if inp.selector_valid:
-            lever = int(inp.selector_lever + 0.5)
-            if lever != self._lever:
-                self.manual = False
-            self._lever = lever if 0 <= lever <= 4 else _N
-            up = inp.paddle_up > 0.5
-            down = inp.paddle_down > 0.5
-            self._edge_up = up and not self._paddle_up
-            self._edge_down = down and not self._paddle_down
-            self._paddle_up, self._paddle_down = up, down
-        else:
-            self._edge_up = self._edge_down = False
-        if (self._edge_up or self._edge_down) and self._lever in _DRIVE_LEVERS:
-            self.manual = True
-            self._manual_until_ns = self._now + int(self.cal.schedule.manual_timeout_s * 1e9)
-        elif self.manual and self._lever == _D and self._now > self._manual_until_ns:
-            self.manual = False
-        if not self.manual:
-            self._manual_gear = 0
+    def _request(self) -> str:
+        """What the lever asks for: 'N', 'D' or 'R' (a direction change waits for low speed)."""
+        state = self.state
+        return self.driver.request(state.out_rpm * state.kmh_per_rpm)
 
     # ------------------------------------------------------------------ modes
     def _update_mode(self, inp: TcuInputs) -> None:
@@ -334,75 +207,54 @@ class TcuController:
             return
         if self.mode == Mode.SAFE:
             self._to_neutral()
-        if self.mode in _CARRYING_MODES and inp.engine_valid:
-            self.traction.update(self._wheel_slip, self._te, self._td, self._dt)
+        state = self.state
+        if self.mode in CARRYING_MODES and inp.engine_valid:
+            self.traction.update(state.wheel_slip, state.te, state.td, self._dt)
         else:
             self.traction.reset()
         self._mode_handlers[self.mode](inp)
 
     def _to_neutral(self) -> None:
         self.mode = Mode.NEUTRAL
-        self._manual_gear = 0
+        self.driver.manual_gear = 0
         self.sequencer.phase = Phase.IDLE
         self._set_open()
 
     def _set_open(self) -> None:
-        self._torque[1] = self._torque[2] = 0.0
-        self._prefill[1] = self._prefill[2] = False
+        self.clutches.open_both()
+        self._no_intervention()
+
+    def _no_intervention(self) -> None:
         out = self.out
         out.engine_intervention = 0
         out.engine_torque_request_nm = 0.0
 
+    def _preselect(self, shaft: int, gear: int) -> None:
+        hold = self.mode == Mode.SAFE or self.diagnostics.hold_gear
+        self.clutches.preselect(shaft, gear, self.state.positions, self._now, hold)
+
     def _neutral(self, inp: TcuInputs) -> None:
         self._set_open()
+        choice = self.choice
         request = self._request()
-        gear = self._launch_gear(request == "R")
+        gear = choice.launch_gear(request == "R")
         if request == "R":
             self._preselect(1, gear)
-            self._preselect(2, 2 if self.allowed(2) else 0)
+            self._preselect(2, 2 if choice.allowed(2) else 0)
             self.target_gear = gear
         else:
             self._preselect(shaft_of_gear(gear) or 1, gear)
             other = 2 if shaft_of_gear(gear) == 1 else 1
-            self._preselect(other, self._neighbour(gear, other))
+            self._preselect(other, choice.neighbour(gear, other))
             self.target_gear = gear if request == "D" else 0
         if request == "N" or gear == 0 or not inp.engine_valid:
             return
-        if self.rails[shaft_of_gear(gear)].engaged_gear == gear and self._clutches_open_for(0.03):
+        engaged = self.rails[shaft_of_gear(gear)].engaged_gear == gear
+        if engaged and self.clutches.open_for(_ENGAGE_AFTER_OPEN_S):
             self.mode = Mode.ENGAGE
             self.gear = gear
-            self.engage.start(self._n_e)
+            self.engage.start(self.state.n_e)
             self._engaged_slipping(inp)
-
-    def _neighbour(self, gear: int, shaft: int) -> int:
-        """The gear to hold ready on ``shaft`` next to ``gear`` (0 for none)."""
-        if gear == REVERSE or gear == 0:
-            return 2 if shaft == 2 and self.allowed(2) and self._speed < 8.0 else 0
-        up, down = gear + 1, gear - 1
-        pre = self.cal.preselect
-        prefer_down = (
-            self._out_accel * self._kmh_per_rpm / 3.6 < pre.decel_threshold_mps2 or self._brake
-        ) and not self._pedal > 50.0
-        if not prefer_down and gear < 6 and self._pedal < 5.0:
-            mid = (
-                0.5
-                * (
-                    self.schedule.upshift_kmh(gear, self._pedal)
-                    + self.schedule.downshift_kmh(gear, self._pedal)
-                )
-                if gear > 1
-                else 0.0
-            )
-            prefer_down = self._speed < mid
-        order = (down, up) if prefer_down else (up, down)
-        for cand in order:
-            if 1 <= cand <= 6 and shaft_of_gear(cand) == shaft and self.allowed(cand):
-                rpm = abs(self.gear_speed(cand))
-                if rpm <= pre.max_shaft_rpm and (
-                    cand > down or rpm >= pre.min_shaft_rpm or cand == 1
-                ):
-                    return cand
-        return 0
 
     def _engaged_slipping(self, inp: TcuInputs) -> None:
         gear = self.gear
@@ -414,19 +266,20 @@ class TcuController:
             or wrong_direction
             or not inp.engine_valid
             or self.rails[shaft].engaged_gear != gear
-            or not self.allowed(gear)
+            or not self.choice.allowed(gear)
         ):
             self._to_neutral()
             return
         other = 3 - shaft
-        self._preselect(other, self._neighbour(gear, other))
+        self._preselect(other, self.choice.neighbour(gear, other))
+        state = self.state
         torque = self.engage.step(
-            self._pedal,
-            self._brake,
-            self._n_e,
-            self._te,
-            self.shaft_speed(shaft, inp),
-            self._out_accel * self._ratio[gear],
+            state.pedal,
+            state.brake,
+            state.n_e,
+            state.te,
+            state.shaft_speed(shaft, inp),
+            state.out_accel * self._ratio[gear],
             self._dt,
         )
         out = self.out
@@ -436,14 +289,11 @@ class TcuController:
         if self.traction.active:
             if torque > limit:
                 torque = limit
-            wanted = limit + self.cal.launch.speed_gain_nm_per_rpm * (self.engage.n_ref - self._n_e)
+            wanted = limit + self.cal.launch.speed_gain_nm_per_rpm * (self.engage.n_ref - state.n_e)
             if self.diagnostics.intervention_ok:
                 out.engine_intervention = 1
                 out.engine_torque_request_nm = wanted if wanted > 0.0 else 0.0
-        self._torque[shaft] = torque
-        self._torque[other] = 0.0
-        self._prefill[shaft] = True
-        self._prefill[other] = False
+        self.clutches.carry(shaft, torque)
         self.target_gear = gear
         if self.engage.ready_to_lock:
             self.mode = Mode.DRIVE
@@ -452,7 +302,7 @@ class TcuController:
         gear = self.gear
         shaft = shaft_of_gear(gear)
         other = 3 - shaft
-        diag = self.diagnostics
+        state = self.state
         request = self._request()
         if request == "N" or (request == "R") != (gear == REVERSE):
             self._to_neutral()
@@ -460,50 +310,24 @@ class TcuController:
         if self.rails[shaft].engaged_gear != gear and inp.rails_valid:
             self._to_neutral()
             return
-        shaft_rpm = self.shaft_speed(shaft, inp)
-        if abs(shaft_rpm) < self.cal.engine.stall_guard_rpm:
-            lowest = gear == REVERSE or gear == self._best_forward(1)
-            if lowest and inp.engine_valid:
-                self.mode = Mode.ENGAGE
-                self.engage.start(self._n_e)
-                self._engaged_slipping(inp)
-            else:
-                self._to_neutral()
+        if abs(state.shaft_speed(shaft, inp)) < self.cal.engine.stall_guard_rpm:
+            self._stalling(inp, gear)
             return
         if inp.engine_valid:
-            lock = self.clutch.lock_torque(self._te, self._td)
+            lock = self.clutch.lock_torque(state.te, state.td)
         else:
             lock = self.clutch.max_torque_nm
-        self._torque[shaft] = lock
-        self._torque[other] = 0.0
-        self._prefill[shaft] = True
-        self._prefill[other] = False
+        self.clutches.carry(shaft, lock)
         if self.traction.active and self.diagnostics.intervention_ok:
             self.out.engine_intervention = 1
             self.out.engine_torque_request_nm = self.traction.limit_nm
         else:
-            self.out.engine_intervention = 0
-            self.out.engine_torque_request_nm = 0.0
-        target = gear
-        if gear != REVERSE and not diag.hold_gear:
-            if not self.allowed(gear):
-                target = self._best_forward(gear)
-            elif self.manual:
-                target = self._manual_target(gear)
-            else:
-                target = self.schedule.automatic(gear, self._pedal, self._speed, self._lever == _S)
-            if target != gear and not self.allowed(target):
-                target = self._best_forward(target)
-                if target == gear - 2 or target == gear + 2:
-                    # a same-shaft change is a slow shift: only when the engine leaves its range
-                    rpm = self._n_e
-                    s = self.cal.schedule
-                    if s.manual_min_rpm < rpm < s.manual_max_rpm:
-                        target = gear
+            self._no_intervention()
+        target = self.choice.drive_target(gear)
         self.target_gear = target
         if target == gear:
-            if gear != REVERSE and not diag.hold_gear:
-                self._preselect(other, self._neighbour(gear, other))
+            if gear != REVERSE and not self.diagnostics.hold_gear:
+                self._preselect(other, self.choice.neighbour(gear, other))
             return
         if shaft_of_gear(target) == shaft:
             self._to_neutral()
@@ -512,33 +336,37 @@ class TcuController:
         ready = (
             self.rails[other].engaged_gear == target
             and inp.engine_valid
-            and self._clutch_open_on(other)
+            and self.clutches.open_on(other)
         )
         if ready:
-            # no torque-phase boost while traction control bounds the torque
-            full_load = self._engine_max if self.traction.limit_nm > self._engine_max else 0.0
-            self.sequencer.start(
-                gear,
-                target,
-                self._te,
-                min(self._td, self.traction.limit_nm),
-                ratio_step=self._ratio[gear] / self._ratio[target],
-                engine_max_nm=full_load,
-            )
-            self._shift_start_ns = self._now
-            self.mode = Mode.SHIFT
-            self._shift(inp)
+            self._start_shift(inp, gear, target)
 
-    def _manual_target(self, gear: int) -> int:
-        """Manual mode: the paddle request pending (a pull lasts one cycle, the shift longer),
-        moved by this cycle's pulls, within one step of ``gear`` and the rpm limits."""
-        pending = self._manual_gear
-        base = pending if pending and abs(pending - gear) == 1 else gear
-        target = self.schedule.manual(base, self._edge_up, self._edge_down, self._speed)
-        if abs(target - gear) > 1:
-            target = base
-        self._manual_gear = target if target != gear else 0
-        return target
+    def _stalling(self, inp: TcuInputs, gear: int) -> None:
+        """The shaft carrying the drive turns too slowly for the engine: slip the clutch again
+        in the lowest gear (a launch), else open."""
+        lowest = gear == REVERSE or gear == self.choice.best_forward(1)
+        if lowest and inp.engine_valid:
+            self.mode = Mode.ENGAGE
+            self.engage.start(self.state.n_e)
+            self._engaged_slipping(inp)
+        else:
+            self._to_neutral()
+
+    def _start_shift(self, inp: TcuInputs, gear: int, target: int) -> None:
+        state = self.state
+        # no torque-phase boost while traction control bounds the torque
+        full_load = state.engine_max if self.traction.limit_nm > state.engine_max else 0.0
+        self.sequencer.start(
+            gear,
+            target,
+            state.te,
+            min(state.td, self.traction.limit_nm),
+            ratio_step=self._ratio[gear] / self._ratio[target],
+            engine_max_nm=full_load,
+        )
+        self._shift_start_ns = self._now
+        self.mode = Mode.SHIFT
+        self._shift(inp)
 
     def _shift(self, inp: TcuInputs) -> None:
         seq = self.sequencer
@@ -556,19 +384,17 @@ class TcuController:
             self.mode = Mode.DRIVE
             self._drive(inp)
             return
+        state = self.state
         seq.step(
-            self._te,
-            min(self._td, self.traction.limit_nm),
-            self._n_e,
-            self.shaft_speed(to_shaft, inp),
-            self._out_accel * self._ratio[seq.to_gear],
+            state.te,
+            min(state.td, self.traction.limit_nm),
+            state.n_e,
+            state.shaft_speed(to_shaft, inp),
+            state.out_accel * self._ratio[seq.to_gear],
             self._dt,
             self.diagnostics.intervention_ok,
         )
-        self._torque[from_shaft] = seq.t_off
-        self._torque[to_shaft] = seq.t_on
-        self._prefill[from_shaft] = True
-        self._prefill[to_shaft] = True
+        self.clutches.hand_over(from_shaft, seq.t_off, to_shaft, seq.t_on)
         out = self.out
         out.engine_intervention = seq.intervention if self.diagnostics.intervention_ok else 0
         out.engine_torque_request_nm = seq.request_nm if out.engine_intervention else 0.0
@@ -576,7 +402,7 @@ class TcuController:
         if seq.phase == Phase.LOCK and seq.t_off <= 0.0:
             # the off-going clutch is empty while the on-coming one locks: its shaft may
             # already preselect the next gear
-            self._preselect(from_shaft, self._neighbour(seq.to_gear, from_shaft))
+            self._preselect(from_shaft, self.choice.neighbour(seq.to_gear, from_shaft))
         if seq.phase == Phase.DONE:
             self.shift_log.append(
                 (self._shift_start_ns, seq.from_gear, seq.to_gear, seq.kind, seq.elapsed_s)
@@ -585,108 +411,25 @@ class TcuController:
             self.gear = seq.to_gear
             self.mode = Mode.DRIVE
 
-    # ------------------------------------------------------------------ rails and clutches
-    def _clutch_open_on(self, shaft: int) -> bool:
-        return self._clutch_open_s[shaft] >= 0.03
-
-    def _clutches_open_for(self, seconds: float) -> bool:
-        return self._clutch_open_s[1] >= seconds and self._clutch_open_s[2] >= seconds
-
-    def _preselect(self, shaft: int, gear: int) -> None:
-        rails = self.rails[shaft]
-        may_move = (
-            self._clutch_open_on(shaft) and self._torque[shaft] <= 0.0 and self.mode != Mode.SAFE
-        )
-        if self.diagnostics.hold_gear:
-            may_move = False
-        rails.update(gear, self._positions, self._now, may_move)
-
-    def _limit_open_engine(self, inp: TcuInputs) -> None:
-        """Both clutches open (or commanded closed while the engine runs away from both
-        shafts: the drive is lost) and the engine above ``engine.open_limit_rpm``: a torque
-        limit request (proportional to the excess speed, never above the driver's torque) keeps
-        a driver on the pedal from holding the unloaded engine on its fuel cut, as after a
-        hydraulics fault that opened the clutches at speed."""
-        if not inp.engine_valid or self.mode in _SLIPPING_MODES:
-            return  # a launch or a shift slips the clutches on purpose
-        if self._torque[1] > 0.0 or self._torque[2] > 0.0:
-            # commanded closed, yet the engine runs away from both shafts: the drive is lost
-            # (no pressure reaches the clutches)
-            if not inp.shaft_speeds_valid:
-                return
-            fastest = max(self.shaft_speed(1, inp), self.shaft_speed(2, inp))
-            if self._n_e - fastest < self.cal.diagnostics.slip_fault_rpm:
-                return
-        e = self.cal.engine
-        excess = self._n_e - e.open_limit_rpm
-        if excess <= 0.0:
-            return
-        demand = self._td if self._td > 0.0 else 0.0
-        request = demand - e.open_limit_gain_nm_per_rpm * excess
-        out = self.out
-        out.engine_intervention = 1
-        out.engine_torque_request_nm = request if request > 0.0 else 0.0
-
-    def _clutch_command(self, shaft: int) -> float:
-        """The pressure command of ``shaft``'s clutch for this cycle's torque (pre-filled unless
-        its synchroniser works or the TCU is safe); counts how long the clutch has been open."""
-        torque = self._torque[shaft]
-        moving = self.rails[shaft].busy() or (self.mode == Mode.SAFE)
-        pressure = self.clutch.pressure_for(torque, self._prefill[shaft] and not moving)
-        if torque <= 0.0:
-            self._clutch_open_s[shaft] += self._dt
-        else:
-            self._clutch_open_s[shaft] = 0.0
-        return pressure
-
+    # ------------------------------------------------------------------ outputs
     def _write_outputs(self, inp: TcuInputs) -> None:
         out = self.out
-        out.clutch1_pressure_cmd_bar = self._clutch_command(1)
-        out.clutch2_pressure_cmd_bar = self._clutch_command(2)
-        if self.mode != Mode.SAFE and self.mode != Mode.INIT:
+        mode = self.mode
+        safe = mode == Mode.SAFE
+        out.clutch1_pressure_cmd_bar = self.clutches.command(1, self._dt, safe)
+        out.clutch2_pressure_cmd_bar = self.clutches.command(2, self._dt, safe)
+        if not safe and mode != Mode.INIT:
             t1, t2 = self.rails[1].targets, self.rails[2].targets
             out.rail1_target_mm = t1[0]
             out.rail2_target_mm = t1[1]
             out.rail3_target_mm = t2[0]
             out.rail4_target_mm = t2[1]
-        elif self.mode == Mode.INIT:
-            p = self._positions
+        elif mode == Mode.INIT:
+            p = self.state.positions
             if inp.rails_valid:
                 out.rail1_target_mm, out.rail2_target_mm = p[0], p[1]
                 out.rail3_target_mm, out.rail4_target_mm = p[2], p[3]
-        self._limit_open_engine(inp)
+        self.engine_guard.apply(out, inp, self.state, self.clutches, mode in SLIPPING_MODES)
         if not self.diagnostics.intervention_ok and out.engine_intervention:
-            out.engine_intervention = 0
-            out.engine_torque_request_nm = 0.0
-        diag = self.diagnostics
-        mode = self.mode
-        if mode == Mode.INIT:
-            state = TcuState.SAFE_STATE if diag.safe_state else TcuState.INIT
-        elif diag.safe_state or mode == Mode.SAFE:
-            state = TcuState.SAFE_STATE
-        elif diag.limp:
-            state = TcuState.LIMP_HOME
-        elif diag.degraded:
-            state = TcuState.DEGRADED
-        else:
-            state = TcuState.NORMAL
-        out.tcu_state = state
-        out.limp_home = 1 if state >= TcuState.LIMP_HOME else 0
-        out.active_dtc = diag.memory.active_dtc
-        out.dtc_count = diag.memory.count
-        carrying = self.gear if mode in _CARRYING_MODES else 0
-        out.gear_actual = status_gear_code(carrying)
-        out.gear_target = status_gear_code(self.target_gear)
-        out.shift_active = 1 if mode == Mode.SHIFT else 0
-        lever = self._lever
-        selector = _M if self.manual and lever in _DRIVE_LEVERS else lever
-        out.selector_actual = selector
-        out.display_mode = selector
-        if lever == _P:
-            out.display_gear = _DISPLAY_P
-        elif lever == _N:
-            out.display_gear = 0
-        else:
-            out.display_gear = status_gear_code(
-                self.target_gear if mode == Mode.SHIFT else carrying
-            )
+            self._no_intervention()
+        write_status(out, mode, self.diagnostics, self.driver, self.gear, self.target_gear)

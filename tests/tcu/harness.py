@@ -135,7 +135,7 @@ class DirectLoop:
                     "ph": self.tcu.sequencer.phase
                     if self.tcu.mode == "shift"
                     else ("L" if self.tcu.engage.lockup else ""),
-                    "slip": self.tcu._wheel_slip,
+                    "slip": self.tcu.state.wheel_slip,
                 },
             )
         )

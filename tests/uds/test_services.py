@@ -106,7 +106,8 @@ def test_hard_reset_refusals(rig: Rig) -> None:
     assert _nrc(rig, rq.ecu_reset(0x02)) == 0x12  # key off/on reset: not supported
     assert _nrc(rig, bytes((0x11,))) == 0x13
     ctl = rig.node.controller
-    ctl._out_rpm = 30.0 / ctl._kmh_per_rpm  # a moving car (no inputs: the last output speed)
+    # a moving car (no inputs: the last output speed)
+    ctl.state.out_rpm = 30.0 / ctl.state.kmh_per_rpm
     assert _nrc(rig, rq.ecu_reset(0x01)) == 0x22
     assert rig.node.resets == 0
 
@@ -140,10 +141,10 @@ def test_dtc_by_status_mask_and_count(rig: Rig) -> None:
 def test_snapshot_at_first_failure(rig: Rig) -> None:
     ctl = rig.node.controller
     ctl._inp.clutch1_temp_c, ctl._inp.clutch2_temp_c = 123.4, 88.0
-    ctl._n_e, ctl._speed = 2100.0, 42.5
+    ctl.state.n_e, ctl.state.speed = 2100.0, 42.5
     ctl.out.gear_actual, ctl.out.gear_target = 3, 4
     _fail(rig, Dtc.CLUTCH1_PRESSURE_LOW)
-    ctl._n_e = 900.0  # later failures do not overwrite the first snapshot
+    ctl.state.n_e = 900.0  # later failures do not overwrite the first snapshot
     rig.node.memory.passed(Dtc.CLUTCH1_PRESSURE_LOW)
     _fail(rig, Dtc.CLUTCH1_PRESSURE_LOW)
     exchange = rig.ask(rq.read_dtc_snapshot(CLUTCH1, 0xFF))
