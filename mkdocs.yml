@@ -10,6 +10,7 @@ use_directory_urls: true
 
 theme:
   name: material
+  font: false   # the system's fonts: the site fetches nothing from the network (no Google Fonts)
   features:
     - navigation.sections
     - navigation.top

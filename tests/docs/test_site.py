@@ -27,19 +27,6 @@ sys.path.insert(0, str(ROOT / "tools"))
 import docs_site  # noqa: E402
 
 
-@pytest.fixture(scope="module")
-def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("site")
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "NO_MKDOCS_2_WARNING": "1"}
-    done = subprocess.run(
-        [sys.executable, "-m", "mkdocs", "build", "--strict", "-d", str(out)],
-        cwd=ROOT, env=env, capture_output=True, text=True, timeout=600,
-    )
-    assert done.returncode == 0, f"mkdocs build --strict failed:\n{done.stdout}\n{done.stderr}"
-    assert "WARNING" not in done.stderr, done.stderr  # (a -q build would hide them from --strict)
-    return out
-
-
 def _page(site: Path, uri: str) -> str:
     return (site / uri.removesuffix(".md") / "index.html").read_text(encoding="utf-8")
 
