@@ -3,7 +3,7 @@
 Sections: the verdict per check; a pass/fail map over two parameters; every check's margin
 and every metric that varies, against every parameter; the worst variants with their plots and
 the command that reruns each alone; the search's progress; the table of all variants.
-Figures are drawn with matplotlib's object API on the Agg canvas (as the run plots are).
+Figures are drawn with matplotlib's object API on the Agg canvas (no pyplot state).
 """
 
 from __future__ import annotations

@@ -8,14 +8,14 @@ targets, the gear engaged on each shaft beside the TCU's reported and target gea
 N/1-6/R), and the jerk; fault windows and invalid-message periods are shaded, DTCs and limp
 home marked, and the title names scenario, TCU, verdict and failed checks.  ``shifts.png`` has
 one zoomed panel per shift, request to settled, with the shift named and its figures.
-Matplotlib's object-oriented API with the Agg canvas is used directly: no pyplot state, no GUI
-backend, safe in parallel test workers.
+Drawn by :mod:`hil.scenario.raster` straight into Pillow images (no matplotlib: its import and
+artist machinery cost three times the 10 s of driving, issue 27); no global state, safe in
+parallel test workers.
 
-Drawing is most of the cost of a short run (issue 27), so two things are done for speed and
-neither changes a pixel's worth of information: the layout is fixed (margins in inches, so no
-layout engine measures every text of the figure twice per save), and each line is decimated to
-its axes' pixel columns by :func:`pixel_envelope` (first, minimum, maximum and last sample of
-every column: what a rasteriser can show of the samples in one column), not to a coarser trace.
+Each line is decimated to its panel's pixel columns by :func:`pixel_envelope` (first, minimum,
+maximum and last sample of every column, with the neighbours of the extremes: what a rasteriser
+can show of the samples in one column), not to a coarser trace; the layout is fixed (margins in
+inches).
 """
 
 from __future__ import annotations
@@ -27,6 +27,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from .raster import Axes, Line, Page
 
 __all__ = ["PlotInfo", "pixel_envelope", "plot_run"]
 
@@ -126,128 +128,94 @@ def pixel_envelope(
     return t[keep], y[keep]
 
 
-def _columns(ax: Any) -> int:
-    """The width of ``ax`` in pixels (the layout is fixed, so it is known before drawing)."""
-    fig = ax.get_figure(root=True)
-    return max(1, math.ceil(ax.get_position().width * fig.get_figwidth() * fig.dpi))
-
-
-def _decimated(ax: Any, t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _decimated(ax: Axes, t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if len(t) < 2:
         return t, y
-    return pixel_envelope(t, y, float(t[0]), float(t[-1]), _columns(ax))
-
-
-def _margins(
-    width: float, height: float, left: float, right: float, top: float, bottom: float
-) -> dict[str, float]:
-    """Subplot margins given in inches, as the figure fractions matplotlib takes."""
-    return {
-        "left": left / width,
-        "right": 1.0 - right / width,
-        "top": 1.0 - top / height,
-        "bottom": bottom / height,
-    }
-
-
-def _figure(width: float, height: float) -> Any:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(width, height), dpi=DPI)
-    FigureCanvasAgg(fig)
-    return fig
+    return pixel_envelope(t, y, float(t[0]), float(t[-1]), max(1, ax.width_px))
 
 
 def _vehicle(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> str:
     t = cols["time_s"]
-    fig = _figure(10, 9)
-    axes = fig.subplots(
-        3, 1, sharex=True, gridspec_kw=_margins(10, 9, 0.85, 0.25, 0.7, 0.55) | {"hspace": 0.06}
-    )
+    page = Page(10, 9, DPI)
+    axes = page.subplots(3, (0.85, 0.25, 0.7, 0.55), hspace=0.06)
     _line(axes[0], t, cols, "vehicle_accel_mps2", "acceleration [m/s²]")
     _line(axes[1], t, cols, "speed_kmh", "speed [km/h]")
     _line(axes[2], t, cols, "distance_m", "distance [m]")
     for ax in axes:
         _mark_shifts(ax, info.shifts)
         _shade(ax, info)
-        ax.grid(True, linewidth=0.3)
+        ax.grid(True)
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle(
-        info.title() + "\nvehicle: acceleration, speed, distance (shift requests dashed)",
-        y=1.0 - 0.08 / 9,
-        va="top",
+    page.suptitle(
+        info.title() + "\nvehicle: acceleration, speed, distance (shift requests dashed)", 0.08
     )
-    fig.savefig(folder / VEHICLE_PNG)
+    page.save(folder / VEHICLE_PNG)
     return VEHICLE_PNG
 
 
-def _driveline(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> str:
-    t = cols["time_s"]
-    fig = _figure(12, 22)
-    axes = fig.subplots(
-        9, 1, sharex=True, gridspec_kw=_margins(12, 22, 0.85, 0.95, 0.95, 0.55) | {"hspace": 0.17}
-    )
-    ax = axes[0]
+def _driver_inputs(ax: Axes, t: np.ndarray, cols: dict[str, np.ndarray]) -> None:
     _line(ax, t, cols, "pedal_pct", "pedal [%] / brake [bar]", label="pedal %")
     _line(ax, t, cols, "brake_pressure_bar", "pedal [%] / brake [bar]", label="brake bar")
     if "selector" in cols:
         sel = ax.twinx()
         sel.step(
-            *_decimated(sel, t, cols["selector"]),
-            where="post",
-            color="0.4",
-            linewidth=0.8,
-            label="selector",
+            *_decimated(sel, t, cols["selector"]), color="0.4", linewidth=0.8, label="selector"
         )
         sel.set_yticks(range(5), ["P", "R", "N", "D", "S"])
         sel.set_ylim(-0.5, 4.5)
         sel.set_ylabel("selector")
-    ax.set_title("driver inputs", loc="left", fontsize="small")
-    ax = axes[1]
+    ax.set_title("driver inputs")
+
+
+def _wheel_torque(ax: Axes, t: np.ndarray, cols: dict[str, np.ndarray]) -> None:
     _line(ax, t, cols, "wheel_torque_nm", "torque [Nm]", label="wheel torque (road)")
     _line(ax, t, cols, "synchro_torque_nm", "torque [Nm]", label="of it: synchronisers")
-    ax.set_title("wheel torque (the torque the road sees)", loc="left", fontsize="small")
-    ax = axes[2]
+    ax.set_title("wheel torque (the torque the road sees)")
+
+
+def _engine_torque(ax: Axes, t: np.ndarray, cols: dict[str, np.ndarray]) -> None:
     _line(ax, t, cols, "engine_torque_nm", "torque [Nm]", label="engine torque")
     if "engine_torque_request_nm" in cols and "engine_intervention" in cols:
         req = np.where(cols["engine_intervention"] > 0, cols["engine_torque_request_nm"], np.nan)
         ax.plot(*_decimated(ax, t, req), linestyle="--", linewidth=1.0, label="TCU torque request")
         iv = ax.twinx()
-        iv.step(
-            *_decimated(iv, t, cols["engine_intervention"]),
-            where="post",
-            color="0.5",
-            linewidth=0.8,
-        )
+        iv.step(*_decimated(iv, t, cols["engine_intervention"]), color="0.5", linewidth=0.8)
         iv.set_yticks((0, 1, 2), ("none", "limit", "raise"))
         iv.set_ylim(-0.2, 2.2)
         iv.set_ylabel("intervention")
-    ax.set_title("engine torque, request and intervention", loc="left", fontsize="small")
-    ax = axes[3]
+    ax.set_title("engine torque, request and intervention")
+
+
+def _clutches(ax: Axes, t: np.ndarray, cols: dict[str, np.ndarray]) -> None:
     for i in (1, 2):
         _line(
             ax, t, cols, f"clutch{i}_capacity_nm", "torque [Nm]", label=f"C{i} capacity", style="--"
         )
         _line(ax, t, cols, f"clutch{i}_torque_nm", "torque [Nm]", label=f"C{i} torque")
-    ax.set_title("clutch capacity and transmitted torque", loc="left", fontsize="small")
-    ax = axes[4]
+    ax.set_title("clutch capacity and transmitted torque")
+
+
+def _speeds(ax: Axes, t: np.ndarray, cols: dict[str, np.ndarray]) -> None:
     for name in ("engine_speed_rpm", "shaft1_speed_rpm", "shaft2_speed_rpm"):
         _line(ax, t, cols, name, "speed [rpm]", label=name.removesuffix("_speed_rpm"))
-    ax.set_title("engine and input-shaft speeds", loc="left", fontsize="small")
-    ax = axes[5]
+    ax.set_title("engine and input-shaft speeds")
+
+
+def _slips(ax: Axes, t: np.ndarray, cols: dict[str, np.ndarray]) -> None:
     _line(ax, t, cols, "clutch1_slip_rpm", "slip [rpm]", label="C1 slip")
     _line(ax, t, cols, "clutch2_slip_rpm", "slip [rpm]", label="C2 slip")
-    ax.set_title("clutch slip speeds", loc="left", fontsize="small")
-    ax = axes[6]
+    ax.set_title("clutch slip speeds")
+
+
+def _rails(ax: Axes, t: np.ndarray, cols: dict[str, np.ndarray]) -> None:
     for r in (1, 2, 3, 4):
         line = _line(ax, t, cols, f"rail{r}_position_mm", "position [mm]", label=f"rail {r}")
-        colour = line.get_color() if line is not None else None
+        colour = line.colour if line is not None else None
         _line(ax, t, cols, f"rail{r}_target_mm", "position [mm]", style=":", colour=colour)
-    ax.set_title(
-        "shift rails: positions (solid) and targets (dotted)", loc="left", fontsize="small"
-    )
-    ax = axes[7]
+    ax.set_title("shift rails: positions (solid) and targets (dotted)")
+
+
+def _gears(ax: Axes, t: np.ndarray, cols: dict[str, np.ndarray]) -> None:
     _gear_line(ax, t, cols, "shaft1_gear", "odd shaft (1/3/5/R)", False)
     _gear_line(ax, t, cols, "shaft2_gear", "even shaft (2/4/6)", False)
     _gear_line(ax, t, cols, "tcu_gear_actual", "TCU reported gear", True, style="--")
@@ -255,33 +223,53 @@ def _driveline(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> str
     ax.set_yticks(GEAR_TICKS, GEAR_LABELS)
     ax.set_ylim(-1.5, 6.5)
     ax.set_ylabel("gear")
-    ax.set_title("gears engaged per shaft, TCU reported and target", loc="left", fontsize="small")
-    ax = axes[8]
+    ax.set_title("gears engaged per shaft, TCU reported and target")
+
+
+def _jerk_panel(ax: Axes, t: np.ndarray, cols: dict[str, np.ndarray]) -> None:
     jerk = _trace_jerk(t, cols)
     if jerk is not None:
         ax.plot(*_decimated(ax, t, jerk), linewidth=0.8, label="jerk")
         ax.set_ylabel("jerk [m/s³]")
     ax.set_title(
         f"jerk ({JERK_CUTOFF_HZ:g} Hz low-passed acceleration; per trace row the largest of "
-        "its steps)",
-        loc="left",
-        fontsize="small",
+        "its steps)"
     )
-    for ax in axes:
+
+
+DRIVELINE_PANELS = (
+    _driver_inputs,
+    _wheel_torque,
+    _engine_torque,
+    _clutches,
+    _speeds,
+    _slips,
+    _rails,
+    _gears,
+    _jerk_panel,
+)
+"""The driveline page top to bottom, one function per panel."""
+
+
+def _driveline(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> str:
+    t = cols["time_s"]
+    page = Page(12, 22, DPI)
+    axes = page.subplots(len(DRIVELINE_PANELS), (0.85, 0.95, 0.95, 0.55), hspace=0.17)
+    for ax, panel in zip(axes, DRIVELINE_PANELS, strict=True):
+        panel(ax, t, cols)
         _mark_shifts(ax, info.shifts)
         _shade(ax, info)
         _mark_tcu_events(ax, t, cols)
-        ax.grid(True, linewidth=0.3)
-        if ax.get_legend_handles_labels()[0]:
+        ax.grid(True)
+        if ax.has_labels():
             ax.legend(loc="upper left", fontsize="x-small", ncol=4)
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle(
+    page.suptitle(
         info.title() + "\nshaded: fault windows (orange), invalid TCU messages (red); "
         "red lines: DTC set, purple: limp home / safe state",
-        y=1.0 - 0.08 / 22,
-        va="top",
+        0.08,
     )
-    fig.savefig(folder / DRIVELINE_PNG)
+    page.save(folder / DRIVELINE_PNG)
     return DRIVELINE_PNG
 
 
@@ -292,57 +280,54 @@ def _shift_panels(cols: dict[str, np.ndarray], folder: Path, info: PlotInfo) -> 
     ncols = 2 if n > 1 else 1
     nrows = math.ceil(n / ncols)
     width, height = 7 * ncols, 6.5 * nrows
-    fig = _figure(width, height)
-    grid = fig.subfigures(nrows, ncols, squeeze=False)
-    sub_height = height / nrows
+    page = Page(width, height, DPI)
+    cell_w, cell_h = width / ncols, height / nrows
     jerk = _trace_jerk(t, cols)
     for k, s in enumerate(shifts):
-        sub = grid[k // ncols][k % ncols]
-        head = 0.3 if k < ncols else 0.0  # the figure's title above the first row
-        start = float(s["start_s"])
-        span = s.get("settle_s") or s.get("duration_s") or 0.6
-        end = start + float(span)
-        lo, hi = start - 0.1, end + 0.15
-        m = (t >= lo) & (t <= hi)
-        axes = sub.subplots(
-            3,
-            1,
-            sharex=True,
-            gridspec_kw=_margins(7, sub_height, 0.85, 0.75, 0.45 + head, 0.55) | {"hspace": 0.1},
+        row, col = divmod(k, ncols)
+        head = 0.3 if k < ncols else 0.0  # the page's title above the first row
+        region = (col * cell_w, row * cell_h, cell_w, cell_h)
+        axes = page.subplots(3, (0.85, 0.75, 0.45 + head, 0.55), hspace=0.1, region_in=region)
+        _shift_panel(axes, t, cols, jerk, s)
+        page.suptitle(
+            _shift_title(s), region[1] + 0.08 + head, "medium", x_in=region[0] + cell_w / 2
         )
-        _line(axes[0], t[m], _sel(cols, m), "wheel_torque_nm", "wheel [Nm]", label="wheel")
-        for name in ("engine_speed_rpm", "shaft1_speed_rpm", "shaft2_speed_rpm"):
-            _line(
-                axes[1],
-                t[m],
-                _sel(cols, m),
-                name,
-                "speed [rpm]",
-                label=name.removesuffix("_speed_rpm"),
-            )
-        for i in (1, 2):
-            _line(
-                axes[2], t[m], _sel(cols, m), f"clutch{i}_torque_nm", "clutch [Nm]", label=f"C{i}"
-            )
-        if jerk is not None:
-            twin = axes[0].twinx()
-            twin.plot(*_decimated(twin, t[m], jerk[m]), color="0.6", linewidth=0.7)
-            twin.set_ylabel("jerk [m/s³]", color="0.5")
-        for ax in axes:
-            ax.axvline(start, color="k", linewidth=0.8, linestyle="--")
-            ax.axvline(end, color="k", linewidth=0.8, linestyle="-.")
-            if s.get("duration_s") is not None:
-                ax.axvline(start + float(s["duration_s"]), color="tab:green", linewidth=0.8)
-            ax.grid(True, linewidth=0.3)
-            if ax.get_legend_handles_labels()[0]:
-                ax.legend(loc="lower right", fontsize="x-small")
-        axes[-1].set_xlabel("time [s] (dashed: request, green: lock, dash-dot: settled)")
-        sub.suptitle(
-            _shift_title(s), fontsize="medium", y=1.0 - (0.08 + head) / sub_height, va="top"
-        )
-    fig.suptitle(info.title(), y=1.0 - 0.04 / height, va="top")
-    fig.savefig(folder / SHIFTS_PNG)
+    page.suptitle(info.title(), 0.04)
+    page.save(folder / SHIFTS_PNG)
     return SHIFTS_PNG
+
+
+def _shift_panel(
+    axes: list[Axes],
+    t: np.ndarray,
+    cols: dict[str, np.ndarray],
+    jerk: np.ndarray | None,
+    s: dict[str, Any],
+) -> None:
+    """One shift zoomed, request to settled: wheel torque (and jerk), speeds, clutch torques."""
+    start = float(s["start_s"])
+    span = s.get("settle_s") or s.get("duration_s") or 0.6
+    end = start + float(span)
+    m = (t >= start - 0.1) & (t <= end + 0.15)
+    window = _sel(cols, m)
+    _line(axes[0], t[m], window, "wheel_torque_nm", "wheel [Nm]", label="wheel")
+    for name in ("engine_speed_rpm", "shaft1_speed_rpm", "shaft2_speed_rpm"):
+        _line(axes[1], t[m], window, name, "speed [rpm]", label=name.removesuffix("_speed_rpm"))
+    for i in (1, 2):
+        _line(axes[2], t[m], window, f"clutch{i}_torque_nm", "clutch [Nm]", label=f"C{i}")
+    if jerk is not None:
+        twin = axes[0].twinx()
+        twin.plot(*_decimated(twin, t[m], jerk[m]), color="0.6", linewidth=0.7)
+        twin.set_ylabel("jerk [m/s³]", color="0.5")
+    for ax in axes:
+        ax.axvline(start, color="k", linewidth=0.8, linestyle="--")
+        ax.axvline(end, color="k", linewidth=0.8, linestyle="-.")
+        if s.get("duration_s") is not None:
+            ax.axvline(start + float(s["duration_s"]), color="tab:green", linewidth=0.8)
+        ax.grid(True)
+        if ax.has_labels():
+            ax.legend(loc="lower right", fontsize="x-small")
+    axes[-1].set_xlabel("time [s] (dashed: request, green: lock, dash-dot: settled)")
 
 
 def _shift_title(s: dict[str, Any]) -> str:
@@ -388,32 +373,20 @@ def _jerk(t: np.ndarray, accel: np.ndarray | None) -> np.ndarray | None:
     return jerk
 
 
-def _shade(ax: Any, info: PlotInfo) -> None:
+def _shade(ax: Axes, info: PlotInfo) -> None:
     for start, end, _label in info.fault_windows:
-        ax.axvspan(
-            start,
-            end if end is not None else ax.get_xlim()[1],
-            color=FAULT_COLOUR,
-            alpha=0.15,
-            linewidth=0,
-        )
+        ax.axvspan(start, end, color=FAULT_COLOUR, alpha=0.15)  # end None: to the right edge
     for start, end, _message in info.invalid_periods:
-        ax.axvspan(
-            start,
-            end if end is not None else ax.get_xlim()[1],
-            color=INVALID_COLOUR,
-            alpha=0.25,
-            linewidth=0,
-        )
+        ax.axvspan(start, end, color=INVALID_COLOUR, alpha=0.25)
 
 
-def _mark_shifts(ax: Any, shifts: Sequence[dict[str, Any]]) -> None:
+def _mark_shifts(ax: Axes, shifts: Sequence[dict[str, Any]]) -> None:
     for s in shifts:
         if s.get("start_s") is not None:
             ax.axvline(s["start_s"], color="0.7", linewidth=0.6, linestyle="--")
 
 
-def _mark_tcu_events(ax: Any, t: np.ndarray, cols: dict[str, np.ndarray]) -> None:
+def _mark_tcu_events(ax: Axes, t: np.ndarray, cols: dict[str, np.ndarray]) -> None:
     """A red line where a DTC becomes active, purple where the TCU enters limp home or safe."""
     dtc = cols.get("tcu_active_dtc")
     if dtc is not None:
@@ -428,7 +401,7 @@ def _mark_tcu_events(ax: Any, t: np.ndarray, cols: dict[str, np.ndarray]) -> Non
 
 
 def _gear_line(
-    ax: Any,
+    ax: Axes,
     t: np.ndarray,
     cols: dict[str, np.ndarray],
     name: str,
@@ -442,29 +415,23 @@ def _gear_line(
     gear = cols[name].copy()
     if tcu:
         gear[gear == TCU_REVERSE] = -1
-    ax.step(*_decimated(ax, t, gear), where="post", linestyle=style, linewidth=1.0, label=label)
+    ax.step(*_decimated(ax, t, gear), linestyle=style, linewidth=1.0, label=label)
 
 
 def _line(
-    ax: Any,
+    ax: Axes,
     t: np.ndarray,
     cols: dict[str, np.ndarray],
     name: str,
     ylabel: str,
     *,
     label: str | None = None,
-    step: bool = False,
     style: str = "-",
-    colour: str | None = None,
-) -> Any:
+    colour: str | tuple[int, int, int] | None = None,
+) -> Line | None:
     if name not in cols:
         return None
     x, y = _decimated(ax, t, cols[name])
-    if step:
-        (line,) = ax.step(
-            x, y, where="post", linestyle=style, linewidth=1.0, label=label, color=colour
-        )
-    else:
-        (line,) = ax.plot(x, y, linestyle=style, linewidth=1.0, label=label, color=colour)
+    line = ax.plot(x, y, linestyle=style, linewidth=1.0, label=label, color=colour)
     ax.set_ylabel(ylabel)
     return line

@@ -102,3 +102,48 @@ def test_the_jerk_curve_reaches_the_peak_each_shift_title_names(tmp_path: Path) 
         start, end = s["start_s"], s["start_s"] + (s["settle_s"] or s["duration_s"])
         plotted = max(abs(j) for t, j in rows if start - 0.1 <= t <= end + 0.15)
         assert plotted >= s["peak_jerk_mps3"] - 0.05, (s, plotted)
+
+
+def _panel_frames(png: Path) -> int:
+    """Panels on a page: the black frame's top and bottom edges are the only long black runs."""
+    from PIL import Image
+
+    with Image.open(png) as im:
+        black = (np.asarray(im.convert("RGB")) == 0).all(axis=2)
+    edges = np.diff(np.pad(black, ((0, 0), (1, 1))).astype(np.int8), axis=1)
+    runs = 0
+    for row in range(black.shape[0]):
+        starts, ends = np.flatnonzero(edges[row] == 1), np.flatnonzero(edges[row] == -1)
+        runs += int(((ends - starts) >= 200).sum())
+    return runs // 2
+
+
+def test_every_page_has_every_panel_and_no_matplotlib_is_loaded(tmp_path: Path) -> None:
+    """launch_and_shift with its plots, as the ``hil`` command draws them: vehicle.png's 3
+    panels, driveline.png's 9, shifts.png's 3 per shift (two shifts), each with lines in it;
+    and the drawing loads Pillow, not matplotlib (issue 27)."""
+    out = tmp_path / "run"
+    code = (
+        "import sys\n"
+        "from hil.cli import console_main\n"
+        f"sys.argv = ['hil', 'run', {str(ROOT / 'scenarios/launch_and_shift.yaml')!r},"
+        f" '--out', {str(out)!r}]\n"
+        "code = console_main()\n"
+        "print(sorted({m.split('.')[0] for m in sys.modules} & {'matplotlib', 'PIL'}), code)\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=600
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines()[-1] == "['PIL'] 0"
+    assert _panel_frames(out / "vehicle.png") == 3
+    assert _panel_frames(out / "driveline.png") == 9
+    assert _panel_frames(out / "shifts.png") == 3 * 2
+    from PIL import Image
+
+    for name, height in (("vehicle.png", 810), ("driveline.png", 1980), ("shifts.png", 585)):
+        with Image.open(out / name) as im:
+            pixels = np.asarray(im.convert("RGB")).astype(int)
+        assert pixels.shape[0] == height
+        blue = (np.abs(pixels - (31, 119, 180)).max(axis=2) <= 8).sum()
+        assert blue > 500, name  # the first line of every panel is drawn in matplotlib's C0

@@ -1,0 +1,93 @@
+"""The plots' raster layer (:mod:`hil.scenario.raster`): ticks, labels, lines and the PNG file.
+
+The run plots are drawn by this small layer on Pillow instead of matplotlib (issue 27: three
+times faster for a 10 s run); these tests hold it to what the pages rely on: matplotlib's tick
+rule, labels with the decimals a step needs, antialiased lines clipped to their panel, dashes
+and gaps where the data has them, and a PNG any reader decodes to the pixels drawn.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+from hil.scenario.raster import CYCLE, Page, nice_ticks, rgb, tick_labels, write_png
+
+
+def test_ticks_follow_matplotlibs_max_n_locator() -> None:
+    assert nice_ticks(-0.5, 10.5, 9) == [0, 2, 4, 6, 8, 10]  # a 10 s run's time axis
+    assert nice_ticks(-1.5, 31.5, 7) == [0, 5, 10, 15, 20, 25, 30]
+    assert nice_ticks(-8.4, 8.4, 7) == [-7.5, -5.0, -2.5, 0.0, 2.5, 5.0, 7.5]
+    assert nice_ticks(3.35, 4.12, 9) == [3.4, 3.5, 3.6, 3.7, 3.8, 3.9, 4.0, 4.1]
+    assert nice_ticks(2.0, 2.0, 5) == [2.0]
+
+
+def test_labels_have_the_decimals_of_their_step_and_a_true_minus() -> None:
+    assert tick_labels([-7.5, -5.0, -2.5, 0.0, 2.5]) == ["−7.5", "−5.0", "−2.5", "0.0", "2.5"]
+    assert tick_labels([0, 500, 1000]) == ["0", "500", "1000"]
+    assert tick_labels([-0.1 + 0.1, 0.1 * 3]) == ["0.0", "0.3"]  # no "-0.0"
+    assert tick_labels([3.4000000000000004, 3.5]) == ["3.4", "3.5"]
+
+
+def test_a_png_decodes_to_the_pixels_written(tmp_path: Path) -> None:
+    rng = np.random.default_rng(27)
+    pixels = rng.integers(0, 256, size=(37, 53, 3), dtype=np.uint8)
+    pixels[10:20] = pixels[9]  # repeated rows, what the Up filter turns into zeros
+    write_png(tmp_path / "x.png", pixels)
+    with Image.open(tmp_path / "x.png") as im:
+        assert im.mode == "RGB" and im.size == (53, 37)
+        assert np.array_equal(np.asarray(im), pixels)
+
+
+def _page_with(tmp_path: Path, y: np.ndarray, style: str = "-") -> tuple[np.ndarray, tuple]:
+    page = Page(4, 2, 90)
+    (ax,) = page.subplots(1, (0.5, 0.5, 0.3, 0.4), hspace=0.0)
+    ax.plot(np.linspace(0.0, 1.0, len(y)), y, linestyle=style)
+    ax.set_ylim(-1.0, 1.0)
+    page.save(tmp_path / "p.png")
+    with Image.open(tmp_path / "p.png") as im:
+        return np.asarray(im).astype(int), ax.box
+
+
+def test_a_line_is_antialiased_and_clipped_to_its_panel(tmp_path: Path) -> None:
+    x = np.linspace(0.0, 1.0, 200)
+    pixels, (left, top, right, bottom) = _page_with(tmp_path, 3.0 * np.sin(7 * x))  # leaves [-1, 1]
+    blue = np.array(rgb(CYCLE[0]))
+    white = np.array((255, 255, 255))
+    # pixels between the line's colour and white: partial coverage, the antialiased edge
+    toward = pixels - white
+    along = (toward @ (blue - white)) / ((blue - white) @ (blue - white))
+    off_axis = np.abs(toward - along[..., None] * (blue - white)).max(axis=2)
+    line_like = (off_axis <= 2) & (along > 0.05)
+    inside = line_like[top + 1 : bottom, left + 1 : right]
+    assert (along[top + 1 : bottom, left + 1 : right][inside] > 0.95).any()
+    assert ((along > 0.1) & (along < 0.9) & line_like)[top + 1 : bottom, left + 1 : right].any()
+    outside = line_like.copy()
+    outside[top : bottom + 1, left : right + 1] = False
+    assert not outside.any()  # nothing of the line beyond the frame
+
+
+def test_dashes_and_gaps_break_the_line(tmp_path: Path) -> None:
+    flat = np.zeros(50)
+    solid, (left, top, right, bottom) = _page_with(tmp_path, flat)
+    dashed, _ = _page_with(tmp_path, flat, style="--")
+    gap = flat.copy()
+    gap[20:30] = np.nan
+    broken, _ = _page_with(tmp_path, gap)
+    row = int(np.argmin(solid[top + 1 : bottom, (left + right) // 2, 0])) + top + 1
+    inner = (right - left) // 10  # the data's x range is inside the 5 % margins
+    span = slice(left + inner, right - inner)
+
+    def painted(pixels: np.ndarray) -> np.ndarray:
+        return pixels[row, span, 0] < 200
+
+    assert painted(solid).all()
+    runs = np.flatnonzero(np.diff(painted(dashed).astype(int)) == 1)
+    assert len(runs) > 20  # 3.7 on, 1.6 off (times the width): ~60 dashes over the panel
+    off = ~painted(broken)
+    starts = np.flatnonzero(np.diff(off.astype(int)) == 1)
+    assert len(starts) == 1  # one gap: samples 20-29 and the segments that touch them
+    expected = 11 / 49 * (right - left) / (1 + 2 * 0.05)  # of the data's width in pixels
+    assert abs(off.sum() - expected) <= 3
