@@ -70,7 +70,7 @@ NAN = float("nan")
 _AREAS = (
     ("plant/", "plant (physics)"),
     ("hil/tcu/", "reference TCU"),
-    ("hil/bench.py", "bench (hil/bench.py)"),
+    ("hil/bench/", "bench (hil/bench/)"),
     ("hil/can/supervision", "supervision"),
     ("hil/can/codec", "codec (hil/can/codec.py)"),
     ("<pack of ", "codec: generated packers (hil/can/codegen.py)"),

@@ -1,6 +1,6 @@
 """The plant's whole interface: what goes in each step, what comes out.
 
-The bench (``hil/bench.py``) and the signal map bind these field names to CAN signals, so the
+The bench (``hil/bench/``) and the signal map bind these field names to CAN signals, so the
 names are a contract: a YAML signal map says ``engine_speed_rpm: ENG_1.EngineSpeed``.  Adding a
 field is fine; renaming one breaks users' maps.
 

@@ -262,9 +262,9 @@ def test_a_code_from_the_bus_reaches_the_plant_as_the_int_it_declares(bench: Ben
     assert type(bench.inputs.engine_intervention) is int
     assert bench.inputs.engine_torque_request_nm == pytest.approx(150.0)
     # the same frames, decoded as if the DBC scaled the code to a fraction: the safe value (0)
-    key = next(k for k, (rm, _, _) in bench._rx_plans.items() if rm.codec.name == "TCU_ENG_REQ")
-    rm, unpack, targets = bench._rx_plans[key]
-    bench._rx_plans[key] = (rm, lambda data: (1.5, *unpack(data)[1:]), targets)
+    key = next(k for k, (rm, _, _) in bench._rx._plans.items() if rm.codec.name == "TCU_ENG_REQ")
+    rm, unpack, targets = bench._rx._plans[key]
+    bench._rx._plans[key] = (rm, lambda data: (1.5, *unpack(data)[1:]), targets)
     bench.run(100 * MS)
     tcu.close()
     assert bench.inputs.engine_intervention == 0

@@ -248,7 +248,7 @@ def test_spread_tx_phase_keeps_every_cycle_and_sends_at_most_two_frames_a_step()
         can.Bus(interface="virtual", channel="dct-hil-spread-test-vehicle") as vehicle,
         can.Bus(interface="virtual", channel="dct-hil-spread-test-plant") as plant,
     ):
-        cycles = {s.codec.frame_id: s.cycle_ns for s in bench._tx}
+        cycles = {s.codec.frame_id: s.cycle_ns for s in bench._tx.states}
         for _ in range(200):
             bench.run(1 * MS)
             for bus in (vehicle, plant):
