@@ -31,8 +31,6 @@ CLASS_LIMIT = 600
 # its owner; remove an entry when its split lands (the test fails until you do).
 KNOWN_OVERSIZE: frozenset[tuple[str, str]] = frozenset(
     {
-        ("hil/bench.py", "Bench"),
-        ("hil/bench.py", "Bench.__init__"),
         ("hil/can/codec.py", "BusDatabase.load"),
         ("hil/can/codec.py", "MessageCodec.__init__"),
         ("hil/can/codec.py", "_resolve_e2e"),
