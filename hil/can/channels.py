@@ -26,6 +26,7 @@ import can
 import can.interfaces
 from can.interfaces.virtual import VirtualBus
 
+from hil.can.inprocess import InProcessBus
 from hil.errors import BusSpecError
 from plant.input_numbers import number_problem
 
@@ -223,7 +224,9 @@ def open_bus(
     CAN FD protocol), with ``data_bitrate`` for the data phase unless the spec sets one (for
     interfaces that take a bitrate).
 
-    A virtual bus never receives its own frames.  Any failure (unknown interface, missing
+    A virtual bus never receives its own frames; one without options (the bench's default
+    buses) is an :class:`~hil.can.inprocess.InProcessBus`, which python-can's virtual buses on
+    the same channel hear and are heard by.  Any failure (unknown interface, missing
     driver, channel that does not exist, bad argument) raises :class:`BusSpecError`, one line
     naming where the spec was written (its :attr:`~BusSpec.origin`):
     ``"FILE: line N: buses.NAME: cannot open INTERFACE:CHANNEL: <reason>"`` for a scenario's
@@ -253,7 +256,14 @@ def open_bus(
         if not isinstance(loopback, bool):
             raise BusSpecError(f"{where}: {LOOPBACK_OPTION}= must be true or false")
     try:
-        bus = can.Bus(channel=spec.channel, interface=spec.interface, ignore_config=True, **kwargs)
+        if spec.interface == "virtual" and not spec.options:
+            # the bench's own virtual buses: one shared immutable frame per send, no deep copy
+            # per receiver and no queue.Queue (hil.can.inprocess); still a python-can bus
+            bus: can.BusABC = InProcessBus(channel=spec.channel, **kwargs)
+        else:
+            bus = can.Bus(
+                channel=spec.channel, interface=spec.interface, ignore_config=True, **kwargs
+            )
     except Exception as exc:  # drivers raise anything from OSError to ImportError or TypeError
         reason = _one_line(exc)
         _discard_half_made_bus(exc)
