@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 import sys
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
 from typing import Any, Literal, NoReturn
@@ -32,13 +32,14 @@ from hil.can.codec import (
     normalise_label,
     physical_raw,
 )
-from hil.can.e2e import E2EConfig, parse_e2e_block
+from hil.can.e2e import E2EConfig
+from hil.config.schema import Where
+from hil.config.signal_map import MapBus, MapMessage, MapSignal, SignalMapSpec, read_signal_map
 from hil.enums import EnumBindingError, bind_enum, enum_kind, label_lookup
 from hil.errors import DbcError, MapError
-from hil.map_files import FD_KEYS, BusFrameSettings, parse_fd_keys, read_map_tree
 from hil.quantities import quantity, units_compatible
 from hil.resources import dbc_dir
-from hil.uds.addressing import DEFAULT_ADDRESSING, UdsAddressing, parse_addressing
+from hil.uds.addressing import DEFAULT_ADDRESSING, UdsAddressing
 
 __all__ = [
     "BusMap",
@@ -50,20 +51,7 @@ __all__ = [
     "cross_check",
     "default_map_path",
     "load_signal_map",
-    "message_settings_keys",
 ]
-
-_MESSAGE_KEYS = ("cycle_ms", "e2e")
-#: The keys a signal map may hold at each level (``extends:`` is read by hil.map_files first);
-#: the documentation site's key index is generated from them (tools/docs_site.py).
-MAP_TOP_KEYS = ("version", "e2e", "buses", "reserved_names", "diagnostics")
-MAP_BUS_KEYS = ("dbc", "e2e", "messages", "send", "receive", *FD_KEYS)
-MAP_RECEIVE_KEYS = ("on_invalid", "signals", *_MESSAGE_KEYS)
-MAP_RECEIVE_SIGNAL_KEYS = ("input", "observe", "safe", "unit", "values")
-
-
-def message_settings_keys() -> tuple[str, ...]:
-    return _MESSAGE_KEYS
 
 
 @dataclass(frozen=True)
@@ -203,286 +191,129 @@ def load_signal_map(
 
 
 def _load(map_path: Path, say: Callable[[str], None]) -> SignalMap:
-    raw = read_map_tree(map_path, MapError, "signal map")
-    ctx = _Context(map_path)
-    unknown = sorted(set(raw) - set(MAP_TOP_KEYS))
-    if unknown:
-        ctx.fail(unknown[0], "unknown key (expected version, extends, e2e, reserved_names, buses)")
-    version = raw.get("version", 1)
-    if version != 1:
-        ctx.fail("version", f"unsupported map version {version!r} (expected 1)")
-    e2e = (  # the top level is a default: a database's own E2E (an ARXML's) wins over it
-        E2EConfig()
-        .merged(parse_e2e_block(raw.get("e2e", {}), "e2e", ctx.fail, message_level=False))
-        .as_default()
+    spec = read_signal_map(map_path)
+    reserved = (
+        RESERVED_NAMES
+        if spec.reserved_names is None
+        else tuple(normalise_label(n) for n in spec.reserved_names)
     )
-    reserved = _parse_reserved(ctx, raw.get("reserved_names"))
-    buses_raw = raw.get("buses")
-    if not isinstance(buses_raw, dict) or not buses_raw:
-        ctx.fail("buses", "must be a mapping of bus name to its DBC, send and receive sections")
-    buses: dict[str, BusMap] = {}
-    for bus_name, bus_raw in buses_raw.items():
-        buses[str(bus_name)] = _parse_bus(ctx, str(bus_name), bus_raw, e2e, reserved, say)
-    _check_unique_targets(ctx, buses)
-    if not any(bus.send for bus in buses.values()):
-        ctx.fail("buses", "no bus has a 'send' section: the bench would publish no sensor frames")
-    diagnostics: UdsAddressing | None = DEFAULT_ADDRESSING
-    if "diagnostics" in raw:
-        try:
-            diagnostics = parse_addressing(raw["diagnostics"])
-        except ValueError as exc:
-            ctx.fail("diagnostics", str(exc))
+    buses = {bus.name: _bind_bus(bus, reserved, say) for bus in spec.buses}
+    _check_unique_targets(spec)
+    diagnostics = spec.diagnostics
+    if spec.diagnostics_at is not None:
         if diagnostics is not None and diagnostics.bus not in buses:
-            ctx.fail("diagnostics", f"no bus named {diagnostics.bus!r} in the map")
+            _fail(spec.diagnostics_at, f"no bus named {diagnostics.bus!r} in the map")
     elif DEFAULT_ADDRESSING.bus not in buses:
         diagnostics = None
-    return SignalMap(path=map_path, e2e=e2e, buses=buses, diagnostics=diagnostics)
+    return SignalMap(path=map_path, e2e=spec.e2e, buses=buses, diagnostics=diagnostics)
 
 
 # --------------------------------------------------------------------------------------------
-class _Context:
-    """Carries the map file name so every error names it."""
-
-    def __init__(self, path: Path) -> None:
-        self.path = path
-
-    def fail(self, entry: str, problem: str, dbc: Path | None = None) -> NoReturn:
-        where = f" (DBC {dbc.name})" if dbc is not None else ""
-        raise MapError(f"{self.path}: {entry}: {problem}{where}")
+def _fail(at: Where, problem: str, dbc: Path | None = None) -> NoReturn:
+    """The map's one error line: ``MAP: line N: path: problem (DBC name)``."""
+    where = f" (DBC {dbc.name})" if dbc is not None else ""
+    at.fail(f"{problem}{where}", MapError)
 
 
-def _parse_reserved(ctx: _Context, raw: Any) -> tuple[str, ...]:
-    if raw is None:
-        return RESERVED_NAMES
-    if not isinstance(raw, list) or not all(isinstance(n, str) and n.strip() for n in raw):
-        ctx.fail("reserved_names", "must be a list of value-table names (e.g. [Init, Error, SNA])")
-    return tuple(normalise_label(n) for n in raw)
-
-
-def _is_long_form(raw: Mapping[str, Any]) -> bool:
-    return "signals" in raw or any(k in raw for k in _MESSAGE_KEYS)
-
-
-def _parse_message_settings(
-    ctx: _Context, entry: str, raw: Mapping[str, Any], bus_e2e: E2EConfig
-) -> tuple[float | None, E2EConfig | None]:
-    cycle = raw.get("cycle_ms")
-    if cycle is not None and (
-        isinstance(cycle, bool) or not isinstance(cycle, (int, float)) or not 0 < cycle <= 60000
-    ):
-        ctx.fail(f"{entry}.cycle_ms", f"must be a number of milliseconds > 0, not {cycle!r}")
-    e2e = None
-    if "e2e" in raw:
-        e2e = bus_e2e.merged(
-            parse_e2e_block(raw["e2e"], f"{entry}.e2e", ctx.fail, message_level=True)
-        )
-    return (float(cycle) if cycle is not None else None), e2e
-
-
-def _parse_bus(
-    ctx: _Context,
-    name: str,
-    raw: Any,
-    e2e: E2EConfig,
-    reserved: tuple[str, ...],
-    say: Callable[[str], None],
-) -> BusMap:
-    entry = f"buses.{name}"
-    if not isinstance(raw, dict):
-        ctx.fail(entry, "must be a mapping with 'dbc', 'send' and 'receive'")
-    unknown = sorted(set(raw) - set(MAP_BUS_KEYS))
-    if unknown:
-        ctx.fail(
-            entry,
-            f"unknown key {unknown[0]!r} (expected dbc, fd, data_bitrate, e2e, messages, send, "
-            "receive)",
-        )
-    frames = parse_fd_keys(raw, entry, ctx.fail)
-    dbc_name = raw.get("dbc")
-    if not isinstance(dbc_name, str) or not dbc_name:
-        ctx.fail(f"{entry}.dbc", "must name a DBC file (relative to the map file, or builtin:NAME)")
-    dbc_path = Path(dbc_name)
-    bus_e2e = e2e.merged(
-        parse_e2e_block(raw.get("e2e"), f"{entry}.e2e", ctx.fail, message_level=False)
-    )
-    send_raw = raw.get("send") or {}
-    recv_raw = raw.get("receive") or {}
-    extra_raw = raw.get("messages") or {}
-    for key, section in (("send", send_raw), ("receive", recv_raw), ("messages", extra_raw)):
-        if not isinstance(section, dict):
-            ctx.fail(f"{entry}.{key}", "must be a mapping of message name to its entry")
-    # What the map says about each message, before the DBC is compiled.
-    settings: dict[str, MessageSettings] = {}
-    origin: dict[str, str] = {}
-    for section_name, section in (
-        ("messages", extra_raw),
-        ("send", send_raw),
-        ("receive", recv_raw),
-    ):
-        for message, mraw in section.items():
-            mentry = f"{entry}.{section_name}.{message}"
-            if not isinstance(mraw, dict):
-                if section_name == "messages":
-                    ctx.fail(mentry, "must be a mapping with cycle_ms and/or e2e")
-                continue  # reported below with the signals
-            if section_name == "messages":
-                bad = sorted(set(mraw) - set(_MESSAGE_KEYS))
-                if bad:
-                    ctx.fail(mentry, f"unknown key {bad[0]!r} (expected cycle_ms, e2e)")
-            elif section_name == "send" and not _is_long_form(mraw):
-                mraw = {}
-            cycle, me2e = _parse_message_settings(ctx, mentry, mraw, bus_e2e)
-            previous = settings.get(str(message))
-            if previous is not None:
-                if me2e is not None and previous.e2e is not None:
-                    ctx.fail(
-                        mentry,
-                        f"a second E2E setting for message {message} (the first is "
-                        f"at {origin[str(message)]})",
-                    )
-                if cycle is not None and previous.cycle_ms is not None:
-                    ctx.fail(
-                        mentry,
-                        f"a second cycle_ms for message {message} (the first is at "
-                        f"{origin[str(message)]})",
-                    )
-                cycle = cycle if cycle is not None else previous.cycle_ms
-                me2e = me2e if me2e is not None else previous.e2e
-            if me2e is not None or str(message) not in origin:
-                origin[str(message)] = mentry
-            settings[str(message)] = MessageSettings(cycle_ms=cycle, e2e=me2e or bus_e2e)
-    # constants and inverted copies of the sent messages
-    pre_db = _load_db(
-        ctx,
-        entry,
-        dbc_path,
-        bus_e2e,
-        {m: s for m, s in settings.items()},
-        reserved,
-        lambda text: None,
-        probe=True,
-    )
-    for message, mraw in send_raw.items():
-        if isinstance(mraw, dict) and str(message) in settings:
-            start, inverted = _send_extras(
-                ctx, f"{entry}.send.{message}", pre_db, str(message), mraw
-            )
-            old = settings[str(message)]
-            settings[str(message)] = MessageSettings(
-                cycle_ms=old.cycle_ms, e2e=old.e2e, start_raw=start, inverted=inverted
-            )
-    db = _load_db(ctx, entry, dbc_path, bus_e2e, settings, reserved, say, frames=frames)
-    for message in settings:
-        codec = _codec(ctx, f"{origin[message]}", db, message)
-        given = settings[message].e2e
-        for problem in e2e_name_problems(codec, given, bus_e2e) if given is not None else ():
-            ctx.fail(f"{origin[message]}.e2e", problem, db.path)
+def _bind_bus(spec: MapBus, reserved: tuple[str, ...], say: Callable[[str], None]) -> BusMap:
+    """One bus of the map checked against its DBC (compiled with what the map says)."""
+    settings = {
+        m: MessageSettings(cycle_ms=s.cycle_ms, e2e=s.e2e) for m, s in spec.settings.items()
+    }
+    # constants and inverted copies of the sent messages: from the signals' layout
+    pre_db = _load_db(spec, settings, reserved, lambda text: None, probe=True)
+    for msg in spec.send:
+        start, inverted = _send_extras(pre_db, msg)
+        settings[msg.name] = replace(settings[msg.name], start_raw=start, inverted=inverted)
+    db = _load_db(spec, settings, reserved, say)
+    for message, given in spec.settings.items():
+        codec = _codec(given.at, db, message)
+        for problem in e2e_name_problems(codec, given.e2e, spec.e2e):
+            _fail(given.at.below("e2e"), problem, db.path)
         if not codec.cycle_time_ms:
-            ctx.fail(
-                origin[message],
+            _fail(
+                given.at,
                 f"message {message} has no cycle time: the DBC gives no GenMsgCycleTime for it; "
                 "set cycle_ms for it in the map",
                 db.path,
             )
-    send = tuple(_parse_send(ctx, f"{entry}.send.{m}", db, str(m), s) for m, s in send_raw.items())
-    receive = tuple(
-        _parse_receive(ctx, f"{entry}.receive.{m}", db, str(m), r) for m, r in recv_raw.items()
-    )
-    both = {s.codec.name for s in send} & {r.codec.name for r in receive}
-    if both:
-        ctx.fail(
-            f"{entry}.receive.{sorted(both)[0]}",
-            "the bench sends this message on this bus too; a message has one sender",
-            db.path,
-        )
-    return BusMap(name=name, db=db, send=send, receive=receive)
+    send = tuple(_bind_send(db, m) for m in spec.send)
+    receive = tuple(_bind_receive(db, m) for m in spec.receive)
+    sent = {s.codec.name for s in send}
+    for msg in spec.receive:
+        if msg.name in sent:
+            _fail(
+                msg.at,
+                "the bench sends this message on this bus too; a message has one sender",
+                db.path,
+            )
+    return BusMap(name=spec.name, db=db, send=send, receive=receive)
 
 
 def _load_db(
-    ctx: _Context,
-    entry: str,
-    path: Path,
-    e2e: E2EConfig,
+    spec: MapBus,
     settings: Mapping[str, MessageSettings],
     reserved: tuple[str, ...],
     say: Callable[[str], None],
     *,
     probe: bool = False,
-    frames: BusFrameSettings = BusFrameSettings(),  # noqa: B008
 ) -> BusDatabase:
     try:
-        return _compile_db(path, e2e, settings, reserved, say, probe, frames)
+        if probe:  # only the signals' layout is wanted: no E2E, nothing mapped must be sound
+            return BusDatabase.load(spec.dbc, spec.e2e, messages={}, reserved_names=reserved)
+        return BusDatabase.load(
+            spec.dbc,
+            spec.e2e,
+            messages=settings,
+            reserved_names=reserved,
+            warn=say,
+            fd=spec.frames.fd,
+            data_bitrate=spec.frames.data_bitrate,
+        )
     except DbcError as exc:
-        ctx.fail(f"{entry}.dbc", str(exc))
+        _fail(spec.dbc_at, str(exc))
 
 
-def _compile_db(
-    path: Path,
-    e2e: E2EConfig,
-    settings: Mapping[str, MessageSettings],
-    reserved: tuple[str, ...],
-    say: Callable[[str], None],
-    probe: bool,
-    frames: BusFrameSettings = BusFrameSettings(),  # noqa: B008
-) -> BusDatabase:
-    if probe:  # only the signals' layout is wanted: no E2E, nothing mapped must be sound yet
-        return BusDatabase.load(path, e2e, messages={}, reserved_names=reserved)
-    return BusDatabase.load(
-        path,
-        e2e,
-        messages=settings,
-        reserved_names=reserved,
-        warn=say,
-        fd=frames.fd,
-        data_bitrate=frames.data_bitrate,
-    )
-
-
-def _send_extras(
-    ctx: _Context, entry: str, db: BusDatabase, message: str, raw: Mapping[str, Any]
-) -> tuple[dict[str, int], dict[str, str]]:
+def _send_extras(db: BusDatabase, msg: MapMessage) -> tuple[dict[str, int], dict[str, str]]:
     """Start values (``constant:``) and inverted copies (``inverted_of:``) of a sent message."""
-    signals = raw.get("signals", raw) if _is_long_form(raw) else raw
-    if not isinstance(signals, dict):
-        return {}, {}
-    msg = _cantools_message(ctx, entry, db, message)
     start: dict[str, int] = {}
     inverted: dict[str, str] = {}
-    for signal, spec in signals.items():
-        if not isinstance(spec, dict):
-            continue
-        sentry = f"{entry}.{signal}"
-        sig = _signal_of(ctx, sentry, db, msg, str(signal))
-        if "constant" in spec:
-            value = spec["constant"]
-            if isinstance(value, str):
-                try:
-                    named_raw = label_lookup(sig.choices or {})(value)
-                except EnumBindingError as exc:
-                    ctx.fail(f"{sentry}.constant", f"{message}.{signal}: {exc}", db.path)
-                if named_raw is None:
-                    ctx.fail(
-                        f"{sentry}.constant",
-                        f"{message}.{signal} has no value table"
-                        if not sig.choices
-                        else f"the value table of {message}.{signal} has no name {value!r}",
-                        db.path,
-                    )
-                start[str(signal)] = named_raw
-            elif isinstance(value, (int, float)) and not isinstance(value, bool):
-                problem = _constant_problem(sig, float(value))
-                if problem:
-                    ctx.fail(f"{sentry}.constant", f"{message}.{signal}: {problem}", db.path)
-                start[str(signal)] = physical_raw(sig, value)
-            else:
-                ctx.fail(f"{sentry}.constant", "must be a number or a value-table name")
-        if "inverted_of" in spec:
-            source = spec["inverted_of"]
-            if not isinstance(source, str) or source not in {s.name for s in msg.signals}:
-                ctx.fail(
-                    f"{sentry}.inverted_of", f"{source!r} is not a signal of {message}", db.path
+    extras = [s for s in msg.signals if s.constant is not None or s.inverted_of is not None]
+    if not extras:
+        return start, inverted
+    cmsg = _cantools_message(msg.at, db, msg.name)
+    message = msg.name
+    for spec in extras:
+        signal = spec.name
+        sig = _signal_of(spec.at, db, cmsg, signal)
+        value = spec.constant
+        if isinstance(value, str):
+            at = spec.where("constant")
+            try:
+                named_raw = label_lookup(sig.choices or {})(value)
+            except EnumBindingError as exc:
+                _fail(at, f"{message}.{signal}: {exc}", db.path)
+            if named_raw is None:
+                _fail(
+                    at,
+                    f"{message}.{signal} has no value table"
+                    if not sig.choices
+                    else f"the value table of {message}.{signal} has no name {value!r}",
+                    db.path,
                 )
-            inverted[str(signal)] = source
+            start[signal] = named_raw
+        elif value is not None:
+            problem = _constant_problem(sig, float(value))
+            if problem:
+                _fail(spec.where("constant"), f"{message}.{signal}: {problem}", db.path)
+            start[signal] = physical_raw(sig, value)
+        source = spec.inverted_of
+        if source is not None:
+            if source not in {s.name for s in cmsg.signals}:
+                _fail(
+                    spec.where("inverted_of"), f"{source!r} is not a signal of {message}", db.path
+                )
+            inverted[signal] = source
     return start, inverted
 
 
@@ -508,7 +339,7 @@ def _constant_problem(sig: Any, value: float) -> str:
     return ""
 
 
-def _cantools_message(ctx: _Context, entry: str, db: BusDatabase, message: str) -> Any:
+def _cantools_message(at: Where, db: BusDatabase, message: str) -> Any:
     try:  # a contained PDU too (its codec knows it; the database lists containers only)
         return db.by_name(message).cantools_message
     except DbcError:
@@ -516,55 +347,48 @@ def _cantools_message(ctx: _Context, entry: str, db: BusDatabase, message: str) 
     try:  # in the DBC but left out of the probe's codecs: say why, not "not in the DBC"
         raw = db.cantools_db.get_message_by_name(message)
     except KeyError:
-        ctx.fail(entry, f"message {message!r} is not in the DBC", db.path)
+        _fail(at, f"message {message!r} is not in the DBC", db.path)
     problems = message_problems(raw)
     if problems:
-        ctx.fail(entry, f"message {message}: {'; '.join(problems)}", db.path)
+        _fail(at, f"message {message}: {'; '.join(problems)}", db.path)
     return raw
 
 
-def _signal_of(ctx: _Context, entry: str, db: BusDatabase, msg: Any, signal: str) -> Any:
+def _signal_of(at: Where, db: BusDatabase, msg: Any, signal: str) -> Any:
     try:
         return msg.get_signal_by_name(signal)
     except KeyError:
-        ctx.fail(entry, f"signal {signal!r} is not in message {msg.name!r}", db.path)
+        _fail(at, f"signal {signal!r} is not in message {msg.name!r}", db.path)
 
 
-def _codec(ctx: _Context, entry: str, db: BusDatabase, message: str) -> MessageCodec:
+def _codec(at: Where, db: BusDatabase, message: str) -> MessageCodec:
     try:
         return db.by_name(message)
     except DbcError:
-        ctx.fail(entry, f"message {message!r} is not in the DBC", db.path)
+        _fail(at, f"message {message!r} is not in the DBC", db.path)
 
 
-def _dbc_signal(ctx: _Context, entry: str, db: BusDatabase, codec: MessageCodec, signal: str):
+def _dbc_signal(at: Where, db: BusDatabase, codec: MessageCodec, signal: str) -> Any:
     if signal not in codec.signal_names:
-        ctx.fail(entry, f"signal {signal!r} is not in message {codec.name!r}", db.path)
+        _fail(at, f"signal {signal!r} is not in message {codec.name!r}", db.path)
     return db.cantools_signal(codec.name, signal)
 
 
 def _check_holds(
-    ctx: _Context,
-    entry: str,
-    db: BusDatabase,
-    codec: MessageCodec,
-    signal: str,
-    name: str,
-    *,
-    sensor: bool,
-    unit: str | None = None,
+    spec: MapSignal, db: BusDatabase, codec: MessageCodec, name: str, *, sensor: bool
 ) -> None:
+    """The signal exists, its unit is the quantity's and its range holds the quantity's."""
+    at, signal, unit = spec.at, spec.name, spec.unit
     q = quantity(name, sensor=sensor)
     kind = "sensor" if sensor else "plant input"
     if q is None:
-        ctx.fail(entry, f"{name!r} is not a {kind} quantity of the plant")
-        return
-    sig = _dbc_signal(ctx, entry, db, codec, signal)
+        _fail(at, f"{name!r} is not a {kind} quantity of the plant")
+    sig = _dbc_signal(at, db, codec, signal)
     dbc_unit = unit if unit is not None else (sig.unit or "")
     if not units_compatible(q.unit, dbc_unit):
         told = " (the map's unit:)" if unit is not None else ""
-        ctx.fail(
-            entry,
+        _fail(
+            at,
             f"signal {codec.name}.{signal} has unit {dbc_unit!r}{told} but {name} is in "
             f"{q.unit!r}; if the DBC spells {q.unit!r} its own way, say unit: {q.unit!r} for "
             "the signal in the map",
@@ -575,8 +399,8 @@ def _check_holds(
     lo = sig.minimum if sig.minimum is not None else -math.inf
     hi = sig.maximum if sig.maximum is not None else math.inf
     if q.minimum < lo - 1e-9 or q.maximum > hi + 1e-9:
-        ctx.fail(
-            entry,
+        _fail(
+            at,
             f"signal {codec.name}.{signal} range [{lo:g}, {hi:g}] cannot hold {name} "
             f"(needs [{q.minimum:g}, {q.maximum:g}] {q.unit})",
             db.path,
@@ -584,39 +408,26 @@ def _check_holds(
 
 
 def _enum_table(
-    ctx: _Context,
-    entry: str,
-    db: BusDatabase,
-    codec: MessageCodec,
-    signal: str,
-    name: str,
-    values: Any,
+    spec: MapSignal, db: BusDatabase, codec: MessageCodec, name: str
 ) -> dict[int, int] | None:
-    """Code -> raw of an enumeration quantity on ``signal`` (None: not an enum / no table)."""
+    """Code -> raw of an enumeration quantity on the signal (None: not an enum / no table)."""
     kind = enum_kind(name)
-    if values is not None and (
-        not isinstance(values, dict)
-        or not all(
-            isinstance(k, (str, int)) and isinstance(v, (str, int)) for k, v in values.items()
-        )
-    ):
-        ctx.fail(f"{entry}.values", "must map the bench's state names to the DBC's value names")
+    values = spec.values
     if kind is None:
         if values is not None:
-            ctx.fail(
-                f"{entry}.values",
+            _fail(
+                spec.where("values"),
                 f"{name} is not an enumeration (values: is for "
                 "selector, gear, intervention, direction, state)",
             )
         return None
-    sig = db.cantools_signal(codec.name, signal)
-    explicit = {str(k): str(v) for k, v in (values or {}).items()}
+    sig = db.cantools_signal(codec.name, spec.name)
     try:
-        return bind_enum(kind, dict(sig.choices or {}), explicit)
+        return bind_enum(kind, dict(sig.choices or {}), dict(values or {}))
     except EnumBindingError as exc:
-        ctx.fail(
-            f"{entry}.values" if values is not None else entry,
-            f"{codec.name}.{signal}: {exc}",
+        _fail(
+            spec.where("values") if values is not None else spec.at,
+            f"{codec.name}.{spec.name}: {exc}",
             db.path,
         )
 
@@ -626,65 +437,29 @@ def _physical(codec: MessageCodec, signal: str, raw: int) -> float:
     return raw * lay.scale + lay.offset
 
 
-_SEND_SIGNAL_KEYS = {"quantity", "unit", "values", "constant", "inverted_of"}
+def _bind_send(db: BusDatabase, msg: MapMessage) -> SendMessage:
+    from hil.enums import ENUMS, SENT_STATES
 
-
-def _parse_send(ctx: _Context, entry: str, db: BusDatabase, message: str, raw: Any) -> SendMessage:
-    codec = _codec(ctx, entry, db, message)
-    if not isinstance(raw, dict) or not raw:
-        ctx.fail(entry, "must map each DBC signal to a sensor quantity")
-    if _is_long_form(raw):
-        bad = sorted(set(raw) - {"signals", *_MESSAGE_KEYS})
-        if bad:
-            ctx.fail(entry, f"unknown key {bad[0]!r} (expected signals, cycle_ms, e2e)")
-        raw = raw.get("signals")
-        if not isinstance(raw, dict) or not raw:
-            ctx.fail(f"{entry}.signals", "must map each DBC signal to a sensor quantity")
-        entry = f"{entry}.signals"
+    codec = _codec(msg.at, db, msg.name)
     pairs: list[tuple[str, str]] = []
     enums: list[tuple[str, Mapping[float, float]]] = []
-    for signal, spec in raw.items():
-        sentry = f"{entry}.{signal}"
-        unit = None
-        values = None
-        if isinstance(spec, dict):
-            bad = sorted(set(spec) - _SEND_SIGNAL_KEYS)
-            if bad:
-                ctx.fail(
-                    sentry,
-                    f"unknown key {bad[0]!r} (expected one of "
-                    f"{', '.join(sorted(_SEND_SIGNAL_KEYS))})",
-                )
-            if "constant" in spec or "inverted_of" in spec:
-                if "quantity" in spec:
-                    ctx.fail(
-                        sentry,
-                        "a signal carries a quantity, a constant or an inverted copy, "
-                        "not two of them",
-                    )
-                _dbc_signal(ctx, sentry, db, codec, str(signal))
-                continue
-            name = spec.get("quantity")
-            unit = spec.get("unit")
-            values = spec.get("values")
-            if unit is not None and not isinstance(unit, str):
-                ctx.fail(f"{sentry}.unit", "must be a unit string")
-        else:
-            name = spec
-        if not isinstance(name, str):
-            ctx.fail(sentry, "must name a sensor quantity (a string)")
-        _check_holds(ctx, sentry, db, codec, str(signal), name, sensor=True, unit=unit)
-        table = _enum_table(ctx, sentry, db, codec, str(signal), name, values)
+    for spec in msg.signals:
+        signal = spec.name
+        if spec.constant is not None or spec.inverted_of is not None:
+            _dbc_signal(spec.at, db, codec, signal)
+            continue
+        name = spec.carries
+        assert name is not None  # the schema's rule
+        _check_holds(spec, db, codec, name, sensor=True)
+        table = _enum_table(spec, db, codec, name)
         if table is not None:
-            from hil.enums import ENUMS, SENT_STATES
-
             kind = enum_kind(name)
             assert kind is not None
             unbound = [n for n in SENT_STATES.get(kind, ()) if ENUMS[kind][n] not in table]
             if unbound:  # it would go out as the signal's Error value without a word
-                sig = db.cantools_signal(codec.name, str(signal))
-                ctx.fail(
-                    f"{sentry}.values" if values is not None else sentry,
+                sig = db.cantools_signal(codec.name, signal)
+                _fail(
+                    spec.where("values") if spec.values is not None else spec.at,
                     f"{codec.name}.{signal}: the bench sends {kind} {', '.join(unbound)} and "
                     f"the value table ({', '.join(str(v) for v in (sig.choices or {}).values())})"
                     f" names no state for it; pair it with values: {{{unbound[0]}: DBC_NAME}} "
@@ -692,107 +467,69 @@ def _parse_send(ctx: _Context, entry: str, db: BusDatabase, message: str, raw: A
                     db.path,
                 )
             send_table = {
-                float(code): (
-                    _physical(codec, str(signal), table[code]) if code in table else math.nan
-                )
+                float(code): (_physical(codec, signal, table[code]) if code in table else math.nan)
                 for code in ENUMS[kind].values()
             }
-            enums.append((str(signal), send_table))
-        pairs.append((str(signal), name))
+            enums.append((signal, send_table))
+        pairs.append((signal, name))
     return SendMessage(codec=codec, signals=tuple(pairs), enums=tuple(enums))
 
 
-def _parse_receive(
-    ctx: _Context, entry: str, db: BusDatabase, message: str, raw: Any
-) -> ReceiveMessage:
-    codec = _codec(ctx, entry, db, message)
-    if not isinstance(raw, dict):
-        ctx.fail(entry, "must be a mapping with 'on_invalid' and 'signals'")
-    unknown = sorted(set(raw) - set(MAP_RECEIVE_KEYS))
-    if unknown:
-        ctx.fail(entry, f"unknown key {unknown[0]!r} (expected on_invalid, signals, cycle_ms, e2e)")
-    on_invalid = raw.get("on_invalid", "hold")
-    if on_invalid not in ("safe", "hold"):
-        ctx.fail(f"{entry}.on_invalid", f"must be 'safe' or 'hold', not {on_invalid!r}")
-    sigs_raw = raw.get("signals")
-    if not isinstance(sigs_raw, dict) or not sigs_raw:
-        ctx.fail(f"{entry}.signals", "must map each DBC signal to {input: ...} or {observe: ...}")
-    signals: list[ReceiveSignal] = []
-    for signal, spec in sigs_raw.items():
-        sentry = f"{entry}.signals.{signal}"
-        signals.append(_parse_receive_signal(ctx, sentry, db, codec, str(signal), spec))
-        if on_invalid == "safe" and signals[-1].input is not None:
-            s = signals[-1]
-            if s.safe_value is None and s.safe_quantity is None:
-                ctx.fail(sentry, "on_invalid is 'safe' but the signal has no 'safe' value")
-    return ReceiveMessage(codec=codec, on_invalid=on_invalid, signals=tuple(signals))
+def _bind_receive(db: BusDatabase, msg: MapMessage) -> ReceiveMessage:
+    codec = _codec(msg.at, db, msg.name)
+    signals = tuple(_bind_receive_signal(db, codec, s) for s in msg.signals)
+    on_invalid: Literal["safe", "hold"] = "safe" if msg.on_invalid == "safe" else "hold"
+    return ReceiveMessage(codec=codec, on_invalid=on_invalid, signals=signals)
 
 
-def _receive_enum(codec: MessageCodec, signal: str, table: dict[int, int] | None):
+def _receive_enum(
+    codec: MessageCodec, signal: str, table: dict[int, int] | None
+) -> dict[float, float] | None:
     if table is None:
         return None
     return {_physical(codec, signal, raw): float(code) for code, raw in table.items()}
 
 
-def _parse_receive_signal(
-    ctx: _Context, entry: str, db: BusDatabase, codec: MessageCodec, signal: str, spec: Any
-) -> ReceiveSignal:
-    if not isinstance(spec, dict):
-        ctx.fail(entry, "must be {input: QUANTITY[, safe: VALUE]} or {observe: NAME}")
-    unknown = sorted(set(spec) - set(MAP_RECEIVE_SIGNAL_KEYS))
-    if unknown:
-        ctx.fail(entry, f"unknown key {unknown[0]!r} (expected input, observe, safe, unit, values)")
-    target_in, target_obs = spec.get("input"), spec.get("observe")
-    if (target_in is None) == (target_obs is None):
-        ctx.fail(entry, "needs exactly one of 'input' (actuate the plant) or 'observe' (record)")
-    unit = spec.get("unit")
-    if unit is not None and not isinstance(unit, str):
-        ctx.fail(f"{entry}.unit", "must be a unit string")
-    if target_obs is not None:
-        if not isinstance(target_obs, str) or not target_obs.isidentifier():
-            ctx.fail(entry, f"observe name {target_obs!r} must be an identifier")
-        _dbc_signal(ctx, entry, db, codec, signal)
-        table = _enum_table(ctx, entry, db, codec, signal, target_obs, spec.get("values"))
+def _bind_receive_signal(db: BusDatabase, codec: MessageCodec, spec: MapSignal) -> ReceiveSignal:
+    signal = spec.name
+    if spec.observe is not None:
+        _dbc_signal(spec.at, db, codec, signal)
+        table = _enum_table(spec, db, codec, spec.observe)
         return ReceiveSignal(
-            signal=signal, observe=target_obs, enum=_receive_enum(codec, signal, table)
+            signal=signal, observe=spec.observe, enum=_receive_enum(codec, signal, table)
         )
-    if not isinstance(target_in, str):
-        ctx.fail(entry, "input must name a plant input quantity")
-    _check_holds(ctx, entry, db, codec, signal, target_in, sensor=False, unit=unit)
-    table = _enum_table(ctx, entry, db, codec, signal, target_in, spec.get("values"))
-    safe = spec.get("safe")
+    target = spec.carries
+    assert target is not None  # the schema's rule
+    _check_holds(spec, db, codec, target, sensor=False)
+    table = _enum_table(spec, db, codec, target)
     safe_value: float | None = None
     safe_quantity: str | None = None
-    if isinstance(safe, bool) or (safe is not None and not isinstance(safe, (int, float, str))):
-        ctx.fail(f"{entry}.safe", "must be a number or the name of a sensor quantity")
-    if isinstance(safe, str):
-        if quantity(safe, sensor=True) is None:
-            ctx.fail(f"{entry}.safe", f"{safe!r} is not a sensor quantity of the plant")
-        safe_quantity = safe
-    elif safe is not None:
-        safe_value = float(safe)
-        if not math.isfinite(safe_value):
-            ctx.fail(f"{entry}.safe", f"must be a finite number, not {safe!r}")
+    if isinstance(spec.safe, str):
+        if quantity(spec.safe, sensor=True) is None:
+            _fail(spec.where("safe"), f"{spec.safe!r} is not a sensor quantity of the plant")
+        safe_quantity = spec.safe
+    elif spec.safe is not None:
+        safe_value = float(spec.safe)
     return ReceiveSignal(
         signal=signal,
-        input=target_in,
+        input=target,
         safe_value=safe_value,
         safe_quantity=safe_quantity,
         enum=_receive_enum(codec, signal, table),
     )
 
 
-def _check_unique_targets(ctx: _Context, buses: Mapping[str, BusMap]) -> None:
+def _check_unique_targets(spec: SignalMapSpec) -> None:
     """Two received signals driving the same plant input would fight; refuse that."""
-    seen: dict[str, str] = {}
-    for bus in buses.values():
+    seen: dict[str, Where] = {}
+    for bus in spec.buses:
         for msg in bus.receive:
             for s in msg.signals:
-                key = s.input or f"observe:{s.observe}"
-                where = f"buses.{bus.name}.receive.{msg.codec.name}.signals.{s.signal}"
+                key = s.carries or f"observe:{s.observe}"
                 if key in seen:
-                    ctx.fail(where, f"{key!r} is already driven by {seen[key]}")
-                seen[key] = where
+                    first = seen[key]
+                    _fail(s.at, f"{key!r} is already driven by {first.path} (line {first.line})")
+                seen[key] = s.at
 
 
 # ------------------------------------------------------------------ bench map vs TCU map

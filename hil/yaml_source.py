@@ -37,6 +37,7 @@ __all__ = [
     "MAX_NUMBER",
     "MIN_NUMBER",
     "Node",
+    "closest",
     "excerpt",
     "load_yaml_file",
     "load_yaml_text",
@@ -129,7 +130,7 @@ class Node:
 
     def fail_key(self, key: str, allowed: Sequence[str]) -> NoReturn:
         """Raise the error for an unknown key (this node is the key's value)."""
-        hint = _closest(key, allowed)
+        hint = closest(key, allowed)
         suggestion = f" (did you mean {hint!r}?)" if hint else ""
         parent = self.path.rpartition(".")[0] if "." in self.path else ""
         line = self.key_line if self.key_line is not None else self.line
@@ -187,7 +188,7 @@ class Node:
 
     def choice(self, options: Sequence[str], what: str = "known name") -> str:
         if not isinstance(self.value, str) or self.value not in options:
-            hint = _closest(str(self.value), options)
+            hint = closest(str(self.value), options)
             suggestion = f" (did you mean {hint!r}?)" if hint else ""
             if len(options) <= 12:
                 self.fail(f"{_describe(self)} is not one of {', '.join(options)}{suggestion}")
@@ -204,6 +205,11 @@ class Node:
 
     def items(self) -> Iterator[tuple[str, Node]]:
         return iter(self.mapping().items())
+
+    def replaced(self, value: object) -> Node:
+        """A node at this one's place holding ``value`` instead (a map's ``extends:`` merges
+        the base's buses into the extending file's ``buses:``; each child keeps its own file)."""
+        return Node(value, self.line, self._at, self._key, self.key_line)
 
 
 def require(mapping: Mapping[str, Node], key: str, owner: Node) -> Node:
@@ -226,8 +232,11 @@ def read_scenario_text(path: Path) -> str:
     return read_input_text(path, what="scenario", error=ScenarioError, limit=MAX_SCENARIO_BYTES)
 
 
-def load_yaml_text(text: str, file: str, *, libyaml: bool = True) -> Node:
+def load_yaml_text(text: str, file: str, *, libyaml: bool = True, what: str = "scenario") -> Node:
     """Compose YAML ``text`` (named ``file`` in errors) into a :class:`Node` tree.
+
+    ``what`` names the kind of file in the few errors about the file as a whole (``one signal
+    map per file``); signal maps, TCU maps and descriptions are read here too (:mod:`hil.config`).
 
     The events come from libyaml (PyYAML's C parser) when it is installed and ``libyaml`` is
     true, else from PyYAML's pure-Python parser; one composer (:class:`_Composer`) turns either
@@ -243,11 +252,11 @@ def load_yaml_text(text: str, file: str, *, libyaml: bool = True) -> Node:
         )
     if libyaml and _LIBYAML is not None:
         try:
-            return _Composer(file).compose(yaml.parse(text, Loader=_LIBYAML))
+            return _Composer(file, what).compose(yaml.parse(text, Loader=_LIBYAML))
         except (yaml.YAMLError, ValueError):  # libyaml's refusal: the pure parser decides
             pass
     try:
-        return _Composer(file).compose(yaml.parse(text, Loader=yaml.SafeLoader))
+        return _Composer(file, what).compose(yaml.parse(text, Loader=yaml.SafeLoader))
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else 1
@@ -309,8 +318,9 @@ class _Composer:
       problems that come before it.
     """
 
-    def __init__(self, file: str) -> None:
+    def __init__(self, file: str, what: str = "scenario") -> None:
         self.file = file
+        self.what = what
         self.top = _Place(None, file)
         self.resolver = yaml.resolver.Resolver()
         self.constructor = _SAFE()
@@ -373,7 +383,7 @@ class _Composer:
             raise ScenarioError(f"{file}: line 1: the file is empty")
         if second_line:
             raise ScenarioError(
-                f"{file}: line {second_line}: one scenario per file (found a second '---')"
+                f"{file}: line {second_line}: one {self.what} per file (found a second '---')"
             )
         if problem is not None:
             raise problem
@@ -403,7 +413,7 @@ class _Composer:
             if tag is not None and tag != "!" and tag not in _PLAIN_TAGS:
                 raise ScenarioError(
                     f"{self.file}: line {line}: {_prefix(at, key)}the tag {tag!r} "
-                    "is not allowed (scenarios allow plain YAML values only)"
+                    f"is not allowed ({self.what}s allow plain YAML values only)"
                 )
             items: dict[str, Node] | list[Node] = {} if event.__class__ is _MAPPING_START else []
             node = Node(items, line, at, key, key_line)
@@ -443,7 +453,7 @@ class _Composer:
             tag = self.resolver.resolve(yaml.ScalarNode, event.value, event.implicit)
         if tag == _MERGE_TAG:
             raise ScenarioError(
-                f"{self.file}: line {line}: merge keys (<<) are not supported in scenarios"
+                f"{self.file}: line {line}: merge keys (<<) are not supported in {self.what}s"
             )
         if not scalar:
             raise ScenarioError(
@@ -475,7 +485,7 @@ class _Composer:
             problem = (exc.problem or "unsupported value").split("\n")[0]
             raise ScenarioError(
                 f"{self.file}: line {line}: {_prefix(at, key)}{problem} "
-                "(scenarios allow plain YAML values only)"
+                f"({self.what}s allow plain YAML values only)"
             ) from None
         except ValueError:  # an integer of thousands of digits (Python's conversion limit)
             self._out_of_range(text, line, at, key)
@@ -547,7 +557,9 @@ def _fmt(x: float) -> str:
     return f"{x:g}"
 
 
-def _closest(word: str, options: Sequence[str]) -> str | None:
+def closest(word: str, options: Sequence[str]) -> str | None:
+    """The known name closest to ``word`` (None: none is close): the hint of every error
+    about an unknown key or name."""
     matches = difflib.get_close_matches(word, list(options), n=1, cutoff=0.6)
     return matches[0] if matches else None
 

@@ -91,27 +91,30 @@ def _key_table(title: str, where: str, doc: str, keys: Iterable[str]) -> str:
     return f"### {title}\n\nAccepted by `{where}`.\n\n{head}\n{rows}\n"
 
 
+#: File kinds whose keys are declared by a :mod:`hil.config.schema` table: (heading, the
+#: table's module and name, the page that explains the file, the label of its rows).
+SCHEMAS: tuple[tuple[str, str, str, str], ...] = (
+    ("Signal map (the bench's)", "hil.config.signal_map:SIGNAL_MAP", "howto/own-dbc.md", "map"),
+)
+
+
+def schema_tables(spec: str) -> list[tuple[str, object]]:
+    """(dotted path in the file, table) of every level of the schema ``module:NAME``."""
+    from hil.config.schema import walk
+
+    module_name, _, name = spec.partition(":")
+    return list(walk(getattr(importlib.import_module(module_name), name)))
+
+
 def key_sections() -> list[tuple[str, list[tuple[str, str, str, tuple[str, ...]]]]]:
     """(file kind, [(section, code that accepts it, page that explains it, keys)]) per kind."""
     from hil.campaign import loader as campaign
-    from hil.can.e2e import E2E_KEYS
     from hil.description import loader as description
-    from hil.map_files import FD_KEYS
     from hil.scenario import loader as scenario
     from hil.scenario.uds_actions import UDS_ACTION_KEYS
-    from hil.signal_map import (
-        _SEND_SIGNAL_KEYS,
-        MAP_BUS_KEYS,
-        MAP_RECEIVE_KEYS,
-        MAP_RECEIVE_SIGNAL_KEYS,
-        MAP_TOP_KEYS,
-        message_settings_keys,
-    )
     from hil.tcu.signals import TCU_MAP_BUS_KEYS, TCU_MAP_TOP_KEYS
-    from hil.uds.addressing import ADDRESSING_KEYS
 
     sc = "reference/scenario-format.md"
-    hw = "howto/own-dbc.md"  # the map format: "Your own DBC, ARXML, CAN FD"
     faults = sorted(
         {
             *scenario._FAULT_COMMON,
@@ -124,6 +127,14 @@ def key_sections() -> list[tuple[str, list[tuple[str, str, str, tuple[str, ...]]
     checks = (*scenario._CHECK_KINDS, *scenario._VALIDATOR_KEYS, *scenario._WINDOW_KEYS,
               *scenario._CALIBRATED_KEYS, "name", "stat")
     td = "tcu-description.md"
+    schema_kinds = [
+        (heading, [
+            (f"{label}: {path or 'top level'}", spec.replace(":", "."), doc,
+             tuple(k.name for k in table.keys if k.refused is None))  # type: ignore[attr-defined]
+            for path, table in schema_tables(spec)
+        ])
+        for heading, spec, doc, label in SCHEMAS
+    ]
     return [
         ("Scenario file", [
             ("scenario: top level", "hil.scenario.loader.TOP_KEYS", sc, scenario.TOP_KEYS),
@@ -135,22 +146,7 @@ def key_sections() -> list[tuple[str, list[tuple[str, str, str, tuple[str, ...]]
             ("checks: entry", "hil.scenario.loader", sc, tuple(dict.fromkeys(checks))),
             ("measure: statistic", "hil.scenario.loader", sc, scenario._STATS),
         ]),
-        ("Signal map (the bench's)", [
-            ("map: top level", "hil.signal_map.MAP_TOP_KEYS", hw, MAP_TOP_KEYS),
-            ("map: bus", "hil.signal_map.MAP_BUS_KEYS", hw, MAP_BUS_KEYS),
-            ("map: message", "hil.signal_map.message_settings_keys", hw,
-             message_settings_keys()),
-            ("map: send signal", "hil.signal_map", hw,
-             tuple(sorted(_SEND_SIGNAL_KEYS))),
-            ("map: receive message", "hil.signal_map.MAP_RECEIVE_KEYS", hw,
-             MAP_RECEIVE_KEYS),
-            ("map: receive signal", "hil.signal_map.MAP_RECEIVE_SIGNAL_KEYS", hw,
-             MAP_RECEIVE_SIGNAL_KEYS),
-            ("map: e2e block", "hil.can.e2e.E2E_KEYS", "tcu-interface.md", tuple(sorted(E2E_KEYS))),
-            ("map: bus frame settings", "hil.map_files.FD_KEYS", hw, FD_KEYS),
-            ("map: diagnostics addressing", "hil.uds.addressing.ADDRESSING_KEYS",
-             "howto/diagnostics.md", ADDRESSING_KEYS),
-        ]),
+        *schema_kinds,
         ("TCU map (the reference TCU's)", [
             ("tcu map: top level", "hil.tcu.signals.TCU_MAP_TOP_KEYS", "tcu-interface.md",
              TCU_MAP_TOP_KEYS),
@@ -173,6 +169,22 @@ def key_sections() -> list[tuple[str, list[tuple[str, str, str, tuple[str, ...]]
              campaign._PARAM_KEYS),
         ]),
     ]
+
+
+def schema_page_section(heading: str, spec: str, doc: str) -> str:
+    """One file kind's reference from its schema: every level with each key's value, default
+    and meaning (and the rules that tie keys together)."""
+    from hil.config.schema import Table, markdown
+
+    parts = [
+        f"## {heading}\n",
+        f"Generated from the schema `{spec.replace(':', '.')}` (hil.config), the one place the "
+        f"file's keys are declared; explained in [{doc}](../{doc}).\n",
+    ]
+    for path, table in schema_tables(spec):
+        assert isinstance(table, Table)
+        parts.append(markdown(path, table))
+    return "\n".join(parts)
 
 
 #: Loaders whose keys are checked through ``hil.yaml_source.Node.mapping(allowed)``.
@@ -256,7 +268,11 @@ def keys_page() -> str:
         "box finds a key by name.  Both kinds of map may also start with `extends: FILE` "
         "(another map to start from, read by `hil.map_files`).\n",
     ]
+    schema_headings = {heading: (spec, doc) for heading, spec, doc, _ in SCHEMAS}
     for kind, sections in key_sections():
+        if kind in schema_headings:
+            parts.append(schema_page_section(kind, *schema_headings[kind]))
+            continue
         parts.append(f"## {kind}\n")
         for title, where, doc, keys in sections:
             parts.append(_key_table(title, where, doc, keys))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 from pathlib import Path
 
@@ -73,11 +74,11 @@ def test_default_map_binds_every_bus_both_ways() -> None:
         (
             "        on_invalid: safe",
             "        on_invalid: maybe",
-            "must be 'safe' or 'hold', not 'maybe'",
+            "on_invalid: 'maybe' is not one of safe, hold",
         ),
         ("dbc: plant_io.dbc", "dbc: nothere.dbc", "nothere.dbc"),
         ("{observe: tcu_state}", "{observe: tcu state}", "must be an identifier"),
-        ("version: 1", "version: 7", "unsupported map version 7"),
+        ("version: 1", "version: 7", "line 19: version: 7 is not supported (expected 1)"),
         (
             "{input: rail1_target_mm, safe: rail1_position_mm}",
             "{input: rail1_target_mm, safe: rail1_nowhere}",
@@ -86,12 +87,12 @@ def test_default_map_binds_every_bus_both_ways() -> None:
         (
             "{input: clutch1_pressure_cmd_bar, safe: 0.0}",
             "{input: clutch1_pressure_cmd_bar, safe: .nan}",
-            "nan is not a finite number",  # refused where the YAML is read, with its line
+            "safe: expected a finite number, got nan",  # refused with its line and key
         ),
         (
             "        Shaft2Speed: shaft2_speed_rpm\n",
             "        Shaft2Speed: shaft2_speed_rpm\n        Shaft2Speed: shaft1_speed_rpm\n",
-            "key 'Shaft2Speed' appears twice",
+            "duplicate key 'Shaft2Speed' (first given on line",
         ),
         (
             "    receive:\n      TCU_CLUTCH_CMD:",
@@ -108,7 +109,7 @@ def test_bad_map_entry_is_one_clear_line(tmp_path: Path, old: str, new: str, exp
         load_signal_map(path)
     message = str(info.value)
     assert "\n" not in message
-    assert str(path) in message
+    assert re.match(rf"{re.escape(str(path))}: line \d+: [\w.\[\]]+: ", message), message
     assert expected in message
 
 

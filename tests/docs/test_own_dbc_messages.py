@@ -22,6 +22,7 @@ def _row() -> str:
 
 def test_the_crc_looking_row_is_an_error_with_the_codes_wording() -> None:
     row = _row()
-    assert row.startswith("| `error: MAP: buses.B.dbc: FILE: message M: signal(s) X, Y "), row
+    start = "| `error: MAP: line N: buses.B.dbc: FILE: message M: signal(s) X, Y "
+    assert row.startswith(start), row
     assert "but the map's E2E setting does not use them" in row
     assert "e2e: none" in row

@@ -133,7 +133,8 @@ def test_a_map_with_an_unknown_profile_names_the_map(tmp_path: Path, foreign_dir
     bad = foreign_dir / "mqb_map.yaml"
     path = tmp_path / "map.yaml"
     path.write_text(text.replace("dbc: mqb_", f"dbc: {bad.parent}/mqb_"))
-    with pytest.raises(MapError, match=r"map\.yaml: .*vw_crc8_nope.* not known"):
+    expected = r"map\.yaml: line \d+: e2e\.profile: .*vw_crc8_nope.* not known \(known: .*none\)"
+    with pytest.raises(MapError, match=expected):
         load_signal_map(path)
 
 

@@ -191,8 +191,8 @@ def test_map_without_cycle_time_names_the_message(tmp_path: Path) -> None:
     with pytest.raises(MapError) as info:
         load_signal_map(path, warn=lambda text: None)
     assert str(info.value) == (
-        f"{path}: buses.vehicle.send.Engine: message Engine has no cycle time: the DBC gives no "
-        "GenMsgCycleTime for it; set cycle_ms for it in the map (DBC car.dbc)"
+        f"{path}: line 7: buses.vehicle.send.Engine: message Engine has no cycle time: the DBC "
+        "gives no GenMsgCycleTime for it; set cycle_ms for it in the map (DBC car.dbc)"
     )
 
 
@@ -252,8 +252,8 @@ def test_two_e2e_settings_for_one_message_is_an_error(tmp_path: Path) -> None:
     with pytest.raises(MapError) as info:
         load_signal_map(path, warn=lambda text: None)
     assert str(info.value) == (
-        f"{path}: buses.vehicle.send.Engine: a second E2E setting for message Engine (the "
-        "first is at buses.vehicle.messages.Engine)"
+        f"{path}: line 9: buses.vehicle.send.Engine: a second E2E setting for message Engine "
+        "(the first is at buses.vehicle.messages.Engine, line 7)"
     )
 
 
@@ -268,8 +268,8 @@ def test_cli_bad_map_is_one_line_exit_2_and_no_run_folder(tmp_path: Path) -> Non
         capture_output=True, text=True, cwd=Path(__file__).parents[2], check=False,
     )
     assert proc.returncode == 2
-    assert proc.stderr.strip() == f"error: {path}: colour: unknown key (expected version, " \
-        "extends, e2e, reserved_names, buses)"
+    assert proc.stderr.strip() == f"error: {path}: line 3: unknown key 'colour'; expected one " \
+        "of buses, diagnostics, e2e, extends, reserved_names, version"
     assert not out.exists()
 
 
@@ -336,8 +336,8 @@ def test_a_value_table_name_not_in_the_dbc_is_one_line(tmp_path: Path) -> None:
     with pytest.raises(MapError) as info:
         load_signal_map(path, warn=lambda text: None)
     assert str(info.value) == (
-        f"{path}: buses.vehicle.send.Lever.signals.Pos.values: Lever.Pos: the value table has "
-        "no name 'Drive' (it has Parken, Rueck, Leer, Fahren, Ungueltig) (DBC car.dbc)"
+        f"{path}: line 10: buses.vehicle.send.Lever.signals.Pos.values: Lever.Pos: the value "
+        "table has no name 'Drive' (it has Parken, Rueck, Leer, Fahren, Ungueltig) (DBC car.dbc)"
     )
 
 

@@ -22,6 +22,11 @@ def _builtin(text: str) -> str:
     return re.sub(r"dbc: (\w+\.dbc)", r"dbc: builtin:\1", text)
 
 
+def _names(err: str, file: Path, entry: str) -> bool:
+    """Whether the error line names ``file``, a line and ``entry`` (``FILE: line N: entry``)."""
+    return re.search(rf"{re.escape(str(file))}: line \d+: {re.escape(entry)}", err) is not None
+
+
 def _refused(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], *, signal_map: str = "", tcu_map: str = ""
 ) -> str:
@@ -108,7 +113,7 @@ def test_builtin_names_only_what_ships(
         text = f'extends: "builtin:{name}"\n'
         entry = "extends: "
     err = _refused(tmp_path, capsys, signal_map=text)
-    assert err.startswith(f"error: {tmp_path / 'map.yaml'}: {entry}builtin:"), err
+    assert _names(err, tmp_path / "map.yaml", entry + "builtin:"), err
     assert "builtin: names a shipped file, not a path" in err
 
 
@@ -163,7 +168,7 @@ def test_a_selector_state_the_matrix_cannot_carry_is_refused(
     dbc = VEHICLE_DBC.replace(SELECTOR_VAL, SELECTOR_VAL.replace(' 4 "S"', ""))
     smap = _map_on(tmp_path, dbc)
     err = _run_refused(["run", str(SCENARIO), "--signal-map", str(smap)], tmp_path, capsys)
-    assert f"{smap}: buses.vehicle.send.SELECTOR.SelectorLever: " in err, err
+    assert _names(err, smap, "buses.vehicle.send.SELECTOR.SelectorLever: "), err
     assert "the bench sends selector S and the value table (P, R, N, D, Init, Error)" in err
     assert "values: {S: DBC_NAME}" in err
     # S paired with D on purpose: the map loads, and S goes out as D (raw 3), not as Error
@@ -191,7 +196,7 @@ def test_a_name_the_value_table_gives_twice_is_refused(
     dbc = VEHICLE_DBC.replace(SELECTOR_VAL, SELECTOR_VAL.replace('4 "S"', '4 "S" 8 "D"'))
     smap = _map_on(tmp_path, dbc)
     err = _run_refused(["run", str(SCENARIO), "--signal-map", str(smap)], tmp_path, capsys)
-    assert f"{smap}: buses.vehicle.send.SELECTOR.SelectorLever: " in err, err
+    assert _names(err, smap, "buses.vehicle.send.SELECTOR.SelectorLever: "), err
     assert "names 'D' more than once (raw 3, 8)" in err
 
 
@@ -240,7 +245,7 @@ def test_a_constant_the_signal_cannot_carry_is_refused(
         ),
     )
     err = _run_refused(["run", str(SCENARIO), "--signal-map", str(smap)], tmp_path, capsys)
-    assert f"{smap}: buses.vehicle.send.IGNITION.Spare.constant: " in err, err
+    assert _names(err, smap, "buses.vehicle.send.IGNITION.Spare.constant: "), err
     assert expected in err, err
 
 
@@ -292,7 +297,7 @@ def test_a_crc_pattern_that_misses_the_crc_is_refused_whatever_the_tcu(
     err = _run_refused(
         ["run", str(SCENARIO), "--signal-map", str(path), "--tcu", tcu], tmp_path, capsys
     )
-    assert f"{path}: buses.vehicle.dbc: " in err and "message ENG_1: signal(s) ENG_1_CRC" in err
+    assert _names(err, path, "buses.vehicle.dbc: ") and "message ENG_1: signal(s) ENG_1_CRC" in err
     assert "crc_signal '{message}_Chk'" in err and "e2e: none for the message" in err
 
 
@@ -437,5 +442,5 @@ def test_an_extending_map_cannot_empty_a_bus_by_listing_only_its_dbc(
     (tmp_path / "my.dbc").write_bytes((ROOT / "dbc" / "vehicle.dbc").read_bytes())
     text = "version: 1\nextends: builtin:default_map.yaml\nbuses:\n  vehicle:\n    dbc: my.dbc\n"
     err = _refused(tmp_path, capsys, signal_map=text)
-    assert f"{tmp_path / 'map.yaml'}: buses.vehicle: replaces the extended map's bus" in err, err
+    assert _names(err, tmp_path / "map.yaml", "buses.vehicle: replaces the extended map's bus"), err
     assert "binds no message" in err

@@ -32,6 +32,13 @@ EXPECTED = {
     "nan": "nan is not a finite number",
     "inf": "-inf is not a finite number",
 }
+MAP_EXPECTED = {  # the maps are read by hil.config's schema, in the scenario's wording
+    "400-digits": "the number 9999999999",
+    "1e300": "the number 1.0e+300 is out of range",
+    "1e-320": "is out of range",
+    "nan": "expected a finite number, got nan",
+    "inf": "expected a finite number, got -inf",
+}
 
 
 def _refused(argv: list[str], out: Path, capsys: pytest.CaptureFixture[str]) -> str:
@@ -60,7 +67,9 @@ def test_a_signal_map_safe_value(
     path = tmp_path / "map.yaml"
     path.write_text(text)
     err = _refused(["run", str(SCENARIO), "--signal-map", str(path)], tmp_path / "out", capsys)
-    assert f"{path}: line {_line_of(text, 'TorqueRequest')}: " in err and EXPECTED[kind] in err
+    line = _line_of(text, "TorqueRequest")
+    entry = "buses.vehicle.receive.TCU_ENG_REQ.signals.TorqueRequest.safe"
+    assert f"{path}: line {line}: {entry}: " in err and MAP_EXPECTED[kind] in err, err
 
 
 @pytest.mark.parametrize("kind", ["400-digits", "nan"])
