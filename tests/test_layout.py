@@ -37,7 +37,6 @@ KNOWN_OVERSIZE: frozenset[tuple[str, str]] = frozenset(
         ("hil/commands/run.py", "add_subparser"),
         ("hil/scenario/loader.py", "_Parser"),
         ("hil/scenario/runner.py", "_run_in"),
-        ("hil/signal_map.py", "_parse_bus"),
         ("hil/tcu/signals.py", "read_tcu_map"),
         ("plant/driveline.py", "Driveline"),
     }
