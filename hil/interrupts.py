@@ -22,7 +22,7 @@ from contextlib import contextmanager
 from types import FrameType
 from typing import Any
 
-__all__ = ["at_once", "deferred", "discard_pending", "pending", "take_pending"]
+__all__ = ["at_once", "deferred", "discard_pending", "pending", "starting_up", "take_pending"]
 
 _SIGNALS = (signal.SIGINT, signal.SIGTERM)
 _pending: list[int] = []
@@ -42,6 +42,18 @@ def at_once(enabled: bool) -> None:
     hold them again (``False``): a run that is still starting up (waiting minutes for an
     external TCU to connect) has nothing to protect and must stop when asked."""
     _at_once[0] = enabled
+
+
+@contextmanager
+def starting_up() -> Iterator[None]:
+    """Inside :func:`deferred`: for the block (a run opening its parts), a signal raises
+    ``KeyboardInterrupt`` at once; after it, however it ends, signals are held again, so what
+    follows (the run, and closing its parts) is never cut short."""
+    at_once(True)
+    try:
+        yield
+    finally:
+        at_once(False)
 
 
 @contextmanager

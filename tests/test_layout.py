@@ -36,7 +36,6 @@ KNOWN_OVERSIZE: frozenset[tuple[str, str]] = frozenset(
         ("hil/can/codec.py", "_resolve_e2e"),
         ("hil/commands/run.py", "add_subparser"),
         ("hil/scenario/loader.py", "_Parser"),
-        ("hil/scenario/runner.py", "_run_in"),
         ("hil/tcu/signals.py", "read_tcu_map"),
         ("plant/driveline.py", "Driveline"),
     }

@@ -7,6 +7,12 @@ it goes, then evaluate and write the outputs.  Everything is written into a hidd
 folder beside the target and renamed into place at the end, so a run that fails to start or
 crashes never leaves a half-written run folder; bad input fails before anything is opened.
 
+The run is assembled from parts (:mod:`.run_parts`: recorder, plant, bench and its event sinks,
+UDS tester, metrics and checks, trace; :mod:`.run_nodes`: the TCU by kind and the FMU nodes),
+each opened by one function that registers its close on one :class:`~.run_parts.RunStack`
+(an :class:`contextlib.ExitStack`): closing, signal handling and the result are each written
+once, in :func:`_run_in`, :func:`_drive` and :func:`_result`.
+
 Time: scenario time 0 is bench time 0 ("ignition on").  Every message by which the TCU
 actuates the plant (clutch and rail commands, torque intervention) must be valid by
 ``tcu.startup_timeout_s``, else the run stops with a :class:`~hil.errors.TcuError` (for
@@ -34,38 +40,58 @@ from typing import Any
 import can
 
 from hil.bench import Bench, BenchConfig
-from hil.can.channels import open_bus
 from hil.can.event_log import EventLog
 from hil.can.event_spool import EventSpool
 from hil.can.supervision import SupervisionEvent
-from hil.clock import RealTimeClock, VirtualClock
+from hil.clock import Clock, RealTimeClock, VirtualClock
 from hil.errors import ConfigError, MapError, TcuError
 from hil.faults import CanFault
-from hil.interrupts import at_once, deferred, discard_pending, take_pending
+from hil.interrupts import at_once, deferred, discard_pending, starting_up, take_pending
 from hil.recorder import VIRTUAL_EPOCH_S, CanRecorder
 from hil.recorder_mf4 import Mf4Recorder
-from hil.signal_map import SignalMap, check_tcu_fields, cross_check, load_signal_map
+from hil.signal_map import SignalMap, load_signal_map
 from hil.uds.tester import Exchange
 from plant import compiled as plant_compiled
 
-from .applicability import Applicability, resolve, with_not_applicable
-from .checks import CheckMonitor, signals_read
+from .applicability import resolve, with_not_applicable
 from .measurements import Measurement
-from .metrics import RunMetrics
 from .model import Scenario
-from .run_nodes import fmu_nodes as open_fmu_nodes
-from .run_parts import TRACE_SIGNALS, close_all, fault_counter, message_timings, uds_session
-from .signals import SignalNames
+from .options import (
+    CAN_LOG,
+    EVENTS_CSV,
+    EVENTS_SPOOL,
+    JUNIT_XML,
+    LOG_FORMATS,
+    SCENARIO_COPY,
+    SUMMARY_JSON,
+    TRACE_CSV,
+    TRACE_MF4,
+    RunOptions,
+)
+from .run_nodes import open_nodes
+from .run_parts import (
+    RunInputs,
+    RunMode,
+    RunStack,
+    Verdict,
+    open_bench,
+    open_event_sinks,
+    open_plant_fmu,
+    open_recorder,
+    open_uds,
+    open_verdict,
+    run_mode,
+)
 from .startup import StartupWatch, stopper
-from .timeline import TimelinePlayer
-from .trace import TraceWriter
 from .validity import InvalidPeriod, PeriodTracker
 
 __all__ = [
     "CAN_LOG",
     "EVENTS_CSV",
+    "EVENTS_SPOOL",
     "JUNIT_XML",
     "LOG_FORMATS",
+    "SCENARIO_COPY",
     "SUMMARY_JSON",
     "TRACE_CSV",
     "TRACE_MF4",
@@ -74,57 +100,8 @@ __all__ = [
     "run_scenario",
 ]
 
-SUMMARY_JSON = "summary.json"
-CAN_LOG = "can.blf"
-#: The CAN log of a run folder by ``--log-format``.
-LOG_FORMATS = {"blf": CAN_LOG, "mf4": "can.mf4"}
-TRACE_CSV = "trace.csv"
-TRACE_MF4 = "trace.mf4"
-JUNIT_XML = "junit.xml"
-EVENTS_CSV = "events.csv"
-EVENTS_SPOOL = ".events.spool"
-"""Where the run streams its supervision events inside the staging folder (becomes events.csv;
-never in a finished run folder)."""
-SCENARIO_COPY = "scenario.yaml"
-
 _NS = 1_000_000_000
 _RUN_COUNTER = itertools.count(1)
-
-
-@dataclass(frozen=True)
-class RunOptions:
-    """How to run (station choices that are not part of the scenario)."""
-
-    realtime: bool = False
-    plots: bool = True
-    progress: Callable[[float, float], None] | None = None
-    """Called with (sim_time_s, duration_s) about twice a second of wall time."""
-    sil: str | None = None
-    """Lock-step address (``unix:PATH``, ``tcp:HOST:PORT``) for an external TCU in virtual
-    time; None: an external TCU runs on the buses in real time."""
-    on_listening: Callable[[str], None] | None = None
-    """Called with the bound address once the lock-step bench listens (a TCP port 0 becomes
-    the port chosen)."""
-    plant_fmu: Path | None = None
-    """A plant FMU in place of the built-in plant (``--plant-fmu``, docs/fmi.md)."""
-    plant_map: Path | None = None
-    """Its plant FMU map (``--plant-map``); None: the names ``hil export-fmu`` writes."""
-    fmu_in_process: bool = False
-    """Run LS-BUS FMUs in the bench's process (faster) instead of a worker process each (an
-    FMU that crashes then takes the run with it)."""
-    require_all_checks: bool = False
-    """A check that does not apply to the TCU under test fails the run (``--require-all-checks``)
-    instead of being reported as not applicable."""
-    log_format: str = "blf"
-    """The CAN log's format: ``blf`` (``can.blf``) or ``mf4`` (``can.mf4``, ASAM MDF 4)."""
-    trace_format: str = "csv"
-    """``mf4``: ``trace.mf4`` (ASAM MDF 4) beside ``trace.csv`` (:mod:`.trace_mf4`)."""
-
-    def __post_init__(self) -> None:
-        if self.log_format not in LOG_FORMATS:
-            raise ValueError(f"log_format must be one of {', '.join(LOG_FORMATS)}")
-        if self.trace_format not in ("csv", "mf4"):
-            raise ValueError("trace_format must be csv or mf4")
 
 
 @dataclass
@@ -376,7 +353,9 @@ def _stage_and_run(
         # and is then absorbed: the folder of what was run is written and renamed into place
         # in full, whether the run ended or was interrupted.
         with deferred():
-            result = _run_in(scenario, signal_map, calibration, work, options, applicability)
+            result = _run_in(
+                RunInputs(scenario, signal_map, applicability, options, work, calibration)
+            )
             if result.timing.get("mode") == "realtime":
                 # achieved cycle times and bus load: exact by construction in virtual time
                 _add_bus_timing(result, signal_map, work / LOG_FORMATS[options.log_format])
@@ -474,37 +453,37 @@ def _remove_partial(work: Path, created: list[Path]) -> None:
             break
 
 
-def _run_in(
-    scenario: Scenario,
-    signal_map: SignalMap,
-    calibration: Any,
-    work: Path,
-    options: RunOptions,
-    applicability: Applicability,
-) -> RunResult:
-    sil = options.sil if scenario.tcu.kind == "external" else None
-    if options.sil is not None and sil is None:
-        raise ConfigError("--sil runs an external TCU in lock-step: use it with --tcu external")
-    if sil is not None and options.realtime:
-        raise ConfigError("--sil runs in virtual time; --realtime is for TCUs on real buses")
-    if sil is not None:
-        wired = [s for s in scenario.buses if s.interface != "virtual"]
-        if wired:
-            raise ConfigError(
-                f"--sil runs on the bench's own virtual buses; bus spec {wired[0]} cannot be "
-                "used with it"
-            )
-    realtime = options.realtime or (scenario.tcu.kind == "external" and sil is None)
-    clock = RealTimeClock() if realtime else VirtualClock()
-    epoch = time.time() if realtime else VIRTUAL_EPOCH_S
-    run_tag = f"{scenario.name}-{os.getpid()}-{next(_RUN_COUNTER)}"
-    config = BenchConfig(
+def _run_in(run: RunInputs) -> RunResult:
+    """Assemble the run from its parts in one lifetime, drive it, and say how it went.
+
+    Each part is opened by one function (:mod:`.run_parts`, :mod:`.run_nodes`) that registers
+    its close on the :class:`~.run_parts.RunStack`; leaving the ``with`` closes every part
+    opened, in reverse, whatever the run raised.  Signals: until the first step a Ctrl-C or
+    SIGTERM stops the start-up at once (nothing to keep yet); from the first step on it is taken
+    between two steps (:func:`_drive`); closing is never cut short.
+    """
+    scenario = run.scenario
+    mode = run_mode(scenario, run.options)
+    clock = RealTimeClock() if mode.realtime else VirtualClock()
+    epoch = time.time() if mode.realtime else VIRTUAL_EPOCH_S
+    config = _bench_config(scenario, mode.realtime)
+    with RunStack() as stack:
+        recorder = open_recorder(stack, run, epoch)
+        with starting_up():
+            parts = _open_parts(stack, run, mode, config, clock, recorder)
+        outcome = _drive(parts, run, mode)
+        return _result(parts, outcome, run, mode, epoch)
+
+
+def _bench_config(scenario: Scenario, realtime: bool) -> BenchConfig:
+    """The bench's station data for this run (a unique tag names its virtual channels)."""
+    return BenchConfig(
         vehicle=scenario.vehicle,
         signal_map=scenario.signal_map,
         step_ns=scenario.step_ns,
         buses={spec.name: spec for spec in scenario.buses},
         seed=scenario.seed,
-        run_tag=run_tag,
+        run_tag=f"{scenario.name}-{os.getpid()}-{next(_RUN_COUNTER)}",
         # In real time, staggering the messages' first sends keeps each step to a frame or two,
         # so every frame leaves on time (benchmarks/bench_realtime.py measures it); in virtual
         # time the aligned schedule is kept (the golden logs depend on it).
@@ -516,241 +495,174 @@ def _run_in(
         # (bursts from a late sender are spread over the next steps instead of one overrun)
         rx_at_bus_pace=realtime,
     )
-    recorder: CanRecorder | Mf4Recorder
-    if options.log_format == "mf4":
-        recorder = Mf4Recorder(
-            work / LOG_FORMATS["mf4"], list(signal_map.buses), start_epoch_s=epoch
-        )
-    else:
-        recorder = CanRecorder(work / CAN_LOG, list(signal_map.buses), start_epoch_s=epoch)
-    bench: Bench | None = None
-    spool: EventSpool | None = None
-    lockstep: Any = None
-    fmu_nodes: Any = None
-    plant_fmu: Any = None
-    tcu_buses: dict[str, Any] = {}
-    trace: TraceWriter | None = None
-    at_once(True)  # until the first step: a signal stops the start-up (nothing to keep yet)
+
+
+@dataclass(frozen=True)
+class RunParts:
+    """The opened parts of a run, as driving it and judging it need them."""
+
+    bench: Bench
+    spool: EventSpool
+    periods: PeriodTracker
+    verdict: Verdict
+    timing: tuple[tuple[str, Callable[[], Any]], ...]
+    """summary.json ``timing`` entries the parts add: (key, what gives the value)."""
+
+
+def _open_parts(
+    stack: RunStack,
+    run: RunInputs,
+    mode: RunMode,
+    config: BenchConfig,
+    clock: Clock,
+    recorder: CanRecorder | Mf4Recorder,
+) -> RunParts:
+    """Every part after the recorder, in the order they are opened (and closed in reverse)."""
+    plant_fmu = open_plant_fmu(stack, run)
+    bench = open_bench(stack, run, config, clock, recorder, plant_fmu)
+    spool, periods = open_event_sinks(stack, run, bench)
+    nodes = open_nodes(stack, run, mode, bench)
+    # start-up like a car: terminal 15 off before scenario time 0, on from t = 0 (the
+    # timeline's ignition, on unless it says otherwise), off again after the run
+    bench.send_now("ignition", 0.0)
+    if nodes.lockstep is not None:
+        # the external TCU gets that frame stamped t = 0, as the log has it (its first poll
+        # is at the first plant step, which would stamp it with the first "on" frame)
+        nodes.lockstep.poll(bench.now_ns)
+    verdict = open_verdict(stack, run, bench, open_uds(run, bench))
+    timing = nodes.timing
+    if plant_fmu is not None:
+        timing += (("plant_fmu", plant_fmu.summary),)
+    return RunParts(bench, spool, periods, verdict, timing)
+
+
+@dataclass(frozen=True)
+class _Outcome:
+    """How the step loop ended."""
+
+    startup: StartupWatch
+    wall_s: float
+    interrupted: bool = False
+    """Stopped by Ctrl-C or SIGTERM between two steps."""
+    aborted: str | None = None
+    """The lock-step TCU or an FMU failed mid-run: how and when."""
+
+
+def _drive(parts: RunParts, run: RunInputs, mode: RunMode) -> _Outcome:
+    """Run the steps to the scenario's end, or until the start-up watch, a signal or a failing
+    node stops them; the ignition goes off after the last step whatever stopped them."""
+    bench, scenario = parts.bench, run.scenario
+    if mode.realtime:
+        # t = 0 now, not when the bench was built (loading DBCs and the TCU takes ~0.1 s,
+        # which would start the run that late and count every early step as an overrun)
+        bench.clock = RealTimeClock()
+    startup = StartupWatch(bench, run.signal_map, int(scenario.tcu.startup_timeout_s * _NS))
+    wall0 = time.perf_counter()
+    stop = stopper(startup, run.options.progress, scenario.duration_ns, wall0)
+    interrupted = False
+    aborted: str | None = None
     try:
-        if options.plant_fmu is not None:
-            from hil.fmi.plant import FmuPlant
+        bench.run(scenario.duration_ns, should_stop=stop)  # stop() takes a pending signal
+    except KeyboardInterrupt:
+        # Ctrl-C or SIGTERM (the CLI turns it into KeyboardInterrupt): keep what was
+        # recorded, closed cleanly, and say so, rather than throw a long real-time run away.
+        interrupted = True
+    except TcuError as exc:
+        from hil.fmi.slave import FmuAbort
+        from hil.sil.server import LockstepAbort
 
-            plant_fmu = FmuPlant.open(options.plant_fmu, options.plant_map, scenario.step_ns)
-        bench = Bench(
-            config,
-            clock,
-            faults=scenario.faults,
-            recorder=recorder,
-            signal_map=signal_map,
-            plant=plant_fmu,
-        )
-        # every event streamed to the staging folder and folded into the verdict as it comes
-        spool = EventSpool(work / EVENTS_SPOOL)
-        bench.event_log.add_sink(spool)
-        period_tracker = PeriodTracker(
-            message_timings(signal_map, bench),
-            scenario.faults,
-            scenario.allow,
-            startup_ns=int(scenario.tcu.startup_timeout_s * _NS),
-        )
-        bench.event_log.add_sink(period_tracker)
-        if calibration is not None:
-            from hil.tcu.node import TcuNode
+        if not isinstance(exc, (LockstepAbort, FmuAbort)):
+            raise
+        aborted = str(exc)  # the run up to the failure is kept, marked as aborted
+    bench.send_now("ignition", 0.0)
+    wall = time.perf_counter() - wall0
+    if startup.failed is not None:
+        raise TcuError(startup.failed)
+    return _Outcome(startup, wall, interrupted, aborted)
 
-            tcu_buses = {
-                name: open_bus(spec, fd=signal_map.buses[name].db.is_fd)
-                for name, spec in bench.bus_specs.items()
-            }
-            tcu = TcuNode(
-                tcu_buses,
-                vehicle_dbc=signal_map.buses["vehicle"].db.path,
-                plant_dbc=signal_map.buses["plant"].db.path,
-                calibration=calibration,
-                tcu_map=Path(scenario.tcu.tcu_map) if scenario.tcu.tcu_map else None,
-            )
-            cross_check(signal_map, tcu.used_codecs, tcu.map_spec.path)
-            check_tcu_fields(*tcu.field_bindings(), tcu.map_spec.path)
-            bench.add_node(tcu)
-        if sil is not None:
-            from hil.sil.server import open_lockstep
 
-            lockstep = open_lockstep(
-                sil,
-                bench.bus_specs,
-                step_ns=scenario.step_ns,
-                connect_timeout_s=scenario.tcu.connect_timeout_s,
-                step_timeout_s=scenario.tcu.step_timeout_s,
-                info=f"dct-hil scenario {scenario.name}",
-                on_listening=options.on_listening,
-            )
-            bench.add_node(lockstep)
-        fmu_nodes = open_fmu_nodes(scenario, bench, realtime, options.fmu_in_process)
-        # start-up like a car: terminal 15 off before scenario time 0, on from t = 0 (the
-        # timeline's ignition, on unless it says otherwise), off again after the run
-        bench.send_now("ignition", 0.0)
-        if lockstep is not None:
-            # the external TCU gets that frame stamped t = 0, as the log has it (its first poll
-            # is at the first plant step, which would stamp it with the first "on" frame)
-            lockstep.poll(bench.now_ns)
-        uds = uds_session(scenario, bench, applicability)
-        names = SignalNames(signal_map.observed_names(), signal_map.received_names())
-        observed = tuple(sorted(signal_map.observed_names()))
-        wanted = signals_read(applicability.checks)
-        columns = (*TRACE_SIGNALS, *observed)
-        getters = names.getters(bench, {*wanted, *columns})
-        trace = TraceWriter(
-            work / TRACE_CSV,
-            [c.removeprefix("sensors.") for c in columns] + ["faults_active", "jerk_mps3"],
-        )
-        read_columns = names.row_reader(bench, columns)
-        faults_active = fault_counter(scenario.faults)
-        player = TimelinePlayer(
-            scenario.changes,
-            scenario.initial,
-            defaults={"adhesion": bench.plant.params.body.adhesion},
-        )
-        player.start(bench.inputs)
-        metrics = RunMetrics(scenario.step_ns / _NS)
-        monitor = CheckMonitor(applicability.checks, getters)
-        truth = bench.plant.truth
-        inputs = bench.inputs
-        gear_target = getters.get("tcu_gear_target") if "tcu_gear_target" in observed else None
-        nan = float("nan")
+def _result(
+    parts: RunParts, outcome: _Outcome, run: RunInputs, mode: RunMode, epoch: float
+) -> RunResult:
+    """The finished run as plain data (before its parts are closed)."""
+    bench, verdict = parts.bench, parts.verdict
+    measurements = _measurements(verdict, outcome, run)
+    if outcome.startup.rejected is not None:
+        bench.event_log.extend(outcome.startup.rejected_events())
+    supervision = parts.periods.finish(bench.now_ns)
+    return RunResult(
+        scenario=run.scenario,
+        passed=not outcome.interrupted
+        and outcome.aborted is None
+        and not any(m.failed for m in measurements)
+        and supervision.unexpected == 0,
+        invalid_periods=supervision.periods,
+        invalid_period_count=supervision.total,
+        unexpected_period_count=supervision.unexpected,
+        interrupted=outcome.interrupted,
+        aborted=outcome.aborted,
+        metrics=verdict.metrics.results(),
+        checks=measurements,
+        timing=_timing(parts, outcome, run, mode),
+        frames=bench.frame_counts(),
+        events=bench.events,
+        event_log=bench.event_log,
+        events_spool=parts.spool.path,
+        buses={name: str(spec) for name, spec in bench.bus_specs.items()},
+        uds_exchanges=verdict.uds.exchanges if verdict.uds is not None else [],
+        diagnostics=verdict.uds.summary() if verdict.uds is not None else None,
+        not_applicable=run.applicability.scenario_reason,
+        start_epoch_s=epoch,
+    )
 
-        def on_step(b: Bench, t_ns: int) -> None:
-            player.apply(inputs, t_ns)
-            metrics.sample(truth, inputs.pedal_pct, gear_target() if gear_target else nan)
-            monitor.sample(t_ns)
 
-        trace_ns = scenario.trace_ns
+def _measurements(verdict: Verdict, outcome: _Outcome, run: RunInputs) -> list[Measurement]:
+    """The checks' results in the scenario's order, not-applicable ones in place (failed with
+    ``--require-all-checks``), after a failed start-up check when the TCU's frames were refused."""
+    verdict.metrics.finish()
+    uds = verdict.uds
+    measurements = verdict.monitor.results(
+        verdict.metrics, uds.results() if uds is not None else None
+    )
+    measurements = with_not_applicable(
+        run.scenario.checks, measurements, run.applicability.not_applicable
+    )
+    if run.options.require_all_checks:
+        measurements = [m.required() for m in measurements]
+    if outcome.startup.rejected is not None:
+        # frames came but were refused (bad CRC, wrong counter): a failed run to look at,
+        # not a TCU that is not there
+        measurements.insert(0, outcome.startup.rejected_check())
+    return measurements
 
-        def on_trace(b: Bench, t_ns: int) -> None:
-            if 0 < t_ns < trace_ns:  # the bench's first call comes after step 1; rows stay on
-                return  # multiples of trace_ms
-            row = read_columns()
-            row.append(faults_active(t_ns))
-            row.append(metrics.take_jerk())
-            assert trace is not None
-            trace.write(t_ns, row)
 
-        bench.add_observer(scenario.step_ns, on_step)
-        if uds is not None:
-            session = uds
-            bench.add_observer(scenario.step_ns, lambda b, t_ns: session.step(t_ns))
-        on_trace(bench, 0)
-        bench.add_observer(scenario.trace_ns, on_trace)
-        startup = StartupWatch(bench, signal_map, int(scenario.tcu.startup_timeout_s * _NS))
-        if realtime:
-            # t = 0 now, not when the bench was built (loading DBCs and the TCU takes ~0.1 s,
-            # which would start the run that late and count every early step as an overrun)
-            bench.clock = RealTimeClock()
-        wall0 = time.perf_counter()
-        stop = stopper(startup, options.progress, scenario.duration_ns, wall0)
-        interrupted = False
-        aborted: str | None = None
-        at_once(False)  # from the first step on, a signal is taken between two steps
-        try:
-            bench.run(scenario.duration_ns, should_stop=stop)  # stop() takes a pending signal
-        except KeyboardInterrupt:
-            # Ctrl-C or SIGTERM (the CLI turns it into KeyboardInterrupt): keep what was
-            # recorded, closed cleanly, and say so, rather than throw a long real-time run away.
-            interrupted = True
-        except TcuError as exc:
-            from hil.fmi.slave import FmuAbort
-            from hil.sil.server import LockstepAbort
-
-            if not isinstance(exc, (LockstepAbort, FmuAbort)):
-                raise
-            aborted = str(exc)  # the run up to the failure is kept, marked as aborted
-        bench.send_now("ignition", 0.0)
-        wall = time.perf_counter() - wall0
-        if startup.failed is not None:
-            raise TcuError(startup.failed)
-        metrics.finish()
-        measurements = monitor.results(metrics, uds.results() if uds is not None else None)
-        measurements = with_not_applicable(
-            scenario.checks, measurements, applicability.not_applicable
-        )
-        if options.require_all_checks:
-            measurements = [m.required() for m in measurements]
-        if startup.rejected is not None:
-            # frames came but were refused (bad CRC, wrong counter): a failed run to look at,
-            # not a TCU that is not there
-            measurements.insert(0, startup.rejected_check())
-            bench.event_log.extend(startup.rejected_events())
-        sim_s = bench.now_ns / _NS
-        timing: dict[str, Any] = {
-            "mode": "realtime" if realtime else "virtual",
-            "sim_time_s": round(sim_s, 6),
-            "wall_time_s": round(wall, 3),
-            "realtime_factor": round(sim_s / wall, 2) if wall > 0 else None,
-            "steps": bench.steps,
-            "plant": "fmu" if plant_fmu else "compiled" if plant_compiled() else "python",
-        }
-        if realtime:
-            timing.update(bench.timing.as_dict())
-        if interrupted:
-            timing["interrupted_at_s"] = round(sim_s, 6)
-        if aborted is not None:
-            timing["aborted"] = aborted
-            timing["aborted_at_s"] = round(sim_s, 6)
-        if lockstep is not None:
-            timing["lockstep"] = {
-                "address": sil,
-                "tcu": lockstep.name,
-                "tick_ms": lockstep.tick_ns / 1e6,
-                "steps": lockstep.index,
-                "frames_to_tcu": lockstep.frames_to_tcu,
-                "frames_from_tcu": lockstep.frames_from_tcu,
-                "tcu_wall_time_s": round(lockstep.wall_wait_s, 3),
-            }
-        if fmu_nodes is not None:
-            timing["fmu"] = fmu_nodes.summary()
-        if plant_fmu is not None:
-            timing["plant_fmu"] = plant_fmu.summary()
-        supervision = period_tracker.finish(bench.now_ns)
-        return RunResult(
-            scenario=scenario,
-            passed=not interrupted
-            and aborted is None
-            and not any(m.failed for m in measurements)
-            and supervision.unexpected == 0,
-            invalid_periods=supervision.periods,
-            invalid_period_count=supervision.total,
-            unexpected_period_count=supervision.unexpected,
-            interrupted=interrupted,
-            aborted=aborted,
-            metrics=metrics.results(),
-            checks=measurements,
-            timing=timing,
-            frames=bench.frame_counts(),
-            events=bench.events,
-            event_log=bench.event_log,
-            events_spool=spool.path,
-            buses={name: str(spec) for name, spec in bench.bus_specs.items()},
-            uds_exchanges=uds.exchanges if uds is not None else [],
-            diagnostics=uds.summary() if uds is not None else None,
-            not_applicable=applicability.scenario_reason,
-            start_epoch_s=epoch,
-        )
-    finally:
-        at_once(False)  # closing is never cut short
-        # Every one of these runs, whatever the others raise (a full disk fails the trace and
-        # the log): buses are always shut down and files closed; the first error is raised.
-        close_all(
-            ([trace.close] if trace is not None else [])
-            + [bus.shutdown for bus in tcu_buses.values()]
-            + (
-                [lambda: lockstep.close(f"end of scenario {scenario.name}")]
-                if lockstep is not None
-                else []
-            )
-            + ([fmu_nodes.close] if fmu_nodes is not None else [])
-            + ([plant_fmu.close] if plant_fmu is not None else [])
-            + ([spool.close] if spool is not None else [])
-            + ([bench.close] if bench is not None else [])
-            + [recorder.close]
-        )
+def _timing(parts: RunParts, outcome: _Outcome, run: RunInputs, mode: RunMode) -> dict[str, Any]:
+    """summary.json's ``timing``: the bench's, then how the run ended, then each part's."""
+    bench, realtime = parts.bench, mode.realtime
+    sim_s = bench.now_ns / _NS
+    wall = outcome.wall_s
+    timing: dict[str, Any] = {
+        "mode": "realtime" if realtime else "virtual",
+        "sim_time_s": round(sim_s, 6),
+        "wall_time_s": round(wall, 3),
+        "realtime_factor": round(sim_s / wall, 2) if wall > 0 else None,
+        "steps": bench.steps,
+        "plant": "fmu"
+        if run.options.plant_fmu is not None
+        else "compiled"
+        if plant_compiled()
+        else "python",
+    }
+    if realtime:
+        timing.update(bench.timing.as_dict())
+    if outcome.interrupted:
+        timing["interrupted_at_s"] = round(sim_s, 6)
+    if outcome.aborted is not None:
+        timing["aborted"] = outcome.aborted
+        timing["aborted_at_s"] = round(sim_s, 6)
+    for key, value in parts.timing:
+        timing[key] = value()
+    return timing
 
 
 def _mf4_reader(log: Path) -> Any:
