@@ -34,7 +34,6 @@ KNOWN_OVERSIZE: frozenset[tuple[str, str]] = frozenset(
         ("hil/can/codec.py", "BusDatabase.load"),
         ("hil/can/codec.py", "MessageCodec.__init__"),
         ("hil/can/codec.py", "_resolve_e2e"),
-        ("hil/commands/run.py", "add_subparser"),
         ("hil/scenario/loader.py", "_Parser"),
         ("hil/tcu/signals.py", "read_tcu_map"),
         ("plant/driveline.py", "Driveline"),

@@ -51,6 +51,13 @@ def add_subparser(subparsers: Any) -> None:
             "--bus plant=socketcan:vcan1"
         ),
     )
+    for add_group in _ARGUMENT_GROUPS:  # in this order: ``hil run --help`` lists them so
+        add_group(parser)
+    parser.set_defaults(func=run)
+
+
+def _add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
+    """What to run and where its run folder goes."""
     parser.add_argument("scenario", type=Path, metavar="SCENARIO.yaml", help="the scenario file")
     parser.add_argument(
         "--out",
@@ -58,6 +65,10 @@ def add_subparser(subparsers: Any) -> None:
         metavar="DIR",
         help="run folder to create (must not exist; default runs/<scenario>-<UTC timestamp>)",
     )
+
+
+def _add_node_arguments(parser: argparse.ArgumentParser) -> None:
+    """What runs on the bench: the TCU, the plant, FMU nodes."""
     parser.add_argument(
         "--tcu",
         type=tcu_choice,
@@ -94,6 +105,10 @@ def add_subparser(subparsers: Any) -> None:
         help="put an FMI 3.0 co-simulation FMU with an FMI-LS-BUS CAN terminal on bus BUS as "
         "a node (repeatable; virtual time; the bench is its bus simulation, docs/fmi.md)",
     )
+
+
+def _add_bus_arguments(parser: argparse.ArgumentParser) -> None:
+    """The buses and how time runs on them (virtual, lock-step, real time)."""
     parser.add_argument(
         "--bus",
         action="append",
@@ -115,6 +130,10 @@ def add_subparser(subparsers: Any) -> None:
         action="store_true",
         help="pace the plant to the wall clock (default: virtual time, as fast as possible)",
     )
+
+
+def _add_matrix_arguments(parser: argparse.ArgumentParser) -> None:
+    """The matrix the run is on and what the TCU under test declares."""
     parser.add_argument(
         "--signal-map",
         type=Path,
@@ -136,6 +155,10 @@ def add_subparser(subparsers: Any) -> None:
         "scenario's tcu.description (default: builtin:reference for the reference TCU, none "
         "for an external one)",
     )
+
+
+def _add_priority_arguments(parser: argparse.ArgumentParser) -> None:
+    """The process's real-time standing (with --realtime; :func:`_process_priority`)."""
     parser.add_argument(
         "--rt-priority",
         type=int,
@@ -160,6 +183,10 @@ def add_subparser(subparsers: Any) -> None:
         "time slice (100-100000), so a waking bench preempts CPU-bound processes sooner; no "
         "privilege needed",
     )
+
+
+def _add_verdict_and_output_arguments(parser: argparse.ArgumentParser) -> None:
+    """How the verdict counts, what the run folder holds, and the seed."""
     parser.add_argument(
         "--require-all-checks",
         action="store_true",
@@ -182,7 +209,18 @@ def add_subparser(subparsers: Any) -> None:
     )
     parser.add_argument("--seed", type=int, metavar="N", help="override the scenario's seed")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    parser.set_defaults(func=run)
+
+
+_ARGUMENT_GROUPS: tuple[Callable[[argparse.ArgumentParser], None], ...] = (
+    _add_scenario_arguments,
+    _add_node_arguments,
+    _add_bus_arguments,
+    _add_matrix_arguments,
+    _add_priority_arguments,
+    _add_verdict_and_output_arguments,
+)
+"""``hil run``'s options by topic, in the order its ``--help`` lists them (plain functions, not
+argparse argument groups: those would add headings to the help that the CLI page prints)."""
 
 
 def run(args: argparse.Namespace) -> int:
