@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
 import io
 import os
 import signal
@@ -24,7 +25,22 @@ __all__ = ["build_parser", "console_main", "main"]
 _EXIT_BAD_INPUT = 2
 
 
-def build_parser() -> argparse.ArgumentParser:
+_COMMANDS = {
+    "run": "run",
+    "tcu": "tcu",
+    "replay": "replay",
+    "campaign": "campaign",
+    "export-fmu": "export_fmu",
+    "describe": "describe",
+}
+"""Each subcommand and its module under :mod:`hil.commands`, in ``hil --help``'s order."""
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The ``hil`` parser; with ``command`` (a subcommand's name) only that subcommand's module
+    is imported and registered: a process runs one command, and importing the others (the
+    replayer, the FMU exporter...) was part of every start (issue 27).  Without it, or for a
+    name that is not a subcommand, all of them (``hil --help``, argparse's list of choices)."""
     parser = argparse.ArgumentParser(
         prog="hil",
         description=(
@@ -36,19 +52,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    from hil.commands import campaign as campaign_command
-    from hil.commands import describe as describe_command
-    from hil.commands import export_fmu as export_fmu_command
-    from hil.commands import replay as replay_command
-    from hil.commands import run as run_command
-    from hil.commands import tcu as tcu_command
-
-    run_command.add_subparser(subparsers)
-    tcu_command.add_subparser(subparsers)
-    replay_command.add_subparser(subparsers)
-    campaign_command.add_subparser(subparsers)
-    export_fmu_command.add_subparser(subparsers)
-    describe_command.add_subparser(subparsers)
+    names = [command] if command in _COMMANDS else list(_COMMANDS)
+    for name in names:
+        module = importlib.import_module(f"hil.commands.{_COMMANDS[name]}")
+        module.add_subparser(subparsers)
     return parser
 
 
@@ -154,7 +161,7 @@ def _main(argv: Sequence[str] | None) -> int:
     debug = "--debug" in args_list
     args_list = [a for a in args_list if a != "--debug"]
     try:
-        parser = build_parser()
+        parser = build_parser(args_list[0] if args_list else None)
         args = parser.parse_args(args_list)
         args.debug = debug
         previous = signal.signal(signal.SIGTERM, _terminate)

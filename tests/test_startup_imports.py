@@ -9,6 +9,7 @@ interpreter, since this test process has imported everything already.
 
 from __future__ import annotations
 
+import argparse
 import subprocess
 import sys
 from pathlib import Path
@@ -59,6 +60,21 @@ def test_the_tcu_command_imports_neither_the_plant_nor_the_bench(tmp_path: Path)
     assert _tops(modules) & set(HEAVY) == set()
     loaded = {m for m in modules if m.startswith(("plant.", "hil.scenario", "hil.bench"))}
     assert loaded <= {"plant.input_numbers", "plant.interface", "plant.errors"}, loaded
+    commands = {m for m in modules if m.startswith("hil.commands.")}
+    assert commands == {"hil.commands.tcu"}  # only the subcommand that runs
+    assert "hil.replay" not in modules
+
+
+def test_help_and_an_unknown_command_still_list_every_subcommand() -> None:
+    from hil.cli import build_parser
+
+    def commands(parser: argparse.ArgumentParser) -> list[str]:
+        (action,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        return list(action.choices)
+
+    every = ["run", "tcu", "replay", "campaign", "export-fmu", "describe"]
+    assert commands(build_parser()) == commands(build_parser("no-such-command")) == every
+    assert commands(build_parser("tcu")) == ["tcu"]
 
 
 def test_the_plant_package_gives_its_names_on_first_use() -> None:
