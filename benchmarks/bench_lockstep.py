@@ -13,9 +13,14 @@ ways to run ``hil run SCENARIO --no-plots`` in virtual time, each a fresh proces
   echo``): the floor of a Python client; ``client.py`` beside it is the client's own cost.
 
 The figures per run: ``whole s``, the ``hil run`` process from start to exit (the TCU process
-is started just before it and is not waited for in that time), and ``loop s``,
-``timing.wall_time_s`` of summary.json (the bench's loop).  The do-nothing TCUs leave the car
-standing, so their runs fail checks (exit 1): their figure is the protocol's cost, not a run.
+is started just before it and is not waited for in that time), ``loop s``,
+``timing.wall_time_s`` of summary.json (the bench's loop), and ``cpu s``, the CPU time (user +
+system, from the kernel's accounting of each child, ``RUSAGE_CHILDREN``) of the bench process
+and the TCU process together: on a machine whose cores are all busy, the wall time follows
+the CPU the two processes need, so this column is the least noisy way to see what a lock-step
+TCU costs (the second interpreter's start, the protocol on both sides).  The do-nothing TCUs
+leave the car standing, so their runs fail checks (exit 1): their figure is the protocol's
+cost, not a run.
 Each way repeats ``--repeats`` times, interleaved; medians are printed with the ratio to the
 in-process run's, then the ratio of the fastest runs (the least disturbed by other work), and the
 load average, because the 2 cores are shared.
@@ -31,6 +36,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -85,12 +91,17 @@ def _duration_s(scenario_path: Path) -> float:
     raise SystemExit(f"{scenario_path}: no top-level duration_s line")
 
 
+def _children_cpu_s() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def one_run(
     scenario_path: Path, argv: Callable[[str], list[str]] | None, silent: bool = False
-) -> tuple[float, float]:
-    """(whole-command seconds, bench-loop seconds) of one ``hil run --no-plots``;
-    ``argv(address)`` starts the external TCU (None: the in-process one), ``silent`` when it
-    sends nothing (see :data:`NO_OP`)."""
+) -> tuple[float, float, float]:
+    """(whole-command seconds, bench-loop seconds, CPU seconds of bench and TCU processes) of
+    one ``hil run --no-plots``; ``argv(address)`` starts the external TCU (None: the
+    in-process one), ``silent`` when it sends nothing (see :data:`NO_OP`)."""
     folder = Path(tempfile.mkdtemp(prefix="lsb-", dir="/tmp"))
     try:
         if silent:
@@ -99,6 +110,7 @@ def one_run(
         command = [sys.executable, "-m", "hil", "run", str(scenario_path), "--no-plots"]
         command += ["--out", str(folder / "run")]
         process = None
+        cpu0 = _children_cpu_s()  # every earlier child has been waited for
         if argv is not None:
             command += ["--tcu", "external", "--sil", address]
             process = subprocess.Popen(argv(address), env=_env(), stderr=subprocess.DEVNULL)
@@ -113,8 +125,9 @@ def one_run(
             raise SystemExit(f"{' '.join(command)}: exit {bench.returncode}: {bench.stderr}")
         if process is not None and process.returncode != 0:
             raise SystemExit(f"{argv(address)[0] if argv else ''}: exit {process.returncode}")
+        cpu = _children_cpu_s() - cpu0
         summary = json.loads((folder / "run" / "summary.json").read_text())
-        return whole, float(summary["timing"]["wall_time_s"])
+        return whole, float(summary["timing"]["wall_time_s"]), cpu
     finally:
         shutil.rmtree(folder, ignore_errors=True)
 
@@ -160,13 +173,15 @@ def main(argv: list[str] | None = None) -> int:
     )
     for _name, start in ways[:2]:  # untimed: fills the bytecode cache of both processes
         one_run(scenarios[0], start)
-    head = ("scenario", "TCU", "whole s", "ratio", "loop s", "ratio", "fastest whole/loop")
+    head = ("scenario", "TCU", "whole s", "ratio", "loop s", "ratio", "cpu s", "ratio")
     print(
-        f"{head[0]:18} {head[1]:14} {head[2]:>8} {head[3]:>6} {head[4]:>7} {head[5]:>6}  {head[6]}"
+        f"{head[0]:18} {head[1]:14} {head[2]:>8} {head[3]:>6} {head[4]:>7} {head[5]:>6} "
+        f"{head[6]:>6} {head[7]:>6}  fastest whole/loop"
     )
     worst = dict.fromkeys(TARGETS, 0.0)
+    peer_lines: list[str] = []
     for path in scenarios:
-        runs: dict[str, list[tuple[float, float]]] = {name: [] for name, _ in ways}
+        runs: dict[str, list[tuple[float, float, float]]] = {name: [] for name, _ in ways}
         # the startup watch waits at most 60 s: a silent TCU cannot run a scenario that long
         silent_ok = _duration_s(path) < 60
         for _ in range(args.repeats):
@@ -174,23 +189,37 @@ def main(argv: list[str] | None = None) -> int:
                 if name in NO_OP and not silent_ok:
                     continue
                 runs[name].append(one_run(path, start, silent=name in NO_OP))
-        base_whole = statistics.median(w for w, _ in runs["in-process"])
-        base_loop = statistics.median(loop for _, loop in runs["in-process"])
+        base = [statistics.median(r[k] for r in runs["in-process"]) for k in range(3)]
+        fastest_base = [min(r[k] for r in runs["in-process"]) for k in range(2)]
         for name, _ in ways:
             if not runs[name]:
                 print(f"{path.stem:18} {name:14} {'n/a: 60 s or longer, see NO_OP':>31}")
                 continue
-            whole = statistics.median(w for w, _ in runs[name])
-            loop = statistics.median(loop for _, loop in runs[name])
+            whole, loop, cpu = (statistics.median(r[k] for r in runs[name]) for k in range(3))
             if name in worst:
-                worst[name] = max(worst[name], whole / base_whole)
-            fast_whole = min(w for w, _ in runs[name]) / min(w for w, _ in runs["in-process"])
-            fast_loop = min(x for _, x in runs[name]) / min(x for _, x in runs["in-process"])
+                worst[name] = max(worst[name], whole / base[0])
+            fast_whole, fast_loop = (
+                min(r[k] for r in runs[name]) / fastest_base[k] for k in range(2)
+            )
             print(
-                f"{path.stem:18} {name:14} {whole:8.2f} {whole / base_whole:6.2f} "
-                f"{loop:7.2f} {loop / base_loop:6.2f}  {fast_whole:.2f} / {fast_loop:.2f}",
+                f"{path.stem:18} {name:14} {whole:8.2f} {whole / base[0]:6.2f} "
+                f"{loop:7.2f} {loop / base[1]:6.2f} {cpu:6.2f} {cpu / base[2]:6.2f}  "
+                f"{fast_whole:.2f} / {fast_loop:.2f}",
                 flush=True,
             )
+        if runs["client.py"] and runs["echo"]:
+            ratios = [
+                statistics.median(r[k] for r in runs["client.py"])
+                / statistics.median(r[k] for r in runs["echo"])
+                for k in range(3)
+            ]
+            peer_lines.append(
+                f"{path.stem}: the shipped client (hil/sil/client.py) beside the bare echo "
+                f"client, both answering every STEP with nothing: whole {ratios[0]:.2f}x, "
+                f"loop {ratios[1]:.2f}x, CPU of bench + client {ratios[2]:.2f}x"
+            )
+    for line in peer_lines:
+        print(line)
     for name, target in TARGETS.items():
         verdict = "met" if worst[name] <= target else "NOT met"
         print(
