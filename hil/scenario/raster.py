@@ -89,7 +89,9 @@ def rgb(colour: str) -> tuple[int, int, int]:
 
 @lru_cache(maxsize=16)
 def _font(size_px: float) -> ImageFont.FreeTypeFont:
-    return ImageFont.truetype(str(_font_file()), size_px)
+    # the basic layout (FreeType with kerning) is all Latin labels need, a fifth faster than
+    # HarfBuzz shaping (raqm)
+    return ImageFont.truetype(str(_font_file()), size_px, layout_engine=ImageFont.Layout.BASIC)
 
 
 @lru_cache(maxsize=1)
@@ -531,31 +533,28 @@ class Page:
         ss = SUPERSAMPLE
         width = max(1, round(width_pt * self.pt * ss))
         pattern = tuple(d * width_pt * self.pt * ss for d in dashes)
-        pieces: list[list[Any]] = []
-        for run in runs:
-            scaled = run * ss
-            pieces += _dashed(scaled, pattern) if pattern else [scaled.tolist()]
-        if not pieces:
+        runs = [run for run in runs if len(run)]
+        if not runs:
             return
-        flat = np.array([p for piece in pieces for p in piece], float).reshape(-1, 2)
         reach = width / 2 + 1
         w, h = axes.width_px, axes.height_px
-        x0 = max(0, math.floor((flat[:, 0].min() - reach) / ss))
-        y0 = max(0, math.floor((flat[:, 1].min() - reach) / ss))
-        x1 = min(w, math.ceil((flat[:, 0].max() + reach) / ss))
-        y1 = min(h, math.ceil((flat[:, 1].max() + reach) / ss))
+        lows = np.min([run.min(axis=0) for run in runs], axis=0) * ss - reach
+        highs = np.max([run.max(axis=0) for run in runs], axis=0) * ss + reach
+        x0, y0 = max(0, math.floor(lows[0] / ss)), max(0, math.floor(lows[1] / ss))
+        x1, y1 = min(w, math.ceil(highs[0] / ss)), min(h, math.ceil(highs[1] / ss))
         if x1 <= x0 or y1 <= y0:
             return
         mask = Image.new("L", ((x1 - x0) * ss, (y1 - y0) * ss), 0)
         draw = ImageDraw.Draw(mask)
-        dx, dy = x0 * ss, y0 * ss
         joint = "curve" if width > 2 else None
-        for piece in pieces:
-            shifted = [(x - dx, y - dy) for x, y in piece]
-            if len(shifted) > 1:
-                draw.line(shifted, fill=255, width=width, joint=joint)
-            elif shifted:
-                draw.point(shifted[0], fill=255)
+        offset = np.array((x0 * ss, y0 * ss), float)
+        for run in runs:
+            scaled = run * ss - offset
+            for piece in _dashed(scaled, pattern) if pattern else [scaled.tolist()]:
+                if len(piece) > 1:
+                    draw.line(piece, fill=255, width=width, joint=joint)
+                elif piece:
+                    draw.point(piece[0], fill=255)
         self.image.paste(colour, (axes.box[0] + x0, axes.box[1] + y0), mask.reduce(ss))
 
     def vline(
