@@ -100,14 +100,15 @@ class RxFaults:
                 self.by_key[(bus, key)] = fl
 
     def apply(self, bus: str, msg: can.Message, t_ns: int) -> can.Message | None:
-        """``msg`` as the faults leave it; None when dropped or held by a delay (then the
-        delay line delivers it later)."""
+        """``msg`` (a frame, or a contained PDU split out of its container frame) as the
+        faults leave it; None when dropped or held by a delay (then the delay line delivers it
+        later)."""
         delays = self._delays
         key = frame_key(msg.arbitration_id, msg.is_extended_id)
         faults = self.by_key.get((bus, key))
         if not faults:
             if delays.queues and delays.held_back(bus, msg, rx=True):
-                delays.hold(t_ns, bus, bytes(msg.data), msg, rx=True)  # behind the delayed
+                delays.hold_received(t_ns, bus, msg, bytes(msg.data))  # behind the delayed
                 return None
             return msg
         data = bytearray(msg.data)
@@ -120,13 +121,14 @@ class RxFaults:
             if kind == "bad_crc" and crc_byte is not None and crc_byte < len(data):
                 data[crc_byte] ^= 0xA5
             elif kind == "bad_dlc":
-                length = wrong_length(rm.codec, f.length)
+                length = wrong_length(rm.codec, f.length, pdu=True)
                 data = bytearray(bytes(data[:length]).ljust(length, b"\0"))
             elif kind == "delay":
-                delays.hold(t_ns + int(f.delay_ms * 1_000_000), bus, bytes(data), msg, rx=True)
+                due_ns = t_ns + int(f.delay_ms * 1_000_000)
+                delays.hold_received(due_ns, bus, msg, bytes(data))
                 return None
         if delays.queues and delays.held_back(bus, msg, rx=True):
-            delays.hold(t_ns, bus, bytes(data), msg, rx=True)  # behind the ones still delayed
+            delays.hold_received(t_ns, bus, msg, bytes(data))  # behind the ones still delayed
             return None
         return can.Message(
             arbitration_id=msg.arbitration_id,
@@ -147,12 +149,13 @@ def bus_wide(active: Iterable[Fault]) -> dict[str, list[CanFault]]:
     return by_bus
 
 
-def wrong_length(codec: MessageCodec, length: int | None) -> int:
+def wrong_length(codec: MessageCodec, length: int | None, *, pdu: bool = False) -> int:
     """The payload length a ``bad_dlc`` fault sends: ``length`` when given, else one byte short
-    (an FD frame: the next shorter length a DLC gives)."""
+    (an FD frame: the next shorter length a DLC gives).  ``pdu``: the length of a contained
+    PDU on its own (split out of its container frame), one byte short of the PDU's."""
     if length is not None:
         return length
-    if codec.is_fd and codec.frame_length > 8:
+    if codec.is_fd and codec.frame_length > 8 and not (pdu and codec.container is not None):
         shorter = [n for n in FD_LENGTHS if n < codec.frame_length]
         return shorter[-1]
     return max(codec.length - 1, 0)

@@ -172,6 +172,7 @@ class Receiver:
         held = self._delays.queues
         log = self._log_received
         accept = self._accept
+        faulted = self._faulted
         errors = 0
         taken = 0
         while taken != limit and (waiting is None or waiting()):
@@ -209,20 +210,33 @@ class Receiver:
                 if self._diag_sink is not None:
                     self._diag_sink(msg, t_ns)
                 continue
-            if rx_faults or held:
-                delayed_before = self._delays.seq
-                faulted = self._faults.apply(name, msg, t_ns)
-                if faulted is None:
-                    if self._delays.seq == delayed_before:  # dropped, not merely delayed
-                        counts.dropped_by_fault += 1
-                    continue
-                msg = faulted
             parts = receiver.split(msg) if receiver.has_containers else None
             if parts is None:
+                if rx_faults or held:
+                    after = faulted(name, msg, counts, t_ns)
+                    if after is None:
+                        continue
+                    msg = after
                 accept(name, receiver, counts, msg, t_ns)
-            else:  # a container frame: each contained PDU supervised on its own
+            else:  # a container frame: each contained PDU faulted and supervised on its own
                 for part in parts:
+                    if rx_faults or held:
+                        after = faulted(name, part, counts, t_ns)
+                        if after is None:
+                            continue
+                        part = after
                     accept(name, receiver, counts, part, t_ns)
+
+    def _faulted(
+        self, name: str, msg: can.Message, counts: ChannelCounts, t_ns: int
+    ) -> can.Message | None:
+        """``msg`` through the RX faults (and behind the frames of its message still delayed);
+        None when dropped (counted) or held (the delay line delivers it later)."""
+        delayed_before = self._delays.seq
+        out = self._faults.apply(name, msg, t_ns)
+        if out is None and self._delays.seq == delayed_before:  # dropped, not merely delayed
+            counts.dropped_by_fault += 1
+        return out
 
     def _log_received(
         self, name: str, msg: can.Message, counts: ChannelCounts, receiver: BusReceiver, t_ns: int
@@ -241,8 +255,13 @@ class Receiver:
         return True
 
     def deliver(self, bus: str, msg: can.Message, t_ns: int) -> None:
-        """A received frame whose delay is over (already counted and logged when it came)."""
-        self._accept(bus, self.receivers[bus], self._counts[bus], msg, t_ns)
+        """A received frame whose delay is over (already counted and logged when it came); a
+        container frame is split here, each of its PDUs supervised on its own."""
+        receiver = self.receivers[bus]
+        counts = self._counts[bus]
+        parts = receiver.split(msg) if receiver.has_containers else None
+        for part in (msg,) if parts is None else parts:
+            self._accept(bus, receiver, counts, part, t_ns)
 
     def _accept(
         self, bus: str, receiver: BusReceiver, counts: ChannelCounts, msg: can.Message, t_ns: int

@@ -17,6 +17,8 @@ from hil.faults import CanFault
 
 __all__ = ["DelayLine", "Flooder"]
 
+_Held = tuple[int, bool, bool, bool, bytes]
+"""A held frame: (id, extended, FD, bit-rate switch, payload)."""
 Deliver = Callable[[str, can.Message, int], None]
 """Hands a received frame whose delay is over to the receive path: (bus, frame, t_ns)."""
 
@@ -25,11 +27,13 @@ class DelayLine:
     """Frames held until they are due, sent (transmit side) or delivered (receive side) then.
 
     ``queues`` and ``heap`` are read by the transmit and receive paths to skip this module
-    entirely while nothing is held (empty: falsy); both are only ever changed in place.
+    entirely while nothing is held (empty: falsy); both are only ever changed in place.  A held
+    frame keeps everything it is sent or delivered with: its id (a contained PDU's, on the
+    receive side), id kind, FD and bit-rate-switch flags and payload.
     """
 
     def __init__(self, send: Callable[..., None]) -> None:
-        self.heap: list[tuple[int, int, str, bytes, int, bool]] = []
+        self.heap: list[tuple[int, int, str, int, bool, _Held]] = []
         self.seq = 0
         """Frames ever held: a caller compares it before and after a fault to tell a frame
         delayed from one dropped."""
@@ -40,23 +44,37 @@ class DelayLine:
         """The receive path's entry for a frame whose delay is over (set by the bench)."""
 
     @staticmethod
-    def key(source: object) -> int:
+    def key(source: can.Message | MessageCodec) -> int:
+        """The message a frame belongs to: a received frame (or contained PDU) by its id, a
+        sent one by its codec (a contained PDU: its own, not its container's)."""
         if isinstance(source, can.Message):
-            frame_id, extended, fd = source.arbitration_id, source.is_extended_id, source.is_fd
-        else:
-            assert isinstance(source, MessageCodec)
-            frame_id, extended, fd = source.frame_id, source.is_extended, source.is_fd
-        return frame_id | (extended << 31) | (fd << 32)
+            return source.arbitration_id | (source.is_extended_id << 31) | (source.is_fd << 32)
+        return source.key | (source.is_fd << 32)
 
-    def held_back(self, bus: str, source: object, *, rx: bool) -> bool:
+    def held_back(self, bus: str, source: can.Message | MessageCodec, *, rx: bool) -> bool:
         """Whether frames of this message are still held by a delay (a fresh one waits)."""
         return (bus, self.key(source), rx) in self.queues
 
-    def hold(self, due_ns: int, bus: str, payload: bytes, source: object, *, rx: bool) -> None:
+    def hold_sent(self, due_ns: int, bus: str, codec: MessageCodec, payload: bytes) -> None:
+        """Hold a frame of ``codec`` the bench sends until ``due_ns`` (see :meth:`_hold`)."""
+        frame = (codec.frame_id, codec.is_extended, codec.is_fd, codec.brs, payload)
+        self._hold(due_ns, bus, self.key(codec), False, frame)
+
+    def hold_received(self, due_ns: int, bus: str, msg: can.Message, payload: bytes) -> None:
+        """Hold a received frame (or contained PDU) ``msg``, with ``payload`` as its data."""
+        frame = (
+            msg.arbitration_id,
+            msg.is_extended_id,
+            msg.is_fd,
+            msg.bitrate_switch,
+            payload,
+        )
+        self._hold(due_ns, bus, self.key(msg), True, frame)
+
+    def _hold(self, due_ns: int, bus: str, key: int, rx: bool, frame: _Held) -> None:
         """Hold a frame until ``due_ns``, and never ahead of a frame of the same message held
         before it: when a delay ends (or shrinks), the fresh frames queue behind the delayed
         ones and leave with the last of them, in order, rather than overtake them."""
-        key = self.key(source)
         queue = self.queues.get((bus, key, rx))
         if queue is None:
             self.queues[(bus, key, rx)] = [1, due_ns]
@@ -64,26 +82,30 @@ class DelayLine:
             queue[0] += 1
             due_ns = queue[1] = max(due_ns, queue[1])
         self.seq += 1
-        heapq.heappush(self.heap, (due_ns, self.seq, bus, payload, key, rx))
+        heapq.heappush(self.heap, (due_ns, self.seq, bus, key, rx, frame))
 
     def release(self, t_ns: int) -> None:
         """Send or deliver every held frame due by ``t_ns``, in due order."""
         heap = self.heap
         while heap and heap[0][0] <= t_ns:
-            _, _, bus, payload, key, rx = heapq.heappop(heap)
+            _, _, bus, key, rx, (frame_id, extended, fd, brs, payload) = heapq.heappop(heap)
             queue = self.queues[(bus, key, rx)]
             queue[0] -= 1
             if not queue[0]:
                 del self.queues[(bus, key, rx)]
-            frame_id, extended, fd = key & 0x1FFFFFFF, bool((key >> 31) & 1), bool(key >> 32)
             if rx:
                 assert self.deliver is not None  # wired by the bench
                 msg = can.Message(
-                    arbitration_id=frame_id, data=payload, is_extended_id=extended, is_fd=fd
+                    arbitration_id=frame_id,
+                    data=payload,
+                    is_extended_id=extended,
+                    is_fd=fd,
+                    bitrate_switch=brs,
+                    check=False,  # a contained PDU's id is no CAN id (bit 40 set)
                 )
                 self.deliver(bus, msg, t_ns)
             else:
-                self._send(bus, frame_id, extended, payload, t_ns, fd=fd)
+                self._send(bus, frame_id, extended, payload, t_ns, fd=fd, brs=brs)
 
 
 class Flooder:

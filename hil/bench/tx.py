@@ -228,7 +228,7 @@ class Transmitter:
                 payload = payload[: fx.wrong_length].ljust(fx.wrong_length, b"\0")
             delay_ns = fx.delay_ns
         if delay_ns or (self._delay_queues and self._delays.held_back(state.bus, codec, rx=False)):
-            self._delays.hold(t_ns + delay_ns, state.bus, payload, codec, rx=False)
+            self._delays.hold_sent(t_ns + delay_ns, state.bus, codec, payload)
             return
         self._send(
             state.bus,
