@@ -18,17 +18,16 @@ turns round (``η`` <-> ``1/η``, at most twice).
 :meth:`integrate` then advances the speeds (semi-implicit Euler; locked bodies follow their
 constraint exactly), and :meth:`lock_crossings` locks each slipping element whose slip crossed
 zero within the step, merging its two sides at their common-momentum speed (an inelastic snap
-whose small, always dissipative energy is booked to the element); :meth:`engage` does the same
-when dogs go in.
+whose small, always dissipative energy is booked to the element: :mod:`plant.snap`);
+:meth:`engage` does the same when dogs go in.
 """
 
 from __future__ import annotations
 
-import math
-
 from plant.branch import GearboxBranch
 from plant.ledger import EnergyBooks
 from plant.road import Road
+from plant.snap import set_engine_speed, snap_clutch, snap_ground, snap_tyre
 
 __all__ = ["Driveline"]
 
@@ -521,7 +520,7 @@ class Driveline:
         (ground, tyre, then the clutches), booking the snap's energy to it.  Called when
         :meth:`integrate` says a slip crossed zero (it keeps the step's start speeds then)."""
         if not self.lk and (self.wb0 if self.wb0 != 0.0 else self.dk) * self.wb <= 0.0:
-            lost = self._snap_ground()
+            lost = snap_ground(self)
             if braking:
                 books.brake += lost
             else:
@@ -529,14 +528,14 @@ class Driveline:
         if not self.lt and self.kc == 0.0:
             s_old = self.ww0 - self.wb0
             if (s_old if s_old != 0.0 else self.dt_dir) * (self.ww - self.wb) <= 0.0:
-                books.tyre += self._snap_tyre()
+                books.tyre += snap_tyre(self)
         for b, other in self._pairs:
             if b.locked or not b.cap > 0.0 or (b.n != 0.0 and other.locked and other.n != 0.0):
                 continue  # a second clutch cannot lock on a second gear: that is a tie-up
             n = b.n
             s_old = self.we0 - (n * self.ww0 if n != 0.0 else b.w0)
             if (s_old if s_old != 0.0 else b.d) * b.slip(self.we, self.ww) <= 0.0:
-                b.q += self._snap_clutch(b)
+                b.q += snap_clutch(self, b)
 
     def engage(self, b: GearboxBranch, gear: int, ratio: float, eta: float) -> float:
         """Put ``gear`` (0: neutral) on branch ``b``; return the energy the dogs' snap destroys.
@@ -560,115 +559,5 @@ class Driveline:
             b.locked = False  # a second locked clutch on a second gear is impossible: it slips
         b.w = ratio * self.ww
         if b.locked:
-            self._set_engine_speed(ratio * self.ww)
-        return before - self.kinetic_energy_j()
-
-    def _engine_core(self) -> float:
-        """Inertia locked to the crank: engine plus free shafts whose clutch is locked."""
-        j = self.je
-        for b in self.branches:
-            if b.locked and b.n == 0.0:
-                j += b.j
-        return j
-
-    def _geared_ratio(self) -> float:
-        """Ratio of the engaged gear whose clutch is locked (engine rigid with wheels), or 0."""
-        for b in self.branches:
-            if b.locked and b.n != 0.0:
-                return b.n
-        return 0.0
-
-    def _wheel_core(self) -> float:
-        """Inertia at the wheel node: the node plus the shafts geared to it."""
-        j = self.jw
-        for b in self.branches:
-            j += b.j * b.n * b.n
-        return j
-
-    def _wheel_side(self, with_engine: bool = True) -> float:
-        """Inertia of everything locked to the wheel node, at the wheel (inf on the ground)."""
-        j = self._wheel_core()
-        ratio = self._geared_ratio()
-        if with_engine and ratio != 0.0:
-            j += self._engine_core() * ratio * ratio
-        if self.lt:
-            j = math.inf if self.lk else j + self.jb
-        return j
-
-    def _set_engine_speed(self, we: float) -> None:
-        """Give the engine and the free shafts locked to it the speed ``we``."""
-        self.we = we
-        for b in self.branches:
-            if b.locked and b.n == 0.0:
-                b.w = we
-
-    def _set_wheel_speed(self, ww: float) -> None:
-        """Give the wheel node ``ww`` and all that is geared or locked to it (body, engine)."""
-        self.ww = ww
-        if self.lt:
-            self.wb = ww
-        for b in self.branches:
-            if b.n != 0.0:
-                b.w = b.n * ww
-        ratio = self._geared_ratio()
-        if ratio != 0.0:
-            self._set_engine_speed(ratio * ww)
-
-    def _snap_ground(self) -> float:
-        """The car comes to rest: body (and what rolls with it) stop."""
-        before = self.kinetic_energy_j()
-        self.lk = True
-        self.events += 1
-        self.wb = 0.0
-        if self.lt:
-            self._set_wheel_speed(0.0)
-        return before - self.kinetic_energy_j()
-
-    def _snap_tyre(self) -> float:
-        """Tyre grips again: wheel side and body merge at their common momentum speed."""
-        before = self.kinetic_energy_j()
-        side = self._wheel_side()  # tyre still slipping here: the wheel side without the body
-        if self.lk:
-            common = 0.0
-        else:
-            common = (side * self.ww + self.jb * self.wb) / (side + self.jb)
-        self.lt = True
-        self.events += 1
-        self.wb = common
-        self._set_wheel_speed(common)
-        return before - self.kinetic_energy_j()
-
-    def _snap_clutch(self, b: GearboxBranch) -> float:
-        """Lock clutch ``b`` at the common momentum speed of its two sides."""
-        before = self.kinetic_energy_j()
-        n = b.n
-        if n != 0.0:
-            # engine side meets wheel side through the gear, in wheel coordinates
-            j_engine = self._engine_core() * n * n
-            j_wheel = self._wheel_side()
-            if math.isinf(j_wheel):
-                common = self.ww
-            else:
-                common = (j_engine * (self.we / n) + j_wheel * self.ww) / (j_engine + j_wheel)
-            b.locked = True
-            self._stale = True
-            self.events += 1
-            self._set_wheel_speed(common)
-        else:
-            # a free shaft meets the engine side (which may be geared to the wheels)
-            j_engine = self._engine_core()
-            ratio = self._geared_ratio()
-            if ratio != 0.0:
-                j_engine += self._wheel_side(with_engine=False) / (ratio * ratio)
-            if math.isinf(j_engine):
-                common = self.we
-            else:
-                common = (b.j * b.w + j_engine * self.we) / (b.j + j_engine)
-            b.locked = True
-            self._stale = True
-            self.events += 1
-            if ratio != 0.0:
-                self._set_wheel_speed(common / ratio)
-            else:
-                self._set_engine_speed(common)
+            set_engine_speed(self, ratio * self.ww)
         return before - self.kinetic_energy_j()
