@@ -235,6 +235,34 @@ class MessageCodec:
     ) -> None:
         self.cantools_message = message
         self.name: str = message.name
+        self._frame(message, container)
+        self.cycle_time_ms: float | None = cycle_time_ms
+        self.timeout_factor: int = timeout_factor
+        self.e2e: E2EMessageSpec | None = e2e
+        self.signal_names: tuple[str, ...] = tuple(s.name for s in message.signals)
+        inverted = dict(inverted or {})
+        self.layouts: dict[str, SignalLayout] = {
+            s.name: _compile_signal(
+                s,
+                self.length,
+                initial_raw.get(s.name, 0),
+                reserved_names,
+                full_range=s.name in inverted,
+            )
+            for s in message.signals
+        }
+        self._inversions: tuple[tuple[str, str], ...] = tuple(inverted.items())
+        self.uses_cantools: bool = bool(message.is_multiplexed()) or any(
+            lay.is_float for lay in self.layouts.values()
+        )
+        self._initial: dict[str, float] = {
+            n: lay.to_physical(lay.init_raw) for n, lay in self.layouts.items()
+        }
+        self._bind_e2e(e2e)
+        self._compile_tables(e2e, inverted)
+
+    def _frame(self, message: CantoolsMessage, container: CantoolsMessage | None) -> None:
+        """The frame that carries the message: its id, key, container, FD and lengths."""
         carrier = container if container is not None else message
         self.frame_id: int = carrier.frame_id
         """The CAN id of its frames (a contained PDU's: its container's)."""
@@ -262,28 +290,10 @@ class MessageCodec:
         carried = self.length + len(self.container_header)
         self.frame_length: int = fd_frame_length(carried) if self.is_fd else carried
         """The payload length on the bus: an FD frame is padded to the next FD length."""
-        self.cycle_time_ms: float | None = cycle_time_ms
-        self.timeout_factor: int = timeout_factor
-        self.e2e: E2EMessageSpec | None = e2e
-        self.signal_names: tuple[str, ...] = tuple(s.name for s in message.signals)
-        inverted = dict(inverted or {})
-        self.layouts: dict[str, SignalLayout] = {
-            s.name: _compile_signal(
-                s,
-                self.length,
-                initial_raw.get(s.name, 0),
-                reserved_names,
-                full_range=s.name in inverted,
-            )
-            for s in message.signals
-        }
-        self._inversions: tuple[tuple[str, str], ...] = tuple(inverted.items())
-        self.uses_cantools: bool = bool(message.is_multiplexed()) or any(
-            lay.is_float for lay in self.layouts.values()
-        )
-        self._initial: dict[str, float] = {
-            n: lay.to_physical(lay.init_raw) for n, lay in self.layouts.items()
-        }
+
+    def _bind_e2e(self, e2e: E2EMessageSpec | None) -> None:
+        """The profile bound to this message (its CRC function; :class:`DbcError` when the
+        layout does not fit it), the counter's place and the header bits the profile fixes."""
         self._profile: E2EProfile | None = (
             get_profile(e2e.profile) if e2e is not None and not e2e.counter_only else None
         )
@@ -292,8 +302,24 @@ class MessageCodec:
             if self._profile is not None and e2e is not None and not e2e.counter_only
             else None
         )
+        if e2e is not None:
+            counter = self.layouts[e2e.counter_signal]
+            self._counter_big_endian = counter.big_endian
+            self._counter_shift = counter.shift
+            self._counter_mask = counter.mask
+            self._counter_init = counter.init_raw
+            self._crc_shift = 8 * e2e.crc_byte
+        fixed = getattr(self._profile, "fixed_bits", None) if e2e is not None else None
+        self._fixed_mask: int
+        self._fixed_bits: int
+        self._fixed_mask, self._fixed_bits = fixed(e2e) if fixed is not None else (0, 0)
+        """Header fields the profile fixes (length, data ID), in the little-endian integer."""
+        self._crc_invert = (1 << e2e.crc_bits) - 1 if e2e is not None else 0xFF
 
-        # Hot-path tables: plain tuples of plain ints and floats.
+    def _compile_tables(self, e2e: E2EMessageSpec | None, inverted: Mapping[str, str]) -> None:
+        """The hot path's tables: plain tuples of plain ints and floats, per byte order (the
+        CRC and counter signals are filled in by the E2E step; an inverted signal last, from
+        its source)."""
         special = {e2e.crc_signal, e2e.counter_signal} if e2e is not None else set()
         special |= set(inverted)  # filled in from their source signal
         enc_le: list[_EncodeEntry] = []
@@ -319,29 +345,14 @@ class MessageCodec:
                 lay.named_outside or None,
             )
             (enc_be if lay.big_endian else enc_le).append(enc)
-        self._enc_le: tuple[_EncodeEntry, ...] = tuple(enc_le)
-        self._enc_be: tuple[_EncodeEntry, ...] = tuple(enc_be)
         self._dec_le: tuple[_DecodeEntry, ...] = tuple(dec_le)
         self._dec_be: tuple[_DecodeEntry, ...] = tuple(dec_be)
-        if e2e is not None:
-            counter = self.layouts[e2e.counter_signal]
-            self._counter_big_endian = counter.big_endian
-            self._counter_shift = counter.shift
-            self._counter_mask = counter.mask
-            self._counter_init = counter.init_raw
-            self._crc_shift = 8 * e2e.crc_byte
-        fixed = getattr(self._profile, "fixed_bits", None) if e2e is not None else None
-        self._fixed_mask: int
-        self._fixed_bits: int
-        self._fixed_mask, self._fixed_bits = fixed(e2e) if fixed is not None else (0, 0)
-        """Header fields the profile fixes (length, data ID), in the little-endian integer."""
-        self._crc_invert = (1 << e2e.crc_bits) - 1 if e2e is not None else 0xFF
         for dst, _src in self._inversions:
             lay = self.layouts[dst]
             entry = (dst, lay.shift, lay.mask, 0.0, 1.0, 0, lay.mask, 0, 0, None)
             (enc_be if lay.big_endian else enc_le).append(entry)
-        self._enc_le = tuple(enc_le)
-        self._enc_be = tuple(enc_be)
+        self._enc_le: tuple[_EncodeEntry, ...] = tuple(enc_le)
+        self._enc_be: tuple[_EncodeEntry, ...] = tuple(enc_be)
 
     def __repr__(self) -> str:
         return f"MessageCodec({self.name!r}, 0x{self.frame_id:X}, length={self.length})"
@@ -828,37 +839,15 @@ class BusDatabase:
         codecs: dict[int, MessageCodec] = {}
         for msg, parent in _with_contained(db.messages):
             mapped = messages is None or msg.name in messages
-            settings = (messages or {}).get(msg.name) or MessageSettings()
             key = (
                 contained_key(int(msg.header_id or 0))
                 if parent is not None
                 else frame_key(msg.frame_id, bool(msg.is_extended_frame))
             )
-            where = f"{path}: message {msg.name}"
             if key in codecs:
-                other = codecs[key]
-                text = (
-                    f"messages {other.name} and {msg.name} share "
-                    f"{'extended' if msg.is_extended_frame else 'standard'} frame id "
-                    f"0x{msg.frame_id:X}"
-                )
-                if mapped or messages is None or (messages is not None and other.name in messages):
-                    raise DbcError(f"{path}: {text}")
-                say(f"{path}: {text}; {msg.name} is not in the map and is ignored")
+                _shared_id(path, codecs[key], msg, mapped, messages, say)
                 continue
-            problems = message_problems(msg)
-            refusal = _unsupported(msg)
-            if refusal is not None and messages is not None and mapped:
-                raise DbcError(f"{where}: {refusal}")
-            frame_problem = _frame_problem(parent or msg, bus_fd)
-            if frame_problem is not None:
-                if messages is not None and mapped:
-                    raise DbcError(f"{where}: {frame_problem}")
-                say(f"{where}: {frame_problem}")
-            if problems:
-                if mapped:
-                    raise DbcError(f"{where}: {'; '.join(problems)}")
-                say(f"{where} is not in the map and is ignored: {'; '.join(problems)}")
+            if not _sound(path, msg, parent, bus_fd, mapped, messages, say):
                 continue
             if not mapped:
                 codecs[key] = MessageCodec(
@@ -871,60 +860,11 @@ class BusDatabase:
                     container=parent,
                 )
                 continue
-            config = settings.e2e if settings.e2e is not None else e2e
-            try:
-                spec = _checked(where, _resolve_e2e(path, db, msg, config))
-            except DbcError as exc:
-                if messages is not None or database_e2e(msg) is None:
-                    raise
-                # the bench's own database, no map: an ARXML protection the bench cannot
-                # apply to this layout leaves the message unprotected, said once
-                say(f"{exc}; the message is sent and received unprotected")
-                spec = None
-            if config.profile != NO_PROFILE and database_e2e(msg) is None:
-                looking = _unprotected(msg, spec)
-                text = (
-                    f"{where}: signal(s) {', '.join(looking)} look like a CRC or an alive "
-                    f"counter but the map's E2E setting does not use them (crc_signal "
-                    f"{_patterns(config.crc_patterns)}, counter_signal "
-                    f"{_patterns(config.counter_patterns)}): the bench would send them as "
-                    "constants and never check them; name them in the message's e2e, or "
-                    "say e2e: none for the message to leave it unchecked"
-                )
-                if looking and messages is not None:  # supervision silently off: refused
-                    raise DbcError(text)
-                if looking:  # a database of the bench's own, no map to say it: said once
-                    say(text)
-            cycle = settings.cycle_ms if settings.cycle_ms is not None else msg.cycle_time
-            if settings.cycle_ms is None and cycle and not 0 < cycle <= MAX_CYCLE_MS:
-                shown = number_text(cycle) if isinstance(cycle, (int, float)) else repr(cycle)
-                raise DbcError(
-                    f"{where}: GenMsgCycleTime {shown} is not a cycle time (1 to "
-                    f"{MAX_CYCLE_MS} ms); set cycle_ms for the message in the map"
-                )
-            initial = _initial_raws(db, msg)
-            initial.update(settings.start_raw)
-            for dst, src in settings.inverted.items():
-                for name in (dst, src):
-                    if name not in {s.name for s in msg.signals}:
-                        raise DbcError(f"{where}: no signal {name!r} (inverted_of)")
-            try:
-                codecs[key] = MessageCodec(
-                    msg,
-                    cycle_time_ms=cycle if cycle else None,
-                    timeout_factor=_timeout_factor(path, db, msg),
-                    e2e=spec,
-                    initial_raw=initial,
-                    reserved_names=reserved_names,
-                    inverted=settings.inverted,
-                    container=parent,
-                )
-            except DbcError as exc:  # a profile refusing the message's layout
-                raise DbcError(f"{where}: {exc}") from None
-        bitrate = _attribute(db, db.dbc.attributes if db.dbc else {}, "Baudrate")
-        if not bitrate and db.buses:
-            bitrate = db.buses[0].baudrate
-        out = cls(path, db, codecs, int(bitrate) if bitrate else None)
+            settings = (messages or {}).get(msg.name) or MessageSettings()
+            codecs[key] = _mapped_codec(
+                path, db, msg, parent, settings, e2e, reserved_names, messages is not None, say
+            )
+        out = cls(path, db, codecs, _bitrate(db))
         out.format = fmt
         out.data_bitrate = data_bitrate if data_bitrate is not None else _data_bitrate(db)
         out.is_fd = bus_fd
@@ -958,6 +898,145 @@ def _attribute(db: Any, attributes: Mapping[str, Any], name: str) -> Any:
     if name in definitions:
         return definitions[name].default_value
     return None
+
+
+def _bitrate(db: Any) -> int | None:
+    """The bus's nominal bitrate: the DBC's ``Baudrate`` attribute, else the database's first
+    bus's (an ARXML's); None when neither gives one."""
+    bitrate = _attribute(db, db.dbc.attributes if db.dbc else {}, "Baudrate")
+    if not bitrate and db.buses:
+        bitrate = db.buses[0].baudrate
+    return int(bitrate) if bitrate else None
+
+
+def _shared_id(
+    path: Path,
+    other: MessageCodec,
+    msg: CantoolsMessage,
+    mapped: bool,
+    messages: Mapping[str, MessageSettings] | None,
+    say: Callable[[str], None],
+) -> None:
+    """``msg`` has the frame id of ``other``, compiled before it: an error when the map uses
+    either (or there is no map), else ``msg`` is ignored with one line."""
+    text = (
+        f"messages {other.name} and {msg.name} share "
+        f"{'extended' if msg.is_extended_frame else 'standard'} frame id "
+        f"0x{msg.frame_id:X}"
+    )
+    if mapped or messages is None or (messages is not None and other.name in messages):
+        raise DbcError(f"{path}: {text}")
+    say(f"{path}: {text}; {msg.name} is not in the map and is ignored")
+
+
+def _sound(
+    path: Path,
+    msg: CantoolsMessage,
+    parent: CantoolsMessage | None,
+    bus_fd: bool,
+    mapped: bool,
+    messages: Mapping[str, MessageSettings] | None,
+    say: Callable[[str], None],
+) -> bool:
+    """Whether ``msg`` can be compiled: a message the map uses must be (an error naming what
+    is wrong); one it does not use is left out with one line (False)."""
+    where = f"{path}: message {msg.name}"
+    problems = message_problems(msg)
+    refusal = _unsupported(msg)
+    if refusal is not None and messages is not None and mapped:
+        raise DbcError(f"{where}: {refusal}")
+    frame_problem = _frame_problem(parent or msg, bus_fd)
+    if frame_problem is not None:
+        if messages is not None and mapped:
+            raise DbcError(f"{where}: {frame_problem}")
+        say(f"{where}: {frame_problem}")
+    if problems:
+        if mapped:
+            raise DbcError(f"{where}: {'; '.join(problems)}")
+        say(f"{where} is not in the map and is ignored: {'; '.join(problems)}")
+        return False
+    return True
+
+
+def _mapped_codec(
+    path: Path,
+    db: Any,
+    msg: CantoolsMessage,
+    parent: CantoolsMessage | None,
+    settings: MessageSettings,
+    e2e: E2EConfig,
+    reserved_names: tuple[str, ...],
+    has_map: bool,
+    say: Callable[[str], None],
+) -> MessageCodec:
+    """The codec of a message the map uses (every message without a map): its E2E protection
+    resolved, its cycle time checked, the map's constants and inverted signals applied."""
+    where = f"{path}: message {msg.name}"
+    config = settings.e2e if settings.e2e is not None else e2e
+    spec = _message_e2e(path, db, msg, config, has_map, say)
+    cycle = settings.cycle_ms if settings.cycle_ms is not None else msg.cycle_time
+    if settings.cycle_ms is None and cycle and not 0 < cycle <= MAX_CYCLE_MS:
+        shown = number_text(cycle) if isinstance(cycle, (int, float)) else repr(cycle)
+        raise DbcError(
+            f"{where}: GenMsgCycleTime {shown} is not a cycle time (1 to "
+            f"{MAX_CYCLE_MS} ms); set cycle_ms for the message in the map"
+        )
+    initial = _initial_raws(db, msg)
+    initial.update(settings.start_raw)
+    for dst, src in settings.inverted.items():
+        for name in (dst, src):
+            if name not in {s.name for s in msg.signals}:
+                raise DbcError(f"{where}: no signal {name!r} (inverted_of)")
+    try:
+        return MessageCodec(
+            msg,
+            cycle_time_ms=cycle if cycle else None,
+            timeout_factor=_timeout_factor(path, db, msg),
+            e2e=spec,
+            initial_raw=initial,
+            reserved_names=reserved_names,
+            inverted=settings.inverted,
+            container=parent,
+        )
+    except DbcError as exc:  # a profile refusing the message's layout
+        raise DbcError(f"{where}: {exc}") from None
+
+
+def _message_e2e(
+    path: Path,
+    db: Any,
+    msg: CantoolsMessage,
+    config: E2EConfig,
+    has_map: bool,
+    say: Callable[[str], None],
+) -> E2EMessageSpec | None:
+    """The E2E protection of a used message, accepted by its profile; and a refusal when
+    signals that look like a CRC or a counter would go unchecked (said once, without a map)."""
+    where = f"{path}: message {msg.name}"
+    try:
+        spec = _checked(where, _resolve_e2e(path, db, msg, config))
+    except DbcError as exc:
+        if has_map or database_e2e(msg) is None:
+            raise
+        # the bench's own database, no map: an ARXML protection the bench cannot
+        # apply to this layout leaves the message unprotected, said once
+        say(f"{exc}; the message is sent and received unprotected")
+        spec = None
+    if config.profile != NO_PROFILE and database_e2e(msg) is None:
+        looking = _unprotected(msg, spec)
+        text = (
+            f"{where}: signal(s) {', '.join(looking)} look like a CRC or an alive "
+            f"counter but the map's E2E setting does not use them (crc_signal "
+            f"{_patterns(config.crc_patterns)}, counter_signal "
+            f"{_patterns(config.counter_patterns)}): the bench would send them as "
+            "constants and never check them; name them in the message's e2e, or "
+            "say e2e: none for the message to leave it unchecked"
+        )
+        if looking and has_map:  # supervision silently off: refused
+            raise DbcError(text)
+        if looking:  # a database of the bench's own, no map to say it: said once
+            say(text)
+    return spec
 
 
 def database_is_fd(db: Any) -> bool:
@@ -1196,26 +1275,7 @@ def _resolve_e2e(
     if from_database is not None and not config.is_set("profile"):
         profile_name = _database_profile(where, from_database[0])
         data_ids = from_database[1]
-    try:
-        crc_name = _find_signal(msg, config.crc_patterns)
-        counter_name = _find_signal(msg, config.counter_patterns)
-    except (KeyError, IndexError, ValueError) as exc:
-        raise DbcError(
-            f"{path}: E2E signal name patterns {config.crc_signal!r} / {config.counter_signal!r} "
-            f"are not valid (use the field {{message}}): {exc}"
-        ) from None
-    if profile_name != config.profile:  # the database's profile
-        if crc_name is None and not config.is_set("crc_signal"):
-            crc_name = _looking(msg, _CRC_LOOKING)
-        if counter_name is None and not config.is_set("counter_signal"):
-            counter_name = _looking(msg, _COUNTER_LOOKING)
-        if crc_name is None or counter_name is None:
-            raise DbcError(
-                f"{where}: the database protects it with "
-                f"{from_database[0] if from_database else ''} but no CRC and counter signal "
-                "were found (set e2e.crc_signal and "
-                "e2e.counter_signal for the message in the map)"
-            )
+    crc_name, counter_name = _e2e_signals(path, msg, config, profile_name, from_database)
     if counter_name is None:
         return None
     try:
@@ -1239,6 +1299,70 @@ def _resolve_e2e(
             counter_bits=counter.length,
         )
     crc = msg.get_signal_by_name(crc_name)
+    _check_crc_and_counter(where, msg, profile, crc, counter)
+    data_id_list = _data_id_list(where, db, msg, config, profile, data_ids)
+    data_id = _data_id(where, db, msg, config, profile, data_ids, data_id_list, crc_name)
+    modulo = profile.counter_modulo
+    if getattr(profile, "counter_from_signal", False) and counter.length != profile.counter_bits:
+        modulo = (1 << counter.length) - 1
+    return E2EMessageSpec(
+        crc_signal=crc_name,
+        counter_signal=counter_name,
+        data_id=data_id,
+        counter_modulo=modulo,
+        crc_byte=crc.start // 8,
+        profile=profile.name,
+        data_id_list=data_id_list,
+        counter_bit=counter_bit,
+        counter_bits=counter.length,
+        crc_bits=crc.length,
+        crc_big_endian=crc.byte_order == "big_endian",
+        counter_big_endian=counter.byte_order == "big_endian",
+        length=int(msg.length),
+    )
+
+
+def _e2e_signals(
+    path: Path,
+    msg: CantoolsMessage,
+    config: E2EConfig,
+    profile_name: str,
+    from_database: tuple[str, tuple[int, ...]] | None,
+) -> tuple[str | None, str | None]:
+    """(CRC signal, counter signal) of ``msg``: the map's patterns, else, under the database's
+    profile (``profile_name`` is not the map's), the signals that look like them."""
+    try:
+        crc_name = _find_signal(msg, config.crc_patterns)
+        counter_name = _find_signal(msg, config.counter_patterns)
+    except (KeyError, IndexError, ValueError) as exc:
+        raise DbcError(
+            f"{path}: E2E signal name patterns {config.crc_signal!r} / {config.counter_signal!r} "
+            f"are not valid (use the field {{message}}): {exc}"
+        ) from None
+    if profile_name != config.profile:  # the database's profile
+        if crc_name is None and not config.is_set("crc_signal"):
+            crc_name = _looking(msg, _CRC_LOOKING)
+        if counter_name is None and not config.is_set("counter_signal"):
+            counter_name = _looking(msg, _COUNTER_LOOKING)
+        if crc_name is None or counter_name is None:
+            raise DbcError(
+                f"{path}: message {msg.name}: the database protects it with "
+                f"{from_database[0] if from_database else ''} but no CRC and counter signal "
+                "were found (set e2e.crc_signal and "
+                "e2e.counter_signal for the message in the map)"
+            )
+    return crc_name, counter_name
+
+
+def _check_crc_and_counter(
+    where: str,
+    msg: CantoolsMessage,
+    profile: E2EProfile,
+    crc: CantoolsSignal,
+    counter: CantoolsSignal,
+) -> None:
+    """The CRC signal is as wide as the profile's CRC, unsigned and byte-aligned; the counter
+    is wide enough; neither is multiplexed."""
     if crc.byte_order == "big_endian":
         aligned = crc.start % 8 == 7
     else:
@@ -1246,19 +1370,31 @@ def _resolve_e2e(
     crc_bits = int(getattr(profile, "crc_bits", 8))
     if crc.length != crc_bits or not aligned or crc.is_signed or crc.is_float:
         raise DbcError(
-            f"{where}: signal {crc_name}: a CRC signal must be an unsigned {crc_bits}-bit signal "
+            f"{where}: signal {crc.name}: a CRC signal must be an unsigned {crc_bits}-bit signal "
             f"on a byte boundary (it is {crc.length} bits at start bit {crc.start}"
             + f"; E2E profile {profile.name} has a {crc_bits}-bit CRC)"
         )
     if counter.length < profile.counter_bits:
         raise DbcError(
-            f"{where}: signal {counter_name}: profile {profile.name} needs an alive counter of "
+            f"{where}: signal {counter.name}: profile {profile.name} needs an alive counter of "
             f"at least {profile.counter_bits} bits (it is {counter.length} bits)"
         )
     if msg.is_multiplexed() and (crc.multiplexer_ids or counter.multiplexer_ids):
         raise DbcError(
-            f"{where}: signals {crc_name}, {counter_name}: CRC and counter must not be multiplexed"
+            f"{where}: signals {crc.name}, {counter.name}: CRC and counter must not be multiplexed"
         )
+
+
+def _data_id_list(
+    where: str,
+    db: Any,
+    msg: CantoolsMessage,
+    config: E2EConfig,
+    profile: E2EProfile,
+    data_ids: tuple[int, ...],
+) -> tuple[int, ...]:
+    """The 16 per-counter DataIDList bytes: the map's, else the database's (AUTOSAR P02's 16
+    data IDs), else the DBC attribute's; empty when none is given."""
     data_id_list: tuple[int, ...] = config.data_id_list
     if not data_id_list and profile.name == "autosar_p02" and len(data_ids) == 16:
         data_id_list = data_ids
@@ -1276,6 +1412,22 @@ def _resolve_e2e(
                 )
     if any(not 0 <= b <= 0xFF for b in data_id_list):
         raise DbcError(f"{where}: the DataIDList must be 16 bytes 0..255")
+    return data_id_list
+
+
+def _data_id(
+    where: str,
+    db: Any,
+    msg: CantoolsMessage,
+    config: E2EConfig,
+    profile: E2EProfile,
+    data_ids: tuple[int, ...],
+    data_id_list: tuple[int, ...],
+    crc_name: str,
+) -> int:
+    """The data ID the CRC covers: the map's, else the database's first, else the DBC
+    attribute's; 0 for a profile that has the DataIDList instead; an error naming what to set
+    when there is none, or when it does not fit the profile's data ID width."""
     data_id: Any = config.data_id
     if data_id is None and data_ids and profile.name != "autosar_p02":
         data_id = data_ids[0]
@@ -1312,21 +1464,4 @@ def _resolve_e2e(
             f"{where}: the data ID ({config.data_id_attribute}) must be an integer "
             f"0..{(1 << id_bits) - 1}"
         )
-    modulo = profile.counter_modulo
-    if getattr(profile, "counter_from_signal", False) and counter.length != profile.counter_bits:
-        modulo = (1 << counter.length) - 1
-    return E2EMessageSpec(
-        crc_signal=crc_name,
-        counter_signal=counter_name,
-        data_id=data_id,
-        counter_modulo=modulo,
-        crc_byte=crc.start // 8,
-        profile=profile.name,
-        data_id_list=data_id_list,
-        counter_bit=counter_bit,
-        counter_bits=counter.length,
-        crc_bits=crc.length,
-        crc_big_endian=crc.byte_order == "big_endian",
-        counter_big_endian=counter.byte_order == "big_endian",
-        length=int(msg.length),
-    )
+    return data_id
