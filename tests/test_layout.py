@@ -31,12 +31,8 @@ CLASS_LIMIT = 600
 # its owner; remove an entry when its split lands (the test fails until you do).
 KNOWN_OVERSIZE: frozenset[tuple[str, str]] = frozenset(
     {
-        ("hil/can/codec.py", "BusDatabase.load"),
-        ("hil/can/codec.py", "MessageCodec.__init__"),
-        ("hil/can/codec.py", "_resolve_e2e"),
         ("hil/scenario/loader.py", "_Parser"),
         ("hil/tcu/signals.py", "read_tcu_map"),
-        ("plant/driveline.py", "Driveline"),
     }
 )
 
