@@ -31,7 +31,6 @@ CLASS_LIMIT = 600
 # its owner; remove an entry when its split lands (the test fails until you do).
 KNOWN_OVERSIZE: frozenset[tuple[str, str]] = frozenset(
     {
-        ("hil/scenario/loader.py", "_Parser"),
         ("hil/tcu/signals.py", "read_tcu_map"),
     }
 )

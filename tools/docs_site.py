@@ -188,7 +188,19 @@ def schema_page_section(heading: str, spec: str, doc: str) -> str:
 
 
 #: Loaders whose keys are checked through ``hil.yaml_source.Node.mapping(allowed)``.
-MAPPING_LOADERS = ("hil.scenario.loader", "hil.campaign.loader", "hil.description.loader")
+MAPPING_LOADERS = (
+    "hil.scenario.loader",
+    "hil.scenario.sections.header",
+    "hil.scenario.sections.tcu",
+    "hil.scenario.sections.timeline",
+    "hil.scenario.sections.faults",
+    "hil.scenario.sections.allow",
+    "hil.scenario.sections.checks",
+    "hil.scenario.sections.uds",
+    "hil.scenario.sections.limits",
+    "hil.campaign.loader",
+    "hil.description.loader",
+)
 
 
 def accepted_keys(module_name: str) -> dict[str, tuple[str, ...]]:
