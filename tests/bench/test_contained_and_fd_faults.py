@@ -188,3 +188,31 @@ def test_a_bad_dlc_on_a_contained_pdu_shortens_that_pdu(receiving_map: Path) -> 
     assert counts["WheelSpeeds_01"]["accepted"] == 20
     assert "Brake_01" in {e.message for e in bench.events if not e.valid}
     assert _events(bench, "WheelSpeeds_01") == []
+
+
+def test_a_delayed_sent_pdu_holds_back_no_other_pdu_of_its_container() -> None:
+    # the bench sends WheelSpeeds_01 and Brake_01 each in a container frame of its own, both
+    # with the container's id: a delay of one must not make the other queue behind it
+    smap = load_signal_map(dbc_dir() / "foreign_fd" / "fdx_map.yaml")
+    db = smap.buses["vehicle"].db
+    wheels, brake = db.by_name("WheelSpeeds_01"), db.by_name("Brake_01")
+    fault = CanFault(
+        "delay", "vehicle", Window(100 * MS, 200 * MS), message="WheelSpeeds_01", delay_ms=15
+    )
+    heard: dict[str, list[int]] = {"WheelSpeeds_01": [], "Brake_01": []}
+    config = BenchConfig(run_tag="tx-cont-delay")
+    with (
+        Bench(config, VirtualClock(), faults=[fault], signal_map=smap) as bench,
+        can.Bus(interface="virtual", channel="dct-hil-tx-cont-delay-vehicle", fd=True) as tcu,
+    ):
+        for _ in range(300):
+            bench.run(1 * MS)
+            while (msg := tcu.recv(0)) is not None:
+                for codec in (wheels, brake):
+                    if msg.arbitration_id == codec.frame_id and bytes(msg.data).startswith(
+                        codec.container_header
+                    ):
+                        heard[codec.name].append(bench.now_ns // MS)
+    assert heard["Brake_01"] == list(range(1, 300, 20))  # on time throughout
+    late = [t for t in heard["WheelSpeeds_01"] if 100 < t < 200]
+    assert late == [t + 15 for t in range(101, 200, 20)]
