@@ -35,6 +35,7 @@ from hil.can.codec import (
 from hil.can.e2e import E2EConfig
 from hil.config.schema import Where
 from hil.config.signal_map import MapBus, MapMessage, MapSignal, SignalMapSpec, read_signal_map
+from hil.config.tcu_map import TcuMapSpec
 from hil.enums import EnumBindingError, bind_enum, enum_kind, label_lookup
 from hil.errors import DbcError, MapError
 from hil.quantities import quantity, units_compatible
@@ -578,7 +579,7 @@ def cross_check(
 def check_tcu_fields(
     messages: Iterable[tuple[str, str, MessageCodec, Sequence[tuple[str, str]]]],
     enums: Iterable[tuple[str, str, str]],
-    tcu_path: Path,
+    tcu_map: TcuMapSpec | Path,
 ) -> None:
     """Refuse a TCU map whose physical fields sit on signals that cannot carry them, as the
     bench map's quantities are checked (their range; a TCU map has no unit: to override a DBC's
@@ -586,7 +587,8 @@ def check_tcu_fields(
     is made here, where a run binds both maps.  ``messages``: (direction, bus, codec, (signal,
     field) pairs) of the TCU map, direction ``receive`` (its inputs: the bench's sensors) or
     ``send`` (its outputs: the plant's inputs); ``enums``: (bus, message, signal) bound by
-    value-table name (their range is the table)."""
+    value-table name (their range is the table).  ``tcu_map``: the TCU map as read (its
+    entries' lines are named) or its path."""
     by_name = set(enums)
     for direction, bus, codec, pairs in messages:
         for signal, name in pairs:
@@ -594,16 +596,21 @@ def check_tcu_fields(
             if q is None or (bus, codec.name, signal) in by_name:
                 continue
             sig = codec.cantools_message.get_signal_by_name(signal)
-            where = f"{tcu_path}: buses.{bus}.{direction}.{codec.name}.{signal}"
+            at = (
+                tcu_map.where(bus, direction, codec.name, signal)
+                if isinstance(tcu_map, TcuMapSpec)
+                else Where(str(tcu_map), 1, f"buses.{bus}.{direction}.{codec.name}.{signal}")
+            )
             lay = codec.layouts[signal]
             ends = (lay.raw_lo * lay.scale + lay.offset, lay.raw_hi * lay.scale + lay.offset)
             lo = max(min(ends), sig.minimum if sig.minimum is not None else -math.inf)
             hi = min(max(ends), sig.maximum if sig.maximum is not None else math.inf)
             tol = abs(lay.scale) + 1e-9
             if not lay.is_float and (q.minimum < lo - tol or q.maximum > hi + tol):
-                raise MapError(
-                    f"{where}: signal {codec.name}.{signal} range [{lo:g}, {hi:g}] cannot hold "
-                    f"{name} (needs [{q.minimum:g}, {q.maximum:g}] {q.unit})"
+                _fail(
+                    at,
+                    f"signal {codec.name}.{signal} range [{lo:g}, {hi:g}] cannot hold "
+                    f"{name} (needs [{q.minimum:g}, {q.maximum:g}] {q.unit})",
                 )
 
 

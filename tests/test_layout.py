@@ -29,11 +29,7 @@ CLASS_LIMIT = 600
 
 # (path relative to the repository, qualified name) still over its limit, each being split by
 # its owner; remove an entry when its split lands (the test fails until you do).
-KNOWN_OVERSIZE: frozenset[tuple[str, str]] = frozenset(
-    {
-        ("hil/tcu/signals.py", "read_tcu_map"),
-    }
-)
+KNOWN_OVERSIZE: frozenset[tuple[str, str]] = frozenset()
 
 # Import cycles tolerated while their owners break them (none today); the same rule: it can only
 # shrink.  Each entry is the sorted tuple of the modules of one strongly connected component.

@@ -95,6 +95,7 @@ def _key_table(title: str, where: str, doc: str, keys: Iterable[str]) -> str:
 #: table's module and name, the page that explains the file, the label of its rows).
 SCHEMAS: tuple[tuple[str, str, str, str], ...] = (
     ("Signal map (the bench's)", "hil.config.signal_map:SIGNAL_MAP", "howto/own-dbc.md", "map"),
+    ("TCU map (the reference TCU's)", "hil.config.tcu_map:TCU_MAP", "tcu-interface.md", "tcu map"),
 )
 
 
@@ -112,7 +113,6 @@ def key_sections() -> list[tuple[str, list[tuple[str, str, str, tuple[str, ...]]
     from hil.description import loader as description
     from hil.scenario import loader as scenario
     from hil.scenario.uds_actions import UDS_ACTION_KEYS
-    from hil.tcu.signals import TCU_MAP_BUS_KEYS, TCU_MAP_TOP_KEYS
 
     sc = "reference/scenario-format.md"
     faults = sorted(
@@ -147,12 +147,6 @@ def key_sections() -> list[tuple[str, list[tuple[str, str, str, tuple[str, ...]]
             ("measure: statistic", "hil.scenario.loader", sc, scenario._STATS),
         ]),
         *schema_kinds,
-        ("TCU map (the reference TCU's)", [
-            ("tcu map: top level", "hil.tcu.signals.TCU_MAP_TOP_KEYS", "tcu-interface.md",
-             TCU_MAP_TOP_KEYS),
-            ("tcu map: bus", "hil.tcu.signals.TCU_MAP_BUS_KEYS", "tcu-interface.md",
-             TCU_MAP_BUS_KEYS),
-        ]),
         ("TCU description", [
             ("description: top level", "hil.description.loader", td, description._TOP_KEYS),
             ("description: diagnostics", "hil.description.loader", td,

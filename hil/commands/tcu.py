@@ -168,7 +168,7 @@ def run(args: argparse.Namespace) -> int:
             calibration=calibration,
             tcu_map=args.tcu_map,
         )
-        check_tcu_fields(*node.field_bindings(), node.map_spec.path)
+        check_tcu_fields(*node.field_bindings(), node.map_spec)
         clock = RealTimeClock(spin_margin_ns=300_000)
         until = int(args.duration * 1e9) if args.duration is not None else None
         print(
@@ -223,7 +223,7 @@ def _run_lockstep(args: argparse.Namespace, calibration: Any, dbcs: dict[str, Pa
             calibration=calibration,
             tcu_map=args.tcu_map,
         )
-        check_tcu_fields(*node.field_bindings(), node.map_spec.path)
+        check_tcu_fields(*node.field_bindings(), node.map_spec)
         # the node does nothing between its 10 ms cycles and sends: asking for that tick saves
         # nine round trips in ten and changes no byte of the run (tests/sil/test_lockstep_run.py)
         client.tick_ns = node.poll_grid_ns

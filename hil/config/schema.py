@@ -264,18 +264,25 @@ class MapOf(Kind):
     value: Kind
     name: str = "NAME"
     min_items: int = 0
-    names: tuple[str, ...] | None = None
+    names: tuple[str, ...] | Callable[[], tuple[str, ...]] | None = None
+    """The names allowed, or a function giving them when a file is read (names a package
+    above the configuration layer knows, looked up without importing it here)."""
 
     shape = "mapping"
 
+    def allowed(self) -> tuple[str, ...] | None:
+        return self.names() if callable(self.names) else self.names
+
     def read(self, node: Node) -> Section:
-        items = node.mapping(self.names)
+        items = node.mapping(self.allowed())
         if len(items) < self.min_items:
             node.fail(f"expected a mapping of {self.name} to {self.value.describe()}, got none")
         return Section(node, {k: self.value.read(v) for k, v in items.items()})
 
     def describe(self) -> str:
-        return f"mapping of {self.name} to {self.value.describe()}"
+        names = self.allowed()
+        which = f" ({', '.join(f'`{n}`' for n in names)})" if names else ""
+        return f"mapping of {self.name}{which} to {self.value.describe()}"
 
     def children(self) -> Iterator[tuple[str, Kind]]:
         yield f".{self.name}", self.value

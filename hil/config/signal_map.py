@@ -116,12 +116,12 @@ SEND_LONG = Table(
 _LONG_KEYS = ("signals", "cycle_ms", "e2e")
 
 
-def _long_form(node: Node) -> int:
+def long_form(node: Node) -> int:
     value = node.value
     return 0 if isinstance(value, dict) and any(k in value for k in _LONG_KEYS) else 1
 
 
-SEND_MESSAGE = Either((SEND_LONG, _SEND_SIGNALS), pick=_long_form)
+SEND_MESSAGE = Either((SEND_LONG, _SEND_SIGNALS), pick=long_form)
 
 
 def _input_or_observe(s: Section) -> tuple[str | None, str] | None:

@@ -70,7 +70,7 @@ def open_reference_tcu(stack: RunStack, run: RunInputs, bench: Bench) -> None:
         tcu_map=Path(run.scenario.tcu.tcu_map) if run.scenario.tcu.tcu_map else None,
     )
     cross_check(signal_map, tcu.used_codecs, tcu.map_spec.path)
-    check_tcu_fields(*tcu.field_bindings(), tcu.map_spec.path)
+    check_tcu_fields(*tcu.field_bindings(), tcu.map_spec)
     bench.add_node(tcu)
 
 
@@ -193,7 +193,7 @@ def tcu_fmu(scenario: Scenario, bench: Bench, nodes: Any) -> Any:
     node.closers = [bus.shutdown for bus in buses.values()]
     try:  # the binding checks of the in-process reference TCU: its frames are the TCU map's
         cross_check(signal_map, node.used_codecs, node.map_spec.path)
-        check_tcu_fields(*node.field_bindings(), node.map_spec.path)
+        check_tcu_fields(*node.field_bindings(), node.map_spec)
     except BaseException:
         node.close()
         raise

@@ -120,5 +120,5 @@ def test_a_signal_level_tcu_fmu_is_held_to_the_tcu_maps_signal_ranges(
     assert main([*run, "--no-plots", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1, err
-    assert f"{tcu_map}: buses.vehicle.receive.ENG_1.AcceleratorPedal: " in err[0], err
+    assert f"{tcu_map}: line 26: buses.vehicle.receive.ENG_1.AcceleratorPedal: " in err[0], err
     assert not out.exists()

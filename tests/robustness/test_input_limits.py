@@ -202,7 +202,9 @@ def test_calibration_and_tcu_map_refuse_duplicate_keys(
     path = tmp_path / "f.yaml"
     path.write_text(text)
     load = load_calibration if loader == "calibration" else read_tcu_map
-    with pytest.raises(ConfigError, match="appears twice"):
+    duplicate = r"line 2: duplicate key 'version' \(first given on line 1\)"
+    expected = "appears twice" if loader == "calibration" else duplicate
+    with pytest.raises(ConfigError, match=expected):
         load(path)  # type: ignore[operator]
 
 

@@ -381,7 +381,7 @@ def test_a_tcu_map_message_e2e_name_the_message_lacks_is_refused(
         "          Clutch2PressureCmd: clutch2_pressure_cmd_bar\n",
     )
     err = _refused(tmp_path, capsys, tcu_map=text)
-    assert f"{tmp_path / 'tcu_map.yaml'}: buses.plant: " in err, err
+    assert _names(err, tmp_path / "tcu_map.yaml", "buses.plant: "), err
     assert "message TCU_CLUTCH_CMD: signal(s) TCU_CLUTCH_CMD_CRC, TCU_CLUTCH_CMD_Counter" in err
     assert "counter_signal 'AliveCnt'" in err
 
@@ -401,7 +401,7 @@ def test_a_tcu_map_physical_field_onto_a_signal_too_narrow_is_refused(
         "        AcceleratorPedal: engine_speed_rpm\n",
     )
     err = _refused(tmp_path, capsys, tcu_map=text)
-    assert f"{tmp_path / 'tcu_map.yaml'}: buses.vehicle.receive.ENG_1.AcceleratorPedal: " in err
+    assert _names(err, tmp_path / "tcu_map.yaml", "buses.vehicle.receive.ENG_1.AcceleratorPedal: ")
     assert "range [0, 101.2] cannot hold engine_speed_rpm (needs [0, 6000] rpm)" in err, err
 
 

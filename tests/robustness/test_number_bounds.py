@@ -81,7 +81,10 @@ def test_a_tcu_map_number(kind: str, tmp_path: Path, capsys: pytest.CaptureFixtu
     path = tmp_path / "tcu_map.yaml"
     path.write_text(text)
     err = _refused(["run", str(SCENARIO), "--tcu-map", str(path)], tmp_path / "out", capsys)
-    assert f"{path}: line {_line_of(text, 'version:')}: " in err and EXPECTED[kind] in err
+    expected = {"400-digits": "the number 9999999999", "nan": "nan is not supported (expected 1)"}
+    assert f"{path}: line {_line_of(text, 'version:')}: version: " in err, err
+    assert "out of range" in err or "not supported" in err
+    assert expected[kind] in err, err
 
 
 def _scenario_with(tmp_path: Path, tcu_or_vehicle: str) -> Path:

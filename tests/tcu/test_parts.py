@@ -118,7 +118,7 @@ def test_default_map_covers_every_field() -> None:
         ),
         ("        OilTemp: oil_temp_c\n", "", "'oil_temp_c' is not mapped"),
         ("PaddleDown: paddle_down", "PaddleDown: paddle_up", "already mapped"),
-        ("version: 1", "version: 7", "version 7"),
+        ("version: 1", "version: 7", "line 14: version: 7 is not supported"),
     ],
 )
 def test_map_errors(tmp_path: Path, old: str, new: str, message: str) -> None:
