@@ -20,7 +20,6 @@ says, and is a number), one line naming the map, the entry and the problem.
 
 from __future__ import annotations
 
-import contextlib
 from dataclasses import dataclass, fields
 from pathlib import Path
 from types import SimpleNamespace
@@ -31,6 +30,7 @@ import yaml
 from plant.interface import ActuatorFaults, PlantInputs, Sensors, Truth
 
 from .archive import FmuArchive, FmuError, open_fmu
+from .scalar import KINDS, ScalarSlave
 from .slave import call_fmu
 
 __all__ = ["FmuPlant", "PlantBinding", "load_plant_binding"]
@@ -41,15 +41,6 @@ _SIDES = {
     "faults": (ActuatorFaults, "input", "faults."),
     "sensors": (Sensors, "output", "sensors."),
     "truth": (Truth, "output", "truth."),
-}
-_NUMBER_TYPES = {
-    "Real": "real",
-    "Float64": "real",
-    "Float32": "real",
-    "Integer": "int",
-    "Enumeration": "int",
-    "Int32": "int",
-    "Boolean": "bool",
 }
 
 
@@ -75,7 +66,7 @@ class Bound:
     variable: str
     value_reference: int
     kind: str
-    """real, int or bool: which FMI getter/setter carries it."""
+    """real, real32, int or bool: which FMI getter/setter carries it (:data:`KINDS`)."""
 
 
 @dataclass(frozen=True)
@@ -136,7 +127,7 @@ def load_plant_binding(archive: FmuArchive, map_path: Path | None) -> PlantBindi
                 raise FmuError(
                     f"{entry}: {variable!r} has causality {var.causality!r}, not {causality!r}"
                 )
-            kind = _NUMBER_TYPES.get(var.type)
+            kind = KINDS.get(var.type)
             if kind is None:
                 raise FmuError(
                     f"{entry}: {variable!r} is {var.type}, not a number the bench can bind"
@@ -168,22 +159,6 @@ def load_plant_binding(archive: FmuArchive, map_path: Path | None) -> PlantBindi
         step_ms=None if step_ms is None else float(step_ms),
         source=where,
     )
-
-
-class _Access:
-    """The FMU's getters and setters by kind (FMI 2.0 Real/Integer/Boolean, 3.0 Float64/...)."""
-
-    def __init__(self, fmu: Any, fmi3: bool, types: dict[int, str]) -> None:
-        self.fmu = fmu
-        if fmi3:
-            self.get = {"real": fmu.getFloat64, "int": fmu.getInt32, "bool": fmu.getBoolean}
-            self.set = {"real": fmu.setFloat64, "int": fmu.setInt32, "bool": fmu.setBoolean}
-        else:
-            self.get = {"real": fmu.getReal, "int": fmu.getInteger, "bool": fmu.getBoolean}
-            self.set = {"real": fmu.setReal, "int": fmu.setInteger, "bool": fmu.setBoolean}
-        if fmi3 and any(t == "Float32" for t in types.values()):
-            self.get["real32"] = fmu.getFloat32
-            self.set["real32"] = fmu.setFloat32
 
 
 def _groups(bound: tuple[Bound, ...]) -> dict[str, tuple[list[int], list[str]]]:
@@ -232,7 +207,7 @@ class FmuPlant:
         }
         self._time_bound = any(b.field == "time_s" for b in binding.truth)
         self._fmu: Any = None
-        self._fmi3 = archive.fmi_version.startswith("3")
+        self._slave: ScalarSlave | None = None
         self._start()
 
     @classmethod
@@ -250,58 +225,32 @@ class FmuPlant:
         return call_fmu(f"plant FMU {self.archive.path.name}", self.now_ns, fn, *args)
 
     def _start(self) -> None:
-        archive = self.archive
-        model = archive.model
-        kwargs = {
-            "guid": model.guid,
-            "unzipDirectory": str(archive.unzip_dir),
-            "modelIdentifier": archive.identifier,
-            "instanceName": "plant",
-        }
-        try:
-            if self._fmi3:
-                from fmpy.fmi3 import FMU3Slave
-
-                fmu: Any = FMU3Slave(**kwargs)
-                fmu.instantiate()
-            else:
-                from fmpy.fmi2 import FMU2Slave
-
-                fmu = FMU2Slave(**kwargs)
-                fmu.instantiate()
-        except Exception as exc:
-            raise FmuError(
-                f"{archive.path}: the plant FMU cannot be instantiated ({exc})"
-            ) from None
-        self._fmu = fmu
-        types = {v.valueReference: v.type for v in model.modelVariables}
-        self._access = _Access(fmu, self._fmi3, types)
-        if self._fmi3:
-            self._call("fmi3EnterInitializationMode", fmu.enterInitializationMode, None, 0.0)
-        else:
-            self._call("fmi2SetupExperiment", fmu.setupExperiment, None, 0.0)
-            self._call("fmi2EnterInitializationMode", fmu.enterInitializationMode)
-        self._call("ExitInitializationMode", fmu.exitInitializationMode)
+        slave = self._slave = ScalarSlave(self.archive, "plant", "plant FMU")
+        self._fmu = slave.fmu
+        # the FMU's typed get and set functions, looked up once (not every step)
+        self._get = slave.get
+        self._set = slave.set
+        slave.initialize(self._call, 0)
         self._read()
 
     def _read(self) -> None:
-        access = self._access
+        get = self._get
         ints = self._int_fields
         for side, target in (("sensors", self._sensors), ("truth", self.truth)):
             for kind, (vrs, names) in self._outputs[side].items():
-                values = self._call("get", access.get[kind], vrs)
+                values = self._call("get", get[kind], vrs)
                 for name, value in zip(names, values, strict=True):
                     setattr(target, name, int(value) if name in ints else float(value))
 
     def _write(self, inputs: PlantInputs) -> None:
-        access = self._access
+        setters = self._set
         for kind, (vrs, names) in self._inputs.items():
             values = [getattr(inputs, n) for n in names]
             if "adhesion" in names:
                 i = names.index("adhesion")
                 if values[i] is None:
                     values[i] = self.params.body.adhesion
-            self._call("set", access.set[kind], vrs, [_as(kind, v) for v in values])
+            self._call("set", setters[kind], vrs, [_as(kind, v) for v in values])
         faults = self.faults
         for kind, (vrs, names) in self._fault_groups.items():
             values = [
@@ -310,7 +259,7 @@ class FmuPlant:
                 else getattr(faults, n)
                 for n in names
             ]
-            self._call("set", access.set[kind], vrs, [_as(kind, v) for v in values])
+            self._call("set", setters[kind], vrs, [_as(kind, v) for v in values])
 
     # ------------------------------------------------------------------ the plant interface
     def step(self, inputs: PlantInputs) -> None:
@@ -352,13 +301,10 @@ class FmuPlant:
         }
 
     def close(self) -> None:
-        fmu = self._fmu
+        slave = self._slave
         self._fmu = None
-        if fmu is not None:
-            with contextlib.suppress(Exception):
-                fmu.terminate()
-            with contextlib.suppress(Exception):
-                fmu.freeInstance()
+        if slave is not None:
+            slave.free()
         self.archive.close()
 
 

@@ -32,7 +32,8 @@ from typing import Any
 
 import can
 
-from hil.fmi.archive import FmuArchive, FmuError
+from hil.fmi.archive import FmuArchive
+from hil.fmi.scalar import KINDS, ScalarSlave
 from hil.fmi.slave import call_fmu
 from hil.tcu.calibration import TcuCalibration
 from hil.tcu.controller import CYCLE_NS
@@ -42,14 +43,6 @@ from hil.tcu.values import TcuInputs, TcuOutputs
 __all__ = ["FmuController", "FmuTcuNode", "open_signal_fmu"]
 
 _NS = 1_000_000_000
-_KINDS = {
-    "Real": "real",
-    "Float64": "real",
-    "Integer": "int",
-    "Int32": "int",
-    "Enumeration": "int",
-    "Boolean": "bool",
-}
 
 
 class FmuController:
@@ -70,7 +63,7 @@ class FmuController:
         self._in = _groups(inputs)
         self._out = _groups(outputs)
         self._int_out = {f.name for f in fields(TcuOutputs) if f.type in (int, "int")}
-        self._fmi3 = archive.fmi_version.startswith("3")
+        self._slave: ScalarSlave | None = None
         self._fmu: Any = None
         self._t_ns: int | None = None
         self._next_ns = 0
@@ -80,37 +73,12 @@ class FmuController:
         return call_fmu(f"TCU FMU {self.archive.path.name}", self.now_ns, fn, *args)
 
     def start(self, now_ns: int) -> None:
-        archive = self.archive
-        kwargs = {
-            "guid": archive.model.guid,
-            "unzipDirectory": str(archive.unzip_dir),
-            "modelIdentifier": archive.identifier,
-            "instanceName": "tcu",
-        }
-        try:
-            if self._fmi3:
-                from fmpy.fmi3 import FMU3Slave
-
-                fmu: Any = FMU3Slave(**kwargs)
-            else:
-                from fmpy.fmi2 import FMU2Slave
-
-                fmu = FMU2Slave(**kwargs)
-            fmu.instantiate()
-        except Exception as exc:
-            raise FmuError(f"{archive.path}: the TCU FMU cannot be instantiated ({exc})") from None
-        self._fmu = fmu
+        slave = self._slave = ScalarSlave(self.archive, "tcu", "TCU FMU")
+        self._fmu = slave.fmu
         # the FMU's typed set and get functions, looked up once (not every cycle)
-        self._setters = _setters(fmu, self._fmi3)
-        self._getters = _getters(fmu, self._fmi3)
-        if self._fmi3:
-            self._call(
-                "fmi3EnterInitializationMode", fmu.enterInitializationMode, None, now_ns / _NS
-            )
-        else:
-            self._call("fmi2SetupExperiment", fmu.setupExperiment, None, now_ns / _NS)
-            self._call("fmi2EnterInitializationMode", fmu.enterInitializationMode)
-        self._call("ExitInitializationMode", fmu.exitInitializationMode)
+        self._setters = slave.set
+        self._getters = slave.get
+        slave.initialize(self._call, now_ns)
         self._t_ns = now_ns
         self._next_ns = now_ns
 
@@ -139,13 +107,10 @@ class FmuController:
                 setattr(out, name, int(value) if name in ints else float(value))
 
     def close(self) -> None:
-        fmu = self._fmu
+        slave = self._slave
         self._fmu = None
-        if fmu is not None:
-            with contextlib.suppress(Exception):
-                fmu.terminate()
-            with contextlib.suppress(Exception):
-                fmu.freeInstance()
+        if slave is not None:
+            slave.free()
         self.archive.close()
 
 
@@ -156,18 +121,6 @@ def _groups(bound: Mapping[str, tuple[int, str]]) -> dict[str, tuple[list[int], 
         vrs.append(vr)
         names.append(name)
     return out
-
-
-def _setters(fmu: Any, fmi3: bool) -> dict[str, Any]:
-    if fmi3:
-        return {"real": fmu.setFloat64, "int": fmu.setInt32, "bool": fmu.setBoolean}
-    return {"real": fmu.setReal, "int": fmu.setInteger, "bool": fmu.setBoolean}
-
-
-def _getters(fmu: Any, fmi3: bool) -> dict[str, Any]:
-    if fmi3:
-        return {"real": fmu.getFloat64, "int": fmu.getInt32, "bool": fmu.getBoolean}
-    return {"real": fmu.getReal, "int": fmu.getInteger, "bool": fmu.getBoolean}
 
 
 def _as(kind: str, value: Any) -> Any:
@@ -272,7 +225,7 @@ def _kind(archive: FmuArchive, var: Any, causality: str) -> str:
         raise archive.fail(
             f"variable {var.name!r} has causality {var.causality!r}, not {causality!r}"
         )
-    kind = _KINDS.get(var.type)
+    kind = KINDS.get(var.type)
     if kind is None:
         raise archive.fail(f"variable {var.name!r} is {var.type}, not a number the bench can bind")
     return kind

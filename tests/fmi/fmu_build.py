@@ -98,3 +98,41 @@ def build_node_fmu(
             zf.write(library, f"binaries/{fmpy.platform_tuple}/can_node.so")
             library.unlink()
     return out
+
+
+FLOAT32_PLANT_DIR = Path(__file__).resolve().parent / "float32_plant"
+
+
+def build_float32_plant_fmu(out: Path) -> Path:
+    """The Float32 toy plant (tests/fmi/float32_plant) as ``out``, compiled for this platform."""
+    import fmpy
+
+    cc = compiler()
+    assert cc is not None
+    out.parent.mkdir(parents=True, exist_ok=True)
+    library = out.with_suffix(".so")
+    subprocess.run(
+        [
+            cc,
+            "-shared",
+            "-fPIC",
+            "-O1",
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            f"-I{fmi_headers()}",
+            str(FLOAT32_PLANT_DIR / "float32_plant.c"),
+            str(FLOAT32_PLANT_DIR / "unsupported.c"),
+            "-o",
+            str(library),
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.write(FLOAT32_PLANT_DIR / "modelDescription.xml", "modelDescription.xml")
+        zf.write(library, f"binaries/{fmpy.platform_tuple}/float32_plant.so")
+    library.unlink()
+    return out

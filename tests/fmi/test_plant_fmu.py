@@ -270,3 +270,49 @@ def test_an_fmi3_plant_with_other_names_bound_by_a_map(
     }
     # 0.1 m/s2 per % at 50 %: 5 m/s2 from the first step on (the pedal is set at t = 0)
     assert summary["metrics"]["vmax_kmh"] == pytest.approx(5.0 * 2.0 * 3.6, rel=1e-3)
+
+
+def test_an_fmi3_plant_with_float32_variables_is_read_and_written_as_float32(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The pedal (an input), the engine speed and the distance are Float32 variables of the
+    FMU, the speed a Float64 one: each goes through its own typed accessor (the FMU answers
+    getFloat64 on a Float32 variable with an error, as FMI 3.0 says)."""
+    pytest.importorskip("fmpy")
+    from tests.fmi.fmu_build import build_float32_plant_fmu, compiler
+
+    if compiler() is None:
+        pytest.skip("no C compiler")
+    fmu = build_float32_plant_fmu(tmp_path / "float32_plant.fmu")
+    plant_map = tmp_path / "float32_map.yaml"
+    plant_map.write_text(
+        "inputs: {pedal_pct: Driver.Pedal}\n"
+        "sensors: {engine_speed_rpm: Engine.n}\n"
+        "truth: {vehicle_speed_mps: Body.v, distance_m: Body.s, engine_speed_rpm: Engine.n}\n"
+    )
+    scenario = tmp_path / "float32.yaml"
+    scenario.write_text(
+        "scenario: float32\nduration_s: 2\ntimeline:\n  - {at_s: 0.0, selector: D, pedal_pct: 50}\n"
+        "checks:\n  - {name: moving, metric: vmax_kmh, at_least: 1}\n"
+    )
+    out = tmp_path / "run"
+    argv = ["run", str(scenario), "--plant-fmu", str(fmu), "--plant-map", str(plant_map)]
+    assert main([*argv, "--out", str(out), "--no-plots"]) in (0, 1)
+    err = capsys.readouterr().err
+    assert "returned error" not in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["timing"]["plant_fmu"]["bound"] == {
+        "inputs": 1,
+        "faults": 0,
+        "sensors": 1,
+        "truth": 3,
+    }
+    # the pedal reached the FMU through setFloat32: 0.1 m/s2 per % at 50 % from the start
+    assert summary["metrics"]["vmax_kmh"] == pytest.approx(5.0 * 2.0 * 3.6, rel=1e-3)
+    # ... and the engine speed came back through getFloat32: 800 + 40 rpm per % of pedal
+    rows = (out / "trace.csv").read_text().splitlines()
+    header = rows[0].split(",")
+    column = next(i for i, name in enumerate(header) if name.startswith("engine_speed_rpm"))
+    assert float(rows[-1].split(",")[column]) == 2800.0
+    # the distance, a Float32 output, is the integral of the speed (0.5 * 5 m/s2 * (2 s)^2)
+    assert summary["metrics"]["distance_m"] == pytest.approx(10.0, rel=1e-3)
