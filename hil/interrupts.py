@@ -40,7 +40,8 @@ def _note(signum: int, frame: FrameType | None) -> None:
 def at_once(enabled: bool) -> None:
     """Inside :func:`deferred`, let signals raise ``KeyboardInterrupt`` at once (``True``) or
     hold them again (``False``): a run that is still starting up (waiting minutes for an
-    external TCU to connect) has nothing to protect and must stop when asked."""
+    external TCU to connect) has nothing to protect and must stop when asked.  A run uses
+    :func:`starting_up`, which cannot leave it on."""
     _at_once[0] = enabled
 
 

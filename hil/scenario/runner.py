@@ -46,7 +46,7 @@ from hil.can.supervision import SupervisionEvent
 from hil.clock import Clock, RealTimeClock, VirtualClock
 from hil.errors import ConfigError, MapError, TcuError
 from hil.faults import CanFault
-from hil.interrupts import at_once, deferred, discard_pending, starting_up, take_pending
+from hil.interrupts import deferred, discard_pending, starting_up, take_pending
 from hil.recorder import VIRTUAL_EPOCH_S, CanRecorder
 from hil.recorder_mf4 import Mf4Recorder
 from hil.signal_map import SignalMap, load_signal_map
@@ -379,7 +379,7 @@ def _stage_and_run(
             discard_pending()
         return result
     except OSError as exc:  # a full disk, a folder removed under the run: nothing half-kept
-        at_once(False)  # a start-up that failed: a signal now must not cut the clean-up
+        # (signals are held here: a start-up that failed left starting_up() on its way out)
         _unlock(out_dir, lock)
         lock = None
         _remove_partial(work, created)
@@ -387,7 +387,6 @@ def _stage_and_run(
             f"{out_dir}: cannot write the run folder ({exc.strerror or exc}); nothing was kept"
         ) from None
     except BaseException:
-        at_once(False)
         _unlock(out_dir, lock)
         lock = None
         _remove_partial(work, created)
