@@ -265,14 +265,15 @@ def _accepted_section() -> str:
 
 
 def keys_page() -> str:
-    """Every key of every file kind, read from the tuples the loaders check against."""
+    """Every key of every file kind, read from the schemas (hil.config) and the key tuples the
+    other loaders check against."""
     parts = [
         "# Key index\n",
-        "Every key a file may hold, generated at build time from the key lists the loaders "
-        "accept (an unknown key is refused in one line naming the file, the entry and the "
-        "keys that are allowed).  Each row links the page that explains the key; the search "
-        "box finds a key by name.  Both kinds of map may also start with `extends: FILE` "
-        "(another map to start from, read by `hil.map_files`).\n",
+        "Every key a file may hold, generated at build time from the schemas the configuration "
+        "files are read by (`hil.config`: each key with its value, default and meaning) and the "
+        "key lists the other loaders accept.  An unknown key is refused in one line, "
+        "`FILE: line N: path.to.key: problem`, naming the keys that are allowed.  Each section "
+        "links the page that explains the file; the search box finds a key by name.\n",
     ]
     schema_headings = {heading: (spec, doc) for heading, spec, doc, _ in SCHEMAS}
     for kind, sections in key_sections():

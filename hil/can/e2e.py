@@ -19,9 +19,9 @@ so imports flow one way (base <- profiles <- e2e).
 from __future__ import annotations
 
 import string
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from typing import Any, NoReturn
+from typing import Any
 
 from hil.can.e2e_base import (
     Bytes,
@@ -40,7 +40,6 @@ from hil.can.profiles_vw import PROFILES as _VW_PROFILES
 
 __all__ = [
     "DEFAULT_PROFILE",
-    "E2E_KEYS",
     "NO_PROFILE",
     "Bytes",
     "Crc8SaeJ1850Profile",
@@ -54,7 +53,6 @@ __all__ = [
     "get_profile",
     "known_profiles",
     "make_crc8_table",
-    "parse_e2e_block",
     "register_profile",
     "table_crc8",
 ]
@@ -62,18 +60,6 @@ __all__ = [
 
 Patterns = str | tuple[str, ...]
 
-#: The keys an ``e2e:`` block of a map may hold (on top, on a bus or on one message).
-E2E_KEYS = frozenset(
-    {
-        "profile",
-        "crc_signal",
-        "counter_signal",
-        "data_id_attribute",
-        "data_id_list_attribute",
-        "data_id",
-        "data_id_list",
-    }
-)
 #: Profile name that switches protection off for a bus or a message.
 NO_PROFILE = "none"
 
@@ -157,75 +143,6 @@ def expand_pattern(pattern: str, message: str) -> str:
             raise ValueError(f"unknown field {{{shown}}}")
         out.append(message)
     return "".join(out)
-
-
-def parse_e2e_block(
-    raw: Any, where: str, fail: Callable[[str, str], NoReturn], *, message_level: bool
-) -> dict[str, Any]:
-    """The checked keys of one ``e2e:`` block of a map (top, bus or message level).
-
-    ``fail(entry, problem)`` raises the caller's one-line error.  ``data_id`` and
-    ``data_id_list`` belong to one message, so they are refused above the message level.
-    """
-    if raw is None:
-        return {}
-    if isinstance(raw, str) and raw == NO_PROFILE:
-        return {"profile": NO_PROFILE}
-    if not isinstance(raw, Mapping):
-        fail(where, "must be a mapping of E2E settings (or 'none')")
-    unknown = sorted(set(raw) - E2E_KEYS)
-    if unknown:
-        fail(where, f"unknown key {unknown[0]!r} (expected one of {', '.join(sorted(E2E_KEYS))})")
-    out: dict[str, Any] = {}
-    for key, value in raw.items():
-        entry = f"{where}.{key}"
-        if key in ("crc_signal", "counter_signal"):
-            items = value if isinstance(value, list) else [value]
-            if not items or not all(isinstance(v, str) and v for v in items):
-                fail(entry, "must be a signal name pattern or a list of them")
-            for pattern in items:
-                try:
-                    expand_pattern(pattern, "M")
-                except ValueError as exc:
-                    shown = pattern if len(pattern) <= 60 else pattern[:60] + "..."
-                    fail(
-                        entry,
-                        f"pattern {shown!r} is not valid: {exc} (the only field is {{message}})",
-                    )
-            out[key] = items[0] if len(items) == 1 else tuple(items)
-        elif key in ("profile", "data_id_attribute", "data_id_list_attribute"):
-            if not isinstance(value, str) or not value:
-                fail(entry, "must be a non-empty string")
-            if key == "profile" and value != NO_PROFILE and value not in _PROFILES:
-                fail(
-                    entry,
-                    f"E2E profile {value!r} is not known "
-                    f"(known: {', '.join(known_profiles())}, none)",
-                )
-            out[key] = value
-        elif key == "data_id":
-            if not message_level:
-                fail(entry, "a data ID belongs to one message: give it in the message's e2e block")
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, int)
-                or not 0 <= value <= 0xFFFFFFFF
-            ):
-                fail(entry, f"must be an integer 0..4294967295, not {value!r}")
-            out[key] = value
-        elif key == "data_id_list":
-            if not message_level:
-                fail(
-                    entry, "a DataIDList belongs to one message: give it in the message's e2e block"
-                )
-            try:
-                listed = tuple(bytes.fromhex(str(value).replace(",", " ")))
-            except ValueError:
-                listed = ()
-            if len(listed) != 16:
-                fail(entry, f"must be 16 hex bytes, one per alive counter value (it is {value!r})")
-            out[key] = listed
-    return out
 
 
 _PROFILES: dict[str, E2EProfile] = {}

@@ -7,7 +7,7 @@ on the wall clock), and every timer reads the clock it is given, so the same cod
 virtual time and in real time.
 """
 
-from hil.uds.addressing import DEFAULT_ADDRESSING, UdsAddressing, parse_addressing
+from hil.uds.addressing import DEFAULT_ADDRESSING, UdsAddressing
 from hil.uds.transport import ClockTimer, IsoTpLink
 
 __all__ = [
@@ -15,5 +15,4 @@ __all__ = [
     "ClockTimer",
     "IsoTpLink",
     "UdsAddressing",
-    "parse_addressing",
 ]

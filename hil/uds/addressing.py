@@ -3,21 +3,18 @@
 The default is a contract (DESIGN.md): the ``vehicle`` bus, 11-bit normal addressing, physical
 request 0x7E1, response 0x7E9, functional request 0x7DF, every frame padded to 8 bytes.  A
 signal map, a TCU map or a scenario may change any of it with a ``diagnostics:`` mapping of the
-same keys (:func:`parse_addressing`), or switch diagnostics off with ``diagnostics: none``.
+same keys, or switch diagnostics off with ``diagnostics: none`` (the keys are declared and read
+by :mod:`hil.config.blocks`: ``ADDRESSING``, ``read_addressing``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass, replace
-from typing import Any
+from dataclasses import dataclass
 
 __all__ = [
-    "ADDRESSING_KEYS",
     "DEFAULT_ADDRESSING",
     "UdsAddressing",
     "functional_too_long",
-    "parse_addressing",
 ]
 
 
@@ -64,63 +61,3 @@ def functional_too_long(length: int, addressing: UdsAddressing = DEFAULT_ADDRESS
         f"in {addressing.dlc}-byte frames; ISO 15765-2 allows no segmented functional request), "
         f"this one has {length} bytes"
     )
-
-
-ADDRESSING_KEYS = ("bus", "request_id", "response_id", "functional_id", "extended_id", "padding")
-
-
-def parse_addressing(
-    raw: Any, base: UdsAddressing | None = DEFAULT_ADDRESSING
-) -> UdsAddressing | None:
-    """A ``diagnostics:`` value: ``none``/``false`` (no diagnostics) or a mapping of
-    :data:`ADDRESSING_KEYS` overriding ``base``.  Raises ValueError with a one-line reason
-    (callers add the file and the key)."""
-    if raw is None or raw is False or (isinstance(raw, str) and raw.lower() in ("none", "off")):
-        return None
-    if not isinstance(raw, Mapping):
-        raise ValueError(f"expected a mapping of {', '.join(ADDRESSING_KEYS)} or 'none'")
-    unknown = sorted(str(k) for k in raw if k not in ADDRESSING_KEYS)
-    if unknown:
-        raise ValueError(f"unknown key {unknown[0]!r} (expected {', '.join(ADDRESSING_KEYS)})")
-    result = base if base is not None else DEFAULT_ADDRESSING
-    extended = raw.get("extended_id", result.extended_id)
-    if not isinstance(extended, bool):
-        raise ValueError(f"extended_id: expected true or false, got {extended!r}")
-    limit = 0x1FFFFFFF if extended else 0x7FF
-    changes: dict[str, Any] = {"extended_id": extended}
-    if "bus" in raw:
-        if not isinstance(raw["bus"], str) or not raw["bus"]:
-            raise ValueError(f"bus: expected a bus name, got {raw['bus']!r}")
-        changes["bus"] = raw["bus"]
-    for key in ("request_id", "response_id", "functional_id"):
-        value = raw.get(key, getattr(result, key))
-        value = _int(value, key)
-        if not 0 <= value <= limit:
-            raise ValueError(f"{key}: 0x{value:X} is not a {'29' if extended else '11'}-bit id")
-        changes[key] = value
-    if "padding" in raw:
-        pad = raw["padding"]
-        if pad is None or pad is False:
-            changes["padding"] = None
-        else:
-            pad = _int(pad, "padding")
-            if not 0 <= pad <= 0xFF:
-                raise ValueError(f"padding: expected a byte (0-255) or none, got {pad}")
-            changes["padding"] = pad
-    out = replace(result, **changes)
-    if len(out.ids) != 3:
-        raise ValueError("request_id, response_id and functional_id must be three different ids")
-    return out
-
-
-def _int(value: Any, key: str) -> int:
-    if isinstance(value, bool):
-        raise ValueError(f"{key}: expected an integer, got {value!r}")
-    if isinstance(value, int):
-        return value
-    if isinstance(value, str):
-        try:
-            return int(value, 0)
-        except ValueError:
-            pass
-    raise ValueError(f"{key}: expected an integer such as 0x7E1, got {value!r}")

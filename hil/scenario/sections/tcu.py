@@ -11,10 +11,11 @@ from pathlib import Path
 from typing import Literal, cast
 
 from hil.can.channels import BusSpec, parse_bus_spec, scenario_bus_problem
+from hil.config.blocks import read_addressing
 from hil.description.model import TcuDescription
 from hil.errors import BusSpecError, DescriptionError, ScenarioError
 from hil.fmi.nodes import FmuNodeSpec
-from hil.uds.addressing import UdsAddressing, parse_addressing
+from hil.uds.addressing import UdsAddressing
 
 from ..model import TcuSpec
 from ..source import Node, require
@@ -199,10 +200,7 @@ def read_diagnostics(node: Node | None, section: Section) -> UdsAddressing | Non
     base = section.map.diagnostics
     if node is None:
         return base
-    try:
-        addressing = parse_addressing(node.plain(), base)
-    except ValueError as exc:
-        node.fail(str(exc))
+    addressing = read_addressing(node, base)
     if addressing is not None and addressing.bus not in section.map.buses:
         node.fail(f"no bus named {addressing.bus!r} in the signal map")
     return addressing
