@@ -19,14 +19,15 @@ HEAVY = ("matplotlib", "numpy", "dask", "scipy", "pandas", "asammdf", "fmpy", "o
 
 
 def _modules_after(code: str) -> tuple[str, set[str]]:
-    """(last printed line before the module list, the modules loaded) of ``code`` run alone."""
-    script = code + "\nimport sys\nprint('\\n'.join(sorted(sys.modules)))\n"
+    """(the line ``code`` printed last, the modules loaded) of ``code`` run alone."""
+    script = code + "\nimport sys\nprint('--modules--')\nprint('\\n'.join(sorted(sys.modules)))\n"
     proc = subprocess.run(
         [sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT, timeout=300
     )
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
-    return (lines[0] if lines else ""), set(lines)
+    marker = lines.index("--modules--")
+    return (lines[marker - 1] if marker else ""), set(lines[marker + 1 :])
 
 
 def _tops(modules: set[str]) -> set[str]:
@@ -95,3 +96,19 @@ def test_the_plant_package_gives_its_names_on_first_use() -> None:
         cwd=ROOT,
     )
     assert proc.returncode == 1 and "has no attribute 'no_such_name'" in proc.stderr
+
+
+def test_a_run_without_fmus_imports_no_fmu_machinery(tmp_path: Path) -> None:
+    """``hil run`` of a scenario with no FMU: of :mod:`hil.fmi` only the node record
+    (:mod:`hil.fmi.spec`), and of the commands only ``run``."""
+    code = (
+        "import sys\n"
+        "from hil.cli import console_main\n"
+        f"sys.argv = ['hil', 'run', {str(ROOT / 'scenarios/launch_and_shift.yaml')!r},"
+        f" '--no-plots', '--out', {str(tmp_path / 'run')!r}]\n"
+        "print(console_main())"
+    )
+    exit_code, modules = _modules_after(code)
+    assert exit_code == "0"
+    assert {m for m in modules if m.startswith("hil.fmi")} == {"hil.fmi", "hil.fmi.spec"}
+    assert {m for m in modules if m.startswith("hil.commands.")} == {"hil.commands.run"}

@@ -246,7 +246,7 @@ def run(args: argparse.Namespace) -> int:
         if tcu == "reference":
             raise ConfigError("--sil runs an external TCU: it cannot be used with --tcu reference")
         tcu = "external"
-    from hil.fmi.nodes import parse_fmu_option
+    from hil.fmi.spec import parse_fmu_option
 
     fmu_nodes = [parse_fmu_option(text) for text in args.fmu]
     scenario = load_scenario(

@@ -22,10 +22,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hil.errors import ConfigError
 from hil.input_files import file_kind
 
 from .lsbus import MIME_TYPE_PREFIX
+from .spec import FmuError
 
 __all__ = ["BusTerminal", "FmuArchive", "FmuError", "bus_terminals", "open_fmu"]
 
@@ -33,11 +33,6 @@ NETWORK_TERMINAL = "org.fmi-ls-bus.network-terminal"
 CONFIGURATION_TERMINAL = "org.fmi-ls-bus.network-terminal.configuration"
 WAIT_FOR_BUS_NOTIFICATION = "org.fmi_standard.fmi_ls_bus.WaitForBusNotification"
 _MEMBERS = ("Rx_Data", "Tx_Data", "Rx_Clock", "Tx_Clock")
-
-
-class FmuError(ConfigError):
-    """An FMU that cannot be used: not an FMU, rejected, no co-simulation, no binary, a
-    terminal or variable map that does not fit."""
 
 
 @dataclass(frozen=True)

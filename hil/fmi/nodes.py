@@ -9,7 +9,6 @@ the same bus.  Every check happens here, before the first step: a problem is an
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -21,28 +20,10 @@ from .archive import BusTerminal, FmuArchive, FmuError, bus_terminals, open_fmu
 from .driver import LsBusDriver
 from .node import LsBusNode, Port, communication_step_ns, open_ports
 from .slave import Slave
+from .spec import FmuNodeSpec, parse_fmu_option
 from .worker import RemoteDriver
 
 __all__ = ["FmuNodeSpec", "FmuNodes", "parse_fmu_option"]
-
-
-@dataclass(frozen=True)
-class FmuNodeSpec:
-    """One ``--fmu BUS=PATH`` (or scenario ``fmus:`` entry)."""
-
-    bus: str
-    path: Path
-    step_ms: float | None = None
-    terminal: str | None = None
-    """The Bus Terminal to connect, when the FMU has more than one."""
-
-
-def parse_fmu_option(text: str) -> FmuNodeSpec:
-    """``BUS=PATH`` as given to ``--fmu``."""
-    bus, sep, path = text.partition("=")
-    if not sep or not bus.strip() or not path.strip():
-        raise FmuError(f"--fmu {text!r}: expected BUS=PATH.fmu, e.g. vehicle=node.fmu")
-    return FmuNodeSpec(bus=bus.strip(), path=Path(path.strip()))
 
 
 def _lsbus_archive(path: Path, what: str) -> tuple[FmuArchive, list[BusTerminal]]:

@@ -18,7 +18,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from hil.can.channels import BusSpec
-from hil.fmi.nodes import FmuNodeSpec
+from hil.fmi.spec import FmuNodeSpec
 from hil.signal_map import load_signal_map
 
 from .model import Scenario

@@ -14,7 +14,7 @@ from typing import Literal
 from hil.can.channels import BusSpec
 from hil.description.model import TcuDescription
 from hil.faults import Fault
-from hil.fmi.nodes import FmuNodeSpec
+from hil.fmi.spec import FmuNodeSpec
 from hil.uds.addressing import UdsAddressing
 
 from .expressions import Expression

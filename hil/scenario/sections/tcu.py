@@ -14,7 +14,7 @@ from hil.can.channels import BusSpec, parse_bus_spec, scenario_bus_problem
 from hil.config.blocks import read_addressing
 from hil.description.model import TcuDescription
 from hil.errors import BusSpecError, DescriptionError, ScenarioError
-from hil.fmi.nodes import FmuNodeSpec
+from hil.fmi.spec import FmuNodeSpec
 from hil.uds.addressing import UdsAddressing
 
 from ..model import TcuSpec
