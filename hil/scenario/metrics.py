@@ -311,8 +311,9 @@ class RunMetrics:
         self._end: _End | None = None
         self._accel_f = 0.0
         self._torque_f = 0.0
-        self._wheel_now = self._wheel_prev = 0.0
-        """The wheel torque of this sample and of the one before (a launch's lock-up step)."""
+        self._wheel_prev = 0.0
+        """The wheel torque of the previous sample while the launch is open (its lock-up step
+        compares each sample with the one before; :meth:`_launch_sample` keeps it)."""
         self._standing_start_open = True
         """Until the 1000 m crossing: the launch and the crossings are looked for."""
         self._prev = (0.0, 0.0, 0.0)
@@ -369,8 +370,6 @@ class RunMetrics:
         self._accel_f = prev_accel_f + self._alpha_accel * (truth.vehicle_accel_mps2 - prev_accel_f)
         wheel = truth.wheel_torque_nm
         self._torque_f += self._alpha_torque * (wheel - self._torque_f)
-        self._wheel_prev = self._wheel_now
-        self._wheel_now = wheel
         if truth.gear != self._gear:
             self._on_gear(truth.gear, t, v)
         temp_peak = self.temp_peak
@@ -505,6 +504,7 @@ class RunMetrics:
         if abs(jerk) > launch.peak_jerk:
             launch.peak_jerk = abs(jerk)
         lock_s = launch.lock_s
+        wheel_prev, self._wheel_prev = self._wheel_prev, wheel  # every sample of the launch
         if lock_s is None:
             if (truth.clutch1_locked and truth.shaft1_gear != 0) or (
                 truth.clutch2_locked and truth.shaft2_gear != 0
@@ -514,7 +514,7 @@ class RunMetrics:
                 self._launch_quiet = None
             return
         if t - lock_s <= LOCKUP_STEP_S + self.step_s * 0.5:
-            step = abs(wheel - self._wheel_prev)
+            step = abs(wheel - wheel_prev)
             if launch.lockup_step_nm is not None and step > launch.lockup_step_nm:
                 launch.lockup_step_nm = step
         if abs(jerk) <= SETTLE_JERK_MPS3:
