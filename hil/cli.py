@@ -2,7 +2,7 @@
 
 Every subcommand module offers ``add_subparser(subparsers)`` and sets ``func``.  User mistakes are
 :class:`hil.errors.HilError`: printed as one ``error: ...`` line on stderr with exit code 2; the
-traceback only with ``--debug`` (accepted anywhere on the command line).
+traceback only with ``--debug`` (accepted anywhere on the command line, as is ``--pure-plant``).
 """
 
 from __future__ import annotations
@@ -51,6 +51,12 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         epilog="Add --debug anywhere to see the traceback of an error.",
     )
     parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
+    parser.add_argument(
+        "--pure-plant",
+        action="store_true",
+        help="step the pure-Python plant (the reference) even where the compiled plant is "
+        "built (it is used by default when it was built from these sources; docs/design.md)",
+    )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     names = [command] if command in _COMMANDS else list(_COMMANDS)
     for name in names:
@@ -153,13 +159,34 @@ def console_main() -> int:
     from hil.python_can_import import import_python_can_without_mf4
 
     import_python_can_without_mf4()
+    _choose_plant(sys.argv[1:])
     return main()
+
+
+#: The command that steps a plant in this process: the first without a compiled plant builds it.
+_PLANT_COMMANDS = frozenset({"run"})
+
+
+def _choose_plant(argv: Sequence[str]) -> None:
+    """The compiled plant when it is built from the plant's sources in use, unless
+    ``--pure-plant``; else the pure plant, and a command that steps it, run at a terminal,
+    starts the build in the background for the next runs (:mod:`hil.compiled_plant`).
+    Before any plant module the build compiles is imported, so here, first."""
+    if "--pure-plant" in argv:
+        return
+    from hil import compiled_plant
+
+    if compiled_plant.use_compiled_plant():
+        return
+    command = next((a for a in argv if not a.startswith("-")), None)
+    if command in _PLANT_COMMANDS and sys.stderr.isatty():  # a person's run, not a script's
+        compiled_plant.start_background_build()
 
 
 def _main(argv: Sequence[str] | None) -> int:
     args_list = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in args_list
-    args_list = [a for a in args_list if a != "--debug"]
+    args_list = [a for a in args_list if a not in ("--debug", "--pure-plant")]
     try:
         parser = build_parser(args_list[0] if args_list else None)
         args = parser.parse_args(args_list)

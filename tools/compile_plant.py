@@ -1,18 +1,21 @@
-"""Build the optional compiled plant: this checkout's ``plant`` package with its step compiled
-by mypyc, in a folder of its own that goes first on ``PYTHONPATH``.
+"""Build the compiled plant: this checkout's ``plant`` package with its step compiled by mypyc.
 
-    python tools/compile_plant.py [--out build/compiled-plant]
-    PYTHONPATH=build/compiled-plant hil run scenarios/paper_table3.yaml
+    python tools/compile_plant.py                 # into the cache hil run uses by default
+    python tools/compile_plant.py --out DIR       # into a folder of its own, for PYTHONPATH
+    PYTHONPATH=DIR hil run scenarios/paper_table3.yaml
 
-The pure-Python plant stays the reference: the folder holds a copy of the sources beside the
-compiled modules, the checkout itself is never touched (no ``.so`` that could go stale next to a
-``.py`` someone edits), and leaving the folder off ``PYTHONPATH`` runs the pure plant again.
-``tests/plant/test_compiled_plant.py`` builds it and holds it to the pure plant bit for bit.
+Without ``--out`` (the install step) the build goes into the cache folder named by a digest of
+the plant's sources (:mod:`hil.compiled_plant`), where every later ``hil run`` finds it as
+long as the sources are the ones it was built from; ``hil run`` starts the same build in the
+background when it finds none.  With ``--out`` it goes into a folder of its own, which a
+process uses when the folder is first on ``PYTHONPATH`` (the benchmarks and tests that
+compare the two plants run that way).
 
-Which modules: every module a plant step runs.  ``plant.interface`` (the input, sensor, truth
-and fault records users and the bench build and set), ``plant.loader`` (YAML, once per
-run) and ``plant.input_numbers`` (the loader's number rule; its error class subclasses yaml's,
-which mypyc refuses) stay Python, so those records behave exactly as the pure plant's do.
+The pure-Python plant stays the reference: a build holds a copy of the sources beside the
+compiled modules, the checkout itself is never touched (no ``.so`` that could go stale next to
+a ``.py`` someone edits).  ``tests/plant/test_compiled_plant.py`` holds it to the pure plant bit
+for bit.  Which modules: every module a plant step runs; ``plant.interface``, ``plant.loader``
+and ``plant.input_numbers`` stay Python (:data:`hil.compiled_plant.PYTHON_MODULES`).
 
 Needs mypyc (it comes with mypy: the ``dev`` extra), a C compiler and the Python headers.  A
 build that fails says so in one line (exit 2) and leaves no half-built folder behind.
@@ -21,69 +24,38 @@ build that fails says so in one line (exit 2) and leaves no half-built folder be
 from __future__ import annotations
 
 import argparse
-import shutil
-import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))  # this checkout's hil and plant, wherever it is run from
+
+from hil.compiled_plant import build, build_cached, toolchain_problem  # noqa: E402
+
 SOURCE = REPO / "plant"
-DEFAULT_OUT = REPO / "build" / "compiled-plant"
-#: Modules kept as Python (see the module docstring).
-PYTHON_MODULES = frozenset({"__init__.py", "input_numbers.py", "interface.py", "loader.py"})
-
-
-def compiled_modules(package: Path) -> list[Path]:
-    """The package's modules that mypyc compiles, in name order."""
-    return sorted(p for p in package.glob("*.py") if p.name not in PYTHON_MODULES)
-
-
-def build(out: Path) -> None:
-    """Copy ``plant/`` into ``out/plant`` and compile it there; ``out`` is replaced whole only
-    once the build has succeeded."""
-    out = out.resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=out.parent, prefix=f".{out.name}-") as tmp:
-        work = Path(tmp)
-        package = work / "plant"
-        shutil.copytree(SOURCE, package, ignore=shutil.ignore_patterns("__pycache__", "*.so"))
-        modules = [str(p.relative_to(work)) for p in compiled_modules(package)]
-        done = subprocess.run(
-            [sys.executable, "-m", "mypyc", *modules],
-            cwd=work,
-            capture_output=True,
-            text=True,
-        )
-        if done.returncode != 0:
-            lines = (done.stdout + done.stderr).strip().splitlines() or ["(no output)"]
-            raise RuntimeError(f"mypyc failed (exit {done.returncode}): {lines[-1]}")
-        shutil.rmtree(work / "build", ignore_errors=True)  # C sources and objects
-        staging = work / "out"
-        staging.mkdir()
-        for item in work.iterdir():
-            if item != staging:
-                shutil.move(str(item), staging / item.name)
-        if out.exists():
-            shutil.rmtree(out)
-        staging.rename(out)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="folder to build into")
+    parser.add_argument("--out", type=Path, help="folder to build into (default: the cache)")
     args = parser.parse_args(argv)
-    try:
-        import mypyc  # noqa: F401 - only to say clearly that it is missing
-    except ImportError:
-        print("compile_plant: mypyc is not installed (pip install mypy)", file=sys.stderr)
+    problem = toolchain_problem()
+    if problem is not None:
+        print(f"compile_plant: {problem}", file=sys.stderr)
         return 2
     try:
-        build(args.out)
+        if args.out is None:
+            folder = build_cached(SOURCE)
+        else:
+            build(args.out, SOURCE)
+            folder = args.out
     except (RuntimeError, OSError) as exc:
-        print(f"compile_plant: {args.out}: {exc}", file=sys.stderr)
+        print(f"compile_plant: {args.out or 'cache'}: {exc}", file=sys.stderr)
         return 2
-    print(f"compiled plant in {args.out}: run with PYTHONPATH={args.out}")
+    if args.out is None:
+        print(f"compiled plant in {folder}: hil run uses it while plant/ is unchanged")
+    else:
+        print(f"compiled plant in {folder}: run with PYTHONPATH={folder}")
     return 0
 
 

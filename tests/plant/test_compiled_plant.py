@@ -117,7 +117,9 @@ def _run_folder(scenario: str | Path, out: Path, plant_path: Path | None) -> dic
     names) and which plant ran (``scenario``: a library name, or a file's path)."""
     path = scenario if isinstance(scenario, Path) else ROOT / "scenarios" / scenario
     out.mkdir()
-    _python(["-m", "hil", "run", str(path), "--out", "run", "--no-plots"], plant_path, out)
+    args = ["-m", "hil", "run", str(path), "--out", "run", "--no-plots"]
+    # the pure side asks for it: hil run would step a compiled plant found in the cache
+    _python(args if plant_path is not None else [*args, "--pure-plant"], plant_path, out)
     out = out / "run"
     digests: dict[str, str] = {}
     summary = json.loads((out / "summary.json").read_text())
