@@ -8,12 +8,18 @@ frame it receives with cantools.  No physics, no E2E, no supervision, no log: wh
 costs with nothing else to do.  Which messages, on which bus and from which side comes from the
 bench run's own CAN log (:func:`schedule_from_log`), their cycles from the DBC.
 
+As a whole process (``--schedule FILE``: the messages as JSON, :func:`write_schedule`) it is the
+peer of a whole ``hil run``: it imports python-can and cantools, loads the DBCs, moves the
+messages and exits, and nothing of ``hil`` is imported.
+
     python benchmarks/restbus_peer.py [--seconds 60]   # alone, on the default map
+    python benchmarks/restbus_peer.py --schedule FILE.json [--seconds 60] [--step-ms 1]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
 import uuid
 from collections import Counter
@@ -24,9 +30,14 @@ from typing import Any
 import can
 import cantools
 
-from hil.signal_map import load_signal_map
-
-__all__ = ["PeriodicMessage", "RestbusPeer", "schedule_from_log", "schedule_from_map"]
+__all__ = [
+    "PeriodicMessage",
+    "RestbusPeer",
+    "read_schedule",
+    "schedule_from_log",
+    "schedule_from_map",
+    "write_schedule",
+]
 
 
 @dataclass(frozen=True)
@@ -39,9 +50,46 @@ class PeriodicMessage:
     cycle_ns: int
 
 
-def _databases(map_path: Path | None) -> dict[str, Any]:
+def _database_paths(map_path: Path | None) -> dict[str, Path]:
+    """Each bus's DBC in a signal map (the only use of ``hil`` here, and not as a process)."""
+    from hil.signal_map import load_signal_map
+
     signal_map = load_signal_map(map_path)
-    return {name: cantools.database.load_file(bm.db.path) for name, bm in signal_map.buses.items()}
+    return {name: Path(bm.db.path) for name, bm in signal_map.buses.items()}
+
+
+def _databases(map_path: Path | None) -> dict[str, Any]:
+    return {name: cantools.database.load_file(p) for name, p in _database_paths(map_path).items()}
+
+
+def write_schedule(schedule: list[PeriodicMessage], map_path: Path | None, out: Path) -> None:
+    """``schedule`` as JSON for a peer process: per message its bus, DBC, name, sender, cycle."""
+    paths = _database_paths(map_path)
+    entries = [
+        {
+            "bus": p.bus,
+            "dbc": str(paths[p.bus]),
+            "message": p.message.name,
+            "sender": p.sender,
+            "cycle_ns": p.cycle_ns,
+        }
+        for p in schedule
+    ]
+    out.write_text(json.dumps(entries, indent=1))
+
+
+def read_schedule(path: Path) -> list[PeriodicMessage]:
+    """What :func:`write_schedule` wrote, its DBCs loaded by cantools (each once)."""
+    entries = json.loads(path.read_text())
+    dbs: dict[str, Any] = {
+        dbc: cantools.database.load_file(dbc) for dbc in sorted({e["dbc"] for e in entries})
+    }
+    return [
+        PeriodicMessage(
+            e["bus"], e["sender"], dbs[e["dbc"]].get_message_by_name(e["message"]), e["cycle_ns"]
+        )
+        for e in entries
+    ]
 
 
 def schedule_from_log(log: Path, map_path: Path | None = None) -> list[PeriodicMessage]:
@@ -68,6 +116,8 @@ def schedule_from_log(log: Path, map_path: Path | None = None) -> list[PeriodicM
 
 def schedule_from_map(map_path: Path | None = None) -> list[PeriodicMessage]:
     """The periodic messages a signal map makes the bench send and receive (for a run alone)."""
+    from hil.signal_map import load_signal_map
+
     signal_map = load_signal_map(map_path)
     dbs = _databases(map_path)
     out = []
@@ -161,8 +211,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--step-ms", type=float, default=1.0)
+    parser.add_argument("--schedule", type=Path, help="the messages (write_schedule's JSON)")
     args = parser.parse_args()
-    schedule = schedule_from_map()
+    schedule = schedule_from_map() if args.schedule is None else read_schedule(args.schedule)
     result = measure(schedule, round(args.seconds * 1e9), round(args.step_ms * 1e6))
     steps = args.seconds / (args.step_ms / 1e3)
     print(
