@@ -30,7 +30,7 @@ import yaml
 from plant.interface import ActuatorFaults, PlantInputs, Sensors, Truth
 
 from .archive import FmuArchive, FmuError, open_fmu
-from .scalar import KINDS, ScalarSlave
+from .scalar import INTEGER_KINDS, ScalarSlave, kind_of
 from .slave import call_fmu
 
 __all__ = ["FmuPlant", "PlantBinding", "load_plant_binding"]
@@ -66,7 +66,7 @@ class Bound:
     variable: str
     value_reference: int
     kind: str
-    """real, real32, int or bool: which FMI getter/setter carries it (:data:`KINDS`)."""
+    """Which FMI getter/setter carries it: the FMI type of the pair (:func:`kind_of`)."""
 
 
 @dataclass(frozen=True)
@@ -103,6 +103,7 @@ def load_plant_binding(archive: FmuArchive, map_path: Path | None) -> PlantBindi
             )
         raw = loaded
     sides: dict[str, tuple[Bound, ...]] = {}
+    fmi3 = archive.fmi_version.startswith("3")
     for side, (_, causality, prefix) in _SIDES.items():
         interface = _interface(side)
         if map_path is None:
@@ -127,7 +128,7 @@ def load_plant_binding(archive: FmuArchive, map_path: Path | None) -> PlantBindi
                 raise FmuError(
                     f"{entry}: {variable!r} has causality {var.causality!r}, not {causality!r}"
                 )
-            kind = KINDS.get(var.type)
+            kind = kind_of(fmi3, var.type)
             if kind is None:
                 raise FmuError(
                     f"{entry}: {variable!r} is {var.type}, not a number the bench can bind"
@@ -309,8 +310,8 @@ class FmuPlant:
 
 
 def _as(kind: str, value: Any) -> Any:
-    if kind == "bool":
+    if kind == "Boolean":
         return bool(value)
-    if kind == "int":
+    if kind in INTEGER_KINDS:
         return int(value)
     return float(value)

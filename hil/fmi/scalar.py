@@ -3,11 +3,12 @@ signal-level TCU FMU start, feed and end it the same way, so it is written once.
 
 :class:`ScalarSlave` instantiates the FMU through FMPy (one line naming the FMU and ``what``
 it is when that fails), gives its typed getters and setters by kind (looked up once, not per
-call), runs initialization and, at the end, terminates and frees it without raising.  The
-kinds follow the model description's variable types: FMI 2.0 ``Real``/``Integer``/``Boolean``
-and FMI 3.0 ``Float64``/``Float32``/``Int32``/``Boolean`` (an ``Enumeration`` as an integer).
-A Float32 variable is read and written with ``getFloat32``/``setFloat32``: FMI 3.0 has no
-implicit conversion, so the Float64 accessors on it are an error.
+call), runs initialization and, at the end, terminates and frees it without raising.  A
+variable is read and written with the accessors of its own type (:func:`kind_of`): FMI 2.0
+``Real``/``Integer``/``Boolean`` (an ``Enumeration`` as an ``Integer``), FMI 3.0
+``Float64``/``Float32``, the eight integer types and ``Boolean`` (an ``Enumeration`` as an
+``Int64``, as the standard says).  FMI 3.0 has no implicit conversion: ``getFloat64`` on a
+Float32 variable, or ``getInt32`` on an enumeration, is an error of the FMU.
 """
 
 from __future__ import annotations
@@ -18,20 +19,29 @@ from typing import Any
 
 from .archive import FmuArchive, FmuError
 
-__all__ = ["KINDS", "ScalarSlave"]
+__all__ = ["INTEGER_KINDS", "ScalarSlave", "kind_of"]
 
 _NS = 1_000_000_000
 
-KINDS: dict[str, str] = {
-    "Real": "real",
-    "Float64": "real",
-    "Float32": "real32",
-    "Integer": "int",
-    "Int32": "int",
-    "Enumeration": "int",
-    "Boolean": "bool",
+_FMI2_KINDS = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean"}
+_FMI3_INTEGERS = ("Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64")
+_FMI3_KINDS = {
+    "Float64": "Float64",
+    "Float32": "Float32",
+    **{name: name for name in _FMI3_INTEGERS},
+    "Enumeration": "Int64",
+    "Boolean": "Boolean",
 }
-"""Model-description variable type -> the kind of accessor that carries it."""
+INTEGER_KINDS = frozenset({"Integer", *_FMI3_INTEGERS})
+"""Kinds whose accessors carry integers (the others: floats, and ``Boolean``)."""
+
+
+def kind_of(fmi3: bool, variable_type: str) -> str | None:
+    """The kind of accessor that carries a variable of ``variable_type`` (the FMI type name of
+    the ``get``/``set`` pair: ``Real``, ``Float32``, ``UInt8``, ...; an enumeration is an
+    ``Integer`` in FMI 2.0 and an ``Int64`` in FMI 3.0), None for one that is not a number."""
+    return (_FMI3_KINDS if fmi3 else _FMI2_KINDS).get(variable_type)
+
 
 Call = Callable[..., Any]
 """The owner's chokepoint: ``call(function_name, fn, *args)`` (:func:`hil.fmi.slave.call_fmu`)."""
@@ -61,22 +71,11 @@ class ScalarSlave:
         except Exception as exc:
             raise FmuError(f"{archive.path}: the {what} cannot be instantiated ({exc})") from None
         self.fmu: Any = fmu
-        if self.fmi3:
-            self.get: dict[str, Call] = {
-                "real": fmu.getFloat64,
-                "real32": fmu.getFloat32,
-                "int": fmu.getInt32,
-                "bool": fmu.getBoolean,
-            }
-            self.set: dict[str, Call] = {
-                "real": fmu.setFloat64,
-                "real32": fmu.setFloat32,
-                "int": fmu.setInt32,
-                "bool": fmu.setBoolean,
-            }
-        else:
-            self.get = {"real": fmu.getReal, "int": fmu.getInteger, "bool": fmu.getBoolean}
-            self.set = {"real": fmu.setReal, "int": fmu.setInteger, "bool": fmu.setBoolean}
+        kinds = set((_FMI3_KINDS if self.fmi3 else _FMI2_KINDS).values())
+        self.get: dict[str, Call] = {kind: getattr(fmu, "get" + kind) for kind in kinds}
+        """The typed getter of each kind (``getFloat64``, ``getInteger``, ...)."""
+        self.set: dict[str, Call] = {kind: getattr(fmu, "set" + kind) for kind in kinds}
+        """The typed setter of each kind."""
 
     def initialize(self, call: Call, start_ns: int) -> None:
         """Initialization mode at ``start_ns`` (entered and left), through ``call``."""

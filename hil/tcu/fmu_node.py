@@ -33,7 +33,7 @@ from typing import Any
 import can
 
 from hil.fmi.archive import FmuArchive
-from hil.fmi.scalar import KINDS, ScalarSlave
+from hil.fmi.scalar import INTEGER_KINDS, ScalarSlave, kind_of
 from hil.fmi.slave import call_fmu
 from hil.tcu.calibration import TcuCalibration
 from hil.tcu.controller import CYCLE_NS
@@ -124,9 +124,9 @@ def _groups(bound: Mapping[str, tuple[int, str]]) -> dict[str, tuple[list[int], 
 
 
 def _as(kind: str, value: Any) -> Any:
-    if kind == "bool":
+    if kind == "Boolean":
         return bool(value)
-    if kind == "int":
+    if kind in INTEGER_KINDS:
         return round(value)
     return float(value)
 
@@ -225,7 +225,7 @@ def _kind(archive: FmuArchive, var: Any, causality: str) -> str:
         raise archive.fail(
             f"variable {var.name!r} has causality {var.causality!r}, not {causality!r}"
         )
-    kind = KINDS.get(var.type)
+    kind = kind_of(archive.fmi_version.startswith("3"), var.type)
     if kind is None:
         raise archive.fail(f"variable {var.name!r} is {var.type}, not a number the bench can bind")
     return kind

@@ -272,12 +272,13 @@ def test_an_fmi3_plant_with_other_names_bound_by_a_map(
     assert summary["metrics"]["vmax_kmh"] == pytest.approx(5.0 * 2.0 * 3.6, rel=1e-3)
 
 
-def test_an_fmi3_plant_with_float32_variables_is_read_and_written_as_float32(
+def test_an_fmi3_plant_is_read_and_written_with_each_variable_s_own_accessors(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """The pedal (an input), the engine speed and the distance are Float32 variables of the
-    FMU, the speed a Float64 one: each goes through its own typed accessor (the FMU answers
-    getFloat64 on a Float32 variable with an error, as FMI 3.0 says)."""
+    """The pedal (an input), the engine speed and the distance are Float32 variables of the FMU,
+    the speed a Float64, the selector a UInt8 input and the gear an Enumeration output: each
+    goes through its own typed accessor (getFloat32, setUInt8, getInt64 for the enumeration; the
+    FMU answers another type's accessor with an error, as FMI 3.0 says)."""
     pytest.importorskip("fmpy")
     from tests.fmi.fmu_build import build_float32_plant_fmu, compiler
 
@@ -286,9 +287,10 @@ def test_an_fmi3_plant_with_float32_variables_is_read_and_written_as_float32(
     fmu = build_float32_plant_fmu(tmp_path / "float32_plant.fmu")
     plant_map = tmp_path / "float32_map.yaml"
     plant_map.write_text(
-        "inputs: {pedal_pct: Driver.Pedal}\n"
+        "inputs: {pedal_pct: Driver.Pedal, selector: Driver.Selector}\n"
         "sensors: {engine_speed_rpm: Engine.n}\n"
-        "truth: {vehicle_speed_mps: Body.v, distance_m: Body.s, engine_speed_rpm: Engine.n}\n"
+        "truth: {vehicle_speed_mps: Body.v, distance_m: Body.s, engine_speed_rpm: Engine.n,\n"
+        "        gear: Gbx.gear}\n"
     )
     scenario = tmp_path / "float32.yaml"
     scenario.write_text(
@@ -302,17 +304,20 @@ def test_an_fmi3_plant_with_float32_variables_is_read_and_written_as_float32(
     assert "returned error" not in err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["timing"]["plant_fmu"]["bound"] == {
-        "inputs": 1,
+        "inputs": 2,
         "faults": 0,
         "sensors": 1,
-        "truth": 3,
+        "truth": 4,
     }
-    # the pedal reached the FMU through setFloat32: 0.1 m/s2 per % at 50 % from the start
+    # the pedal reached the FMU through setFloat32 and D through setUInt8: 0.1 m/s2 per % at
+    # 50 % from the start
     assert summary["metrics"]["vmax_kmh"] == pytest.approx(5.0 * 2.0 * 3.6, rel=1e-3)
-    # ... and the engine speed came back through getFloat32: 800 + 40 rpm per % of pedal
-    rows = (out / "trace.csv").read_text().splitlines()
-    header = rows[0].split(",")
-    column = next(i for i, name in enumerate(header) if name.startswith("engine_speed_rpm"))
-    assert float(rows[-1].split(",")[column]) == 2800.0
     # the distance, a Float32 output, is the integral of the speed (0.5 * 5 m/s2 * (2 s)^2)
     assert summary["metrics"]["distance_m"] == pytest.approx(10.0, rel=1e-3)
+    rows = [row.split(",") for row in (out / "trace.csv").read_text().splitlines()]
+    header = rows[0]
+    at_1s = next(r for r in rows[1:] if float(r[0]) >= 0.99)
+    # the engine speed came back through getFloat32: 800 + 40 rpm per % of pedal
+    assert float(rows[-1][header.index("engine_speed_rpm")]) == 2800.0
+    # the gear, an Enumeration, through getInt64: 1st below 5 m/s (reached at 1 s), then 2nd
+    assert at_1s[header.index("gear")] == "1" and rows[-1][header.index("gear")] == "2"
