@@ -96,6 +96,7 @@ def _key_table(title: str, where: str, doc: str, keys: Iterable[str]) -> str:
 SCHEMAS: tuple[tuple[str, str, str, str], ...] = (
     ("Signal map (the bench's)", "hil.config.signal_map:SIGNAL_MAP", "howto/own-dbc.md", "map"),
     ("TCU map (the reference TCU's)", "hil.config.tcu_map:TCU_MAP", "tcu-interface.md", "tcu map"),
+    ("TCU description", "hil.config.description:DESCRIPTION", "tcu-description.md", "description"),
 )
 
 
@@ -110,7 +111,6 @@ def schema_tables(spec: str) -> list[tuple[str, object]]:
 def key_sections() -> list[tuple[str, list[tuple[str, str, str, tuple[str, ...]]]]]:
     """(file kind, [(section, code that accepts it, page that explains it, keys)]) per kind."""
     from hil.campaign import loader as campaign
-    from hil.description import loader as description
     from hil.scenario import loader as scenario
     from hil.scenario.uds_actions import UDS_ACTION_KEYS
 
@@ -126,7 +126,6 @@ def key_sections() -> list[tuple[str, list[tuple[str, str, str, tuple[str, ...]]
     kinds = sorted({*scenario._CAN_PARAMS, *scenario._SENSOR_PARAMS, *scenario._ACTUATOR_PARAMS})
     checks = (*scenario._CHECK_KINDS, *scenario._VALIDATOR_KEYS, *scenario._WINDOW_KEYS,
               *scenario._CALIBRATED_KEYS, "name", "stat")
-    td = "tcu-description.md"
     schema_kinds = [
         (heading, [
             (f"{label}: {path or 'top level'}", spec.replace(":", "."), doc,
@@ -147,15 +146,6 @@ def key_sections() -> list[tuple[str, list[tuple[str, str, str, tuple[str, ...]]
             ("measure: statistic", "hil.scenario.loader", sc, scenario._STATS),
         ]),
         *schema_kinds,
-        ("TCU description", [
-            ("description: top level", "hil.description.loader", td, description._TOP_KEYS),
-            ("description: diagnostics", "hil.description.loader", td,
-             description._DIAGNOSTICS_KEYS),
-            ("description: dtcs entry", "hil.description.loader", td, description._DTC_KEYS),
-            ("description: dids entry", "hil.description.loader", td, description._DID_KEYS),
-            ("description: did field", "hil.description.loader", td,
-             (*description._NUMERIC_FIELD_KEYS, "bits")),
-        ]),
         ("Campaign file", [
             ("campaign: top level", "hil.campaign.loader.TOP_KEYS", "campaign-format.md",
              campaign.TOP_KEYS),
@@ -193,7 +183,6 @@ MAPPING_LOADERS = (
     "hil.scenario.sections.uds",
     "hil.scenario.sections.limits",
     "hil.campaign.loader",
-    "hil.description.loader",
 )
 
 

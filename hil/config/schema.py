@@ -36,6 +36,7 @@ __all__ = [
     "Label",
     "ListOf",
     "MapOf",
+    "Null",
     "Number",
     "Off",
     "Rule",
@@ -221,6 +222,19 @@ class Choice(Kind):
 
 
 @dataclass(frozen=True)
+class Null(Kind):
+    """Nothing (YAML null): with :class:`Either`, a value that may be written as nothing
+    (``s3_ms: null``: no S3 timeout), which is not the same as leaving the key out."""
+
+    def read(self, node: Node) -> None:
+        if node.value is not None:
+            node.fail(f"expected nothing (null), got {node.plain()!r}")
+
+    def describe(self) -> str:
+        return "null"
+
+
+@dataclass(frozen=True)
 class Off(Kind):
     """The words that switch a feature off: ``none``, ``off``, ``false`` or null."""
 
@@ -240,6 +254,8 @@ class Off(Kind):
 class ListOf(Kind):
     item: Kind
     min_items: int = 1
+    unique: Callable[[Any], str] | None = None
+    """Items must differ; the function shows an item in the error (``X given twice``)."""
 
     shape = "list"
 
@@ -247,7 +263,16 @@ class ListOf(Kind):
         items = node.sequence()
         if len(items) < self.min_items:
             node.fail(f"expected a list of at least {self.min_items} ({self.item.describe()})")
-        return tuple(self.item.read(item) for item in items)
+        values = tuple(self.item.read(item) for item in items)
+        if self.unique is not None:
+            first: dict[Any, Node] = {}
+            for value, item in zip(values, items, strict=True):
+                if value in first:
+                    item.fail(
+                        f"{self.unique(value)} given twice (first on line {first[value].line})"
+                    )
+                first[value] = item
+        return values
 
     def describe(self) -> str:
         return f"list of {self.item.describe()}"
@@ -392,7 +417,8 @@ class Either(Kind):
             try:
                 return kind.read(node)
             except ScenarioError as exc:
-                problems.append(exc)
+                if not isinstance(kind, Null):  # "expected null" says nothing useful
+                    problems.append(exc)
         raise problems[0]
 
     def describe(self) -> str:

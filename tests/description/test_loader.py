@@ -218,7 +218,7 @@ def _replace(old: str, new: str) -> str:
             "line 20)",
         ),
         (_replace("tcu_description: 1", "tcu_description: 2"),
-         "line 1: tcu_description: format version 2 is not supported (expected 1)"),
+         "line 1: tcu_description: 2 is not supported (expected 1)"),
         (_replace("aging_cycles: 40", "aging_cycle: 40"),
          "line 14: diagnostics: unknown key 'aging_cycle' (did you mean 'aging_cycles'?); "
          "expected one of aging_cycles, dids, dtc_defaults, dtcs, odx, services, sessions, "
@@ -241,3 +241,12 @@ def test_relative_to_a_scenario(tmp_path: Path) -> None:
     _write(tmp_path / "sub", MINIMAL, "tcu.yaml")
     d = load_description("tcu.yaml", relative_to=tmp_path / "sub" / "scenario.yaml")
     assert d.source == str(tmp_path / "sub" / "tcu.yaml")
+
+
+def test_the_schema_knows_the_codecs_integer_types() -> None:
+    """The description's schema (hil.config, below hil.description) spells the integer field
+    types out; they are the layout codec's, name for name."""
+    from hil.config.description import INTEGER_TYPES
+    from hil.description.codec import INTEGER_FORMATS
+
+    assert set(INTEGER_TYPES) == set(INTEGER_FORMATS)
