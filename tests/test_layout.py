@@ -10,7 +10,9 @@ run at import time: statements at the top of the module, in class bodies, under 
 ``if`` — except ``if TYPE_CHECKING:`` — but not inside functions (a function-local import is the
 accepted way to defer).  ``import a.b`` imports ``a.b``; ``from a import b`` imports ``a`` and
 also ``a.b`` when that is a module; relative imports are resolved.  Only edges between modules of
-the two trees count.
+the two trees count.  The layers of DESIGN.md (:data:`LAYERS`) are checked on every import that
+runs, inside functions too: none runs back up, and the reference TCU imports neither the plant
+nor the bench.
 
 :data:`KNOWN_OVERSIZE` lists what may still exceed a limit while its owner splits it; an entry
 that is no longer oversize (or no longer exists) fails the test, so the list can only shrink.
@@ -78,22 +80,27 @@ def _is_type_checking(test: ast.expr) -> bool:
     )
 
 
-def _run_time_imports(node: ast.AST) -> Iterator[ast.Import | ast.ImportFrom]:
-    """Import statements that run when the module is imported."""
+def _run_time_imports(
+    node: ast.AST, deferred: bool = False
+) -> Iterator[ast.Import | ast.ImportFrom]:
+    """Import statements that run when the module is imported (with ``deferred``, also those
+    inside functions, which run when the function does)."""
     for child in ast.iter_child_nodes(node):
         if isinstance(child, (ast.Import, ast.ImportFrom)):
             yield child
         elif isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)):
-            continue
+            if deferred:
+                yield from _run_time_imports(child, deferred)
         elif isinstance(child, ast.If) and _is_type_checking(child.test):
             for branch in child.orelse:
-                yield from _run_time_imports(ast.Module(body=[branch], type_ignores=[]))
+                yield from _run_time_imports(ast.Module(body=[branch], type_ignores=[]), deferred)
         else:
-            yield from _run_time_imports(child)
+            yield from _run_time_imports(child, deferred)
 
 
-def import_graph() -> dict[str, set[str]]:
-    """Module -> the modules of the two trees it imports at run time."""
+def import_graph(deferred: bool = False) -> dict[str, set[str]]:
+    """Module -> the modules of the two trees it imports at run time (``deferred``: also from
+    inside its functions)."""
     packages = set()
     files = {}
     for rel, path in _sources():
@@ -105,7 +112,7 @@ def import_graph() -> dict[str, set[str]]:
     for name, path in files.items():
         edges = graph.setdefault(name, set())
         package = name if name in packages else name.rpartition(".")[0]
-        for statement in _run_time_imports(ast.parse(path.read_text(), str(path))):
+        for statement in _run_time_imports(ast.parse(path.read_text(), str(path)), deferred):
             if isinstance(statement, ast.Import):
                 targets = [alias.name for alias in statement.names]
             else:
@@ -188,6 +195,54 @@ def test_no_import_cycle_at_run_time() -> None:
     )
 
 
+#: DESIGN.md's layers, top to bottom: a module may import its own layer's and lower ones only.
+#: Modules of neither list (hil.errors, hil.config, the map readers ...) are shared below all.
+LAYERS: tuple[tuple[str, ...], ...] = (
+    ("hil.cli", "hil.commands", "hil.pytest_plugin", "hil.__main__"),
+    ("hil.campaign",),
+    ("hil.scenario",),
+    ("hil.bench",),
+    ("hil.tcu",),
+    ("hil.sil", "hil.fmi"),
+    ("hil.uds",),
+    ("hil.can",),
+    ("hil.clock",),
+    ("plant",),
+)
+#: And what DESIGN.md says a layer never imports, though it is lower: the reference TCU must be
+#: replaceable by external firmware with no one noticing.
+NEVER: tuple[tuple[str, str], ...] = (("hil.tcu", "plant"), ("hil.tcu", "hil.bench"))
+
+
+def _in(module: str, prefix: str) -> bool:
+    return module == prefix or module.startswith(prefix + ".")
+
+
+def _layer(module: str) -> int | None:
+    for index, group in enumerate(LAYERS):
+        if any(_in(module, prefix) for prefix in group):
+            return index
+    return None
+
+
+def test_imports_point_downwards() -> None:
+    """No module imports one of a higher layer, not even inside a function (a deferred import
+    still runs back up), and the TCU imports neither the plant nor the bench."""
+    wrong = []
+    for module, targets in sorted(import_graph(deferred=True).items()):
+        here = _layer(module)
+        for target in sorted(targets):
+            there = _layer(target)
+            if here is not None and there is not None and there < here:
+                wrong.append(f"{module} imports {target} (a higher layer)")
+            wrong.extend(
+                f"{module} imports {target} ({below} never imports {above})"
+                for below, above in NEVER
+                if _in(module, below) and _in(target, above)
+            )
+    assert not wrong, "; ".join(wrong)
+
+
 def test_the_checks_see_what_they_claim() -> None:
     """The walkers find a known long definition and a known cycle in hand-made sources."""
     source = "class A:\n    def f(self):\n" + "        x = 1\n" * 120
@@ -206,5 +261,12 @@ def test_the_checks_see_what_they_claim() -> None:
         for alias in s.names[:1]
     ]
     assert seen == ["typing", "a", "c", "d", "k"]
+    deferred = [
+        s.names[0].name if isinstance(s, ast.Import) else s.module
+        for s in _run_time_imports(tree, deferred=True)
+    ]
+    assert deferred == ["typing", "a", "c", "d", "h", "k"]
+    assert _layer("hil.scenario.runner") == 2 and _layer("plant") == 9
+    assert _layer("hil.errors") is None and _layer("hil.canary") is None
     assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == {("a", "b", "c")}
     assert cycles({"a": {"b"}, "b": set()}) == set()
