@@ -21,6 +21,7 @@ that is no longer oversize (or no longer exists) fails the test, so the list can
 from __future__ import annotations
 
 import ast
+import functools
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -44,6 +45,11 @@ def _sources() -> Iterator[tuple[str, Path]]:
             yield path.relative_to(ROOT).as_posix(), path
 
 
+@functools.cache
+def _tree(path: Path) -> ast.Module:
+    return ast.parse(path.read_text(encoding="utf-8"), str(path))
+
+
 def _definitions(node: ast.AST, prefix: str = "") -> Iterator[tuple[str, int, int]]:
     """(qualified name, length in lines, limit) of every def and class under ``node``."""
     for child in ast.iter_child_nodes(node):
@@ -57,11 +63,12 @@ def _definitions(node: ast.AST, prefix: str = "") -> Iterator[tuple[str, int, in
             yield from _definitions(child, prefix)
 
 
+@functools.cache
 def oversize() -> dict[tuple[str, str], tuple[int, int]]:
     """Every definition over its limit: (path, qualified name) -> (lines, limit)."""
     found = {}
     for rel, path in _sources():
-        for name, lines, limit in _definitions(ast.parse(path.read_text(), rel)):
+        for name, lines, limit in _definitions(_tree(path)):
             if lines > limit:
                 found[(rel, name)] = (lines, limit)
     return found
@@ -98,6 +105,7 @@ def _run_time_imports(
             yield from _run_time_imports(child, deferred)
 
 
+@functools.cache
 def import_graph(deferred: bool = False) -> dict[str, set[str]]:
     """Module -> the modules of the two trees it imports at run time (``deferred``: also from
     inside its functions)."""
@@ -112,7 +120,7 @@ def import_graph(deferred: bool = False) -> dict[str, set[str]]:
     for name, path in files.items():
         edges = graph.setdefault(name, set())
         package = name if name in packages else name.rpartition(".")[0]
-        for statement in _run_time_imports(ast.parse(path.read_text(), str(path)), deferred):
+        for statement in _run_time_imports(_tree(path), deferred):
             if isinstance(statement, ast.Import):
                 targets = [alias.name for alias in statement.names]
             else:
