@@ -97,6 +97,7 @@ SCHEMAS: tuple[tuple[str, str, str, str], ...] = (
     ("Signal map (the bench's)", "hil.config.signal_map:SIGNAL_MAP", "howto/own-dbc.md", "map"),
     ("TCU map (the reference TCU's)", "hil.config.tcu_map:TCU_MAP", "tcu-interface.md", "tcu map"),
     ("TCU description", "hil.config.description:DESCRIPTION", "tcu-description.md", "description"),
+    ("Campaign file", "hil.config.campaign:CAMPAIGN", "campaign-format.md", "campaign"),
 )
 
 
@@ -110,7 +111,6 @@ def schema_tables(spec: str) -> list[tuple[str, object]]:
 
 def key_sections() -> list[tuple[str, list[tuple[str, str, str, tuple[str, ...]]]]]:
     """(file kind, [(section, code that accepts it, page that explains it, keys)]) per kind."""
-    from hil.campaign import loader as campaign
     from hil.scenario import loader as scenario
     from hil.scenario.uds_actions import UDS_ACTION_KEYS
 
@@ -146,12 +146,6 @@ def key_sections() -> list[tuple[str, list[tuple[str, str, str, tuple[str, ...]]
             ("measure: statistic", "hil.scenario.loader", sc, scenario._STATS),
         ]),
         *schema_kinds,
-        ("Campaign file", [
-            ("campaign: top level", "hil.campaign.loader.TOP_KEYS", "campaign-format.md",
-             campaign.TOP_KEYS),
-            ("campaign: parameter", "hil.campaign.loader", "campaign-format.md",
-             campaign._PARAM_KEYS),
-        ]),
     ]
 
 
@@ -182,7 +176,6 @@ MAPPING_LOADERS = (
     "hil.scenario.sections.checks",
     "hil.scenario.sections.uds",
     "hil.scenario.sections.limits",
-    "hil.campaign.loader",
 )
 
 

@@ -17,12 +17,14 @@ import tempfile
 from pathlib import Path
 from typing import Any, Literal, cast
 
+from hil.config.campaign import CAMPAIGN, MAX_VARIANTS, SEARCH_GOALS
+from hil.config.schema import Section
 from hil.config_yaml import load_config_yaml
 from hil.errors import ConfigError, HilError, ScenarioError
 from hil.input_files import read_input_text
 from hil.scenario.loader import load_scenario
 from hil.scenario.metrics import METRICS, metric_info
-from hil.scenario.source import Node, load_yaml_file, load_yaml_text, require
+from hil.scenario.source import Node, load_yaml_file, load_yaml_text
 from hil.yaml_source import MAX_SCENARIO_BYTES
 from plant import PlantConfigError, load_vehicle
 from plant.loader import vehicle_path
@@ -40,21 +42,8 @@ __all__ = [
     "metric_columns",
 ]
 
-TOP_KEYS = (
-    "campaign",
-    "description",
-    "base",
-    "seed",
-    "set",
-    "checks",
-    "parameters",
-    "design",
-    "search",
-    "report",
-)
-_PARAM_KEYS = ("path", "values", "range", "count", "distribution", "description")
-_SEARCH_GOALS = {"minimise_margin": "min_margin", "maximise": "max", "minimise": "min"}
-MAX_VARIANTS = 1_000_000
+TOP_KEYS = tuple(key.name for key in CAMPAIGN.keys)
+"""The top-level keys of a campaign file (declared in :data:`hil.config.campaign.CAMPAIGN`)."""
 
 
 def metric_columns() -> tuple[str, ...]:
@@ -96,45 +85,41 @@ class _Parser:
         self.budget = budget
 
     def parse(self) -> Campaign:
-        top = self.root.mapping(TOP_KEYS)
-        if "campaign" not in top:
-            self.root.fail("missing 'campaign: NAME' (the top-level key that makes a campaign)")
-        name = top["campaign"].string()
-        if not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*", name):
-            top["campaign"].fail(
-                f"campaign name {name!r} must be a word (letters, digits, '_', '-', '.')"
-            )
-        description = top["description"].string().strip() if "description" in top else ""
-        seed = top["seed"].integer(minimum=0, maximum=2**32 - 1) if "seed" in top else 0
-        base_node = require(top, "base", self.root)
-        base = self._file(base_node)
+        top = CAMPAIGN.read(self.root)
+        name = top["campaign"]
+        description = top["description"].strip() if top["description"] is not None else ""
+        seed = top["seed"]
+        base = self._file(top.at("base"))
         scenario = load_scenario(base)  # the base itself must be a valid scenario
         base_data = _absolute_paths(load_yaml_file(base).plain(), base.parent)
         check_names = tuple(c.name for c in scenario.checks)
-        if "checks" in top:
-            base_data, check_names = self._keep_checks(top["checks"], base_data, check_names)
-        if "set" in top:
-            for key, value in top["set"].mapping().items():
+        if top["checks"] is not None:
+            base_data, check_names = self._keep_checks(top.at("checks"), base_data, check_names)
+        if top["set"] is not None:
+            for key, value in top["set"].items():
                 path = self._path(value, key)
                 if path.document != "scenario":
                     value.fail(f"'set' writes the scenario only, not {path.document}: files")
                 self._apply(value, base_data, path, value.plain())
-        params_node = require(top, "parameters", self.root)
+        params_node = top.at("parameters")
+        params: Section = top["parameters"]
         parameters = tuple(
-            self._parameter(key, node) for key, node in params_node.mapping().items()
+            self._parameter(key, params.at(key), spec) for key, spec in params.items()
         )
         if not parameters:
             params_node.fail("a campaign needs at least one parameter")
         documents = {path.document for p in parameters for path in p.paths}
         vehicle_data = self._vehicle_data(base_data) if "vehicle" in documents else None
         calibration_data = self._calibration_data(base_data) if "calibration" in documents else None
-        if ("design" in top) == ("search" in top):
-            self.root.fail("a campaign needs exactly one of 'design' or 'search'")
         design = None
-        if "design" in top:
-            design, parameters = self._design(top["design"], parameters)
-        search = self._search(top["search"], parameters, check_names) if "search" in top else None
-        report = self._report(top.get("report"), parameters, check_names)
+        if top["design"] is not None:
+            design, parameters = self._design(top.at("design"), top["design"], parameters)
+        search = (
+            self._search(top["search"], parameters, check_names)
+            if top["search"] is not None
+            else None
+        )
+        report = self._report(top["report"], parameters, check_names)
         campaign = Campaign(
             name=name,
             path=self.path,
@@ -188,70 +173,19 @@ class _Parser:
         return data, tuple(names[i] for i in keep)
 
     # ------------------------------------------------------------------ parameters
-    def _parameter(self, name: str, node: Node) -> Parameter:
+    def _parameter(self, name: str, node: Node, m: Section) -> Parameter:
         if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
             node.fail(f"parameter name {name!r} must be an identifier (letters, digits, '_')")
         if name in metric_columns() or name in ("variant", "status", "passed", "seed", "error"):
             node.fail(f"parameter name {name!r} is taken by a results.csv column; choose another")
-        m = node.mapping(_PARAM_KEYS)
-        path_node = require(m, "path", node)
+        path_node = m.at("path")
         raw_paths = path_node.sequence() if isinstance(path_node.value, list) else [path_node]
-        if not raw_paths:
-            path_node.fail("give at least one path")
         paths = tuple(self._path(p, p.string()) for p in raw_paths)
-        domains = [k for k in ("values", "range", "distribution") if k in m]
-        if len(domains) != 1:
-            node.fail(
-                "a parameter needs exactly one of values, range, distribution"
-                + (f" (got {', '.join(domains)})" if domains else "")
-            )
-        kind = domains[0]
-        if "count" in m and kind != "range":
-            m["count"].fail("'count' goes with 'range'")
-        if kind == "values":
-            items = m["values"].sequence()
-            if not items:
-                m["values"].fail("give at least one value")
-            values: list[Scalar] = []
-            for item in items:
-                if not item.is_scalar or item.value is None:
-                    item.fail("values must be numbers, strings or true/false")
-                values.append(cast(Scalar, item.value))
-            return Parameter(name, paths, values=tuple(values), line=node.line)
-        if kind == "range":
-            lo, hi = self._pair(m["range"])
-            count = m["count"].integer(minimum=1, maximum=10_000) if "count" in m else None
-            return Parameter(name, paths, bounds=(lo, hi), count=count, line=node.line)
-        return Parameter(
-            name, paths, distribution=self._distribution(m["distribution"]), line=node.line
-        )
-
-    def _pair(self, node: Node) -> tuple[float, float]:
-        items = node.sequence()
-        if len(items) != 2:
-            node.fail("expected [LOW, HIGH]")
-        lo, hi = items[0].number(), items[1].number()
-        if lo >= hi:
-            node.fail(f"the low end {lo:g} must be below the high end {hi:g}")
-        return lo, hi
-
-    def _distribution(self, node: Node) -> Distribution:
-        m = node.mapping(("uniform", "loguniform", "normal"))
-        if len(m) != 1:
-            node.fail(
-                "a distribution is one of uniform: [LOW, HIGH], loguniform: [LOW, HIGH], "
-                "normal: {mean: M, sd: S}"
-            )
-        kind, value = next(iter(m.items()))
-        if kind == "normal":
-            w = value.mapping(("mean", "sd"))
-            mean = require(w, "mean", value).number()
-            sd = require(w, "sd", value).number(positive=True)
-            return Distribution("normal", mean, sd)
-        lo, hi = self._pair(value)
-        if kind == "loguniform" and lo <= 0:
-            value.fail("loguniform needs a low end above 0")
-        return Distribution(cast(Literal["uniform", "loguniform"], kind), lo, hi)
+        if m["values"] is not None:
+            return Parameter(name, paths, values=tuple(m["values"]), line=node.line)
+        if m["range"] is not None:
+            return Parameter(name, paths, bounds=m["range"], count=m["count"], line=node.line)
+        return Parameter(name, paths, distribution=_distribution(m["distribution"]), line=node.line)
 
     def _vehicle_data(self, data: dict[str, Any]) -> dict[str, Any]:
         name = data.get("vehicle", "paper_dsg")
@@ -275,10 +209,10 @@ class _Parser:
 
     # ------------------------------------------------------------------ design and search
     def _design(
-        self, node: Node, parameters: tuple[Parameter, ...]
+        self, node: Node, value: Section | str, parameters: tuple[Parameter, ...]
     ) -> tuple[Design, tuple[Parameter, ...]]:
         """The design, and the parameters (a grid's ranges resized by ``--budget``)."""
-        if node.value == "grid":
+        if isinstance(value, str):  # grid
             for p in parameters:
                 if p.values is None and p.count is None:
                     node.fail(
@@ -291,43 +225,31 @@ class _Parser:
             if size > MAX_VARIANTS:
                 node.fail(f"the grid has {size} variants (at most {MAX_VARIANTS})")
             return Design("grid", size), parameters
-        if node.is_scalar:
-            node.fail(f"expected grid, {{random: COUNT}} or {{lhs: COUNT}}, got {node.value!r}")
-        m = node.mapping(("random", "lhs"))
-        if len(m) != 1:
-            node.fail("expected one of random: COUNT, lhs: COUNT")
-        kind, count_node = next(iter(m.items()))
-        count = count_node.integer(minimum=1, maximum=MAX_VARIANTS)
-        if self.budget is not None:
-            count = self.budget
+        kind = "random" if value["random"] is not None else "lhs"
+        count = value[kind] if self.budget is None else self.budget
         return Design(cast(Literal["random", "lhs"], kind), count), parameters
 
     def _search(
-        self, node: Node, parameters: tuple[Parameter, ...], checks: tuple[str, ...]
+        self, s: Section, parameters: tuple[Parameter, ...], checks: tuple[str, ...]
     ) -> Search:
-        m = node.mapping((*_SEARCH_GOALS, "budget", "population", "method"))
-        goals = [k for k in _SEARCH_GOALS if k in m]
-        if len(goals) != 1:
-            node.fail(
-                "a search needs exactly one of minimise_margin: CHECK, maximise: METRIC, "
-                "minimise: METRIC"
-            )
-        goal = _SEARCH_GOALS[goals[0]]
-        target = self._target(m[goals[0]], goal, checks)
-        budget_node = require(m, "budget", node)
-        budget = budget_node.integer(minimum=5, maximum=MAX_VARIANTS)
+        goal_key = next(k for k in SEARCH_GOALS if s.given(k))
+        goal = SEARCH_GOALS[goal_key]
+        target = self._target(s.at(goal_key), goal, checks)
+        budget = s["budget"]
         if self.budget is not None:
             if self.budget < 5:
                 raise ConfigError(f"--budget {self.budget}: a search needs at least 5 runs")
             budget = self.budget
-        population = m["population"].integer(minimum=5, maximum=1000) if "population" in m else None
+        population = s["population"]
         if population is not None and population > budget:
-            m["population"].fail(f"the population {population} is larger than the budget {budget}")
-        if "method" in m:
-            m["method"].choice(("differential_evolution",))
+            s.at("population").fail(
+                f"the population {population} is larger than the budget {budget}"
+            )
         for p in parameters:
             if p.search_bounds is None:
-                node.fail(f"a search needs bounds; parameter {p.name!r} has a normal distribution")
+                s.node.fail(
+                    f"a search needs bounds; parameter {p.name!r} has a normal distribution"
+                )
         return Search(cast(Literal["min_margin", "max", "min"], goal), target, budget, population)
 
     def _target(self, node: Node, goal: str, checks: tuple[str, ...]) -> str:
@@ -340,33 +262,27 @@ class _Parser:
         return target
 
     def _report(
-        self, node: Node | None, parameters: tuple[Parameter, ...], checks: tuple[str, ...]
+        self, r: Section | None, parameters: tuple[Parameter, ...], checks: tuple[str, ...]
     ) -> ReportSpec:
         names = [p.name for p in parameters]
         default_map = tuple(names[:2])
-        if node is None:
+        if r is None:
             return ReportSpec(map_params=default_map)
-        m = node.mapping(("map", "worst", "rank", "metrics"))
         metrics = None
-        if "metrics" in m:
-            metrics = tuple(self._target(i, "max", checks) for i in m["metrics"].sequence())
+        if r["metrics"] is not None:
+            metrics = tuple(self._target(i, "max", checks) for i in r.at("metrics").sequence())
         map_params = default_map
-        if "map" in m:
-            items = m["map"].sequence()
-            if len(items) != 2:
-                m["map"].fail("the map needs two parameter names")
-            map_params = tuple(i.choice(names, "parameter") for i in items)
+        if r["map"] is not None:
+            map_params = tuple(i.choice(names, "parameter") for i in r.at("map").sequence())
             if map_params[0] == map_params[1]:
-                m["map"].fail("the map needs two different parameters")
-        worst = m["worst"].integer(minimum=0, maximum=100) if "worst" in m else 3
-        if "rank" not in m:
+                r.at("map").fail("the map needs two different parameters")
+        worst = r["worst"]
+        rank_section = r["rank"]
+        if rank_section is None:
             return ReportSpec(map_params, worst, metrics=metrics)
-        r = m["rank"].mapping(("margin", "max", "min"))
-        if len(r) != 1:
-            m["rank"].fail("rank by one of margin: CHECK, max: METRIC, min: METRIC")
-        kind, target_node = next(iter(r.items()))
+        kind = next(k for k in ("margin", "max", "min") if rank_section.given(k))
         goal = "min_margin" if kind == "margin" else kind
-        target = self._target(target_node, goal, checks)
+        target = self._target(rank_section.at(kind), goal, checks)
         rank = cast(Literal["margin", "max", "min"], kind)
         return ReportSpec(map_params, worst, rank, target, metrics)
 
@@ -421,6 +337,15 @@ class _Parser:
                 top["set"].fail(f"the base with these set: values is invalid: {problem}")
             top["base"].fail(f"the base is invalid: {problem}")
         value_node.fail(f"{what}: {problem}")
+
+
+def _distribution(d: Section) -> Distribution:
+    """A parameter's checked ``distribution:``."""
+    if d["normal"] is not None:
+        return Distribution("normal", d["normal"]["mean"], d["normal"]["sd"])
+    kind = "uniform" if d["uniform"] is not None else "loguniform"
+    lo, hi = d[kind]
+    return Distribution(cast(Literal["uniform", "loguniform"], kind), lo, hi)
 
 
 def _variant_problem(task: VariantTask) -> str | None:

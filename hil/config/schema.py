@@ -39,7 +39,9 @@ __all__ = [
     "Null",
     "Number",
     "Off",
+    "Raw",
     "Rule",
+    "Scalar",
     "Section",
     "Table",
     "Text",
@@ -222,6 +224,36 @@ class Choice(Kind):
 
 
 @dataclass(frozen=True)
+class Raw(Kind):
+    """Any value, handed on as its node (a campaign's ``set:`` writes it into a scenario,
+    whose own loader checks it)."""
+
+    @property
+    def shape(self) -> str:  # type: ignore[override]
+        return "any"
+
+    def read(self, node: Node) -> Node:
+        return node
+
+    def describe(self) -> str:
+        return "any value"
+
+
+@dataclass(frozen=True)
+class Scalar(Kind):
+    """A number, a string or true/false, as written (an integer stays an integer)."""
+
+    def read(self, node: Node) -> str | int | float | bool:
+        v = node.value
+        if not isinstance(v, (str, int, float, bool)):
+            node.fail("expected a number, a string or true/false")
+        return v
+
+    def describe(self) -> str:
+        return "number, string or true/false"
+
+
+@dataclass(frozen=True)
 class Null(Kind):
     """Nothing (YAML null): with :class:`Either`, a value that may be written as nothing
     (``s3_ms: null``: no S3 timeout), which is not the same as leaving the key out."""
@@ -326,6 +358,8 @@ class Key:
     refused: str | None = None
     nullable: bool = False
     """A null value (``send:`` with nothing under it) is taken as the key left out."""
+    missing: str | None = None
+    """The error for a required key left out (default: ``missing required key 'K'``)."""
 
 
 @dataclass(frozen=True)
@@ -336,6 +370,9 @@ class Rule:
 
     doc: str
     check: Callable[[Section], tuple[str | Node | None, str] | None]
+    early: bool = False
+    """Checked on which keys are given, before any value is read (the check may only ask
+    :meth:`Section.given`): a file that says two exclusive things is told that first."""
 
 
 @dataclass(frozen=True)
@@ -355,6 +392,13 @@ class Table(Kind):
 
     def read(self, node: Node) -> Section:
         given = node.mapping(tuple(self.by_name))
+        early = [rule for rule in self.rules if rule.early]
+        if early:  # the keys it needs are there, then what is given together
+            for key in self.keys:
+                if key.required and key.name not in given:
+                    node.fail(key.missing or f"missing required key {key.name!r}")
+            for rule in early:
+                self._apply(rule, Section(node, {}))
         values: dict[str, Any] = {}
         for key in self.keys:
             child = given.get(key.name)
@@ -362,7 +406,7 @@ class Table(Kind):
                 child = None
             if child is None:
                 if key.required:
-                    node.fail(f"missing required key {key.name!r}")
+                    node.fail(key.missing or f"missing required key {key.name!r}")
                 values[key.name] = key.default
                 continue
             if key.refused is not None:
@@ -370,13 +414,18 @@ class Table(Kind):
             values[key.name] = key.kind.read(child)
         section = Section(node, values)
         for rule in self.rules:
-            found = rule.check(section)
-            if found is not None:
-                at, problem = found
-                if isinstance(at, str):
-                    at = section.at(at)
-                (at if at is not None else node).fail(problem)
+            if not rule.early:
+                self._apply(rule, section)
         return section
+
+    @staticmethod
+    def _apply(rule: Rule, section: Section) -> None:
+        found = rule.check(section)
+        if found is not None:
+            at, problem = found
+            if isinstance(at, str):
+                at = section.at(at)
+            (at if at is not None else section.node).fail(problem)
 
     def describe(self) -> str:
         return f"mapping ({self.name})"
