@@ -297,13 +297,14 @@ class ListOf(Kind):
             node.fail(f"expected a list of at least {self.min_items} ({self.item.describe()})")
         values = tuple(self.item.read(item) for item in items)
         if self.unique is not None:
-            first: dict[Any, Node] = {}
+            first: dict[tuple[type, Any], Node] = {}
             for value, item in zip(values, items, strict=True):
-                if value in first:
+                seen = (type(value), value)  # true is not 1, though Python says they are equal
+                if seen in first:
                     item.fail(
-                        f"{self.unique(value)} given twice (first on line {first[value].line})"
+                        f"{self.unique(value)} given twice (first on line {first[seen].line})"
                     )
-                first[value] = item
+                first[seen] = item
         return values
 
     def describe(self) -> str:
