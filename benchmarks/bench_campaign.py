@@ -1,12 +1,16 @@
-"""Scale: campaigns, in variants (or scenarios) per minute at 1 and 2 workers.
+"""Scale: campaigns, the cost of a variant on N workers against running it alone.
 
-Part 1, ``hil campaign`` on Dask: the variants of a campaign file (default
-``campaigns/hill_start.yaml`` cut to ``--variants`` by ``--budget``) run three ways in the same
-run: plain sequential ``hil run`` processes of the same variant files (the peer: what a shell
-loop would do), ``hil campaign --workers 1`` and ``hil campaign --workers 2`` (a LocalCluster;
-start-up, report and the worst variants' plot reruns included).  The table gives wall time and
-variants per minute, and for the campaigns the time spent running the variants alone (their
-own "s running variants" figure: without cluster start-up, plot reruns and report).
+Part 1, ``hil campaign`` on Dask (issue 27, target 5): the variants of a campaign file (default
+``campaigns/hill_start.yaml``, all 56; ``--variants N`` cuts it by ``--budget``) run each alone
+by ``hil run VARIANT --no-plots`` (a process per variant, as a shell loop would: the peer) and
+by ``hil campaign --workers N`` for each N (a LocalCluster: start-up, the worst variants' plot
+reruns and the report included), in turn ``--repeats`` times so both sides share the machine's
+load.  The per-variant cost on N workers is the campaign's whole-command wall time x N / the
+variants (the worker-seconds a variant takes); the target is <= 1.2x the mean wall time of
+``hil run --no-plots`` alone, from process start to exit.  Beside it: the same from the
+campaign's own "s running variants" figure (without cluster start-up, plot reruns and report),
+and CPU seconds (user + sys of the command and every process it waited for: scheduler,
+nannies, workers), which a shared machine disturbs less than wall time.
 
 Part 2, the scenario library as a pytest-xdist campaign, scenarios per minute at -n 1 / -n 2.
 
@@ -18,15 +22,17 @@ items run and their verdicts, and scenarios per minute.  Verdicts are the scenar
 failing check is a result, not a benchmark error).  The load average is printed because the
 machine is shared.
 
-    python benchmarks/bench_campaign.py [--variants 8] [--campaign FILE] [--skip-library]
+    python benchmarks/bench_campaign.py [--variants N] [--campaign FILE] [--skip-library]
         [--workers 1 2] [--repeats 1] [-- extra pytest args]
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import re
+import resource
 import statistics
 import subprocess
 import sys
@@ -56,18 +62,67 @@ def run_campaign(workers: int, extra: list[str]) -> tuple[float, dict[str, int],
     return wall, counts, summary
 
 
-def _timed(argv: list[str]) -> tuple[float, float | None]:
-    """Wall seconds, and the campaign's own "s running variants" figure when it prints one."""
+_CPUACCT = Path("/sys/fs/cgroup/cpuacct")
+
+
+class CpuMeter:
+    """CPU seconds of a command and every process it starts, however they are parented.
+
+    ``hil campaign``'s workers are forked by multiprocessing's fork server, which nobody waits
+    for, so ``RUSAGE_CHILDREN`` misses them; a cgroup (v1 ``cpuacct``, root) of its own counts
+    them all.  Without one, the rusage of the processes waited for (workers not counted).
+    """
+
+    def __init__(self) -> None:
+        self.group: Path | None = None
+        if os.geteuid() == 0 and (_CPUACCT / "cpuacct.usage").is_file():
+            group = _CPUACCT / f"bench-campaign-{os.getpid()}"
+            try:
+                group.mkdir(exist_ok=True)
+                self.group = group
+            except OSError:
+                self.group = None
+
+    @property
+    def complete(self) -> bool:
+        return self.group is not None
+
+    def preexec(self) -> None:
+        if self.group is not None:
+            (self.group / "cgroup.procs").write_text(str(os.getpid()))
+
+    def read(self) -> float:
+        if self.group is not None:
+            return int((self.group / "cpuacct.usage").read_text()) / 1e9
+        usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return usage.ru_utime + usage.ru_stime
+
+    def close(self) -> None:
+        if self.group is not None:
+            with contextlib.suppress(OSError):
+                self.group.rmdir()
+
+
+def _timed(argv: list[str], meter: CpuMeter) -> tuple[float, float, float | None]:
+    """Wall seconds, CPU seconds (user + sys of the command and everything it started: the
+    campaign's scheduler, nannies and workers included), and the campaign's own "s running
+    variants" figure when it prints one."""
+    before = meter.read()
     start = time.perf_counter()
-    done = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True)
+    done = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, preexec_fn=meter.preexec)
+    wall = time.perf_counter() - start
+    cpu = meter.read() - before
     if done.returncode not in (0, 1):
         raise SystemExit(f"{' '.join(argv)} failed: {done.stderr.strip()[-300:]}")
     match = re.search(r"([\d.]+) s running variants", done.stdout)
-    return time.perf_counter() - start, float(match.group(1)) if match else None
+    return wall, cpu, float(match.group(1)) if match else None
 
 
-def bench_variants(campaign_file: Path, variants: int, worker_counts: list[int]) -> None:
-    """Part 1: the same variants by sequential ``hil run`` and by ``hil campaign``."""
+def bench_variants(
+    campaign_file: Path, variants: int | None, worker_counts: list[int], repeats: int
+) -> bool:
+    """Part 1: each variant alone by ``hil run --no-plots``, then by ``hil campaign``; True when
+    the target held for every worker count."""
     from hil.campaign import load_campaign
     from hil.campaign.design import design_points
     from hil.campaign.variants import build_task, write_documents
@@ -76,64 +131,84 @@ def bench_variants(campaign_file: Path, variants: int, worker_counts: list[int])
     points = design_points(campaign) if campaign.design is not None else []
     if not points:
         raise SystemExit(f"{campaign_file}: part 1 needs a design (not a search)")
+    n = len(points)
+    budget = ["--budget", str(variants)] if variants is not None else []
     hil = [sys.executable, "-m", "hil"]
-    rows = []
-    load0 = os.getloadavg()
+    alone: list[tuple[float, float]] = []
+    runs: dict[int, list[tuple[float, float, float]]] = {w: [] for w in worker_counts}
+    loads = [os.getloadavg()[0]]
+    meter = CpuMeter()
     with tempfile.TemporaryDirectory(prefix="bench-campaign-") as tmp:
         folder = Path(tmp)
-        start = time.perf_counter()
+        scenarios = []
         for i, values in enumerate(points):
             task = build_task(campaign, i, values)
-            scenario = write_documents(task, folder / "variants" / task.label)
-            _timed(
-                [
-                    *hil,
-                    "run",
-                    str(scenario),
-                    "--out",
-                    str(folder / "runs" / task.label),
-                    "--no-plots",
-                ]
-            )
-        rows.append(("sequential hil run", time.perf_counter() - start, None))
-        for n in worker_counts:
-            wall, running = _timed(
-                [
-                    *hil,
-                    "campaign",
-                    str(campaign_file),
-                    "--budget",
-                    str(variants),
-                    "--workers",
-                    str(n),
-                    "--out",
-                    str(folder / f"campaign-{n}"),
-                    "--no-progress",
-                ]
-            )
-            rows.append((f"hil campaign --workers {n}", wall, running))
-    load1 = os.getloadavg()
+            scenarios.append((task.label, write_documents(task, folder / "variants" / task.label)))
+        for repeat in range(repeats):  # alone and on N workers in turn, so they share the load
+            for label, scenario in scenarios:
+                out = folder / "runs" / f"{label}-{repeat}"
+                argv = [*hil, "run", str(scenario), "--out", str(out), "--no-plots"]
+                wall, cpu, _ = _timed(argv, meter)
+                alone.append((wall, cpu))
+            loads.append(os.getloadavg()[0])
+            for w in worker_counts:
+                out = folder / f"campaign-{w}-{repeat}"
+                argv = [*hil, "campaign", str(campaign_file), *budget, "--workers", str(w)]
+                wall, cpu, running = _timed([*argv, "--out", str(out), "--no-progress"], meter)
+                runs[w].append((wall, cpu, running if running is not None else float("nan")))
+                loads.append(os.getloadavg()[0])
+    meter.close()
+    alone_wall = statistics.fmean(w for w, _ in alone)
+    alone_cpu = statistics.fmean(c for _, c in alone)
     print(
-        f"campaign benchmark, part 1: {len(points)} variants of {campaign_file.name} "
-        f"({campaign.base.name}, virtual time); load average {load0[0]:.2f} before, "
-        f"{load1[0]:.2f} after ({os.cpu_count()} cores)"
+        f"campaign benchmark, part 1: {n} variants of {campaign_file.name} "
+        f"({campaign.base.name}, virtual time), {repeats} repeat(s), each variant alone and on "
+        f"N workers in turn; load average (1 min) {min(loads):.2f}-{max(loads):.2f} "
+        f"({os.cpu_count()} cores)"
     )
-    print(f"{'how':>28s}{'wall s':>9s}{'variants/min':>14s}   running the variants only")
-    base = None
-    for label, wall, running in rows:
-        rate = len(points) / wall * 60
-        base = base or rate
-        alone = ""
-        if running:
-            alone = f"{running:.1f} s, {len(points) / running * 60:.1f}/min"
-        print(f"{label:>28s}{wall:9.1f}{rate:14.1f}  (x{rate / base:.2f})   {alone}")
+    print(
+        f"  hil run --no-plots of each variant alone: {alone_wall:.3f} s per variant (wall, "
+        f"process start to exit; median {statistics.median(w for w, _ in alone):.3f}), "
+        f"{alone_cpu:.3f} CPU s"
+    )
+    if not meter.complete:
+        print("  (no cpuacct cgroup: the campaigns' CPU counts only the processes waited for)")
+    print(
+        f"{'':30s}{'wall s':>8s}{'running s':>10s}{'CPU s':>8s}"
+        f"{'per variant x N (whole / running)':>36s}{'ratio to alone':>18s}{'CPU/variant':>13s}"
+    )
+    met = True
+    for w in worker_counts:
+        wall = statistics.median(r[0] for r in runs[w])
+        cpu = statistics.median(r[1] for r in runs[w])
+        running = statistics.median(r[2] for r in runs[w])
+        whole_cost, running_cost = wall * w / n, running * w / n
+        ratio = whole_cost / alone_wall
+        met = met and ratio <= 1.2
+        print(
+            f"{'hil campaign --workers ' + str(w):30s}{wall:8.1f}{running:10.1f}{cpu:8.1f}"
+            f"{whole_cost:>24.3f} / {running_cost:.3f} s"
+            f"{ratio:>11.2f}x / {running_cost / alone_wall:.2f}x{cpu / n:>9.3f} s"
+        )
+    for w in worker_counts:
+        wall = statistics.median(r[0] for r in runs[w])
+        ratio = wall * w / n / alone_wall
+        print(
+            f"target: per-variant cost on {w} worker(s) (whole command x {w} / {n}) <= 1.2x "
+            f"hil run --no-plots alone: {ratio:.2f}x, {'met' if ratio <= 1.2 else 'NOT met'}"
+        )
+    return met
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--repeats", type=int, default=1)
-    parser.add_argument("--variants", type=int, default=8, help="variants of part 1")
+    parser.add_argument(
+        "--variants",
+        type=int,
+        help="variants of part 1: the campaign cut by --budget (default: all of its design)",
+    )
     parser.add_argument(
         "--campaign",
         type=Path,
@@ -143,7 +218,7 @@ def main() -> None:
     parser.add_argument("--skip-library", action="store_true", help="part 1 only")
     parser.add_argument("extra", nargs="*", help="extra pytest arguments (after --)")
     args = parser.parse_args()
-    bench_variants(args.campaign, args.variants, [n for n in args.workers if n > 0])
+    bench_variants(args.campaign, args.variants, [n for n in args.workers if n > 0], args.repeats)
     if args.skip_library:
         return
     rows = []

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import multiprocessing
 import os
 import sys
 import time
@@ -51,13 +52,22 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
             client.close()
         return
     n = workers if workers is not None else (os.cpu_count() or 1)
-    settings = {
+    settings: dict[str, Any] = {
         "distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
         # one task per one-thread worker, none queued behind it: a dying worker then takes only
         # the variant it was running (a queued one would count a death too)
         "distributed.scheduler.worker-saturation": 1.0,
         "distributed.worker.daemon": False,
+        # Dask's statistical profiler samples every worker thread's stack every 10 ms for a
+        # dashboard the local cluster does not serve (dashboard_address=None)
+        "distributed.worker.profile.enabled": False,
     }
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        # workers forked from one server that has imported Dask already (spawn starts a new
+        # interpreter per worker and imports it again), and a forked worker leaves without
+        # the interpreter's teardown: about a second less at start and at close on 2 workers
+        # (benchmarks/bench_campaign.py)
+        settings["distributed.worker.multiprocessing-method"] = "forkserver"
     with dask.config.set(settings):
         cluster = LocalCluster(
             n_workers=n,
