@@ -11,8 +11,8 @@ processes run at once:
 * the receiver: joins all four groups and keeps every frame's kernel receive timestamp
   (``SO_TIMESTAMPNS``, which python-can's udp_multicast uses).
 
-The bench runs in several variants in turn, to weigh each lever (``--variants``; the default
-is ``naps,at-tick,at-tick+slice,at-tick+fifo``):
+The bench runs in one or several variants in turn, to weigh each lever (``--variants``; the
+default is ``at-tick``, what ``hil run --realtime`` does):
 
 * ``after-step``: frames due at t sent after the step's work (``tx_at_tick=False``, what
   ``hil run --realtime`` did first), staggered first sends (``tx_phase="spread"``), the clock
@@ -38,7 +38,8 @@ interleave conditions and variants, and each run prints the load average before 
 bench and its peer always share the same minute of the machine.
 
 For each (bus, id) the receiver's timestamps are fitted to an absolute grid ``t0 + k * T``
-(T by least squares over k, t0 by the median residual so stalls do not drag it), and a frame is
+(:func:`fit_grid`: the nominal period and the median offset, refitted over the on-time frames
+only, so stalls do not tilt it), and a frame is
 on time when it is within 100 µs of its grid point; a frame never received counts as late.  The
 share of on-time frames is computed the same way for the bench and the peer over the same time
 window, per repeat; a table per condition gives medians over repeats, the bench's own step
@@ -46,11 +47,15 @@ lateness (p50/p99 from its summary) and the bench process's CPU use (user + sys 
 the whole process and for the run loop alone).
 
     python benchmarks/bench_realtime.py [--scenario scenarios/launch_and_shift.yaml]
-                                        [--repeats 3] [--variants naps,at-tick,...]
+                                        [--repeats 3] [--variants at-tick,...]
                                         [--conditions idle,compete]
 
-Needs root (``ip netns``).  Targets (issue 17): bench share >= peer share - 0.03, bench p50
-lateness <= 20 µs, bench CPU <= half a core.
+Needs root (``ip netns``).  Target (issue 27, 4): at idle and with the competitor, the bench's
+share >= send_periodic's - 0.03 in every run (three of three by default); each target line
+gives every run's pair, the step lateness p99 and the overruns.  Issue 17's bars beside it:
+p50 lateness <= 20 µs, CPU in the loop <= half a core.  ``BENCH_RT_STALLS=FILE`` (diagnostics)
+makes the bench append each step later than 300 µs and each garbage-collector pass to FILE,
+with its bench time.
 """
 
 from __future__ import annotations
@@ -58,6 +63,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import statistics
 import subprocess
 import sys
@@ -126,18 +132,62 @@ def role_peer(specs: dict[str, str], schedule: dict[str, list[list[int]]], secon
 
 
 # ------------------------------------------------------------------ analysis
-def on_time(stamps: list[float], period_ns: int, t_lo: float, t_hi: float) -> tuple[int, int]:
-    """(frames within 100 µs of the fitted absolute grid, frames the grid expects) in a window."""
-    ts = sorted(int(t * 1e9) for t in stamps if t_lo <= t <= t_hi)
-    if len(ts) < 3:
-        return 0, max(1, round((t_hi - t_lo) * 1e9 / period_ns))
+def fit_grid(ts: list[int], period_ns: int) -> tuple[list[int], float, float]:
+    """Each stamp's grid index ``k`` and the grid ``t0 + k * T`` fitted to the on-time frames.
+
+    T starts at the nominal period (both sides schedule on CLOCK_MONOTONIC and the receiver
+    stamps with CLOCK_REALTIME, which the kernel slews at the same rate), t0 at the median
+    residual; then T and t0 are refitted by least squares over the frames within 100 µs of
+    that grid only, twice.  A least-squares fit over every frame (:func:`fit_grid_all`, this
+    benchmark's fit until 2026-12-24) lets the late frames of stalls tilt the grid, the more
+    the nearer they are to either end of the window (their lever arm is up to half the
+    window): in a recorded run at load 2.5 one 10 ms message of the bench came out 285 ns per
+    period slow, its punctual frames' residuals spread evenly over -200..+100 µs, and the
+    bench's share was 0.82 by that fit against 0.86 by this one (send_periodic's 0.93 by both);
+    at load 5.7, 0.44 against 0.80 (send_periodic 0.84 and 0.88).  The bench's stalls are the
+    ones that tilt: it catches up after one in a burst of back-to-back steps, while each of
+    send_periodic's threads sends its own frames.
+    """
     first = ts[0]
     ks = [round((t - first) / period_ns) for t in ts]
-    # least-squares period over k, then the offset as the median residual (robust to stalls)
+    period = float(period_ns)
+    t0 = statistics.median(t - k * period for k, t in zip(ks, ts, strict=True))
+    for _ in range(2):
+        inliers = [
+            (k, t) for k, t in zip(ks, ts, strict=True) if abs(t - t0 - k * period) <= WITHIN_NS
+        ]
+        if len(inliers) < 3:
+            break
+        mk = statistics.fmean(k for k, _ in inliers)
+        mt = statistics.fmean(t for _, t in inliers)
+        var = sum((k - mk) ** 2 for k, _ in inliers)
+        if not var:
+            break
+        period = sum((k - mk) * (t - mt) for k, t in inliers) / var
+        t0 = statistics.median(t - k * period for k, t in zip(ks, ts, strict=True))
+    return ks, t0, period
+
+
+def fit_grid_all(ts: list[int], period_ns: int) -> tuple[list[int], float, float]:
+    """The fit before 2026-12-24, for comparison: T by least squares over every frame, t0 by
+    the median residual."""
+    first = ts[0]
+    ks = [round((t - first) / period_ns) for t in ts]
     mk, mt = statistics.fmean(ks), statistics.fmean(ts)
     var = sum((k - mk) ** 2 for k in ks)
     period = sum((k - mk) * (t - mt) for k, t in zip(ks, ts, strict=True)) / var if var else 0
     t0 = statistics.median(t - k * period for k, t in zip(ks, ts, strict=True))
+    return ks, t0, period
+
+
+def on_time(
+    stamps: list[float], period_ns: int, t_lo: float, t_hi: float, fit: Any = fit_grid
+) -> tuple[int, int]:
+    """(frames within 100 µs of the fitted absolute grid, frames the grid expects) in a window."""
+    ts = sorted(int(t * 1e9) for t in stamps if t_lo <= t <= t_hi)
+    if len(ts) < 3:
+        return 0, max(1, round((t_hi - t_lo) * 1e9 / period_ns))
+    ks, t0, period = fit(ts, period_ns)
     best: dict[int, float] = {}
     for k, t in zip(ks, ts, strict=True):
         err = abs(t - (t0 + k * period))
@@ -157,15 +207,16 @@ def analyse(
     lo, hi = max(min(bench), min(peer)) + 0.5, min(max(bench), max(peer)) - 0.5
     shares = {}
     for who in ("bench", "peer"):
-        good = expected = 0
-        for bus in ("vehicle", "plant"):
-            by_id: dict[int, list[float]] = {}
-            for frame_id, t in seen[f"{who}-{bus}"]:
-                by_id.setdefault(int(frame_id), []).append(t)
-            for frame_id, period_ns in periods[bus].items():
-                g, e = on_time(by_id.get(frame_id, []), period_ns, lo, hi)
-                good, expected = good + g, expected + e
-        shares[who] = good / expected
+        for suffix, fit in (("", fit_grid), ("_fit_all", fit_grid_all)):
+            good = expected = 0
+            for bus in ("vehicle", "plant"):
+                by_id: dict[int, list[float]] = {}
+                for frame_id, t in seen[f"{who}-{bus}"]:
+                    by_id.setdefault(int(frame_id), []).append(t)
+                for frame_id, period_ns in periods[bus].items():
+                    g, e = on_time(by_id.get(frame_id, []), period_ns, lo, hi, fit)
+                    good, expected = good + g, expected + e
+            shares[who + suffix] = good / expected
     shares["window_s"] = hi - lo
     return shares
 
@@ -198,7 +249,7 @@ VARIANTS: dict[str, tuple[dict[str, Any], dict[str, Any], list[str]]] = {
     "at-tick+fifo": (AT_TICK, {}, ["--rt-priority", "50", "--mlock"]),
     "at-tick+fifo+cpu1": (AT_TICK, {}, ["--rt-priority", "50", "--mlock", "--cpus", "1"]),
 }
-DEFAULT_VARIANTS = ("naps", "at-tick", "at-tick+slice", "at-tick+fifo")
+DEFAULT_VARIANTS = ("at-tick",)
 CONDITIONS = ("idle", "compete")
 
 
@@ -240,7 +291,40 @@ def role_bench(variant: str, argv: list[str]) -> int:
             print(f"LOOP_CPU {cpu / wall:.4f}", file=sys.stderr, flush=True)
 
     hil.bench.Bench.run = timed_run  # type: ignore[method-assign]
+    if os.environ.get("BENCH_RT_STALLS"):
+        _watch_stalls(Path(os.environ["BENCH_RT_STALLS"]))
     return hil_main(argv)
+
+
+def _watch_stalls(path: Path) -> None:
+    """Diagnostics: print each step later than 300 µs and each GC pass, with bench time."""
+    import gc
+
+    import hil.clock
+
+    wait = hil.clock.RealTimeClock.wait_until
+    gc_start = [0]
+    first = [0]
+    sink = path.open("a", encoding="utf-8")
+
+    def watched(self: Any, deadline_ns: int) -> int:
+        late = wait(self, deadline_ns)
+        first[0] = first[0] or time.perf_counter_ns() - deadline_ns
+        if late > 300_000:
+            print(f"STALL t={deadline_ns / 1e9:.3f} late={late / 1e3:.0f}us", file=sink)
+        return late
+
+    def on_gc(phase: str, info: dict[str, int]) -> None:
+        if phase == "start":
+            gc_start[0] = time.perf_counter_ns()
+        else:
+            took = (time.perf_counter_ns() - gc_start[0]) / 1e3
+            if took > 100 or info["generation"] == 2:
+                at = (gc_start[0] - first[0]) / 1e9 if first[0] else -1.0
+                print(f"GC gen{info['generation']} {took:.0f}us t={at:.3f}", file=sink)
+
+    hil.clock.RealTimeClock.wait_until = watched  # type: ignore[method-assign]
+    gc.callbacks.append(on_gc)
 
 
 def one_repeat(
@@ -391,6 +475,8 @@ def main() -> None:
 
     from tests.netns import network_namespace
 
+    # a SIGTERM unwinds like Ctrl-C, so the namespace is removed
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     rows: dict[tuple[str, str], list[dict[str, float]]] = {
         (c, p): [] for c in conditions for p in phases
     }
@@ -419,6 +505,7 @@ def main() -> None:
                         f"repeat {repeat + 1} {condition:>7s} {phase:>13s} (load {load:.2f}): "
                         f"bench {row['bench']:.1%} peer {row['peer']:.1%} on time, "
                         f"lateness p50 {row['p50_us']:.0f} us p99 {row['p99_us']:.0f} us, "
+                        f"{row['overruns']:.0f} overruns, "
                         f"CPU {row['loop_cpu_share']:.2f} core in the loop, "
                         f"window {row['window_s']:.1f} s",
                         flush=True,
@@ -451,14 +538,16 @@ def report(
     head = "".join(f"{p:>19s}{'send_periodic':>15s}" for p in phases)
     print(f"{'':44s}{head}")
 
-    def line(label: str, key: str, fmt: str, peer: bool = False) -> None:
+    def line(label: str, key: str, fmt: str, peer: bool | str = False) -> None:
         cells = ""
         for p in phases:
             cells += f"{med(p, key):19{fmt}}"
-            cells += f"{med(p, 'peer'):15{fmt}}" if peer else f"{'':15s}"
+            peer_key = peer if isinstance(peer, str) else "peer"
+            cells += f"{med(p, peer_key):15{fmt}}" if peer else f"{'':15s}"
         print(f"{label:44s}{cells}")
 
     line("frames within 100 us of the fitted schedule", "bench", ".1%", peer=True)
+    line("  the same by the fit before 2026-12-24", "bench_fit_all", ".1%", peer="peer_fit_all")
     line("bench step lateness p50 (us)", "p50_us", ".0f")
     line("bench step lateness p99 (us)", "p99_us", ".0f")
     line("bench step lateness max (us)", "max_us", ".0f")
@@ -466,13 +555,23 @@ def report(
     line("bench overruns (steps > 1 ms late)", "overruns", ".0f")
     line("bench CPU use (cores, whole process)", "cpu_share", ".2f")
     line("bench CPU use (cores, during the run loop)", "loop_cpu_share", ".2f")
+    runs = {p: rows[(condition, p)] for p in phases}
     for p in phases:
-        share, peer = med(p, "bench"), med(p, "peer")
-        p50, cpu = med(p, "p50_us"), med(p, "loop_cpu_share")
-        ok = share >= peer - 0.03 and p50 <= 20 and cpu <= 0.5
+        held = sum(1 for r in runs[p] if r["bench"] >= r["peer"] - 0.03)
+        pairs = ", ".join(f"{r['bench']:.3f} vs {r['peer']:.3f}" for r in runs[p])
+        p99s = "/".join(f"{r['p99_us']:.0f}" for r in runs[p])
+        overruns = "/".join(f"{r['overruns']:.0f}" for r in runs[p])
         print(
-            f"targets {what} with {p} (share >= peer - 3 points: {share:.1%} vs {peer:.1%}; "
-            f"p50 <= 20 us: {p50:.0f}; CPU <= 0.5: {cpu:.2f}): {'met' if ok else 'NOT met'}"
+            f"target {what} with {p}: share >= send_periodic's - 0.03 in {held} of "
+            f"{len(runs[p])} runs ({pairs}); step lateness p99 {p99s} us, overruns {overruns}: "
+            f"{'met' if held == len(runs[p]) else 'NOT met'}"
+        )
+    for p in phases:
+        p50, cpu = med(p, "p50_us"), med(p, "loop_cpu_share")
+        ok = p50 <= 20 and cpu <= 0.5
+        print(
+            f"issue 17's bars {what} with {p} (p50 <= 20 us: {p50:.0f}; CPU in the loop <= 0.5 "
+            f"core: {cpu:.2f}): {'met' if ok else 'NOT met'}"
         )
 
 
