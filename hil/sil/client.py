@@ -77,6 +77,7 @@ _DONE = struct.Struct("<QI")
 _U16 = struct.Struct("<H")
 _U16X2 = struct.Struct("<HH")
 _Q = struct.Struct("<Q")
+_RECV_SIZE = 1 << 16
 
 
 class ErrorCode:
@@ -342,40 +343,74 @@ class _Reader:
             )
 
 
+_new_object = object.__new__
+
+
+def _wire_frame(
+    bus: int,
+    can_id: int,
+    data: bytes,
+    timestamp_ns: int,
+    flags: int,
+    dlc: int | None,
+) -> CanFrame:
+    """A :class:`CanFrame` as the decoder makes one per frame on the wire: the instance's fields
+    written straight into its ``__dict__``.  The frozen dataclass's ``__init__`` assigns each
+    of its eleven fields through ``object.__setattr__``, three times the cost, and decoding a
+    step's frames was most of a lock-step client's own time (issue 27); the object is the same
+    (equal, same hash and repr) as ``CanFrame(...)`` with these values."""
+    frame = _new_object(CanFrame)
+    fields = frame.__dict__
+    fields["bus"] = bus
+    fields["can_id"] = can_id
+    fields["data"] = data
+    fields["timestamp_ns"] = timestamp_ns
+    if flags:
+        fields["extended"] = bool(flags & F_EXTENDED)
+        fields["fd"] = bool(flags & F_FD)
+        fields["brs"] = bool(flags & F_BRS)
+        fields["esi"] = bool(flags & F_ESI)
+        fields["remote"] = bool(flags & F_REMOTE)
+        fields["error"] = bool(flags & F_ERROR)
+    else:
+        fields["extended"] = fields["fd"] = fields["brs"] = False
+        fields["esi"] = fields["remote"] = fields["error"] = False
+    fields["dlc"] = dlc
+    return frame
+
+
 def decode_frames(reader: _Reader, count: int) -> tuple[CanFrame, ...]:
-    frames = []
+    """``count`` frame records from ``reader``'s position on, each checked (spec section 4)."""
+    body, pos, what = reader.body, reader.pos, reader.what
+    end = len(body)
+    size = _RECORD.size
+    unpack_from = _RECORD.unpack_from
+    frames: list[CanFrame] = []
+    append = frames.append
     for i in range(count):
-        bus, flags, length, reserved, can_id, ts = reader.unpack(_RECORD)
+        if pos + size > end:
+            raise ProtocolError(f"{what}: body ends after {end} bytes")
+        bus, flags, length, reserved, can_id, ts = unpack_from(body, pos)
+        pos += size
         if flags & ~_FLAGS_KNOWN or reserved:
             raise ProtocolError(
-                f"{reader.what}: frame {i}: flags 0x{flags:02X} / reserved {reserved} not allowed",
+                f"{what}: frame {i}: flags 0x{flags:02X} / reserved {reserved} not allowed",
                 ErrorCode.FRAME,
             )
-        extended, fd, remote = bool(flags & F_EXTENDED), bool(flags & F_FD), bool(flags & F_REMOTE)
-        if can_id > (0x1FFFFFFF if extended else 0x7FF):
+        if can_id > (0x1FFFFFFF if flags & F_EXTENDED else 0x7FF):
+            raise ProtocolError(f"{what}: frame {i}: id 0x{can_id:X} out of range", ErrorCode.FRAME)
+        if length > 8 and not (flags & F_FD and length in _FD_LENGTHS):
             raise ProtocolError(
-                f"{reader.what}: frame {i}: id 0x{can_id:X} out of range", ErrorCode.FRAME
+                f"{what}: frame {i}: data length {length} not allowed", ErrorCode.FRAME
             )
-        if length > 8 and not (fd and length in _FD_LENGTHS):
-            raise ProtocolError(
-                f"{reader.what}: frame {i}: data length {length} not allowed", ErrorCode.FRAME
-            )
-        data = b"" if remote else reader.take(length)
-        frames.append(
-            CanFrame(
-                bus=bus,
-                can_id=can_id,
-                data=data,
-                timestamp_ns=ts,
-                extended=extended,
-                fd=fd,
-                brs=bool(flags & F_BRS),
-                esi=bool(flags & F_ESI),
-                remote=remote,
-                error=bool(flags & F_ERROR),
-                dlc=length if remote else None,
-            )
-        )
+        if flags & F_REMOTE:
+            append(_wire_frame(bus, can_id, b"", ts, flags, length))
+            continue
+        if pos + length > end:
+            raise ProtocolError(f"{what}: body ends after {end} bytes")
+        append(_wire_frame(bus, can_id, body[pos : pos + length], ts, flags, None))
+        pos += length
+    reader.pos = pos
     return tuple(frames)
 
 
@@ -558,6 +593,8 @@ class LockstepClient:
         self._out: list[bytes] = []
         self._out_count = 0
         self._sock: socket.socket | None = None
+        self._buffer = bytearray()
+        """Bytes received and not yet read as a message (see :meth:`_next_message`)."""
         self.welcome: Welcome | None = None
         self.step: Step | None = None
         self.shutdown: Shutdown | None = None
@@ -569,6 +606,7 @@ class LockstepClient:
         """Connect (retrying until the bench listens) and shake hands."""
         sock = connect_socket(self.address, timeout_s)
         self._sock = sock
+        self._buffer.clear()
         sock.sendall(encode_message(Hello(self.tick_ns, self.name, self.buses)))
         message = self._read()
         if not isinstance(message, Welcome):
@@ -664,7 +702,7 @@ class LockstepClient:
     def _read(self) -> Message:
         sock = self._need_socket()
         try:
-            kind, body = read_message(sock)
+            kind, body = self._next_message(sock)
             message = decode_message(kind, body)
         except PeerClosed:
             self.close()
@@ -675,6 +713,37 @@ class LockstepClient:
             self.close()
             raise PeerError(f"the bench reports error {message.code}: {message.text}", message.code)
         return message
+
+    def _next_message(self, sock: socket.socket) -> tuple[int, bytes]:
+        """(type, body) of the next message, as :func:`read_message` reads it (the length
+        checked first, the same errors), through a buffer: one ``recv`` takes whatever the
+        bench has sent, usually the whole STEP, where reading the length and then the body
+        took two system calls per step."""
+        buffer = self._buffer
+        while True:
+            have = len(buffer)
+            if have >= 4:
+                (length,) = _LEN.unpack_from(buffer)
+                if not 1 <= length <= MAX_MESSAGE:
+                    raise ProtocolError(
+                        f"message length {length} out of range (1..{MAX_MESSAGE}): "
+                        "not this protocol?",
+                        ErrorCode.LENGTH,
+                    )
+                if have >= 4 + length:
+                    kind, body = buffer[4], bytes(buffer[5 : 4 + length])
+                    del buffer[: 4 + length]
+                    return kind, body
+            what = "a message" if have >= 4 else "a message length"
+            try:
+                chunk = sock.recv(_RECV_SIZE)
+            except (ConnectionResetError, BrokenPipeError) as exc:
+                raise PeerClosed(f"connection lost while reading {what} ({exc.strerror})") from None
+            if not chunk:
+                raise PeerClosed(
+                    "the peer closed the connection" + (f" in the middle of {what}" if have else "")
+                )
+            buffer += chunk
 
     def _fail(self, exc: ProtocolError) -> ProtocolError:
         """Tell the bench what went wrong (best effort), close, and hand the error back."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 import shutil
 import socket
+import struct
 import subprocess
 import sys
 from pathlib import Path
@@ -19,6 +20,7 @@ from hil.sil.client import (
     ErrorCode,
     ErrorMessage,
     Hello,
+    LockstepClient,
     PeerClosed,
     ProtocolError,
     Shutdown,
@@ -182,3 +184,60 @@ def test_the_client_is_one_module_of_the_standard_library(tmp_path: Path) -> Non
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]"
+
+
+class _Chunks:
+    """A socket whose ``recv`` hands out the given chunks one by one (then end of stream):
+    how the kernel may cut or join what the bench sent, made deterministic."""
+
+    def __init__(self, chunks: list[bytes]) -> None:
+        self.chunks = chunks
+        self.sent: list[bytes] = []
+
+    def recv(self, size: int) -> bytes:
+        return self.chunks.pop(0)[:size] if self.chunks else b""
+
+    def sendall(self, data: bytes) -> None:
+        self.sent.append(data)
+
+    def close(self) -> None:
+        pass
+
+
+def _client_on(chunks: list[bytes]) -> LockstepClient:
+    client = LockstepClient("unix:/nonexistent.sock", name="t", tick_ns=10_000_000)
+    client._sock = _Chunks(chunks)  # type: ignore[assignment]  # a connected session's socket
+    return client
+
+
+def test_the_client_reads_messages_split_and_joined_across_receives() -> None:
+    """The client's buffered reader (one ``recv`` per step): a STEP cut into single bytes, then
+    the next STEP and the SHUTDOWN in one piece, are read as the three messages they are."""
+    frames = (
+        CanFrame(0, 0x101, bytes(range(8)), 2_000_000),
+        CanFrame(1, 0x3A0, b"\x01", 2_000_000, extended=False, fd=False),
+    )
+    first = encode_message(Step(0, 2_000_000, 12_000_000, frames))
+    second = encode_message(Step(1, 12_000_000, 22_000_000, ()))
+    shutdown = encode_message(Shutdown(22_000_000, "end of the run"))
+    client = _client_on([*(bytes([b]) for b in first), second + shutdown])
+    assert client.next_step() and client.step is not None
+    assert client.step.frames == frames and client.recv("plant") == frames[1]
+    assert client.next_step() and client.now_ns == 12_000_000
+    assert not client.next_step() and client.shutdown == Shutdown(22_000_000, "end of the run")
+
+
+@pytest.mark.parametrize(
+    ("chunks", "error", "text"),
+    [
+        ([struct.pack("<I", MAX_MESSAGE + 1)], ProtocolError, "out of range"),
+        ([struct.pack("<I", 40) + b"\x03\x00"], PeerClosed, "in the middle of a message$"),
+        ([b"\x05\x00"], PeerClosed, "in the middle of a message length"),
+        ([], PeerClosed, "closed the connection$"),
+    ],
+)
+def test_the_clients_reader_rejects_a_bad_length_and_a_cut_message(
+    chunks: list[bytes], error: type[Exception], text: str
+) -> None:
+    with pytest.raises(error, match=text):
+        _client_on(chunks).next_step()
