@@ -16,7 +16,7 @@ import pytest
 from hil.resources import scenarios_dir
 from hil.scenario.loader import load_scenario
 from hil.scenario.runner import run_scenario
-from hil.tcu.controller import TcuController
+from hil.tcu.engine_guard import OpenEngineGuard
 from tests.scenario.test_checks import run_checks
 
 
@@ -81,7 +81,7 @@ def test_limp_home_that_holds_the_engine_on_its_fuel_cut_fails(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The reference TCU without its open-clutch engine limit: the new checks catch it."""
-    monkeypatch.setattr(TcuController, "_limit_open_engine", lambda self, inp: None)
+    monkeypatch.setattr(OpenEngineGuard, "apply", lambda self, *args: None)
     checks = _run(tmp_path, "faults/clutch_cmd_stop.yaml")
     assert not checks["engine not held on the fuel cut"].passed  # type: ignore[attr-defined]
     assert not checks["engine limited while the drive is lost"].passed  # type: ignore[attr-defined]
