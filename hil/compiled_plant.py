@@ -85,9 +85,15 @@ def build_key(source: Path | None = None) -> str:
 
 
 def cache_root() -> Path:
-    """``$XDG_CACHE_HOME/dct-hil/compiled-plant`` (``~/.cache`` when it is not set)."""
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "dct-hil" / "compiled-plant"
+    """``$XDG_CACHE_HOME/dct-hil/compiled-plant`` (``~/.cache`` when it is not set or not an
+    absolute path, as the XDG specification says); RuntimeError without a home folder."""
+    base = Path(os.environ.get("XDG_CACHE_HOME", ""))
+    if not base.is_absolute():
+        home = Path(os.environ.get("HOME", "") or Path.home())
+        if not home.is_absolute() or home == Path(home.anchor):
+            raise RuntimeError("no home folder to keep the compiled plant's cache in")
+        base = home / ".cache"
+    return base / "dct-hil" / "compiled-plant"
 
 
 def find_build(key: str | None = None) -> Path | None:
@@ -114,7 +120,7 @@ def use_compiled_plant() -> bool:
         return True  # already compiled (a build first on PYTHONPATH, or called before)
     try:
         build_dir = find_build()
-    except OSError:
+    except (OSError, RuntimeError):  # an unreadable plant, no home folder to hold a cache
         return False
     if build_dir is None:
         return False
@@ -270,7 +276,7 @@ def start_background_build() -> bool:
                 env={**os.environ, "PYTHONPATH": os.pathsep.join(_import_path())},
             )
         return True
-    except (OSError, ValueError, subprocess.SubprocessError):
+    except (OSError, RuntimeError, ValueError, subprocess.SubprocessError):
         return False
 
 

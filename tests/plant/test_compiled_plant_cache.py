@@ -19,7 +19,13 @@ from pathlib import Path
 
 import pytest
 
-from hil.compiled_plant import BUILT, build_key, toolchain_problem
+from hil.compiled_plant import (
+    BUILT,
+    build_key,
+    cache_root,
+    start_background_build,
+    toolchain_problem,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 PROBE = (
@@ -106,3 +112,22 @@ def test_plants_are_never_mixed(cache: Path, tmp_path: Path) -> None:
 
 def test_no_build_no_compiled_plant(tmp_path: Path) -> None:
     assert _python(["-c", PROBE], _env(tmp_path / "empty"), tmp_path) == "False False\n"
+
+
+@pytest.mark.parametrize(("home", "xdg"), [("", ""), ("/", ""), ("relative", "also-relative")])
+def test_the_cache_is_never_a_relative_or_root_folder(
+    home: str, xdg: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("HOME", home)
+    monkeypatch.setenv("XDG_CACHE_HOME", xdg)
+    with pytest.raises(RuntimeError, match="no home folder"):
+        cache_root()
+    assert start_background_build() is False  # nothing started, nothing written
+
+
+def test_the_cache_follows_xdg(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert cache_root() == tmp_path / "dct-hil" / "compiled-plant"
+    monkeypatch.setenv("XDG_CACHE_HOME", "relative")  # ignored, as XDG says
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert cache_root() == tmp_path / "home" / ".cache" / "dct-hil" / "compiled-plant"
