@@ -9,6 +9,7 @@ finishing steps until the bench grants one at or after the deadline.
 
 from __future__ import annotations
 
+import logging
 import threading
 from typing import Any
 
@@ -18,6 +19,8 @@ from .client import LockstepClient
 from .messages import to_can_message
 
 __all__ = ["LockstepBus", "LockstepClock"]
+
+_RECV_LOG = logging.getLogger("can.bus")  # the logger BusABC.recv writes to
 
 
 class LockstepBus(can.BusABC):
@@ -34,6 +37,16 @@ class LockstepBus(can.BusABC):
         self._bus = bus
         self.channel_info = f"lock-step {bus} on {client.address}"
         super().__init__(channel=bus, **kwargs)
+
+    def recv(self, timeout: float | None = None) -> can.Message | None:
+        """The next frame of the step, at once.  With no filter set and python-can's receive
+        logging off, ``BusABC.recv`` would only hand on what :meth:`_recv_internal` gives
+        (after its timeout arithmetic and a logging call per frame, a third of the TCU's
+        receive path in a lock-step run), so it is skipped, as :class:`hil.can.inprocess.
+        InProcessBus` skips it; otherwise ``BusABC.recv`` filters and logs as for any bus."""
+        if self._filters is None and not _RECV_LOG.isEnabledFor(self.RECV_LOGGING_LEVEL):
+            return self._recv_internal(timeout)[0]
+        return super().recv(timeout)
 
     def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
         frame = self._client.recv(self._bus)

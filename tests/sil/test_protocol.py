@@ -9,6 +9,7 @@ import struct
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -241,3 +242,33 @@ def test_the_clients_reader_rejects_a_bad_length_and_a_cut_message(
 ) -> None:
     with pytest.raises(error, match=text):
         _client_on(chunks).next_step()
+
+
+def test_a_lockstep_bus_hands_out_the_steps_frames_filtered_and_logged_as_python_can_does(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    """:class:`hil.sil.adapters.LockstepBus` skips ``BusABC.recv``'s wrapper only when it would
+    change nothing: with a filter set, or python-can's receive logging on, the wrapper runs."""
+    from hil.sil.adapters import LockstepBus
+
+    frames = tuple(CanFrame(0, can_id, bytes([can_id & 0xFF]), 2_000_000) for can_id in (1, 2, 3))
+    step = encode_message(Step(0, 2_000_000, 12_000_000, frames))
+
+    def bus_of(**kwargs: Any) -> LockstepBus:
+        client = _client_on([step])
+        assert client.next_step()
+        return LockstepBus(client, "vehicle", **kwargs)
+
+    plain = bus_of()
+    got = [plain.recv(0) for _ in range(4)]
+    assert [m.arbitration_id if m else None for m in got] == [1, 2, 3, None]
+    assert got[0] is not None and got[0].channel == "vehicle" and got[0].timestamp == 0.002
+    filtered = bus_of(can_filters=[{"can_id": 1, "can_mask": 0x7FF}])
+    first, second = filtered.recv(0), filtered.recv(0)  # frame 2 filtered out (recv(0) gives up)
+    assert first is not None and first.arbitration_id == 1 and second is None
+    logged = bus_of()
+    with caplog.at_level(LockstepBus.RECV_LOGGING_LEVEL, logger="can.bus"):
+        assert logged.recv(0) is not None
+    assert any("Received" in r.getMessage() for r in caplog.records)
+    for bus in (plain, filtered, logged):
+        bus.shutdown()
