@@ -43,6 +43,7 @@ __all__ = [
     "build_cached",
     "build_key",
     "cache_root",
+    "dask_setup",
     "find_build",
     "plant_sources",
     "start_background_build",
@@ -130,6 +131,13 @@ def use_compiled_plant() -> bool:
     sys.path.append(str(build_dir))  # mypyc's shared library is a top-level module
     plant.__path__.insert(0, str(build_dir / "plant"))
     return True
+
+
+def dask_setup(worker: object) -> None:
+    """Dask's worker preload hook (``distributed.worker.preload``): a local campaign's workers
+    step the compiled plant when the ``hil campaign`` process does (hil.campaign.executor asks
+    for it then), chosen before a task brings in any plant module."""
+    use_compiled_plant()
 
 
 def toolchain_problem() -> str | None:

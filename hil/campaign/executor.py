@@ -68,6 +68,10 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
         # the interpreter's teardown: about a second less at start and at close on 2 workers
         # (benchmarks/bench_campaign.py)
         settings["distributed.worker.multiprocessing-method"] = "forkserver"
+    import plant
+
+    if plant.compiled():  # the local workers step the plant this process steps (hil run's)
+        settings["distributed.worker.preload"] = ["hil.compiled_plant"]
     with dask.config.set(settings):
         cluster = LocalCluster(
             n_workers=n,
