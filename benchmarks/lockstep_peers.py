@@ -36,7 +36,7 @@ def _connect(address: str) -> socket.socket:
             sock.close()
             if time.monotonic() > deadline:
                 raise
-            time.sleep(0.05)
+            time.sleep(0.005)  # as the shipped clients retry
 
 
 def echo(address: str) -> int:

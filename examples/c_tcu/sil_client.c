@@ -197,7 +197,7 @@ int sil_connect(sil_client *c, const char *addr, const char *name, uint64_t tick
         if (fd == -1) return -1;
         if ((errno != ENOENT && errno != ECONNREFUSED) || monotonic_s() >= deadline)
             return fail(c, "cannot connect to %s: %s", addr, strerror(errno));
-        struct timespec nap = {0, 50 * 1000 * 1000}; /* the bench is not up yet */
+        struct timespec nap = {0, 5 * 1000 * 1000}; /* the bench is not up yet: retry in 5 ms */
         nanosleep(&nap, NULL);
     }
     /* HELLO */

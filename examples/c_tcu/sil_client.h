@@ -65,7 +65,7 @@ typedef struct {
     char error[512];
 } sil_client;
 
-/* Connect to ADDR (unix:PATH, tcp:HOST:PORT, tcp:PORT), retrying every 50 ms while nobody
+/* Connect to ADDR (unix:PATH, tcp:HOST:PORT, tcp:PORT), retrying every 5 ms while nobody
  * listens (for at most timeout_s), and shake hands.  0 on success, -1 with sil_error(). */
 int sil_connect(sil_client *c, const char *addr, const char *name, uint64_t tick_ns,
                 const char *const *buses, int n_buses, double timeout_s);

@@ -537,8 +537,13 @@ def parse_address(address: str) -> tuple[int, object]:
     raise ValueError(f"address {address!r}: unknown scheme {scheme!r} (unix or tcp)")
 
 
-def connect_socket(address: str, timeout_s: float, *, retry_s: float = 0.05) -> socket.socket:
-    """Connect to ``address``, retrying while nobody listens yet, for at most ``timeout_s``."""
+def connect_socket(address: str, timeout_s: float, *, retry_s: float = 0.005) -> socket.socket:
+    """Connect to ``address``, retrying while nobody listens yet, for at most ``timeout_s``.
+
+    Every 5 ms: a TCU started beside the bench (``hil tcu --sil`` with ``hil run``) waits for
+    the bench to listen, and what it waits past that moment is on the run's critical path (25 ms
+    on average at the 50 ms this was, 3 % of a 10 s lock-step run; issue 27); a refused connect
+    costs some microseconds."""
     family, sockaddr = parse_address(address)
     deadline = time.monotonic() + timeout_s
     while True:
