@@ -126,7 +126,10 @@ def use_compiled_plant() -> bool:
     if build_dir is None:
         return False
     names = _compiled_names(build_dir)
-    if not names or names & set(sys.modules):
+    expected = {f"plant.{p.stem}" for p in compiled_modules(plant_sources())}
+    if names != expected or not any(build_dir.glob(f"*__mypyc{EXTENSION_SUFFIXES[0]}")):
+        return False  # an incomplete build (files removed by hand): the pure plant
+    if names & set(sys.modules):
         return False
     sys.path.append(str(build_dir))  # mypyc's shared library is a top-level module
     plant.__path__.insert(0, str(build_dir / "plant"))

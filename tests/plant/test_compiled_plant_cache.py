@@ -104,6 +104,15 @@ def test_a_build_of_other_sources_is_never_used(cache: Path, tmp_path: Path) -> 
     assert build_key(edited / "plant") != build_key(ROOT / "plant")
 
 
+def test_an_incomplete_build_is_not_used(cache: Path, tmp_path: Path) -> None:
+    """A build whose files were removed by hand (a cleaner, a full disk) is not loaded."""
+    broken = tmp_path / "xdg"
+    shutil.copytree(cache, broken)
+    folder = broken / "dct-hil" / "compiled-plant" / build_key(ROOT / "plant")
+    next((folder / "plant").glob("driveline*")).unlink()
+    assert _python(["-c", PROBE], _env(broken), tmp_path) == "False False\n"
+
+
 def test_plants_are_never_mixed(cache: Path, tmp_path: Path) -> None:
     """Once a module the build compiles was imported from the sources, the pure plant stays."""
     code = "import plant.driveline\n" + PROBE
