@@ -1,8 +1,9 @@
 """Safe YAML with line numbers: every value remembers where it was written.
 
-The reader of scenarios, campaigns and TCU descriptions (below all three in the layers, so a
-TCU description is read without loading the scenario package; ``hil.scenario.source`` re-exports
-it under its old name).
+The reader of scenarios and of every configuration file :mod:`hil.config` declares (signal
+maps, TCU maps, TCU descriptions, campaigns), below all of them in the layers, so a TCU
+description is read without loading the scenario package; ``hil.scenario.source`` re-exports it
+under its old name.
 
 A scenario author who mistypes a key deserves ``scenario.yaml: line 17: timeline[3]: unknown key
 'pedel_pct'``, not a traceback.  This module composes PyYAML's event stream (from libyaml when
