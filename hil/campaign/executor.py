@@ -179,14 +179,23 @@ class Executor:
 
     def run(self, tasks: Sequence[VariantTask], *, suffix: str = "") -> list[VariantOutcome]:
         """Run ``tasks``; the outcomes in the order of ``tasks``."""
-        from distributed import as_completed
+        return self.gather(self.submit(tasks, suffix=suffix))
 
-        if not tasks:
-            return []
-        futures = {
+    def submit(self, tasks: Sequence[VariantTask], *, suffix: str = "") -> dict[Any, VariantTask]:
+        """Start ``tasks`` on the cluster and return at once (the futures, for :meth:`gather`),
+        so the caller can do its own work meanwhile."""
+        return {
             self.client.submit(run_variant, t, key=self.key(t, suffix), pure=False): t
             for t in tasks
         }
+
+    def gather(self, futures: dict[Any, VariantTask]) -> list[VariantOutcome]:
+        """Wait for :meth:`submit`'s tasks, handing each outcome to ``on_done`` as it comes;
+        the outcomes in the order the tasks were given."""
+        from distributed import as_completed
+
+        if not futures:
+            return []
         outcomes: dict[int, VariantOutcome] = {}
         try:
             for future in as_completed(list(futures)):
@@ -198,7 +207,7 @@ class Executor:
             for future in futures:
                 future.cancel()
             raise
-        return [outcomes[t.index] for t in tasks]
+        return [outcomes[t.index] for t in futures.values()]
 
 
 def _outcome_of(future: Any, task: VariantTask) -> VariantOutcome:

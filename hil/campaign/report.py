@@ -21,7 +21,7 @@ from .model import Scalar
 if TYPE_CHECKING:
     from .run import CampaignResult
 
-__all__ = ["write_report"]
+__all__ = ["figure_sections", "write_report"]
 
 _PASS = "#2e7d32"
 _FAIL = "#c62828"
@@ -44,15 +44,33 @@ img{max-width:100%}
 """
 
 
-def write_report(result: CampaignResult, path: Path, *, command: str = "") -> None:
-    """Write the report of ``result`` to ``path`` (atomically)."""
-    text = render(result, command=command)
+def write_report(
+    result: CampaignResult, path: Path, *, command: str = "", figures: dict[str, str] | None = None
+) -> None:
+    """Write the report of ``result`` to ``path`` (atomically); ``figures`` from
+    :func:`figure_sections` when drawn beforehand."""
+    text = render(result, command=command, figures=figures)
     tmp = path.with_name(f".{path.name}.tmp")
     tmp.write_text(text, encoding="utf-8")
     os.replace(tmp, path)
 
 
-def render(result: CampaignResult, *, command: str = "") -> str:
+def figure_sections(result: CampaignResult) -> dict[str, str]:
+    """The report's charts (matplotlib: most of the report's cost), which depend on the
+    variants' outcomes only: :func:`hil.campaign.run.run_campaign` draws them while the worst
+    variants rerun with plots."""
+    return {
+        "map": _map_section(result),
+        "scatter": _scatter_section(result),
+        "search": _search_section(result) if result.history else "",
+    }
+
+
+def render(
+    result: CampaignResult, *, command: str = "", figures: dict[str, str] | None = None
+) -> str:
+    if figures is None:
+        figures = figure_sections(result)
     c = result.campaign
     total = len(result.outcomes)
     passed, failed, errors = result.count("passed"), result.count("failed"), result.count("error")
@@ -86,10 +104,10 @@ def render(result: CampaignResult, *, command: str = "") -> str:
             + ", ".join(str(i) for i in result.nondeterministic)
             + " gave another result than their first run (not deterministic).</p>"
         )
-    parts.append(_map_section(result))
-    parts.append(_scatter_section(result))
+    parts.append(figures["map"])
+    parts.append(figures["scatter"])
     if result.history:
-        parts.append(_search_section(result))
+        parts.append(figures["search"])
     parts.append(_worst_section(result))
     parts.append(_variants_table(result))
     parts.append("</body></html>\n")

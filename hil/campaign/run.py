@@ -221,11 +221,15 @@ def run_campaign(
     )
     result.run_s = time.perf_counter() - start
     result.worst = rank_worst(campaign, result.outcomes)[: campaign.report.worst]
-    _keep_worst(result, executor)
-    result.wall_s = time.perf_counter() - start
-    from .report import write_report
+    from .report import figure_sections, write_report
 
-    write_report(result, out / REPORT_HTML, command=command)
+    # the report's charts need only the outcomes: drawn here while the workers rerun the
+    # worst variants with plots (the client waited idle for them before)
+    reruns = _start_worst(result, executor)
+    figures = figure_sections(result)
+    _finish_worst(result, reruns)
+    result.wall_s = time.perf_counter() - start
+    write_report(result, out / REPORT_HTML, command=command, figures=figures)
     return result
 
 
@@ -241,9 +245,18 @@ def _keep_folder(out: Path, task: VariantTask, data: bytes) -> None:
     os.replace(tmp, target)
 
 
-def _keep_worst(result: CampaignResult, executor: Executor) -> None:
-    """Rerun the worst variants with plots (unless their folder has them from a resumed run)
-    and keep their folders; a rerun must reproduce the first result (determinism)."""
+@dataclass
+class _Reruns:
+    """The worst variants' plot reruns in flight (see :func:`_start_worst`)."""
+
+    executor: Executor
+    futures: dict[Any, VariantTask]
+
+
+def _start_worst(result: CampaignResult, executor: Executor) -> _Reruns | None:
+    """Start rerunning the worst variants with plots (unless their folder has them from a
+    resumed run), to keep their folders; :func:`_finish_worst` waits for them and checks that
+    each rerun reproduced the first result (determinism)."""
     campaign = result.campaign
     tasks = []
     for index in result.worst:
@@ -252,7 +265,7 @@ def _keep_worst(result: CampaignResult, executor: Executor) -> None:
         task = build_task(campaign, index, result.values[index])
         tasks.append(replace(task, keep=True, plots=True))
     if not tasks:
-        return
+        return None
     first = {o.index: o for o in result.outcomes}
 
     def kept(task: VariantTask, outcome: VariantOutcome) -> None:
@@ -264,7 +277,13 @@ def _keep_worst(result: CampaignResult, executor: Executor) -> None:
         }:
             result.nondeterministic.append(task.index)
 
-    Executor(executor.client, kept, executor.token).run(tasks, suffix="-plots")
+    reruns = Executor(executor.client, kept, executor.token)
+    return _Reruns(reruns, reruns.submit(tasks, suffix="-plots"))
+
+
+def _finish_worst(result: CampaignResult, reruns: _Reruns | None) -> None:
+    if reruns is not None:
+        reruns.executor.gather(reruns.futures)
 
 
 def rank_worst(campaign: Campaign, outcomes: Sequence[VariantOutcome]) -> list[int]:
