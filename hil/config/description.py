@@ -12,7 +12,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
 
 from hil.config.schema import (
     Choice,
@@ -32,7 +31,7 @@ from hil.config.schema import (
 )
 from hil.yaml_source import Node, closest
 
-__all__ = ["DESCRIPTION", "DTC_BEHAVIOUR", "FIELD_TYPES", "INTEGER_TYPES", "MAX_MS"]
+__all__ = ["DESCRIPTION", "FIELD_TYPES", "INTEGER_TYPES", "MAX_MS"]
 
 MAX_MS = 600_000.0
 INTEGER_TYPES = ("uint8", "uint16", "uint32", "int8", "int16", "int32")
@@ -309,8 +308,3 @@ DESCRIPTION = Table(
     ),
     "What the verdict trusts about a TCU (docs/tcu-description.md).",
 )
-
-
-def section_items(value: Any) -> tuple[Any, ...]:
-    """A checked list, or () for one left out."""
-    return tuple(value) if value is not None else ()
