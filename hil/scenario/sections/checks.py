@@ -34,6 +34,9 @@ STATS = ("min", "max", "mean", "first", "last", "range")
 
 @dataclass(frozen=True)
 class Checks:
+    """The checks in the order written, and what the applicability rules need to know of
+    them (hil.scenario.applicability decides before the run which ones apply)."""
+
     checks: tuple[Check, ...]
     requires: tuple[tuple[str, tuple[str, ...]], ...]
     """(check name, capabilities) of the checks with their own ``requires:``."""
@@ -42,6 +45,8 @@ class Checks:
 
 
 def read_checks(node: Node | None, scope: CheckScope) -> Checks:
+    """``checks:``; names are unique (a default name is made from the check's kind and
+    expression, so two unnamed checks alike must be told apart with ``name:``)."""
     if node is None:
         return Checks((), (), ())
     checks: list[Check] = []
@@ -67,6 +72,7 @@ def read_checks(node: Node | None, scope: CheckScope) -> Checks:
 
 
 def _check(entry: Node, scope: CheckScope) -> Check:
+    """One entry: its kind decides the keys it may have (checked before any value is read)."""
     m = entry.mapping()
     kinds = [k for k in CHECK_KINDS if k in m]
     if len(kinds) != 1:

@@ -18,6 +18,8 @@ _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]{0,99}")
 
 @dataclass(frozen=True)
 class Header:
+    """The header's values, the duration and step in integer ns as the run counts them."""
+
     name: str
     duration_ns: int
     step_ns: int
@@ -29,6 +31,8 @@ class Header:
 
 @dataclass(frozen=True)
 class Labels:
+    """What pytest (markers, xfail) and the applicability rules (requires) read."""
+
     tags: tuple[str, ...]
     requires: tuple[str, ...]
     xfail: str

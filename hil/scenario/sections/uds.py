@@ -29,6 +29,7 @@ _POLL_KEYS = ("poll_ms",)
 def read_uds_check(
     kind: str, m: dict[str, Node], entry: Node, name: str | None, scope: CheckScope
 ) -> Check:
+    """A ``uds_response``, ``uds_dtc`` or ``uds_did`` check (``kind``) of entry ``m``."""
     if kind == "uds_response":
         return _response_check(m, entry, name, scope)
     if kind == "uds_dtc":
