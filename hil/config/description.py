@@ -103,7 +103,12 @@ DTC_BEHAVIOUR = (
         _MS,
         "how long the fault must be present before testFailed (null: not declared)",
     ),
-    Key("confirmation", _Confirmation(), "when a pending DTC is confirmed", default="immediate"),
+    Key(
+        "confirmation",
+        _Confirmation(),
+        "when confirmedDTC is set: at the first failure, or after failing in N operation cycles",
+        default="immediate",
+    ),
     Key(
         "heal_ms",
         _MS,
@@ -131,19 +136,28 @@ def _number_or_odx(s: Section) -> tuple[str | None, str] | None:
 DTC = Table(
     "dtc",
     (
-        Key("number", Integer(0x000001, 0xFFFFFE), "the 3-byte DTC number"),
-        Key("odx", Text("a DTC short name"), "the DTC by its short name in the PDX"),
+        Key(
+            "number",
+            Integer(0x000001, 0xFFFFFE),
+            "the 3-byte UDS DTC number (DTC format 0x01); each number once",
+        ),
+        Key(
+            "odx",
+            Text("a DTC short name"),
+            "with `diagnostics.odx`: the DTC's ODX short name (number and name come from the PDX)",
+        ),
         Key(
             "class",
             _Name(_vocabulary("FAULT_CLASSES"), "a fault class"),
-            "the library's fault class the DTC stands for",
+            "the library's fault class it reports; several DTCs may share one",
             required=True,
         ),
-        Key("name", Text(), "the DTC's text"),
+        Key("name", Text(), "the TCU's own name or SAE text (reports only)"),
         Key(
             "status_code",
             Either((Null(), Integer(1, 0xFFFFFFFF))),
-            "the value the `active_dtc` status field shows while this DTC is the newest active one",
+            "the value the `active_dtc` status field shows while this DTC is the newest active "
+            "one; each code once",
         ),
         *DTC_BEHAVIOUR,
     ),
@@ -151,8 +165,13 @@ DTC = Table(
 )
 
 _FIELD_HEAD = (
-    Key("name", Text(), "the field's name", required=True),
-    Key("type", Choice(FIELD_TYPES), "the field's encoding", required=True),
+    Key(
+        "name",
+        Text(),
+        "the field's name (`uds_did: gear`, `field: actual`; snapshot keys `gear.actual`)",
+        required=True,
+    ),
+    Key("type", Choice(FIELD_TYPES), "the coding (integers big-endian)", required=True),
 )
 
 
@@ -165,9 +184,19 @@ def _scale_not_zero(s: Section) -> tuple[str | None, str] | None:
 _NUMERIC = (
     Key("scale", Number(), "physical = raw * scale + offset", default=1.0),
     Key("offset", Number(), "physical = raw * scale + offset", default=0.0),
-    Key("unit", Text(), "the physical unit"),
-    Key("min", Number(), "the smallest physical value (within the type's range)"),
-    Key("max", Number(), "the largest physical value (within the type's range)"),
+    Key("unit", Text(), "the physical unit (reports)"),
+    Key(
+        "min",
+        Number(),
+        "the smallest physical value the TCU accepts (writes) or reports; within what the coding "
+        "holds",
+    ),
+    Key(
+        "max",
+        Number(),
+        "the largest physical value the TCU accepts (writes) or reports; within what the coding "
+        "holds",
+    ),
 )
 FIELD_NUMERIC = Table(
     "did field (integer)",
@@ -178,14 +207,14 @@ FIELD_BITS = Table(
     "did field (bits)",
     (
         *_FIELD_HEAD,
-        Key("bits", Integer(1, 32), "the field's width in bits", required=True),
+        Key("bits", Integer(1, 32), "bits of an unsigned bit field", required=True),
         *_NUMERIC,
     ),
     rules=(Rule("`scale` is not 0.", _scale_not_zero),),
 )
 FIELD_ASCII = Table(
     "did field (ascii)",
-    (*_FIELD_HEAD, Key("length", Integer(1, 255), "the text's length in bytes", required=True)),
+    (*_FIELD_HEAD, Key("length", Integer(1, 255), "characters", required=True)),
 )
 
 
@@ -199,27 +228,46 @@ FIELD = Either((FIELD_NUMERIC, FIELD_BITS, FIELD_ASCII), pick=_field_kind)
 DID = Table(
     "did",
     (
-        Key("name", Text(), "a DID name of the library (or, with `role`, any name)", required=True),
-        Key("role", _Name(_vocabulary("DID_ROLES"), "a DID role"), "what the DID is for"),
-        Key("did", Integer(0, 0xFFFF), "the 2-byte DID number"),
-        Key("odx", Text("a DID short name"), "the DID by its short name in the PDX"),
-        Key("writable", Flag(), "WriteDataByIdentifier writes it"),
+        Key(
+            "name",
+            Text(),
+            "the library's name for it; with `role`, the TCU's own name",
+            required=True,
+        ),
+        Key(
+            "role",
+            _Name(_vocabulary("DID_ROLES"), "a DID role"),
+            "`calibration`: a writable numeric calibration DID the library writes and reads back",
+        ),
+        Key("did", Integer(0, 0xFFFF), "the data identifier; each once"),
+        Key(
+            "odx",
+            Text("a DID short name"),
+            "with `diagnostics.odx`: the short name of its ReadDataByIdentifier service in the "
+            "PDX (DID and layout from there)",
+        ),
+        Key(
+            "writable",
+            Flag(),
+            "0x2E may write it (default: with `role: calibration`, or as the PDX says)",
+        ),
         Key(
             "write_sessions",
             ListOf(Integer(1, 0x7F), min_items=0),
-            "the sessions it may be written in",
+            "sessions a write is accepted in (default: every declared session)",
         ),
-        Key("fields", ListOf(FIELD), "the DID's layout, field by field"),
+        Key("fields", ListOf(FIELD), "the layout, in order (required unless the PDX gives it)"),
     ),
 )
 SNAPSHOT = Table(
     "snapshot record",
     (
-        Key("record", Integer(0x01, 0xFE), "the snapshot record number", required=True),
+        Key("record", Integer(0x01, 0xFE), "the DTCSnapshotRecordNumber", required=True),
         Key(
             "dids",
             ListOf(Either((Text("a DID name"), Integer(0, 0xFFFF))), min_items=0),
-            "the DIDs the record holds (by name or number)",
+            "the DIDs the record holds, in order; each a DID of `dids` (its layout decodes the "
+            "record)",
             required=True,
         ),
     ),
@@ -227,12 +275,22 @@ SNAPSHOT = Table(
 TIMING = Table(
     "timing",
     (
-        Key("p2_ms", Number(1.0, 10_000.0, unit="ms"), "P2 server", default=50.0),
-        Key("p2_star_ms", Number(1.0, 100_000.0, unit="ms"), "P2* server", default=5000.0),
+        Key(
+            "p2_ms",
+            Number(1.0, 10_000.0, unit="ms"),
+            "P2server_max: the server answers (or sends 0x78) within this",
+            default=50.0,
+        ),
+        Key(
+            "p2_star_ms",
+            Number(1.0, 100_000.0, unit="ms"),
+            "P2*server_max: the final answer after a 0x78 comes within this",
+            default=5000.0,
+        ),
         Key(
             "s3_ms",
             Either((Null(), Number(1.0, 100_000.0, unit="ms"))),
-            "S3 server (null: no timeout)",
+            "S3server: a non-default session without a request ends after this (`null`: never)",
             default=5000.0,
         ),
     ),
@@ -240,8 +298,18 @@ TIMING = Table(
 ODX = Table(
     "odx",
     (
-        Key("pdx", Text("a PDX file"), "the PDX (relative to the description)", required=True),
-        Key("variant", Text("a variant"), "the ECU variant's short name", required=True),
+        Key(
+            "pdx",
+            Text("a PDX file"),
+            "the PDX (an ODX 2.2 container), relative to the description",
+            required=True,
+        ),
+        Key(
+            "variant",
+            Text("a variant"),
+            "the diagnostic layer (an ECU variant, or any layer) to read",
+            required=True,
+        ),
     ),
 )
 _SUBFUNCTIONS = Either(
@@ -250,18 +318,28 @@ _SUBFUNCTIONS = Either(
 DIAGNOSTICS = Table(
     "diagnostics",
     (
-        Key("odx", ODX, "read DTCs, DIDs, services and sessions from a PDX (odxtools)"),
-        Key("sessions", ListOf(Integer(1, 0x7F), min_items=0), "the sessions served"),
+        Key(
+            "odx",
+            ODX,
+            "read DTCs, DIDs, snapshots, sessions and services from an ODX/PDX file (odxtools)",
+        ),
+        Key(
+            "sessions",
+            ListOf(Integer(1, 0x7F), min_items=0),
+            "sessions 0x10 switches to; 0x01 (default session) is always one; each session "
+            "control sub-function must be one",
+        ),
         Key(
             "services",
             MapOf(_SUBFUNCTIONS, name="SERVICE", names=_service_names),
-            "the services served, each with its sub-functions (required without `odx`)",
+            "what the server serves, each with its sub-functions (`[]` for a service without); "
+            "required unless `odx` gives them",
         ),
-        Key("timing", TIMING, "the server's timing"),
+        Key("timing", TIMING, "P2, P2* and S3"),
         Key(
             "aging_cycles",
             Integer(1, 255),
-            "operation cycles without failure that erase a confirmed DTC",
+            "operation cycles without failure that erase a confirmed DTC (aging checks need it)",
             nullable=True,
         ),
         Key(
@@ -270,39 +348,51 @@ DIAGNOSTICS = Table(
             "the status bits the server supports (0x19 answers)",
             default=0xFF,
         ),
-        Key("dtc_defaults", BEHAVIOUR, "defaults of every DTC's behaviour"),
-        Key("dtcs", ListOf(DTC, min_items=0), "the DTCs", nullable=True),
-        Key("dids", ListOf(DID, min_items=0), "the DIDs", nullable=True),
-        Key("snapshots", ListOf(SNAPSHOT, min_items=0), "the snapshot records", nullable=True),
+        Key(
+            "dtc_defaults",
+            BEHAVIOUR,
+            "`debounce_ms`, `confirmation`, `heal_ms`, `latched`, `warning_lamp` for every DTC "
+            "that does not give its own",
+        ),
+        Key("dtcs", ListOf(DTC, min_items=0), "the DTC catalogue", nullable=True),
+        Key(
+            "dids", ListOf(DID, min_items=0), "the DIDs the library reads or writes", nullable=True
+        ),
+        Key(
+            "snapshots",
+            ListOf(SNAPSHOT, min_items=0),
+            "snapshot records (0x19 0x04) and the DIDs each holds, in order",
+            nullable=True,
+        ),
     ),
 )
 DESCRIPTION = Table(
     "TCU description",
     (
-        Key("tcu_description", Choice((1,)), "the format's version", required=True),
-        Key("name", Text(), "the TCU's name", required=True),
+        Key("tcu_description", Choice((1,)), "format version; `1`", required=True),
+        Key("name", Text(), "the TCU's name in reports and not-applicable reasons", required=True),
         Key(
             "capabilities",
             _names("CAPABILITIES", "a capability"),
-            "what the TCU does",
+            "behaviours the TCU has; a scenario's `requires:` needs each",
             nullable=True,
         ),
         Key(
             "limp_home",
             _Name(_vocabulary("LIMP_HOME_KINDS"), "a limp-home kind"),
-            "what its limp home is",
+            "what the TCU's limp home does",
             nullable=True,
         ),
         Key(
             "status_fields",
             _names("STATUS_FIELDS", "a status field"),
-            "the status the TCU sends",
+            "fields of the TCU's status its TCU map carries",
             nullable=True,
         ),
         Key(
             "diagnostics",
             Either((Choice(("none",)), DIAGNOSTICS)),
-            "its UDS server (`none`: none)",
+            "its UDS server; `none`: it serves no UDS, every UDS check is not applicable",
             required=True,
         ),
     ),
