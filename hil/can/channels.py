@@ -440,7 +440,9 @@ def waiting_probe(bus: can.BusABC) -> Callable[[], int] | None:
     virtual bus an empty ``recv(0)`` costs ≈ 1.1 µs (filters, the queue's lock and condition).
     Its receive queue is a ``queue.Queue`` whose ``deque`` length can be read without the
     lock (≈ 0.03 µs): frames are still taken only through ``recv``, the check only skips a
-    call that would have returned None.  The virtual bus delivers inside ``send``, so in
+    call that would have returned None.  The bench's own
+    :class:`~hil.can.inprocess.InProcessBus` (a ``VirtualBus``) keeps its frames in a deque
+    named the same way, read the same way.  A virtual bus delivers inside ``send``, so in
     virtual time the answer is exact and runs stay deterministic.  Other interfaces (sockets,
     drivers) return None: poll them with ``recv(0)``.
     """
