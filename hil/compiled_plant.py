@@ -17,8 +17,9 @@ built.  Nothing is ever written beside the sources.
   otherwise the first ``hil run`` at a terminal that finds none starts one in the background
   (a detached, niced process; one at a time, under a lock) and runs on the pure plant, and the
   runs after it finish use it (a run from a script or a test suite never starts a compiler
-  behind its caller's back: there the install step builds it).  Without mypyc (the ``dev``
-  extra), a C compiler or the Python headers nothing is built and the pure plant runs.
+  behind its caller's back: there the install step builds it).  Without mypyc (it comes with
+  mypy, one of dct-hil's dependencies), a C compiler or the Python headers nothing is built and
+  the pure plant runs.
 * **how it is used**: :func:`use_compiled_plant`, called by the ``hil`` process before any
   plant module that mypyc compiles is imported, puts the build's ``plant`` folder first on the
   ``plant`` package's ``__path__`` (its compiled modules are found before the sources; the

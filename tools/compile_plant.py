@@ -17,7 +17,7 @@ a ``.py`` someone edits).  ``tests/plant/test_compiled_plant.py`` holds it to th
 for bit.  Which modules: every module a plant step runs; ``plant.interface``, ``plant.loader``
 and ``plant.input_numbers`` stay Python (:data:`hil.compiled_plant.PYTHON_MODULES`).
 
-Needs mypyc (it comes with mypy: the ``dev`` extra), a C compiler and the Python headers.  A
+Needs mypyc (it comes with mypy, a dependency of dct-hil), a C compiler and the Python headers.  A
 build that fails says so in one line (exit 2) and leaves no half-built folder behind.
 """
 
