@@ -111,21 +111,29 @@ def schema_tables(spec: str) -> list[tuple[str, object]]:
 
 def key_sections() -> list[tuple[str, list[tuple[str, str, str, tuple[str, ...]]]]]:
     """(file kind, [(section, code that accepts it, page that explains it, keys)]) per kind."""
-    from hil.scenario import loader as scenario
+    from hil.scenario.loader import TOP_KEYS
+    from hil.scenario.sections.checks import CHECK_KINDS, STATS
+    from hil.scenario.sections.faults import (
+        ACTUATOR_PARAMS,
+        CAN_PARAMS,
+        FAULT_COMMON,
+        SENSOR_PARAMS,
+    )
+    from hil.scenario.sections.limits import VALIDATOR_KEYS
+    from hil.scenario.sections.timeline import TIMELINE_KEYS
+    from hil.scenario.sections.windows import CALIBRATED_KEYS, WINDOW_KEYS
     from hil.scenario.uds_actions import UDS_ACTION_KEYS
 
     sc = "reference/scenario-format.md"
+    fault_tables = (CAN_PARAMS, SENSOR_PARAMS, ACTUATOR_PARAMS)
     faults = sorted(
         {
-            *scenario._FAULT_COMMON,
-            *(k for table in (scenario._CAN_PARAMS, scenario._SENSOR_PARAMS,
-                              scenario._ACTUATOR_PARAMS)
-              for req, opt in table.values() for k in (*req, *opt)),
+            *FAULT_COMMON,
+            *(k for table in fault_tables for req, opt in table.values() for k in (*req, *opt)),
         }
     )
-    kinds = sorted({*scenario._CAN_PARAMS, *scenario._SENSOR_PARAMS, *scenario._ACTUATOR_PARAMS})
-    checks = (*scenario._CHECK_KINDS, *scenario._VALIDATOR_KEYS, *scenario._WINDOW_KEYS,
-              *scenario._CALIBRATED_KEYS, "name", "stat")
+    kinds = sorted({kind for table in fault_tables for kind in table})
+    checks = (*CHECK_KINDS, *VALIDATOR_KEYS, *WINDOW_KEYS, *CALIBRATED_KEYS, "name", "stat")
     schema_kinds = [
         (heading, [
             (f"{label}: {path or 'top level'}", spec.replace(":", "."), doc,
@@ -136,14 +144,15 @@ def key_sections() -> list[tuple[str, list[tuple[str, str, str, tuple[str, ...]]
     ]
     return [
         ("Scenario file", [
-            ("scenario: top level", "hil.scenario.loader.TOP_KEYS", sc, scenario.TOP_KEYS),
-            ("timeline: entry", "hil.scenario.loader", sc, scenario._TIMELINE_KEYS),
+            ("scenario: top level", "hil.scenario.loader.TOP_KEYS", sc, TOP_KEYS),
+            ("timeline: entry", "hil.scenario.sections.timeline.TIMELINE_KEYS", sc,
+             TIMELINE_KEYS),
             ("timeline: uds action", "hil.scenario.uds_actions.UDS_ACTION_KEYS", sc,
              tuple(UDS_ACTION_KEYS)),
-            ("faults: entry", "hil.scenario.loader", sc, tuple(faults)),
-            ("faults: kind", "hil.scenario.loader", sc, tuple(kinds)),
-            ("checks: entry", "hil.scenario.loader", sc, tuple(dict.fromkeys(checks))),
-            ("measure: statistic", "hil.scenario.loader", sc, scenario._STATS),
+            ("faults: entry", "hil.scenario.sections.faults", sc, tuple(faults)),
+            ("faults: kind", "hil.scenario.sections.faults", sc, tuple(kinds)),
+            ("checks: entry", "hil.scenario.sections.checks", sc, tuple(dict.fromkeys(checks))),
+            ("measure: statistic", "hil.scenario.sections.checks.STATS", sc, STATS),
         ]),
         *schema_kinds,
     ]

@@ -23,16 +23,14 @@ from hil.signal_map import load_signal_map
 
 from .model import Scenario
 from .sections.allow import read_allow
-from .sections.checks import CHECK_KINDS, STATS, read_checks
+from .sections.checks import read_checks
 from .sections.context import Section, relative
-from .sections.faults import ACTUATOR_PARAMS, CAN_PARAMS, FAULT_COMMON, SENSOR_PARAMS, read_faults
+from .sections.faults import read_faults
 from .sections.header import read_header, read_labels
-from .sections.limits import VALIDATOR_KEYS
 from .sections.scope import CheckScope
 from .sections.tcu import read_buses, read_diagnostics, read_fmus, read_tcu
-from .sections.timeline import TIMELINE_KEYS, read_road, read_timeline
+from .sections.timeline import read_road, read_timeline
 from .sections.uds import check_uds_labels
-from .sections.windows import CALIBRATED_KEYS, WINDOW_KEYS
 from .signals import SignalNames
 from .source import Node, load_yaml_text, read_scenario_text
 
@@ -62,12 +60,6 @@ TOP_KEYS = (
     "diagnostics",
     "fmus",
 )
-# The sections' key tables under the names tools/docs_site.py (the key index) reads here.
-_TIMELINE_KEYS = TIMELINE_KEYS
-_CAN_PARAMS, _SENSOR_PARAMS, _ACTUATOR_PARAMS = CAN_PARAMS, SENSOR_PARAMS, ACTUATOR_PARAMS
-_FAULT_COMMON = FAULT_COMMON
-_CHECK_KINDS, _STATS = CHECK_KINDS, STATS
-_VALIDATOR_KEYS, _WINDOW_KEYS, _CALIBRATED_KEYS = VALIDATOR_KEYS, WINDOW_KEYS, CALIBRATED_KEYS
 
 
 def is_scenario_file(path: Path) -> bool:

@@ -4,7 +4,7 @@ A library scenario cannot know how long a customer TCU debounces a fault or how 
 cycles it takes to age a DTC out; the TCU description says so (:mod:`hil.description`).  So a
 check states only its *reaction budget* (``reaction_ms``: what the TCU may take beyond its own
 calibration -- its detection of the fault, its task cycle, the bench's poll) and which
-calibrated instant the window hangs on; :func:`hil.scenario.applicability.resolve_checks` turns
+calibrated instant the window hangs on; :func:`hil.scenario.applicability.resolve` turns
 that into bounds once the description is known, or makes the check not applicable when the
 description does not declare the calibration.  scenarios/README.md ("Windows that follow the
 TCU's calibration") gives the rules per check kind.

@@ -4,8 +4,7 @@ Each shortcut is checked against the code it replaces: ``Frame.data_frame`` / it
 ``can.Message``; the recorder's one-struct BLF object against ``BLFWriter.on_message_received``;
 ``BusReceiver.poll``'s skip against scanning every supervisor every time; the virtual-bus
 "anything waiting?" probe against ``recv(0)``; the real-time clock's guard (naps, then a spin
-without system calls).  Run: ``python -m pytest benchmarks/test_fast_paths.py -q`` (meant to
-move to tests/can/).
+without system calls).  Run: ``python -m pytest tests/can/test_fast_paths.py -q``.
 """
 
 from __future__ import annotations

@@ -60,7 +60,8 @@ ACTUATOR_PARAMS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "clutch_overheat": (("clutch", "heat_w"), ()),
 }
 FAULT_COMMON = ("start_s", "duration_s", "label")
-#: What the bench can do to a frame it receives from the TCU (hil/bench.py ``_rx_fault``).
+#: What the bench can do to a frame it receives from the TCU
+#: (:class:`hil.bench.can_faults.RxFaults`).
 RX_KINDS = ("stop", "drop", "delay", "bad_crc", "bad_dlc")
 
 
