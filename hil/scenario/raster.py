@@ -11,9 +11,9 @@ and legends), so what they need is small and is drawn here straight into a Pillo
   clips to the axes) and box-filtered down, then painted in its colour through the mask;
   dashes follow matplotlib's patterns (scaled by the line width), non-finite samples break
   the line, as in matplotlib;
-* ticks are matplotlib's ``MaxNLocator`` rule (steps 1, 2, 2.5, 5, 10; as many as the axis
-  length allows, at most 9 intervals), limits the data's with 5 % margins, labels with the
-  decimals the step needs and a true minus sign;
+* ticks are matplotlib's ``MaxNLocator`` rule (steps 1, 2, 2.5, 5, 10; the intervals the axis
+  length allows, at most 9), limits the data's with 5 % margins, labels with the decimals the
+  step needs and a true minus sign;
 * text is FreeType through Pillow, in the DejaVu Sans that ships with matplotlib (the same
   face the pages had), sizes in points at the page's dpi.
 
@@ -108,16 +108,19 @@ def _font_file() -> Path:
 
 
 def nice_ticks(lo: float, hi: float, max_intervals: int) -> list[float]:
-    """Ticks of ``[lo, hi]`` as matplotlib's ``MaxNLocator`` places them: the smallest step of
-    1, 2, 2.5, 5 or 10 times a power of ten giving at most ``max_intervals`` intervals."""
+    """The ticks of ``[lo, hi]`` matplotlib's ``MaxNLocator(nbins=max_intervals, steps=[1, 2,
+    2.5, 5, 10])`` shows: the smallest step of 1, 2, 2.5, 5 or 10 times a power of ten that is at
+    least ``(hi - lo) / max_intervals``, a smaller one only if it would show fewer than two
+    ticks (``tests/scenario/test_raster.py`` holds it to matplotlib's own locator)."""
     if not hi > lo:
         return [lo]
     raw = (hi - lo) / max(1, max_intervals)
     scale = 10.0 ** math.floor(math.log10(raw))
-    for base in (1.0, 2.0, 2.5, 5.0, 10.0):
-        step = base * scale
+    steps = [base * scale for base in (0.1, 0.2, 0.25, 0.5, 1.0, 2.0, 2.5, 5.0, 10.0, 20.0)]
+    first_large = next(i for i, step in enumerate(steps) if step >= raw * (1 - 1e-12))
+    for step in reversed(steps[: first_large + 1]):
         first, last = math.ceil(lo / step - 1e-9), math.floor(hi / step + 1e-9)
-        if last - first <= max_intervals:
+        if last - first >= 1:
             break
     return [round(k * step, 12) for k in range(first, last + 1)]  # 3.4, not 3.4000000000000004
 

@@ -24,6 +24,27 @@ def test_ticks_follow_matplotlibs_max_n_locator() -> None:
     assert nice_ticks(2.0, 2.0, 5) == [2.0]
 
 
+def test_ticks_are_the_ones_matplotlibs_locator_shows_on_random_ranges() -> None:
+    """The pages kept matplotlib's ticks when they left matplotlib: held to its locator itself
+    (a test-only import) on ranges of every size and place."""
+    from matplotlib.ticker import MaxNLocator
+
+    rng = np.random.default_rng(29)
+    for _ in range(2000):
+        span = float(rng.uniform(0.01, 2000.0)) * 10.0 ** int(rng.integers(-3, 2))
+        lo = float(rng.uniform(-1000.0, 1000.0)) * 10.0 ** int(rng.integers(-3, 3))
+        hi, intervals = lo + span, int(rng.integers(1, 10))
+        locator = MaxNLocator(nbins=intervals, steps=[1, 2, 2.5, 5, 10])
+        shown = [
+            t for t in locator.tick_values(lo, hi) if lo - 1e-9 * span <= t <= hi + 1e-9 * span
+        ]
+        assert np.allclose(nice_ticks(lo, hi, intervals), shown, rtol=1e-9, atol=1e-9 * span), (
+            lo,
+            hi,
+            intervals,
+        )
+
+
 def test_labels_have_the_decimals_of_their_step_and_a_true_minus() -> None:
     assert tick_labels([-7.5, -5.0, -2.5, 0.0, 2.5]) == ["−7.5", "−5.0", "−2.5", "0.0", "2.5"]
     assert tick_labels([0, 500, 1000]) == ["0", "500", "1000"]
