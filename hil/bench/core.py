@@ -38,7 +38,7 @@ from hil.recorder_mf4 import Mf4Recorder
 from hil.signal_map import SignalMap, load_signal_map
 from hil.uds.addressing import UdsAddressing
 from plant import Plant, PlantConfigError, load_vehicle
-from plant.interface import ActuatorFaults, PlantInputs, Sensors
+from plant.interface import PlantInputs, Sensors
 
 __all__ = ["Bench"]
 
@@ -211,10 +211,6 @@ class Bench:
     @property
     def sensors(self) -> Sensors:
         return cast(Sensors, self.plant.sensors())
-
-    @property
-    def actuator_faults(self) -> ActuatorFaults:
-        return cast(ActuatorFaults, self.plant.faults)
 
     def run(self, duration_ns: int, *, should_stop: Callable[[], bool] | None = None) -> None:
         """Step until ``duration_ns`` of bench time has passed (or ``should_stop()``)."""

@@ -26,7 +26,6 @@ __all__ = ["ResultsFile", "columns", "format_value", "read_results"]
 
 RESULTS_CSV = "results.csv"
 _FIXED = ("variant", "status", "passed", "seed")
-RESERVED = (*_FIXED, "error")
 NOT_APPLICABLE = "n/a"
 """A check's ``passed: NAME`` cell when the check did not apply to the TCU under test."""
 MAX_ERROR_CHARS = 2_000

@@ -17,7 +17,6 @@ import traceback
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from .margins import check_margin
 from .variants import VariantTask, write_documents
@@ -129,15 +128,3 @@ def unzip_folder(data: bytes, target: Path) -> list[str]:
             out.write_bytes(z.read(info))
             names.append(rel)
     return names
-
-
-def outcome_record(outcome: VariantOutcome) -> dict[str, Any]:
-    """The outcome without its zip (for logs and tests)."""
-    return {
-        "index": outcome.index,
-        "seed": outcome.seed,
-        "status": outcome.status,
-        "metrics": dict(outcome.metrics),
-        "checks": [c.__dict__ for c in outcome.checks],
-        "error": outcome.error,
-    }

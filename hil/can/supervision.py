@@ -419,10 +419,6 @@ class BusReceiver:
         return sup if sup is not None else self._supervisors[frame_id | _EXTENDED_KEY]
 
     @property
-    def supervisors(self) -> dict[int, MessageSupervisor]:
-        return dict(self._supervisors)
-
-    @property
     def counts(self) -> dict[str, object]:
         """``{"received", "accepted", "rejected": {reason: n}, "lost_frames",
         "messages": {name: {"accepted", "rejected", "lost_frames"}}}``;

@@ -47,11 +47,6 @@ class ShaftRails:
         self._attempt_ns: int | None = None
         self._withdraw_ns: int | None = None
 
-    def in_neutral(self, positions: list[float]) -> bool:
-        band = self._band
-        a, b = self.rail_ids
-        return abs(positions[a]) < band and abs(positions[b]) < band
-
     def read_engaged(self, positions: list[float]) -> int:
         """Update and return the engaged gear from the fork positions."""
         thr = self._threshold

@@ -2,10 +2,10 @@
 
 :class:`UdsTester` runs one request at a time (UDS is half duplex per tester), as a queue of
 :class:`Exchange` s.  Requests are built by the caller with udsoncan's service classes
-(:mod:`hil.uds.requests`) or given as raw bytes; responses are parsed with
-``udsoncan.Response.from_payload`` and kept as bytes.  Time comes from ``now_ns`` and frames
-from :meth:`UdsTester.on_frame`, so the tester never reads the wall clock and runs the same in
-virtual time (stepped by the bench) and in real time.
+(:mod:`hil.uds.requests`) or given as raw bytes; responses are kept as bytes (the checks parse
+them with ``udsoncan.Response.from_payload``, :mod:`hil.scenario.uds_checks`).  Time comes
+from ``now_ns`` and frames from :meth:`UdsTester.on_frame`, so the tester never reads the wall
+clock and runs the same in virtual time (stepped by the bench) and in real time.
 
 Timing, per exchange (definitions used by the reports and the ``timing: p2`` check):
 
@@ -28,7 +28,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import can
-from udsoncan import Request, Response
+from udsoncan import Response
 
 from .addressing import UdsAddressing, functional_too_long
 from .transport import IsoTpLink
@@ -118,11 +118,6 @@ class Exchange:
             else:
                 return (t - start) / 1e6
         return None
-
-    def response_object(self) -> Response | None:
-        """The final response parsed by udsoncan (None without one)."""
-        final = self.final
-        return None if final is None else Response.from_payload(final)
 
     def describe(self) -> str:
         """``positive``, ``NRC 0x31 requestOutOfRange``, ``timeout`` ... for reports."""
@@ -299,8 +294,3 @@ class UdsTester:
         self._current = None
         for listener in self.listeners:
             listener(exchange)
-
-
-def request_of(payload: bytes) -> Request:
-    """udsoncan's view of a request payload (service, subfunction, data)."""
-    return Request.from_payload(payload)
