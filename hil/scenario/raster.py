@@ -89,13 +89,19 @@ def rgb(colour: str) -> tuple[int, int, int]:
 
 @lru_cache(maxsize=16)
 def _font(size_px: float) -> ImageFont.FreeTypeFont:
+    path = _font_file()
+    if path is None:  # no matplotlib: Pillow's own FreeType face, so the plots are still drawn
+        font = ImageFont.load_default(size_px)
+        if isinstance(font, ImageFont.FreeTypeFont):
+            return font
+        raise RuntimeError("the plots need FreeType in Pillow (PIL.features.check('freetype2'))")
     # the basic layout (FreeType with kerning) is all Latin labels need, a fifth faster than
     # HarfBuzz shaping (raqm)
-    return ImageFont.truetype(str(_font_file()), size_px, layout_engine=ImageFont.Layout.BASIC)
+    return ImageFont.truetype(str(path), size_px, layout_engine=ImageFont.Layout.BASIC)
 
 
 @lru_cache(maxsize=1)
-def _font_file() -> Path:
+def _font_file() -> Path | None:
     """matplotlib's DejaVu Sans, found without importing matplotlib (which is the point)."""
     import importlib.util
 
@@ -104,7 +110,7 @@ def _font_file() -> Path:
         path = Path(folder) / "mpl-data" / "fonts" / "ttf" / "DejaVuSans.ttf"
         if path.is_file():
             return path
-    raise FileNotFoundError("DejaVuSans.ttf (shipped with matplotlib) not found")
+    return None
 
 
 def nice_ticks(lo: float, hi: float, max_intervals: int) -> list[float]:

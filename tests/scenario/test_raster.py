@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 from PIL import Image
 
 from hil.scenario.raster import CYCLE, Page, nice_ticks, rgb, tick_labels, write_png
@@ -112,3 +113,25 @@ def test_dashes_and_gaps_break_the_line(tmp_path: Path) -> None:
     assert len(starts) == 1  # one gap: samples 20-29 and the segments that touch them
     expected = 11 / 49 * (right - left) / (1 + 2 * 0.05)  # of the data's width in pixels
     assert abs(off.sum() - expected) <= 3
+
+
+def test_without_matplotlibs_font_the_pages_use_pillows_own(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The pages take matplotlib's DejaVu Sans file; without it (no matplotlib installed) they
+    are still drawn, in Pillow's built-in FreeType face."""
+    from hil.scenario import raster
+
+    raster._font.cache_clear()
+    monkeypatch.setattr(raster, "_font_file", lambda: None)
+    try:
+        page = Page(4, 2, 90)
+        (ax,) = page.subplots(1, (0.5, 0.5, 0.3, 0.4), hspace=0.0)
+        ax.plot(np.linspace(0.0, 1.0, 10), np.arange(10.0), label="line")
+        ax.set_title("title")
+        ax.legend(loc="upper left")
+        page.save(tmp_path / "p.png")
+    finally:
+        raster._font.cache_clear()
+    with Image.open(tmp_path / "p.png") as im:
+        assert (np.asarray(im) < 100).all(axis=2).sum() > 50  # text and frame drawn in black
