@@ -18,6 +18,7 @@ from typing import Protocol
 from e2e.crc import calculate_crc8 as _c_crc8
 
 __all__ = [
+    "BoundProfile",
     "Bytes",
     "Crc8SaeJ1850Profile",
     "CrcFunction",
@@ -130,7 +131,27 @@ class E2EProfile(Protocol):
         ...
 
 
-class Crc8SaeJ1850Profile:
+class BoundProfile:
+    """:meth:`compute` and :meth:`check` written once over the profile's own :meth:`bind` (the
+    concrete profiles derive from this; :class:`E2EProfile` is the interface the codec and the
+    supervision see).  ``check`` compares the one CRC byte; a profile with a wider CRC
+    overrides it."""
+
+    name: str
+
+    def compute(self, spec: E2EMessageSpec, data: Bytes, counter: int) -> int:
+        return self.bind(spec)(data, counter)
+
+    def check(self, spec: E2EMessageSpec, data: Bytes, counter: int) -> bool:
+        return (
+            len(data) > spec.crc_byte and self.compute(spec, data, counter) == data[spec.crc_byte]
+        )
+
+    def bind(self, spec: E2EMessageSpec) -> CrcFunction:
+        raise NotImplementedError
+
+
+class Crc8SaeJ1850Profile(BoundProfile):
     """AUTOSAR-style profile: CRC-8 SAE J1850 over the 16-bit data ID (low byte first) and the
     payload without its CRC byte; 4-bit alive counter 0..14."""
 
@@ -140,14 +161,6 @@ class Crc8SaeJ1850Profile:
     counter_from_signal = True
     """The counter may be wider than 4 bits: it then counts 0..2**width - 2 (top value reserved,
     as 15 is for a 4-bit counter)."""
-
-    def compute(self, spec: E2EMessageSpec, data: Bytes, counter: int) -> int:
-        return self.bind(spec)(data, counter)
-
-    def check(self, spec: E2EMessageSpec, data: Bytes, counter: int) -> bool:
-        return (
-            len(data) > spec.crc_byte and self.compute(spec, data, counter) == data[spec.crc_byte]
-        )
 
     def bind(self, spec: E2EMessageSpec) -> CrcFunction:
         # The counter is inside the payload bytes already, so it needs no separate treatment.

@@ -25,7 +25,7 @@ from e2e.p01 import (
 )
 from e2e.p02 import e2e_p02_protect
 
-from hil.can.e2e_base import Bytes, CrcFunction, E2EMessageSpec, E2EProfile
+from hil.can.e2e_base import BoundProfile, Bytes, CrcFunction, E2EMessageSpec, E2EProfile
 from hil.errors import DbcError
 
 __all__ = ["PROFILES", "AutosarP01Profile", "AutosarP02Profile"]
@@ -45,7 +45,7 @@ def _check_nibble_after_crc(name: str, spec: E2EMessageSpec, crc_byte: int) -> N
         )
 
 
-class AutosarP01Profile:
+class AutosarP01Profile(BoundProfile):
     """AUTOSAR profile 1 (``e2e.p01``), one instance per data ID mode."""
 
     counter_modulo = 15
@@ -54,14 +54,6 @@ class AutosarP01Profile:
     def __init__(self, name: str, data_id_mode: int) -> None:
         self.name = name
         self.data_id_mode = data_id_mode
-
-    def compute(self, spec: E2EMessageSpec, data: Bytes, counter: int) -> int:
-        return self.bind(spec)(data, counter)
-
-    def check(self, spec: E2EMessageSpec, data: Bytes, counter: int) -> bool:
-        return (
-            len(data) > spec.crc_byte and self.compute(spec, data, counter) == data[spec.crc_byte]
-        )
 
     def bind(self, spec: E2EMessageSpec) -> CrcFunction:
         _check_nibble_after_crc(self.name, spec, -1)
@@ -75,20 +67,12 @@ class AutosarP01Profile:
         return crc
 
 
-class AutosarP02Profile:
+class AutosarP02Profile(BoundProfile):
     """AUTOSAR profile 2 (``e2e.p02``): the DataIDList entry of the counter in the CRC."""
 
     name = "autosar_p02"
     counter_modulo = 16
     counter_bits = 4
-
-    def compute(self, spec: E2EMessageSpec, data: Bytes, counter: int) -> int:
-        return self.bind(spec)(data, counter)
-
-    def check(self, spec: E2EMessageSpec, data: Bytes, counter: int) -> bool:
-        return (
-            len(data) > spec.crc_byte and self.compute(spec, data, counter) == data[spec.crc_byte]
-        )
 
     def bind(self, spec: E2EMessageSpec) -> CrcFunction:
         _check_nibble_after_crc(self.name, spec, 0)

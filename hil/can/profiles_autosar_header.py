@@ -33,7 +33,7 @@ from e2e.p06 import e2e_p06_protect
 from e2e.p07 import e2e_p07_protect
 from e2e.p11 import E2E_P11_DATAID_BOTH, E2E_P11_DATAID_NIBBLE, e2e_p11_protect
 
-from hil.can.e2e_base import Bytes, CrcFunction, E2EMessageSpec, E2EProfile, crc_of
+from hil.can.e2e_base import BoundProfile, Bytes, CrcFunction, E2EMessageSpec, E2EProfile, crc_of
 from hil.errors import DbcError
 
 __all__ = ["PROFILES", "AutosarHeaderProfile", "HeaderLayout"]
@@ -62,7 +62,7 @@ class HeaderLayout:
     """P11 nibble mode: the counter byte's high nibble carries the data ID's high nibble."""
 
 
-class AutosarHeaderProfile:
+class AutosarHeaderProfile(BoundProfile):
     """One AUTOSAR profile with a header at an offset: ``protect`` is autosar-e2e's routine."""
 
     def __init__(self, name: str, layout: HeaderLayout, protect: Protect, **options: int) -> None:
@@ -82,9 +82,6 @@ class AutosarHeaderProfile:
     def offset(self, spec: E2EMessageSpec) -> int:
         """The header's offset in the payload (from where the CRC signal sits)."""
         return spec.crc_byte - self.layout.crc_at
-
-    def compute(self, spec: E2EMessageSpec, data: Bytes, counter: int) -> int:
-        return self.bind(spec)(data, counter)
 
     def check(self, spec: E2EMessageSpec, data: Bytes, counter: int) -> bool:
         end = spec.crc_byte + spec.crc_bits // 8

@@ -25,6 +25,7 @@ from collections.abc import Mapping, Sequence
 from types import MappingProxyType
 
 from hil.can.e2e_base import (
+    BoundProfile,
     Bytes,
     CrcFunction,
     E2EMessageSpec,
@@ -80,7 +81,7 @@ VW_DATA_ID_LISTS: Mapping[int, tuple[int, ...]] = MappingProxyType(
 )
 
 
-class VwCrc8Profile:
+class VwCrc8Profile(BoundProfile):
     """CRC-8H2F over the payload without its CRC byte, then the magic byte of the counter.
 
     ``data_id_lists`` maps a data ID to its 16 magic bytes (default :data:`VW_DATA_ID_LISTS`);
@@ -105,14 +106,6 @@ class VwCrc8Profile:
 
     def __repr__(self) -> str:
         return f"VwCrc8Profile({self.name!r}, {len(self.data_id_lists)} data IDs)"
-
-    def compute(self, spec: E2EMessageSpec, data: Bytes, counter: int) -> int:
-        return self.bind(spec)(data, counter)
-
-    def check(self, spec: E2EMessageSpec, data: Bytes, counter: int) -> bool:
-        return (
-            len(data) > spec.crc_byte and self.compute(spec, data, counter) == data[spec.crc_byte]
-        )
 
     def bind(self, spec: E2EMessageSpec) -> CrcFunction:
         magic = spec.data_id_list or self.data_id_lists.get(spec.data_id)
