@@ -31,12 +31,24 @@ from hil.config.schema import (
 )
 from hil.yaml_source import Node, closest
 
-__all__ = ["DESCRIPTION", "FIELD_TYPES", "INTEGER_TYPES", "MAX_MS"]
+__all__ = ["DESCRIPTION", "FIELD_TYPES", "INTEGER_TYPES", "MAX_MS", "read_name"]
 
 MAX_MS = 600_000.0
 INTEGER_TYPES = ("uint8", "uint16", "uint32", "int8", "int16", "int32")
 """The integer field types (hil.description.codec.INTEGER_FORMATS: the same names)."""
 FIELD_TYPES = (*INTEGER_TYPES, "ascii", "bits")
+
+
+def read_name(node: Node, names: Mapping[str, str], what: str) -> str:
+    """``node``'s string value if it is one of ``names``, else the error naming ``what`` (with
+    the closest name as a hint): the schema's vocabulary keys and the loader's DID names."""
+    value = node.value
+    if isinstance(value, str) and value in names:
+        return value
+    hint = closest(str(value), list(names)) if isinstance(value, str) else None
+    suggestion = f" (did you mean {hint!r}?)" if hint else ""
+    shown = repr(value) if isinstance(value, str) else str(value)
+    node.fail(f"{shown} is not {what}{suggestion}; see docs/tcu-description.md")
 
 
 def _vocabulary(name: str) -> Callable[[], Mapping[str, str]]:
@@ -63,14 +75,7 @@ class _Name(Kind):
     what: str
 
     def read(self, node: Node) -> str:
-        names = self.table()
-        value = node.value
-        if isinstance(value, str) and value in names:
-            return value
-        hint = closest(str(value), list(names)) if isinstance(value, str) else None
-        suggestion = f" (did you mean {hint!r}?)" if hint else ""
-        shown = repr(value) if isinstance(value, str) else str(value)
-        node.fail(f"{shown} is not {self.what}{suggestion}; see docs/tcu-description.md")
+        return read_name(node, self.table(), self.what)
 
     def describe(self) -> str:
         return f"{self.what} (docs/tcu-description.md's vocabulary)"

@@ -17,7 +17,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
-from hil.config.description import DESCRIPTION
+from hil.config.description import DESCRIPTION, read_name
 from hil.config.schema import Section
 from hil.description.codec import INTEGER_FORMATS, raw_range
 from hil.description.model import (
@@ -106,17 +106,6 @@ def load_description_text(text: str, path: Path, source: str | None = None) -> T
         if isinstance(exc, DescriptionError):
             raise
         raise DescriptionError(str(exc)) from None
-
-
-def _name_of(node: Node, table: Mapping[str, str], what: str) -> str:
-    """``node``'s string value if it is a name of ``table``, else the error naming ``what``."""
-    value = node.value
-    if isinstance(value, str) and value in table:
-        return value
-    hint = closest(str(value), list(table)) if isinstance(value, str) else None
-    suggestion = f" (did you mean {hint!r}?)" if hint else ""
-    shown = repr(value) if isinstance(value, str) else str(value)
-    node.fail(f"{shown} is not {what}{suggestion}; see docs/tcu-description.md")
 
 
 def _hint(word: str, options: Iterable[str]) -> str:
@@ -291,7 +280,7 @@ class _Parser:
                     )
                 calibration = m.at("role")
             else:
-                name = _name_of(name_node, DID_NAMES, "a DID name of the library")
+                name = read_name(name_node, DID_NAMES, "a DID name of the library")
             if name in by_name:
                 name_node.fail(f"DID {name} given twice (first on line {by_name[name].line})")
             by_name[name] = name_node
