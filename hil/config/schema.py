@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from typing import Any, NoReturn
 
 from hil.errors import ConfigError, ScenarioError
-from hil.yaml_source import Node
+from hil.yaml_source import Node, closest
 
 __all__ = [
     "Choice",
@@ -460,6 +460,16 @@ class Either(Kind):
         fits = [k for k in self.options if k.shape in (shape, "any")]
         if not fits:
             node.fail(f"expected {' or '.join(k.describe() for k in self.options)}")
+        if len(fits) == 1 and len(self.options) > 1 and isinstance(fits[0], (Choice, Off)):
+            # a word that is none of the words: name the other forms too (``design: random``
+            # is wrong because random takes a COUNT, not because grid is the only design)
+            try:
+                return fits[0].read(node)
+            except ScenarioError:
+                words = [str(o) for k in self.options if isinstance(k, Choice) for o in k.options]
+                hint = closest(node.value, words) if isinstance(node.value, str) else None
+                also = f" (did you mean {hint!r}?)" if hint else ""
+                node.fail(f"expected {self._forms()}, got {node.plain()!r}{also}")
         if len(fits) == 1 or shape != "scalar":
             return fits[0].read(node)
         problems = []
@@ -473,6 +483,21 @@ class Either(Kind):
 
     def describe(self) -> str:
         return " or ".join(k.describe() for k in self.options)
+
+    def _forms(self) -> str:
+        """The options as an error says them: the words, then each mapping's keys."""
+        forms: list[str] = []
+        for kind in self.options:
+            if isinstance(kind, Choice):
+                forms.extend(str(o) for o in kind.options)
+            elif isinstance(kind, Off):
+                forms.append(kind.words[0])
+            elif isinstance(kind, Table):
+                keys = ", ".join(k.name for k in kind.keys if k.refused is None)
+                forms.append(f"a mapping ({keys})")
+            else:
+                forms.append(kind.describe())
+        return ", ".join(forms[:-1]) + " or " + forms[-1]
 
     def children(self) -> Iterator[tuple[str, Kind]]:
         for kind in self.options:

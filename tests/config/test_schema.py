@@ -18,6 +18,7 @@ from hil.config.schema import (
     MapOf,
     Null,
     Number,
+    Off,
     Raw,
     Rule,
     Scalar,
@@ -167,6 +168,39 @@ def test_each_mistake_is_one_line_naming_file_line_key_and_value(
     assert old in GOOD
     error = _error(GOOD.replace(old, new, 1))
     assert error == f"f.yaml: {expected}"
+
+
+PLAN = Table(
+    "plan",
+    (
+        Key(
+            "design",
+            Either((Choice(("grid",)), Table("design", (Key("random", Integer(1, 99), "N"),)))),
+            "a word or a mapping",
+        ),
+        Key("link", Either((Off(), Table("link", (Key("bus", Text(), "its bus"),)))), "or none"),
+    ),
+)
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("design: random", "design: expected grid or a mapping (random), got 'random'"),
+        (
+            "design: gird",
+            "design: expected grid or a mapping (random), got 'gird' (did you mean 'grid'?)",
+        ),
+        ("link: nonee", "link: expected none or a mapping (bus), got 'nonee'"),
+    ],
+)
+def test_a_word_that_may_also_be_a_mapping_names_every_form(text: str, expected: str) -> None:
+    """``design: random`` is wrong because random takes a count: the error names the mapping
+    form beside the words, not the words alone (``'random' is not one of grid``)."""
+    with pytest.raises(ScenarioError) as info:
+        PLAN.read(load_yaml_text(text + "\n", "f.yaml", what="test file"))
+    assert str(info.value) == f"f.yaml: line 1: {expected}"
+    assert PLAN.read(load_yaml_text("design: {random: 3}\nlink: none\n", "f.yaml"))["link"] is None
 
 
 def test_a_required_key_and_an_empty_mapping() -> None:
