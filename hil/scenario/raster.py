@@ -19,15 +19,12 @@ and legends), so what they need is small and is drawn here straight into a Pillo
 
 The API mirrors the matplotlib calls the pages were written with (``plot``, ``step``,
 ``axvline``, ``axvspan``, ``twinx``, ``set_yticks``, ``legend``...), so a page reads the same.
-The PNG is written by :func:`write_png` (rows filtered "Up", deflate level 1): a third of the
-time Pillow's encoder takes for the same page.
+The PNG is written by Pillow at deflate level 1 (:func:`write_png`).
 """
 
 from __future__ import annotations
 
 import math
-import struct
-import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -585,15 +582,8 @@ class Page:
         if not dashes:
             self.draw.line([(xp, top), (xp, bottom)], fill=colour, width=width)
             return
-        pattern = [d * width_pt * self.pt for d in dashes]
-        y, k = float(top), 0
-        while y < bottom:
-            length = pattern[k % len(pattern)]
-            if k % 2 == 0:
-                end = round(min(y + length, bottom))
-                self.draw.line([(xp, round(y)), (xp, end)], fill=colour, width=width)
-            y += length
-            k += 1
+        for first, last in _dash_rows(top, bottom, [d * width_pt * self.pt for d in dashes]):
+            self.draw.line([(xp, first), (xp, last)], fill=colour, width=width)
 
     def legend(self, axes: Axes, lines: list[Line], loc: str, size: str, ncol: int) -> None:
         """matplotlib's legend box (frame 0.8 alpha, rows filled left to right)."""
@@ -637,6 +627,32 @@ class Page:
             )
 
 
+def _dash_rows(top: int, bottom: int, pattern: list[float]) -> list[tuple[int, int]]:
+    """The runs of pixel rows (first, last, both inclusive) from ``top`` to ``bottom`` that a
+    dash ``pattern`` (on, off, on, off... in pixels) paints: a row is painted when its centre
+    falls on an "on" stretch.  Rounding each dash's ends instead, a gap narrower than two
+    pixels could vanish where one dash's rounded end met the next one's rounded start, and
+    a dashed line drew as an irregular dash-dot."""
+    period = sum(pattern)
+    if period <= 0:
+        return [(top, bottom)]
+    ends = np.cumsum(pattern)
+    rows = np.arange(top, bottom + 1)
+    phase = np.mod(rows - top + 0.5, period)
+    on = np.searchsorted(ends, phase, side="right") % 2 == 0
+    runs: list[tuple[int, int]] = []
+    start: int | None = None
+    for row, painted in zip(rows.tolist(), on.tolist(), strict=True):
+        if painted and start is None:
+            start = row
+        elif not painted and start is not None:
+            runs.append((start, row - 1))
+            start = None
+    if start is not None:
+        runs.append((start, bottom))
+    return runs
+
+
 def _dashed(xy: np.ndarray, pattern: tuple[float, ...]) -> list[list[Any]]:
     """The "on" pieces of the polyline ``xy`` under a dash ``pattern`` (on, off, on, off...
     lengths, from the line's start): each a list of points, the cut ends interpolated."""
@@ -667,27 +683,11 @@ def _dashed(xy: np.ndarray, pattern: tuple[float, ...]) -> list[list[Any]]:
 
 
 def write_png(path: Path, pixels: np.ndarray) -> None:
-    """An 8-bit RGB PNG of ``pixels`` (height x width x 3), every row filtered "Up" (the
-    difference to the row above: a plot's rows repeat, so they become zeros) and deflated at
-    level 1.  Pillow's encoder tries all five filters on every row, which made it three
-    quarters of a page's drawing time; the file is a plain PNG (ISO/IEC 15948) all the same."""
-    height, width, _ = pixels.shape
-    rows = pixels.reshape(height, width * 3)
-    data = np.empty((height, 1 + width * 3), np.uint8)
-    data[:, 0] = 2  # filter type Up
-    data[0, 1:] = rows[0]
-    np.subtract(rows[1:], rows[:-1], out=data[1:, 1:])
+    """An 8-bit RGB PNG of ``pixels`` (height x width x 3), written by Pillow at deflate
+    level 1: a plot's rows repeat, so level 1 loses a few per cent of size and saves most of
+    the encoder's time against its default level."""
+    from PIL import Image
 
-    def chunk(kind: bytes, body: bytes) -> bytes:
-        return (
-            struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
-        )
-
-    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)  # 8-bit RGB, no interlace
-    png = (
-        b"\x89PNG\r\n\x1a\n"
-        + chunk(b"IHDR", header)
-        + chunk(b"IDAT", zlib.compress(data.tobytes(), 1))
-        + chunk(b"IEND", b"")
+    Image.fromarray(np.ascontiguousarray(pixels, dtype=np.uint8), "RGB").save(
+        path, format="PNG", compress_level=1
     )
-    path.write_bytes(png)

@@ -8,6 +8,7 @@ and gaps where the data has them, and a PNG any reader decodes to the pixels dra
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -61,6 +62,40 @@ def test_a_png_decodes_to_the_pixels_written(tmp_path: Path) -> None:
     with Image.open(tmp_path / "x.png") as im:
         assert im.mode == "RGB" and im.size == (53, 37)
         assert np.array_equal(np.asarray(im), pixels)
+
+
+def test_a_dashed_vertical_line_keeps_every_gap() -> None:
+    """matplotlib's "--" at 0.8 pt and 100 dpi: 4.1-pixel dashes, 1.8-pixel gaps.  Each period
+    paints 4 or 5 rows and leaves 1 or 2, and no gap vanishes (rounding each dash's ends
+    merged two dashes wherever a gap rounded away, so the line read as dash-dot)."""
+    from hil.scenario.raster import _dash_rows
+
+    runs = _dash_rows(0, 199, [4.11, 1.78])
+    assert runs[0][0] == 0 and runs[-1][1] <= 199
+    lengths = [last - first + 1 for first, last in runs]
+    gaps = [b[0] - a[1] - 1 for a, b in itertools.pairwise(runs)]
+    assert set(lengths[:-1]) <= {4, 5} and set(gaps) <= {1, 2} and min(gaps) >= 1
+    assert len(runs) == 34  # 200 rows / 5.89 per period
+    assert _dash_rows(5, 9, []) == [(5, 9)]
+
+
+def test_the_shift_request_line_is_dashed_not_dash_dot(tmp_path: Path) -> None:
+    page = Page(4, 2, 100)
+    (ax,) = page.subplots(1, (0.5, 0.5, 0.3, 0.4), hspace=0.0)
+    ax.plot(np.array([0.0, 1.0]), np.array([0.0, 0.0]), color="0.9")  # the x range
+    ax.set_ylim(0.0, 1.0)
+    ax.axvline(0.5, color="k", linewidth=0.8, linestyle="--")
+    page.save(tmp_path / "v.png")
+    with Image.open(tmp_path / "v.png") as im:
+        pixels = np.asarray(im.convert("L")).astype(int)
+    left, top, right, bottom = ax.box
+    inside = pixels[top + 2 : bottom - 1, left + 2 : right - 1]  # within the frame
+    column = int(np.argmin(inside.sum(axis=0)))
+    ink = inside[:, column] < 128
+    rows = np.flatnonzero(ink)
+    runs = np.split(rows, np.flatnonzero(np.diff(rows) > 1) + 1)
+    inner = [len(r) for r in runs[1:-1]]  # the first and last dash may be cut by the frame
+    assert inner and max(inner) <= 5, inner
 
 
 def _page_with(tmp_path: Path, y: np.ndarray, style: str = "-") -> tuple[np.ndarray, tuple]:
