@@ -1,9 +1,9 @@
 """A deliberately minimal DCT TCU written only with python-can and cantools (no dct-hil import).
 
 It exists to prove that nothing private couples dct-hil's bench to the TCU it tests: everything
-this file knows comes from the DBC files and the CAN conventions in the README (E2E: byte 0 a
-CRC-8 SAE J1850 over the DataID, low byte first, and the other payload bytes; an alive counter
-0..14 in the low nibble of byte 1).  It launches in 1st on clutch 1 and upshifts 1→2→3 by a
+this file knows comes from the DBC files and the CAN conventions (docs/howto/own-dbc.md; E2E:
+byte 0 a CRC-8 SAE J1850 over the DataID, low byte first, and the other payload bytes; an alive
+counter 0..14 in the low nibble of byte 1).  It launches in 1st on clutch 1 and upshifts 1→2→3 by a
 clutch-to-clutch cross-fade with the next gear preselected — the launch_and_shift smoke test —
 and nothing more: no fault handling, no downshifts.
 

@@ -13,7 +13,7 @@ built.  Nothing is ever written beside the sources.
   a build appears there whole (built in a temporary folder, renamed into place) with a
   ``BUILT`` marker last, and a build that failed leaves a ``FAILED`` note for that digest so
   it is not retried on every run; older digests are pruned.
-* **when**: ``python tools/compile_plant.py`` builds it now (the install step, see README);
+* **when**: ``python tools/compile_plant.py`` builds it now (the install step, docs/design.md);
   otherwise the first ``hil run`` at a terminal that finds none starts one in the background
   (a detached, niced process; one at a time, under a lock) and runs on the pure plant, and the
   runs after it finish use it (a run from a script or a test suite never starts a compiler

@@ -1,6 +1,6 @@
 """The signal map: which DBC signal carries which plant quantity, per bus and direction.
 
-A map is YAML (see ``dbc/default_map.yaml``; the format is in the README's "Your own DBC").
+A map is YAML (see ``dbc/default_map.yaml``; the format is in ``docs/howto/own-dbc.md``).
 Loading it loads each bus's DBC and checks every entry against it, so a user's own DBC plus a
 map works with no code change, and a mistake is one line naming the map file, the entry and the
 DBC, found before anything runs.  What a production matrix lacks or says differently is said in
