@@ -58,7 +58,6 @@ class _Tally:
     first_sample_ns: int | None = None
     samples: int = 0
     true_samples: int = 0
-    nan_samples: int = 0
     first_true_ns: int | None = None
     first_false_ns: int | None = None
     minimum: float = math.inf
@@ -93,7 +92,6 @@ class _Condition(_Tally):
     def sample(self, t_ns: int) -> None:
         value = self.fn()
         if value != value:
-            self.nan_samples += 1
             value = 0.0
         self.samples += 1
         if value:
@@ -110,7 +108,6 @@ class _Measure(_Tally):
     def sample(self, t_ns: int) -> None:
         value = self.fn()
         if value != value:
-            self.nan_samples += 1
             return
         self.samples += 1
         if value < self.minimum:

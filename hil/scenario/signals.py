@@ -69,7 +69,8 @@ class SignalNames:
         return "", name
 
     def getters(self, bench: Any, names: Iterable[str]) -> dict[str, Getter]:
-        """Zero-argument getters reading ``names`` live from ``bench`` (a :class:`Bench`)."""
+        """Zero-argument getters reading ``names`` live from ``bench`` (a
+        :class:`~hil.bench.Bench`)."""
         out: dict[str, Getter] = {}
         for name in names:
             source, field = self.resolve(name)

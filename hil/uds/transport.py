@@ -171,9 +171,6 @@ class IsoTpLink:
             {a.response_id} if tester else {a.request_id, a.functional_id}
         )
         """The CAN ids this endpoint takes in."""
-        self.tx_ids: frozenset[int] = frozenset(
-            {a.request_id, a.functional_id} if tester else {a.response_id}
-        )
         self._idle = True
         """Nothing fed, queued or under way since a :meth:`step` found both stacks idle: the
         next step has nothing to do (a link waits for a tester that talks perhaps once a
