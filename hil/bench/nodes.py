@@ -27,6 +27,9 @@ class Node(Protocol):
 
 
 class ScheduledNode(Protocol):
+    """A node that says when it next wants the clock (the reference TCU: its 10 ms task), so
+    the bench skips the steps in between instead of polling it after every one."""
+
     next_poll_ns: int
 
     def poll(self, now_ns: int) -> None: ...

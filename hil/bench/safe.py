@@ -46,6 +46,8 @@ class SafeStates:
             self.apply_signal(rm, s)
 
     def apply_signal(self, rm: ReceiveMessage, s: ReceiveSignal) -> None:
+        """Set the plant input ``s`` drives to its safe value (a number, or a sensor quantity
+        read now: a fork's target becomes its present position); observed signals are left."""
         if s.input is None:
             return
         if s.safe_quantity is not None:

@@ -217,6 +217,7 @@ FD_RULE = Rule("`data_bitrate` belongs to a CAN FD bus (not with `fd: false`).",
 
 
 def frame_settings(bus: Section) -> BusFrameSettings:
+    """A bus's ``fd:`` / ``data_bitrate:`` as the codec takes them (None: as the database says)."""
     return BusFrameSettings(fd=bus["fd"], data_bitrate=bus["data_bitrate"])
 
 

@@ -145,6 +145,9 @@ class Label(Kind):
 
 @dataclass(frozen=True)
 class Number(Kind):
+    """A number (an integer is taken as a float); the bounds and the unit also show in the
+    generated reference."""
+
     minimum: float | None = None
     maximum: float | None = None
     positive: bool = False
@@ -198,6 +201,8 @@ class Integer(Kind):
 
 @dataclass(frozen=True)
 class Flag(Kind):
+    """``true`` or ``false``: a YAML boolean (a 1 or the text ``"true"`` is refused)."""
+
     def read(self, node: Node) -> bool:
         return node.boolean()
 
@@ -284,6 +289,8 @@ class Off(Kind):
 
 @dataclass(frozen=True)
 class ListOf(Kind):
+    """A list whose every item is one ``item`` kind, at least ``min_items`` long."""
+
     item: Kind
     min_items: int = 1
     unique: Callable[[Any], str] | None = None

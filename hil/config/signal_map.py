@@ -117,6 +117,9 @@ _LONG_KEYS = ("signals", "cycle_ms", "e2e")
 
 
 def long_form(node: Node) -> int:
+    """Which form a message entry is written in (the ``pick`` of its :class:`Either`): 0 the
+    long form (``signals:`` beside ``cycle_ms``/``e2e``), 1 the short ``{SIGNAL: ...}``; a
+    message may have a signal of any name, so the shape alone cannot tell them apart."""
     value = node.value
     return 0 if isinstance(value, dict) and any(k in value for k in _LONG_KEYS) else 1
 

@@ -20,6 +20,9 @@ _DISPLAY_P = 8
 
 
 class Mode:
+    """The controller's modes; the status it reports (TCU state, shift active, the gear display)
+    follows from the mode (:func:`tcu_state`, :func:`write_status`)."""
+
     INIT = "init"
     NEUTRAL = "neutral"
     ENGAGE = "engage"

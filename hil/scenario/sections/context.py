@@ -16,6 +16,7 @@ NS = 1_000_000_000
 
 
 def to_ns(seconds: float) -> int:
+    """A time written in seconds as the integer nanoseconds the virtual clock counts in."""
     return round(seconds * NS)
 
 

@@ -86,6 +86,7 @@ def _vehicle(node: Node, path: Path) -> str:
 
 
 def read_labels(top: dict[str, Node]) -> Labels:
+    """``tags``, ``requires`` and ``xfail`` (none of them required)."""
     tags = tuple(t.string() for t in top["tags"].sequence()) if "tags" in top else ()
     requires = read_requires(top["requires"]) if "requires" in top else ()
     xfail = top["xfail"].string() if "xfail" in top else ""
