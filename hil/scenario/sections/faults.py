@@ -3,6 +3,7 @@ when; each fault's message, signal and quantity checked against the signal map a
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from hil.faults import (
@@ -111,6 +112,18 @@ def _fault(entry: Node, section: Section, refs: dict[str, FaultRef]) -> Fault:
     return _actuator_fault(kind, m, entry, window, label)
 
 
+#: The numeric parameters of a CAN fault and their bounds, read in this order.
+_CAN_NUMBERS: dict[str, Callable[[Node], float | int]] = {
+    "probability": lambda n: n.number(minimum=0.0, maximum=1.0),
+    "delay_ms": lambda n: n.number(positive=True, maximum=10_000.0),
+    "step": lambda n: n.integer(minimum=2, maximum=14),
+    "cycle_ms": lambda n: n.number(minimum=1.0, maximum=10_000.0),
+    "rate_hz": lambda n: n.number(positive=True, maximum=20_000.0),
+    "frame_id": lambda n: n.integer(minimum=0, maximum=0x1FFFFFFF),
+    "length": lambda n: n.integer(minimum=0, maximum=64),
+}
+
+
 def _can_fault(
     kind: str, m: dict[str, Node], window: Window, label: str, signal_map: SignalMap
 ) -> CanFault:
@@ -136,20 +149,9 @@ def _can_fault(
                 f"{', '.join(RX_KINDS)} (not {kind})"
             )
     assert bus is not None  # required for bus-wide kinds; found from the message otherwise
-    if "probability" in m:
-        kw["probability"] = m["probability"].number(minimum=0.0, maximum=1.0)
-    if "delay_ms" in m:
-        kw["delay_ms"] = m["delay_ms"].number(positive=True, maximum=10_000.0)
-    if "step" in m:
-        kw["step"] = m["step"].integer(minimum=2, maximum=14)
-    if "cycle_ms" in m:
-        kw["cycle_ms"] = m["cycle_ms"].number(minimum=1.0, maximum=10_000.0)
-    if "rate_hz" in m:
-        kw["rate_hz"] = m["rate_hz"].number(positive=True, maximum=20_000.0)
-    if "frame_id" in m:
-        kw["frame_id"] = m["frame_id"].integer(minimum=0, maximum=0x1FFFFFFF)
-    if "length" in m:
-        kw["length"] = m["length"].integer(minimum=0, maximum=64)
+    for key, read in _CAN_NUMBERS.items():
+        if key in m:
+            kw[key] = read(m[key])
     if kind == "override_signal":
         assert message is not None
         kw["signal"], kw["value"] = _override(
