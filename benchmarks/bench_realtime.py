@@ -71,18 +71,21 @@ import tempfile
 import threading
 import time
 from pathlib import Path
-from typing import Any
-
-import can
+from typing import TYPE_CHECKING, Any
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+if TYPE_CHECKING:
+    import can
 
 WITHIN_NS = 100_000
 
 
 # ------------------------------------------------------------------ roles (run in the netns)
 def _udp(spec: str) -> can.BusABC:
+    import can
+
     head, _, opts = spec.partition(",")
     _, _, group = head.partition(":")
     port = int(opts.split("=")[1])
@@ -117,6 +120,8 @@ def role_receiver(specs: dict[str, str], seconds: float, out: Path) -> None:
 
 def role_peer(specs: dict[str, str], schedule: dict[str, list[list[int]]], seconds: float) -> None:
     """python-can send_periodic: the same ids and periods, static payloads, for ``seconds``."""
+    import can
+
     buses = {name: _udp(spec) for name, spec in specs.items()}
     tasks = []
     for name, entries in schedule.items():
@@ -263,7 +268,21 @@ def role_compete(seconds: float) -> None:
 
 
 def role_bench(variant: str, argv: list[str]) -> int:
-    """``hil run ARGV`` with the runner's bench built with ``variant``'s fields (shim)."""
+    """``hil run ARGV`` with the runner's bench built with ``variant``'s fields (shim).
+
+    The process starts as the ``hil`` command's does (:func:`hil.cli.console_main`): python-can
+    without its MF4 module's asammdf, and the compiled plant when one is built from the
+    plant's sources in use (unless ``--pure-plant``), both before the shims import the bench.
+    """
+    from hil import compiled_plant
+    from hil.python_can_import import import_python_can_without_mf4
+
+    import_python_can_without_mf4()
+    if "--pure-plant" not in argv:
+        compiled_plant.use_compiled_plant()
+    import plant
+
+    print(f"PLANT {'compiled' if plant.compiled() else 'python'}", file=sys.stderr, flush=True)
     import hil.bench
     import hil.scenario.runner
     from hil.bench import BenchConfig
@@ -405,6 +424,7 @@ def one_repeat(
         raise SystemExit(f"hil run failed: {bench.stderr.read().decode() if bench.stderr else ''}")
     errors = bench.stderr.read().decode() if bench.stderr else ""
     loop_cpu = [float(line.split()[1]) for line in errors.splitlines() if line.startswith("LOOP_")]
+    compiled = any(line == "PLANT compiled" for line in errors.splitlines())
     refused = [line for line in errors.splitlines() if "refused" in line]
     if refused:
         print(f"  {variant}: {'; '.join(refused)}", flush=True)
@@ -425,6 +445,7 @@ def one_repeat(
         # the ip-netns-exec wrapper execs python, so this is the bench process itself
         "cpu_share": (usage.ru_utime + usage.ru_stime) / wall,
         "loop_cpu_share": loop_cpu[0] if loop_cpu else float("nan"),
+        "compiled_plant": 1.0 if compiled else 0.0,
     }
 
 
@@ -507,7 +528,8 @@ def main() -> None:
                         f"lateness p50 {row['p50_us']:.0f} us p99 {row['p99_us']:.0f} us, "
                         f"{row['overruns']:.0f} overruns, "
                         f"CPU {row['loop_cpu_share']:.2f} core in the loop, "
-                        f"window {row['window_s']:.1f} s",
+                        f"window {row['window_s']:.1f} s, "
+                        f"{'compiled' if row['compiled_plant'] else 'pure-Python'} plant",
                         flush=True,
                     )
     load1 = os.getloadavg()
