@@ -12,7 +12,8 @@ processes run at once:
   (``SO_TIMESTAMPNS``, which python-can's udp_multicast uses).
 
 The bench runs in one or several variants in turn, to weigh each lever (``--variants``; the
-default is ``at-tick``, what ``hil run --realtime`` does):
+default is ``at-tick,at-tick+no-slice``: what ``hil run --realtime`` does, and what it did
+before 2026-12-24):
 
 * ``after-step``: frames due at t sent after the step's work (``tx_at_tick=False``, what
   ``hil run --realtime`` did first), staggered first sends (``tx_phase="spread"``), the clock
@@ -20,10 +21,13 @@ default is ``at-tick``, what ``hil run --realtime`` does):
 * ``naps``: frames due at t sent first, from the previous step's state, then the step
   (``tx_at_tick=True``), the clock waiting as it did until 2026-12-16 (``wait="naps"``: sleep
   to 300 µs before the deadline, ``sleep(0)`` naps to 100 µs before it, spin the rest);
-* ``at-tick``: what ``hil run --realtime`` does now: frames at the tick and the adaptive wait
-  (one sleep to a learnt margin before the deadline, then a short spin; see
-  :class:`hil.clock.RealTimeClock`);
-* ``at-tick+slice``: and a 100 µs fair-scheduler slice (``--rt-slice 100``: no privilege);
+* ``at-tick``: what ``hil run --realtime`` does now: frames at the tick, the adaptive wait
+  (one sleep to a learnt margin before the deadline, then a short spin) and a 100 µs
+  fair-scheduler slice for the thread that waits (see :class:`hil.clock.RealTimeClock`);
+* ``at-tick+no-slice``: the same with the kernel's default slice (``fair_slice_ns=None``,
+  what ``hil run --realtime`` did until 2026-12-24);
+* ``at-tick+slice``: the slice asked for by ``--rt-slice 100`` (no privilege), the same as
+  the default since 2026-12-24;
 * ``at-tick+fifo``: under ``SCHED_FIFO`` priority 50 with locked memory
   (``--rt-priority 50 --mlock``: needs the privilege);
 * ``at-tick+fifo+cpu1``: and pinned to CPU 1 (``--cpus 1``).
@@ -250,11 +254,12 @@ VARIANTS: dict[str, tuple[dict[str, Any], dict[str, Any], list[str]]] = {
     "after-step": ({"tx_phase": "spread", "tx_at_tick": False}, {"wait": "naps"}, []),
     "naps": (AT_TICK, {"wait": "naps"}, []),
     "at-tick": (AT_TICK, {}, []),
+    "at-tick+no-slice": (AT_TICK, {"fair_slice_ns": None}, []),
     "at-tick+slice": (AT_TICK, {}, ["--rt-slice", "100"]),
     "at-tick+fifo": (AT_TICK, {}, ["--rt-priority", "50", "--mlock"]),
     "at-tick+fifo+cpu1": (AT_TICK, {}, ["--rt-priority", "50", "--mlock", "--cpus", "1"]),
 }
-DEFAULT_VARIANTS = ("at-tick",)
+DEFAULT_VARIANTS = ("at-tick", "at-tick+no-slice")
 CONDITIONS = ("idle", "compete")
 
 

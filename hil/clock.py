@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import sys
+import threading
 import time
 from array import array
 from collections.abc import Callable, Iterable
@@ -25,6 +26,7 @@ __all__ = [
     "TimingStats",
     "VirtualClock",
     "apply_process_priority",
+    "default_fair_slice",
     "set_fair_slice",
     "set_timer_slack",
 ]
@@ -100,6 +102,17 @@ class RealTimeClock:
     with Linux's default 50 µs timer slack (p50 ≈ 40 µs, p99 ≈ 200 µs with 1 µs), hence
     ``timer_slack_ns``: on Linux the constructing thread's timer slack is set to it (the thread
     that waits; None leaves it alone).  ``clock_ns`` and ``sleep`` are injectable for tests.
+
+    ``fair_slice_ns`` (100 µs; None leaves it alone): the constructing thread asks Linux's fair
+    scheduler for that time slice (:func:`default_fair_slice`: not when the thread runs under
+    another policy, SCHED_FIFO say, nor when a slice was asked for already, ``--rt-slice``).
+    Why by default (2026-12-24, ``benchmarks/bench_realtime.py``, load 0.8-1.8 beside one
+    CPU-bound competitor, three runs each, alternating): with the kernel's default slice a
+    waking bench waited for the competitor's slice to end and kept 88.6-90.6 % of its frames
+    within 100 µs against ``send_periodic``'s 92.9-94.6 % (step lateness p99 2.9-3.0 ms, 4.5-5.3
+    % of steps overrun); with 100 µs, 98.4-98.9 % against 94.5-97.7 % (p99 38-336 µs, 0.4-0.6 %).
+    No privilege is needed (EEVDF, kernel 6.12 and later; elsewhere the request is refused and
+    nothing changes).
     """
 
     is_virtual = False
@@ -114,6 +127,7 @@ class RealTimeClock:
         spin_margin_ns: int = 300_000,
         spin_guard_ns: int = 100_000,
         timer_slack_ns: int | None = 1_000,
+        fair_slice_ns: int | None = 100_000,
         wait: str = "adaptive",
         clock_ns: Callable[[], int] = time.perf_counter_ns,
         sleep: Callable[[float], object] = time.sleep,
@@ -131,6 +145,8 @@ class RealTimeClock:
         self._sleep = sleep
         if timer_slack_ns is not None and sleep is time.sleep:
             set_timer_slack(timer_slack_ns)
+        if fair_slice_ns is not None and sleep is time.sleep:
+            default_fair_slice(fair_slice_ns)
         self._t0 = clock_ns()
 
     def __repr__(self) -> str:
@@ -231,10 +247,29 @@ def set_fair_slice(slice_ns: int) -> str | None:
         attr = SchedAttr(size=ctypes.sizeof(SchedAttr), sched_policy=0, sched_runtime=slice_ns)
         attr.sched_nice = os.getpriority(os.PRIO_PROCESS, 0)  # keep the nice value
         if libc.syscall(number, 0, ctypes.byref(attr), 0) == 0:
+            _SLICED_THREADS.add(threading.get_native_id())
             return None
         return os.strerror(ctypes.get_errno())
     except (OSError, AttributeError) as exc:
         return _why(exc)
+
+
+_SLICED_THREADS: set[int] = set()
+"""Threads (native ids) whose fair-scheduler slice :func:`set_fair_slice` has set."""
+
+
+def default_fair_slice(slice_ns: int) -> str | None:
+    """:func:`set_fair_slice` for the calling thread unless it runs under another policy than
+    SCHED_OTHER (``sched_setattr`` would put a SCHED_FIFO thread back under the fair scheduler)
+    or a slice was set for it already (``--rt-slice`` wins); None when set, else why not."""
+    if threading.get_native_id() in _SLICED_THREADS:
+        return "a slice was asked for already"
+    try:
+        if os.sched_getscheduler(0) != os.SCHED_OTHER:
+            return "not under the fair scheduler"
+    except (OSError, AttributeError) as exc:
+        return _why(exc)
+    return set_fair_slice(slice_ns)
 
 
 class TimingStats:

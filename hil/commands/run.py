@@ -181,7 +181,7 @@ def _add_priority_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="US",
         help="with --realtime: ask Linux's fair scheduler (EEVDF, kernel 6.12+) for a US µs "
         "time slice (100-100000), so a waking bench preempts CPU-bound processes sooner; no "
-        "privilege needed",
+        "privilege needed (default: 100, asked for by the real-time clock)",
     )
 
 

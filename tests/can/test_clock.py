@@ -272,3 +272,73 @@ def test_fair_slice_needs_no_privilege() -> None:
         return
     assert lines[0] == "realtime: fair-scheduler time slice 250 µs"
     assert lines[1] in ("[]", "['250000']")  # se.slice exists from Linux 6.6 on
+
+
+def _in_a_fresh_process(code: str) -> list[str]:
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True
+    )
+    return done.stdout.splitlines()
+
+
+def _slice_line() -> str:
+    return (
+        "try:\n"
+        "    print([l.split()[-1] for l in open('/proc/self/sched') if 'se.slice' in l])\n"
+        "except OSError:\n"
+        "    print([])\n"
+    )
+
+
+def test_real_time_clock_asks_for_a_short_fair_slice_without_privilege() -> None:
+    """The thread that constructs a real-time clock gets a 100 µs fair-scheduler slice (the
+    bench's lever against a CPU-bound competitor), unprivileged; a fake clock asks nothing."""
+    import sys
+
+    code = (
+        "import ctypes, os, platform, threading\n"  # everything imported before root is dropped
+        "import hil.clock\n"
+        "from hil.clock import RealTimeClock, set_fair_slice\n"
+        "if os.geteuid() == 0:\n"
+        "    os.setgid(65534); os.setuid(65534)\n"
+        # a known start (a child inherits its parent's slice), not counted as asked for
+        "set_fair_slice(3_000_000); hil.clock._SLICED_THREADS.clear()\n"
+        "RealTimeClock(sleep=lambda s: None)\n"
+        + _slice_line()
+        + "RealTimeClock()\n"
+        + _slice_line()
+    )
+    lines = _in_a_fresh_process(code)
+    if not sys.platform.startswith("linux") or lines == ["[]", "[]"]:
+        pytest.skip("the kernel does not show a task's fair-scheduler slice (Linux < 6.6)")
+    assert lines[0] == "['3000000']"  # the fake clock asked for nothing
+    assert lines[1] == "['100000']"
+
+
+def test_real_time_clock_keeps_a_slice_asked_for_and_a_fifo_policy() -> None:
+    """``--rt-slice`` (set first) wins over the clock's default, and a SCHED_FIFO thread is
+    never put back under the fair scheduler by it."""
+    import os
+    import sys
+
+    code = (
+        "import os\n"
+        "from hil.clock import ProcessPriority, RealTimeClock, apply_process_priority\n"
+        "apply_process_priority(ProcessPriority(slice_us=250))\n"
+        "RealTimeClock()\n" + _slice_line() + "try:\n"
+        "    os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))\n"
+        "except OSError:\n"
+        "    print('no fifo')\n"
+        "else:\n"
+        "    RealTimeClock()\n"
+        "    print(os.sched_getscheduler(0) == os.SCHED_FIFO)\n"
+    )
+    lines = _in_a_fresh_process(code)
+    if not sys.platform.startswith("linux") or lines[0] == "[]":
+        pytest.skip("the kernel does not show a task's fair-scheduler slice (Linux < 6.6)")
+    assert lines[0] == "['250000']"
+    if os.geteuid() == 0:
+        assert lines[1] in ("True", "no fifo")  # a container may refuse FIFO even to root
