@@ -155,12 +155,30 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def console_main() -> int:
     """The ``hil`` command's process: python-can imported without its MF4 module's asammdf cost
-    (:mod:`hil.python_can_import`; MF4 is loaded when a log asks for it), then :func:`main`."""
+    (:mod:`hil.python_can_import`; MF4 is loaded when a log asks for it), then :func:`main`,
+    then the process's objects frozen for its exit (:func:`_freeze_for_exit`)."""
     from hil.python_can_import import import_python_can_without_mf4
 
     import_python_can_without_mf4()
     _choose_plant(sys.argv[1:])
-    return main()
+    code = main()
+    _freeze_for_exit()
+    return code
+
+
+def _freeze_for_exit() -> None:
+    """Take every object left out of the cyclic garbage collector's reach (:func:`gc.freeze`):
+    the process ends now, and the interpreter's finalisation runs full collections over every
+    object the command built (the imported packages, the run's data), 0.02-0.04 s after a
+    ``hil run`` (issue 27: as much as all the scenario loading), to free memory the exit frees
+    anyway.  Objects are still released by reference counting as modules are torn down, atexit
+    handlers still run (logging, temporary folders); only garbage held in reference cycles is
+    left to the operating system, and nothing the command writes is: its files are closed when
+    it returns (the run folder by its run's ``ExitStack``).  Called in the ``hil`` process only,
+    never by :func:`main`, which a library or a test may call many times in one process."""
+    import gc
+
+    gc.freeze()
 
 
 #: The command that steps a plant in this process: the first without a compiled plant builds it.

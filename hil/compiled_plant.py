@@ -54,8 +54,11 @@ __all__ = [
 
 #: Modules kept as Python: the records users and the bench build and set (``interface``), the
 #: YAML loader (once per run), the input-number rule (its error class subclasses yaml's, which
-#: mypyc refuses) and the package itself, so those behave exactly as the pure plant's do.
-PYTHON_MODULES = frozenset({"__init__.py", "input_numbers.py", "interface.py", "loader.py"})
+#: mypyc refuses), the libyaml loading (its loaders derive from PyYAML's C parser type) and the
+#: package itself, so those behave exactly as the pure plant's do.
+PYTHON_MODULES = frozenset(
+    {"__init__.py", "input_numbers.py", "interface.py", "loader.py", "yaml_loading.py"}
+)
 BUILT = "BUILT"
 FAILED = "FAILED"
 _KEEP_BUILDS = 3

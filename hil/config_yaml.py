@@ -17,6 +17,7 @@ import yaml
 from hil.errors import ConfigError
 from hil.input_files import excerpt, read_input_text
 from plant.input_numbers import NumberRangeError, bound_numbers
+from plant.yaml_loading import load as load_yaml
 
 __all__ = [
     "MAX_DEPTH",
@@ -97,7 +98,7 @@ def load_config_yaml(path: Path, error: type[ConfigError] = ConfigError, what: s
         path, what=what, error=error, missing=f"cannot read {what}: no such file"
     )
     try:
-        data = yaml.load(text, Loader=_StrictLoader)
+        data = load_yaml(text, _StrictLoader)  # libyaml's events when PyYAML has it
     except yaml.reader.ReaderError as exc:  # a NUL or another character YAML does not allow
         at = text.count("\n", 0, exc.position) + 1
         raise error(f"{path}: line {at}: a character YAML does not allow") from None

@@ -35,6 +35,7 @@ from plant.params import (
     TorqueMapParams,
     VehicleParams,
 )
+from plant.yaml_loading import load as load_yaml
 
 __all__ = ["available_vehicles", "load_vehicle", "vehicle_path"]
 
@@ -146,7 +147,7 @@ def load_vehicle(name_or_path: str | Path) -> VehicleParams:
     path = vehicle_path(name_or_path)
     text = _read_vehicle_text(path)
     try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)
+        data = load_yaml(text, _UniqueKeyLoader)  # libyaml's events when PyYAML has it
     except NumberRangeError as exc:
         mark = exc.problem_mark
         where = f"line {mark.line + 1}: " if mark is not None else ""

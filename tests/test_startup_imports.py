@@ -60,7 +60,8 @@ def test_the_tcu_command_imports_neither_the_plant_nor_the_bench(tmp_path: Path)
     assert "hil.tcu.node" in modules and "hil.sil.client" in modules
     assert _tops(modules) & set(HEAVY) == set()
     loaded = {m for m in modules if m.startswith(("plant.", "hil.scenario", "hil.bench"))}
-    assert loaded <= {"plant.input_numbers", "plant.interface", "plant.errors"}, loaded
+    plant_readers = {"plant.input_numbers", "plant.yaml_loading"}  # the calibration's reading
+    assert loaded <= {*plant_readers, "plant.interface", "plant.errors"}, loaded
     commands = {m for m in modules if m.startswith("hil.commands.")}
     assert commands == {"hil.commands.tcu"}  # only the subcommand that runs
     assert "hil.replay" not in modules
@@ -112,3 +113,37 @@ def test_a_run_without_fmus_imports_no_fmu_machinery(tmp_path: Path) -> None:
     assert exit_code == "0"
     assert {m for m in modules if m.startswith("hil.fmi")} == {"hil.fmi", "hil.fmi.spec"}
     assert {m for m in modules if m.startswith("hil.commands.")} == {"hil.commands.run"}
+
+
+def test_the_hil_process_leaves_its_objects_to_the_exit(tmp_path: Path) -> None:
+    """After a command :func:`hil.cli.console_main` freezes the process's objects
+    (:func:`gc.freeze`: the interpreter's final collections walked them all, 0.02-0.04 s after
+    a run); the atexit handlers still run, and the run folder is whole.  :func:`hil.cli.main`,
+    which a library or a test calls in its own process, does not freeze anything."""
+    out = tmp_path / "run"
+    code = (
+        "import atexit, gc, sys\n"
+        "from hil.cli import console_main\n"
+        "atexit.register(lambda: print('atexit ran'))\n"
+        f"sys.argv = ['hil', 'run', {str(ROOT / 'scenarios/launch_and_shift.yaml')!r},"
+        f" '--no-plots', '--out', {str(out)!r}]\n"
+        "code = console_main()\n"
+        "print(gc.get_freeze_count() > 0, code)"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines()[-2:] == ["True 0", "atexit ran"]
+    assert (out / "summary.json").is_file() and (out / "can.blf").is_file()
+    code = (
+        "import gc\n"
+        "from hil.cli import main\n"
+        f"code = main(['run', {str(ROOT / 'scenarios/launch_and_shift.yaml')!r}, '--no-plots',"
+        f" '--out', {str(tmp_path / 'second')!r}])\n"
+        "print(gc.get_freeze_count(), code)"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300
+    )
+    assert proc.stdout.splitlines()[-1] == "0 0", proc.stderr
