@@ -25,7 +25,7 @@ from hil.input_files import read_input_text
 from hil.scenario.loader import load_scenario
 from hil.scenario.metrics import METRICS, metric_info
 from hil.scenario.source import Node, load_yaml_file, load_yaml_text
-from hil.yaml_source import MAX_SCENARIO_BYTES
+from hil.yaml_source import MAX_SCENARIO_BYTES, closest
 from plant import PlantConfigError, load_vehicle
 from plant.loader import vehicle_path
 
@@ -304,6 +304,7 @@ class _Parser:
                         nodes[p.name],
                         domain,
                         f"the value {value!r} makes an invalid scenario",
+                        paths=(p.paths, spec["path"]),
                     )
         first = {p.name: _ends(p)[0] for p in campaign.parameters}
         self._try(
@@ -321,6 +322,8 @@ class _Parser:
         path_node: Node,
         value_node: Node,
         what: str,
+        *,
+        paths: tuple[tuple[ParamPath, ...], Node] | None = None,
     ) -> None:
         try:
             task = build_task(campaign, 0, values)
@@ -329,6 +332,11 @@ class _Parser:
         problem = _variant_problem(task)
         if problem is None:
             return
+        if paths is not None:
+            named = _path_at_fault(problem, paths[0])
+            if named is not None:
+                # a key the parameter's own path names is refused: the path is wrong, not the value
+                paths[1].fail(f"{named.text}: {_said_of_path(problem, named)}")
         if values and _variant_problem(build_task(campaign, 0, {})) == problem:
             # the base itself (as 'set:' leaves it) fails the same way: not the parameter's fault
             top = self.root.mapping()
@@ -359,6 +367,38 @@ def _variant_problem(task: VariantTask) -> str | None:
         except (HilError, PlantConfigError) as exc:
             return " ".join(str(exc).replace(str(folder) + "/", "variant ").split())
     return None
+
+
+def _dotted(path: ParamPath) -> str | None:
+    """``path``'s steps as a loader's error names a key (``vehicle.mass_kg``); None when a step
+    is an index or a selector, which the loaders name otherwise."""
+    if not all(isinstance(step, str) for step in path.steps):
+        return None
+    return ".".join(str(step) for step in path.steps)
+
+
+def _path_at_fault(problem: str, paths: tuple[ParamPath, ...]) -> ParamPath | None:
+    """The parameter path whose own key ``problem`` refuses (``...: vehicle.mass_kgg: unknown
+    key``), or None when the problem is with the value written there."""
+    for path in paths:
+        dotted = _dotted(path)
+        if dotted is not None and re.search(rf": {re.escape(dotted)}: unknown key\b", problem):
+            return path
+    return None
+
+
+def _said_of_path(problem: str, path: ParamPath) -> str:
+    """``problem`` without the temporary file it was found in: what the key's file is, then
+    the loader's own words (the keys it accepts)."""
+    dotted = _dotted(path)
+    tail = problem.split(f": {dotted}: ", 1)[-1].removeprefix("unknown key").strip()
+    key = str(path.steps[-1])
+    found = re.search(r"\(expected ([^)]*)\)", tail)
+    hint = closest(key, found.group(1).split(", ")) if found else None
+    said = f"the {path.document} file has no key {key!r}"
+    if hint is not None:
+        said += f" (did you mean {hint!r}?)"
+    return f"{said} {tail}".strip()
 
 
 def _as_base(problem: str, base: Path) -> str:

@@ -254,3 +254,30 @@ def test_a_hostile_vehicle_file_is_one_line(
         load_campaign(path)
     assert str(info.value).startswith(f"{hostile}: {problem}"), str(info.value)
     assert "\n" not in str(info.value)
+
+
+def test_a_vehicle_path_naming_no_key_is_blamed_on_the_path(
+    write_campaign: Callable[..., Path],
+) -> None:
+    """A misspelt key in a ``vehicle:`` path is the path's fault, said on the path's line with
+    the closest key (before: on the domain's line, of a file named 'variant vehicle.yaml')."""
+    path = write_campaign(
+        """\
+        campaign: typo
+        base: base.yaml
+        parameters:
+          mass:
+            path: vehicle:vehicle.mass_kgg
+            range: [1200, 1500]
+            count: 2
+        design: grid
+        """
+    )
+    with pytest.raises(ConfigError) as info:
+        load_campaign(path)
+    message = str(info.value)
+    assert message.startswith(
+        f"{path}: line 5: parameters.mass.path: vehicle:vehicle.mass_kgg: the vehicle file has "
+        "no key 'mass_kgg' (did you mean 'mass_kg'?) (expected "
+    ), message
+    assert "variant" not in message and "\n" not in message
