@@ -7,9 +7,10 @@ without copying files around.
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
-__all__ = ["campaigns_dir", "data_dir", "dbc_dir", "scenarios_dir"]
+__all__ = ["campaigns_dir", "data_dir", "dbc_dir", "package_version", "scenarios_dir"]
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -37,3 +38,16 @@ def scenarios_dir() -> Path:
 
 def campaigns_dir() -> Path:
     return data_dir("campaigns")
+
+
+@functools.cache
+def package_version() -> str | None:
+    """The installed dct-hil's version, None when run from a bare checkout.  Asked once per
+    process: each ``importlib.metadata`` look-up searches every installed distribution (1-4 ms
+    here), and a run asked three times (the reference TCU's DID 0xF195, summary.json twice)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("dct-hil")
+    except PackageNotFoundError:
+        return None

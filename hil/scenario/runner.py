@@ -49,6 +49,7 @@ from hil.faults import CanFault
 from hil.interrupts import deferred, discard_pending, starting_up, take_pending
 from hil.recorder import VIRTUAL_EPOCH_S, CanRecorder
 from hil.recorder_mf4 import Mf4Recorder
+from hil.resources import package_version
 from hil.signal_map import SignalMap, load_signal_map
 from hil.uds.tester import Exchange
 from plant import compiled as plant_compiled
@@ -228,12 +229,7 @@ class RunResult:
 
 def dct_hil_version() -> str:
     """The installed dct-hil's version ("unknown" when run from a bare checkout)."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("dct-hil")
-    except PackageNotFoundError:
-        return "unknown"
+    return package_version() or "unknown"
 
 
 def tcu_record(scenario: Scenario, lockstep: Mapping[str, Any] | None = None) -> dict[str, Any]:

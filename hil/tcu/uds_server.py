@@ -38,13 +38,13 @@ from __future__ import annotations
 import struct
 from collections.abc import Callable
 from dataclasses import dataclass
-from importlib import metadata
 from typing import Generic, Protocol, TypeVar
 
 import can
 from udsoncan import Response, services
 from udsoncan.BaseService import BaseService
 
+from hil.resources import package_version
 from hil.tcu.calibration import DiagnosticsCal
 from hil.tcu.dtc_memory import STATUS_AVAILABILITY, DtcMemory, DtcRecord
 from hil.uds.addressing import UdsAddressing
@@ -97,11 +97,7 @@ _SERVICES: dict[int, type[BaseService]] = {
 
 def software_version() -> str:
     """DID 0xF195: 16 ASCII characters, ``DCTHIL REF <package version>``."""
-    try:
-        version = metadata.version("dct-hil")
-    except metadata.PackageNotFoundError:
-        version = "0.0.0"
-    return f"DCTHIL REF {version}"[:16].ljust(16)
+    return f"DCTHIL REF {package_version() or '0.0.0'}"[:16].ljust(16)
 
 
 class EcuPort(Protocol):
