@@ -154,14 +154,20 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def console_main() -> int:
-    """The ``hil`` command's process: python-can imported without its MF4 module's asammdf cost
-    (:mod:`hil.python_can_import`; MF4 is loaded when a log asks for it), then :func:`main`,
-    then the process's objects frozen for its exit (:func:`_freeze_for_exit`)."""
+    """The ``hil`` command's process: the dataclasses' generated code taken from the cache of
+    earlier processes (:mod:`hil.dataclass_code`), python-can imported without its MF4
+    module's asammdf cost (:mod:`hil.python_can_import`; MF4 is loaded when a log asks for
+    it), then :func:`main`, then what was compiled saved and the process's objects frozen for
+    its exit (:func:`_freeze_for_exit`)."""
+    from hil import dataclass_code
+
+    dataclass_code.install()
     from hil.python_can_import import import_python_can_without_mf4
 
     import_python_can_without_mf4()
     _choose_plant(sys.argv[1:])
     code = main()
+    dataclass_code.save()
     _freeze_for_exit()
     return code
 
