@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import builtins
 import dataclasses
+import gc
 import hashlib
 import importlib.util
 import marshal
@@ -138,6 +139,10 @@ def install() -> CodeCache | None:
         except RuntimeError:
             return None
         _installed = CodeCache(path)
+        # The cache's code objects live as long as the process: out of the collector's
+        # generations (with the little the interpreter built before them), so their thousands
+        # of tuples do not bring a full collection (10 ms) into the run's start.
+        gc.freeze()
         # the name the decorator runs its generated text with (a global of the module, so its
         # own binding comes before the builtin)
         dataclasses.exec = _installed.exec  # type: ignore[attr-defined]
