@@ -141,6 +141,11 @@ def role_bench(specs: dict[str, str], seconds: float, work: Path, rt: dict[str, 
     ``seconds`` only bounds a run nobody stops.  Its figures as JSON."""
     import threading
 
+    from hil.python_can_import import import_python_can_without_mf4
+
+    # as the hil command starts (hil.cli.console_main): python-can without its MF4 module's
+    # asammdf (pandas, canmatrix: 60 MiB of the process), which a run that logs BLF never uses
+    import_python_can_without_mf4()
     import plant
     from hil.bench import Bench, BenchConfig
     from hil.can.channels import parse_bus_spec
