@@ -14,8 +14,9 @@ compare the two plants run that way).
 The pure-Python plant stays the reference: a build holds a copy of the sources beside the
 compiled modules, the checkout itself is never touched (no ``.so`` that could go stale next to
 a ``.py`` someone edits).  ``tests/plant/test_compiled_plant.py`` holds it to the pure plant bit
-for bit.  Which modules: every module a plant step runs; ``plant.interface``, ``plant.loader``
-and ``plant.input_numbers`` stay Python (:data:`hil.compiled_plant.PYTHON_MODULES`).
+for bit.  Which modules: every module a plant step runs; ``plant.interface``, ``plant.loader``,
+``plant.input_numbers`` and ``plant.yaml_loading`` stay Python
+(:data:`hil.compiled_plant.PYTHON_MODULES`).
 
 Needs mypyc (it comes with mypy, a dependency of dct-hil), a C compiler and the Python headers.  A
 build that fails says so in one line (exit 2) and leaves no half-built folder behind.
