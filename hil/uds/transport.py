@@ -35,6 +35,14 @@ __all__ = ["ClockTimer", "IsoTpLink", "to_can_message"]
 NowNs = Callable[[], int]
 
 
+def _never_waits(seconds: float) -> None:
+    """The links' ``wait_func``: they never wait.  can-isotp calls it only from its threaded
+    ``TransportLayer`` (the links use the thread-free ``TransportLayerLogic``), and from its
+    parameter check, which calls it once with 1 ms to see that it works: with ``time.sleep``
+    that was a real 1 ms sleep for every stack built and every parameter set, 4 ms of wall
+    time in every run with the reference TCU, before its first step (issue 27)."""
+
+
 class ClockTimer(Timer):
     """can-isotp's Timer reading an injected clock (integer ns) instead of perf_counter_ns."""
 
@@ -163,6 +171,7 @@ class IsoTpLink:
             "can_fd": False,
             "blocking_send": False,
             "rate_limit_enable": False,
+            "wait_func": _never_waits,
         }
         self.errors: list[str] = []
         a = addressing
