@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import builtins
 import dataclasses
-import gc
 import hashlib
 import importlib.util
 import marshal
@@ -40,10 +39,11 @@ from typing import Any
 
 __all__ = ["MAX_ENTRIES", "CodeCache", "cache_file", "install", "installed", "save"]
 
-MAX_ENTRIES = 20_000
-"""Texts kept in the cache file (a ``hil run`` uses about 850; 20,000 are about 12 MB)."""
+MAX_ENTRIES = 5_000
+"""Texts kept in the cache file (a ``hil run`` uses about 850; 5,000 are about 4 MB, read in a
+few milliseconds)."""
 
-_FORMAT = 1
+_FORMAT = 2
 
 
 def cache_file() -> Path:
@@ -57,17 +57,24 @@ def cache_file() -> Path:
 
 
 class CodeCache:
-    """Code objects by the digest of their source text, read from and saved to one file."""
+    """Code objects by the digest of their source text, read from and saved to one file.
+
+    The file maps each digest to its code object's own marshal bytes, unmarshalled when the
+    text is met: reading the file costs little for the entries a command does not use (the
+    file holds what every command and every version of the sources compiled), and a command
+    pays for its own entries only (about 15 us each against 60-70 us to compile)."""
 
     def __init__(self, path: Path) -> None:
         self.path = path
-        self.codes = _read(path)
+        self.blobs = _read(path)
+        """Marshal bytes of each cached code object, by digest."""
+        self.new: dict[bytes, bytes] = {}
+        """What this process compiled, for :meth:`save`."""
         self.used: set[bytes] = set()
         self.found = 0
         """Texts found in the cache."""
         self.compiled = 0
         """Texts compiled (not found in the cache)."""
-        self._unsaved = False
 
     def exec(self, source: Any, globals: dict[str, Any] | None = None, locals: Any = None) -> None:
         """``exec(source, globals, locals)``, a source text compiled only when not cached."""
@@ -75,44 +82,54 @@ class CodeCache:
             builtins.exec(source, globals, locals)
             return
         key = hashlib.blake2b(source.encode("utf-8", "surrogatepass"), digest_size=16).digest()
-        code = self.codes.get(key)
+        code = self._cached(key)
         if code is None:
             code = compile(source, "<string>", "exec", dont_inherit=True)
-            self.codes[key] = code
+            self.blobs[key] = self.new[key] = marshal.dumps(code)
             self.compiled += 1
-            self._unsaved = True
         else:
             self.found += 1
         self.used.add(key)
         builtins.exec(code, globals, locals)
 
+    def _cached(self, key: bytes) -> CodeType | None:
+        blob = self.blobs.get(key)
+        if blob is None:
+            return None
+        try:
+            code = marshal.loads(blob)
+        except (EOFError, ValueError, TypeError):
+            return None
+        return code if isinstance(code, CodeType) else None
+
     def save(self) -> None:
         """Write the cache if this process compiled anything: the file's entries (as another
-        process may have saved them meanwhile) and this process's."""
-        if not self._unsaved:
+        process may have saved them meanwhile) and this process's; beyond
+        :data:`MAX_ENTRIES`, only the ones this process used."""
+        if not self.new:
             return
         import tempfile
 
-        codes = _read(self.path)
-        codes.update(self.codes)
-        if len(codes) > MAX_ENTRIES:
-            codes = {key: self.codes[key] for key in self.used}
+        blobs = _read(self.path)
+        blobs.update(self.new)
+        if len(blobs) > MAX_ENTRIES:
+            blobs = {key: self.blobs[key] for key in self.used if key in self.blobs}
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             fd, temporary = tempfile.mkstemp(dir=self.path.parent, prefix=".tmp-")
             try:
                 with os.fdopen(fd, "wb") as out:
-                    marshal.dump((_FORMAT, codes), out)
+                    marshal.dump((_FORMAT, blobs), out)
                 os.replace(temporary, self.path)
             except BaseException:
                 Path(temporary).unlink(missing_ok=True)
                 raise
         except OSError:
             return  # a cache that cannot be written is only a slower next start
-        self._unsaved = False
+        self.new = {}
 
 
-def _read(path: Path) -> dict[bytes, CodeType]:
+def _read(path: Path) -> dict[bytes, bytes]:
     try:
         with open(path, "rb") as file:
             data = marshal.load(file)
@@ -120,10 +137,10 @@ def _read(path: Path) -> dict[bytes, CodeType]:
         return {}
     if not (isinstance(data, tuple) and len(data) == 2 and data[0] == _FORMAT):
         return {}
-    codes = data[1]
-    if not isinstance(codes, dict):
+    blobs = data[1]
+    if not isinstance(blobs, dict):
         return {}
-    return {k: v for k, v in codes.items() if isinstance(k, bytes) and isinstance(v, CodeType)}
+    return {k: v for k, v in blobs.items() if isinstance(k, bytes) and isinstance(v, bytes)}
 
 
 _installed: CodeCache | None = None
@@ -139,10 +156,6 @@ def install() -> CodeCache | None:
         except RuntimeError:
             return None
         _installed = CodeCache(path)
-        # The cache's code objects live as long as the process: out of the collector's
-        # generations (with the little the interpreter built before them), so their thousands
-        # of tuples do not bring a full collection (10 ms) into the run's start.
-        gc.freeze()
         # the name the decorator runs its generated text with (a global of the module, so its
         # own binding comes before the builtin)
         dataclasses.exec = _installed.exec  # type: ignore[attr-defined]

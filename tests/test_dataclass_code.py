@@ -99,12 +99,12 @@ def test_a_damaged_or_foreign_cache_file_is_an_empty_cache(tmp_path: Path) -> No
     for junk in (b"", b"\x00garbage", b"\xe3" * 40):
         path.write_bytes(junk)
         cache = dataclass_code.CodeCache(path)
-        assert cache.codes == {}
+        assert cache.blobs == {}
     namespace: dict[str, object] = {}
     cache.exec("def f(x):\n    return x + 1\n", namespace)
     cache.save()
     again = dataclass_code.CodeCache(path)
-    assert len(again.codes) == 1
+    assert len(again.blobs) == 1
     again.exec("def f(x):\n    return x + 1\n", namespace)
     assert (again.found, again.compiled) == (1, 0)
     assert namespace["f"](1) == 2  # type: ignore[operator]
@@ -124,7 +124,7 @@ def test_the_cache_keeps_at_most_max_entries(
     second.exec("x = 0\n", {})
     second.exec("x = 99\n", {})
     second.save()
-    assert len(dataclass_code.CodeCache(path).codes) == 2
+    assert len(dataclass_code.CodeCache(path).blobs) == 2
 
 
 def test_a_cache_folder_that_cannot_be_written_is_no_error(tmp_path: Path) -> None:
@@ -134,3 +134,16 @@ def test_a_cache_folder_that_cannot_be_written_is_no_error(tmp_path: Path) -> No
     cache.exec("x = 1\n", {})
     cache.save()  # nothing written, nothing raised
     assert not (blocked / "sub").exists()
+
+
+def test_a_damaged_entry_is_compiled_again(tmp_path: Path) -> None:
+    path = tmp_path / "cache.marshal"
+    cache = dataclass_code.CodeCache(path)
+    cache.exec("x = 1\n", {})
+    cache.save()
+    again = dataclass_code.CodeCache(path)
+    (key,) = again.blobs
+    again.blobs[key] = b"\x00not marshal"
+    namespace: dict[str, object] = {}
+    again.exec("x = 1\n", namespace)
+    assert (again.found, again.compiled, namespace["x"]) == (0, 1, 1)
