@@ -154,13 +154,15 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def console_main() -> int:
-    """The ``hil`` command's process: the dataclasses' generated code taken from the cache of
+    """The ``hil`` command's process: the garbage collector held back while it starts
+    (:mod:`hil.startup_gc`), the dataclasses' generated code taken from the cache of
     earlier processes (:mod:`hil.dataclass_code`), python-can imported without its MF4
     module's asammdf cost (:mod:`hil.python_can_import`; MF4 is loaded when a log asks for
     it), then :func:`main`, then what was compiled saved and the process's objects frozen for
     its exit (:func:`_freeze_for_exit`)."""
-    from hil import dataclass_code
+    from hil import dataclass_code, startup_gc
 
+    startup_gc.hold()
     dataclass_code.install()
     from hil.python_can_import import import_python_can_without_mf4
 

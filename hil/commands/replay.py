@@ -28,6 +28,7 @@ from hil.replay import (
     parse_channel_map,
     read_log,
 )
+from hil.startup_gc import release as release_startup_gc
 
 __all__ = ["add_subparser", "run"]
 
@@ -136,6 +137,7 @@ def run(args: argparse.Namespace) -> int:
             fd = any(f.message.is_fd for f in log.frames if f.bus == name)
             buses[name] = open_bus(spec, fd=fd)
         clock: Clock = RealTimeClock() if args.realtime else VirtualClock()
+        release_startup_gc()
         result = Replayer(log, buses, clock).run(should_stop=stop.is_set)
     finally:
         signal.signal(signal.SIGINT, previous)

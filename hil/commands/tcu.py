@@ -33,6 +33,7 @@ from hil.clock import RealTimeClock
 from hil.errors import BusSpecError, ConfigError, TcuError
 from hil.resources import dbc_dir
 from hil.signal_map import check_tcu_fields
+from hil.startup_gc import release as release_startup_gc
 from hil.tcu.calibration import load_calibration
 from hil.tcu.node import TcuNode
 from hil.tcu.signals import BUS_NAMES, read_tcu_map
@@ -177,6 +178,7 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
             flush=True,
         )
+        release_startup_gc()
         node.run(clock, stop, until_ns=until)
         counts = node.frame_counts
         print(
@@ -237,6 +239,7 @@ def _run_lockstep(args: argparse.Namespace, calibration: Any, dbcs: dict[str, Pa
                 flush=True,
             )
             if client.next_step():
+                release_startup_gc()
                 node.run(clock, stop, until_ns=until)
             if not stop.is_set():  # --duration reached before the bench ended the run
                 client.bye(f"duration {args.duration:g} s reached")

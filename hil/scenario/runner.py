@@ -51,6 +51,7 @@ from hil.recorder import VIRTUAL_EPOCH_S, CanRecorder
 from hil.recorder_mf4 import Mf4Recorder
 from hil.resources import package_version
 from hil.signal_map import SignalMap, load_signal_map
+from hil.startup_gc import release as release_startup_gc
 from hil.uds.tester import Exchange
 from plant import compiled as plant_compiled
 
@@ -552,6 +553,7 @@ def _drive(parts: RunParts, run: RunInputs, mode: RunMode) -> _Outcome:
         # which would start the run that late and count every early step as an overrun)
         bench.clock = RealTimeClock()
     startup = StartupWatch(bench, run.signal_map, int(scenario.tcu.startup_timeout_s * _NS))
+    release_startup_gc()  # the start is over (hil.startup_gc; nothing in a library's process)
     wall0 = time.perf_counter()
     stop = stopper(startup, run.options.progress, scenario.duration_ns, wall0)
     interrupted = False
