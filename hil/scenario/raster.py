@@ -19,12 +19,17 @@ and legends), so what they need is small and is drawn here straight into a Pillo
 
 The API mirrors the matplotlib calls the pages were written with (``plot``, ``step``,
 ``axvline``, ``axvspan``, ``twinx``, ``set_yticks``, ``legend``...), so a page reads the same.
-The PNG is written by Pillow at deflate level 1 (:func:`write_png`).
+The PNG is written by :func:`write_png` (rows filtered "Up", deflate level 1 by the standard
+library's zlib): Pillow's encoder has no choice of filter, tries all five on every row, and took
+three times as long for the same page (29 ms against 11 ms for the driveline page, even at its
+level 1), about 0.05 s of a run's 0.2 s of drawing.
 """
 
 from __future__ import annotations
 
 import math
+import struct
+import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -683,11 +688,27 @@ def _dashed(xy: np.ndarray, pattern: tuple[float, ...]) -> list[list[Any]]:
 
 
 def write_png(path: Path, pixels: np.ndarray) -> None:
-    """An 8-bit RGB PNG of ``pixels`` (height x width x 3), written by Pillow at deflate
-    level 1: a plot's rows repeat, so level 1 loses a few per cent of size and saves most of
-    the encoder's time against its default level."""
-    from PIL import Image
+    """An 8-bit RGB PNG of ``pixels`` (height x width x 3), every row filtered "Up" (the
+    difference to the row above: a plot's rows repeat, so they become zeros) and deflated at
+    level 1.  Pillow's encoder tries all five filters on every row, which made it three
+    quarters of a page's drawing time; the file is a plain PNG (ISO/IEC 15948) all the same."""
+    height, width, _ = pixels.shape
+    rows = pixels.reshape(height, width * 3)
+    data = np.empty((height, 1 + width * 3), np.uint8)
+    data[:, 0] = 2  # filter type Up
+    data[0, 1:] = rows[0]
+    np.subtract(rows[1:], rows[:-1], out=data[1:, 1:])
 
-    Image.fromarray(np.ascontiguousarray(pixels, dtype=np.uint8), "RGB").save(
-        path, format="PNG", compress_level=1
+    def chunk(kind: bytes, body: bytes) -> bytes:
+        return (
+            struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
+        )
+
+    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)  # 8-bit RGB, no interlace
+    png = (
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", header)
+        + chunk(b"IDAT", zlib.compress(data.tobytes(), 1))
+        + chunk(b"IEND", b"")
     )
+    path.write_bytes(png)
