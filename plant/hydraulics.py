@@ -1,7 +1,7 @@
 """Hydraulics: line pressure from the engine-driven pump, each clutch's pressure and capacity.
 
 * Line pressure: nominal pressure times the pump's share of its full delivery (proportional to
-  engine speed up to ``pump_full_speed``), times a leak fault factor.
+  engine speed up to ``pump_full_speed_rpm``), times a leak fault factor.
 * Clutch pressure (:class:`PressureActuator`): the command travels through a ring buffer of
   ``round(dead_time / dt)`` steps (valve and fill dead time), then the pressure follows it with
   time constant ``lag_s``.  A stuck valve holds the present pressure whatever arrives; the line

@@ -4,8 +4,8 @@ Per step, each rail whose target differs from its position, or whose cone is pre
 its fork (:func:`plant.synchro.advance_fork`) under three rules a reader can check here:
 
 * the blocker holds the fork at the sync point while the shaft is more than
-  ``sync_speed_threshold`` away from the target gear's speed (or the rail's sync fault is on);
-* the dogs of an engaged gear that carries more than ``dog_release_torque`` cannot be pulled;
+  ``sync_speed_threshold_rpm`` away from the target gear's speed (or the rail's sync fault is on);
+* the dogs of an engaged gear that carries more than ``dog_release_torque_nm`` cannot be pulled;
 * interlock: a rail may leave the neutral band only while the other rail on its shaft is in it.
 
 While a fork presses the cone (:func:`plant.synchro.cone_pressing`) the shaft feels the cone's
