@@ -141,7 +141,7 @@ def test_a_tcu_speaking_another_version_is_refused_in_one_line(
             sock.sendall(encode_message(Hello(1_000_000, "future", ("vehicle",), version=2)))
             answer.append(decode_message(*read_message(sock)))
 
-    in_thread(version_2)
+    thread = in_thread(version_2)
     out = tmp_path / "run"
     code, err = _hil_run(capsys, str(short_scenario()), "--sil", address, "--out", str(out))
     assert code == 2
@@ -149,6 +149,7 @@ def test_a_tcu_speaking_another_version_is_refused_in_one_line(
         f"error: external TCU on {address}: protocol version 2 not supported; this bench speaks 1"
     )
     assert not out.exists() and not list(tmp_path.glob(".run*"))  # nothing half-written
+    thread.join(timeout=30)  # the bench answered before it exited; the client may still be reading
     (reply,) = answer
     assert isinstance(reply, ErrorMessage) and reply.code == ErrorCode.VERSION
 
@@ -227,12 +228,13 @@ def test_a_tcu_on_a_bus_the_bench_lacks_is_refused(
         except PeerError as exc:
             refused.append(str(exc))
 
-    in_thread(chassis)
+    thread = in_thread(chassis)
     code, err = _hil_run(
         capsys, str(short_scenario()), "--sil", address, "--out", str(tmp_path / "r")
     )
     assert code == 2
     assert "no bus named 'chassis' on this bench" in err.splitlines()[-1]
+    thread.join(timeout=30)  # as above: what the client was told may land after the bench exits
     assert refused and "error 3" in refused[0]
 
 
