@@ -211,21 +211,14 @@ class Receiver:
                     self._diag_sink(msg, t_ns)
                 continue
             parts = receiver.split(msg) if receiver.has_containers else None
-            if parts is None:
+            # a container frame: each contained PDU faulted and supervised on its own
+            for part in (msg,) if parts is None else parts:
                 if rx_faults or held:
-                    after = faulted(name, msg, counts, t_ns)
+                    after = faulted(name, part, counts, t_ns)
                     if after is None:
                         continue
-                    msg = after
-                accept(name, receiver, counts, msg, t_ns)
-            else:  # a container frame: each contained PDU faulted and supervised on its own
-                for part in parts:
-                    if rx_faults or held:
-                        after = faulted(name, part, counts, t_ns)
-                        if after is None:
-                            continue
-                        part = after
-                    accept(name, receiver, counts, part, t_ns)
+                    part = after
+                accept(name, receiver, counts, part, t_ns)
 
     def _faulted(
         self, name: str, msg: can.Message, counts: ChannelCounts, t_ns: int

@@ -230,15 +230,7 @@ class Transmitter:
         if delay_ns or (self._delay_queues and self._delays.held_back(state.bus, codec, rx=False)):
             self._delays.hold_sent(t_ns + delay_ns, state.bus, codec, payload)
             return
-        self._send(
-            state.bus,
-            codec.frame_id,
-            codec.is_extended,
-            payload,
-            t_ns,
-            fd=codec.is_fd,
-            brs=codec.brs,
-        )
+        self._send_frame(state, payload, t_ns)
 
     def send_now(self, quantity: str, value: float, t_ns: int) -> bool:
         """Send the message that carries sensor ``quantity`` at once, with ``value`` in its
@@ -254,17 +246,22 @@ class Transmitter:
             codec = state.codec
             payload = codec.container_header + codec.encode(values, state.counter)
             state.counter = (state.counter + 1) % state.counter_modulo
-            self._send(
-                state.bus,
-                codec.frame_id,
-                codec.is_extended,
-                payload,
-                t_ns,
-                fd=codec.is_fd,
-                brs=codec.brs,
-            )
+            self._send_frame(state, payload, t_ns)
             return True
         return False
+
+    def _send_frame(self, state: TxState, payload: bytes, t_ns: int) -> None:
+        """``payload`` out as ``state``'s message: its id, id kind, FD and BRS flags."""
+        codec = state.codec
+        self._send(
+            state.bus,
+            codec.frame_id,
+            codec.is_extended,
+            payload,
+            t_ns,
+            fd=codec.is_fd,
+            brs=codec.brs,
+        )
 
 
 def _mux_pages(codec: MessageCodec, mapped: set[str]) -> tuple[str | None, tuple[int, ...]]:

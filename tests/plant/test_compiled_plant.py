@@ -13,16 +13,15 @@ headers are missing (CI has all three: mypy is in the ``dev`` extra).
 from __future__ import annotations
 
 import hashlib
-import importlib.util
 import json
 import os
-import shutil
 import subprocess
 import sys
-import sysconfig
 from pathlib import Path
 
 import pytest
+
+from hil.compiled_plant import toolchain_problem
 
 ROOT = Path(__file__).resolve().parents[2]
 BENCH_PLANT = ROOT / "benchmarks" / "bench_plant.py"
@@ -37,21 +36,10 @@ SCENARIOS = (
 )
 
 
-def _why_not_buildable() -> str | None:
-    if importlib.util.find_spec("mypyc") is None:
-        return "mypyc is not installed (pip install mypy)"
-    compiler = (sysconfig.get_config_var("CC") or "cc").split()[0]
-    if shutil.which(compiler) is None:
-        return f"no C compiler ({compiler})"
-    if not (Path(sysconfig.get_paths()["include"]) / "Python.h").exists():
-        return "no Python headers"
-    return None
-
-
 @pytest.fixture(scope="module")
 def compiled(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The folder holding the compiled plant (built once for this module)."""
-    why = _why_not_buildable()
+    why = toolchain_problem()
     if why is not None:
         pytest.skip(why)
     out = tmp_path_factory.mktemp("compiled") / "build"
